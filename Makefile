@@ -1,0 +1,37 @@
+# Two commands on a fresh machine:
+#   make demo   set up .venv and run the main job on the bundled tea-making study
+#   make test   set up .venv (with the test extras) and run the whole test suite
+PYTHON ?= python3
+VENV ?= .venv
+PY := $(VENV)/bin/python
+OUT ?= out/study
+
+.PHONY: demo test setup setup-test bench clean
+
+$(VENV)/.installed: pyproject.toml
+	@test -x $(PY) || $(PYTHON) -m venv $(VENV)
+	$(PY) -m pip install -q --disable-pip-version-check --upgrade pip
+	$(PY) -m pip install -q --disable-pip-version-check -e .
+	@touch $@
+
+# Stable-Baselines3 needs PyTorch: install the CPU build that lies on this machine's
+# disk first, so pip does not fetch a multi-gigabyte CUDA build.
+$(VENV)/.installed-test: $(VENV)/.installed
+	$(PY) -m pip install -q --disable-pip-version-check "torch==2.13.0"
+	$(PY) -m pip install -q --disable-pip-version-check -e ".[test,sb3]"
+	@touch $@
+
+setup: $(VENV)/.installed
+setup-test: $(VENV)/.installed-test
+
+demo: setup
+	$(VENV)/bin/assistlearn study --out $(OUT)
+
+test: setup-test
+	$(PY) -m pytest
+
+bench: setup
+	$(PY) benchmarks/bench_trainer.py
+
+clean:
+	rm -rf $(VENV) out .pytest_cache

@@ -1,0 +1,140 @@
+"""Load an activity from a YAML file or a bundled name."""
+
+from __future__ import annotations
+
+from importlib import resources
+from pathlib import Path
+
+from .._files import load_yaml
+from ..errors import ActivityError
+from ..states import ActivityState, FunctioningState
+from .model import Activity, Behavior, DemonstratedBehavior, Rule, Scenario, Step
+from .schema import ACTIVITY_SCHEMA
+
+
+def bundled_activities() -> list[str]:
+    """Names of the activities shipped with assistlearn."""
+    folder = resources.files(__package__) / "data"
+    return sorted(p.name[: -len(".yaml")] for p in folder.iterdir() if p.name.endswith(".yaml"))
+
+
+def activity_path(name_or_path: str | Path) -> Path:
+    """Resolve a bundled activity name or a file path to a path."""
+    path = Path(name_or_path)
+    if path.suffix in {".yaml", ".yml"} or path.exists():
+        return path
+    if str(name_or_path) in bundled_activities():
+        return Path(str(resources.files(__package__) / "data" / f"{name_or_path}.yaml"))
+    raise ActivityError(
+        f"no such activity file or bundled activity (bundled: {', '.join(bundled_activities())})",
+        file=str(name_or_path),
+    )
+
+
+def _as_tuple(value: str | list[str]) -> tuple[str, ...]:
+    return (value,) if isinstance(value, str) else tuple(value)
+
+
+def load_activity(name_or_path: str | Path = "tea-making") -> Activity:
+    """Load and check an activity.
+
+    Parameters
+    ----------
+    name_or_path
+        A bundled activity name (see :func:`bundled_activities`) or a YAML file.
+
+    Raises
+    ------
+    ActivityError
+        If the file is missing, malformed, or names unknown steps, behaviors or states.
+    """
+    path = activity_path(name_or_path)
+    data = load_yaml(path, ACTIVITY_SCHEMA, error=ActivityError)
+
+    def fail(message: str, field: str) -> ActivityError:
+        return ActivityError(message, file=path, field=field)
+
+    behaviors = tuple(Behavior(b["id"], b["name"], b.get("description", "")) for b in data["behaviors"])
+    behavior_ids = [b.id for b in behaviors]
+    _no_duplicates(behavior_ids, "behaviors", fail)
+
+    steps = []
+    for i, s in enumerate(data["steps"]):
+        if s["behavior"] not in behavior_ids:
+            raise fail(f"unknown behavior {s['behavior']!r}", f"steps.{i}.behavior")
+        steps.append(
+            Step(s["id"], s["behavior"], s["action"], tuple(s.get("objects", ())), bool(s.get("optional", False)))
+        )
+    step_ids = [s.id for s in steps]
+    _no_duplicates(step_ids, "steps", fail)
+    if steps[-1].optional:
+        raise fail("the last (terminal) step cannot be optional", f"steps.{len(steps) - 1}.optional")
+
+    def names(values: str | list[str], vocabulary: list[str], where: str, allow_any: bool = True):
+        values = _as_tuple(values)
+        if allow_any and values == ("any",):
+            return ()
+        for j, v in enumerate(values):
+            if v not in vocabulary:
+                raise fail(f"unknown name {v!r} (choose from {', '.join(vocabulary)})", f"{where}.{j}" if len(values) > 1 else where)
+        return values
+
+    rules = []
+    for i, r in enumerate(data["assistance"]):
+        when = r["when"]
+        rule_steps = names(when.get("step", "any"), step_ids, f"assistance.{i}.when.step")
+        fnc = names(when.get("functioning", "any"), list(FunctioningState.names()), f"assistance.{i}.when.functioning")
+        if r["behavior"] != "step" and r["behavior"] not in behavior_ids:
+            raise fail(f"unknown behavior {r['behavior']!r}", f"assistance.{i}.behavior")
+        rules.append(Rule(rule_steps, tuple(FunctioningState(f) for f in fnc), r["behavior"]))
+
+    start = data["start"]
+    if start["step"] not in step_ids:
+        raise fail(f"unknown step {start['step']!r}", "start.step")
+
+    demos = []
+    for i, d in enumerate(data.get("demonstrations", ())):
+        where = f"demonstrations.{i}"
+        if d["behavior"] not in behavior_ids:
+            raise fail(f"unknown behavior {d['behavior']!r}", f"{where}.behavior")
+        sc = d["scenario"]
+        demos.append(
+            DemonstratedBehavior(
+                d["number"],
+                d["text"],
+                d["behavior"],
+                Scenario(
+                    names(sc["step"], step_ids, f"{where}.scenario.step") or tuple(step_ids),
+                    tuple(FunctioningState(f) for f in names(sc["functioning"], list(FunctioningState.names()), f"{where}.scenario.functioning", False)),
+                    tuple(ActivityState(a) for a in names(sc["activity"], list(ActivityState.names()), f"{where}.scenario.activity", False)),
+                ),
+            )
+        )
+
+    activity = Activity(
+        name=data["name"],
+        description=data.get("description", "").strip(),
+        behaviors=behaviors,
+        steps=tuple(steps),
+        rules=tuple(rules),
+        start=(step_ids.index(start["step"]), FunctioningState(start["functioning"]), ActivityState(start["activity"])),
+        demonstrations=tuple(demos),
+        source=str(path),
+    )
+    uncovered = [
+        f"{activity.step_ids[k]}/{f.value}"
+        for k in range(activity.n_steps)
+        for f in FunctioningState
+        if activity.appropriate[k, f.index] < 0
+    ]
+    if uncovered:
+        raise fail(f"no rule gives a behavior for {', '.join(uncovered[:4])}", "assistance")
+    return activity
+
+
+def _no_duplicates(ids: list[str], field: str, fail) -> None:
+    seen: set[str] = set()
+    for i, x in enumerate(ids):
+        if x in seen:
+            raise fail(f"duplicate id {x!r}", f"{field}.{i}.id")
+        seen.add(x)

@@ -1,0 +1,58 @@
+"""Named errors for bad files and data.
+
+Each error carries where the problem is (file, record, field) so the command line
+can print one line and exit non-zero. ``ValueError`` stays for bad arguments to
+functions; these classes are for bad *input data*.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+
+class AssistlearnError(Exception):
+    """Base class of the errors a user can cause with their files or data."""
+
+    def __init__(
+        self,
+        message: str,
+        *,
+        file: str | Path | None = None,
+        record: str | int | None = None,
+        field: str | None = None,
+    ) -> None:
+        self.message = message
+        self.file = None if file is None else str(file)
+        self.record = record
+        self.field = field
+        super().__init__(self.__str__())
+
+    def __str__(self) -> str:
+        where = []
+        if self.file is not None:
+            where.append(self.file)
+        if self.record is not None:
+            where.append(f"record {self.record}")
+        if self.field is not None:
+            where.append(f"field '{self.field}'")
+        return (": ".join(where) + ": " if where else "") + self.message
+
+
+class ActivityError(AssistlearnError):
+    """An activity file is malformed or inconsistent."""
+
+
+class ProfileError(AssistlearnError):
+    """A user profile file is malformed, or its tables are not distributions."""
+
+
+class DemonstrationError(AssistlearnError):
+    """A demonstration record is malformed."""
+
+
+class RepositoryError(AssistlearnError):
+    """The behavior repository cannot be opened or is corrupt."""
+
+
+class ModelFileError(AssistlearnError):
+    """A saved model or policy file cannot be loaded."""
