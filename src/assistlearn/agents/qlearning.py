@@ -1,0 +1,216 @@
+"""Tabular Q-learning with UCB exploration, one step at a time (the reference agent).
+
+This is the paper's learner written plainly, to be read and to drive a real
+robot turn by turn. :mod:`assistlearn.agents.batched` trains many runs of the same
+algorithm at once and is tested against this one.
+"""
+
+from __future__ import annotations
+
+import json
+from dataclasses import asdict, dataclass
+from pathlib import Path
+from typing import Callable
+
+import numpy as np
+
+from ..errors import ModelFileError
+from .candidates import CandidateSpec, needs_expansion
+from .ucb import argmax_tiebreak, ucb_scores
+
+FORMAT = "assistlearn.q_policy/1"
+
+
+@dataclass(frozen=True)
+class QLearningConfig:
+    """Hyperparameters of Q-learning with UCB (paper values by default)."""
+
+    gamma: float = 0.8
+    """Discount factor."""
+    alpha: float = 0.3
+    """Learning rate."""
+    lam: float = 0.1
+    """UCB exploration weight lambda (0 is greedy)."""
+    optimistic: bool = False
+    """Start Q at ``r_max / (1 - gamma)`` (the paper's optimistic start) instead of 0."""
+    r_max: float = 1.0
+    """Largest one-step reward, for the optimistic start."""
+    fallback_after: int = 1
+    """Admit the next proposed behavior once every candidate was tried this often and none helped."""
+
+    def __post_init__(self) -> None:
+        if not 0 <= self.gamma < 1:
+            raise ValueError(f"gamma must be in [0, 1), got {self.gamma}")
+        if not 0 < self.alpha <= 1:
+            raise ValueError(f"alpha must be in (0, 1], got {self.alpha}")
+        if self.lam < 0:
+            raise ValueError(f"lam must be >= 0, got {self.lam}")
+        if self.fallback_after < 1:
+            raise ValueError(f"fallback_after must be >= 1, got {self.fallback_after}")
+
+    @property
+    def q_init(self) -> float:
+        return self.r_max / (1 - self.gamma) if self.optimistic else 0.0
+
+
+@dataclass
+class EpisodeStats:
+    """What one episode cost and earned."""
+
+    steps: int
+    total_reward: float
+    undesirable: int
+    """Turns that put the user in an undesirable state (negative reward)."""
+    terminated: bool
+
+
+class QLearningUCB:
+    """Q-learning with UCB exploration over a candidate set of labeled behaviors.
+
+    Parameters
+    ----------
+    candidates
+        Which actions are considered in which state (:class:`CandidateSpec`).
+    config
+        Hyperparameters.
+    seed
+        Seeds the agent's only randomness: the tie-break keys.
+    """
+
+    def __init__(self, candidates: CandidateSpec, config: QLearningConfig | None = None, seed: int | None = None) -> None:
+        self.spec = candidates
+        self.config = config or QLearningConfig()
+        self.seed = seed
+        S, B = candidates.rank_position.shape
+        A = candidates.available.shape[0]
+        rng = np.random.default_rng(seed)
+        self.keys = rng.random((S, A))
+        self.q = np.full((S, A), self.config.q_init)
+        self.counts = np.zeros((S, A), dtype=np.int64)
+        self.helped = np.zeros((S, A), dtype=np.int64)
+        self.visits = np.zeros(S, dtype=np.int64)
+        self.depth = np.full(S, candidates.initial_depth, dtype=np.int64)
+        self.episodes = 0
+
+    @property
+    def n_states(self) -> int:
+        return self.q.shape[0]
+
+    def candidate_mask(self, state: int) -> np.ndarray:
+        return self.spec.mask(np.asarray(state), self.depth[state])
+
+    def _admit(self, state: int) -> np.ndarray:
+        cand = self.candidate_mask(state)
+        c = self.config
+        while needs_expansion(cand, self.counts[state], self.helped[state], self.depth[state], self.spec.n_behaviors, c.fallback_after):
+            self.depth[state] += 1
+            cand = self.candidate_mask(state)
+        return cand
+
+    def act(self, state: int) -> int:
+        """Choose a labeled behavior by UCB (may widen the state's candidate set)."""
+        cand = self._admit(state)
+        scores = ucb_scores(self.q[state], self.counts[state], self.visits[state], self.config.lam, cand)
+        return int(argmax_tiebreak(scores, self.keys[state]))
+
+    def update(self, state: int, action: int, reward: float, next_state: int, terminated: bool) -> None:
+        """One Q-learning update: ``Q += alpha (r + gamma max_a' Q(s', a') - Q)``."""
+        c = self.config
+        if terminated:
+            target = reward
+        else:
+            cand = self.candidate_mask(next_state)
+            target = reward + c.gamma * np.where(cand, self.q[next_state], -np.inf).max()
+        self.q[state, action] += c.alpha * (target - self.q[state, action])
+        self.counts[state, action] += 1
+        self.helped[state, action] += reward >= 0
+        self.visits[state] += 1
+
+    def predict(self, state: int, deterministic: bool = True) -> tuple[int, None]:
+        """Stable-Baselines3-style: the greedy candidate (``deterministic``) or the UCB choice."""
+        if not deterministic:
+            return self.act(state), None
+        cand = self.candidate_mask(state)
+        return int(argmax_tiebreak(np.where(cand, self.q[state], -np.inf), self.keys[state])), None
+
+    def greedy_policy(self) -> np.ndarray:
+        """The greedy action of every state."""
+        cand = self.spec.mask(np.arange(self.n_states), self.depth)
+        return argmax_tiebreak(np.where(cand, self.q, -np.inf), self.keys)
+
+    def run_episode(self, env, learn: bool = True) -> EpisodeStats:
+        """Play one episode in a Gymnasium env (already reset by :meth:`learn`)."""
+        state = self._state
+        steps, total, bad = 0, 0.0, 0
+        while True:
+            action = self.act(state) if learn else self.predict(state)[0]
+            next_state, reward, terminated, truncated, _ = env.step(action)
+            if learn:
+                self.update(state, action, reward, next_state, terminated)
+            steps += 1
+            total += reward
+            bad += reward < 0
+            state = next_state
+            if terminated or truncated:
+                break
+        self._state, _ = env.reset()
+        self.episodes += learn
+        return EpisodeStats(steps, total, bad, bool(terminated))
+
+    def learn(
+        self,
+        env,
+        n_episodes: int,
+        env_seed: int | None = None,
+        callback: Callable[[int, EpisodeStats], None] | None = None,
+    ) -> list[EpisodeStats]:
+        """Learn for ``n_episodes`` episodes in ``env``; returns each episode's stats.
+
+        ``env_seed`` seeds the environment's first reset (later resets continue
+        its random stream). ``callback(episode, stats)`` is called after each episode.
+        """
+        self._state, _ = env.reset(seed=env_seed)
+        history = []
+        for episode in range(n_episodes):
+            stats = self.run_episode(env, learn=True)
+            history.append(stats)
+            if callback is not None:
+                callback(episode, stats)
+        return history
+
+    # -- persistence (no pickle) -------------------------------------------------
+    def save(self, path: str | Path) -> Path:
+        """Save Q, counts, depths, keys, candidate spec and parameters to an ``.npz``."""
+        path = Path(path)
+        path.parent.mkdir(parents=True, exist_ok=True)
+        meta = {"format": FORMAT, "config": asdict(self.config), "seed": self.seed, "episodes": self.episodes,
+                "initial_depth": self.spec.initial_depth}
+        with path.open("wb") as fh:
+            np.savez_compressed(
+                fh, meta=np.array(json.dumps(meta)), q=self.q, counts=self.counts, helped=self.helped, visits=self.visits,
+                depth=self.depth, keys=self.keys, rank_position=self.spec.rank_position, available=self.spec.available,
+            )
+        return path
+
+    @classmethod
+    def load(cls, path: str | Path) -> QLearningUCB:
+        """Load an agent saved by :meth:`save`; ``ModelFileError`` if the file is not one."""
+        path = Path(path)
+        try:
+            with np.load(path, allow_pickle=False) as data:
+                arrays = {k: data[k] for k in data.files}
+            meta = json.loads(str(arrays.pop("meta")))
+            if meta.get("format") != FORMAT:
+                raise ValueError("format")
+            spec = CandidateSpec(arrays["rank_position"], arrays["available"].astype(bool), int(meta["initial_depth"]))
+            agent = cls(spec, QLearningConfig(**meta["config"]), meta["seed"])
+            for name in ("q", "counts", "helped", "visits", "depth", "keys"):
+                if arrays[name].shape != getattr(agent, name).shape:
+                    raise ValueError(name)
+                setattr(agent, name, arrays[name].astype(getattr(agent, name).dtype))
+            agent.episodes = int(meta["episodes"])
+        except FileNotFoundError:
+            raise ModelFileError("no such file", file=path) from None
+        except (OSError, ValueError, KeyError, TypeError, json.JSONDecodeError) as exc:
+            raise ModelFileError(f"not an assistlearn Q-policy file ({exc.__class__.__name__}: {exc})", file=path) from None
+        return agent

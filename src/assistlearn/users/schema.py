@@ -1,0 +1,75 @@
+"""JSON schema of a user profile file (YAML)."""
+
+from __future__ import annotations
+
+from ..states import ActivityState, FunctioningState, MovementLabel, SpeechLabel
+
+_PROB = {"type": "number", "minimum": 0.0, "maximum": 1.0}
+_NAMES_OR_LIST = {
+    "oneOf": [{"type": "string"}, {"type": "array", "items": {"type": "string"}, "minItems": 1}]
+}
+_PREFERRED = {
+    "type": "object",
+    "additionalProperties": False,
+    "properties": {
+        "speech": {"enum": list(SpeechLabel.names())},
+        "movement": {"enum": list(MovementLabel.names())},
+    },
+}
+_UNDESIRABLE_FNC = [f for f in FunctioningState.names() if f != "focused"]
+
+PROFILE_SCHEMA: dict = {
+    "type": "object",
+    "required": ["name", "preferred"],
+    "additionalProperties": False,
+    "properties": {
+        "name": {"type": "string", "minLength": 1},
+        "description": {"type": "string"},
+        "preferred": {**_PREFERRED, "required": ["speech", "movement"]},
+        "compliance": _PROB,
+        "partial_success": {
+            "type": "object",
+            "additionalProperties": False,
+            "properties": {"speech_only": _PROB, "movement_only": _PROB},
+        },
+        "lapse": {
+            "type": "object",
+            "additionalProperties": False,
+            "properties": {f: _PROB for f in _UNDESIRABLE_FNC},
+        },
+        "persistence": _PROB,
+        "activity_response": {
+            "type": "object",
+            "additionalProperties": False,
+            "properties": {
+                f: {
+                    "type": "object",
+                    "additionalProperties": False,
+                    "properties": {a: _PROB for a in ActivityState.names()},
+                }
+                for f in FunctioningState.names()
+            },
+        },
+        "activity_persistence": _PROB,
+        "noise": _PROB,
+        "seed": {"type": "integer", "minimum": 0},
+        "declines": {"type": "object", "additionalProperties": _PROB},
+        "overrides": {
+            "type": "array",
+            "items": {
+                "type": "object",
+                "required": ["when", "preferred"],
+                "additionalProperties": False,
+                "properties": {
+                    "when": {
+                        "type": "object",
+                        "additionalProperties": False,
+                        "minProperties": 1,
+                        "properties": {"step": _NAMES_OR_LIST, "functioning": _NAMES_OR_LIST},
+                    },
+                    "preferred": {**_PREFERRED, "minProperties": 1},
+                },
+            },
+        },
+    },
+}
