@@ -73,6 +73,21 @@ class CandidateSpec:
     def n_behaviors(self) -> int:
         return self.rank_position.shape[1]
 
+    @property
+    def start_depth(self) -> np.ndarray:
+        """Per-state starting depth: ``initial_depth``, deepened until some action is available.
+
+        So a candidate set is never empty (a proposed behavior may have no
+        demonstration with any labels).
+        """
+        S = self.rank_position.shape[0]
+        depth = np.full(S, self.initial_depth, dtype=np.int64)
+        while True:
+            empty = ~self.mask(np.arange(S), depth).any(axis=1) & (depth < self.n_behaviors)
+            if not empty.any():
+                return depth
+            depth[empty] += 1
+
     @classmethod
     def all_actions(cls, activity: Activity, available: np.ndarray | None = None) -> CandidateSpec:
         """RL-only: every available labeled behavior is a candidate everywhere."""

@@ -29,13 +29,15 @@ class QLearningConfig:
     """Discount factor."""
     alpha: float = 0.3
     """Learning rate."""
+    alpha_power: float = 0.0
+    """Step size ``alpha * n(s, a) ** -alpha_power``; 0 is the paper's constant rate."""
     lam: float = 0.1
     """UCB exploration weight lambda (0 is greedy)."""
     optimistic: bool = False
     """Start Q at ``r_max / (1 - gamma)`` (the paper's optimistic start) instead of 0."""
     r_max: float = 1.0
     """Largest one-step reward, for the optimistic start."""
-    fallback_after: int = 1
+    fallback_after: int = 2
     """Admit the next proposed behavior once every candidate was tried this often and none helped."""
 
     def __post_init__(self) -> None:
@@ -89,7 +91,7 @@ class QLearningUCB:
         self.counts = np.zeros((S, A), dtype=np.int64)
         self.helped = np.zeros((S, A), dtype=np.int64)
         self.visits = np.zeros(S, dtype=np.int64)
-        self.depth = np.full(S, candidates.initial_depth, dtype=np.int64)
+        self.depth = candidates.start_depth
         self.episodes = 0
 
     @property
@@ -121,8 +123,9 @@ class QLearningUCB:
         else:
             cand = self.candidate_mask(next_state)
             target = reward + c.gamma * np.where(cand, self.q[next_state], -np.inf).max()
-        self.q[state, action] += c.alpha * (target - self.q[state, action])
         self.counts[state, action] += 1
+        step_size = c.alpha if c.alpha_power == 0.0 else c.alpha * self.counts[state, action] ** (-c.alpha_power)
+        self.q[state, action] += step_size * (target - self.q[state, action])
         self.helped[state, action] += reward >= 0
         self.visits[state] += 1
 

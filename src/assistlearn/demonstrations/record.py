@@ -111,78 +111,135 @@ class Demonstration:
         }
 
     @classmethod
-    def from_dict(cls, data: dict[str, Any], *, file: str | None = None, record: int | str | None = None) -> Demonstration:
-        """Build a demonstration from :meth:`to_dict` output, checking values.
+    def from_dict(
+        cls, data: dict[str, Any], *, file: str | None = None, record: int | str | None = None
+    ) -> Demonstration:
+        """Build a demonstration from :meth:`to_dict` output, checking every value.
+
+        Optional fields take their defaults: ``rate_hz`` 30, ``joint_names``
+        :data:`JOINT_NAMES`, ``usable`` true, ``unusable_reason`` and ``labels``
+        null, ``utterances`` none.
 
         Raises
         ------
         DemonstrationError
-            Naming ``file``, ``record`` and the field that is wrong.
+            Naming ``file``, ``record`` and the field that is missing or wrong.
         """
 
-        def fail(message: str, field_name: str) -> DemonstrationError:
+        def fail(message: str, field_name: str | None) -> DemonstrationError:
             return DemonstrationError(message, file=file, record=record, field=field_name)
 
-        try:
-            sc = data["scenario"]
-            functioning = FunctioningState.parse(sc["functioning"])
-        except KeyError as exc:
-            raise fail("missing required field", f"scenario.{exc.args[0]}" if "scenario" in data else "scenario") from None
-        except ValueError as exc:
-            raise fail(str(exc), "scenario.functioning") from None
-        try:
-            activity_state = ActivityState.parse(sc["activity"])
-        except KeyError:
-            raise fail("missing required field", "scenario.activity") from None
-        except ValueError as exc:
-            raise fail(str(exc), "scenario.activity") from None
+        if not isinstance(data, dict):
+            raise fail(f"expected an object, got {type(data).__name__}", None)
+        sc = _mapping(data, "scenario", fail)
         names = data.get("joint_names", list(JOINT_NAMES))
-        if list(names) != list(JOINT_NAMES):
-            raise fail(f"expected joint names {list(JOINT_NAMES)}, got {names}", "joint_names")
-        joints = validate_joints(data.get("joints"), fail)
+        if not isinstance(names, (list, tuple)) or list(names) != list(JOINT_NAMES):
+            raise fail(f"expected joint names {list(JOINT_NAMES)}, got {names!r}", "joint_names")
+        if "joints" not in data:
+            raise fail("missing required field", "joints")
+        joints = validate_joints(data["joints"], fail)
+        rate = data.get("rate_hz", FRAME_RATE_HZ)
+        if not _is_number(rate) or not math.isfinite(rate) or rate <= 0:
+            raise fail(f"expected a positive frame rate in Hz, got {rate!r}", "rate_hz")
+        usable = data.get("usable", True)
+        if not isinstance(usable, bool):
+            raise fail(f"expected true or false, got {usable!r}", "usable")
+        reason = data.get("unusable_reason")
+        if reason is not None and not isinstance(reason, str):
+            raise fail(f"expected a string or null, got {reason!r}", "unusable_reason")
         labels = data.get("labels") or {}
-        try:
-            speech = None if labels.get("speech") is None else SpeechLabel.parse(labels["speech"])
-        except ValueError as exc:
-            raise fail(str(exc), "labels.speech") from None
-        try:
-            movement = None if labels.get("movement") is None else MovementLabel.parse(labels["movement"])
-        except ValueError as exc:
-            raise fail(str(exc), "labels.movement") from None
-        utterances = []
-        for i, u in enumerate(data.get("utterances", ())):
-            start, end = u.get("start"), u.get("end")
-            if not isinstance(u.get("text"), str):
-                raise fail("expected a string", f"utterances.{i}.text")
-            for key, value in (("start", start), ("end", end)):
-                if not isinstance(value, (int, float)) or isinstance(value, bool) or not math.isfinite(value):
-                    raise fail(f"expected a finite number of seconds, got {value!r}", f"utterances.{i}.{key}")
-            if end < start:
-                raise fail(f"end {end} is before start {start}", f"utterances.{i}.end")
-            utterances.append(Utterance(float(start), float(end), u["text"], u.get("audio")))
+        if not isinstance(labels, dict):
+            raise fail(f"expected an object or null, got {labels!r}", "labels")
+        number = data.get("number")
+        if "number" not in data:
+            raise fail("missing required field", "number")
+        if not isinstance(number, int) or isinstance(number, bool):
+            raise fail(f"expected an integer, got {number!r}", "number")
+        utterances_data = data.get("utterances", [])
+        if not isinstance(utterances_data, list):
+            raise fail(f"expected a list, got {utterances_data!r}", "utterances")
         return cls(
-            id=str(data["id"]),
-            demonstrator=str(data["demonstrator"]),
-            activity=str(data["activity"]),
-            number=int(data["number"]),
-            behavior=str(data["behavior"]),
-            step=str(sc["step"]),
-            functioning=functioning,
-            activity_state=activity_state,
-            utterances=tuple(utterances),
+            id=_string(data, "id", "id", fail),
+            demonstrator=_string(data, "demonstrator", "demonstrator", fail),
+            activity=_string(data, "activity", "activity", fail),
+            number=number,
+            behavior=_string(data, "behavior", "behavior", fail),
+            step=_string(sc, "step", "scenario.step", fail),
+            functioning=_vocabulary(FunctioningState, sc, "functioning", "scenario.functioning", fail),
+            activity_state=_vocabulary(ActivityState, sc, "activity", "scenario.activity", fail),
+            utterances=tuple(_utterance(u, i, fail) for i, u in enumerate(utterances_data)),
             joints=joints,
-            rate_hz=float(data.get("rate_hz", FRAME_RATE_HZ)),
-            usable=bool(data.get("usable", True)),
-            unusable_reason=data.get("unusable_reason"),
-            speech_label=speech,
-            movement_label=movement,
+            rate_hz=float(rate),
+            usable=usable,
+            unusable_reason=reason,
+            speech_label=_vocabulary(SpeechLabel, labels, "speech", "labels.speech", fail, optional=True),
+            movement_label=_vocabulary(MovementLabel, labels, "movement", "labels.movement", fail, optional=True),
         )
+
+
+def _is_number(value: Any) -> bool:
+    # bool is an int subclass; JSON true is not a number of seconds or a frame rate.
+    return isinstance(value, (int, float)) and not isinstance(value, bool)
+
+
+def _mapping(data: dict[str, Any], key: str, fail) -> dict[str, Any]:
+    if key not in data:
+        raise fail("missing required field", key)
+    if not isinstance(data[key], dict):
+        raise fail(f"expected an object, got {data[key]!r}", key)
+    return data[key]
+
+
+def _string(data: dict[str, Any], key: str, where: str, fail) -> str:
+    if key not in data:
+        raise fail("missing required field", where)
+    value = data[key]
+    if not isinstance(value, str) or not value:
+        raise fail(f"expected a non-empty string, got {value!r}", where)
+    return value
+
+
+def _vocabulary(kind, data: dict[str, Any], key: str, where: str, fail, optional: bool = False):
+    if key not in data or (optional and data[key] is None):
+        if optional:
+            return None
+        raise fail("missing required field", where)
+    try:
+        return kind.parse(data[key])
+    except (ValueError, TypeError) as exc:
+        raise fail(str(exc), where) from None
+
+
+def _utterance(u: Any, i: int, fail) -> Utterance:
+    where = f"utterances.{i}"
+    if not isinstance(u, dict):
+        raise fail(f"expected an object, got {u!r}", where)
+    text = u.get("text")
+    if not isinstance(text, str):
+        raise fail(f"expected a string, got {text!r}", f"{where}.text")
+    for key in ("start", "end"):
+        value = u.get(key)
+        if not _is_number(value) or not math.isfinite(value) or value < 0:
+            raise fail(f"expected a finite, non-negative number of seconds, got {value!r}", f"{where}.{key}")
+    if u["end"] < u["start"]:
+        raise fail(f"end {u['end']} is before start {u['start']}", f"{where}.end")
+    audio = u.get("audio")
+    if audio is not None and not isinstance(audio, str):
+        raise fail(f"expected a path string or null, got {audio!r}", f"{where}.audio")
+    return Utterance(float(u["start"]), float(u["end"]), text, audio)
 
 
 def validate_joints(value: Any, fail) -> np.ndarray:
     """Check a joint-angle track: a non-empty ``(n_frames, 6)`` array of finite radians."""
+    if isinstance(value, (list, tuple)) and any(
+        isinstance(v, bool) or isinstance(v, str) for row in value if isinstance(row, (list, tuple)) for v in row
+    ):
+        # NumPy would quietly turn true into 1.0 (and "1" into 1.0): not angles.
+        raise fail("expected a list of frames of 6 numbers", "joints")
+    if isinstance(value, np.ndarray) and value.dtype.kind not in "iuf":
+        raise fail(f"expected numbers, got an array of {value.dtype}", "joints")
     try:
-        joints = np.asarray(value, dtype=np.float64)
+        joints = np.array(value, dtype=np.float64)
     except (TypeError, ValueError):
         raise fail("expected a list of frames of 6 numbers", "joints") from None
     if joints.ndim != 2 or joints.shape[1] != len(JOINT_NAMES) or joints.shape[0] == 0:

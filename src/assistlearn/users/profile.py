@@ -23,13 +23,15 @@ DEFAULT_LAPSE = {"distracted": 0.35, "memory_lapse": 0.3, "misjudgment": 0.2, "a
 """Where an unhelped user's functioning goes (the undesirable states)."""
 
 DEFAULT_ACTIVITY_RESPONSE = {
-    # Completing a step needs focus; the other rows say what each undesirable
-    # functioning state tends to make the user do.
+    # Completing a step needs focus. Each undesirable functioning state has the
+    # activity state the paper's scenarios pair it with (Table 1): a distracted
+    # user idles, a forgetful one idles or repeats a step, a misjudging one does a
+    # step incorrectly, an apathetic one declines to go on.
     "focused": {"completed": 1.0},
-    "distracted": {"idle": 0.8, "repeating": 0.1, "incorrect": 0.1},
-    "memory_lapse": {"idle": 0.6, "repeating": 0.4},
-    "misjudgment": {"incorrect": 0.7, "repeating": 0.3},
-    "apathetic": {"declining": 0.8, "idle": 0.2},
+    "distracted": {"idle": 1.0},
+    "memory_lapse": {"idle": 0.5, "repeating": 0.5},
+    "misjudgment": {"incorrect": 1.0},
+    "apathetic": {"declining": 1.0},
 }
 """Base rows of ``T_ac``: P(s'_ac | s'_fnc) before persistence and noise."""
 
@@ -92,7 +94,7 @@ class Profile:
     activity_response: dict[str, dict[str, float]] = field(
         default_factory=lambda: {k: dict(v) for k, v in DEFAULT_ACTIVITY_RESPONSE.items()}
     )
-    activity_persistence: float = 0.3
+    activity_persistence: float = 0.0
     noise: float = 0.1
     seed: int = 0
     declines: dict[str, float] = field(default_factory=dict)

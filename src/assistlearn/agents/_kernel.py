@@ -1,0 +1,146 @@
+"""The compiled inner loop of the batched trainer (Numba).
+
+Each run is independent, so runs are spread over cores with ``prange``; within a
+run every turn is exactly :meth:`QLearningUCB.act` + ``AssistanceEnv.step`` +
+:meth:`QLearningUCB.update`. A run stops early when its block of uniforms runs
+low; the caller refills the block from the run's generator and calls again, so
+the random stream is the one the environment would draw.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from numba import njit, prange
+
+N_F = 5
+N_AC = 5
+N_LAB = 9
+FOCUSED = 0
+COMPLETED = 0
+
+
+@njit(cache=True, inline="always")
+def _sample(cdf, u):
+    n = cdf.shape[0]
+    i = 0
+    for j in range(n):
+        if cdf[j] <= u:
+            i += 1
+    return min(i, n - 1)
+
+
+@njit(cache=True, inline="always")
+def _is_cand(rank_pos, available, c, s, a, d):
+    return rank_pos[c, s, a // N_LAB] < d and available[c, a]
+
+
+@njit(cache=True, parallel=True)
+def run_kernel(
+    n_episodes, max_steps, gamma, alpha, alpha_power, lam, fallback_after,
+    cdf_fnc, cdf_ac, cdf_step, reward, start,
+    model_of, spec_of, rank_pos, available,
+    q, counts, helped, visits, depth, keys,
+    ubuf, upos, uend,
+    state, episode, t_in, ep_ret, ep_bad,
+    steps_out, returns_out, bad_out, term_out,
+):  # pragma: no cover - compiled; tested through train_batch
+    R = q.shape[0]
+    A = q.shape[2]
+    M = reward.shape[0]
+    B = rank_pos.shape[2]
+    for r in prange(R):
+        mo = model_of[r]
+        c = spec_of[r]
+        while episode[r] < n_episodes and upos[r] + 4 <= uend[r]:
+            s = state[r]
+            # Widen the candidate set while it is empty or has never helped.
+            while True:
+                d = depth[r, s]
+                if d >= B:
+                    break
+                any_cand = False
+                all_tried = True
+                ever_helped = False
+                for a in range(A):
+                    if _is_cand(rank_pos, available, c, s, a, d):
+                        any_cand = True
+                        if counts[r, s, a] < fallback_after:
+                            all_tried = False
+                        if helped[r, s, a] > 0:
+                            ever_helped = True
+                if any_cand and not (all_tried and not ever_helped):
+                    break
+                depth[r, s] = d + 1
+            d = depth[r, s]
+            # UCB choice with tie-break keys.
+            total = max(float(visits[r, s]), 1.0)
+            logn = math.log(total)
+            best = -np.inf
+            best_key = -1.0
+            act = 0
+            for a in range(A):
+                if not _is_cand(rank_pos, available, c, s, a, d):
+                    continue
+                n = counts[r, s, a]
+                if n == 0:
+                    score = np.inf
+                else:
+                    score = q[r, s, a] + lam * math.sqrt(logn / n)
+                if score > best or (score == best and keys[r, s, a] > best_key):
+                    best = score
+                    best_key = keys[r, s, a]
+                    act = a
+            # The environment's step.
+            p = upos[r]
+            u0 = ubuf[r, p]
+            u1 = ubuf[r, p + 1]
+            u2 = ubuf[r, p + 2]
+            upos[r] = p + 3
+            k = s // (N_F * N_AC)
+            rest = s % (N_F * N_AC)
+            f = rest // N_AC
+            ac = rest % N_AC
+            f2 = _sample(cdf_fnc[mo, f, k, act], u0)
+            ac2 = _sample(cdf_ac[mo, f2, ac, k], u1)
+            rew = reward[k, f2, ac2]
+            success = f2 == FOCUSED and ac2 == COMPLETED
+            term = success and k == M - 1
+            k2 = k
+            if success and not term:
+                k2 = _sample(cdf_step[mo, k], u2)
+            s2 = (k2 * N_F + f2) * N_AC + ac2
+            # The Q-learning update.
+            if term:
+                target = rew
+            else:
+                d2 = depth[r, s2]
+                nb = -np.inf
+                for a in range(A):
+                    if _is_cand(rank_pos, available, c, s2, a, d2) and q[r, s2, a] > nb:
+                        nb = q[r, s2, a]
+                target = rew + gamma * nb
+            counts[r, s, act] += 1
+            step_size = alpha if alpha_power == 0.0 else alpha * counts[r, s, act] ** (-alpha_power)
+            q[r, s, act] += step_size * (target - q[r, s, act])
+            if rew >= 0:
+                helped[r, s, act] += 1
+            visits[r, s] += 1
+            t_in[r] += 1
+            ep_ret[r] += rew
+            if rew < 0:
+                ep_bad[r] += 1
+            state[r] = s2
+            if term or t_in[r] >= max_steps:
+                e = episode[r]
+                steps_out[r, e] = t_in[r]
+                returns_out[r, e] = ep_ret[r]
+                bad_out[r, e] = ep_bad[r]
+                term_out[r, e] = term
+                episode[r] = e + 1
+                t_in[r] = 0
+                ep_ret[r] = 0.0
+                ep_bad[r] = 0
+                state[r] = start
+                upos[r] += 1  # the reset's uniform

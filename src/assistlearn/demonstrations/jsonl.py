@@ -1,0 +1,239 @@
+"""Demonstrations as JSON Lines: one :meth:`Demonstration.to_dict` object per line.
+
+JSON Lines suits demonstrations: a study appends one line per demonstration, a
+broken line names its own line number, and ``grep``/``jq`` work on it. The format
+is :data:`DEMONSTRATION_SCHEMA`; ``docs/demonstrations.md`` describes it field by
+field with an example line.
+
+Reading checks every line and stops at the first problem with a
+:class:`~assistlearn.errors.DemonstrationError` that names the file, the record
+(``line N``, and the id where it is known) and the field.
+"""
+
+from __future__ import annotations
+
+import copy
+import json
+import os
+import tempfile
+from collections.abc import Iterable
+from pathlib import Path
+from typing import TYPE_CHECKING, Any
+
+from .._files import validate
+from ..errors import DemonstrationError
+from ..states import ActivityState, FunctioningState, MovementLabel, SpeechLabel
+from .record import JOINT_NAMES, Demonstration
+
+if TYPE_CHECKING:
+    from ..activities import Activity
+
+_SECONDS = {"type": "number", "minimum": 0}
+_STRING = {"type": "string", "minLength": 1}
+
+DEMONSTRATION_SCHEMA: dict[str, Any] = {
+    "$schema": "https://json-schema.org/draft/2020-12/schema",
+    "title": "assistlearn demonstration",
+    "description": "One caregiver demonstrating one behavior in one scenario (one JSON Lines record).",
+    "type": "object",
+    "required": ["id", "demonstrator", "activity", "number", "behavior", "scenario", "utterances", "joints"],
+    "additionalProperties": False,
+    "properties": {
+        "id": {**_STRING, "description": "Unique within a file."},
+        "demonstrator": {**_STRING, "description": "Who demonstrated (a pseudonym: this is health data)."},
+        "activity": {**_STRING, "description": "The activity's name, e.g. tea-making."},
+        "number": {
+            "type": "integer",
+            "minimum": 1,
+            "description": "The demonstrated behavior's number in the activity file (Table 1).",
+        },
+        "behavior": {**_STRING, "description": "The behavior class id (Table 3)."},
+        "scenario": {
+            "type": "object",
+            "description": "The environment state the behavior was demonstrated for.",
+            "required": ["step", "functioning", "activity"],
+            "additionalProperties": False,
+            "properties": {
+                "step": {**_STRING, "description": "Step id (robot activity state s_r)."},
+                "functioning": {"enum": list(FunctioningState.names())},
+                "activity": {"enum": list(ActivityState.names())},
+            },
+        },
+        "utterances": {
+            "type": "array",
+            "description": "What the demonstrator said, in order; empty when no speech was recorded.",
+            "items": {
+                "type": "object",
+                "required": ["start", "end", "text"],
+                "additionalProperties": False,
+                "properties": {
+                    "start": {**_SECONDS, "description": "Seconds from the demonstration's start."},
+                    "end": {**_SECONDS, "description": "Seconds from the demonstration's start, >= start."},
+                    "text": {"type": "string"},
+                    "audio": {"type": "string", "description": "Path of the recorded audio, if kept."},
+                },
+            },
+        },
+        "rate_hz": {"type": "number", "exclusiveMinimum": 0, "default": 30.0},
+        "joint_names": {"const": list(JOINT_NAMES), "description": "Columns of joints."},
+        "joints": {
+            "type": "array",
+            "minItems": 1,
+            "description": "Robot arm joint angles in radians, one row of 6 per frame.",
+            "items": {"type": "array", "minItems": 6, "maxItems": 6, "items": {"type": "number"}},
+        },
+        "usable": {"type": "boolean", "default": True},
+        "unusable_reason": {"type": ["string", "null"], "default": None},
+        "labels": {
+            "type": ["object", "null"],
+            "additionalProperties": False,
+            "properties": {
+                "speech": {"enum": [*SpeechLabel.names(), None]},
+                "movement": {"enum": [*MovementLabel.names(), None]},
+            },
+        },
+    },
+}
+"""JSON schema (draft 2020-12) of one record, as written by :meth:`Demonstration.to_dict`."""
+
+# Checking every angle through jsonschema costs seconds on a study; the joints are
+# checked by ``validate_joints`` (shape, numbers, finite) with the same rules instead.
+_FAST_SCHEMA = copy.deepcopy(DEMONSTRATION_SCHEMA)
+_FAST_SCHEMA["properties"]["joints"] = {"type": "array"}
+
+
+def write_jsonl(path: str | Path, demos: Iterable[Demonstration]) -> Path:
+    """Write demonstrations to a JSON Lines file, one record per line.
+
+    The file is written to a temporary name and renamed, so a failure leaves any
+    earlier file as it was.
+
+    Parameters
+    ----------
+    path
+        The file to write; parent folders are created.
+    demos
+        The demonstrations, written in order.
+
+    Returns
+    -------
+    Path
+        ``path``.
+
+    Raises
+    ------
+    ValueError
+        If a demonstration holds a non-finite number (JSON has none).
+    """
+    path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
+    try:
+        with os.fdopen(fd, "w", encoding="utf-8", newline="\n") as out:
+            for demo in demos:
+                try:
+                    line = json.dumps(demo.to_dict(), separators=(",", ":"), allow_nan=False)
+                except ValueError:
+                    raise ValueError(f"demonstration {demo.id!r} holds a non-finite number") from None
+                out.write(line + "\n")
+        os.replace(tmp, path)
+    except BaseException:
+        Path(tmp).unlink(missing_ok=True)
+        raise
+    return path
+
+
+def read_jsonl(path: str | Path, activity: Activity | None = None) -> list[Demonstration]:
+    """Read and check the demonstrations of a JSON Lines file.
+
+    Parameters
+    ----------
+    path
+        The file. Blank lines are skipped (they still count for line numbers).
+    activity
+        If given, each record must belong to it: the same activity name, a
+        ``number`` among its demonstrations with that entry's behavior, and a
+        known step.
+
+    Returns
+    -------
+    list of Demonstration
+        In file order.
+
+    Raises
+    ------
+    DemonstrationError
+        At the first bad line: not JSON, not matching :data:`DEMONSTRATION_SCHEMA`
+        (missing field, wrong type, unknown state or label name), joints of the
+        wrong shape or not finite, a duplicate id, or not fitting ``activity``.
+    """
+    path = Path(path)
+    try:
+        text = path.read_text(encoding="utf-8")
+    except (OSError, UnicodeDecodeError) as exc:
+        raise DemonstrationError(f"cannot read file ({getattr(exc, 'strerror', None) or exc})", file=path) from None
+    demos: list[Demonstration] = []
+    seen: dict[str, int] = {}
+    for n, line in enumerate(text.splitlines(), start=1):
+        if not line.strip():
+            continue
+        demo = _parse_line(line, path, n)
+        record = _record(n, demo.id)
+        if demo.id in seen:
+            raise DemonstrationError(
+                f"duplicate id (first on line {seen[demo.id]})", file=path, record=record, field="id"
+            )
+        seen[demo.id] = n
+        if activity is not None:
+            check_activity(demo, activity, file=path, record=record)
+        demos.append(demo)
+    return demos
+
+
+def check_activity(
+    demo: Demonstration, activity: Activity, *, file: str | Path | None = None, record: str | int | None = None
+) -> None:
+    """Check that a demonstration fits an activity (see :func:`read_jsonl`).
+
+    Raises
+    ------
+    DemonstrationError
+        Naming the first field that does not fit.
+    """
+
+    def fail(message: str, field: str) -> DemonstrationError:
+        return DemonstrationError(message, file=file, record=record, field=field)
+
+    if demo.activity != activity.name:
+        raise fail(f"activity {demo.activity!r} is not {activity.name!r}", "activity")
+    if demo.behavior not in activity.behavior_ids:
+        raise fail(f"unknown behavior {demo.behavior!r} (choose from {', '.join(activity.behavior_ids)})", "behavior")
+    if demo.step not in activity.step_ids:
+        raise fail(f"unknown step {demo.step!r} (choose from {', '.join(activity.step_ids)})", "scenario.step")
+    entries = {d.number: d for d in activity.demonstrations}
+    if demo.number not in entries:
+        raise fail(f"number {demo.number} is not one of the activity's demonstrations {sorted(entries)}", "number")
+    expected = entries[demo.number].behavior
+    if demo.behavior != expected:
+        raise fail(f"demonstration {demo.number} is behavior {expected!r}, not {demo.behavior!r}", "behavior")
+
+
+def _record(line: int, id_: Any) -> str:
+    return f"line {line}, id {id_!r}" if isinstance(id_, str) and id_ else f"line {line}"
+
+
+def _parse_line(line: str, path: Path, n: int) -> Demonstration:
+    try:
+        # NaN and Infinity parse to floats so that the field check below can name them.
+        data = json.loads(line)
+    except json.JSONDecodeError as exc:
+        message = f"not valid JSON ({exc.msg} at column {exc.colno})"
+        raise DemonstrationError(message, file=path, record=f"line {n}") from None
+    record = _record(n, data.get("id") if isinstance(data, dict) else None)
+    if not isinstance(data, dict):
+        raise DemonstrationError(f"expected a JSON object, got {type(data).__name__}", file=path, record=record)
+    try:
+        validate(data, _FAST_SCHEMA, file=path, error=DemonstrationError)
+    except DemonstrationError as exc:
+        raise DemonstrationError(exc.message, file=path, record=record, field=exc.field) from None
+    return Demonstration.from_dict(data, file=str(path), record=record)

@@ -1,0 +1,25 @@
+"""The numbers the paper reports, to stand beside ours (DESIGN.md, "What the paper reports")."""
+
+from __future__ import annotations
+
+PAPER_LFD = {
+    "n_demonstrations": 255,
+    "n_usable": 233,
+    "n_demonstrators": 15,
+    "cv_accuracy": 0.93,
+}
+
+PAPER_LABELS = {
+    "speech": {"assertive": 103, "suggestive": 95, "other": 35},
+    "movement": {"high": 30, "medium": 122, "low": 101},
+}
+"""Table 4 (counts; the paper's percentages are of 233)."""
+
+PAPER_PERSONALIZATION = {
+    # (method, compliance): convergence episodes mean (min, max); first-episode steps mean.
+    ("lfd_rl", 1.0): {"convergence_episode": 10, "min": 2, "max": 17, "first_episode_steps": 53},
+    ("lfd_rl", 0.9): {"convergence_episode": 30, "min": 21, "max": 45, "first_episode_steps": 57},
+    ("rl_only", 1.0): {"convergence_episode": 78, "min": 72, "max": 85, "first_episode_steps": 676},
+    ("rl_only", 0.9): {"convergence_episode": 251, "min": 184, "max": 330, "first_episode_steps": 1203},
+}
+"""Section "LfD and Q-Learning Results" and "Comparison of LfD and RL with Only RL"."""

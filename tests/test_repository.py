@@ -1,0 +1,396 @@
+"""Tests of the behavior repository: round trips, queries, transactions and refusing foreign files."""
+
+from __future__ import annotations
+
+import sqlite3
+import zlib
+from pathlib import Path
+
+import numpy as np
+import pytest
+from hypothesis import HealthCheck, given, settings
+from hypothesis import strategies as st
+from hypothesis.extra.numpy import arrays
+from sqlalchemy import event
+
+from assistlearn.demonstrations.record import JOINT_NAMES, Demonstration, Utterance
+from assistlearn.errors import DemonstrationError, RepositoryError
+from assistlearn.repository import Repository
+from assistlearn.states import ActivityState, FunctioningState, MovementLabel, SpeechLabel
+
+# -- building records ---------------------------------------------------------------
+
+
+def make_demo(id: str, **fields) -> Demonstration:
+    """A valid demonstration; ``fields`` override any attribute."""
+    rng = np.random.default_rng(zlib.crc32(id.encode()))
+    base = dict(
+        id=id, demonstrator="caregiver-1", activity="tea-making", number=1, behavior="instruct_next_step",
+        step="boil_water", functioning=FunctioningState.FOCUSED, activity_state=ActivityState.COMPLETED,
+        utterances=(Utterance(0.0, 1.2, "fill the kettle"), Utterance(2.5, 3.0, "good", audio="a/1.wav")),
+        joints=rng.uniform(-1.5, 1.5, size=(12, 6)),
+    )
+    base.update(fields)
+    return Demonstration(**base)
+
+
+names = st.text(st.characters(codec="utf-8"), min_size=1, max_size=12)
+finite = st.floats(allow_nan=False, allow_infinity=False)
+utterances = st.builds(
+    lambda start, length, text, audio: Utterance(start, start + length, text, audio),
+    st.floats(0, 1e4), st.floats(0, 100), st.text(st.characters(codec="utf-8"), max_size=30),
+    st.none() | names,
+)
+demonstrations = st.builds(
+    Demonstration,
+    id=names,
+    demonstrator=names,
+    activity=names,
+    number=st.integers(0, 10**6),
+    behavior=names,
+    step=names,
+    functioning=st.sampled_from(FunctioningState),
+    activity_state=st.sampled_from(ActivityState),
+    utterances=st.lists(utterances, max_size=3).map(tuple),
+    joints=st.integers(1, 20).flatmap(lambda n: arrays(np.float64, (n, 6), elements=finite)),
+    rate_hz=st.floats(1, 1000),
+    usable=st.booleans(),
+    unusable_reason=st.none() | names,
+    speech_label=st.none() | st.sampled_from(SpeechLabel),
+    movement_label=st.none() | st.sampled_from(MovementLabel),
+)
+batches = st.lists(demonstrations, max_size=6, unique_by=lambda d: d.id)
+
+
+def same_records(got: list[Demonstration], want: list[Demonstration]) -> bool:
+    """Equal records, and joint angles equal to the bit (-0.0 normalized: SQLite keeps no sign of zero)."""
+    return got == want and all((g.joints + 0.0).tobytes() == (w.joints + 0.0).tobytes() for g, w in zip(got, want))
+
+
+@pytest.fixture
+def repo():
+    with Repository("sqlite://") as r:
+        yield r
+
+
+@pytest.fixture
+def study(repo):
+    demos = [
+        make_demo("a1", demonstrator="ann", behavior="motivate", speech_label=SpeechLabel.ASSERTIVE,
+                  movement_label=MovementLabel.HIGH),
+        make_demo("a2", demonstrator="ann", behavior="motivate", speech_label=SpeechLabel.ASSERTIVE,
+                  movement_label=MovementLabel.HIGH, functioning=FunctioningState.APATHETIC),
+        make_demo("b1", demonstrator="bob", behavior="correct", step="add_sugar",
+                  activity_state=ActivityState.INCORRECT, speech_label=SpeechLabel.SUGGESTIVE,
+                  movement_label=MovementLabel.LOW),
+        make_demo("b2", demonstrator="bob", behavior="correct", usable=False, unusable_reason="occluded",
+                  speech_label=SpeechLabel.SUGGESTIVE, movement_label=MovementLabel.LOW),
+        make_demo("c1", demonstrator="cy", activity="hand-washing", behavior="motivate"),
+    ]
+    repo.import_demonstrations(demos, source="study.jsonl")
+    return demos
+
+
+# -- round trips ----------------------------------------------------------------------
+
+
+@settings(max_examples=30, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@given(batches)
+def test_import_export_import_gives_identical_records(batch):
+    with Repository("sqlite://") as first, Repository("sqlite://") as second:
+        assert first.import_demonstrations(batch) == len(batch)
+        exported = first.export()
+        assert same_records(exported, batch)
+        second.import_demonstrations(exported)
+        assert same_records(second.export(), exported)
+
+
+@settings(max_examples=10, deadline=None)
+@given(batches)
+def test_dicts_import_like_records(batch):
+    with Repository("sqlite://") as repo:
+        repo.import_demonstrations([d.to_dict() for d in batch])
+        assert same_records(repo.export(), batch)
+
+
+def test_export_keeps_import_order_across_batches(repo):
+    repo.import_demonstrations([make_demo("z"), make_demo("m")])
+    repo.import_demonstrations([make_demo("a")])
+    assert [d.id for d in repo.export()] == ["z", "m", "a"]
+    assert [(b.source, b.count) for b in repo.imports()] == [(None, 2), (None, 1)]
+
+
+def test_file_path_and_sqlite_url_open_the_same_repository(tmp_path):
+    path = tmp_path / "behaviors.db"
+    demos = [make_demo("x"), make_demo("y", speech_label=SpeechLabel.OTHER)]
+    with Repository(path) as repo:
+        repo.import_demonstrations(demos, source="s.jsonl")
+        model = repo.add_model("tree", "cart", "models/tree.skops", {"max_depth": 4}, {"accuracy": 0.93})
+        repo.set_setting("movement_thresholds", {"high": 0.8, "low": 0.2})
+    with Repository(f"sqlite:///{path}", create=False) as repo:
+        assert same_records(repo.export(), demos)
+        assert [m.id for m in repo.models()] == [model]
+        assert repo.get_setting("movement_thresholds") == {"high": 0.8, "low": 0.2}
+        assert repo.location == str(path)
+
+
+def test_joint_frames_are_rows_queryable_in_sql(tmp_path):
+    path = tmp_path / "r.db"
+    demo = make_demo("x")
+    with Repository(path) as repo:
+        repo.import_demonstrations([demo])
+    with sqlite3.connect(path) as conn:
+        columns = [row[1] for row in conn.execute("PRAGMA table_info(joint_frames)")][2:]
+        n, mean = conn.execute("SELECT count(*), avg(left_shoulder) FROM joint_frames").fetchone()
+    conn.close()
+    assert columns == list(JOINT_NAMES)
+    assert n == len(demo.joints)
+    assert mean == pytest.approx(demo.joints[:, 0].mean())
+
+
+# -- queries ----------------------------------------------------------------------------
+
+
+@pytest.mark.parametrize(("filters", "ids"), [
+    ({}, ["a1", "a2", "b1", "b2", "c1"]),
+    ({"behavior": "motivate"}, ["a1", "a2", "c1"]),
+    ({"speech": "assertive"}, ["a1", "a2"]),
+    ({"speech": SpeechLabel.SUGGESTIVE, "movement": "low"}, ["b1", "b2"]),
+    ({"movement": MovementLabel.HIGH}, ["a1", "a2"]),
+    ({"demonstrator": "bob"}, ["b1", "b2"]),
+    ({"demonstrator": ["ann", "cy"]}, ["a1", "a2", "c1"]),
+    ({"step": "add_sugar"}, ["b1"]),
+    ({"functioning": "apathetic"}, ["a2"]),
+    ({"activity_state": ActivityState.INCORRECT}, ["b1"]),
+    ({"usable": False}, ["b2"]),
+    ({"usable": True, "behavior": "correct"}, ["b1"]),
+    ({"activity": "hand-washing"}, ["c1"]),
+    ({"labeled": False}, ["c1"]),
+    ({"behavior": "nothing-like-it"}, []),
+])
+def test_each_filter_selects_its_demonstrations(repo, study, filters, ids):
+    found = repo.demonstrations(**filters)
+    assert [d.id for d in found] == ids
+    assert repo.count(**filters) == len(ids)
+    by_id = {d.id: d for d in study}
+    assert all(d == by_id[d.id] for d in found)
+
+
+@pytest.mark.parametrize("filters", [{"speech": "shouty"}, {"functioning": "asleep"}, {"usable": "yes"},
+                                     {"behavior": 3}])
+def test_bad_filters_are_value_errors(repo, study, filters):
+    with pytest.raises(ValueError):
+        repo.demonstrations(**filters)
+    with pytest.raises(ValueError):
+        repo.count(**filters)
+
+
+def test_unknown_filters_are_type_errors(repo):
+    with pytest.raises(TypeError):
+        repo.demonstrations(colour="red")
+    with pytest.raises(TypeError):
+        repo.count(colour="red")
+
+
+def test_a_query_loads_frames_in_one_statement_whatever_the_number_of_demonstrations(repo):
+    repo.import_demonstrations([make_demo(f"d{i}") for i in range(40)])
+    statements = []
+    event.listen(repo._engine, "before_cursor_execute", lambda *args: statements.append(args[2]))
+    assert len(repo.demonstrations()) == 40
+    assert len(statements) == 3  # demonstrations, utterances, joint frames
+    assert sum("joint_frames" in s for s in statements) == 1
+
+
+def test_get_and_missing_id(repo, study):
+    assert repo.get("b1") == study[2]
+    with pytest.raises(RepositoryError, match="nope"):
+        repo.get("nope")
+
+
+def test_labeled_behaviors_counts_and_demonstrators(repo, study):
+    assert repo.labeled_behaviors() == {
+        ("correct", "suggestive", "low"): 1,
+        ("motivate", "assertive", "high"): 2,
+    }
+    assert repo.labeled_behaviors(usable_only=False)[("correct", SpeechLabel.SUGGESTIVE, MovementLabel.LOW)] == 2
+    assert repo.labeled_behaviors(activity="hand-washing") == {}
+    assert repo.demonstrators() == ["ann", "bob", "cy"]
+
+
+def test_set_labels_in_one_transaction(repo, study):
+    assert repo.set_labels({"c1": ("other", MovementLabel.MEDIUM), "a1": (None, None)}) == 2
+    assert (repo.get("c1").speech_label, repo.get("c1").movement_label) == (SpeechLabel.OTHER, MovementLabel.MEDIUM)
+    assert repo.get("a1").speech_label is None
+    before = repo.export()
+    with pytest.raises(RepositoryError, match="ghost"):
+        repo.set_labels({"a2": ("other", "low"), "ghost": ("other", "low")})
+    with pytest.raises(DemonstrationError) as info:
+        repo.set_labels({"a2": ("other", "wild")})
+    assert (info.value.record, info.value.field) == ("a2", "labels.movement")
+    assert repo.export() == before
+
+
+# -- transactions -------------------------------------------------------------------
+
+
+def _nan_joints() -> np.ndarray:
+    joints = np.zeros((5, 6))
+    joints[3, 2] = np.nan
+    return joints
+
+
+@pytest.mark.parametrize(("bad", "record", "field"), [
+    (make_demo("a1"), "a1", "id"),  # already in the repository
+    (make_demo("new", joints=_nan_joints()), "new", "joints.3.left_elbow_yaw"),
+    (make_demo("new", joints=np.zeros((5, 4))), "new", "joints"),
+    (make_demo("new", joints=np.zeros((0, 6))), "new", "joints"),
+    (make_demo("new", speech_label="shouty"), "new", "labels.speech"),
+    (make_demo("new", functioning="sleepy"), "new", "scenario.functioning"),
+    (make_demo("new", utterances=(Utterance(2.0, 1.0, "backwards"),)), "new", "utterances.0.end"),
+    (make_demo("new", number=True), "new", "number"),
+    (make_demo("", behavior="x"), 1, "id"),
+])
+def test_a_bad_record_rejects_the_whole_batch(repo, study, bad, record, field):
+    before, imports = repo.export(), repo.imports()
+    with pytest.raises(DemonstrationError) as info:
+        repo.import_demonstrations([make_demo("fine"), bad, make_demo("fine-too")], source="more.jsonl")
+    assert (info.value.record, info.value.field, info.value.file) == (record, field, "more.jsonl")
+    assert same_records(repo.export(), before)
+    assert repo.imports() == imports
+
+
+def test_a_duplicate_within_the_batch_rejects_it(repo):
+    with pytest.raises(DemonstrationError, match="twice") as info:
+        repo.import_demonstrations([make_demo("x"), make_demo("y"), make_demo("x")])
+    assert info.value.record == "x"
+    assert repo.export() == [] and repo.imports() == []
+
+
+def test_a_malformed_dict_names_its_field(repo):
+    record = make_demo("x").to_dict()
+    del record["behavior"]
+    with pytest.raises(DemonstrationError) as info:
+        repo.import_demonstrations([record])
+    assert (info.value.record, info.value.field) == ("x", "behavior")
+    with pytest.raises(DemonstrationError):
+        repo.import_demonstrations(["not a record"])
+
+
+def test_import_is_a_handful_of_statements(repo):
+    statements = []
+    event.listen(repo._engine, "before_cursor_execute", lambda *args: statements.append(args[2]))
+    repo.import_demonstrations([make_demo(f"d{i}") for i in range(270)])
+    assert len(statements) < 15  # executemany for utterances and frames, not one insert per row
+
+
+# -- opening ----------------------------------------------------------------------------
+
+
+@pytest.mark.parametrize("content", [
+    bytes(np.random.default_rng(1).integers(0, 256, 4096, dtype=np.uint8)),
+    b"id,behavior\n1,motivate\n",
+    b"SQLite format 3\x00" + b"\xff" * 200,  # the header, then garbage
+])
+def test_a_file_that_is_not_a_database_is_refused_untouched(tmp_path, content):
+    path = tmp_path / "junk.db"
+    path.write_bytes(content)
+    with pytest.raises(RepositoryError, match="corrupt database") as info:
+        Repository(path)
+    assert str(path) in str(info.value)
+    assert path.read_bytes() == content
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["junk.db"]
+
+
+def _foreign_database(path: Path) -> bytes:
+    conn = sqlite3.connect(path)
+    conn.execute("CREATE TABLE patients (name TEXT)")
+    conn.execute("INSERT INTO patients VALUES ('someone')")
+    conn.commit()
+    conn.close()
+    return path.read_bytes()
+
+
+def test_another_applications_database_is_refused_untouched(tmp_path):
+    path = tmp_path / "other.db"
+    content = _foreign_database(path)
+    for target in (path, f"sqlite:///{path}"):
+        with pytest.raises(RepositoryError, match="not an assistlearn repository") as info:
+            Repository(target)
+        assert str(path) in str(info.value)
+    assert path.read_bytes() == content
+
+
+def test_another_schema_version_is_refused_untouched(tmp_path):
+    path = tmp_path / "future.db"
+    Repository(path).close()
+    with sqlite3.connect(path) as conn:
+        conn.execute("UPDATE assistlearn_meta SET value = '99' WHERE key = 'schema_version'")
+    conn.close()
+    content = path.read_bytes()
+    with pytest.raises(RepositoryError, match="schema version 99"):
+        Repository(path)
+    assert path.read_bytes() == content
+
+
+def test_missing_and_empty_databases(tmp_path):
+    with pytest.raises(RepositoryError, match="no such repository"):
+        Repository(tmp_path / "absent.db", create=False)
+    assert not (tmp_path / "absent.db").exists()
+    with pytest.raises(RepositoryError, match="does not exist"):
+        Repository(tmp_path / "no" / "folder.db")
+    with pytest.raises(RepositoryError, match="folder"):
+        Repository(tmp_path)
+    empty = tmp_path / "empty.db"
+    empty.touch()
+    with pytest.raises(RepositoryError, match="empty database"):
+        Repository(empty, create=False)
+    with Repository(empty) as repo:  # an empty file is an empty database: it becomes a repository
+        assert repo.count() == 0
+
+
+def test_bad_urls_and_missing_drivers_are_repository_errors():
+    with pytest.raises(RepositoryError):
+        Repository("nosuchdialect://host/db")
+
+
+def test_closed_repository_refuses_work():
+    with Repository(":memory:") as repo:
+        pass
+    with pytest.raises(RepositoryError, match="closed"):
+        repo.count()
+
+
+# -- models and settings --------------------------------------------------------------------
+
+
+def test_models_round_trip(repo, study):
+    repo.import_demonstrations([make_demo("later")])
+    batches = [b.id for b in repo.imports()]
+    cart = repo.add_model("tree", "cart", "out/tree.skops", {"max_depth": None, "criterion": "gini"},
+                          {"accuracy": 0.93, "tpr": {"ask_sugar": 0.417}}, trained_on=batches[:1])
+    policy = repo.add_model("user-1", "q_policy", Path("out/q.npz"), {"alpha": 0.3, "gamma": 0.8}, [1, 2])
+    models = repo.models()
+    assert [m.id for m in models] == [cart, policy]
+    assert models[0].params == {"max_depth": None, "criterion": "gini"}
+    assert models[0].metrics["tpr"] == {"ask_sugar": 0.417}
+    assert models[0].trained_on == tuple(batches[:1])
+    assert models[1].trained_on == tuple(batches)  # default: everything imported so far
+    assert models[1].uri == "out/q.npz" and models[1].created.tzinfo is not None
+    assert [m.name for m in repo.models(kind="q_policy")] == ["user-1"]
+    with pytest.raises(ValueError, match="JSON"):
+        repo.add_model("bad", "cart", "x", {"nan": float("nan")})
+    with pytest.raises(ValueError, match="import batch"):
+        repo.add_model("bad", "cart", "x", trained_on=[999])
+    assert len(repo.models()) == 2
+
+
+def test_settings_round_trip(repo):
+    assert repo.get_setting("movement_thresholds") is None
+    assert repo.get_setting("movement_thresholds", {"high": 1.0}) == {"high": 1.0}
+    repo.set_setting("movement_thresholds", {"high": 0.8, "low": 0.2})
+    repo.set_setting("movement_thresholds", {"high": 0.7, "low": 0.1})
+    repo.set_setting("segmenter", ["webrtcvad", 3])
+    assert repo.get_setting("movement_thresholds") == {"high": 0.7, "low": 0.1}
+    assert repo.settings() == {"movement_thresholds": {"high": 0.7, "low": 0.1}, "segmenter": ["webrtcvad", 3]}
+    with pytest.raises(ValueError):
+        repo.set_setting("bad", object())
