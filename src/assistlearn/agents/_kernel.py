@@ -36,6 +36,32 @@ def _is_cand(rank_pos, available, c, s, a, d):
     return rank_pos[c, s, a // N_LAB] < d and available[c, a]
 
 
+@njit(cache=True)
+def _greedy_is_optimal(q, keys, rank_pos, available, depth, optimal_actions, reach, r, c):
+    # The greedy action (ties by key, as QLearningUCB.greedy_policy) is optimal in
+    # every state the optimal policy can reach: then the greedy policy's return is
+    # the optimal return.
+    A = q.shape[2]
+    for s in range(q.shape[1]):
+        if not reach[r, s]:
+            continue
+        d = depth[r, s]
+        best = -np.inf
+        best_key = -1.0
+        act = -1
+        for a in range(A):
+            if not _is_cand(rank_pos, available, c, s, a, d):
+                continue
+            v = q[r, s, a]
+            if v > best or (v == best and keys[r, s, a] > best_key):
+                best = v
+                best_key = keys[r, s, a]
+                act = a
+        if act < 0 or not optimal_actions[r, s, act]:
+            return False
+    return True
+
+
 @njit(cache=True, parallel=True)
 def run_kernel(
     n_episodes, max_steps, gamma, alpha, alpha_power, lam, fallback_after,
@@ -45,6 +71,7 @@ def run_kernel(
     ubuf, upos, uend,
     state, episode, t_in, ep_ret, ep_bad,
     steps_out, returns_out, bad_out, term_out,
+    optimal_actions, reach, greedy_ok_out,
 ):  # pragma: no cover - compiled; tested through train_batch
     R = q.shape[0]
     A = q.shape[2]
@@ -138,6 +165,10 @@ def run_kernel(
                 returns_out[r, e] = ep_ret[r]
                 bad_out[r, e] = ep_bad[r]
                 term_out[r, e] = term
+                if optimal_actions.shape[0] > 0:
+                    greedy_ok_out[r, e] = _greedy_is_optimal(
+                        q, keys, rank_pos, available, depth, optimal_actions, reach, r, c
+                    )
                 episode[r] = e + 1
                 t_in[r] = 0
                 ep_ret[r] = 0.0

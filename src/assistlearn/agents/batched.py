@@ -32,12 +32,19 @@ UNIFORM_BLOCK = 1 << 14
 
 @dataclass(frozen=True, eq=False)
 class RunSpec:
-    """One run: a user model, a candidate set, and the two seeds."""
+    """One run: a user model, a candidate set, the two seeds, and optionally the optimum.
+
+    ``optimal_actions[s, a]`` (bool) marks the optimal actions and ``reach[s]`` the
+    states the optimal policy can reach; when given, the trainer records after
+    every episode whether the greedy policy is optimal there.
+    """
 
     model: UserModel
     candidates: CandidateSpec
     env_seed: int
     agent_seed: int
+    optimal_actions: np.ndarray | None = None
+    reach: np.ndarray | None = None
 
 
 @dataclass(frozen=True, eq=False)
@@ -49,6 +56,8 @@ class BatchResult:
     undesirable: np.ndarray
     """Turns per episode that put the user in an undesirable state."""
     terminated: np.ndarray
+    greedy_optimal: np.ndarray | None
+    """After each episode, whether the greedy policy was optimal (``None`` unless asked)."""
     q: np.ndarray
     counts: np.ndarray
     depth: np.ndarray
@@ -127,6 +136,15 @@ def train_batch(
     bad = np.zeros((R, n_episodes), dtype=np.int64)
     term = np.zeros((R, n_episodes), dtype=np.bool_)
 
+    track = all(r.optimal_actions is not None and r.reach is not None for r in runs)
+    if track:
+        optimal_actions = np.stack([np.asarray(r.optimal_actions, dtype=np.bool_) for r in runs])
+        reach = np.stack([np.asarray(r.reach, dtype=np.bool_) for r in runs])
+    else:
+        optimal_actions = np.zeros((0, S, A), dtype=np.bool_)
+        reach = np.zeros((0, S), dtype=np.bool_)
+    greedy_ok = np.zeros((R, n_episodes), dtype=np.bool_)
+
     reported = 0
     while True:
         _kernel.run_kernel(
@@ -134,6 +152,7 @@ def train_batch(
             cdf_fnc, cdf_ac, cdf_step, reward, start, model_of, spec_of, rank_pos, available,
             q, counts, helped, visits, depth, keys, ubuf, upos, uend,
             state, episode, t_in, ep_ret, ep_bad, steps, returns, bad, term,
+            optimal_actions, reach, greedy_ok,
         )
         done = int(episode.sum())
         if progress is not None and done > reported:
@@ -147,4 +166,4 @@ def train_batch(
             ubuf[r, : len(tail)] = tail
             ubuf[r, len(tail) :] = rngs[r].random(UNIFORM_BLOCK - len(tail))
             upos[r], uend[r] = 0, UNIFORM_BLOCK
-    return BatchResult(steps, returns, bad, term, q, counts, depth, keys)
+    return BatchResult(steps, returns, bad, term, greedy_ok if track else None, q, counts, depth, keys)

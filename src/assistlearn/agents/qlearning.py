@@ -8,6 +8,7 @@ algorithm at once and is tested against this one.
 from __future__ import annotations
 
 import json
+import zipfile
 from dataclasses import asdict, dataclass
 from pathlib import Path
 from typing import Callable
@@ -203,7 +204,7 @@ class QLearningUCB:
             with np.load(path, allow_pickle=False) as data:
                 arrays = {k: data[k] for k in data.files}
             meta = json.loads(str(arrays.pop("meta")))
-            if meta.get("format") != FORMAT:
+            if not isinstance(meta, dict) or meta.get("format") != FORMAT:
                 raise ValueError("format")
             spec = CandidateSpec(arrays["rank_position"], arrays["available"].astype(bool), int(meta["initial_depth"]))
             agent = cls(spec, QLearningConfig(**meta["config"]), meta["seed"])
@@ -214,6 +215,6 @@ class QLearningUCB:
             agent.episodes = int(meta["episodes"])
         except FileNotFoundError:
             raise ModelFileError("no such file", file=path) from None
-        except (OSError, ValueError, KeyError, TypeError, json.JSONDecodeError) as exc:
+        except (OSError, EOFError, zipfile.BadZipFile, ValueError, KeyError, TypeError) as exc:
             raise ModelFileError(f"not an assistlearn Q-policy file ({exc.__class__.__name__}: {exc})", file=path) from None
         return agent

@@ -119,7 +119,7 @@ def run_personalization(
             for name, spec in specs.items():
                 for run in range(config.n_runs):
                     env_seed, agent_seed = run_seeds(config.seed, ui, ci, run)
-                    runs.append(RunSpec(model, spec, env_seed, agent_seed))
+                    runs.append(RunSpec(model, spec, env_seed, agent_seed, optima[ui, ci].optimal_actions, optima[ui, ci].reach))
                     index.append((name, ui, ci))
     result = train_batch(runs, config.n_episodes, config.learner, config.max_episode_steps, progress)
 
@@ -132,6 +132,7 @@ def run_personalization(
                 opt = optima[ui, ci]
                 returns, steps, bad = result.returns[rows], result.steps[rows], result.undesirable[rows]
                 conv = config.criterion.episode(returns, opt.expected_return, opt.return_std)
+                policy_conv = [policy_convergence(row) for row in result.greedy_optimal[rows]]
                 until = config.n_episodes if conv is None else conv
                 records.append(
                     {
@@ -140,6 +141,8 @@ def run_personalization(
                         "user": models[ui, ci].profile.name,
                         "convergence_episode": conv,
                         "converged": conv is not None,
+                        "policy_convergence_episode": None if None in policy_conv else float(np.mean(policy_conv)),
+                        "policy_convergence_per_run": policy_conv,
                         "first_episode_steps": float(steps[:, 0].mean()),
                         "optimal_return": opt.expected_return,
                         "optimal_return_std": opt.return_std,
@@ -160,6 +163,21 @@ def run_personalization(
     cfg = asdict(config)
     cfg["methods"] = {n: (None if p is None else p.name) for n, p in methods.items()}
     return PersonalizationResult(records, curves, cfg)
+
+
+def policy_convergence(greedy_optimal: np.ndarray) -> int | None:
+    """First episode (0-based) from which a run's greedy policy stays optimal, or ``None``.
+
+    The greedy policy is optimal when its action is an optimal action in every
+    state the optimal policy can reach: then it earns the optimal return. Unlike
+    the convergence criterion this ignores exploration; it says when the robot
+    *knows* what to do for this user, not when it stops trying other things.
+    """
+    bad = np.flatnonzero(~np.asarray(greedy_optimal, dtype=bool))
+    if bad.size == 0:
+        return 0
+    first = int(bad[-1]) + 1
+    return first if first < len(greedy_optimal) else None
 
 
 def summarize(records: list[dict]) -> list[dict]:
@@ -183,6 +201,10 @@ def summarize(records: list[dict]) -> list[dict]:
                 "convergence_min": int(np.min(conv)),
                 "convergence_max": int(np.max(conv)),
                 "first_episode_steps": float(np.mean([r["first_episode_steps"] for r in group])),
+                "policy_converged_users": sum(r["policy_convergence_episode"] is not None for r in group),
+                "policy_convergence_mean": float(np.mean([
+                    r["n_episodes"] if r["policy_convergence_episode"] is None else r["policy_convergence_episode"] for r in group
+                ])),
                 "undesirable_before_convergence": float(np.mean([r["undesirable_before_convergence"] for r in group])),
             }
         )

@@ -132,6 +132,25 @@ class OptimalSolution:
     """Standard deviation of the cumulative reward per episode of that policy."""
     policy: np.ndarray
     Q: np.ndarray
+    optimal_actions: np.ndarray
+    """``(S, A)`` bool: the actions within ``1e-9`` of the optimal value in each state."""
+    reach: np.ndarray
+    """``(S,)`` bool: states reachable from the start when only optimal actions are taken."""
+
+
+def optimal_support(mdp: TabularMDP, Q: np.ndarray, atol: float = 1e-9) -> tuple[np.ndarray, np.ndarray]:
+    """The optimal actions of ``Q`` and the states an optimal policy can reach."""
+    best = Q.max(axis=1, keepdims=True)
+    optimal = np.isfinite(Q) & (Q >= best - atol)
+    reach = np.zeros(mdp.n_states, dtype=bool)
+    reach[mdp.start] = True
+    frontier = [mdp.start]
+    while frontier:
+        s = frontier.pop()
+        nxt = np.flatnonzero((mdp.P[s, optimal[s]] > 0).any(axis=0) & ~reach)
+        reach[nxt] = True
+        frontier.extend(nxt.tolist())
+    return optimal, reach
 
 
 def solve(model: UserModel, gamma: float = 0.8, mask: np.ndarray | None = None) -> OptimalSolution:
@@ -140,4 +159,5 @@ def solve(model: UserModel, gamma: float = 0.8, mask: np.ndarray | None = None) 
     V, Q = mdp.value_iteration(gamma, mask)
     policy = mdp.greedy_policy(Q)
     mean, std = mdp.evaluate(policy, gamma=1.0)
-    return OptimalSolution(float(V[mdp.start]), float(mean[mdp.start]), float(std[mdp.start]), policy, Q)
+    optimal, reach = optimal_support(mdp, Q)
+    return OptimalSolution(float(V[mdp.start]), float(mean[mdp.start]), float(std[mdp.start]), policy, Q, optimal, reach)

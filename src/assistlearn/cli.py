@@ -1,0 +1,315 @@
+"""The ``assistlearn`` command: thin commands over the library.
+
+Each command parses its options, calls one library function and prints. Errors a
+user can cause (bad files, unknown names, a corrupt database) print one line
+and exit with status 2; set ``ASSISTLEARN_DEBUG=1`` for the traceback.
+"""
+
+from __future__ import annotations
+
+import functools
+import os
+import sys
+from pathlib import Path
+from typing import Optional
+
+import typer
+from rich.console import Console
+from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeElapsedColumn
+from rich.table import Table
+
+from .errors import AssistlearnError
+
+app = typer.Typer(add_completion=False, no_args_is_help=True, help=__doc__.splitlines()[0])
+demos_app = typer.Typer(no_args_is_help=True, help="Demonstration files: simulate, check.")
+repo_app = typer.Typer(no_args_is_help=True, help="The behavior repository: import, export, list.")
+app.add_typer(demos_app, name="demos")
+app.add_typer(repo_app, name="repo")
+console = Console()
+err = Console(stderr=True)
+
+
+def user_errors(func):
+    """Turn user errors into one line on stderr and exit status 2."""
+
+    @functools.wraps(func)
+    def wrapper(*args, **kwargs):
+        try:
+            return func(*args, **kwargs)
+        except (AssistlearnError, ValueError, FileNotFoundError) as exc:
+            if os.environ.get("ASSISTLEARN_DEBUG"):
+                raise
+            err.print(f"[bold red]error:[/] {exc}", markup=True, highlight=False, soft_wrap=True)
+            raise typer.Exit(2) from None
+        except KeyboardInterrupt:
+            err.print("interrupted")
+            raise typer.Exit(130) from None
+
+    return wrapper
+
+
+class _Bars:
+    """The pipeline's progress as rich progress bars."""
+
+    def __init__(self, progress: Progress) -> None:
+        self.progress = progress
+        self.task = None
+
+    def stage(self, description: str, total: int | None = None) -> None:
+        if self.task is not None:
+            t = self.progress.tasks[self.task]
+            self.progress.update(self.task, completed=t.total or 1, total=t.total or 1)
+        self.task = self.progress.add_task(description, total=total)
+
+    def advance(self, n: int = 1) -> None:
+        if self.task is not None:
+            self.progress.advance(self.task, n)
+
+    def close(self) -> None:
+        self.stage("done", 1)
+        self.advance(1)
+
+
+def _bars() -> Progress:
+    return Progress(
+        TextColumn("{task.description}"), BarColumn(), MofNCompleteColumn(), TimeElapsedColumn(),
+        console=err, transient=False, disable=not err.is_terminal and not os.environ.get("ASSISTLEARN_PROGRESS"),
+    )
+
+
+def _print_table(title: str, header, rows) -> None:
+    table = Table(title=title, title_justify="left")
+    for h in header:
+        table.add_column(h)
+    for row in rows:
+        table.add_row(*[str(c) for c in row])
+    console.print(table)
+
+
+@app.command()
+@user_errors
+def study(
+    out: Path = typer.Option(Path("out/study"), help="Folder for the repository, models, results, figures, report."),
+    seed: int = typer.Option(0, help="Root seed of the simulated study and of every learning run."),
+    activity: str = typer.Option("tea-making", help="Bundled activity name or activity YAML file."),
+    demos: Optional[Path] = typer.Option(None, help="Demonstrations (JSON Lines) instead of the simulated study."),
+    database: Optional[str] = typer.Option(None, help="Repository file or SQLAlchemy URL to use instead of OUT/behaviors.db."),
+    episodes: int = typer.Option(500, min=20, help="Learning episodes per run."),
+    runs: int = typer.Option(5, min=1, help="Learning runs per method, user and compliance."),
+    alpha_power: float = typer.Option(0.0, min=0.0, help="Step size alpha * n(s,a)^-p; 0 is the paper's constant 0.3."),
+    lam: float = typer.Option(0.1, min=0.0, help="UCB exploration weight lambda."),
+) -> None:
+    """Run the whole study: demonstrations, repository, labels, CART, personalization, report."""
+    from .agents.qlearning import QLearningConfig
+    from .experiments import report
+    from .experiments.pipeline import PipelineConfig, run_pipeline
+
+    config = PipelineConfig(
+        out=out, seed=seed, activity=activity, demos=demos, database=database, episodes=episodes, runs=runs,
+        learner=QLearningConfig(alpha_power=alpha_power, lam=lam),
+    )
+    with _bars() as bars:
+        progress = _Bars(bars)
+        results = run_pipeline(config, progress)
+        progress.close()
+    _print_table("Learning from demonstration (ours vs the paper)", ("quantity", "ours", "paper"), report.lfd_rows(results))
+    _print_table("Per-behavior rates, 10-fold CV", ("behavior", "TPR", "FPR", "paper TPR", "paper FPR"), report.behavior_rows(results))
+    _print_table(
+        f"Personalization over the repository's {results['available_labeled_behaviors']} labeled behaviors",
+        report.PERSONALIZATION_HEADER, report.personalization_rows(results["summary"], episodes),
+    )
+    _print_table(
+        "Personalization with all 81 labeled behaviors (the paper's premise)",
+        report.PERSONALIZATION_HEADER, report.personalization_rows(results["all_labels"]["summary"], episodes),
+    )
+    for line in report.speedup_lines(results["speedup"]):
+        console.print(line)
+    console.print(f"results: {out / 'results.json'}")
+    console.print(f"figures: {out / 'figures'}")
+    console.print(f"report:  {out / 'report.html'}")
+
+
+@app.command()
+@user_errors
+def personalize(
+    out: Path = typer.Option(Path("out/personalize"), help="Folder for results.json and the figures."),
+    tree: Optional[Path] = typer.Option(None, help="A saved CART (.skops) as proposer; without it the activity's ground truth is used and labeled 'oracle'."),
+    activity: str = typer.Option("tea-making", help="Bundled activity name or activity YAML file."),
+    seed: int = typer.Option(0, help="Root seed."),
+    episodes: int = typer.Option(500, min=20, help="Episodes per run."),
+    runs: int = typer.Option(5, min=1, help="Runs per method, user and compliance."),
+    alpha_power: float = typer.Option(0.0, min=0.0, help="Step size alpha * n(s,a)^-p; 0 is the paper's constant 0.3."),
+    lam: float = typer.Option(0.1, min=0.0, help="UCB exploration weight lambda."),
+) -> None:
+    """The personalization experiment alone (Figures 8 and 9), every labeled behavior available."""
+    from ._files import write_json
+    from .activities import load_activity
+    from .agents.candidates import GroundTruthProposer
+    from .agents.qlearning import QLearningConfig
+    from .experiments import report
+    from .experiments.figures import plot_cumulative_reward, plot_steps
+    from .experiments.personalization import PersonalizationConfig, run_personalization, speedups, summarize
+
+    act = load_activity(activity)
+    if tree is None:
+        name, proposer = "oracle_rl", GroundTruthProposer()
+    else:
+        from .lfd import CARTPolicy
+        from .lfd.proposer import CARTProposer
+
+        name, proposer = "lfd_rl", CARTProposer(CARTPolicy.load(tree))
+    config = PersonalizationConfig(n_runs=runs, n_episodes=episodes, seed=seed, learner=QLearningConfig(alpha_power=alpha_power, lam=lam))
+    total = len(config.users) * len(config.compliances) * 2 * runs * episodes
+    with _bars() as bars:
+        task = bars.add_task("Q-learning with UCB", total=total)
+        result = run_personalization(act, {name: proposer, "rl_only": None}, config, None, lambda n: bars.advance(task, n))
+    summary = summarize(result.records)
+    data = {**result.to_dict(), "summary": summary, "speedup": {f"{c:g}": v for c, v in speedups(summary, name).items()}}
+    write_json(out / "results.json", data)
+    plot_cumulative_reward(data, out / "figures" / "figure8_cumulative_reward.png")
+    plot_steps(data, out / "figures" / "figure9_steps.png")
+    _print_table("Personalization", report.PERSONALIZATION_HEADER, report.personalization_rows(summary, episodes))
+    for line in report.speedup_lines(data["speedup"]):
+        console.print(line.replace("LfD+RL", "oracle+RL" if tree is None else "LfD+RL"))
+    console.print(f"results: {out / 'results.json'}\nfigures: {out / 'figures'}")
+
+
+@app.command()
+@user_errors
+def optimum(
+    user: str = typer.Option("user1", help="Bundled user name or profile YAML file."),
+    compliance: Optional[float] = typer.Option(None, help="Override the profile's compliance."),
+    activity: str = typer.Option("tea-making", help="Bundled activity name or activity YAML file."),
+) -> None:
+    """The exact optimum of a user model (value iteration): return, spread, and the optimal path."""
+    from .activities import load_activity
+    from .users import UserModel, load_profile
+    from .users.mdp import solve
+
+    act = load_activity(activity)
+    sol = solve(UserModel.build(act, load_profile(user), compliance))
+    console.print(f"expected cumulative reward {sol.expected_return:.4f} (std {sol.return_std:.4f}); "
+                  f"discounted value {sol.discounted_value:.4f}")
+    rows = [(act.state_names(s)["step"], act.state_names(s)["functioning"], act.state_names(s)["activity"],
+             " / ".join(act.action_names(int(sol.policy[s])).values())) for s in range(act.n_states) if sol.reach[s]]
+    _print_table("Optimal behavior in the states an optimal policy reaches", ("step", "functioning", "activity", "labeled behavior"), rows)
+
+
+@app.command("list")
+def list_bundled() -> None:
+    """The bundled activities and user profiles."""
+    from .activities import bundled_activities
+    from .users import bundled_profiles
+
+    console.print("activities: " + ", ".join(bundled_activities()))
+    console.print("users: " + ", ".join(bundled_profiles()))
+
+
+@app.command()
+@user_errors
+def explain(tree: Path = typer.Argument(..., help="A saved CART (.skops), e.g. out/study/models/cart.skops.")) -> None:
+    """Print a saved CART's rules in words."""
+    from .lfd import CARTPolicy
+
+    console.print(CARTPolicy.load(tree).explain(), highlight=False)
+
+
+@demos_app.command("simulate")
+@user_errors
+def demos_simulate(
+    out: Path = typer.Argument(..., help="JSON Lines file to write."),
+    seed: int = typer.Option(0, help="Seed of the simulated study."),
+    activity: str = typer.Option("tea-making", help="Bundled activity name or activity YAML file."),
+    demonstrators: int = typer.Option(15, min=1, help="Number of simulated demonstrators."),
+) -> None:
+    """Simulate the paper's demonstration study and write it as JSON Lines."""
+    from .activities import load_activity
+    from .demonstrations.jsonl import write_jsonl
+    from .demonstrations.study import StudyConfig, simulate_study
+
+    demos = simulate_study(load_activity(activity), StudyConfig(seed=seed, n_demonstrators=demonstrators))
+    write_jsonl(out, demos)
+    console.print(f"{len(demos)} demonstrations ({sum(d.usable for d in demos)} usable) -> {out}")
+
+
+@demos_app.command("check")
+@user_errors
+def demos_check(
+    file: Path = typer.Argument(..., help="JSON Lines file of demonstrations."),
+    activity: str = typer.Option("tea-making", help="Bundled activity name or activity YAML file."),
+) -> None:
+    """Validate a demonstrations file against the schema and the activity."""
+    from .activities import load_activity
+    from .demonstrations.jsonl import read_jsonl
+
+    demos = read_jsonl(file, activity=load_activity(activity))
+    console.print(f"{file}: {len(demos)} demonstrations, all valid")
+
+
+@repo_app.command("import")
+@user_errors
+def repo_import(
+    file: Path = typer.Argument(..., help="JSON Lines file of demonstrations."),
+    db: str = typer.Option("behaviors.db", help="Repository file or SQLAlchemy URL."),
+    activity: str = typer.Option("tea-making", help="Bundled activity name or activity YAML file."),
+    label: bool = typer.Option(True, help="Label speech and movement before importing."),
+) -> None:
+    """Import demonstrations in one transaction: a bad record rejects the whole file."""
+    from .activities import load_activity
+    from .demonstrations.jsonl import read_jsonl
+    from .labeling import label_demonstrations
+    from .repository import Repository
+
+    act = load_activity(activity)
+    demos = read_jsonl(file, activity=act)
+    if label and demos:
+        demos, _ = label_demonstrations(demos, activity=act)
+    with Repository(db) as repo:
+        n = repo.import_demonstrations(demos, source=str(file))
+        total = repo.count()
+    console.print(f"imported {n} demonstrations into {db} ({total} in all)")
+
+
+@repo_app.command("export")
+@user_errors
+def repo_export(
+    out: Path = typer.Argument(..., help="JSON Lines file to write."),
+    db: str = typer.Option("behaviors.db", help="Repository file or SQLAlchemy URL."),
+) -> None:
+    """Export every demonstration as JSON Lines, in import order."""
+    from .demonstrations.jsonl import write_jsonl
+    from .repository import Repository
+
+    with Repository(db, create=False) as repo:
+        demos = repo.export()
+    write_jsonl(out, demos)
+    console.print(f"{len(demos)} demonstrations -> {out}")
+
+
+@repo_app.command("list")
+@user_errors
+def repo_list(
+    db: str = typer.Option("behaviors.db", help="Repository file or SQLAlchemy URL."),
+    behavior: Optional[str] = typer.Option(None, help="Only this behavior."),
+    speech: Optional[str] = typer.Option(None, help="Only this speech label."),
+    movement: Optional[str] = typer.Option(None, help="Only this movement label."),
+    demonstrator: Optional[str] = typer.Option(None, help="Only this demonstrator."),
+) -> None:
+    """List demonstrations, filtered by behavior, label or demonstrator."""
+    from .repository import Repository
+
+    with Repository(db, create=False) as repo:
+        demos = repo.demonstrations(behavior=behavior, speech=speech, movement=movement, demonstrator=demonstrator)
+    rows = [(d.id, d.demonstrator, d.behavior, f"{d.step}/{d.functioning.value}/{d.activity_state.value}",
+             d.speech_label.value if d.speech_label else "-", d.movement_label.value if d.movement_label else "-",
+             "yes" if d.usable else f"no ({d.unusable_reason})", d.text[:60]) for d in demos]
+    _print_table(f"{len(rows)} demonstrations", ("id", "demonstrator", "behavior", "scenario", "speech", "movement", "usable", "text"), rows)
+
+
+def main() -> None:
+    """Console entry point."""
+    app(prog_name="assistlearn")
+
+
+if __name__ == "__main__":
+    main()

@@ -1,0 +1,92 @@
+"""Figures of the experiments, one function per figure; each reads records only.
+
+Figure 8: cumulative reward per episode; Figure 9: steps per episode; both with
+panels (a) LfD+RL and (b) RL-only at 100% compliance, (c) and (d) at 90%, one
+line per user (mean over runs), the optimum dashed. Table 4 as a bar chart.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+from typing import Mapping, Sequence
+
+import numpy as np
+from matplotlib.backends.backend_agg import FigureCanvasAgg
+from matplotlib.figure import Figure
+
+from .personalization import curve_key
+
+METHOD_TITLES = {"lfd_rl": "LfD + RL", "rl_only": "RL only", "oracle_rl": "oracle + RL"}
+
+
+def _save(fig: Figure, path: str | Path, dpi: int = 130) -> Path:
+    path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    FigureCanvasAgg(fig)
+    fig.savefig(path, dpi=dpi)
+    return path
+
+
+def _panels(result: Mapping, metric: str, ylabel: str, path, log_y: bool, methods: Sequence[str] | None = None) -> Path:
+    records = result["records"]
+    curves = result["curves"]
+    methods = list(methods or dict.fromkeys(r["method"] for r in records))
+    compliances = sorted({r["compliance"] for r in records}, reverse=True)
+    users = list(dict.fromkeys(r["user"] for r in records))
+    fig = Figure(figsize=(5.2 * len(methods), 3.6 * len(compliances)), layout="constrained")
+    axes = fig.subplots(len(compliances), len(methods), squeeze=False, sharey="row")
+    letters = iter("abcdefghijklmnop")
+    for i, c in enumerate(compliances):
+        for j, m in enumerate(methods):
+            ax = axes[i, j]
+            for u in users:
+                y = np.asarray(curves[curve_key(m, c, u)][metric])
+                ax.plot(np.arange(1, len(y) + 1), y, lw=1.0, label=u)
+            rec = [r for r in records if r["method"] == m and r["compliance"] == c]
+            if metric == "returns" and rec:
+                ax.axhline(rec[0]["optimal_return"], color="k", ls="--", lw=1, label="optimum")
+            for r in rec:
+                if r["convergence_episode"] is not None:
+                    ax.axvline(r["convergence_episode"] + 1, color="0.6", lw=0.6, ls=":")
+            ax.set_xscale("log")
+            if log_y:
+                ax.set_yscale("log")
+            ax.set_title(f"({next(letters)}) {METHOD_TITLES.get(m, m)}, {c:.0%} compliance", fontsize=10)
+            ax.set_xlabel("episode")
+            if j == 0:
+                ax.set_ylabel(ylabel)
+            ax.grid(alpha=0.3)
+    axes[0, -1].legend(fontsize=7, loc="lower right" if metric == "returns" else "upper right")
+    fig.suptitle(f"{ylabel} per episode (mean over {records[0]['n_runs']} runs; dotted: convergence)", fontsize=11)
+    return _save(fig, path)
+
+
+def plot_cumulative_reward(result: Mapping, path: str | Path, methods: Sequence[str] | None = None) -> Path:
+    """The paper's Figure 8 from a personalization result dict."""
+    return _panels(result, "returns", "cumulative reward", path, log_y=False, methods=methods)
+
+
+def plot_steps(result: Mapping, path: str | Path, methods: Sequence[str] | None = None) -> Path:
+    """The paper's Figure 9 from a personalization result dict."""
+    return _panels(result, "steps", "steps to complete the activity", path, log_y=True, methods=methods)
+
+
+def plot_label_distribution(labels: Mapping[str, Mapping[str, int]], path: str | Path, paper: Mapping | None = None) -> Path:
+    """Table 4 as bars: share of usable demonstrations per speech and movement label."""
+    fig = Figure(figsize=(9, 3.4), layout="constrained")
+    axes = fig.subplots(1, 2)
+    for ax, kind in zip(axes, ("speech", "movement")):
+        names = list(labels[kind])
+        ours = np.array([labels[kind][n] for n in names], dtype=float)
+        x = np.arange(len(names))
+        width = 0.38 if paper else 0.7
+        ax.bar(x - (width / 2 if paper else 0), 100 * ours / max(ours.sum(), 1), width, label="ours")
+        if paper:
+            theirs = np.array([paper[kind].get(n, 0) for n in names], dtype=float)
+            ax.bar(x + width / 2, 100 * theirs / max(theirs.sum(), 1), width, label="paper (Table 4)")
+        ax.set_xticks(x, names)
+        ax.set_ylabel("% of usable demonstrations")
+        ax.set_title(f"{kind} labels")
+        ax.grid(axis="y", alpha=0.3)
+    axes[0].legend(fontsize=8)
+    return _save(fig, path)

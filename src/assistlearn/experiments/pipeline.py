@@ -1,0 +1,269 @@
+"""The main job: demonstrations -> repository -> labels -> CART -> personalization -> report.
+
+:func:`run_pipeline` runs the whole architecture of the paper on one activity
+and writes ``results.json``, ``curves.json``, the figures and ``report.html``
+into one folder. Everything random derives from ``PipelineConfig.seed``.
+
+The behavior repository is the single source of what the robot learned: the
+CART is trained on the usable demonstrations *queried from it*, and the labeled
+behaviors the learners may choose are those it holds. The activity file's
+ground truth is never read by the learners.
+"""
+
+from __future__ import annotations
+
+import os
+from dataclasses import asdict, dataclass, field, replace
+from pathlib import Path
+from typing import Protocol
+
+import numpy as np
+
+from .. import __version__
+from .._files import write_json
+from ..activities import Activity, load_activity
+from ..agents.qlearning import QLearningConfig
+from ..demonstrations.jsonl import read_jsonl
+from ..demonstrations.study import StudyConfig, simulate_study
+from ..labeling import MovementThresholds, label_demonstrations
+from ..lfd import CARTPolicy, cross_validate_policy, generalization_accuracy, state_features
+from ..lfd.proposer import CARTProposer
+from ..repository import Repository
+from ..states import MovementLabel, SpeechLabel
+from .paper import PAPER_LABELS, PAPER_LFD, PAPER_PERSONALIZATION
+from .personalization import PAPER_USERS, PersonalizationConfig, run_personalization, speedups, summarize
+
+
+class Progress(Protocol):
+    """What the pipeline reports while it runs (the CLI draws progress bars from it)."""
+
+    def stage(self, description: str, total: int | None = None) -> None: ...
+
+    def advance(self, n: int = 1) -> None: ...
+
+
+class _Silent:
+    def stage(self, description: str, total: int | None = None) -> None:
+        pass
+
+    def advance(self, n: int = 1) -> None:
+        pass
+
+
+@dataclass(frozen=True)
+class PipelineConfig:
+    """Settings of ``assistlearn study``."""
+
+    out: Path = Path("out/study")
+    """Folder for the repository, models, results, figures and report."""
+    seed: int = 0
+    """Root seed of the simulated study and of every learning run."""
+    activity: str = "tea-making"
+    """A bundled activity name or an activity YAML file."""
+    demos: Path | None = None
+    """A JSON Lines file of demonstrations; ``None`` simulates the paper's study."""
+    database: str | None = None
+    """A repository URL or file to use instead of a fresh ``out/behaviors.db``."""
+    episodes: int = 500
+    """Learning episodes per run."""
+    runs: int = 5
+    """Learning runs per (method, user, compliance)."""
+    users: tuple[str, ...] = PAPER_USERS
+    """User profiles (bundled names or files)."""
+    compliances: tuple[float, ...] = (1.0, 0.9)
+    """User compliance cases."""
+    learner: QLearningConfig = field(default_factory=QLearningConfig)
+    """Q-learning with UCB hyperparameters."""
+    study: StudyConfig | None = None
+    """Simulated-study parameters; ``None`` is the default study with ``seed``."""
+    cart_encoding: str = "onehot"
+    """State encoding of the CART (see docs/lfd.md)."""
+
+
+def _label_counts(demos) -> dict[str, dict[str, int]]:
+    usable = [d for d in demos if d.usable]
+    return {
+        "speech": {s.value: sum(d.speech_label == s for d in usable) for s in SpeechLabel},
+        "movement": {m.value: sum(d.movement_label == m for d in usable) for m in MovementLabel},
+    }
+
+
+def _available(activity: Activity, repo: Repository) -> np.ndarray:
+    mask = np.zeros(activity.n_actions, dtype=bool)
+    for (behavior, speech, movement), n in repo.labeled_behaviors(activity=activity.name).items():
+        if n > 0 and behavior in activity.behavior_ids:
+            mask[activity.encode_action(behavior, speech, movement)] = True
+    return mask
+
+
+def _fill_repository(config: PipelineConfig, activity: Activity, progress: Progress) -> tuple[Repository, MovementThresholds, Path | None]:
+    """Load or simulate, label, and import the demonstrations; returns the open repository.
+
+    Every check on the input runs before a database is touched; a fresh default
+    repository is built beside the old one and replaces it only when complete.
+    """
+    progress.stage("demonstrations")
+    if config.demos is not None:
+        demos = read_jsonl(config.demos, activity=activity)
+    elif config.database is None:
+        demos = simulate_study(activity, config.study or StudyConfig(seed=config.seed))
+    else:
+        demos = []
+    labeled, thresholds = label_demonstrations(demos, activity=activity) if demos else ([], None)
+    progress.stage("behavior repository")
+    if config.database is not None:
+        repo = Repository(config.database)
+        if labeled:
+            repo.import_demonstrations(labeled, source=str(config.demos))
+        if thresholds is None:
+            stored = repo.get_setting("movement_thresholds")
+            thresholds = MovementThresholds.from_dict(stored) if stored else None
+        return repo, thresholds, None
+    final = config.out / "behaviors.db"
+    building = config.out / "behaviors.db.building"
+    building.unlink(missing_ok=True)
+    repo = Repository(building)
+    repo.import_demonstrations(labeled, source=str(config.demos) if config.demos else "simulated study")
+    repo.set_setting("movement_thresholds", thresholds.to_dict())
+    return repo, thresholds, building
+
+
+def run_pipeline(config: PipelineConfig, progress: Progress | None = None) -> dict:
+    """Run the whole study; returns the results dict also written to ``out/results.json``."""
+    progress = progress or _Silent()
+    activity = load_activity(config.activity)
+    out = Path(config.out)
+    out.mkdir(parents=True, exist_ok=True)
+    config = replace(config, out=out)
+    repo, thresholds, building = _fill_repository(config, activity, progress)
+    try:
+        results, result, policy, cv = _learn(config, activity, repo, thresholds, progress)
+    except BaseException:
+        repo.close()
+        if building is not None:
+            building.unlink(missing_ok=True)  # the old repository stays as it was
+        raise
+    repo.close()
+    if building is not None:
+        os.replace(building, out / "behaviors.db")
+    results["repository"] = str(out / "behaviors.db") if building is not None else str(config.database)
+
+    progress.stage("figures and report")
+    write_json(out / "curves.json", {"config": result.config, "curves": result.curves})
+    from . import report  # matplotlib only now
+
+    results["files"] = report.write_all(results, result.to_dict(), policy, cv, out)
+    write_json(out / "results.json", results)
+    return results
+
+
+def _learn(config: PipelineConfig, activity: Activity, repo: Repository, thresholds, progress: Progress):
+    out = config.out
+    demos = repo.demonstrations(activity=activity.name)
+    usable = [d for d in demos if d.usable]
+    if not usable:
+        raise ValueError(f"the repository holds no usable demonstration of {activity.name!r}")
+
+    progress.stage("CART: 10-fold cross-validation")
+    X, y = state_features(activity, usable)
+    cart = CARTPolicy.for_activity(activity, encoding=config.cart_encoding, random_state=config.seed)
+    cv = cross_validate_policy(cart, X, y, n_splits=10, seed=config.seed, classes=list(activity.behavior_ids))
+    policy = CARTPolicy.for_activity(activity, encoding=config.cart_encoding, random_state=config.seed).fit(X, y)
+    models = out / "models"
+    models.mkdir(exist_ok=True)
+    cart_path = policy.save(models / "cart.skops")
+    repo.add_model("cart", "cart", str(cart_path), {"encoding": config.cart_encoding}, {"cv_accuracy": cv.accuracy})
+
+    available = _available(activity, repo)
+    pconf = PersonalizationConfig(
+        users=config.users, compliances=config.compliances, n_runs=config.runs,
+        n_episodes=config.episodes, seed=config.seed, learner=config.learner,
+    )
+    total = len(config.users) * len(config.compliances) * 2 * config.runs * config.episodes
+    progress.stage("personalization: Q-learning with UCB", total)
+    result = run_personalization(
+        activity, {"lfd_rl": CARTProposer(policy), "rl_only": None}, pconf, available, progress.advance
+    )
+    summary = summarize(result.records)
+    speed = speedups(summary, "lfd_rl")
+    # The paper assumes all nine labeled variants of every behavior exist; a
+    # repository of 15 demonstrators rarely has them all. Run that premise too,
+    # so the two can be compared.
+    progress.stage("personalization with all 81 labeled behaviors (the paper's premise)", total)
+    premise = run_personalization(activity, {"lfd_rl": CARTProposer(policy), "rl_only": None}, pconf, None, progress.advance)
+    premise_summary = summarize(premise.records)
+    thresholds_dict = thresholds.to_dict() if thresholds is not None else None
+    results = {
+        "assistlearn_version": __version__,
+        "activity": activity.name,
+        "config": _config_dict(config),
+        "lfd": {
+            "n_demonstrations": len(demos),
+            "n_usable": len(usable),
+            "n_demonstrators": len({d.demonstrator for d in demos}),
+            "unusable_reasons": _reasons(demos),
+            "cv_accuracy": cv.accuracy,
+            "per_behavior": cv.to_dict()["per_behavior"],
+            "confusion": cv.to_dict()["confusion"],
+            "cv_notes": cv.to_dict().get("notes", []),
+            "encoding": config.cart_encoding,
+            "tree_depth": int(policy.estimator_.get_depth()),
+            "tree_leaves": int(policy.estimator_.get_n_leaves()),
+            "generalization_accuracy": generalization_accuracy(policy, activity),
+            "rules": policy.explain(),
+            "model": str(cart_path),
+        },
+        "labels": {**_label_counts(demos), "movement_thresholds": thresholds_dict},
+        "available_labeled_behaviors": int(available.sum()),
+        "personalization": result.records,
+        "summary": summary,
+        "speedup": {f"{c:g}": v for c, v in speed.items()},
+        "missing_preferred": _missing_preferred(activity, available, config.users),
+        "all_labels": {
+            "personalization": premise.records,
+            "summary": premise_summary,
+            "speedup": {f"{c:g}": v for c, v in speedups(premise_summary, "lfd_rl").items()},
+        },
+        "paper": {
+            "lfd": PAPER_LFD,
+            "labels": PAPER_LABELS,
+            "personalization": [
+                {"method": m, "compliance": c, **v} for (m, c), v in PAPER_PERSONALIZATION.items()
+            ],
+        },
+    }
+    repo.add_model("q_policies", "q_policy", str(out / "curves.json"), asdict(config.learner),
+                   {f"speedup_{k}": v["ratio"] for k, v in results["speedup"].items()})
+    return results, result, policy, cv
+
+
+def _missing_preferred(activity: Activity, available: np.ndarray, users) -> dict[str, list[str]]:
+    """Per user: the behaviors whose preferred labeled variant the repository lacks."""
+    from ..users import load_profile
+
+    out = {}
+    for user in users:
+        profile = load_profile(user)
+        missing = []
+        for b in activity.behavior_ids:
+            speech, movement = profile.preferred_speech, profile.preferred_movement
+            if not available[activity.encode_action(b, speech, movement)]:
+                missing.append(f"{b} ({speech.value}, {movement.value})")
+        out[profile.name] = missing
+    return out
+
+
+def _reasons(demos) -> dict[str, int]:
+    out: dict[str, int] = {}
+    for d in demos:
+        if not d.usable:
+            out[d.unusable_reason or "unknown"] = out.get(d.unusable_reason or "unknown", 0) + 1
+    return out
+
+
+def _config_dict(config: PipelineConfig) -> dict:
+    d = asdict(config)
+    d["out"] = str(config.out)
+    d["demos"] = None if config.demos is None else str(config.demos)
+    d["study"] = None if config.study is None else asdict(config.study)
+    return d
