@@ -270,6 +270,17 @@ def test_bad_profile_names_the_file_and_the_field(tmp_path, case):
     assert fragment in str(err)
 
 
+def test_bad_values_under_keys_of_mixed_types(tmp_path):
+    # YAML keys need not be strings; two bad values under an int and a str key.
+    path = tmp_path / "bad.yaml"
+    path.write_text(
+        "name: u\npreferred: {speech: assertive, movement: high}\ndeclines: {1: 2.0, add_sugar: 3.0}\n", encoding="utf-8"
+    )
+    with pytest.raises(ProfileError, match="maximum") as info:
+        load_profile(path)
+    assert info.value.field == "declines.1" and str(path) in str(info.value)
+
+
 def test_missing_preferred_labels(tmp_path):
     path = tmp_path / "bad.yaml"
     path.write_text(yaml.safe_dump({"name": "u"}), encoding="utf-8")

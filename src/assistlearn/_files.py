@@ -23,10 +23,18 @@ def _field_path(error: jsonschema.ValidationError) -> str:
     return ".".join(parts) or "(top level)"
 
 
+def _error_order(error: jsonschema.ValidationError) -> tuple:
+    # A path mixes list indices and mapping keys, and YAML keys need not be strings
+    # (``{1: ..., sugar: ...}``): indices in numeric order, anything else as text, so
+    # two path parts of different types are never compared.
+    parts = [(0, p, "") if isinstance(p, int) else (1, 0, str(p)) for p in error.absolute_path]
+    return len(parts), parts
+
+
 def validate(data: Any, schema: dict, *, file: str | Path, error: type[AssistlearnError]) -> None:
     """Validate ``data`` against a JSON schema, raising ``error`` for the first problem."""
     validator = jsonschema.Draft202012Validator(schema)
-    problems = sorted(validator.iter_errors(data), key=lambda e: (len(e.absolute_path), e.path))
+    problems = sorted(validator.iter_errors(data), key=_error_order)
     if problems:
         first = problems[0]
         field = _field_path(first)

@@ -122,8 +122,14 @@ def study(
         "Personalization with all 81 labeled behaviors (the paper's premise)",
         report.PERSONALIZATION_HEADER, report.personalization_rows(results["all_labels"]["summary"], episodes),
     )
-    for line in report.speedup_lines(results["speedup"]):
-        console.print(line)
+    _print_table(
+        "Ablation: lambda = 0, all 81 labeled behaviors",
+        report.PERSONALIZATION_HEADER, report.personalization_rows(results["ablation_lambda0_all_labels"]["summary"], episodes),
+    )
+    for name, key in (("repository labels", "speedup"), ("all labels", None), ("lambda 0, all labels", "ablation")):
+        block = results["speedup"] if key == "speedup" else (results["all_labels"]["speedup"] if key is None else results["ablation_lambda0_all_labels"]["speedup"])
+        for line in report.speedup_lines(block):
+            console.print(f"{line} ({name})")
     console.print(f"results: {out / 'results.json'}")
     console.print(f"figures: {out / 'figures'}")
     console.print(f"report:  {out / 'report.html'}")

@@ -66,6 +66,41 @@ def plot_cumulative_reward(result: Mapping, path: str | Path, methods: Sequence[
     return _panels(result, "returns", "cumulative reward", path, log_y=False, methods=methods)
 
 
+def plot_shortfall(result: Mapping, path: str | Path, window: int = 20, methods: Sequence[str] | None = None) -> Path:
+    """Figure 8 seen near the optimum: cumulative reward minus the user's optimum, smoothed.
+
+    At Figure 8's full scale a learner that still causes a lapse or two per
+    episode looks converged next to a first episode of several hundred turns; this
+    view (moving average over ``window`` episodes, one line per user, 0 is the
+    optimal policy) shows the tail that decides convergence.
+    """
+    records = result["records"]
+    curves = result["curves"]
+    methods = list(methods or dict.fromkeys(r["method"] for r in records))
+    compliances = sorted({r["compliance"] for r in records}, reverse=True)
+    fig = Figure(figsize=(5.2 * len(methods), 3.4 * len(compliances)), layout="constrained")
+    axes = fig.subplots(len(compliances), len(methods), squeeze=False, sharey="all")
+    kernel = np.ones(window) / window
+    for i, c in enumerate(compliances):
+        for j, m in enumerate(methods):
+            ax = axes[i, j]
+            for r in (r for r in records if r["method"] == m and r["compliance"] == c):
+                y = np.convolve(np.asarray(curves[curve_key(m, c, r["user"])]["returns"]), kernel, mode="valid")
+                ax.plot(np.arange(1, len(y) + 1), y - r["optimal_return"], lw=1.0, label=r["user"])
+            ax.axhline(0.0, color="k", ls="--", lw=1)
+            ax.axhline(-0.4, color="0.5", ls=":", lw=1)
+            ax.set_ylim(-3.0, 0.5)
+            ax.set_xscale("log")
+            ax.set_title(f"{METHOD_TITLES.get(m, m)}, {c:.0%} compliance", fontsize=10)
+            ax.set_xlabel(f"first episode of a {window}-episode window")
+            if j == 0:
+                ax.set_ylabel("reward minus optimum")
+            ax.grid(alpha=0.3)
+    axes[0, -1].legend(fontsize=7, loc="lower right")
+    fig.suptitle("Shortfall from the optimal policy (dotted: one undesirable state per episode)", fontsize=11)
+    return _save(fig, path)
+
+
 def plot_steps(result: Mapping, path: str | Path, methods: Sequence[str] | None = None) -> Path:
     """The paper's Figure 9 from a personalization result dict."""
     return _panels(result, "steps", "steps to complete the activity", path, log_y=True, methods=methods)

@@ -206,6 +206,8 @@ def summarize(records: list[dict]) -> list[dict]:
                     r["n_episodes"] if r["policy_convergence_episode"] is None else r["policy_convergence_episode"] for r in group
                 ])),
                 "undesirable_before_convergence": float(np.mean([r["undesirable_before_convergence"] for r in group])),
+                "final_return": float(np.mean([r["final_return"] for r in group])),
+                "optimal_return": float(np.mean([r["optimal_return"] for r in group])),
             }
         )
     return rows

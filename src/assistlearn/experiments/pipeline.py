@@ -192,6 +192,12 @@ def _learn(config: PipelineConfig, activity: Activity, repo: Repository, thresho
     progress.stage("personalization with all 81 labeled behaviors (the paper's premise)", total)
     premise = run_personalization(activity, {"lfd_rl": CARTProposer(policy), "rl_only": None}, pconf, None, progress.advance)
     premise_summary = summarize(premise.records)
+    # Ablation: "untried first, then greedy" (lambda = 0), the reading of the
+    # paper's UCB under which its 100%-compliance numbers come out.
+    progress.stage("ablation: lambda = 0, all labeled behaviors", total)
+    greedy_conf = replace(pconf, learner=replace(config.learner, lam=0.0))
+    greedy = run_personalization(activity, {"lfd_rl": CARTProposer(policy), "rl_only": None}, greedy_conf, None, progress.advance)
+    greedy_summary = summarize(greedy.records)
     thresholds_dict = thresholds.to_dict() if thresholds is not None else None
     results = {
         "assistlearn_version": __version__,
@@ -219,6 +225,10 @@ def _learn(config: PipelineConfig, activity: Activity, repo: Repository, thresho
         "summary": summary,
         "speedup": {f"{c:g}": v for c, v in speed.items()},
         "missing_preferred": _missing_preferred(activity, available, config.users),
+        "ablation_lambda0_all_labels": {
+            "summary": greedy_summary,
+            "speedup": {f"{c:g}": v for c, v in speedups(greedy_summary, "lfd_rl").items()},
+        },
         "all_labels": {
             "personalization": premise.records,
             "summary": premise_summary,

@@ -10,7 +10,7 @@ from pathlib import Path
 from typing import Any
 
 from ..lfd import PAPER_TABLE_3, plot_per_behavior_rates, plot_tree_figure
-from .figures import METHOD_TITLES, plot_cumulative_reward, plot_label_distribution, plot_steps
+from .figures import METHOD_TITLES, plot_cumulative_reward, plot_shortfall, plot_label_distribution, plot_steps
 from .paper import PAPER_LABELS, PAPER_LFD, PAPER_PERSONALIZATION
 
 
@@ -66,6 +66,7 @@ def personalization_rows(summary: list[dict], episodes: int) -> list[tuple[str, 
                 f"{s['first_episode_steps']:.0f}",
                 str(paper.get("first_episode_steps", "n/a")),
                 f"{s['undesirable_before_convergence']:.0f}",
+                f"{s['final_return']:.2f} / {s['optimal_return']:.2f}",
                 f"{s['policy_convergence_mean']:.0f}" + ("" if s["policy_converged_users"] == s["users"] else f" ({s['users'] - s['policy_converged_users']}/{s['users']} not within)"),
             )
         )
@@ -73,8 +74,8 @@ def personalization_rows(summary: list[dict], episodes: int) -> list[tuple[str, 
 
 
 PERSONALIZATION_HEADER = (
-    "method", "compliance", "convergence episode, ours (min-max)", "paper", "first-episode steps", "paper",
-    "undesirable user states before convergence", "greedy policy optimal from episode",
+    "method", "compl.", "converged at (min-max)", "paper", "1st-episode steps", "paper",
+    "undesirable states until converged", "last-20 return / optimum", "greedy policy optimal from",
 )
 
 
@@ -93,6 +94,7 @@ def write_all(results: dict, personalization: dict, policy, cv, out: Path) -> di
         "figure7_tree": plot_tree_figure(policy, fig / "figure7_tree.png"),
         "table3_rates": plot_per_behavior_rates(cv, fig / "table3_rates.png", paper=PAPER_TABLE_3),
         "figure8_cumulative_reward": plot_cumulative_reward(personalization, fig / "figure8_cumulative_reward.png"),
+        "figure8_shortfall": plot_shortfall(personalization, fig / "figure8_shortfall.png"),
         "figure9_steps": plot_steps(personalization, fig / "figure9_steps.png"),
         "table4_labels": plot_label_distribution(results["labels"], fig / "table4_labels.png", PAPER_LABELS),
     }
@@ -146,6 +148,9 @@ def write_html(results: dict, files: dict[str, Path], path: Path) -> Path:
         "<h3>The paper's premise: all nine labeled variants of every behavior available</h3>",
         _table(PERSONALIZATION_HEADER, personalization_rows(results["all_labels"]["summary"], conf["episodes"])),
         "<ul>" + "".join(f"<li>{html.escape(x)}</li>" for x in speedup_lines(results["all_labels"]["speedup"])) + "</ul>",
+        "<h3>Ablation: lambda = 0 (every candidate once, then greedy), all labeled behaviors</h3>",
+        _table(PERSONALIZATION_HEADER, personalization_rows(results["ablation_lambda0_all_labels"]["summary"], conf["episodes"])),
+        "<ul>" + "".join(f"<li>{html.escape(x)}</li>" for x in speedup_lines(results["ablation_lambda0_all_labels"]["speedup"])) + "</ul>",
         "<p>Convergence: the first episode from which every window of "
         f"{20} episodes of the mean-over-runs cumulative reward stays within the tolerance of the optimal "
         "policy's expected cumulative reward (computed exactly by value iteration); tolerance = "
@@ -153,6 +158,10 @@ def write_html(results: dict, files: dict[str, Path], path: Path) -> Path:
         f"(here {crit['tolerance']:.3f} at {crit['compliance']:.0%} compliance). "
         "A '>=' mean counts a user who never converged as the number of episodes run.</p>",
         f"<h3>Cumulative reward per episode (Figure 8)</h3><img src='{rel['figure8_cumulative_reward']}' alt='Figure 8'>",
+        "<p>The same seen near the optimum (reward minus the user's optimum, 20-episode moving average): at the "
+        "full scale a learner that still causes a lapse or two per episode looks converged next to a first episode "
+        "of several hundred turns, so an eye reading Figure 8 sees convergence much earlier than the criterion does.</p>",
+        f"<img src='{rel['figure8_shortfall']}' alt='shortfall from the optimum'>",
         f"<h3>Steps per episode (Figure 9)</h3><img src='{rel['figure9_steps']}' alt='Figure 9'>",
         "<h3>Per user</h3>",
         _table(
