@@ -155,7 +155,8 @@ def run(args: argparse.Namespace) -> int:
                     tracked.append(RunSpec(models[ui, ci], specs[method], env_seed, agent_seed, opt.optimal_actions, opt.reach))
     row_of = {c: i for i, c in enumerate(cells)}
     print(f"\ngrid: {len(USERS)} users x {args.runs} runs x {len(COMPLIANCES)} compliances x {len(METHODS)} methods "
-          f"= {len(runs)} runs x {args.episodes} episodes (seed {args.seed}; built in {time.perf_counter() - tic:.1f} s)")
+          f"= {len(runs)} runs x {args.episodes} episodes (seed {args.seed}; built, with the exact optimum of each "
+          f"user x compliance, in {time.perf_counter() - tic:.1f} s)")
 
     # -- warm-up: compile (or load) the Numba kernel on a tiny run ----------------------------------
     t0 = time.perf_counter()

@@ -298,16 +298,6 @@ def test_lfd_rl_learns_the_optimal_path_on_tea_making(tea, user, seed):
     assert history[0].steps > 12 and agent.episodes == 200
 
 
-@pytest.mark.xfail(
-    strict=True,
-    raises=AssertionError,
-    reason=(
-        "BUG (candidates.needs_expansion + UCB): a proposer mistake whose failure the user recovers "
-        "from gives the wrong behavior a positive Q (-0.4 + gamma * V); UCB then keeps exploiting one "
-        "wrong variant, the others never reach fallback_after tries, so the right behavior is never "
-        "admitted and the learner settles on return 0.6 instead of 1.0"
-    ),
-)
 @pytest.mark.parametrize("seed", [0, 1, 2])
 def test_a_proposer_mistake_does_not_keep_the_learner_from_the_optimum(tiny_activity, tiny_model, seed):
     model = tiny_model(1.0)

@@ -15,6 +15,7 @@ from typing import Optional
 
 import typer
 from rich.console import Console
+from rich.markup import escape
 from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeElapsedColumn
 from rich.table import Table
 
@@ -25,8 +26,10 @@ demos_app = typer.Typer(no_args_is_help=True, help="Demonstration files: simulat
 repo_app = typer.Typer(no_args_is_help=True, help="The behavior repository: import, export, list.")
 app.add_typer(demos_app, name="demos")
 app.add_typer(repo_app, name="repo")
-console = Console()
-err = Console(stderr=True)
+# Markup off: file names, ids and texts from the user's data are printed as they are
+# (a '[/]' in a record must neither vanish nor crash the error message).
+console = Console(markup=False)
+err = Console(stderr=True, markup=False)
 
 
 def user_errors(func):
@@ -39,7 +42,7 @@ def user_errors(func):
         except (AssistlearnError, ValueError, FileNotFoundError) as exc:
             if os.environ.get("ASSISTLEARN_DEBUG"):
                 raise
-            err.print(f"[bold red]error:[/] {exc}", markup=True, highlight=False, soft_wrap=True)
+            err.print(f"[bold red]error:[/] {escape(str(exc))}", markup=True, highlight=False, soft_wrap=True)
             raise typer.Exit(2) from None
         except KeyboardInterrupt:
             err.print("interrupted")

@@ -87,17 +87,19 @@ def run_kernel(
                 d = depth[r, s]
                 if d >= B:
                     break
-                any_cand = False
+                n_cand = 0
+                tries = 0
                 all_tried = True
                 ever_helped = False
                 for a in range(A):
                     if _is_cand(rank_pos, available, c, s, a, d):
-                        any_cand = True
-                        if counts[r, s, a] < fallback_after:
+                        n_cand += 1
+                        tries += counts[r, s, a]
+                        if counts[r, s, a] == 0:
                             all_tried = False
                         if helped[r, s, a] > 0:
                             ever_helped = True
-                if any_cand and not (all_tried and not ever_helped):
+                if n_cand > 0 and not (all_tried and tries >= fallback_after * n_cand and not ever_helped):
                     break
                 depth[r, s] = d + 1
             d = depth[r, s]

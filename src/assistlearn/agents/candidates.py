@@ -130,11 +130,16 @@ def needs_expansion(
 ) -> np.ndarray:
     """Whether a state's candidate set must admit the next ranked behavior.
 
-    True where the set is empty, or every candidate was tried at least
-    ``min_tries`` times and none ever helped (``helped`` counts the tries that did
-    not end in an undesirable state) — as long as a behavior is left to admit.
+    True where the set is empty, or every candidate was tried, the candidates were
+    tried ``min_tries`` times each *on average*, and no try ever helped (``helped``
+    counts the tries that did not end in an undesirable state) -- as long as a
+    behavior is left to admit. Counting tries over the whole set matters: UCB keeps
+    re-choosing the least bad candidate, so a per-candidate count may never be
+    reached by the others.
     """
     any_cand = cand.any(axis=-1)
-    all_tried = np.where(cand, counts >= min_tries, True).all(axis=-1)
+    all_tried = np.where(cand, counts > 0, True).all(axis=-1)
+    tries = np.where(cand, counts, 0).sum(axis=-1)
+    enough = tries >= min_tries * cand.sum(axis=-1)
     never_helped = ~np.where(cand, helped > 0, False).any(axis=-1)
-    return (depth < n_behaviors) & (~any_cand | (all_tried & never_helped))
+    return (depth < n_behaviors) & (~any_cand | (all_tried & enough & never_helped))

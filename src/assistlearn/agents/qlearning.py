@@ -39,7 +39,7 @@ class QLearningConfig:
     r_max: float = 1.0
     """Largest one-step reward, for the optimistic start."""
     fallback_after: int = 2
-    """Admit the next proposed behavior once every candidate was tried this often and none helped."""
+    """Admit the next proposed behavior once the candidates were tried this often each (on average) and none helped."""
 
     def __post_init__(self) -> None:
         if not 0 <= self.gamma < 1:

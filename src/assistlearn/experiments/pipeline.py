@@ -25,6 +25,7 @@ from ..activities import Activity, load_activity
 from ..agents.qlearning import QLearningConfig
 from ..demonstrations.jsonl import read_jsonl
 from ..demonstrations.study import StudyConfig, simulate_study
+from ..errors import DemonstrationError
 from ..labeling import MovementThresholds, label_demonstrations
 from ..lfd import CARTPolicy, cross_validate_policy, generalization_accuracy, state_features
 from ..lfd.proposer import CARTProposer
@@ -105,6 +106,8 @@ def _fill_repository(config: PipelineConfig, activity: Activity, progress: Progr
     progress.stage("demonstrations")
     if config.demos is not None:
         demos = read_jsonl(config.demos, activity=activity)
+        if not demos:
+            raise DemonstrationError("the file holds no demonstration", file=config.demos)
     elif config.database is None:
         demos = simulate_study(activity, config.study or StudyConfig(seed=config.seed))
     else:

@@ -18,7 +18,8 @@ How a profile becomes tables (the paper leaves this open; see DESIGN.md):
 * ``T_ac`` rows start from ``activity_response[f']``; while the user is still
   not focused the previous activity state is kept with weight
   ``activity_persistence`` (if it is possible for ``f'``); ``noise`` perturbs the
-  row within its support, so "completed" stays impossible without focus.
+  row within its support, so an outcome the profile rules out (by default,
+  completing a step without focus) stays impossible.
 """
 
 from __future__ import annotations
