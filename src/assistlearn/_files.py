@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import json
+from importlib import resources
 from pathlib import Path
 from typing import Any
 
@@ -71,3 +72,22 @@ def write_json(path: str | Path, data: Any) -> Path:
     path.parent.mkdir(parents=True, exist_ok=True)
     path.write_text(json.dumps(data, indent=2, sort_keys=False) + "\n", encoding="utf-8")
     return path
+
+
+def bundled_names(package: str, folder: str) -> list[str]:
+    """Names of the YAML files shipped in ``package/folder``, without the suffix."""
+    root = resources.files(package) / folder
+    return sorted(p.name[: -len(".yaml")] for p in root.iterdir() if p.name.endswith(".yaml"))
+
+
+def resolve_data_file(
+    name_or_path: str | Path, package: str, folder: str, kind: str, error: type[AssistlearnError]
+) -> Path:
+    """A YAML file path, or the bundled file of that name; ``error`` naming both otherwise."""
+    path = Path(name_or_path)
+    if path.suffix in {".yaml", ".yml"} or path.exists():
+        return path
+    names = bundled_names(package, folder)
+    if str(name_or_path) in names:
+        return Path(str(resources.files(package) / folder / f"{name_or_path}.yaml"))
+    raise error(f"no such {kind} file or bundled {kind} (bundled: {', '.join(names)})", file=str(name_or_path))

@@ -2,10 +2,9 @@
 
 from __future__ import annotations
 
-from importlib import resources
 from pathlib import Path
 
-from .._files import load_yaml
+from .._files import bundled_names, load_yaml, resolve_data_file
 from ..errors import ActivityError
 from ..states import ActivityState, FunctioningState
 from .model import Activity, Behavior, DemonstratedBehavior, Rule, Scenario, Step
@@ -14,21 +13,12 @@ from .schema import ACTIVITY_SCHEMA
 
 def bundled_activities() -> list[str]:
     """Names of the activities shipped with assistlearn."""
-    folder = resources.files(__package__) / "data"
-    return sorted(p.name[: -len(".yaml")] for p in folder.iterdir() if p.name.endswith(".yaml"))
+    return bundled_names(__package__, "data")
 
 
 def activity_path(name_or_path: str | Path) -> Path:
     """Resolve a bundled activity name or a file path to a path."""
-    path = Path(name_or_path)
-    if path.suffix in {".yaml", ".yml"} or path.exists():
-        return path
-    if str(name_or_path) in bundled_activities():
-        return Path(str(resources.files(__package__) / "data" / f"{name_or_path}.yaml"))
-    raise ActivityError(
-        f"no such activity file or bundled activity (bundled: {', '.join(bundled_activities())})",
-        file=str(name_or_path),
-    )
+    return resolve_data_file(name_or_path, __package__, "data", "activity", ActivityError)
 
 
 def _as_tuple(value: str | list[str]) -> tuple[str, ...]:

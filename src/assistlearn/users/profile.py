@@ -10,11 +10,10 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, field
-from importlib import resources
 from pathlib import Path
 from typing import Any
 
-from .._files import load_yaml
+from .._files import bundled_names, load_yaml, resolve_data_file
 from ..errors import ProfileError
 from ..states import ActivityState, FunctioningState, MovementLabel, SpeechLabel
 from .schema import PROFILE_SCHEMA
@@ -118,19 +117,12 @@ class Profile:
 
 def bundled_profiles() -> list[str]:
     """Names of the user profiles shipped with assistlearn (the paper's six users)."""
-    folder = resources.files(__package__) / "profiles"
-    return sorted(p.name[: -len(".yaml")] for p in folder.iterdir() if p.name.endswith(".yaml"))
+    return bundled_names(__package__, "profiles")
 
 
 def profile_path(name_or_path: str | Path) -> Path:
-    path = Path(name_or_path)
-    if path.suffix in {".yaml", ".yml"} or path.exists():
-        return path
-    if str(name_or_path) in bundled_profiles():
-        return Path(str(resources.files(__package__) / "profiles" / f"{name_or_path}.yaml"))
-    raise ProfileError(
-        f"no such profile file or bundled user (bundled: {', '.join(bundled_profiles())})", file=str(name_or_path)
-    )
+    """Resolve a bundled user name or a profile file to a path."""
+    return resolve_data_file(name_or_path, __package__, "profiles", "user profile", ProfileError)
 
 
 def _check_distribution(dist: dict[str, float], file: Path, field_name: str) -> None:
