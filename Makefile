@@ -6,7 +6,15 @@ VENV ?= .venv
 PY := $(VENV)/bin/python
 OUT ?= out/study
 
-.PHONY: demo test setup setup-test bench clean
+.PHONY: demo test setup setup-test system-deps bench clean
+
+# espeak-ng (speech synthesis, used by the audio tests) and sox come from Debian's
+# packages; install them when they are missing.
+system-deps:
+	@if ! command -v espeak-ng >/dev/null 2>&1 || ! command -v sox >/dev/null 2>&1; then \
+	  SUDO=$$( [ "$$(id -u)" = 0 ] || echo sudo ); \
+	  $$SUDO apt-get update -q && $$SUDO apt-get install -y -q --no-install-recommends espeak-ng sox; \
+	fi
 
 $(VENV)/.installed: pyproject.toml
 	@test -x $(PY) || $(PYTHON) -m venv $(VENV)
@@ -22,7 +30,7 @@ $(VENV)/.installed-test: $(VENV)/.installed
 	@touch $@
 
 setup: $(VENV)/.installed
-setup-test: $(VENV)/.installed-test
+setup-test: system-deps $(VENV)/.installed-test
 
 demo: setup
 	$(VENV)/bin/assistlearn study --out $(OUT)

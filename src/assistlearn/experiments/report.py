@@ -121,10 +121,14 @@ def write_html(results: dict, files: dict[str, Path], path: Path) -> Path:
         ".note{background:#fff8e0;padding:0.6em 1em;border-left:4px solid #e0b000}pre{background:#f6f6f6;padding:1em;overflow:auto}</style>",
         "</head><body>",
         f"<h1>assistlearn study: {html.escape(results['activity'])}</h1>",
-        "<p class='note'>The demonstrations are <b>simulated</b> (the paper's recordings are not public) "
-        "unless a demonstration file was given: "
-        f"<code>{html.escape(str(conf['demos']))}</code>. Seed {conf['seed']}, {conf['runs']} runs x "
-        f"{conf['episodes']} episodes per user and method. assistlearn {html.escape(results['assistlearn_version'])}.</p>",
+        (
+            "<p class='note'>The demonstrations are <b>simulated</b>: the paper's recordings are not public, so this "
+            "run used assistlearn's seeded simulation of the study's design."
+            if conf["demos"] is None and conf["database"] is None
+            else f"<p class='note'>Demonstrations from <code>{html.escape(str(conf['demos'] or conf['database']))}</code>."
+        )
+        + f" Seed {conf['seed']}, {conf['runs']} runs x {conf['episodes']} episodes per user and method. "
+        f"assistlearn {html.escape(results['assistlearn_version'])}.</p>",
         "<h2>Learning from demonstration</h2>",
         _table(("quantity", "ours", "paper"), lfd_rows(results)),
         "<h3>Per-behavior rates in 10-fold cross-validation (Table 3)</h3>",
