@@ -21,10 +21,17 @@ from rich.table import Table
 
 from .errors import AssistlearnError
 
-app = typer.Typer(add_completion=False, no_args_is_help=True, help=__doc__.splitlines()[0])
+app = typer.Typer(
+    add_completion=False,
+    no_args_is_help=True,
+    help="Learn assistive robot behaviors from caregiver demonstrations and personalize them to one user. "
+    "Start with `assistlearn study`.",
+)
 demos_app = typer.Typer(no_args_is_help=True, help="Demonstration files: simulate, check.")
 repo_app = typer.Typer(no_args_is_help=True, help="The behavior repository: import, export, list.")
+ingest_app = typer.Typer(no_args_is_help=True, help="Recordings to demonstration parts: skeleton tracks, audio.")
 app.add_typer(demos_app, name="demos")
+app.add_typer(ingest_app, name="ingest")
 app.add_typer(repo_app, name="repo")
 # Markup off: file names, ids and texts from the user's data are printed as they are
 # (a '[/]' in a record must neither vanish nor crash the error message).
@@ -313,6 +320,31 @@ def repo_list(
              d.speech_label.value if d.speech_label else "-", d.movement_label.value if d.movement_label else "-",
              "yes" if d.usable else f"no ({d.unusable_reason})", d.text[:60]) for d in demos]
     _print_table(f"{len(rows)} demonstrations", ("id", "demonstrator", "behavior", "scenario", "speech", "movement", "usable", "text"), rows)
+
+
+@ingest_app.command("skeleton")
+@user_errors
+def ingest_skeleton_cmd(
+    file: Path = typer.Argument(..., help="Skeleton track: long CSV 'frame,joint,x,y,z' (optional 'time'), meters, OpenNI names."),
+    out: Optional[Path] = typer.Option(None, help="JSON file for the robot joint track (default: FILE with .json)."),
+    mirror: bool = typer.Option(False, help="Mirror the demonstrator (their right arm drives the robot's left)."),
+    max_gap: int = typer.Option(10, min=0, help="Longest tracking gap (frames) filled by interpolation."),
+    max_lost: float = typer.Option(0.3, min=0.0, max=1.0, help="Lost-frame fraction above which the track is unusable."),
+) -> None:
+    """Map a demonstrator's skeleton track to Casper's arm angles (Eqs 8-12)."""
+    from .ingest.skeleton import ingest_skeleton, write_joint_track_json
+    from .labeling import movement_activity
+
+    result = ingest_skeleton(file, mirror=mirror, max_gap=max_gap, max_lost_fraction=max_lost)
+    target = out or file.with_suffix(".json")
+    write_joint_track_json(result, target)
+    status = "usable" if result.usable else f"unusable: {result.unusable_reason}"
+    console.print(
+        f"{len(result.joints)} frames at {result.rate_hz:g} Hz, {result.filled_frames} filled, "
+        f"movement activity {movement_activity(result.joints):.4f} rad/frame, {status} -> {target}"
+    )
+    for warning in result.warnings:
+        err.print(f"warning: {warning}")
 
 
 def main() -> None:

@@ -56,3 +56,38 @@ class RepositoryError(AssistlearnError):
 
 class ModelFileError(AssistlearnError):
     """A saved model or policy file cannot be loaded."""
+
+
+class AudioError(AssistlearnError):
+    """An audio recording or its transcript cannot be read, or holds no speech."""
+
+
+class SkeletonError(AssistlearnError):
+    """A skeleton track file (CSV) is malformed.
+
+    Names the file, the line (1 is the header) and the field:
+    ``skel.csv: line 17: field 'x': 'abc' is not a number``.
+    """
+
+    def __init__(
+        self,
+        message: str,
+        *,
+        file: str | Path | None = None,
+        line: int | None = None,
+        field: str | None = None,
+    ) -> None:
+        self.line = line
+        super().__init__(message, file=file, record=line, field=field)
+
+    def __str__(self) -> str:
+        where = [
+            part
+            for part in (
+                self.file,
+                None if self.line is None else f"line {self.line}",
+                None if self.field is None else f"field '{self.field}'",
+            )
+            if part is not None
+        ]
+        return (": ".join(where) + ": " if where else "") + self.message
