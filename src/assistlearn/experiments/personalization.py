@@ -85,6 +85,7 @@ def run_personalization(
     config: PersonalizationConfig | None = None,
     available: np.ndarray | None = None,
     progress: Callable[[int], None] | None = None,
+    optima_cache: dict | None = None,
 ) -> PersonalizationResult:
     """Run the experiment.
 
@@ -100,6 +101,10 @@ def run_personalization(
         the learners and the optimum are restricted to them.
     progress
         Called with the number of episodes finished since its last call.
+    optima_cache
+        A dict to keep the exact optima in across calls (value iteration is the
+        slowest part of a small experiment); keyed by user, compliance, gamma and
+        the available labeled behaviors.
     """
     config = config or PersonalizationConfig()
     specs = {
@@ -115,7 +120,13 @@ def run_personalization(
         for ci, compliance in enumerate(config.compliances):
             model = UserModel.build(activity, profile, compliance)
             models[ui, ci] = model
-            optima[ui, ci] = solve(model, config.learner.gamma, mask)
+            key = (profile.source or profile.name, compliance, config.learner.gamma, mask[0].tobytes())
+            if optima_cache is not None and key in optima_cache:
+                optima[ui, ci] = optima_cache[key]
+            else:
+                optima[ui, ci] = solve(model, config.learner.gamma, mask)
+                if optima_cache is not None:
+                    optima_cache[key] = optima[ui, ci]
             for name, spec in specs.items():
                 for run in range(config.n_runs):
                     env_seed, agent_seed = run_seeds(config.seed, ui, ci, run)

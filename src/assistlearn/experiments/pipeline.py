@@ -165,7 +165,10 @@ def _learn(config: PipelineConfig, activity: Activity, repo: Repository, thresho
     demos = repo.demonstrations(activity=activity.name)
     usable = [d for d in demos if d.usable]
     if not usable:
-        raise ValueError(f"the repository holds no usable demonstration of {activity.name!r}")
+        raise DemonstrationError(
+            f"no usable demonstration of {activity.name!r} to learn from",
+            file=config.demos if config.demos is not None else (config.database or repo.location),
+        )
 
     progress.stage("CART: 10-fold cross-validation")
     X, y = state_features(activity, usable)
@@ -184,8 +187,9 @@ def _learn(config: PipelineConfig, activity: Activity, repo: Repository, thresho
     )
     total = len(config.users) * len(config.compliances) * 2 * config.runs * config.episodes
     progress.stage("personalization: Q-learning with UCB", total)
+    optima: dict = {}
     result = run_personalization(
-        activity, {"lfd_rl": CARTProposer(policy), "rl_only": None}, pconf, available, progress.advance
+        activity, {"lfd_rl": CARTProposer(policy), "rl_only": None}, pconf, available, progress.advance, optima
     )
     summary = summarize(result.records)
     speed = speedups(summary, "lfd_rl")
@@ -193,13 +197,17 @@ def _learn(config: PipelineConfig, activity: Activity, repo: Repository, thresho
     # repository of 15 demonstrators rarely has them all. Run that premise too,
     # so the two can be compared.
     progress.stage("personalization with all 81 labeled behaviors (the paper's premise)", total)
-    premise = run_personalization(activity, {"lfd_rl": CARTProposer(policy), "rl_only": None}, pconf, None, progress.advance)
+    premise = run_personalization(
+        activity, {"lfd_rl": CARTProposer(policy), "rl_only": None}, pconf, None, progress.advance, optima
+    )
     premise_summary = summarize(premise.records)
     # Ablation: "untried first, then greedy" (lambda = 0), the reading of the
     # paper's UCB under which its 100%-compliance numbers come out.
     progress.stage("ablation: lambda = 0, all labeled behaviors", total)
     greedy_conf = replace(pconf, learner=replace(config.learner, lam=0.0))
-    greedy = run_personalization(activity, {"lfd_rl": CARTProposer(policy), "rl_only": None}, greedy_conf, None, progress.advance)
+    greedy = run_personalization(
+        activity, {"lfd_rl": CARTProposer(policy), "rl_only": None}, greedy_conf, None, progress.advance, optima
+    )
     greedy_summary = summarize(greedy.records)
     thresholds_dict = thresholds.to_dict() if thresholds is not None else None
     results = {

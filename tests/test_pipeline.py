@@ -1,0 +1,217 @@
+"""Tests of :func:`run_pipeline`: the CART drives LfD+RL, seeds fix everything, failures change nothing.
+
+Three small studies run once (module fixture): seed 0, seed 0 again and seed 1.
+The figures and the report are drawn for the first only; ``test_cli`` checks them
+on the full command, here only the numbers matter.
+"""
+
+from __future__ import annotations
+
+import json
+import shutil
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import pytest
+
+from assistlearn.agents.candidates import GroundTruthProposer
+from assistlearn.demonstrations.jsonl import write_jsonl
+from assistlearn.errors import DemonstrationError
+from assistlearn.experiments import pipeline, report
+from assistlearn.experiments.pipeline import PipelineConfig, run_pipeline
+from assistlearn.lfd import CARTPolicy
+from assistlearn.lfd.proposer import CARTProposer
+from assistlearn.repository import Repository
+
+SMALL = dict(users=("user1", "user4"), compliances=(1.0,), episodes=40, runs=2)
+
+
+def small(out: Path, **changes) -> PipelineConfig:
+    return PipelineConfig(out=out, **{**SMALL, **changes})
+
+
+@dataclass
+class Recorder:
+    """A :class:`pipeline.Progress` that keeps ``[description, total, advanced]`` per stage."""
+
+    stages: list[list] = field(default_factory=list)
+
+    def stage(self, description: str, total: int | None = None) -> None:
+        self.stages.append([description, total, 0])
+
+    def advance(self, n: int = 1) -> None:
+        self.stages[-1][2] += n
+
+
+@dataclass
+class Runs:
+    first: dict
+    again: dict
+    other: dict
+    out: dict[str, Path]
+    progress: Recorder
+    cart_rankings: list[CARTPolicy]
+    """The policy of every ``CARTProposer.rank_behaviors`` call of the first study."""
+
+
+@pytest.fixture(scope="module")
+def runs(tmp_path_factory) -> Runs:
+    """The three studies, with the activity's ground-truth proposer made to fail if used."""
+    root = tmp_path_factory.mktemp("pipeline")
+    out = {name: root / name for name in ("first", "again", "other")}
+    rankings: list[CARTPolicy] = []
+    rank_by_cart = CARTProposer.rank_behaviors
+
+    def spy(self, activity):
+        rankings.append(self.policy)
+        return rank_by_cart(self, activity)
+
+    def oracle(self, activity):
+        raise AssertionError("a learner read the activity's ground truth")
+
+    progress = Recorder()
+    with pytest.MonkeyPatch.context() as mp:
+        mp.setattr(GroundTruthProposer, "rank_behaviors", oracle)
+        mp.setattr(CARTProposer, "rank_behaviors", spy)
+        first = run_pipeline(small(out["first"], seed=0), progress)
+        calls = list(rankings)
+        mp.setattr(report, "write_all", lambda *args, **kwargs: {})
+        again = run_pipeline(small(out["again"], seed=0))
+        other = run_pipeline(small(out["other"], seed=1))
+    return Runs(first, again, other, out, progress, calls)
+
+
+def _lfd_numbers(results: dict) -> dict:
+    return {k: v for k, v in results["lfd"].items() if k != "model"}  # the model's path names the folder
+
+
+def _without_paths(results: dict) -> dict:
+    """results.json without what names the output folder (and the figures, drawn once)."""
+    data = json.loads(json.dumps(results))
+    data["config"].pop("out")
+    data["lfd"].pop("model")
+    for key in ("repository", "files"):
+        data.pop(key)
+    return data
+
+
+# -- LfD+RL learns from the CART ------------------------------------------------------
+
+
+def test_the_pipeline_runs_without_the_ground_truth(runs: Runs) -> None:
+    records = runs.first["personalization"]
+    assert {r["method"] for r in records} == {"lfd_rl", "rl_only"}
+    assert {r["user"] for r in records} == {"user1", "user4"}
+    assert {r["compliance"] for r in records} == {1.0}
+    assert len(records) == 2 * 2
+    assert len(runs.first["all_labels"]["personalization"]) == 2 * 2
+
+
+def test_lfd_rl_ranks_behaviors_with_the_trained_cart(runs: Runs) -> None:
+    assert runs.cart_rankings, "LfD+RL never asked the CART"
+    saved = CARTPolicy.load(runs.out["first"] / "models" / "cart.skops")
+    for policy in runs.cart_rankings:
+        assert policy.explain() == saved.explain() == runs.first["lfd"]["rules"]
+    curves = json.loads((runs.out["first"] / "curves.json").read_text(encoding="utf-8"))
+    assert curves["config"]["methods"] == {"lfd_rl": "cart", "rl_only": None}
+
+
+def test_results_json_is_what_run_pipeline_returns(runs: Runs) -> None:
+    written = json.loads((runs.out["first"] / "results.json").read_text(encoding="utf-8"))
+    assert written == json.loads(json.dumps(runs.first))
+    assert set(written["files"]) >= {"report", "figure7_tree", "figure8_cumulative_reward", "figure9_steps"}
+
+
+def test_every_stage_with_a_total_reaches_it(runs: Runs) -> None:
+    episodes = 2 * 1 * 2 * 2 * 40  # users x compliances x methods x runs x episodes
+    totals = [s for s in runs.progress.stages if s[1] is not None]
+    assert any(total == episodes for _, total, _ in totals)
+    for description, total, advanced in totals:
+        assert advanced == total, description
+
+
+def test_the_repository_holds_the_study_and_its_models(runs: Runs) -> None:
+    out = runs.out["first"]
+    assert runs.first["repository"] == str(out / "behaviors.db")
+    assert not (out / "behaviors.db.building").exists()
+    with Repository(out / "behaviors.db", create=False) as repo:
+        assert repo.count() == runs.first["lfd"]["n_demonstrations"]
+        carts = repo.models("cart")
+        assert [m.uri for m in carts] == [str(out / "models" / "cart.skops")]
+        assert carts[0].metrics["cv_accuracy"] == runs.first["lfd"]["cv_accuracy"]
+        assert [m.kind for m in repo.models("q_policy")] == ["q_policy"]
+
+
+# -- seeds ---------------------------------------------------------------------------
+
+
+def test_the_same_seed_gives_the_same_results(runs: Runs) -> None:
+    assert runs.again["personalization"] == runs.first["personalization"]
+    assert runs.again["all_labels"] == runs.first["all_labels"]
+    assert runs.again["summary"] == runs.first["summary"]
+    assert _lfd_numbers(runs.again) == _lfd_numbers(runs.first)
+    assert runs.again["labels"] == runs.first["labels"]
+    assert _without_paths(runs.again) == _without_paths(runs.first)
+    # Byte for byte: the mean curves of every run.
+    assert (runs.out["again"] / "curves.json").read_bytes() == (runs.out["first"] / "curves.json").read_bytes()
+
+
+def test_another_seed_gives_other_results(runs: Runs) -> None:
+    assert runs.other["personalization"] != runs.first["personalization"]
+    assert _lfd_numbers(runs.other) != _lfd_numbers(runs.first)
+    assert (runs.out["other"] / "curves.json").read_bytes() != (runs.out["first"] / "curves.json").read_bytes()
+
+
+# -- failures leave the repository as it was ----------------------------------------------
+
+
+@pytest.fixture
+def earlier(runs: Runs, tmp_path) -> Path:
+    """A folder holding the first study's repository: where a study ran before."""
+    out = tmp_path / "out"
+    out.mkdir()
+    shutil.copyfile(runs.out["first"] / "behaviors.db", out / "behaviors.db")
+    return out
+
+
+def test_a_bad_demonstration_file_changes_nothing(runs: Runs, earlier: Path, tmp_path) -> None:
+    with Repository(earlier / "behaviors.db", create=False) as repo:
+        demos = repo.export()[:3]
+    bad = write_jsonl(tmp_path / "bad.jsonl", demos)
+    lines = bad.read_text(encoding="utf-8").splitlines()
+    record = json.loads(lines[1])
+    record["scenario"]["activity"] = "half-done"
+    bad.write_text("\n".join([lines[0], json.dumps(record), lines[2]]) + "\n", encoding="utf-8")
+    before = (earlier / "behaviors.db").read_bytes()
+    with pytest.raises(DemonstrationError) as info:
+        run_pipeline(small(earlier, demos=bad))
+    assert (info.value.file, info.value.field) == (str(bad), "scenario.activity")
+    assert "line 2" in str(info.value.record)
+    assert (earlier / "behaviors.db").read_bytes() == before
+    assert sorted(p.name for p in earlier.iterdir()) == ["behaviors.db"]
+
+
+def test_an_empty_demonstration_file_is_an_error(earlier: Path, tmp_path) -> None:
+    empty = tmp_path / "empty.jsonl"
+    empty.write_text("\n", encoding="utf-8")
+    before = (earlier / "behaviors.db").read_bytes()
+    with pytest.raises(DemonstrationError) as info:
+        run_pipeline(small(earlier, demos=empty))
+    assert info.value.file == str(empty)
+    assert (earlier / "behaviors.db").read_bytes() == before
+    assert sorted(p.name for p in earlier.iterdir()) == ["behaviors.db"]
+
+
+def test_a_failure_while_learning_keeps_the_old_repository(earlier: Path, monkeypatch) -> None:
+    class Interrupted(Exception):
+        pass
+
+    def fail(*args, **kwargs):
+        raise Interrupted
+
+    monkeypatch.setattr(pipeline, "cross_validate_policy", fail)
+    before = (earlier / "behaviors.db").read_bytes()
+    with pytest.raises(Interrupted):
+        run_pipeline(small(earlier, seed=7))
+    assert (earlier / "behaviors.db").read_bytes() == before
+    assert not (earlier / "behaviors.db.building").exists()
