@@ -186,7 +186,7 @@ def personalize(
     plot_steps(data, out / "figures" / "figure9_steps.png")
     _print_table("Personalization", report.PERSONALIZATION_HEADER, report.personalization_rows(summary, episodes))
     for line in report.speedup_lines(data["speedup"]):
-        console.print(line.replace("LfD+RL", "oracle+RL" if tree is None else "LfD+RL"))
+        console.print(line.replace("LfD+RL", "oracle+RL") if tree is None else line)
     console.print(f"results: {out / 'results.json'}\nfigures: {out / 'figures'}")
 
 

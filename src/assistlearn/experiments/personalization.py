@@ -238,5 +238,7 @@ def speedups(summary: list[dict], fast: str, slow: str = "rl_only") -> dict[floa
             "ratio": ratio,
             "lower_bound": other["converged_users"] < other["users"],
             "upper_bound": row["converged_users"] < row["users"],
+            "converged_users": [row["converged_users"], other["converged_users"]],
+            "users": row["users"],
         }
     return out

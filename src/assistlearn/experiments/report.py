@@ -80,10 +80,19 @@ PERSONALIZATION_HEADER = (
 
 
 def speedup_lines(speedup: dict) -> list[str]:
+    """One sentence per compliance; bounds where a method did not converge for every user."""
     lines = []
     for c, v in speedup.items():
-        mark = ">= " if v["lower_bound"] and not v["upper_bound"] else ("~ " if v["lower_bound"] else "")
-        lines.append(f"LfD+RL converges {mark}{v['ratio']:.1f}x faster than RL-only at {float(c):.0%} compliance")
+        where = f"at {float(c):.0%} compliance"
+        if v["lower_bound"] and v["upper_bound"]:
+            fast, slow = v.get("converged_users", ["?", "?"])
+            lines.append(
+                f"{where}: neither method converged for every user within the episodes run "
+                f"(LfD+RL {fast}/{v.get('users', '?')}, RL-only {slow}/{v.get('users', '?')}); no ratio"
+            )
+            continue
+        mark = ">= " if v["lower_bound"] else ("<= " if v["upper_bound"] else "")
+        lines.append(f"LfD+RL converges {mark}{v['ratio']:.1f}x faster than RL-only {where}")
     return lines
 
 
