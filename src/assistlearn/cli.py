@@ -347,6 +347,36 @@ def ingest_skeleton_cmd(
         err.print(f"warning: {warning}")
 
 
+@ingest_app.command("audio")
+@user_errors
+def ingest_audio_cmd(
+    file: Path = typer.Argument(..., help="A WAV recording (any common rate, mono or stereo)."),
+    out: Optional[Path] = typer.Option(None, help="JSON file for the utterances (default: FILE with .json)."),
+    activity: str = typer.Option("tea-making", help="Bundled activity name or activity YAML file (its vocabulary)."),
+    transcript: Optional[Path] = typer.Option(None, help="Use this transcript ('start end text' lines, or JSON) instead of recognition."),
+    recognizer: str = typer.Option("pocketsphinx", help="Speech recognizer: pocketsphinx (domain language model) or pocketsphinx-general."),
+    min_silence: float = typer.Option(1.0, min=0.1, help="Silence (s) that separates two utterances."),
+) -> None:
+    """Split a recording into utterances at silences, recognize them offline and label their speech."""
+    from .activities import load_activity
+    from .errors import AudioError
+    from .ingest.audio import ingest_audio, ingest_transcript, write_utterances
+    from .ingest.recognize import make_recognizer
+
+    act = load_activity(activity)
+    if transcript is not None:
+        records = ingest_transcript(transcript, activity=act)
+    else:
+        records = ingest_audio(file, activity=act, recognizer=make_recognizer(recognizer, act), min_silence=min_silence)
+    if not records:
+        raise AudioError("no utterance was recognized", file=file)
+    target = out or file.with_suffix(".json")
+    write_utterances(records, target)
+    for r in records:
+        console.print(f"{r['start']:7.2f}-{r['end']:7.2f}  {r['speech_label']:<10}  {r['text']}", highlight=False)
+    console.print(f"{len(records)} utterances -> {target}")
+
+
 def main() -> None:
     """Console entry point."""
     app(prog_name="assistlearn")

@@ -64,7 +64,7 @@ _IMPERATIVE_VERBS = (
     "pour", "press", "pull", "push", "put", "raise", "reach", "relax", "remember", "remove", "repeat",
     "rest", "return", "rinse", "say", "scoop", "serve", "set", "shake", "show", "sip", "sit", "slow",
     "smell", "sprinkle", "squeeze", "stand", "start", "stay", "steep", "stir", "stop", "switch", "take",
-    "talk", "taste", "tell", "think", "tip", "turn", "twist", "unplug", "unscrew", "use", "wait", "walk", "wash",
+    "talk", "taste", "tell", "think", "throw", "tip", "touch", "turn", "twist", "unplug", "unscrew", "use", "wait", "walk", "wash",
     "watch", "wipe",
 )  # fmt: skip
 _FILLERS = (

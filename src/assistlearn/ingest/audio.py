@@ -1,0 +1,233 @@
+"""Audio recordings to labeled utterances (paper, "Speech" and "Speech Labeling").
+
+:func:`ingest_audio` reads a WAV file, splits it into utterances at silences
+(:mod:`.segment`), transcribes each (:mod:`.recognize`, pocketsphinx with a
+domain language model by default) and labels each transcript suggestive,
+assertive or other with :func:`~assistlearn.labeling.label_utterance`.
+:func:`ingest_transcript` does the same for a transcript the user already has,
+without any recognition.
+
+Reading accepts any sample rate, 8/16/24/32-bit integer PCM and 32/64-bit float
+WAV files, mono or with any number of channels (averaged to mono).
+"""
+
+from __future__ import annotations
+
+import json
+import struct
+from dataclasses import dataclass
+from math import gcd
+from pathlib import Path
+from typing import TYPE_CHECKING, Any
+
+import numpy as np
+
+from ..errors import AudioError
+from ..labeling.speech import DEFAULT_LEXICON, SpeechLexicon, label_utterance
+from .recognize import PocketSphinxRecognizer, Recognizer, read_transcript
+from .segment import longest_voiced, segment_speech, voiced_frames
+
+if TYPE_CHECKING:
+    from ..activities import Activity
+
+RECOGNIZER_RATE = 16000
+"""The sample rate of the recognizer and the voice detector."""
+
+_PCM, _FLOAT, _EXTENSIBLE = 1, 3, 0xFFFE
+
+
+@dataclass(frozen=True, eq=False)
+class Audio:
+    """A mono recording: float samples in [-1, 1] at ``rate`` Hz."""
+
+    samples: np.ndarray
+    rate: int
+
+    @property
+    def duration(self) -> float:
+        return len(self.samples) / self.rate
+
+
+def _chunks(data: bytes, fail) -> dict[bytes, bytes]:
+    """The chunks of a RIFF/WAVE file by id (the first of each id)."""
+    if len(data) == 0:
+        raise fail("empty file")
+    if len(data) < 12 and data[:4] == b"RIFF"[: len(data)]:
+        raise fail(f"truncated header ({len(data)} bytes)")
+    if data[:4] != b"RIFF" or data[8:12] != b"WAVE":
+        raise fail("not a WAV file (no RIFF/WAVE header)")
+    chunks: dict[bytes, bytes] = {}
+    pos = 12
+    while pos + 8 <= len(data):
+        cid, size = data[pos : pos + 4], struct.unpack("<I", data[pos + 4 : pos + 8])[0]
+        # Recorders that stop early leave the declared data size too large; keep what is there.
+        chunks.setdefault(cid, data[pos + 8 : pos + 8 + size])
+        pos += 8 + size + (size & 1)
+    return chunks
+
+
+def read_wav(path: str | Path) -> Audio:
+    """Read a WAV file as mono float samples at its own sample rate.
+
+    Python 3.11's :mod:`wave` rejects WAVE_FORMAT_EXTENSIBLE, which sox and many
+    recorders write for 24-bit and multichannel files, so the RIFF chunks are
+    read here directly.
+
+    Raises
+    ------
+    AudioError
+        Naming the file, if it is empty, not a WAV file, truncated, compressed,
+        or holds no samples.
+    """
+    path = Path(path)
+
+    def fail(problem: str) -> AudioError:
+        return AudioError(problem, file=path)
+
+    try:
+        data = path.read_bytes()
+    except OSError as e:
+        raise fail(f"cannot read ({e.strerror or e})") from None
+    chunks = _chunks(data, fail)
+    fmt = chunks.get(b"fmt ")
+    if fmt is None or len(fmt) < 16:
+        raise fail("truncated or missing 'fmt ' chunk")
+    tag, channels, rate, _, block, bits = struct.unpack("<HHIIHH", fmt[:16])
+    if tag == _EXTENSIBLE and len(fmt) >= 26:
+        tag = struct.unpack("<H", fmt[24:26])[0]  # the first two bytes of the sub-format GUID
+    if b"data" not in chunks:
+        raise fail("truncated: no 'data' chunk")
+    if channels < 1 or rate < 1000:
+        raise fail(f"implausible header ({channels} channels, {rate} Hz)")
+    width = (bits + 7) // 8
+    if (tag, width) not in {(_PCM, 1), (_PCM, 2), (_PCM, 3), (_PCM, 4), (_FLOAT, 4), (_FLOAT, 8)}:
+        kind = {_PCM: "integer PCM", _FLOAT: "float"}.get(tag, f"format code {tag}")
+        raise fail(f"unsupported encoding: {bits}-bit {kind} (use 8/16/24/32-bit PCM or float)")
+    block = width * channels  # some writers get the header's block align wrong
+    raw = chunks[b"data"]
+    frames = len(raw) // block
+    if frames == 0:
+        raise fail("no audio samples")
+    raw = np.frombuffer(raw[: frames * block], dtype=np.uint8)
+    return Audio(_decode(raw, tag, width).reshape(frames, channels).mean(axis=1), rate)
+
+
+def _decode(raw: np.ndarray, tag: int, width: int) -> np.ndarray:
+    """Little-endian sample bytes to floats in [-1, 1]."""
+    if tag == _FLOAT:
+        return np.nan_to_num(raw.view("<f4" if width == 4 else "<f8").astype(np.float64)).clip(-1.0, 1.0)
+    if width == 1:  # 8-bit WAV is unsigned
+        return (raw.astype(np.float64) - 128.0) / 128.0
+    if width == 3:
+        b = raw.reshape(-1, 3).astype(np.int32)
+        ints = b[:, 0] | (b[:, 1] << 8) | (b[:, 2] << 16)
+        ints = np.where(ints >= 1 << 23, ints - (1 << 24), ints)
+        return ints / float(1 << 23)
+    return raw.view("<i2" if width == 2 else "<i4").astype(np.float64) / float(1 << (8 * width - 1))
+
+
+def resample(samples: np.ndarray, rate: int, target: int = RECOGNIZER_RATE) -> np.ndarray:
+    """Resample with a polyphase filter (:func:`scipy.signal.resample_poly`)."""
+    if rate == target:
+        return np.asarray(samples, dtype=np.float64)
+    from scipy.signal import resample_poly
+
+    g = gcd(int(rate), int(target))
+    return resample_poly(np.asarray(samples, dtype=np.float64), target // g, rate // g)
+
+
+def read_audio(path: str | Path, rate: int = RECOGNIZER_RATE) -> Audio:
+    """:func:`read_wav`, resampled to ``rate``."""
+    audio = read_wav(path)
+    return Audio(resample(audio.samples, audio.rate, rate), rate)
+
+
+def _lexicon(activity: Activity | None, lexicon: SpeechLexicon | None) -> SpeechLexicon:
+    lexicon = DEFAULT_LEXICON if lexicon is None else lexicon
+    return lexicon if activity is None else lexicon.for_activity(activity)
+
+
+def ingest_audio(
+    path: str | Path,
+    *,
+    activity: Activity | None = None,
+    recognizer: Recognizer | None = None,
+    lexicon: SpeechLexicon | None = None,
+    min_silence: float = 1.0,
+    aggressiveness: int = 2,
+    padding: float = 0.2,
+    min_duration: float = 0.2,
+) -> list[dict[str, Any]]:
+    """Segment, transcribe and label the speech of a WAV recording.
+
+    Parameters
+    ----------
+    path
+        The WAV file.
+    activity
+        The activity spoken about: its steps shape the default recognizer's
+        language model and add their verbs to the labeling lexicon.
+    recognizer
+        Anything with ``transcribe(audio_16k) -> str``; by default a
+        :class:`~assistlearn.ingest.recognize.PocketSphinxRecognizer` for the
+        activity and lexicon.
+    lexicon
+        The labeling word lists; :data:`~assistlearn.labeling.speech.DEFAULT_LEXICON` if None.
+    min_silence
+        Seconds of silence between utterances (the paper's 1 s).
+    aggressiveness, padding, min_duration
+        Voice detection settings, see :func:`~assistlearn.ingest.segment.segment_speech`.
+
+    Returns
+    -------
+    list of dict
+        ``{"start": s, "end": s, "text": str, "speech_label": label}`` per
+        utterance, in time order. A segment in which nothing was recognized is left out.
+
+    Raises
+    ------
+    AudioError
+        If the file cannot be read as WAV or holds no speech.
+    """
+    audio = read_audio(path)
+    voiced = voiced_frames(audio.samples, audio.rate, aggressiveness=aggressiveness)
+    segments = segment_speech(
+        audio.samples, audio.rate, min_silence=min_silence, padding=padding, min_duration=min_duration,
+        voiced=voiced,
+    )  # fmt: skip
+    if not segments:
+        raise AudioError(f"no speech found (longest voiced stretch {longest_voiced(voiced):.1f} s)", file=path)
+    lexicon = _lexicon(activity, lexicon)
+    if recognizer is None:
+        recognizer = PocketSphinxRecognizer(activity, lexicon)
+    out = []
+    for seg in segments:
+        text = recognizer.transcribe(audio.samples[int(seg.start * audio.rate) : int(seg.end * audio.rate)])
+        if text.strip():
+            out.append(_record(seg.start, seg.end, text, lexicon))
+    return out
+
+
+def ingest_transcript(
+    path: str | Path, *, activity: Activity | None = None, lexicon: SpeechLexicon | None = None
+) -> list[dict[str, Any]]:
+    """Label the utterances of an existing transcript; no audio is read.
+
+    ``path`` is a text file of ``start end text`` lines or a JSON file (see
+    :func:`~assistlearn.ingest.recognize.read_transcript`). Returns the records of
+    :func:`ingest_audio`.
+    """
+    lexicon = _lexicon(activity, lexicon)
+    return [_record(u["start"], u["end"], u["text"], lexicon) for u in read_transcript(path)]
+
+
+def _record(start: float, end: float, text: str, lexicon: SpeechLexicon) -> dict[str, Any]:
+    return {"start": start, "end": end, "text": text, "speech_label": label_utterance(text, lexicon).value}
+
+
+def write_utterances(utterances: list[dict[str, Any]], path: str | Path) -> Path:
+    """Write :func:`ingest_audio` records to a JSON file (a list, readable by ``read_transcript``)."""
+    path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    path.write_text(json.dumps(list(utterances), indent=2, ensure_ascii=False) + "\n", encoding="utf-8")
+    return path

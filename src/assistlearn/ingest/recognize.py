@@ -1,0 +1,269 @@
+"""Speech recognizers, and transcripts the user already has.
+
+A recognizer is anything with ``transcribe(audio_16k) -> str`` (:class:`Recognizer`);
+:func:`~assistlearn.ingest.audio.ingest_audio` calls it once per utterance.
+The engine here is pocketsphinx, offline and pip-installable, with a language
+model built from the activity (:mod:`.language_model`); another engine (a cloud
+API such as the paper's IBM Watson, Whisper, Vosk) only needs a class with that
+one method, and :data:`RECOGNIZERS` gives it a name for the command line.
+
+Recognizers return words without punctuation, but the speech rule reads
+sentences ("exclusively imperative" is judged per sentence). The pocketsphinx
+recognizer therefore puts a sentence end where the speaker paused for at least
+``sentence_pause`` seconds, and a comma instead when the words before the pause
+are only fillers or a name ("Okay, ...", "Ms. Potts, ...") or open a leading
+clause ("When it boils, ..."), or when a single word follows it (:func:`punctuate`).
+"""
+
+from __future__ import annotations
+
+import json
+import tempfile
+from collections.abc import Callable
+from pathlib import Path
+from typing import TYPE_CHECKING, Any, Protocol, runtime_checkable
+
+import numpy as np
+
+from ..errors import AudioError
+from ..labeling.speech import DEFAULT_LEXICON, SpeechLexicon, _is_vocative_or_filler, _starts_with
+from .language_model import default_dictionary, write_language_model
+from .segment import to_pcm16
+
+if TYPE_CHECKING:
+    from ..activities import Activity
+
+FRAME_S = 0.01
+"""Seconds per pocketsphinx frame (its default 100 frames per second)."""
+
+
+@runtime_checkable
+class Recognizer(Protocol):
+    """A speech-to-text engine."""
+
+    def transcribe(self, audio_16k: np.ndarray) -> str:
+        """The words of one utterance: mono float samples in [-1, 1] at 16 kHz."""
+        ...
+
+
+class PocketSphinxRecognizer:
+    """Pocketsphinx with the bundled US English acoustic model.
+
+    Parameters
+    ----------
+    activity
+        The activity spoken about; its actions and objects shape the language model.
+    lexicon
+        The labeling word lists the model is built around (cue words,
+        imperative verbs, fillers, names); :data:`DEFAULT_LEXICON` if None.
+    language_model
+        ``"domain"`` (default): the activity's n-gram model, see
+        :mod:`.language_model`. ``"general"``: pocketsphinx's general English
+        model and full dictionary, a baseline. Or the path of an ARPA or binary
+        model of your own, used with the bundled dictionary.
+    lm_options
+        Settings of the domain model: keyword arguments of
+        :func:`.language_model.write_language_model` (``order``, ``discount``,
+        ``kneser_ney``, ``balance``, ``extra_sentences``).
+    language_weight
+        How much the language model counts against the acoustics (pocketsphinx's ``lw``).
+    sentence_pause
+        Seconds of pause that end a sentence in the transcript (see the module
+        docstring); ``None`` leaves the words unpunctuated.
+    noise_floor
+        Level of the seeded noise added before decoding, in dB below the
+        utterance's peak (see :meth:`words`).
+    options
+        More pocketsphinx settings, e.g. ``beam=1e-60``.
+
+    The decoder is built on the first :meth:`transcribe` and then reused.
+    """
+
+    def __init__(
+        self,
+        activity: Activity | None = None,
+        lexicon: SpeechLexicon | None = None,
+        *,
+        language_model: str | Path = "domain",
+        lm_options: dict[str, Any] | None = None,
+        language_weight: float = 6.5,
+        sentence_pause: float | None = 0.3,
+        noise_floor: float = -48.0,
+        **options: Any,
+    ) -> None:
+        self.activity = activity
+        self.lexicon = DEFAULT_LEXICON if lexicon is None else lexicon
+        self.language_model = language_model
+        self.lm_options = dict(lm_options or {})
+        self.language_weight = language_weight
+        self.sentence_pause = sentence_pause
+        self.noise_floor = noise_floor
+        self.options = options
+        self._decoder = None
+
+    def _build(self):
+        import pocketsphinx
+
+        model = Path(pocketsphinx.get_model_path()) / "en-us"
+        settings = dict(hmm=str(model / "en-us"), samprate=16000, lw=self.language_weight, loglevel="FATAL")
+        settings.update(self.options)
+        if self.language_model == "general":
+            return pocketsphinx.Decoder(lm=str(model / "en-us.lm.bin"), dict=str(default_dictionary()), **settings)
+        if self.language_model != "domain":
+            return pocketsphinx.Decoder(lm=str(self.language_model), dict=str(default_dictionary()), **settings)
+        # Pocketsphinx reads both files when the decoder is made, so they can go right after.
+        with tempfile.TemporaryDirectory(prefix="assistlearn-lm-") as tmp:
+            files = write_language_model(tmp, self.activity, self.lexicon, **self.lm_options)
+            return pocketsphinx.Decoder(lm=str(files.lm), dict=str(files.dictionary), **settings)
+
+    def words(self, audio_16k: np.ndarray) -> list[tuple[str, float, float]]:
+        """The recognized words with their start and end in seconds (fillers and silences left out)."""
+        if self._decoder is None:
+            self._decoder = self._build()
+        decoder = self._decoder
+        # Digital silence (exact zeros, as in synthesized or edited audio) upsets the
+        # noise and cepstral normalization, which then hear words as silence; a
+        # seeded noise floor like a quiet room's avoids it.
+        audio = np.asarray(audio_16k, dtype=np.float64)
+        level = float(np.abs(audio).max(initial=0.0)) * 10.0 ** (self.noise_floor / 20.0)
+        audio = audio + np.random.default_rng(0).normal(0.0, level, len(audio))
+        decoder.start_utt()
+        decoder.process_raw(to_pcm16(audio).tobytes(), full_utt=True)
+        decoder.end_utt()
+        if decoder.hyp() is None:
+            return []
+        return [
+            (s.word.split("(")[0], s.start_frame * FRAME_S, (s.end_frame + 1) * FRAME_S)
+            for s in decoder.seg()
+            if not s.word.startswith(("<", "["))
+        ]
+
+    def transcribe(self, audio_16k: np.ndarray) -> str:
+        """The utterance as text, punctuated at long pauses (see the module docstring)."""
+        return punctuate(self.words(audio_16k), self.lexicon, self.sentence_pause)
+
+
+def punctuate(
+    words: list[tuple[str, float, float]], lexicon: SpeechLexicon = DEFAULT_LEXICON, pause: float | None = 0.3
+) -> str:
+    """Join timed words into text, with ``.`` or ``,`` at pauses of at least ``pause`` seconds.
+
+    A comma, not a sentence end, follows a clause that leads in (see the module
+    docstring) and comes before a clause of one word, which is more often a
+    word split off by a hesitation than a sentence of its own.
+    """
+    clauses: list[list[str]] = []
+    for i, (word, start, _) in enumerate(words):
+        if not clauses or (pause is not None and start - words[i - 1][2] >= pause):
+            clauses.append([])
+        clauses[-1].append(word)
+    text = ""
+    for i, clause in enumerate(clauses):
+        if i:
+            ends = not _leads_in(clauses[i - 1], lexicon) and len(clause) > 1
+            text += ". " if ends else ", "
+        text += " ".join(clause)
+    return ". ".join(s[:1].upper() + s[1:] for s in text.split(". ")) + ("." if text else "")
+
+
+def _leads_in(clause: list[str], lexicon: SpeechLexicon) -> bool:
+    """Is a clause only fillers or a name, or a leading "when ..." clause, so it goes on after a comma?"""
+    # The same tests as the speech rule's own, so punctuation and labeling agree on what leads in.
+    return _is_vocative_or_filler(clause, lexicon) or bool(_starts_with(clause, lexicon._subordinators))
+
+
+# -- other engines ---------------------------------------------------------------
+RECOGNIZERS: dict[str, Callable[..., Recognizer]] = {
+    "pocketsphinx": PocketSphinxRecognizer,
+    "pocketsphinx-general": lambda activity=None, lexicon=None, **kw: PocketSphinxRecognizer(
+        activity, lexicon, language_model="general", **kw
+    ),
+}
+"""Recognizers by name: ``RECOGNIZERS[name](activity, lexicon, **options)``. Add an engine here."""
+
+
+def make_recognizer(
+    name: str = "pocketsphinx", activity: Activity | None = None, lexicon: SpeechLexicon | None = None, **options
+) -> Recognizer:
+    """The recognizer registered as ``name`` in :data:`RECOGNIZERS`."""
+    try:
+        factory = RECOGNIZERS[name]
+    except KeyError:
+        raise ValueError(f"unknown recognizer {name!r} (choose from {', '.join(RECOGNIZERS)})") from None
+    return factory(activity, lexicon, **options)
+
+
+# -- transcripts -----------------------------------------------------------------
+def read_transcript(path: str | Path) -> list[dict[str, Any]]:
+    """Read a transcript: ``[{"start": s, "end": s, "text": str}, ...]``.
+
+    Two formats:
+
+    * text: one utterance per line, ``start end text`` with times in seconds,
+      separated by spaces or tabs (an Audacity label track exported as text);
+      blank lines and lines starting with ``#`` are skipped;
+    * JSON (``.json``, or text starting with ``[`` or ``{``): a list of objects
+      with ``start``, ``end`` and ``text``, or ``{"utterances": [...]}``; other
+      keys, such as an old ``speech_label``, are ignored.
+
+    Raises
+    ------
+    AudioError
+        Naming the file and the line (text) or record and field (JSON).
+    """
+    path = Path(path)
+    try:
+        content = path.read_text(encoding="utf-8")
+    except (OSError, UnicodeDecodeError) as e:
+        raise AudioError(f"cannot read transcript ({e})", file=path) from None
+    if path.suffix.lower() == ".json" or content.lstrip()[:1] in ("[", "{"):
+        return _json_transcript(path, content)
+    out = []
+    for n, line in enumerate(content.splitlines(), start=1):
+        line = line.strip()
+        if not line or line.startswith("#"):
+            continue
+        parts = line.split(None, 2)
+
+        def fail(problem: str) -> AudioError:
+            return AudioError(f"line {n}: {problem} in {line[:60]!r}", file=path)
+
+        if len(parts) < 3:
+            raise fail("expected 'start end text'")
+        try:
+            start, end = float(parts[0]), float(parts[1])
+        except ValueError:
+            raise fail("start and end must be seconds") from None
+        _check_times(start, end, fail)
+        out.append({"start": start, "end": end, "text": parts[2]})
+    return out
+
+
+def _json_transcript(path: Path, content: str) -> list[dict[str, Any]]:
+    try:
+        data = json.loads(content)
+    except json.JSONDecodeError as e:
+        raise AudioError(f"line {e.lineno}: invalid JSON ({e.msg})", file=path) from None
+    if isinstance(data, dict):
+        data = data.get("utterances")
+    if not isinstance(data, list):
+        raise AudioError("expected a list of utterances or {'utterances': [...]}", file=path)
+    out = []
+    for i, item in enumerate(data):
+        if not isinstance(item, dict):
+            raise AudioError("expected an object with start, end and text", file=path, record=i)
+        for key, kind in (("start", (int, float)), ("end", (int, float)), ("text", str)):
+            if not isinstance(item.get(key), kind) or isinstance(item.get(key), bool):
+                what = "seconds" if key != "text" else "a string"
+                raise AudioError(f"must be {what}, got {item.get(key)!r}", file=path, record=i, field=key)
+        start, end = float(item["start"]), float(item["end"])
+        _check_times(start, end, lambda p, i=i: AudioError(p, file=path, record=i, field="end"))
+        out.append({"start": start, "end": end, "text": item["text"]})
+    return out
+
+
+def _check_times(start: float, end: float, fail: Callable[[str], AudioError]) -> None:
+    if not (np.isfinite(start) and np.isfinite(end)) or start < 0 or end < start:
+        raise fail(f"times must satisfy 0 <= start <= end, got {start} {end}")
+
+
