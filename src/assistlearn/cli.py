@@ -377,6 +377,40 @@ def ingest_audio_cmd(
     console.print(f"{len(records)} utterances -> {target}")
 
 
+@ingest_app.command("session")
+@user_errors
+def ingest_session_cmd(
+    folder: Path = typer.Argument(..., help="A session folder (scenario.yaml, audio.wav or transcript, skeleton.csv) or a folder of them."),
+    db: str = typer.Option("behaviors.db", help="Repository file or SQLAlchemy URL."),
+    activity: str = typer.Option("tea-making", help="Bundled activity name or activity YAML file."),
+    recognizer: str = typer.Option("pocketsphinx", help="Speech recognizer for sessions without a transcript."),
+) -> None:
+    """Turn recording sessions into labeled demonstrations in the repository, in one transaction."""
+    from .activities import load_activity
+    from .ingest.recognize import make_recognizer
+    from .ingest.session import read_sessions
+    from .labeling import MovementThresholds, label_demonstrations
+    from .repository import Repository
+
+    act = load_activity(activity)
+    demos = read_sessions(folder, act, make_recognizer(recognizer, act))
+    with Repository(db) as repo:
+        stored = repo.get_setting("movement_thresholds")
+        thresholds = MovementThresholds.from_dict(stored) if stored else None
+        if thresholds is None and len([d for d in demos if d.usable]) < 3:
+            existing = repo.demonstrations(usable=True)
+            _, thresholds = label_demonstrations(existing + demos, activity=act)
+        labeled, thresholds = label_demonstrations(demos, thresholds=thresholds, activity=act)
+        n = repo.import_demonstrations(labeled, source=str(folder))
+        if not stored:
+            repo.set_setting("movement_thresholds", thresholds.to_dict())
+    for d in labeled:
+        status = "usable" if d.usable else f"unusable ({d.unusable_reason})"
+        console.print(f"{d.id}: {d.behavior}, {d.speech_label.value if d.speech_label else '-'} speech, "
+                      f"{d.movement_label.value if d.movement_label else '-'} movement, {status}", highlight=False)
+    console.print(f"imported {n} demonstrations into {db}")
+
+
 def main() -> None:
     """Console entry point."""
     app(prog_name="assistlearn")

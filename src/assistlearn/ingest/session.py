@@ -1,0 +1,152 @@
+"""Recording sessions to demonstration records.
+
+A session is a folder holding one demonstration::
+
+    session/
+      scenario.yaml     demonstrator, behavior (or Table 1 number), step, functioning, activity
+      audio.wav         the caregiver's speech (or transcript.txt / transcript.json instead)
+      skeleton.csv      the caregiver's skeleton track (see assistlearn.ingest.skeleton)
+
+``scenario.yaml`` may also give ``id``; otherwise the folder name is the id. A
+folder of such folders is many sessions. :func:`read_sessions` turns them into
+:class:`~assistlearn.demonstrations.Demonstration` records (unlabeled); the CLI
+labels them and imports them into the repository in one transaction.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+from .._files import load_yaml
+from ..activities import Activity
+from ..demonstrations.jsonl import check_activity
+from ..demonstrations.record import Demonstration, Utterance
+from ..errors import DemonstrationError
+from ..states import ActivityState, FunctioningState
+from .audio import ingest_audio, ingest_transcript
+from .recognize import Recognizer
+from .skeleton import ingest_skeleton
+
+SCENARIO_FILE = "scenario.yaml"
+TRANSCRIPTS = ("transcript.txt", "transcript.json")
+
+SCENARIO_SCHEMA: dict = {
+    "type": "object",
+    "required": ["demonstrator", "step", "functioning", "activity"],
+    "anyOf": [{"required": ["behavior"]}, {"required": ["number"]}],
+    "additionalProperties": False,
+    "properties": {
+        "id": {"type": "string", "minLength": 1},
+        "demonstrator": {"type": "string", "minLength": 1},
+        "behavior": {"type": "string"},
+        "number": {"type": "integer", "minimum": 1},
+        "step": {"type": "string"},
+        "functioning": {"enum": list(FunctioningState.names())},
+        "activity": {"enum": list(ActivityState.names())},
+    },
+}
+
+
+def session_folders(folder: str | Path) -> list[Path]:
+    """The session folders under ``folder``: itself if it is one, else its sub-folders that are."""
+    folder = Path(folder)
+    if not folder.is_dir():
+        raise DemonstrationError("not a folder", file=folder)
+    if (folder / SCENARIO_FILE).exists():
+        return [folder]
+    found = sorted(p for p in folder.iterdir() if (p / SCENARIO_FILE).exists())
+    if not found:
+        raise DemonstrationError(f"no session here (a session folder holds {SCENARIO_FILE})", file=folder)
+    return found
+
+
+def _number(activity: Activity, behavior: str, step: str, file: Path) -> int:
+    """The activity's demonstrated behavior a session belongs to: same class, the step allowed if possible."""
+    entries = [d for d in activity.demonstrations if d.behavior == behavior]
+    if not entries:
+        raise DemonstrationError(f"the activity has no demonstrated behavior {behavior!r}", file=file, field="behavior")
+    for d in entries:
+        if step in d.scenario.steps:
+            return d.number
+    return entries[0].number
+
+
+def read_session(
+    folder: str | Path, activity: Activity, recognizer: Recognizer | None = None, *, min_silence: float = 1.0
+) -> Demonstration:
+    """One session folder to an unlabeled demonstration record.
+
+    Raises
+    ------
+    DemonstrationError, AudioError, SkeletonError, ActivityError
+        Naming the file (and field) that is wrong.
+    """
+    folder = Path(folder)
+    scenario_file = folder / SCENARIO_FILE
+    sc = load_yaml(scenario_file, SCENARIO_SCHEMA, error=DemonstrationError)
+    if "behavior" in sc and sc["behavior"] not in activity.behavior_ids:
+        raise DemonstrationError(
+            f"unknown behavior {sc['behavior']!r} (choose from {', '.join(activity.behavior_ids)})",
+            file=scenario_file, field="behavior",
+        )
+    if sc["step"] not in activity.step_ids:
+        raise DemonstrationError(
+            f"unknown step {sc['step']!r} (choose from {', '.join(activity.step_ids)})", file=scenario_file, field="step"
+        )
+    if "number" in sc:
+        number = sc["number"]
+        behavior = next((d.behavior for d in activity.demonstrations if d.number == number), sc.get("behavior", ""))
+    else:
+        behavior = sc["behavior"]
+        number = _number(activity, behavior, sc["step"], scenario_file)
+
+    transcript = next((folder / t for t in TRANSCRIPTS if (folder / t).exists()), None)
+    wavs = sorted(folder.glob("*.wav"))
+    if transcript is not None:
+        records = ingest_transcript(transcript, activity=activity)
+    elif wavs:
+        records = ingest_audio(wavs[0], activity=activity, recognizer=recognizer, min_silence=min_silence)
+    else:
+        records = []
+    utterances = tuple(Utterance(r["start"], r["end"], r["text"], str(wavs[0]) if wavs and transcript is None else None)
+                       for r in records)
+
+    skeleton_file = folder / "skeleton.csv"
+    if not skeleton_file.exists():
+        raise DemonstrationError("missing skeleton.csv", file=folder)
+    track = ingest_skeleton(skeleton_file)
+    reasons = []
+    if not track.usable:
+        reasons.append(track.unusable_reason)
+    if not utterances:
+        reasons.append("no speech recorded")
+    demo = Demonstration(
+        id=str(sc.get("id", folder.name)),
+        demonstrator=sc["demonstrator"],
+        activity=activity.name,
+        number=int(number),
+        behavior=behavior,
+        step=sc["step"],
+        functioning=FunctioningState(sc["functioning"]),
+        activity_state=ActivityState(sc["activity"]),
+        utterances=utterances,
+        joints=track.joints,
+        rate_hz=track.rate_hz,
+        usable=not reasons,
+        unusable_reason="; ".join(reasons) or None,
+    )
+    check_activity(demo, activity, file=scenario_file)
+    return demo
+
+
+def read_sessions(
+    folder: str | Path, activity: Activity, recognizer: Recognizer | None = None, *, min_silence: float = 1.0
+) -> list[Demonstration]:
+    """Every session under ``folder`` (see :func:`session_folders`); all are read before any is used."""
+    demos = [read_session(f, activity, recognizer, min_silence=min_silence) for f in session_folders(folder)]
+    seen: set[str] = set()
+    for d, f in zip(demos, session_folders(folder)):
+        if d.id in seen:
+            raise DemonstrationError(f"duplicate id {d.id!r}", file=f / SCENARIO_FILE, field="id")
+        seen.add(d.id)
+    return demos

@@ -1,0 +1,119 @@
+"""Recording sessions -> demonstrations -> repository (assistlearn ingest session)."""
+
+from __future__ import annotations
+
+import csv
+import subprocess
+from pathlib import Path
+
+import numpy as np
+import pytest
+from typer.testing import CliRunner
+
+from assistlearn.activities import load_activity
+from assistlearn.cli import app
+from assistlearn.errors import DemonstrationError
+from assistlearn.ingest.session import read_session, read_sessions, session_folders
+from assistlearn.repository import Repository
+
+RUNNER = CliRunner(env={"ASSISTLEARN_DEBUG": None})
+
+
+def write_skeleton(path: Path, n: int = 45, wave: float = 0.0) -> None:
+    """A demonstrator facing the sensor, right forearm swinging forward by ``wave`` meters."""
+    with path.open("w", newline="") as fh:
+        w = csv.writer(fh)
+        w.writerow(["frame", "joint", "x", "y", "z"])
+        for f in range(n):
+            swing = wave * np.sin(f / 4)
+            joints = {
+                "torso": (0.0, 0.0, 2.0),
+                "left_shoulder": (0.2, 0.3, 2.0), "left_elbow": (0.2, 0.0, 2.0), "left_hand": (0.2, -0.3, 2.0),
+                "right_shoulder": (-0.2, 0.3, 2.0), "right_elbow": (-0.2, 0.0, 2.0),
+                "right_hand": (-0.2, 0.0 - 0.3 * np.cos(swing), 2.0 - 0.3 * np.sin(swing)),
+            }
+            for name, (x, y, z) in joints.items():
+                w.writerow([f, name, x, y, z])
+
+
+def make_session(folder: Path, *, id_: str | None = None, behavior: str = "instruct_next_step", step: str = "fill_kettle",
+                 text: str | None = "Can you fill the kettle?", wave: float = 0.5) -> Path:
+    folder.mkdir(parents=True)
+    lines = [f"demonstrator: d{folder.name}", f"behavior: {behavior}", f"step: {step}",
+             "functioning: focused", "activity: completed"] + ([f"id: {id_}"] if id_ else [])
+    (folder / "scenario.yaml").write_text("\n".join(lines) + "\n")
+    if text is not None:
+        (folder / "transcript.txt").write_text(f"0.2 1.8 {text}\n")
+    write_skeleton(folder / "skeleton.csv", wave=wave)
+    return folder
+
+
+@pytest.fixture(scope="module")
+def tea():
+    return load_activity("tea-making")
+
+
+def test_one_session_becomes_one_demonstration(tea, tmp_path) -> None:
+    demo = read_session(make_session(tmp_path / "s1"), tea)
+    assert demo.id == "s1" and demo.behavior == "instruct_next_step" and demo.step == "fill_kettle"
+    assert demo.number == 3  # Table 1: "Instruct the senior to fill the kettle."
+    assert demo.text == "Can you fill the kettle?" and demo.usable
+    assert demo.joints.shape == (45, 6) and np.isfinite(demo.joints).all()
+
+
+def test_a_session_without_speech_is_kept_but_unusable(tea, tmp_path) -> None:
+    demo = read_session(make_session(tmp_path / "s1", text=None), tea)
+    assert not demo.usable and "no speech" in demo.unusable_reason
+
+
+def test_a_folder_of_sessions(tea, tmp_path) -> None:
+    for name in ("b", "a"):
+        make_session(tmp_path / "all" / name)
+    assert [p.name for p in session_folders(tmp_path / "all")] == ["a", "b"]
+    assert [d.id for d in read_sessions(tmp_path / "all", tea)] == ["a", "b"]
+
+
+@pytest.mark.parametrize(
+    "kwargs, field",
+    [({"behavior": "dance"}, "behavior"), ({"step": "boil_egg"}, "step")],
+)
+def test_a_bad_scenario_names_the_file_and_field(tea, tmp_path, kwargs, field) -> None:
+    with pytest.raises(DemonstrationError) as info:
+        read_session(make_session(tmp_path / "s1", **kwargs), tea)
+    assert "scenario.yaml" in str(info.value) and f"field '{field}'" in str(info.value)
+
+
+def test_duplicate_ids_are_refused(tea, tmp_path) -> None:
+    make_session(tmp_path / "all" / "a", id_="same")
+    make_session(tmp_path / "all" / "b", id_="same")
+    with pytest.raises(DemonstrationError, match="duplicate id"):
+        read_sessions(tmp_path / "all", tea)
+
+
+def test_cli_imports_labeled_sessions_in_one_transaction(tmp_path) -> None:
+    make_session(tmp_path / "all" / "a", text="Fill the kettle with water.", wave=0.8)
+    make_session(tmp_path / "all" / "b", text="Maybe you could fill the kettle.", wave=0.0)
+    make_session(tmp_path / "all" / "c", text="How are you doing today?", wave=0.3)
+    db = tmp_path / "behaviors.db"
+    result = RUNNER.invoke(app, ["ingest", "session", str(tmp_path / "all"), "--db", str(db)])
+    assert result.exit_code == 0, result.output
+    with Repository(db) as repo:
+        demos = {d.id: d for d in repo.export()}
+    assert [demos[k].speech_label.value for k in "abc"] == ["assertive", "suggestive", "other"]
+    assert demos["a"].movement_label.value == "high" and demos["b"].movement_label.value == "low"
+
+    before = db.read_bytes()
+    make_session(tmp_path / "more" / "d")
+    make_session(tmp_path / "more" / "e", behavior="dance")
+    bad = RUNNER.invoke(app, ["ingest", "session", str(tmp_path / "more"), "--db", str(db)])
+    assert bad.exit_code == 2 and "Traceback" not in bad.output
+    assert "field 'behavior'" in bad.output and "scenario.yaml" in bad.output
+    assert db.read_bytes() == before
+
+
+def test_a_session_with_recorded_audio(tea, tmp_path) -> None:
+    folder = make_session(tmp_path / "s1", text=None)
+    subprocess.run(["espeak-ng", "-v", "en-us", "-w", str(folder / "audio.wav"), "Now turn the kettle on."], check=True)
+    demo = read_session(folder, tea)
+    assert demo.usable and len(demo.utterances) == 1
+    assert "kettle" in demo.text.lower() and demo.utterances[0].audio.endswith("audio.wav")
