@@ -1,0 +1,56 @@
+"""Robot backends: ``console`` (a log), ``audio`` (espeak-ng WAVs), ``sim`` (an animated GIF),
+``rosbag`` (a ROS 2 bag of standard messages), made by name with :func:`make_robot`.
+
+Each backend is imported only when it is asked for, so that the ``rosbag`` one's
+``rosbags`` dependency is needed only by those who use it.
+"""
+
+from __future__ import annotations
+
+from importlib import import_module
+from typing import Any
+
+from ..interface import Robot
+
+BACKENDS = {
+    "console": ("console", "ConsoleRobot"),
+    "audio": ("audio", "AudioRobot"),
+    "sim": ("sim", "SimRobot"),
+    "rosbag": ("rosbag", "RosbagRobot"),
+}
+"""Backend name -> (module, class)."""
+
+
+def backend_class(name: str) -> type[Robot]:
+    """The class of the backend called ``name``."""
+    if name not in BACKENDS:
+        raise ValueError(f"unknown robot backend {name!r} (choose from {', '.join(BACKENDS)})")
+    module, cls = BACKENDS[name]
+    return getattr(import_module(f"{__name__}.{module}"), cls)
+
+
+def make_robot(name: str, **options: Any) -> Robot:
+    """A robot of backend ``name``, built with ``options``.
+
+    ``"console"``: ``stream``, ``timestamps``; ``"audio"``: ``out_dir``, ``voice``,
+    ``play``; ``"sim"``: ``path``, ``rate_hz``, ``linger``; ``"rosbag"``: ``path``,
+    ``distro``, ``storage``, ``namespace``, ``start_time_ns``. All take
+    ``max_velocity``, ``smooth_window`` and ``words_per_minute``.
+
+    Examples
+    --------
+    >>> robot = make_robot("console")
+    >>> robot.say("Can you fill the kettle?")
+    [say] Can you fill the kettle?
+    """
+    return backend_class(name)(**options)
+
+
+def __getattr__(attr: str) -> Any:
+    for name, (_, cls) in BACKENDS.items():
+        if attr == cls:
+            return backend_class(name)
+    raise AttributeError(f"module {__name__!r} has no attribute {attr!r}")
+
+
+__all__ = ["BACKENDS", "backend_class", "make_robot"]

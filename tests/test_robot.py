@@ -1,0 +1,406 @@
+"""The robot side: model (FK vs retargeting), trajectory preparation, the four backends, display."""
+
+from __future__ import annotations
+
+import io
+import math
+import wave
+
+import numpy as np
+import pytest
+from hypothesis import assume, given, settings
+from hypothesis import strategies as st
+from PIL import Image
+from rosbags.rosbag2 import Reader
+
+from assistlearn.demonstrations.record import Demonstration, Utterance
+from assistlearn.errors import RepositoryError
+from assistlearn.ingest.retarget import ROBOT_JOINT_LIMITS, retarget
+from assistlearn.repository import Repository
+from assistlearn.robot import (
+    ARM_JOINT_NAMES,
+    JOINT_LIMITS,
+    NECK_JOINT_NAMES,
+    DemonstrationChooser,
+    Expression,
+    RobotError,
+    arm_directions,
+    arm_points,
+    choose_demonstration,
+    display,
+    make_robot,
+    prepare_trajectory,
+)
+from assistlearn.robot.backends import BACKENDS, backend_class
+from assistlearn.robot.backends.sim import HAND_COLORS, SimRobot
+from assistlearn.robot.model import ARM_LOWER, ARM_UPPER, FOREARM_M, NOD_DEPTH_RAD, UPPER_ARM_M, shoulder_points
+from assistlearn.states import ActivityState, FunctioningState, MovementLabel, SpeechLabel
+
+PI = math.pi
+RATE = 30.0
+# Sensor frame of the skeleton tracker (x to the sensor's right, y up, z away), demonstrator
+# facing it: their left +x, front -z. The robot frame is x forward, y left, z up.
+DOWN, UP, FORWARD, LEFT = np.array([0, -1.0, 0]), np.array([0, 1.0, 0]), np.array([0, 0, -1.0]), np.array([1.0, 0, 0])
+
+
+def to_robot(v: np.ndarray) -> np.ndarray:
+    return np.array([-v[2], v[0], v[1]])
+
+
+def skeleton(left=(DOWN, DOWN), right=(DOWN, DOWN)) -> dict[str, np.ndarray]:
+    """Tracker joint positions from (upper arm, forearm) directions per arm."""
+    out = {}
+    for arm, side, (upper, fore) in (("left", 1, left), ("right", -1, right)):
+        shoulder = np.array([side * 0.18, 1.4, 2.0])
+        elbow = shoulder + 0.3 * upper / np.linalg.norm(upper)
+        out |= {f"{arm}_shoulder": shoulder, f"{arm}_elbow": elbow,
+                f"{arm}_hand": elbow + 0.25 * fore / np.linalg.norm(fore)}
+    return out
+
+
+def wave_track(n: int = 60, amplitude: float = 1.0, seed: int = 0) -> np.ndarray:
+    """A pointing-like right-arm gesture with tracker noise, within the limits.
+
+    At the defaults (2 s) it stays under the 2 rad/s speed limit: no slowing down.
+    """
+    t = np.linspace(0, 1, n)[:, None]
+    rest = np.array([0.12, 0.35, 0.0] * 2)
+    reach = np.array([0.0, 0.0, 0.0, 1.0, 0.4, -0.6]) * amplitude
+    noise = np.random.default_rng(seed).normal(0, 0.01, (n, 6))
+    return np.clip(rest + reach * np.sin(PI * t) ** 2 + noise, ARM_LOWER, ARM_UPPER)
+
+
+# -- model ---------------------------------------------------------------------------------
+def test_model_joints_and_limits():
+    assert ARM_JOINT_NAMES == ("left_shoulder", "left_elbow_pitch", "left_elbow_yaw",
+                               "right_shoulder", "right_elbow_pitch", "right_elbow_yaw")
+    assert NECK_JOINT_NAMES == ("neck_pitch", "neck_yaw")
+    assert {n: JOINT_LIMITS[n] for n in ARM_JOINT_NAMES} == ROBOT_JOINT_LIMITS
+    assert all(lo < 0 < hi for lo, hi in (JOINT_LIMITS[n] for n in NECK_JOINT_NAMES))
+    assert [e.value for e in Expression] == ["neutral", "happy", "sad", "surprised", "angry"]
+    with pytest.raises(ValueError, match="unknown expression 'grumpy'"):
+        Expression.parse("grumpy")
+
+
+REFERENCE = {
+    # name: (upper arm, forearm) in the sensor frame, and the angles of one arm
+    "arm down": ((DOWN, DOWN), (0.0, 0.0, 0.0)),
+    "upper arm forward": ((FORWARD, FORWARD), (PI / 2, 0.0, 0.0)),
+    "forearm forward, upper arm down": ((DOWN, FORWARD), (0.0, PI / 2, 0.0)),
+    "forearm to the robot's left": ((DOWN, LEFT), (0.0, PI / 2, PI / 2)),
+    "forearm to the robot's right": ((DOWN, -LEFT), (0.0, PI / 2, -PI / 2)),
+}
+
+
+@pytest.mark.parametrize("arm", [0, 1])
+@pytest.mark.parametrize("name", list(REFERENCE))
+def test_fk_of_the_reference_poses_gives_their_directions(arm, name):
+    (upper, fore), angles = REFERENCE[name]
+    pose = skeleton(**{("left", "right")[arm]: (upper, fore)})
+    joints = retarget(pose)[0]
+    np.testing.assert_allclose(joints[3 * arm: 3 * arm + 3], angles, atol=1e-9)
+    d = arm_directions(joints)
+    np.testing.assert_allclose(d[arm], [to_robot(upper), to_robot(fore)], atol=1e-9)
+    np.testing.assert_allclose(d[1 - arm], [[0, 0, -1], [0, 0, -1]], atol=1e-9)  # the other arm hangs
+    p = arm_points(joints)
+    np.testing.assert_allclose(p[:, 0], shoulder_points())
+    np.testing.assert_allclose(p[arm, 2], p[arm, 0] + UPPER_ARM_M * to_robot(upper) + FOREARM_M * to_robot(fore),
+                               atol=1e-12)
+
+
+unit_float = st.floats(-1, 1, allow_nan=False)
+
+
+@settings(max_examples=150, deadline=None)
+@given(st.floats(0, PI), unit_float, unit_float, unit_float, st.booleans())
+def test_fk_inverts_retargeting_within_the_limits(shoulder, bx, by, bz, right):
+    # An upper arm in the sagittal plane (the shoulder's only freedom), a forearm not
+    # bent backward and within the elbow's 0.9 pi: the pose is within the limits.
+    f, u = FORWARD, UP
+    upper = math.sin(shoulder) * f - math.cos(shoulder) * u
+    bend = math.cos(shoulder) * f + math.sin(shoulder) * u
+    fore = np.array([bx, by, bz])
+    assume(np.linalg.norm(fore) > 0.1)
+    fore = fore / np.linalg.norm(fore)
+    assume(fore @ bend >= 1e-3 and math.acos(np.clip(fore @ upper, -1, 1)) <= 0.9 * PI - 1e-3)
+    arm = int(right)
+    joints = retarget(skeleton(**{("left", "right")[arm]: (upper, fore)}))[0]
+    d = arm_directions(joints)[arm]
+    np.testing.assert_allclose(d[0], to_robot(upper), atol=1e-7)
+    np.testing.assert_allclose(d[1], to_robot(fore), atol=1e-6)
+
+
+def test_fk_is_vectorized_and_out_of_reach_yaw_is_clamped():
+    track = wave_track()
+    np.testing.assert_allclose(arm_points(track)[7], arm_points(track[7]))
+    # A straight elbow cannot point sideways: the yaw does nothing then.
+    straight = arm_directions(np.array([0.5, 0.0, 1.0, 0, 0, 0]))[0]
+    np.testing.assert_allclose(straight[1], straight[0])
+    np.testing.assert_allclose(straight[0], [math.sin(0.5), 0, -math.cos(0.5)])
+    # A little bent, a large yaw: the forearm goes as far to the left as the bend allows.
+    bent = arm_directions(np.array([0.0, 0.3, 1.2, 0, 0, 0]))[0, 1]
+    np.testing.assert_allclose(bent, [0, math.sin(0.3), -math.cos(0.3)], atol=1e-12)
+
+
+# -- prepare_trajectory ------------------------------------------------------------------------
+def peak_speed(q: np.ndarray, rate: float) -> float:
+    return float(np.abs(np.diff(q, axis=0)).max() * rate) if len(q) > 1 else 0.0
+
+
+@settings(max_examples=80, deadline=None)
+@given(st.integers(1, 70), st.floats(0.3, 5.0), st.integers(0, 2**32 - 1))
+def test_prepared_trajectory_is_within_limits_keeps_its_ends_and_speed_limit(n, max_velocity, seed):
+    raw = np.random.default_rng(seed).uniform(-4, 4, (n, 6))  # far outside the limits, very fast
+    q = prepare_trajectory(raw, RATE, max_velocity=max_velocity)
+    assert q.shape[1] == 6 and len(q) >= n
+    assert (q >= ARM_LOWER).all() and (q <= ARM_UPPER).all()
+    np.testing.assert_array_equal(q[0], np.clip(raw[0], ARM_LOWER, ARM_UPPER))
+    np.testing.assert_array_equal(q[-1], np.clip(raw[-1], ARM_LOWER, ARM_UPPER))
+    assert peak_speed(q, RATE) <= max_velocity * (1 + 1e-9)
+
+
+def test_smoothing_keeps_a_slow_quadratic_and_removes_jitter():
+    t = np.linspace(0, 1, 40)[:, None]
+    smooth = 0.3 + 0.9 * t - 0.5 * t**2 + np.zeros((1, 6))  # Savitzky-Golay order 2 keeps it exactly
+    np.testing.assert_allclose(prepare_trajectory(smooth, RATE), smooth, atol=1e-12)
+    noisy = smooth + np.random.default_rng(1).normal(0, 0.02, smooth.shape)
+    out = prepare_trajectory(noisy, RATE)
+    inner = slice(7, -7)  # Savitzky-Golay (7, 2) passes 1/3 of white noise's variance
+    assert np.sqrt(((out - smooth)[inner] ** 2).mean()) < 0.7 * np.sqrt(((noisy - smooth)[inner] ** 2).mean())
+    unsmoothed = prepare_trajectory(noisy, RATE, window=1, max_velocity=math.inf)
+    assert np.array_equal(unsmoothed, np.clip(noisy, ARM_LOWER, ARM_UPPER))
+
+
+def test_a_too_fast_gesture_is_slowed_down_not_cut_short():
+    fast = np.zeros((7, 6))
+    fast[:, 3] = np.linspace(0.0, 1.5, 7)  # 1.5 rad in 0.2 s: 7.5 rad/s
+    q = prepare_trajectory(fast, RATE, max_velocity=2.0)
+    assert len(q) >= 1 + math.ceil(1.5 / 2.0 * RATE)
+    assert q[-1, 3] == 1.5 and np.all(np.diff(q[:, 3]) >= 0)
+    assert peak_speed(q, RATE) <= 2.0 + 1e-12
+
+
+def test_only_the_fast_part_is_slowed_and_the_timing_follows_the_poses():
+    q = np.full((40, 6), 0.2)
+    q[10:17, 3] = np.linspace(0.2, 1.7, 7)  # a 7.5 rad/s flick between two holds
+    q[17:, 3] = 1.7
+    out, times = prepare_trajectory(q, RATE, window=1, return_timing=True)
+    assert len(out) == 1 + math.ceil(33 + 0.75 * RATE)  # 33 steps keep their period, the flick's 6 take 0.75 s
+    np.testing.assert_allclose(np.diff(times[:11]), 1 / RATE, rtol=0.05)  # the holds keep their pace
+    np.testing.assert_allclose(np.diff(times[17:]), 1 / RATE, rtol=0.05)
+    for k in range(40):  # each input pose is reached (within a step) at its time
+        reached = np.interp(times[k] * RATE, np.arange(len(out)), out[:, 3])
+        assert abs(reached - q[k, 3]) <= 2.0 / RATE + 1e-9
+
+
+@pytest.mark.parametrize("joints, kw, match", [
+    (np.zeros((5, 5)), {}, "shape"),
+    (np.full((5, 6), np.nan), {}, "finite"),
+    (np.zeros((5, 6)), {"window": 4}, "odd"),
+    (np.zeros((5, 6)), {"max_velocity": 0.0}, "max_velocity"),
+])
+def test_prepare_rejects_bad_arguments(joints, kw, match):
+    with pytest.raises(ValueError, match=match):
+        prepare_trajectory(joints, RATE, **kw)
+
+
+# -- backends ---------------------------------------------------------------------------------
+def demo(id: str = "d1", joints: np.ndarray | None = None, **fields) -> Demonstration:
+    base = dict(
+        id=id, demonstrator="caregiver-1", activity="tea-making", number=3, behavior="instruct_next_step",
+        step="fill_kettle", functioning=FunctioningState.FOCUSED, activity_state=ActivityState.IDLE,
+        utterances=(Utterance(0.0, 1.0, "Can you fill the kettle?"), Utterance(0.9, 1.4, "It is right there.")),
+        joints=wave_track() if joints is None else joints,
+        speech_label=SpeechLabel.SUGGESTIVE, movement_label=MovementLabel.MEDIUM,
+    )
+    return Demonstration(**(base | fields))
+
+
+def test_console_log_reads_like_the_session():
+    out = io.StringIO()
+    robot = make_robot("console", stream=out)
+    display(robot, demo())
+    robot.nod()
+    robot.show("Fill the kettle")
+    robot.close()
+    lines = out.getvalue().splitlines()
+    assert lines[0] == "[face] neutral"
+    assert lines[1].startswith("[arms] 60 frames over 2.0 s, peak right shoulder 1.1 rad")
+    assert "slowed" not in lines[1]
+    assert lines[2:] == ["[say] Can you fill the kettle?", "[say] It is right there.", "[face] happy",
+                         "[head] nod, 1.2 s", "[tablet] Fill the kettle", lines[-1]]
+    assert lines[-1].startswith("[end] ")
+    with pytest.raises(RobotError, match="closed"):
+        robot.say("again")
+
+
+def test_console_says_when_a_gesture_is_slowed_and_timestamps():
+    out = io.StringIO()
+    robot = make_robot("console", stream=out, timestamps=True)
+    fast = np.zeros((7, 6))
+    fast[:, 3] = np.linspace(0.0, 1.5, 7)
+    robot.play(fast, RATE, speech=[(0.1, "Look.")])
+    first, second = out.getvalue().splitlines()
+    assert first.startswith("  0.00 s [arms] 24 frames over 0.8 s, peak right shoulder 1.5 rad, slowed from 0.2 s")
+    assert second == "  0.38 s [say] Look."  # with the pose of 0.1 s: all steps slowed alike, x23/6
+
+
+def test_audio_robot_writes_a_wav_per_utterance(tmp_path):
+    robot = make_robot("audio", out_dir=tmp_path / "speech")
+    display(robot, demo())
+    path = robot.say("-- starts with a dash")
+    robot.close()
+    assert robot.paths[-1] == path and len(robot.paths) == 3
+    assert [p.name for p in robot.paths] == ["000-can-you-fill-the-kettle.wav", "001-it-is-right-there.wav",
+                                             "002-starts-with-a-dash.wav"]
+    seconds = []
+    for p in robot.paths:
+        with wave.open(str(p)) as w:
+            assert w.getnframes() > 0 and w.getsampwidth() == 2
+            seconds.append(w.getnframes() / w.getframerate())
+    assert all(0.3 < s < 5 for s in seconds)
+
+
+def test_sim_robot_renders_fk_positions_into_the_gif(tmp_path):
+    robot = SimRobot(tmp_path / "casper.gif", linger=0.0)
+    sent = robot.play(wave_track(30), RATE)  # 1 s: slowed down to 2 rad/s
+    robot.express("happy")
+    neck = robot.nod()
+    robot.close()
+    with Image.open(robot.path) as gif:
+        assert gif.n_frames == len(sent) + len(neck) == len(robot.frames)
+        images = []
+        for i in (0, 15, 29, len(sent) + 5):
+            gif.seek(i)
+            images.append((i, np.asarray(gif.convert("RGB")).astype(int)))
+    assert robot.frames[0].expression is Expression.NEUTRAL and robot.frames[-1].expression is Expression.HAPPY
+    np.testing.assert_allclose(robot.frames[len(sent) + 10].neck, neck[10])
+    # The documented projection: front view horizontal = robot y, side view = robot x.
+    hanging = arm_points(np.zeros(6))[0, 2]  # left hand, arm down
+    np.testing.assert_allclose(SimRobot.to_pixels(hanging, "front"), [(0.19 + 0.8) * 200, 400 - 50 - 0.45 * 200])
+    for i, frame in enumerate(robot.frames[: len(sent)]):
+        points = arm_points(sent[i])
+        np.testing.assert_allclose(frame.front, SimRobot.to_pixels(points, "front"), atol=0.5)
+        np.testing.assert_allclose(frame.side, SimRobot.to_pixels(points, "side"), atol=0.5)
+    # And they are where the hand markers are in the image.
+    for i, rgb in images:
+        frame = robot.frames[i]
+        for arm, view in ((1, "front"), (0, "front"), (1, "side")):
+            col, row = getattr(frame, view)[arm, 2]
+            color = np.array([int(HAND_COLORS[arm][k: k + 2], 16) for k in (1, 3, 5)])
+            r0, c0 = int(row) - 15, int(col) - 15
+            window = rgb[r0: r0 + 31, c0: c0 + 31]
+            rows, cols = np.nonzero(np.abs(window - color).sum(axis=2) == 0)
+            assert len(rows) > 10, (i, arm, view)
+            np.testing.assert_allclose([cols.mean() + c0 + 0.5, rows.mean() + r0 + 0.5], [col, row], atol=1.5)
+
+
+def test_sim_robot_holds_for_speech_and_shows_captions(tmp_path):
+    robot = SimRobot(tmp_path / "talk.gif", linger=0.2, words_per_minute=240)
+    robot.say("Would you like some sugar?")  # 5 words: 1.25 s
+    robot.close()
+    assert len(robot.frames) == round(1.45 * 30)
+    assert robot.frames[0].caption == "Would you like some sugar?" and robot.frames[-1].caption == ""
+
+
+def test_rosbag_reads_back_with_the_same_points_and_utterances(tmp_path):
+    t0 = 1_700_000_000 * 10**9
+    robot = make_robot("rosbag", path=tmp_path / "bag", start_time_ns=t0)
+    sent = display(robot, demo(), tablet=True)
+    neck = robot.nod()
+    fast = np.zeros((7, 6))
+    fast[:, 3] = np.linspace(0.0, 1.5, 7)
+    start_fast = robot.clock
+    fast_sent = robot.play(fast, RATE, speech=[(0.1, "Look.")])
+    robot.close()
+    messages: dict[str, list] = {}
+    with Reader(tmp_path / "bag") as reader:
+        assert {c.msgtype for c in reader.connections} == {"trajectory_msgs/msg/JointTrajectory",
+                                                           "std_msgs/msg/String"}
+        for conn, stamp, raw in reader.messages():
+            messages.setdefault(conn.topic, []).append((stamp - t0, robot.typestore.deserialize_cdr(raw, conn.msgtype)))
+    arms = messages["/casper/arm_controller/joint_trajectory"]
+    assert [stamp for stamp, _ in arms] == [0, round(start_fast * 1e9)]
+    for (_, msg), expected in zip(arms, (sent, fast_sent)):
+        assert msg.joint_names == list(ARM_JOINT_NAMES)
+        assert (msg.header.stamp.sec, msg.header.stamp.nanosec) == (0, 0)
+        np.testing.assert_array_equal([p.positions for p in msg.points], expected)
+        times = [p.time_from_start.sec + p.time_from_start.nanosec * 1e-9 for p in msg.points]
+        np.testing.assert_allclose(times, np.arange(len(expected)) / RATE, atol=1e-9)
+    (_, head), = messages["/casper/head_controller/joint_trajectory"]
+    assert head.joint_names == list(NECK_JOINT_NAMES)
+    np.testing.assert_array_equal([p.positions for p in head.points], neck)
+    assert neck[0, 0] == neck[-1, 0] == 0 and neck[:, 0].max() == pytest.approx(NOD_DEPTH_RAD, rel=0.05)
+    assert not neck[:, 1].any()
+    stretch = (len(fast_sent) - 1) / 6  # a ramp: every step slowed alike
+    speech = [(stamp, m.data) for stamp, m in messages["/casper/speech"]]
+    assert speech == [(0, "Can you fill the kettle?"), (900_000_000, "It is right there."),
+                      (round((start_fast + 0.1 * stretch) * 1e9), "Look.")]
+    happy = round(len(sent) / RATE * 1e9)
+    assert [(s, m.data) for s, m in messages["/casper/face/expression"]] == [(0, "neutral"), (happy, "happy")]
+    assert [s for s, _ in messages["/casper/tablet/text"]] == [0, happy]
+    assert [m.data for _, m in messages["/casper/tablet/text"]] == ["Can you fill the kettle? It is right there.", ""]
+    with pytest.raises(RobotError, match="exists"):
+        make_robot("rosbag", path=tmp_path / "bag")
+
+
+def test_make_robot_knows_the_four_backends():
+    assert list(BACKENDS) == ["console", "audio", "sim", "rosbag"]
+    assert [backend_class(n).__name__ for n in BACKENDS] == ["ConsoleRobot", "AudioRobot", "SimRobot", "RosbagRobot"]
+    with pytest.raises(ValueError, match="unknown robot backend 'nao'.*console, audio, sim, rosbag"):
+        make_robot("nao")
+
+
+# -- choosing a demonstration ---------------------------------------------------------------------
+def ramp(activity: float, n: int = 31) -> np.ndarray:
+    """A track whose movement activity (mean |change| per frame and joint) is ``activity``."""
+    q = np.zeros((n, 6)) + 0.1
+    q[:, 3] += 6 * activity * np.arange(n)
+    return q
+
+
+@pytest.fixture
+def repo():
+    demos = [
+        demo("a", ramp(0.004)), demo("b", ramp(0.002)), demo("c", ramp(0.010)),
+        demo("d", ramp(0.003)), demo("e", ramp(0.003)),  # the median, twice: "d" wins the tie
+        demo("x", ramp(0.003), usable=False, unusable_reason="tracking lost"),
+        demo("y", ramp(0.003), movement_label=MovementLabel.HIGH),
+        demo("z", ramp(0.003), behavior="ask_sugar", speech_label=SpeechLabel.OTHER),
+    ]
+    with Repository("sqlite://") as r:
+        r.import_demonstrations(demos)
+        yield r
+
+
+def test_typical_is_the_median_movement_ties_by_id(repo):
+    chosen = choose_demonstration(repo, "instruct_next_step", "suggestive", "medium")
+    assert chosen.id == "d"
+    assert choose_demonstration(repo, "instruct_next_step", "suggestive", "high").id == "y"
+
+
+def test_varied_is_uniform_without_immediate_repeats_and_reproducible(repo):
+    def run(seed: int) -> list[str]:
+        chooser = DemonstrationChooser(repo, rule="varied", rng=np.random.default_rng(seed))
+        return [chooser.choose("instruct_next_step", SpeechLabel.SUGGESTIVE, MovementLabel.MEDIUM).id
+                for _ in range(150)]
+
+    ids = run(7)
+    assert ids == run(7)
+    assert set(ids) == {"a", "b", "c", "d", "e"}  # never the unusable one or other labels
+    assert all(x != y for x, y in zip(ids, ids[1:]))
+    counts = np.array([ids.count(i) for i in "abcde"])
+    assert counts.min() > 15  # about 30 each
+    only = DemonstrationChooser(repo, rule="varied", rng=np.random.default_rng(0))
+    assert [only.choose("instruct_next_step", "suggestive", "high").id for _ in range(3)] == ["y"] * 3
+
+
+def test_no_demonstration_is_a_clear_error(repo):
+    with pytest.raises(RepositoryError, match="no usable demonstration of behavior 'instruct_next_step' with "
+                                              "speech 'assertive' and movement 'low'; it has suggestive/high, "
+                                              "suggestive/medium"):
+        choose_demonstration(repo, "instruct_next_step", "assertive", "low")
+    with pytest.raises(ValueError, match="Generator"):
+        choose_demonstration(repo, "instruct_next_step", "suggestive", "medium", rule="varied")
+    with pytest.raises(ValueError, match="unknown rule"):
+        choose_demonstration(repo, "instruct_next_step", "suggestive", "medium", rule="best")
