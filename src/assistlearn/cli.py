@@ -411,6 +411,33 @@ def ingest_session_cmd(
     console.print(f"imported {n} demonstrations into {db}")
 
 
+@app.command()
+@user_errors
+def replay(
+    demo_id: str = typer.Argument(..., help="Id of a demonstration in the repository."),
+    db: str = typer.Option("out/study/behaviors.db", help="Repository file or SQLAlchemy URL."),
+    robot: str = typer.Option("console", help="Robot backend: console, audio, sim or rosbag."),
+    out: Optional[Path] = typer.Option(None, help="Output: the GIF (sim), the bag folder (rosbag) or the WAV folder (audio)."),
+) -> None:
+    """Show one demonstration on the robot: its words and its gesture."""
+    from .repository import Repository
+    from .robot import display
+    from .robot.backends import make_robot
+
+    with Repository(db, create=False) as repo:
+        demo = repo.get(demo_id)
+    options = {}
+    if robot in ("sim", "rosbag", "audio"):
+        default = {"sim": Path(f"{demo_id}.gif"), "rosbag": Path(f"{demo_id}-bag"), "audio": Path(f"{demo_id}-audio")}[robot]
+        options = {"out_dir" if robot == "audio" else "path": out or default}
+    with make_robot(robot, **options) as casper:
+        display(casper, demo)
+    if options:
+        console.print(f"{demo_id} ({demo.behavior}, {demo.speech_label.value if demo.speech_label else '-'} speech, "
+                      f"{demo.movement_label.value if demo.movement_label else '-'} movement) -> {next(iter(options.values()))}",
+                      highlight=False)
+
+
 def main() -> None:
     """Console entry point."""
     app(prog_name="assistlearn")
