@@ -22,11 +22,12 @@ $(VENV)/.installed: pyproject.toml
 	$(PY) -m pip install -q --disable-pip-version-check -e .
 	@touch $@
 
+# The tests cover every optional backend (video pose needs the [video] extra).
 # Stable-Baselines3 needs PyTorch: install the CPU build that lies on this machine's
 # disk first, so pip does not fetch a multi-gigabyte CUDA build.
 $(VENV)/.installed-test: $(VENV)/.installed
 	$(PY) -m pip install -q --disable-pip-version-check "torch==2.13.0"
-	$(PY) -m pip install -q --disable-pip-version-check -e ".[test,sb3]"
+	$(PY) -m pip install -q --disable-pip-version-check -e ".[test,sb3,video]"
 	@touch $@
 
 setup: $(VENV)/.installed

@@ -377,6 +377,22 @@ def ingest_audio_cmd(
     console.print(f"{len(records)} utterances -> {target}")
 
 
+@ingest_app.command("video")
+@user_errors
+def ingest_video_cmd(
+    file: Path = typer.Argument(..., help="A video of the demonstrator facing the camera."),
+    out: Optional[Path] = typer.Option(None, help="Skeleton CSV to write (default: FILE with .csv)."),
+    mirrored: bool = typer.Option(False, help="The video is mirrored (selfie view)."),
+    min_visibility: float = typer.Option(0.5, min=0.0, max=1.0, help="Landmarks less visible than this count as lost."),
+) -> None:
+    """Pose from video with MediaPipe (the [video] extra), written as a skeleton CSV for `ingest skeleton`."""
+    from .ingest.video import video_to_skeleton_csv
+
+    target = out or file.with_suffix(".csv")
+    n = video_to_skeleton_csv(file, target, mirrored=mirrored, min_visibility=min_visibility)
+    console.print(f"{n} frames -> {target}")
+
+
 @ingest_app.command("session")
 @user_errors
 def ingest_session_cmd(
@@ -436,6 +452,51 @@ def replay(
         console.print(f"{demo_id} ({demo.behavior}, {demo.speech_label.value if demo.speech_label else '-'} speech, "
                       f"{demo.movement_label.value if demo.movement_label else '-'} movement) -> {next(iter(options.values()))}",
                       highlight=False)
+
+
+@app.command()
+@user_errors
+def assist(
+    user: str = typer.Option(..., help="Bundled user name (user1..user6) or profile YAML file."),
+    activity: str = typer.Option("tea-making", help="Bundled activity name or activity YAML file."),
+    robot: str = typer.Option("console", help="Robot backend: console, audio, sim or rosbag."),
+    interactive: bool = typer.Option(False, help="A person types the user's state each turn instead of the simulated user."),
+    seed: int = typer.Option(0, help="Seed of the simulated user and of the demonstration choice."),
+    out: Path = typer.Option(Path("out/assist"), help="Working folder: repository, CART, policies, session logs."),
+    max_turns: int = typer.Option(500, min=1, help="Stop a session after this many turns."),
+) -> None:
+    """Run one assistance session; the user's policy keeps learning across sessions."""
+    from .activities import load_activity
+    from .robot.assist import SimulatedUser, TypedUser, Workspace, run_session
+    from .robot.backends import make_robot
+    from .users import load_profile
+
+    act = load_activity(activity)
+    profile = load_profile(user)
+    workspace = Workspace(out, act)
+    logs = out / "sessions"
+    n = len(list(logs.glob(f"{profile.name}-*.json"))) if logs.exists() else 0
+    log = logs / f"{profile.name}-{n + 1:03d}.json"
+    person = TypedUser(act, tell=console.print) if interactive else SimulatedUser(act, profile, seed)
+    options = {"sim": {"path": out / f"{profile.name}-{n + 1:03d}.gif"},
+               "rosbag": {"path": out / f"{profile.name}-{n + 1:03d}-bag"},
+               "audio": {"out_dir": out / f"{profile.name}-{n + 1:03d}-audio"}}.get(robot, {})
+
+    def show(turn: dict) -> None:
+        s, b, r = turn["state"], turn["behavior"], turn["response"]
+        console.print(
+            f"turn {turn['turn']:3d}  {s['step']}/{s['functioning']}/{s['activity']} -> "
+            f"{b['behavior']} ({b['speech']}, {b['movement']}): \"{turn['utterance']}\" -> "
+            f"{r['functioning']}/{r['activity']} ({turn['reward']:+.1f})", highlight=False,
+        )
+
+    with make_robot(robot, **options) as casper:
+        record = run_session(workspace, profile.name, person, casper, seed=seed, max_turns=max_turns, log=log, on_turn=show)
+    for note in record["notes"]:
+        err.print(note)
+    status = "completed the activity" if record["completed"] else f"stopped after {max_turns} turns"
+    console.print(f"{profile.name}: {status} in {record['n_turns']} turns, reward {record['total_reward']:+.1f}; "
+                  f"policy {workspace.policy_path(profile.name)}; log {log}")
 
 
 def main() -> None:

@@ -43,6 +43,7 @@ def choose_demonstration(
     rng: np.random.Generator | None = None,
     rule: str = "typical",
     previous: str | None = None,
+    step: str | None = None,
 ) -> Demonstration:
     """The demonstration to imitate for a labeled behavior (module docstring).
 
@@ -59,6 +60,10 @@ def choose_demonstration(
     previous
         Id of the demonstration shown last time for this labeled behavior:
         ``"varied"`` leaves it out unless it is the only one.
+    step
+        The activity step the robot is at: demonstrations given at this step are
+        preferred when there are any ("instruct next step" at the kettle names the
+        kettle); otherwise any step's.
 
     Raises
     ------
@@ -81,6 +86,7 @@ def choose_demonstration(
         raise RepositoryError(
             f"no usable demonstration of behavior {behavior!r} with speech {speech.value!r} and movement "
             f"{movement.value!r}{offer}", file=repo.location)
+    group = [d for d in group if d.step == step] or group
     if rule == "typical":
         activity = np.array([movement_activity(d.joints) if len(d.joints) > 1 else 0.0 for d in group])
         distance = np.abs(activity - np.median(activity))
@@ -109,9 +115,13 @@ class DemonstrationChooser:
     last: dict[tuple[str, SpeechLabel, MovementLabel], str] = field(default_factory=dict)
     """Labeled behavior -> id of the demonstration chosen last for it."""
 
-    def choose(self, behavior: str, speech: SpeechLabel | str, movement: MovementLabel | str) -> Demonstration:
+    def choose(
+        self, behavior: str, speech: SpeechLabel | str, movement: MovementLabel | str, step: str | None = None
+    ) -> Demonstration:
         key = (behavior, SpeechLabel.parse(speech), MovementLabel.parse(movement))
-        demo = choose_demonstration(self.repo, *key, rng=self.rng, rule=self.rule, previous=self.last.get(key))
+        demo = choose_demonstration(
+            self.repo, *key, rng=self.rng, rule=self.rule, previous=self.last.get(key), step=step
+        )
         self.last[key] = demo.id
         return demo
 

@@ -1,0 +1,211 @@
+"""The closed assistance loop: state -> CART + personalized policy -> robot -> user's new state.
+
+One session is one run of the activity. Each turn the current state goes to the
+user's policy (Q-learning with UCB over the labeled variants that the CART
+proposes, :mod:`assistlearn.agents`), the chosen labeled behavior is displayed by
+imitating a demonstration that carries those labels, and the next state comes
+from the simulated user (:class:`~assistlearn.users.AssistanceEnv`) or from a
+person who types it (:class:`TypedUser`). The policy keeps learning; it is saved
+after every completed turn (written beside and renamed over the old file), so an
+interrupted session leaves it as it was after the last completed turn, and the
+next session resumes exactly there.
+
+The working folder holds ``behaviors.db`` (the behavior repository), ``cart.skops``
+and ``policies/<user>.npz``; on first use, when it has none, the default
+repository is built from the simulated study and the CART trained on it.
+"""
+
+from __future__ import annotations
+
+import os
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Callable, Protocol
+
+import numpy as np
+
+from .._files import write_json
+from ..activities import Activity
+from ..agents.candidates import CandidateSpec
+from ..agents.qlearning import QLearningUCB
+from ..lfd import CARTPolicy, state_features
+from ..lfd.proposer import CARTProposer
+from ..repository import Repository
+from ..states import ActivityState, FunctioningState
+from ..users import AssistanceEnv, UserModel, load_profile
+from .display import DemonstrationChooser, display
+from .interface import Robot
+
+
+class User(Protocol):
+    """Where the user's next state comes from."""
+
+    def reset(self) -> int: ...
+
+    def respond(self, state: int, action: int) -> tuple[int, float, bool]:
+        """``(next state, reward, activity finished)``."""
+
+
+class SimulatedUser:
+    """The user cognitive model as the user (an :class:`AssistanceEnv`)."""
+
+    def __init__(self, activity: Activity, profile, seed: int | None) -> None:
+        self.env = AssistanceEnv(activity, profile)
+        self.seed = seed
+
+    def reset(self) -> int:
+        state, _ = self.env.reset(seed=self.seed)
+        return state
+
+    def respond(self, state: int, action: int) -> tuple[int, float, bool]:
+        self.env.state = state
+        nxt, reward, terminated, _, _ = self.env.step(action)
+        return nxt, reward, terminated
+
+
+class TypedUser:
+    """A person at the keyboard types the user's new functioning and activity state.
+
+    ``ask(prompt) -> str`` reads a line (``input`` by default). An unknown name
+    gets a clear message and the question again. The step advances as the
+    activity says: when the user is focused and completed the step.
+    """
+
+    def __init__(self, activity: Activity, ask: Callable[[str], str] = input, tell: Callable[[str], None] = print) -> None:
+        self.activity = activity
+        self.ask = ask
+        self.tell = tell
+        self.reward = UserModel.reward_table(activity.n_steps)
+
+    def reset(self) -> int:
+        return self.activity.encode(*self.activity.start)
+
+    def _read(self) -> tuple[FunctioningState, ActivityState]:
+        while True:
+            text = self.ask("user state (functioning activity, e.g. 'focused completed'): ").strip().lower()
+            parts = text.replace(",", " ").split()
+            try:
+                if len(parts) != 2:
+                    raise ValueError("type two names: a functioning state and an activity state")
+                return FunctioningState.parse(parts[0]), ActivityState.parse(parts[1])
+            except ValueError as exc:
+                self.tell(f"not understood: {exc}")
+
+    def respond(self, state: int, action: int) -> tuple[int, float, bool]:
+        k, _, _ = self.activity.decode(state)
+        f, ac = self._read()
+        success = f is FunctioningState.FOCUSED and ac is ActivityState.COMPLETED
+        done = success and k == self.activity.terminal_step
+        k2 = k + 1 if success and not done else k
+        return self.activity.encode(k2, f, ac), float(self.reward[k, f.index, ac.index]), done
+
+
+@dataclass
+class Workspace:
+    """The assistance folder: repository, tree and per-user policies."""
+
+    folder: Path
+    activity: Activity
+    notes: list[str] = field(default_factory=list)
+
+    @property
+    def repository(self) -> Path:
+        return self.folder / "behaviors.db"
+
+    def policy_path(self, user: str) -> Path:
+        return self.folder / "policies" / f"{user}.npz"
+
+    def prepare(self, seed: int = 0) -> tuple[Repository, CARTPolicy]:
+        """Open the repository and the CART, building both on first use (and saying so)."""
+        self.folder.mkdir(parents=True, exist_ok=True)
+        if not self.repository.exists():
+            from ..demonstrations.study import StudyConfig, simulate_study
+            from ..labeling import label_demonstrations
+
+            demos, thresholds = label_demonstrations(simulate_study(self.activity, StudyConfig(seed=seed)), activity=self.activity)
+            building = self.folder / "behaviors.db.building"
+            building.unlink(missing_ok=True)
+            with Repository(building) as repo:
+                repo.import_demonstrations(demos, source="simulated study")
+                repo.set_setting("movement_thresholds", thresholds.to_dict())
+            os.replace(building, self.repository)
+            self.notes.append(f"built the default behavior repository from the simulated study: {self.repository}")
+        repo = Repository(self.repository, create=False)
+        cart_path = self.folder / "cart.skops"
+        if cart_path.exists():
+            cart = CARTPolicy.load(cart_path)
+        else:
+            X, y = state_features(self.activity, repo.demonstrations(activity=self.activity.name, usable=True))
+            cart = CARTPolicy.for_activity(self.activity, random_state=seed).fit(X, y)
+            cart.save(cart_path)
+            repo.add_model("cart", "cart", str(cart_path))
+            self.notes.append(f"trained the CART on the repository: {cart_path}")
+        return repo, cart
+
+    def agent(self, user: str, repo: Repository, cart: CARTPolicy, seed: int) -> QLearningUCB:
+        path = self.policy_path(user)
+        if path.exists():
+            return QLearningUCB.load(path)
+        available = np.zeros(self.activity.n_actions, dtype=bool)
+        for (b, s, m), n in repo.labeled_behaviors(activity=self.activity.name).items():
+            if n and b in self.activity.behavior_ids:
+                available[self.activity.encode_action(b, s, m)] = True
+        self.notes.append(f"started a new policy for {user}")
+        return QLearningUCB(CandidateSpec.from_proposer(self.activity, CARTProposer(cart), available), seed=seed)
+
+    def save_agent(self, user: str, agent: QLearningUCB) -> Path:
+        path = self.policy_path(user)
+        tmp = path.with_name(path.name + ".saving.npz")
+        agent.save(tmp)
+        os.replace(tmp, path)
+        return path
+
+
+def run_session(
+    workspace: Workspace,
+    user_name: str,
+    user: User,
+    robot: Robot,
+    *,
+    seed: int = 0,
+    max_turns: int = 500,
+    log: Path | None = None,
+    on_turn: Callable[[dict], None] | None = None,
+) -> dict:
+    """Run one session; returns (and writes to ``log``) the session record with every turn."""
+    repo, cart = workspace.prepare(seed)
+    activity = workspace.activity
+    try:
+        agent = workspace.agent(user_name, repo, cart, seed)
+        chooser = DemonstrationChooser(repo, rule="varied", rng=np.random.default_rng(seed))
+        state = user.reset()
+        turns, total, done = [], 0.0, False
+        record = {"user": user_name, "activity": activity.name, "seed": seed, "episodes_before": agent.episodes, "turns": turns}
+        while not done and len(turns) < max_turns:
+            action = agent.act(state)
+            labeled = activity.action_names(action)
+            step = activity.step_ids[activity.decode(state)[0]]
+            demo = chooser.choose(labeled["behavior"], labeled["speech"], labeled["movement"], step=step)
+            display(robot, demo)
+            nxt, reward, done = user.respond(state, action)
+            agent.update(state, action, reward, nxt, done)
+            turn = {
+                "turn": len(turns) + 1, "state": activity.state_names(state), "behavior": labeled,
+                "demonstration": demo.id, "utterance": demo.text, "response": activity.state_names(nxt), "reward": reward,
+            }
+            turns.append(turn)
+            total += reward
+            if done:
+                agent.episodes += 1
+            workspace.save_agent(user_name, agent)  # after every completed turn
+            if on_turn is not None:
+                on_turn(turn)
+            state = nxt
+        record.update({"completed": done, "n_turns": len(turns), "total_reward": total, "notes": list(workspace.notes)})
+        repo.add_model(f"policy:{user_name}", "q_policy", str(workspace.policy_path(user_name)),
+                       {"seed": seed}, {"turns": len(turns), "completed": done})
+    finally:
+        repo.close()
+    if log is not None:
+        write_json(log, record)
+    return record
