@@ -117,3 +117,25 @@ def test_a_session_with_recorded_audio(tea, tmp_path) -> None:
     demo = read_session(folder, tea)
     assert demo.usable and len(demo.utterances) == 1
     assert "kettle" in demo.text.lower() and demo.utterances[0].audio.endswith("audio.wav")
+
+
+def test_teach_accepts_redoes_and_skips(tea, tmp_path) -> None:
+    import io
+
+    from assistlearn.robot.backends import make_robot
+    from assistlearn.robot.teach import teach
+
+    root = tmp_path / "rec"
+    make_session(root / "a1", text="Fill the kettle with water.")                      # number 3
+    make_session(root / "a2", text="Can you fill the kettle?")                         # number 3 again
+    make_session(root / "b1", behavior="invite", step="invite", text="Would you like to make a cup of tea?")
+    answers = iter(["s", "r", "x", "a"])  # in Table 1 order: b1 skip; a1 redo; a2 a typo, then accept
+    told: list[str] = []
+    with Repository(tmp_path / "behaviors.db") as repo, make_robot("console", stream=io.StringIO()) as robot:
+        result = teach(tea, root, repo, robot, ask=lambda prompt: next(answers), tell=told.append)
+        stored = [d.id for d in repo.export()]
+    assert [d.id for d in result.accepted] == ["a2"] and stored == ["a2"]
+    assert result.rejected == ["b1", "a1"]
+    assert any("please answer" in t for t in told)
+    assert "1. Invite the senior to make tea." in result.missing
+    assert len(result.missing) == len(tea.demonstrations) - 1

@@ -456,6 +456,36 @@ def replay(
 
 @app.command()
 @user_errors
+def teach(
+    sessions: Path = typer.Option(..., "--from", help="A folder of recorded session folders (see `ingest session`)."),
+    activity: str = typer.Option("tea-making", help="Bundled activity name or activity YAML file."),
+    db: str = typer.Option("behaviors.db", help="Repository file or SQLAlchemy URL for the accepted demonstrations."),
+    robot: str = typer.Option("console", help="Robot backend that replays each recording: console or sim."),
+    out: Path = typer.Option(Path("out/teach"), help="Folder for the sim backend's GIF."),
+    recognizer: str = typer.Option("pocketsphinx", help="Speech recognizer for sessions without a transcript."),
+) -> None:
+    """The study's teaching loop: the robot replays each recording; accept, redo with another, or skip."""
+    from .activities import load_activity
+    from .ingest.recognize import make_recognizer
+    from .repository import Repository
+    from .robot.backends import make_robot
+    from .robot.teach import teach as run_teach
+
+    act = load_activity(activity)
+    options = {"path": out / "teach.gif"} if robot == "sim" else {}
+    with Repository(db) as repo, make_robot(robot, **options) as casper:
+        result = run_teach(act, sessions, repo, casper, recognizer=make_recognizer(recognizer, act),
+                           ask=lambda prompt: typer.prompt(prompt.strip(), default="a", show_default=False),
+                           tell=lambda text: console.print(text, highlight=False))
+    console.print(f"accepted {len(result.accepted)} demonstrations into {db}; redone or skipped: {len(result.rejected)}")
+    if result.missing:
+        console.print("still without a demonstration:")
+        for title in result.missing:
+            console.print(f"  {title}", highlight=False)
+
+
+@app.command()
+@user_errors
 def assist(
     user: str = typer.Option(..., help="Bundled user name (user1..user6) or profile YAML file."),
     activity: str = typer.Option("tea-making", help="Bundled activity name or activity YAML file."),

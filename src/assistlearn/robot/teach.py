@@ -1,0 +1,91 @@
+"""The teaching loop of the paper's study: demonstrate, the robot replicates, accept or redo.
+
+For each behavior the activity asks caregivers to demonstrate (Table 1 and
+"remind"), the recorded sessions for it (the ingestion format, see
+:mod:`assistlearn.ingest.session`) are offered one by one: the robot replays the
+recording, and the caregiver accepts it, asks for the next recording of the same
+behavior (redo), or skips the behavior. Accepted demonstrations are labeled and
+imported into the repository in one transaction at the end; the summary names the
+behaviors that still lack a demonstration.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Callable
+
+from ..activities import Activity
+from ..demonstrations.record import Demonstration
+from ..ingest.recognize import Recognizer
+from ..ingest.session import read_sessions
+from ..labeling import MovementThresholds, label_demonstrations
+from ..repository import Repository
+from .display import display
+from .interface import Robot
+
+CHOICES = {"a": "accept", "r": "redo", "s": "skip"}
+
+
+@dataclass
+class TeachingResult:
+    """What a teaching run accepted, and what is still missing."""
+
+    accepted: list[Demonstration] = field(default_factory=list)
+    rejected: list[str] = field(default_factory=list)
+    missing: list[str] = field(default_factory=list)
+    """The activity's demonstrated behaviors ("3. Instruct the senior to fill the kettle.") with none accepted."""
+
+
+def _ask_choice(ask: Callable[[str], str], tell: Callable[[str], None], prompt: str) -> str:
+    while True:
+        answer = ask(prompt).strip().lower()[:1]
+        if answer in CHOICES:
+            return CHOICES[answer]
+        tell("please answer a (accept), r (redo with another recording) or s (skip)")
+
+
+def teach(
+    activity: Activity,
+    sessions: str | Path,
+    repo: Repository,
+    robot: Robot,
+    *,
+    recognizer: Recognizer | None = None,
+    ask: Callable[[str], str] = input,
+    tell: Callable[[str], None] = print,
+) -> TeachingResult:
+    """Walk through the activity's demonstrated behaviors with the recorded sessions in ``sessions``."""
+    recorded = read_sessions(sessions, activity, recognizer)  # every file is checked before the robot moves
+    result = TeachingResult()
+    for entry in activity.demonstrations:
+        title = f"{entry.number}. {entry.text}"
+        offers = [d for d in recorded if d.number == entry.number]
+        if not offers:
+            result.missing.append(title)
+            continue
+        tell(f"-- {title} ({len(offers)} recording{'s' if len(offers) > 1 else ''})")
+        taken = None
+        for demo in offers:
+            tell(f"   replaying {demo.id} by {demo.demonstrator}: {demo.text or '(no speech)'}")
+            display(robot, demo)
+            choice = _ask_choice(ask, tell, "   accept, redo or skip? [a/r/s] ")
+            if choice == "accept":
+                taken = demo
+                break
+            result.rejected.append(demo.id)
+            if choice == "skip":
+                break
+        if taken is None:
+            result.missing.append(title)
+        else:
+            result.accepted.append(taken)
+    if result.accepted:
+        stored = repo.get_setting("movement_thresholds")
+        thresholds = MovementThresholds.from_dict(stored) if stored else None
+        labeled, thresholds = label_demonstrations(result.accepted, thresholds=thresholds, activity=activity)
+        repo.import_demonstrations(labeled, source=str(sessions))
+        if not stored:
+            repo.set_setting("movement_thresholds", thresholds.to_dict())
+        result.accepted = labeled
+    return result
