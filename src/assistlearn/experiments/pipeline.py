@@ -122,7 +122,6 @@ def _fill_repository(config: PipelineConfig, activity: Activity, progress: Progr
             stored = repo.get_setting("movement_thresholds")
             thresholds = MovementThresholds.from_dict(stored) if stored else None
         return repo, thresholds, None
-    final = config.out / "behaviors.db"
     building = config.out / "behaviors.db.building"
     building.unlink(missing_ok=True)
     repo = Repository(building)

@@ -32,7 +32,7 @@ from ..lfd import CARTPolicy, state_features
 from ..lfd.proposer import CARTProposer
 from ..repository import Repository
 from ..states import ActivityState, FunctioningState
-from ..users import AssistanceEnv, UserModel, load_profile
+from ..users import AssistanceEnv, UserModel
 from .display import DemonstrationChooser, display
 from .interface import Robot
 

@@ -15,7 +15,7 @@ from typing import Any
 
 from .._files import bundled_names, load_yaml, resolve_data_file
 from ..errors import ProfileError
-from ..states import ActivityState, FunctioningState, MovementLabel, SpeechLabel
+from ..states import FunctioningState, MovementLabel, SpeechLabel
 from .schema import PROFILE_SCHEMA
 
 DEFAULT_LAPSE = {"distracted": 0.35, "memory_lapse": 0.3, "misjudgment": 0.2, "apathetic": 0.15}

@@ -1,0 +1,90 @@
+"""The app, its sub-apps, consoles, the user-error wrapper and progress bars."""
+
+from __future__ import annotations
+
+import functools
+import os
+
+import typer
+from rich.console import Console
+from rich.markup import escape
+from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeElapsedColumn
+from rich.table import Table
+
+from ..errors import AssistlearnError
+
+app = typer.Typer(
+    add_completion=False,
+    no_args_is_help=True,
+    help="Learn assistive robot behaviors from caregiver demonstrations and personalize them to one user. "
+    "Start with `assistlearn study`.",
+)
+demos_app = typer.Typer(no_args_is_help=True, help="Demonstration files: simulate, check.")
+repo_app = typer.Typer(no_args_is_help=True, help="The behavior repository: import, export, list.")
+ingest_app = typer.Typer(no_args_is_help=True, help="Recordings to demonstration parts: skeleton tracks, audio.")
+app.add_typer(demos_app, name="demos")
+app.add_typer(ingest_app, name="ingest")
+app.add_typer(repo_app, name="repo")
+# Markup off: file names, ids and texts from the user's data are printed as they are
+# (a '[/]' in a record must neither vanish nor crash the error message).
+console = Console(markup=False)
+err = Console(stderr=True, markup=False)
+
+
+def user_errors(func):
+    """Turn user errors into one line on stderr and exit status 2."""
+
+    @functools.wraps(func)
+    def wrapper(*args, **kwargs):
+        try:
+            return func(*args, **kwargs)
+        except (AssistlearnError, ValueError, FileNotFoundError) as exc:
+            if os.environ.get("ASSISTLEARN_DEBUG"):
+                raise
+            err.print(f"[bold red]error:[/] {escape(str(exc))}", markup=True, highlight=False, soft_wrap=True)
+            raise typer.Exit(2) from None
+        except KeyboardInterrupt:
+            err.print("interrupted")
+            raise typer.Exit(130) from None
+
+    return wrapper
+
+
+class _Bars:
+    """The pipeline's progress as rich progress bars."""
+
+    def __init__(self, progress: Progress) -> None:
+        self.progress = progress
+        self.task = None
+
+    def stage(self, description: str, total: int | None = None) -> None:
+        if self.task is not None:
+            t = self.progress.tasks[self.task]
+            self.progress.update(self.task, completed=t.total or 1, total=t.total or 1)
+        self.task = self.progress.add_task(description, total=total)
+
+    def advance(self, n: int = 1) -> None:
+        if self.task is not None:
+            self.progress.advance(self.task, n)
+
+    def close(self) -> None:
+        self.stage("done", 1)
+        self.advance(1)
+
+
+def _bars() -> Progress:
+    return Progress(
+        TextColumn("{task.description}"), BarColumn(), MofNCompleteColumn(), TimeElapsedColumn(),
+        console=err, transient=False, disable=not err.is_terminal and not os.environ.get("ASSISTLEARN_PROGRESS"),
+    )
+
+
+def _print_table(title: str, header, rows) -> None:
+    table = Table(title=title, title_justify="left")
+    for h in header:
+        table.add_column(h)
+    for row in rows:
+        table.add_row(*[str(c) for c in row])
+    console.print(table)
+
+

@@ -1,0 +1,209 @@
+"""Commands on data: demonstrations, the repository, ingesting recordings."""
+
+from __future__ import annotations
+
+from pathlib import Path
+from typing import Optional
+
+import typer
+
+from ._common import _print_table, console, demos_app, err, ingest_app, repo_app, user_errors
+
+
+@demos_app.command("simulate")
+@user_errors
+def demos_simulate(
+    out: Path = typer.Argument(..., help="JSON Lines file to write."),
+    seed: int = typer.Option(0, help="Seed of the simulated study."),
+    activity: str = typer.Option("tea-making", help="Bundled activity name or activity YAML file."),
+    demonstrators: int = typer.Option(15, min=1, help="Number of simulated demonstrators."),
+) -> None:
+    """Simulate the paper's demonstration study and write it as JSON Lines."""
+    from ..activities import load_activity
+    from ..demonstrations.jsonl import write_jsonl
+    from ..demonstrations.study import StudyConfig, simulate_study
+
+    demos = simulate_study(load_activity(activity), StudyConfig(seed=seed, n_demonstrators=demonstrators))
+    write_jsonl(out, demos)
+    console.print(f"{len(demos)} demonstrations ({sum(d.usable for d in demos)} usable) -> {out}")
+
+
+@demos_app.command("check")
+@user_errors
+def demos_check(
+    file: Path = typer.Argument(..., help="JSON Lines file of demonstrations."),
+    activity: str = typer.Option("tea-making", help="Bundled activity name or activity YAML file."),
+) -> None:
+    """Validate a demonstrations file against the schema and the activity."""
+    from ..activities import load_activity
+    from ..demonstrations.jsonl import read_jsonl
+
+    demos = read_jsonl(file, activity=load_activity(activity))
+    console.print(f"{file}: {len(demos)} demonstrations, all valid")
+
+
+@repo_app.command("import")
+@user_errors
+def repo_import(
+    file: Path = typer.Argument(..., help="JSON Lines file of demonstrations."),
+    db: str = typer.Option("behaviors.db", help="Repository file or SQLAlchemy URL."),
+    activity: str = typer.Option("tea-making", help="Bundled activity name or activity YAML file."),
+    label: bool = typer.Option(True, help="Label speech and movement before importing."),
+) -> None:
+    """Import demonstrations in one transaction: a bad record rejects the whole file."""
+    from ..activities import load_activity
+    from ..demonstrations.jsonl import read_jsonl
+    from ..labeling import label_demonstrations
+    from ..repository import Repository
+
+    act = load_activity(activity)
+    demos = read_jsonl(file, activity=act)
+    if label and demos:
+        demos, _ = label_demonstrations(demos, activity=act)
+    with Repository(db) as repo:
+        n = repo.import_demonstrations(demos, source=str(file))
+        total = repo.count()
+    console.print(f"imported {n} demonstrations into {db} ({total} in all)")
+
+
+@repo_app.command("export")
+@user_errors
+def repo_export(
+    out: Path = typer.Argument(..., help="JSON Lines file to write."),
+    db: str = typer.Option("behaviors.db", help="Repository file or SQLAlchemy URL."),
+) -> None:
+    """Export every demonstration as JSON Lines, in import order."""
+    from ..demonstrations.jsonl import write_jsonl
+    from ..repository import Repository
+
+    with Repository(db, create=False) as repo:
+        demos = repo.export()
+    write_jsonl(out, demos)
+    console.print(f"{len(demos)} demonstrations -> {out}")
+
+
+@repo_app.command("list")
+@user_errors
+def repo_list(
+    db: str = typer.Option("behaviors.db", help="Repository file or SQLAlchemy URL."),
+    behavior: Optional[str] = typer.Option(None, help="Only this behavior."),
+    speech: Optional[str] = typer.Option(None, help="Only this speech label."),
+    movement: Optional[str] = typer.Option(None, help="Only this movement label."),
+    demonstrator: Optional[str] = typer.Option(None, help="Only this demonstrator."),
+) -> None:
+    """List demonstrations, filtered by behavior, label or demonstrator."""
+    from ..repository import Repository
+
+    with Repository(db, create=False) as repo:
+        demos = repo.demonstrations(behavior=behavior, speech=speech, movement=movement, demonstrator=demonstrator)
+    rows = [(d.id, d.demonstrator, d.behavior, f"{d.step}/{d.functioning.value}/{d.activity_state.value}",
+             d.speech_label.value if d.speech_label else "-", d.movement_label.value if d.movement_label else "-",
+             "yes" if d.usable else f"no ({d.unusable_reason})", d.text[:60]) for d in demos]
+    _print_table(f"{len(rows)} demonstrations", ("id", "demonstrator", "behavior", "scenario", "speech", "movement", "usable", "text"), rows)
+
+
+@ingest_app.command("skeleton")
+@user_errors
+def ingest_skeleton_cmd(
+    file: Path = typer.Argument(..., help="Skeleton track: long CSV 'frame,joint,x,y,z' (optional 'time'), meters, OpenNI names."),
+    out: Optional[Path] = typer.Option(None, help="JSON file for the robot joint track (default: FILE with .json)."),
+    mirror: bool = typer.Option(False, help="Mirror the demonstrator (their right arm drives the robot's left)."),
+    max_gap: int = typer.Option(10, min=0, help="Longest tracking gap (frames) filled by interpolation."),
+    max_lost: float = typer.Option(0.3, min=0.0, max=1.0, help="Lost-frame fraction above which the track is unusable."),
+) -> None:
+    """Map a demonstrator's skeleton track to Casper's arm angles (Eqs 8-12)."""
+    from ..ingest.skeleton import ingest_skeleton, write_joint_track_json
+    from ..labeling import movement_activity
+
+    result = ingest_skeleton(file, mirror=mirror, max_gap=max_gap, max_lost_fraction=max_lost)
+    target = out or file.with_suffix(".json")
+    write_joint_track_json(result, target)
+    status = "usable" if result.usable else f"unusable: {result.unusable_reason}"
+    console.print(
+        f"{len(result.joints)} frames at {result.rate_hz:g} Hz, {result.filled_frames} filled, "
+        f"movement activity {movement_activity(result.joints):.4f} rad/frame, {status} -> {target}"
+    )
+    for warning in result.warnings:
+        err.print(f"warning: {warning}")
+
+
+@ingest_app.command("audio")
+@user_errors
+def ingest_audio_cmd(
+    file: Path = typer.Argument(..., help="A WAV recording (any common rate, mono or stereo)."),
+    out: Optional[Path] = typer.Option(None, help="JSON file for the utterances (default: FILE with .json)."),
+    activity: str = typer.Option("tea-making", help="Bundled activity name or activity YAML file (its vocabulary)."),
+    transcript: Optional[Path] = typer.Option(None, help="Use this transcript ('start end text' lines, or JSON) instead of recognition."),
+    recognizer: str = typer.Option("pocketsphinx", help="Speech recognizer: pocketsphinx (domain language model) or pocketsphinx-general."),
+    min_silence: float = typer.Option(1.0, min=0.1, help="Silence (s) that separates two utterances."),
+) -> None:
+    """Split a recording into utterances at silences, recognize them offline and label their speech."""
+    from ..activities import load_activity
+    from ..errors import AudioError
+    from ..ingest.audio import ingest_audio, ingest_transcript, write_utterances
+    from ..ingest.recognize import make_recognizer
+
+    act = load_activity(activity)
+    if transcript is not None:
+        records = ingest_transcript(transcript, activity=act)
+    else:
+        records = ingest_audio(file, activity=act, recognizer=make_recognizer(recognizer, act), min_silence=min_silence)
+    if not records:
+        raise AudioError("no utterance was recognized", file=file)
+    target = out or file.with_suffix(".json")
+    write_utterances(records, target)
+    for r in records:
+        console.print(f"{r['start']:7.2f}-{r['end']:7.2f}  {r['speech_label']:<10}  {r['text']}", highlight=False)
+    console.print(f"{len(records)} utterances -> {target}")
+
+
+@ingest_app.command("video")
+@user_errors
+def ingest_video_cmd(
+    file: Path = typer.Argument(..., help="A video of the demonstrator facing the camera."),
+    out: Optional[Path] = typer.Option(None, help="Skeleton CSV to write (default: FILE with .csv)."),
+    mirrored: bool = typer.Option(False, help="The video is mirrored (selfie view)."),
+    min_visibility: float = typer.Option(0.5, min=0.0, max=1.0, help="Landmarks less visible than this count as lost."),
+) -> None:
+    """Pose from video with MediaPipe (the [video] extra), written as a skeleton CSV for `ingest skeleton`."""
+    from ..ingest.video import video_to_skeleton_csv
+
+    target = out or file.with_suffix(".csv")
+    n = video_to_skeleton_csv(file, target, mirrored=mirrored, min_visibility=min_visibility)
+    console.print(f"{n} frames -> {target}")
+
+
+@ingest_app.command("session")
+@user_errors
+def ingest_session_cmd(
+    folder: Path = typer.Argument(..., help="A session folder (scenario.yaml, audio.wav or transcript, skeleton.csv) or a folder of them."),
+    db: str = typer.Option("behaviors.db", help="Repository file or SQLAlchemy URL."),
+    activity: str = typer.Option("tea-making", help="Bundled activity name or activity YAML file."),
+    recognizer: str = typer.Option("pocketsphinx", help="Speech recognizer for sessions without a transcript."),
+) -> None:
+    """Turn recording sessions into labeled demonstrations in the repository, in one transaction."""
+    from ..activities import load_activity
+    from ..ingest.recognize import make_recognizer
+    from ..ingest.session import read_sessions
+    from ..labeling import MovementThresholds, label_demonstrations
+    from ..repository import Repository
+
+    act = load_activity(activity)
+    demos = read_sessions(folder, act, make_recognizer(recognizer, act))
+    with Repository(db) as repo:
+        stored = repo.get_setting("movement_thresholds")
+        thresholds = MovementThresholds.from_dict(stored) if stored else None
+        if thresholds is None and len([d for d in demos if d.usable]) < 3:
+            existing = repo.demonstrations(usable=True)
+            _, thresholds = label_demonstrations(existing + demos, activity=act)
+        labeled, thresholds = label_demonstrations(demos, thresholds=thresholds, activity=act)
+        n = repo.import_demonstrations(labeled, source=str(folder))
+        if not stored:
+            repo.set_setting("movement_thresholds", thresholds.to_dict())
+    for d in labeled:
+        status = "usable" if d.usable else f"unusable ({d.unusable_reason})"
+        console.print(f"{d.id}: {d.behavior}, {d.speech_label.value if d.speech_label else '-'} speech, "
+                      f"{d.movement_label.value if d.movement_label else '-'} movement, {status}", highlight=False)
+    console.print(f"imported {n} demonstrations into {db}")
+
+

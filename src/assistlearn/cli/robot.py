@@ -1,0 +1,114 @@
+"""Commands of the robot side: replay, teach, assist."""
+
+from __future__ import annotations
+
+from pathlib import Path
+from typing import Optional
+
+import typer
+
+from ._common import app, console, err, user_errors
+
+
+@app.command()
+@user_errors
+def replay(
+    demo_id: str = typer.Argument(..., help="Id of a demonstration in the repository."),
+    db: str = typer.Option("out/study/behaviors.db", help="Repository file or SQLAlchemy URL."),
+    robot: str = typer.Option("console", help="Robot backend: console, audio, sim or rosbag."),
+    out: Optional[Path] = typer.Option(None, help="Output: the GIF (sim), the bag folder (rosbag) or the WAV folder (audio)."),
+) -> None:
+    """Show one demonstration on the robot: its words and its gesture."""
+    from ..repository import Repository
+    from ..robot import display
+    from ..robot.backends import make_robot
+
+    with Repository(db, create=False) as repo:
+        demo = repo.get(demo_id)
+    options = {}
+    if robot in ("sim", "rosbag", "audio"):
+        default = {"sim": Path(f"{demo_id}.gif"), "rosbag": Path(f"{demo_id}-bag"), "audio": Path(f"{demo_id}-audio")}[robot]
+        options = {"out_dir" if robot == "audio" else "path": out or default}
+    with make_robot(robot, **options) as casper:
+        display(casper, demo)
+    if options:
+        console.print(f"{demo_id} ({demo.behavior}, {demo.speech_label.value if demo.speech_label else '-'} speech, "
+                      f"{demo.movement_label.value if demo.movement_label else '-'} movement) -> {next(iter(options.values()))}",
+                      highlight=False)
+
+
+@app.command()
+@user_errors
+def teach(
+    sessions: Path = typer.Option(..., "--from", help="A folder of recorded session folders (see `ingest session`)."),
+    activity: str = typer.Option("tea-making", help="Bundled activity name or activity YAML file."),
+    db: str = typer.Option("behaviors.db", help="Repository file or SQLAlchemy URL for the accepted demonstrations."),
+    robot: str = typer.Option("console", help="Robot backend that replays each recording: console or sim."),
+    out: Path = typer.Option(Path("out/teach"), help="Folder for the sim backend's GIF."),
+    recognizer: str = typer.Option("pocketsphinx", help="Speech recognizer for sessions without a transcript."),
+) -> None:
+    """The study's teaching loop: the robot replays each recording; accept, redo with another, or skip."""
+    from ..activities import load_activity
+    from ..ingest.recognize import make_recognizer
+    from ..repository import Repository
+    from ..robot.backends import make_robot
+    from ..robot.teach import teach as run_teach
+
+    act = load_activity(activity)
+    options = {"path": out / "teach.gif"} if robot == "sim" else {}
+    with Repository(db) as repo, make_robot(robot, **options) as casper:
+        result = run_teach(act, sessions, repo, casper, recognizer=make_recognizer(recognizer, act),
+                           ask=lambda prompt: typer.prompt(prompt.strip(), default="a", show_default=False),
+                           tell=lambda text: console.print(text, highlight=False))
+    console.print(f"accepted {len(result.accepted)} demonstrations into {db}; redone or skipped: {len(result.rejected)}")
+    if result.missing:
+        console.print("still without a demonstration:")
+        for title in result.missing:
+            console.print(f"  {title}", highlight=False)
+
+
+@app.command()
+@user_errors
+def assist(
+    user: str = typer.Option(..., help="Bundled user name (user1..user6) or profile YAML file."),
+    activity: str = typer.Option("tea-making", help="Bundled activity name or activity YAML file."),
+    robot: str = typer.Option("console", help="Robot backend: console, audio, sim or rosbag."),
+    interactive: bool = typer.Option(False, help="A person types the user's state each turn instead of the simulated user."),
+    seed: int = typer.Option(0, help="Seed of the simulated user and of the demonstration choice."),
+    out: Path = typer.Option(Path("out/assist"), help="Working folder: repository, CART, policies, session logs."),
+    max_turns: int = typer.Option(500, min=1, help="Stop a session after this many turns."),
+) -> None:
+    """Run one assistance session; the user's policy keeps learning across sessions."""
+    from ..activities import load_activity
+    from ..robot.assist import SimulatedUser, TypedUser, Workspace, run_session
+    from ..robot.backends import make_robot
+    from ..users import load_profile
+
+    act = load_activity(activity)
+    profile = load_profile(user)
+    workspace = Workspace(out, act)
+    logs = out / "sessions"
+    n = len(list(logs.glob(f"{profile.name}-*.json"))) if logs.exists() else 0
+    log = logs / f"{profile.name}-{n + 1:03d}.json"
+    person = TypedUser(act, tell=console.print) if interactive else SimulatedUser(act, profile, seed)
+    options = {"sim": {"path": out / f"{profile.name}-{n + 1:03d}.gif"},
+               "rosbag": {"path": out / f"{profile.name}-{n + 1:03d}-bag"},
+               "audio": {"out_dir": out / f"{profile.name}-{n + 1:03d}-audio"}}.get(robot, {})
+
+    def show(turn: dict) -> None:
+        s, b, r = turn["state"], turn["behavior"], turn["response"]
+        console.print(
+            f"turn {turn['turn']:3d}  {s['step']}/{s['functioning']}/{s['activity']} -> "
+            f"{b['behavior']} ({b['speech']}, {b['movement']}): \"{turn['utterance']}\" -> "
+            f"{r['functioning']}/{r['activity']} ({turn['reward']:+.1f})", highlight=False,
+        )
+
+    with make_robot(robot, **options) as casper:
+        record = run_session(workspace, profile.name, person, casper, seed=seed, max_turns=max_turns, log=log, on_turn=show)
+    for note in record["notes"]:
+        err.print(note)
+    status = "completed the activity" if record["completed"] else f"stopped after {max_turns} turns"
+    console.print(f"{profile.name}: {status} in {record['n_turns']} turns, reward {record['total_reward']:+.1f}; "
+                  f"policy {workspace.policy_path(profile.name)}; log {log}")
+
+

@@ -1,0 +1,146 @@
+"""Commands of the study: study, personalize, optimum, list, explain."""
+
+from __future__ import annotations
+
+from pathlib import Path
+from typing import Optional
+
+import typer
+
+from ._common import _Bars, _bars, _print_table, app, console, user_errors
+
+
+@app.command()
+@user_errors
+def study(
+    out: Path = typer.Option(Path("out/study"), help="Folder for the repository, models, results, figures, report."),
+    seed: int = typer.Option(0, help="Root seed of the simulated study and of every learning run."),
+    activity: str = typer.Option("tea-making", help="Bundled activity name or activity YAML file."),
+    demos: Optional[Path] = typer.Option(None, help="Demonstrations (JSON Lines) instead of the simulated study."),
+    database: Optional[str] = typer.Option(None, help="Repository file or SQLAlchemy URL to use instead of OUT/behaviors.db."),
+    episodes: int = typer.Option(500, min=20, help="Learning episodes per run."),
+    runs: int = typer.Option(5, min=1, help="Learning runs per method, user and compliance."),
+    alpha_power: float = typer.Option(0.0, min=0.0, help="Step size alpha * n(s,a)^-p; 0 is the paper's constant 0.3."),
+    lam: float = typer.Option(0.1, min=0.0, help="UCB exploration weight lambda."),
+) -> None:
+    """Run the whole study: demonstrations, repository, labels, CART, personalization, report."""
+    from ..agents.qlearning import QLearningConfig
+    from ..experiments import report
+    from ..experiments.pipeline import PipelineConfig, run_pipeline
+
+    config = PipelineConfig(
+        out=out, seed=seed, activity=activity, demos=demos, database=database, episodes=episodes, runs=runs,
+        learner=QLearningConfig(alpha_power=alpha_power, lam=lam),
+    )
+    with _bars() as bars:
+        progress = _Bars(bars)
+        results = run_pipeline(config, progress)
+        progress.close()
+    _print_table("Learning from demonstration (ours vs the paper)", ("quantity", "ours", "paper"), report.lfd_rows(results))
+    _print_table("Per-behavior rates, 10-fold CV", ("behavior", "TPR", "FPR", "paper TPR", "paper FPR"), report.behavior_rows(results))
+    _print_table(
+        f"Personalization over the repository's {results['available_labeled_behaviors']} labeled behaviors",
+        report.PERSONALIZATION_HEADER, report.personalization_rows(results["summary"], episodes),
+    )
+    _print_table(
+        "Personalization with all 81 labeled behaviors (the paper's premise)",
+        report.PERSONALIZATION_HEADER, report.personalization_rows(results["all_labels"]["summary"], episodes),
+    )
+    _print_table(
+        "Ablation: lambda = 0, all 81 labeled behaviors",
+        report.PERSONALIZATION_HEADER, report.personalization_rows(results["ablation_lambda0_all_labels"]["summary"], episodes),
+    )
+    for name, key in (("repository labels", "speedup"), ("all labels", None), ("lambda 0, all labels", "ablation")):
+        block = results["speedup"] if key == "speedup" else (results["all_labels"]["speedup"] if key is None else results["ablation_lambda0_all_labels"]["speedup"])
+        for line in report.speedup_lines(block):
+            console.print(f"{line} ({name})")
+    console.print(f"results: {out / 'results.json'}")
+    console.print(f"figures: {out / 'figures'}")
+    console.print(f"report:  {out / 'report.html'}")
+
+
+@app.command()
+@user_errors
+def personalize(
+    out: Path = typer.Option(Path("out/personalize"), help="Folder for results.json and the figures."),
+    tree: Optional[Path] = typer.Option(None, help="A saved CART (.skops) as proposer; without it the activity's ground truth is used and labeled 'oracle'."),
+    activity: str = typer.Option("tea-making", help="Bundled activity name or activity YAML file."),
+    seed: int = typer.Option(0, help="Root seed."),
+    episodes: int = typer.Option(500, min=20, help="Episodes per run."),
+    runs: int = typer.Option(5, min=1, help="Runs per method, user and compliance."),
+    alpha_power: float = typer.Option(0.0, min=0.0, help="Step size alpha * n(s,a)^-p; 0 is the paper's constant 0.3."),
+    lam: float = typer.Option(0.1, min=0.0, help="UCB exploration weight lambda."),
+) -> None:
+    """The personalization experiment alone (Figures 8 and 9), every labeled behavior available."""
+    from .._files import write_json
+    from ..activities import load_activity
+    from ..agents.candidates import GroundTruthProposer
+    from ..agents.qlearning import QLearningConfig
+    from ..experiments import report
+    from ..experiments.figures import plot_cumulative_reward, plot_steps
+    from ..experiments.personalization import PersonalizationConfig, run_personalization, speedups, summarize
+
+    act = load_activity(activity)
+    if tree is None:
+        name, proposer = "oracle_rl", GroundTruthProposer()
+    else:
+        from ..lfd import CARTPolicy
+        from ..lfd.proposer import CARTProposer
+
+        name, proposer = "lfd_rl", CARTProposer(CARTPolicy.load(tree))
+    config = PersonalizationConfig(n_runs=runs, n_episodes=episodes, seed=seed, learner=QLearningConfig(alpha_power=alpha_power, lam=lam))
+    total = len(config.users) * len(config.compliances) * 2 * runs * episodes
+    with _bars() as bars:
+        task = bars.add_task("Q-learning with UCB", total=total)
+        result = run_personalization(act, {name: proposer, "rl_only": None}, config, None, lambda n: bars.advance(task, n))
+    summary = summarize(result.records)
+    data = {**result.to_dict(), "summary": summary, "speedup": {f"{c:g}": v for c, v in speedups(summary, name).items()}}
+    write_json(out / "results.json", data)
+    plot_cumulative_reward(data, out / "figures" / "figure8_cumulative_reward.png")
+    plot_steps(data, out / "figures" / "figure9_steps.png")
+    _print_table("Personalization", report.PERSONALIZATION_HEADER, report.personalization_rows(summary, episodes))
+    for line in report.speedup_lines(data["speedup"]):
+        console.print(line.replace("LfD+RL", "oracle+RL") if tree is None else line)
+    console.print(f"results: {out / 'results.json'}\nfigures: {out / 'figures'}")
+
+
+@app.command()
+@user_errors
+def optimum(
+    user: str = typer.Option("user1", help="Bundled user name or profile YAML file."),
+    compliance: Optional[float] = typer.Option(None, help="Override the profile's compliance."),
+    activity: str = typer.Option("tea-making", help="Bundled activity name or activity YAML file."),
+) -> None:
+    """The exact optimum of a user model (value iteration): return, spread, and the optimal path."""
+    from ..activities import load_activity
+    from ..users import UserModel, load_profile
+    from ..users.mdp import solve
+
+    act = load_activity(activity)
+    sol = solve(UserModel.build(act, load_profile(user), compliance))
+    console.print(f"expected cumulative reward {sol.expected_return:.4f} (std {sol.return_std:.4f}); "
+                  f"discounted value {sol.discounted_value:.4f}")
+    rows = [(act.state_names(s)["step"], act.state_names(s)["functioning"], act.state_names(s)["activity"],
+             " / ".join(act.action_names(int(sol.policy[s])).values())) for s in range(act.n_states) if sol.reach[s]]
+    _print_table("Optimal behavior in the states an optimal policy reaches", ("step", "functioning", "activity", "labeled behavior"), rows)
+
+
+@app.command("list")
+def list_bundled() -> None:
+    """The bundled activities and user profiles."""
+    from ..activities import bundled_activities
+    from ..users import bundled_profiles
+
+    console.print("activities: " + ", ".join(bundled_activities()))
+    console.print("users: " + ", ".join(bundled_profiles()))
+
+
+@app.command()
+@user_errors
+def explain(tree: Path = typer.Argument(..., help="A saved CART (.skops), e.g. out/study/models/cart.skops.")) -> None:
+    """Print a saved CART's rules in words."""
+    from ..lfd import CARTPolicy
+
+    console.print(CARTPolicy.load(tree).explain(), highlight=False)
+
+
