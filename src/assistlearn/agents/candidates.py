@@ -114,6 +114,20 @@ class CandidateSpec:
         return np.repeat(admitted, N_LABELS, axis=-1) & self.available
 
 
+def available_actions(activity: Activity, labeled_counts: dict) -> np.ndarray:
+    """``(n_actions,)`` bool: the labeled behaviors with at least one demonstration.
+
+    ``labeled_counts`` maps ``(behavior, speech, movement)`` to a count, as
+    :meth:`Repository.labeled_behaviors <assistlearn.repository.Repository.labeled_behaviors>`
+    returns it; behaviors the activity does not have are ignored.
+    """
+    mask = np.zeros(activity.n_actions, dtype=bool)
+    for (behavior, speech, movement), n in labeled_counts.items():
+        if n > 0 and behavior in activity.behavior_ids:
+            mask[activity.encode_action(behavior, speech, movement)] = True
+    return mask
+
+
 def _available(activity: Activity, available: np.ndarray | None) -> np.ndarray:
     if available is None:
         return np.ones(activity.n_actions, dtype=bool)

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import functools
 import os
+from pathlib import Path
 
 import typer
 from rich.console import Console
@@ -77,6 +78,16 @@ def _bars() -> Progress:
         TextColumn("{task.description}"), BarColumn(), MofNCompleteColumn(), TimeElapsedColumn(),
         console=err, transient=False, disable=not err.is_terminal and not os.environ.get("ASSISTLEARN_PROGRESS"),
     )
+
+
+def robot_output(robot: str, stem: Path, out: Path | None = None) -> dict:
+    """A robot backend's output option: ``out`` if given, else ``STEM.gif`` (sim),
+    ``STEM-bag`` (rosbag) or ``STEM-audio`` (audio); none for the console."""
+    outputs = {"sim": ("path", ".gif"), "rosbag": ("path", "-bag"), "audio": ("out_dir", "-audio")}
+    if robot not in outputs:
+        return {}
+    key, suffix = outputs[robot]
+    return {key: out or stem.with_name(stem.name + suffix)}
 
 
 def _print_table(title: str, header, rows) -> None:

@@ -53,15 +53,16 @@ def repo_import(
     """Import demonstrations in one transaction: a bad record rejects the whole file."""
     from ..activities import load_activity
     from ..demonstrations.jsonl import read_jsonl
-    from ..labeling import label_demonstrations
+    from ..labeling import import_labeled
     from ..repository import Repository
 
     act = load_activity(activity)
     demos = read_jsonl(file, activity=act)
-    if label and demos:
-        demos, _ = label_demonstrations(demos, activity=act)
     with Repository(db) as repo:
-        n = repo.import_demonstrations(demos, source=str(file))
+        if label and demos:
+            n = len(import_labeled(repo, demos, activity=act, source=str(file))[0])
+        else:
+            n = repo.import_demonstrations(demos, source=str(file))
         total = repo.count()
     console.print(f"imported {n} demonstrations into {db} ({total} in all)")
 
@@ -185,25 +186,17 @@ def ingest_session_cmd(
     from ..activities import load_activity
     from ..ingest.recognize import make_recognizer
     from ..ingest.session import read_sessions
-    from ..labeling import MovementThresholds, label_demonstrations
+    from ..labeling import import_labeled
     from ..repository import Repository
 
     act = load_activity(activity)
     demos = read_sessions(folder, act, make_recognizer(recognizer, act))
     with Repository(db) as repo:
-        stored = repo.get_setting("movement_thresholds")
-        thresholds = MovementThresholds.from_dict(stored) if stored else None
-        if thresholds is None and len([d for d in demos if d.usable]) < 3:
-            existing = repo.demonstrations(usable=True)
-            _, thresholds = label_demonstrations(existing + demos, activity=act)
-        labeled, thresholds = label_demonstrations(demos, thresholds=thresholds, activity=act)
-        n = repo.import_demonstrations(labeled, source=str(folder))
-        if not stored:
-            repo.set_setting("movement_thresholds", thresholds.to_dict())
+        labeled, _ = import_labeled(repo, demos, activity=act, source=str(folder))
     for d in labeled:
         status = "usable" if d.usable else f"unusable ({d.unusable_reason})"
         console.print(f"{d.id}: {d.behavior}, {d.speech_label.value if d.speech_label else '-'} speech, "
                       f"{d.movement_label.value if d.movement_label else '-'} movement, {status}", highlight=False)
-    console.print(f"imported {n} demonstrations into {db}")
+    console.print(f"imported {len(labeled)} demonstrations into {db}")
 
 

@@ -7,7 +7,7 @@ from typing import Optional
 
 import typer
 
-from ._common import app, console, err, user_errors
+from ._common import app, console, err, robot_output, user_errors
 
 
 @app.command()
@@ -25,10 +25,7 @@ def replay(
 
     with Repository(db, create=False) as repo:
         demo = repo.get(demo_id)
-    options = {}
-    if robot in ("sim", "rosbag", "audio"):
-        default = {"sim": Path(f"{demo_id}.gif"), "rosbag": Path(f"{demo_id}-bag"), "audio": Path(f"{demo_id}-audio")}[robot]
-        options = {"out_dir" if robot == "audio" else "path": out or default}
+    options = robot_output(robot, Path(demo_id), out)
     with make_robot(robot, **options) as casper:
         display(casper, demo)
     if options:
@@ -43,7 +40,7 @@ def teach(
     sessions: Path = typer.Option(..., "--from", help="A folder of recorded session folders (see `ingest session`)."),
     activity: str = typer.Option("tea-making", help="Bundled activity name or activity YAML file."),
     db: str = typer.Option("behaviors.db", help="Repository file or SQLAlchemy URL for the accepted demonstrations."),
-    robot: str = typer.Option("console", help="Robot backend that replays each recording: console or sim."),
+    robot: str = typer.Option("console", help="Robot backend that replays each recording: console, audio, sim or rosbag."),
     out: Path = typer.Option(Path("out/teach"), help="Folder for the sim backend's GIF."),
     recognizer: str = typer.Option("pocketsphinx", help="Speech recognizer for sessions without a transcript."),
 ) -> None:
@@ -55,7 +52,7 @@ def teach(
     from ..robot.teach import teach as run_teach
 
     act = load_activity(activity)
-    options = {"path": out / "teach.gif"} if robot == "sim" else {}
+    options = robot_output(robot, out / "teach")
     with Repository(db) as repo, make_robot(robot, **options) as casper:
         result = run_teach(act, sessions, repo, casper, recognizer=make_recognizer(recognizer, act),
                            ask=lambda prompt: typer.prompt(prompt.strip(), default="a", show_default=False),
@@ -89,11 +86,10 @@ def assist(
     workspace = Workspace(out, act)
     logs = out / "sessions"
     n = len(list(logs.glob(f"{profile.name}-*.json"))) if logs.exists() else 0
-    log = logs / f"{profile.name}-{n + 1:03d}.json"
+    stem = f"{profile.name}-{n + 1:03d}"
+    log = logs / f"{stem}.json"
     person = TypedUser(act, tell=console.print) if interactive else SimulatedUser(act, profile, seed)
-    options = {"sim": {"path": out / f"{profile.name}-{n + 1:03d}.gif"},
-               "rosbag": {"path": out / f"{profile.name}-{n + 1:03d}-bag"},
-               "audio": {"out_dir": out / f"{profile.name}-{n + 1:03d}-audio"}}.get(robot, {})
+    options = robot_output(robot, out / stem)
 
     def show(turn: dict) -> None:
         s, b, r = turn["state"], turn["behavior"], turn["response"]

@@ -22,11 +22,12 @@ import numpy as np
 from .. import __version__
 from .._files import write_json
 from ..activities import Activity, load_activity
+from ..agents.candidates import available_actions
 from ..agents.qlearning import QLearningConfig
 from ..demonstrations.jsonl import read_jsonl
 from ..demonstrations.study import StudyConfig, simulate_study
 from ..errors import DemonstrationError
-from ..labeling import MovementThresholds, label_demonstrations
+from ..labeling import THRESHOLDS_SETTING, MovementThresholds, import_labeled
 from ..lfd import CARTPolicy, cross_validate_policy, generalization_accuracy, state_features
 from ..lfd.proposer import CARTProposer
 from ..repository import Repository
@@ -89,19 +90,12 @@ def _label_counts(demos) -> dict[str, dict[str, int]]:
     }
 
 
-def _available(activity: Activity, repo: Repository) -> np.ndarray:
-    mask = np.zeros(activity.n_actions, dtype=bool)
-    for (behavior, speech, movement), n in repo.labeled_behaviors(activity=activity.name).items():
-        if n > 0 and behavior in activity.behavior_ids:
-            mask[activity.encode_action(behavior, speech, movement)] = True
-    return mask
+def _fill_repository(config: PipelineConfig, activity: Activity, progress: Progress) -> tuple[Repository, MovementThresholds | None, Path | None]:
+    """Load or simulate the demonstrations, label and import them; returns the open repository.
 
-
-def _fill_repository(config: PipelineConfig, activity: Activity, progress: Progress) -> tuple[Repository, MovementThresholds, Path | None]:
-    """Load or simulate, label, and import the demonstrations; returns the open repository.
-
-    Every check on the input runs before a database is touched; a fresh default
+    The input file is checked whole before a database is touched; a fresh default
     repository is built beside the old one and replaces it only when complete.
+    Labels use the repository's movement cut points (:func:`~assistlearn.labeling.import_labeled`).
     """
     progress.stage("demonstrations")
     if config.demos is not None:
@@ -112,21 +106,24 @@ def _fill_repository(config: PipelineConfig, activity: Activity, progress: Progr
         demos = simulate_study(activity, config.study or StudyConfig(seed=config.seed))
     else:
         demos = []
-    labeled, thresholds = label_demonstrations(demos, activity=activity) if demos else ([], None)
     progress.stage("behavior repository")
+    source = str(config.demos) if config.demos else "simulated study"
     if config.database is not None:
         repo = Repository(config.database)
-        if labeled:
-            repo.import_demonstrations(labeled, source=str(config.demos))
+        thresholds = import_labeled(repo, demos, activity=activity, source=source)[1] if demos else None
         if thresholds is None:
-            stored = repo.get_setting("movement_thresholds")
+            stored = repo.get_setting(THRESHOLDS_SETTING)
             thresholds = MovementThresholds.from_dict(stored) if stored else None
         return repo, thresholds, None
     building = config.out / "behaviors.db.building"
     building.unlink(missing_ok=True)
     repo = Repository(building)
-    repo.import_demonstrations(labeled, source=str(config.demos) if config.demos else "simulated study")
-    repo.set_setting("movement_thresholds", thresholds.to_dict())
+    try:
+        _, thresholds = import_labeled(repo, demos, activity=activity, source=source)
+    except BaseException:
+        repo.close()
+        building.unlink(missing_ok=True)
+        raise
     return repo, thresholds, building
 
 
@@ -179,7 +176,7 @@ def _learn(config: PipelineConfig, activity: Activity, repo: Repository, thresho
     cart_path = policy.save(models / "cart.skops")
     repo.add_model("cart", "cart", str(cart_path), {"encoding": config.cart_encoding}, {"cv_accuracy": cv.accuracy})
 
-    available = _available(activity, repo)
+    available = available_actions(activity, repo.labeled_behaviors(activity=activity.name))
     pconf = PersonalizationConfig(
         users=config.users, compliances=config.compliances, n_runs=config.runs,
         n_episodes=config.episodes, seed=config.seed, learner=config.learner,

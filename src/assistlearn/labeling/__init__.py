@@ -29,6 +29,8 @@ __all__ = [
     "TERTILES",
     "MovementThresholds",
     "SpeechLexicon",
+    "THRESHOLDS_SETTING",
+    "import_labeled",
     "label_demonstrations",
     "label_movement",
     "label_speech",
@@ -96,3 +98,6 @@ def label_demonstrations(
         for d, v in zip(demos, values)
     ]
     return labeled, thresholds
+
+
+from .store import THRESHOLDS_SETTING, import_labeled  # noqa: E402  (uses label_demonstrations)

@@ -26,7 +26,7 @@ import numpy as np
 
 from .._files import write_json
 from ..activities import Activity
-from ..agents.candidates import CandidateSpec
+from ..agents.candidates import CandidateSpec, available_actions
 from ..agents.qlearning import QLearningUCB
 from ..lfd import CARTPolicy, state_features
 from ..lfd.proposer import CARTProposer
@@ -120,14 +120,13 @@ class Workspace:
         self.folder.mkdir(parents=True, exist_ok=True)
         if not self.repository.exists():
             from ..demonstrations.study import StudyConfig, simulate_study
-            from ..labeling import label_demonstrations
+            from ..labeling import import_labeled
 
-            demos, thresholds = label_demonstrations(simulate_study(self.activity, StudyConfig(seed=seed)), activity=self.activity)
+            demos = simulate_study(self.activity, StudyConfig(seed=seed))
             building = self.folder / "behaviors.db.building"
             building.unlink(missing_ok=True)
             with Repository(building) as repo:
-                repo.import_demonstrations(demos, source="simulated study")
-                repo.set_setting("movement_thresholds", thresholds.to_dict())
+                import_labeled(repo, demos, activity=self.activity, source="simulated study")
             os.replace(building, self.repository)
             self.notes.append(f"built the default behavior repository from the simulated study: {self.repository}")
         repo = Repository(self.repository, create=False)
@@ -146,10 +145,7 @@ class Workspace:
         path = self.policy_path(user)
         if path.exists():
             return QLearningUCB.load(path)
-        available = np.zeros(self.activity.n_actions, dtype=bool)
-        for (b, s, m), n in repo.labeled_behaviors(activity=self.activity.name).items():
-            if n and b in self.activity.behavior_ids:
-                available[self.activity.encode_action(b, s, m)] = True
+        available = available_actions(self.activity, repo.labeled_behaviors(activity=self.activity.name))
         self.notes.append(f"started a new policy for {user}")
         return QLearningUCB(CandidateSpec.from_proposer(self.activity, CARTProposer(cart), available), seed=seed)
 

@@ -19,7 +19,7 @@ from ..activities import Activity
 from ..demonstrations.record import Demonstration
 from ..ingest.recognize import Recognizer
 from ..ingest.session import read_sessions
-from ..labeling import MovementThresholds, label_demonstrations
+from ..labeling import import_labeled
 from ..repository import Repository
 from .display import display
 from .interface import Robot
@@ -81,11 +81,5 @@ def teach(
         else:
             result.accepted.append(taken)
     if result.accepted:
-        stored = repo.get_setting("movement_thresholds")
-        thresholds = MovementThresholds.from_dict(stored) if stored else None
-        labeled, thresholds = label_demonstrations(result.accepted, thresholds=thresholds, activity=activity)
-        repo.import_demonstrations(labeled, source=str(sessions))
-        if not stored:
-            repo.set_setting("movement_thresholds", thresholds.to_dict())
-        result.accepted = labeled
+        result.accepted, _ = import_labeled(repo, result.accepted, activity=activity, source=str(sessions))
     return result

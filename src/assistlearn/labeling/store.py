@@ -1,0 +1,46 @@
+"""Adding demonstrations to a repository, labeled the way the repository labels them."""
+
+from __future__ import annotations
+
+from collections.abc import Iterable
+from typing import TYPE_CHECKING
+
+from .movement import MovementThresholds
+from .speech import SpeechLexicon
+
+if TYPE_CHECKING:
+    from ..activities import Activity
+    from ..demonstrations import Demonstration
+    from ..repository import Repository
+
+THRESHOLDS_SETTING = "movement_thresholds"
+"""The repository setting that holds the movement cut points (``MovementThresholds.to_dict``)."""
+
+
+def import_labeled(
+    repo: Repository,
+    demos: Iterable[Demonstration],
+    *,
+    activity: Activity | None = None,
+    lexicon: SpeechLexicon | None = None,
+    source: str | None = None,
+) -> tuple[list[Demonstration], MovementThresholds]:
+    """Label demonstrations and import them into ``repo`` in one transaction.
+
+    The movement cut points are the repository's stored ones, so a demonstration
+    added later is labeled like those before it. A repository without them gets
+    cut points computed from its usable demonstrations together with the new
+    ones, stored after the import succeeds (a failed import changes nothing).
+    """
+    from . import label_demonstrations
+
+    demos = list(demos)
+    stored = repo.get_setting(THRESHOLDS_SETTING)
+    thresholds = MovementThresholds.from_dict(stored) if stored else None
+    if thresholds is None:
+        _, thresholds = label_demonstrations(repo.demonstrations(usable=True) + demos, lexicon, activity=activity)
+    labeled, thresholds = label_demonstrations(demos, lexicon, thresholds, activity=activity)
+    repo.import_demonstrations(labeled, source=source)
+    if not stored:
+        repo.set_setting(THRESHOLDS_SETTING, thresholds.to_dict())
+    return labeled, thresholds
