@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import csv
+import json
 import subprocess
 from pathlib import Path
 
@@ -19,21 +20,35 @@ from assistlearn.repository import Repository
 RUNNER = CliRunner(env={"ASSISTLEARN_DEBUG": None})
 
 
+def skeleton_frames(n: int = 45, wave: float = 0.0):
+    """``{joint: xyz}`` per frame: a demonstrator facing the sensor, right forearm swinging forward by ``wave`` m."""
+    for f in range(n):
+        swing = wave * np.sin(f / 4)
+        yield {
+            "torso": (0.0, 0.0, 2.0),
+            "left_shoulder": (0.2, 0.3, 2.0), "left_elbow": (0.2, 0.0, 2.0), "left_hand": (0.2, -0.3, 2.0),
+            "right_shoulder": (-0.2, 0.3, 2.0), "right_elbow": (-0.2, 0.0, 2.0),
+            "right_hand": (-0.2, 0.0 - 0.3 * np.cos(swing), 2.0 - 0.3 * np.sin(swing)),
+        }
+
+
 def write_skeleton(path: Path, n: int = 45, wave: float = 0.0) -> None:
-    """A demonstrator facing the sensor, right forearm swinging forward by ``wave`` meters."""
     with path.open("w", newline="") as fh:
         w = csv.writer(fh)
         w.writerow(["frame", "joint", "x", "y", "z"])
-        for f in range(n):
-            swing = wave * np.sin(f / 4)
-            joints = {
-                "torso": (0.0, 0.0, 2.0),
-                "left_shoulder": (0.2, 0.3, 2.0), "left_elbow": (0.2, 0.0, 2.0), "left_hand": (0.2, -0.3, 2.0),
-                "right_shoulder": (-0.2, 0.3, 2.0), "right_elbow": (-0.2, 0.0, 2.0),
-                "right_hand": (-0.2, 0.0 - 0.3 * np.cos(swing), 2.0 - 0.3 * np.sin(swing)),
-            }
+        for f, joints in enumerate(skeleton_frames(n, wave)):
             for name, (x, y, z) in joints.items():
                 w.writerow([f, name, x, y, z])
+
+
+def write_kinect_skeleton(path: Path, n: int = 45, wave: float = 0.0) -> None:
+    """The same track as Azure Kinect body tracking JSON (millimeters, y down)."""
+    names = {"torso": "SPINE_NAVEL", "left_hand": "WRIST_LEFT", "right_hand": "WRIST_RIGHT"}
+    names.update({f"{s}_{j}": f"{j.upper()}_{s.upper()}" for s in ("left", "right") for j in ("shoulder", "elbow")})
+    frames = [{"timestamp_usec": 33_333 * f, "bodies": [{"body_id": 1, "joint_positions": [
+        [1000 * x, -1000 * y, 1000 * z] for x, y, z in joints.values()]}]}
+        for f, joints in enumerate(skeleton_frames(n, wave))]
+    path.write_text(json.dumps({"joint_names": [names[j] for j in next(skeleton_frames(1))], "frames": frames}))
 
 
 def make_session(folder: Path, *, id_: str | None = None, behavior: str = "instruct_next_step", step: str = "fill_kettle",
@@ -59,6 +74,23 @@ def test_one_session_becomes_one_demonstration(tea, tmp_path) -> None:
     assert demo.number == 3  # Table 1: "Instruct the senior to fill the kettle."
     assert demo.text == "Can you fill the kettle?" and demo.usable
     assert demo.joints.shape == (45, 6) and np.isfinite(demo.joints).all()
+
+
+def test_a_session_with_an_azure_kinect_skeleton(tea, tmp_path) -> None:
+    folder = make_session(tmp_path / "s1")
+    csv_demo = read_session(folder, tea)
+    (folder / "skeleton.csv").unlink()
+    write_kinect_skeleton(folder / "skeleton.json", wave=0.5)
+    demo = read_session(folder, tea)
+    assert demo.usable and demo.rate_hz == 30.0
+    np.testing.assert_allclose(demo.joints, csv_demo.joints, atol=1e-9)
+    write_skeleton(folder / "skeleton.csv")
+    with pytest.raises(DemonstrationError, match="one skeleton track, found both skeleton.csv and skeleton.json"):
+        read_session(folder, tea)
+    for name in ("skeleton.csv", "skeleton.json"):
+        (folder / name).unlink()
+    with pytest.raises(DemonstrationError, match="found no skeleton.csv or skeleton.json"):
+        read_session(folder, tea)
 
 
 def test_a_session_without_speech_is_kept_but_unusable(tea, tmp_path) -> None:

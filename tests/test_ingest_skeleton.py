@@ -291,7 +291,9 @@ def test_long_gaps_and_ends_are_held_and_make_the_track_unusable(tmp_path):
     np.testing.assert_allclose(result.joints[39], truth[38])
     assert result.lost_fraction == pytest.approx(18 / 40)
     assert not result.usable
-    assert result.unusable_reason.startswith("tracking lost in 45% of frames")
+    assert result.unusable_reason == "tracking lost in 45% of frames (more than 30%); missing most: " \
+        "left_shoulder 45%, right_hand 45%"
+    assert result.report()["missing_joints"] == {"left_shoulder": 18 / 40, "right_hand": 18 / 40}
     assert ingest_skeleton(tmp_path / "s.csv", max_lost_fraction=0.5).usable
     assert ingest_skeleton(tmp_path / "s.csv", max_gap=15).filled_frames == 15
 
@@ -379,11 +381,19 @@ def test_left_and_right_named_from_the_cameras_view_are_warned_about(tmp_path):
     assert ingest_skeleton(write_csv(tmp_path / "t.csv", [pose()] * 3)).warnings == ()
 
 
+def test_a_jump_of_the_shoulders_is_a_possible_identity_switch(tmp_path):
+    frames = [pose()] * 3 + [pose(torso=TORSO + [0.4, 0.0, 0.4])] * 3  # 0.57 m in one frame
+    (warning,) = ingest_skeleton(write_csv(tmp_path / "s.csv", frames)).warnings
+    assert "jump more than 0.5 m from frame 2 to 3" in warning and "someone else" in warning
+    assert ingest_skeleton(write_csv(tmp_path / "t.csv", raising(30))).warnings == ()
+
+
 def test_missing_file_and_bad_arguments(tmp_path):
     with pytest.raises(SkeletonError, match="cannot read file"):
         ingest_skeleton(tmp_path / "nope.csv")
     path = tmp_path / "skel.csv"
     path.write_text(GOOD, encoding="utf-8")
-    for kwargs in ({"max_gap": -1}, {"max_gap": 1.5}, {"max_lost_fraction": 1.5}, {"heading": "north"}):
+    for kwargs in ({"max_gap": -1}, {"max_gap": 1.5}, {"max_lost_fraction": 1.5}, {"heading": "north"},
+                   {"format": "xml"}, {"body_id": 1}):
         with pytest.raises(ValueError):
             ingest_skeleton(path, **kwargs)

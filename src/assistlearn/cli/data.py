@@ -106,8 +106,12 @@ def repo_list(
 @ingest_app.command("skeleton")
 @user_errors
 def ingest_skeleton_cmd(
-    file: Path = typer.Argument(..., help="Skeleton track: long CSV 'frame,joint,x,y,z' (optional 'time'), meters, OpenNI names."),
-    out: Optional[Path] = typer.Option(None, help="JSON file for the robot joint track (default: FILE with .json)."),
+    file: Path = typer.Argument(..., help="Skeleton track: long CSV 'frame,joint,x,y,z' (optional 'time'), meters, "
+                                "OpenNI names; or Azure Kinect body tracking JSON (.json, offline_processor output)."),
+    out: Optional[Path] = typer.Option(None, help="JSON file for the robot joint track "
+                                       "(default: FILE with .json; FILE.joints.json for a .json FILE)."),
+    format: str = typer.Option("auto", "--format", help="auto (by extension: .json is azure-kinect), csv or azure-kinect."),
+    body_id: Optional[int] = typer.Option(None, help="Azure Kinect: the body to use (default: the one in most frames)."),
     mirror: bool = typer.Option(False, help="Mirror the demonstrator (their right arm drives the robot's left)."),
     max_gap: int = typer.Option(10, min=0, help="Longest tracking gap (frames) filled by interpolation."),
     max_lost: float = typer.Option(0.3, min=0.0, max=1.0, help="Lost-frame fraction above which the track is unusable."),
@@ -116,8 +120,11 @@ def ingest_skeleton_cmd(
     from ..ingest.skeleton import ingest_skeleton, write_joint_track_json
     from ..labeling import movement_activity
 
-    result = ingest_skeleton(file, mirror=mirror, max_gap=max_gap, max_lost_fraction=max_lost)
-    target = out or file.with_suffix(".json")
+    target = out or (file.with_suffix(".json") if file.suffix.lower() != ".json" else file.with_suffix(".joints.json"))
+    if target.resolve() == file.resolve():
+        raise ValueError(f"--out {target} would overwrite the skeleton file")
+    result = ingest_skeleton(file, mirror=mirror, max_gap=max_gap, max_lost_fraction=max_lost, format=format,
+                             body_id=body_id)
     write_joint_track_json(result, target)
     status = "usable" if result.usable else f"unusable: {result.unusable_reason}"
     console.print(
@@ -164,20 +171,28 @@ def ingest_video_cmd(
     file: Path = typer.Argument(..., help="A video of the demonstrator facing the camera."),
     out: Optional[Path] = typer.Option(None, help="Skeleton CSV to write (default: FILE with .csv)."),
     mirrored: bool = typer.Option(False, help="The video is mirrored (selfie view)."),
-    min_visibility: float = typer.Option(0.5, min=0.0, max=1.0, help="Landmarks less visible than this count as lost."),
+    min_visibility: float = typer.Option(0.5, min=0.0, max=1.0, help="Landmarks at least this visible are seen; "
+                                         "shoulders less visible are lost."),
+    keep_estimated: bool = typer.Option(True, "--keep-estimated/--drop-estimated", help="Elbows and wrists MediaPipe cannot see keep its estimate "
+                                        "(reported as estimated); --drop-estimated: they are lost."),
 ) -> None:
     """Pose from video with MediaPipe (the [video] extra), written as a skeleton CSV for `ingest skeleton`."""
     from ..ingest.video import video_to_skeleton_csv
 
     target = out or file.with_suffix(".csv")
-    n = video_to_skeleton_csv(file, target, mirrored=mirrored, min_visibility=min_visibility)
-    console.print(f"{n} frames -> {target}")
+    poses = video_to_skeleton_csv(file, target, mirrored=mirrored, min_visibility=min_visibility,
+                                  keep_estimated=keep_estimated)
+    report = poses.report()
+    rows = [(joint, *(f"{s[k]:.0%}" for k in ("seen", "estimated", "lost"))) for joint, s in report["joints"].items()]
+    _print_table(f"{poses.n_frames} frames -> {target}", ("joint", "seen", "estimated", "lost"), rows)
+    for advice in report["advice"]:
+        err.print(f"note: {advice}")
 
 
 @ingest_app.command("session")
 @user_errors
 def ingest_session_cmd(
-    folder: Path = typer.Argument(..., help="A session folder (scenario.yaml, audio.wav or transcript, skeleton.csv) or a folder of them."),
+    folder: Path = typer.Argument(..., help="A session folder (scenario.yaml, audio.wav or transcript, skeleton.csv or .json) or a folder of them."),
     db: str = typer.Option("behaviors.db", help="Repository file or SQLAlchemy URL."),
     activity: str = typer.Option("tea-making", help="Bundled activity name or activity YAML file."),
     recognizer: str = typer.Option("pocketsphinx", help="Speech recognizer for sessions without a transcript."),

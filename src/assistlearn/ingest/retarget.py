@@ -289,6 +289,8 @@ class RetargetResult:
     heading: str
     ignored_joints: tuple[str, ...] = ()
     warnings: tuple[str, ...] = ()
+    missing_joints: dict[str, float] = field(default_factory=dict)
+    """``{arm joint: fraction of frames}`` in which the file has no position for it."""
 
     @property
     def n_frames(self) -> int:
@@ -323,7 +325,10 @@ class RetargetResult:
         lost, limit = f"{self.lost_fraction:.0%}", f"{self.max_lost_fraction:.0%}"
         if lost == limit:
             lost, limit = f"{self.lost_fraction:.1%}", f"{self.max_lost_fraction:.1%}"
-        return f"tracking lost in {lost} of frames (more than {limit})"
+        worst = sorted((-share, joint) for joint, share in self.missing_joints.items() if share > 0)[:3]
+        missing = ", ".join(f"{joint} {-share:.0%}" for share, joint in worst)
+        reason = f"tracking lost in {lost} of frames (more than {limit})"
+        return reason + (f"; missing most: {missing}" if missing else "")
 
     def report(self) -> dict[str, Any]:
         """The tracking report as JSON-ready values."""
@@ -346,6 +351,7 @@ class RetargetResult:
                 "max_gap": self.max_gap,
                 "max_lost_fraction": self.max_lost_fraction,
             },
+            "missing_joints": {j: share for j, share in self.missing_joints.items() if share > 0},
             "ignored_joints": list(self.ignored_joints),
             "warnings": list(self.warnings),
         }

@@ -5,7 +5,8 @@ A session is a folder holding one demonstration::
     session/
       scenario.yaml     demonstrator, behavior (or Table 1 number), step, functioning, activity
       audio.wav         the caregiver's speech (or transcript.txt / transcript.json instead)
-      skeleton.csv      the caregiver's skeleton track (see assistlearn.ingest.skeleton)
+      skeleton.csv      the caregiver's skeleton track (see assistlearn.ingest.skeleton),
+                        or skeleton.json from the Azure Kinect Body Tracking SDK (assistlearn.ingest.kinect)
 
 ``scenario.yaml`` may also give ``id``; otherwise the folder name is the id. A
 folder of such folders is many sessions. :func:`read_sessions` turns them into
@@ -29,6 +30,8 @@ from .skeleton import ingest_skeleton
 
 SCENARIO_FILE = "scenario.yaml"
 TRANSCRIPTS = ("transcript.txt", "transcript.json")
+SKELETONS = ("skeleton.csv", "skeleton.json")
+"""A session's skeleton track: exactly one of these."""
 
 SCENARIO_SCHEMA: dict = {
     "type": "object",
@@ -111,10 +114,11 @@ def read_session(
     utterances = tuple(Utterance(r["start"], r["end"], r["text"], str(wavs[0]) if wavs and transcript is None else None)
                        for r in records)
 
-    skeleton_file = folder / "skeleton.csv"
-    if not skeleton_file.exists():
-        raise DemonstrationError("missing skeleton.csv", file=folder)
-    track = ingest_skeleton(skeleton_file)
+    skeletons = [folder / name for name in SKELETONS if (folder / name).exists()]
+    if len(skeletons) != 1:
+        found = "both " + " and ".join(SKELETONS) if skeletons else "no " + " or ".join(SKELETONS)
+        raise DemonstrationError(f"a session holds one skeleton track, found {found}", file=folder)
+    track = ingest_skeleton(skeletons[0])
     reasons = []
     if not track.usable:
         reasons.append(track.unusable_reason)

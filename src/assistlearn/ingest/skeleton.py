@@ -1,6 +1,6 @@
-"""Skeleton tracks (CSV) to robot arm joint tracks, with tracking loss filled and reported.
+"""Skeleton tracks (CSV, Azure Kinect JSON) to robot arm joint tracks, with tracking loss filled and reported.
 
-The file is the long CSV format written by a skeleton tracker's exporter, one
+The CSV file is the long format written by a skeleton tracker's exporter, one
 row per frame and joint::
 
     frame,joint,x,y,z[,time]
@@ -15,6 +15,8 @@ names are OpenNI/NiTE's, the demonstrator's own sides: ``left_shoulder``,
 and any other joint (``head``, ``neck``, hips...) are accepted and ignored, as
 are extra columns; column and joint names are matched ignoring case and
 surrounding spaces. An empty field or ``nan`` is a joint the tracker lost.
+The Azure Kinect Body Tracking SDK's JSON is read by :mod:`.kinect` into the
+same track (:func:`read_skeleton` picks the reader).
 
 Each frame is retargeted to Casper's angles by :func:`.retarget.retarget`
 (Eqs 8-12; frames, axes and the paper departures are in that module). A frame
@@ -23,7 +25,9 @@ collapsed; so is a frame number absent from the file between the first and the
 last. Gaps of at most ``max_gap`` lost frames between two tracked frames are
 filled by linear interpolation of the angles; longer gaps hold the last tracked
 pose (the first tracked pose before the first tracked frame). A track with more
-than ``max_lost_fraction`` of its frames lost is marked unusable.
+than ``max_lost_fraction`` of its frames lost is marked unusable. A track in
+which the shoulders jump more than :data:`MAX_JUMP_M` between two frames is
+warned about: the tracker may have switched to another person.
 """
 
 from __future__ import annotations
@@ -32,53 +36,35 @@ import csv
 import difflib
 import json
 import math
-from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
 
 from ..demonstrations.record import FRAME_RATE_HZ
 from ..errors import SkeletonError
-from .retarget import ARM_SKELETON_JOINTS, Gap, RetargetResult, heading_angle, retarget
+from .kinect import read_azure_kinect_json
+from .retarget import Gap, RetargetResult, heading_angle, retarget
+from .track import KNOWN_UNUSED_JOINTS, USED_JOINTS, SkeletonTrack, Where, build_track
 
 __all__ = [
+    "FORMATS",
     "Gap",
     "RetargetResult",
     "SkeletonTrack",
     "fill_gaps",
+    "identity_switches",
     "ingest_skeleton",
+    "read_skeleton",
     "read_skeleton_csv",
     "write_joint_track_json",
 ]
 
 COLUMNS = ("frame", "joint", "x", "y", "z")
 """Required columns; ``time`` is optional."""
-USED_JOINTS = ARM_SKELETON_JOINTS
-"""Joints read from the file (each must appear at least once)."""
-KNOWN_UNUSED_JOINTS = frozenset(
-    {"torso", "head", "neck", "left_hip", "right_hip", "left_knee", "right_knee", "left_foot", "right_foot"}
-)
-"""OpenNI/NiTE joints the retargeting does not need; other unknown names are ignored too."""
-MAX_FRAMES = 2_000_000
-"""At most this many frames between the first and the last frame number (18.5 h at 30 Hz)."""
-
-
-@dataclass(frozen=True)
-class SkeletonTrack:
-    """Joint positions read from a skeleton CSV, one row per frame number from first to last."""
-
-    source: str
-    frames: np.ndarray = field(repr=False)
-    """Frame numbers, ``first, first + 1, ..., last``."""
-    times: np.ndarray = field(repr=False)
-    """Seconds per frame: the file's ``time`` (interpolated where absent), else ``(frame - first) / rate_hz``."""
-    rate_hz: float
-    rate_from_time: bool
-    """Whether ``rate_hz`` was estimated from the ``time`` column (else it is the default)."""
-    positions: dict[str, np.ndarray] = field(repr=False)
-    """``{joint: (n, 3)}`` for :data:`USED_JOINTS`, meters, NaN where not tracked."""
-    ignored_joints: tuple[str, ...] = ()
-    """Joint names in the file that were not used, sorted."""
+FORMATS = ("auto", "csv", "azure-kinect")
+"""Skeleton file formats: ``auto`` is ``azure-kinect`` for a ``.json`` file, else ``csv``."""
+MAX_JUMP_M = 0.5
+"""A shoulder midpoint moving farther than this between consecutive frames is a possible identity switch."""
 
 
 # -- reading -------------------------------------------------------------------
@@ -126,8 +112,9 @@ def read_skeleton_csv(path: str | Path, *, default_rate_hz: float = FRAME_RATE_H
         frame, times that disagree or do not increase, a needed joint absent.
     """
     path = Path(path)
-    rows: dict[int, dict[str, tuple[np.ndarray, int]]] = {}
-    times: dict[int, tuple[float, int]] = {}
+    rows: dict[int, dict[str, np.ndarray]] = {}
+    lines: dict[tuple[int, str], int] = {}
+    times: dict[int, tuple[float, Where]] = {}
     unknown: set[str] = set()
     try:
         with path.open(newline="", encoding="utf-8-sig") as fh:
@@ -173,16 +160,16 @@ def read_skeleton_csv(path: str | Path, *, default_rate_hz: float = FRAME_RATE_H
                     if not math.isnan(t):
                         if frame in times and abs(times[frame][0] - t) > 1e-6:
                             raise fail(f"{t} differs from {times[frame][0]} given for frame {frame} on line "
-                                       f"{times[frame][1]}", "time")
-                        times.setdefault(frame, (t, line))
+                                       f"{times[frame][1]['line']}", "time")
+                        times.setdefault(frame, (t, {"line": line, "field": "time"}))
+                frame_rows = rows.setdefault(frame, {})
                 if joint not in USED_JOINTS:
                     unknown.add(joint)
-                    rows.setdefault(frame, {})
                     continue
-                frame_rows = rows.setdefault(frame, {})
                 if joint in frame_rows:
-                    raise fail(f"joint {joint!r} of frame {frame} is also on line {frame_rows[joint][1]}", "joint")
-                frame_rows[joint] = (xyz, line)
+                    raise fail(f"joint {joint!r} of frame {frame} is also on line {lines[frame, joint]}", "joint")
+                frame_rows[joint] = xyz
+                lines[frame, joint] = line
     except OSError as exc:
         raise SkeletonError(f"cannot read file ({exc.strerror or exc})", file=path) from None
     except UnicodeDecodeError:
@@ -191,49 +178,45 @@ def read_skeleton_csv(path: str | Path, *, default_rate_hz: float = FRAME_RATE_H
         raise SkeletonError(f"not a CSV file ({exc})", file=path) from None
     if not rows:
         raise SkeletonError("no data rows after the header", file=path, line=header_line)
-    first, last = min(rows), max(rows)
-    if last - first + 1 > MAX_FRAMES:
-        raise SkeletonError(
-            f"frame numbers run from {first} to {last}, more than {MAX_FRAMES} frames", file=path, field="frame"
-        )
-    frames = np.arange(first, last + 1)
-    rate, track_times, from_time = _frame_times(path, frames, times, default_rate_hz)
-    seen = {j for frame_rows in rows.values() for j in frame_rows}
-    missing = [j for j in USED_JOINTS if j not in seen]
+    track = build_track(path, rows, times, default_rate_hz=default_rate_hz, frame_field="frame",
+                        ignored_joints=tuple(sorted(unknown)))
+    missing = [j for j in USED_JOINTS if all(j not in r for r in rows.values())]
     if missing:
         raise _missing_joints_error(path, missing, unknown)
-    positions = {j: np.full((len(frames), 3), np.nan) for j in USED_JOINTS}
-    for frame, frame_rows in rows.items():
-        for joint, (xyz, _) in frame_rows.items():
-            positions[joint][frame - first] = xyz
-    return SkeletonTrack(str(path), frames, track_times, rate, from_time, positions, tuple(sorted(unknown)))
+    return track
 
 
-def _frame_times(
-    path: Path, frames: np.ndarray, times: dict[int, tuple[float, int]], default_rate_hz: float
-) -> tuple[float, np.ndarray, bool]:
-    """Frame rate (from the least-squares time per frame) and per-frame times."""
-    known = sorted(times)
-    for a, b in zip(known, known[1:]):
-        if times[b][0] <= times[a][0]:
-            raise SkeletonError(
-                f"{times[b][0]} is not after {times[a][0]} of frame {a} (line {times[a][1]})",
-                file=path,
-                line=times[b][1],
-                field="time",
-            )
-    if len(known) < 2:
-        t0, f0 = (times[known[0]][0], known[0]) if known else (0.0, int(frames[0]))
-        return default_rate_hz, t0 + (frames - f0) / default_rate_hz, False
-    kf = np.array(known)
-    kt = np.array([times[f][0] for f in known])
-    # The least-squares slope averages out timestamp jitter and rounding; rounded to
-    # a thousandth of a hertz so that times printed to a few digits give 30.0.
-    rate = round(float(1.0 / np.polyfit(kf - kf[0], kt - kt[0], 1)[0]), 3)
-    out = np.interp(frames, kf, kt)
-    out = np.where(frames < kf[0], kt[0] + (frames - kf[0]) / rate, out)
-    out = np.where(frames > kf[-1], kt[-1] + (frames - kf[-1]) / rate, out)
-    return rate, out, True
+def read_skeleton(
+    path: str | Path, *, format: str = "auto", body_id: int | None = None, default_rate_hz: float = FRAME_RATE_HZ
+) -> SkeletonTrack:
+    """Read a skeleton track in one of :data:`FORMATS`.
+
+    ``format="auto"`` reads a ``.json`` file as Azure Kinect body tracking output
+    (:func:`.kinect.read_azure_kinect_json`) and any other as the long CSV
+    (:func:`read_skeleton_csv`). ``body_id`` chooses the body of an Azure Kinect
+    file (default: see :mod:`.kinect`); it is refused for a CSV file.
+    """
+    if format not in FORMATS:
+        raise ValueError(f"unknown skeleton format {format!r} (choose from {', '.join(FORMATS)})")
+    if format == "auto":
+        format = "azure-kinect" if Path(path).suffix.lower() == ".json" else "csv"
+    if format == "azure-kinect":
+        return read_azure_kinect_json(path, body_id=body_id, default_rate_hz=default_rate_hz)
+    if body_id is not None:
+        raise ValueError("body_id chooses a body in an Azure Kinect file; a CSV track holds one person")
+    return read_skeleton_csv(path, default_rate_hz=default_rate_hz)
+
+
+def identity_switches(track: SkeletonTrack, max_jump_m: float = MAX_JUMP_M) -> list[int]:
+    """Frame numbers at which the shoulder midpoint jumps more than ``max_jump_m`` from the frame before.
+
+    Consecutive frames only (a gap may hide a real walk); a jump that large in
+    one frame (15 m/s at 30 Hz) is more likely the tracker switching to someone else.
+    """
+    mid = (track.positions["left_shoulder"] + track.positions["right_shoulder"]) / 2
+    with np.errstate(invalid="ignore"):
+        jump = np.linalg.norm(np.diff(mid, axis=0), axis=1) > max_jump_m
+    return [int(f) for f in track.frames[1:][jump]]
 
 
 # -- tracking loss -------------------------------------------------------------
@@ -280,13 +263,15 @@ def ingest_skeleton(
     max_lost_fraction: float = 0.3,
     heading: str = "shoulders",
     default_rate_hz: float = FRAME_RATE_HZ,
+    format: str = "auto",
+    body_id: int | None = None,
 ) -> RetargetResult:
-    """Read a skeleton CSV and retarget it to Casper's arm joint angles.
+    """Read a skeleton track and retarget it to Casper's arm joint angles.
 
     Parameters
     ----------
     path
-        The CSV file (module docstring).
+        The skeleton file: a CSV (module docstring) or an Azure Kinect JSON (:mod:`.kinect`).
     mirror
         False (default): the robot uses the demonstrator's arm on the same side;
         True: it moves as their mirror image. See :mod:`.retarget`.
@@ -297,12 +282,14 @@ def ingest_skeleton(
     heading
         ``"shoulders"`` (the body's front from the shoulder line) or ``"sensor"``.
     default_rate_hz
-        The frame rate if the file has no ``time`` column.
+        The frame rate if the file gives no times.
+    format, body_id
+        See :func:`read_skeleton`.
 
     Raises
     ------
     SkeletonError
-        If the file is malformed (:func:`read_skeleton_csv`).
+        If the file is malformed (:func:`read_skeleton_csv`, :func:`.kinect.read_azure_kinect_json`).
     ValueError
         If an argument is out of range.
     """
@@ -312,12 +299,12 @@ def ingest_skeleton(
         raise ValueError(f"max_lost_fraction must be between 0 and 1, got {max_lost_fraction!r}")
     if not (isinstance(default_rate_hz, (int, float)) and math.isfinite(default_rate_hz) and default_rate_hz > 0):
         raise ValueError(f"default_rate_hz must be a positive number, got {default_rate_hz!r}")
-    track = read_skeleton_csv(path, default_rate_hz=default_rate_hz)
+    track = read_skeleton(path, format=format, body_id=body_id, default_rate_hz=default_rate_hz)
     raw = retarget(track.positions, mirror=mirror, heading=heading)
     lost = ~np.isfinite(raw).all(axis=1)
     joints, gaps = fill_gaps(raw, int(max_gap))
     joints.setflags(write=False)
-    warnings = []
+    warnings = list(track.warnings)
     if not lost.all():  # whatever the heading: it is about the names
         with np.errstate(invalid="ignore"):
             facing = heading_angle(track.positions["left_shoulder"], track.positions["right_shoulder"])
@@ -327,6 +314,13 @@ def ingest_skeleton(
                 f"the shoulders face away from the sensor (median {median:.0f} degrees): are left and right "
                 "named from the camera's point of view? Then swap them in the file"
             )
+    switches = identity_switches(track)
+    if switches:
+        more = f" (and {len(switches) - 1} more)" if len(switches) > 1 else ""
+        warnings.append(
+            f"the shoulders jump more than {MAX_JUMP_M:g} m from frame {switches[0] - 1} to {switches[0]}{more}: "
+            "is it one person throughout? The tracker may have switched to someone else"
+        )
     return RetargetResult(
         source=track.source,
         joints=joints,
@@ -342,6 +336,7 @@ def ingest_skeleton(
         heading=heading,
         ignored_joints=track.ignored_joints,
         warnings=tuple(warnings),
+        missing_joints={j: float(np.isnan(p).any(axis=1).mean()) for j, p in track.positions.items()},
     )
 
 

@@ -6,9 +6,9 @@ wheel, so nothing is downloaded at run time; OpenCV comes with it and reads the
 video files). MediaPipe is imported only when a function here needs it.
 
 The output is the long CSV that :func:`assistlearn.ingest.skeleton.ingest_skeleton`
-reads (``frame,joint,x,y,z,time``), one row per frame and joint for the seven
-joints of :data:`VIDEO_JOINTS`, with empty ``x, y, z`` where the joint was not
-seen, which the reader treats as lost tracking.
+reads (``frame,joint,x,y,z,time,visibility``), one row per frame and joint for
+the seven joints of :data:`VIDEO_JOINTS`, with empty ``x, y, z`` where the joint
+is missing, which the reader treats as lost tracking.
 
 Landmarks
 ---------
@@ -16,10 +16,36 @@ MediaPipe's own sides are the subject's, as are OpenNI's, so the names map
 directly: ``LEFT_SHOULDER -> left_shoulder``, ``LEFT_ELBOW -> left_elbow``,
 ``LEFT_WRIST -> left_hand`` and the same for ``RIGHT``. ``torso`` is the
 midpoint of the shoulders' midpoint and the hips' midpoint (written when both
-shoulders are seen; the hips' midpoint is MediaPipe's world origin, so it is
-defined even when the hips are out of the picture). A joint whose landmark
-``visibility`` is below ``min_visibility`` is written as missing; so are all
-joints of a frame in which no person is detected.
+shoulders are; the hips' midpoint is MediaPipe's world origin, so it is
+defined even when the hips are out of the picture). All joints of a frame in
+which no person is detected are written as missing.
+
+Seen, estimated, lost
+---------------------
+MediaPipe places all its landmarks whenever it finds a person, and rates each
+with a ``visibility`` (0-1, how likely it is visible rather than hidden or
+outside the picture). A landmark at least ``min_visibility`` visible (default
+0.5, MediaPipe's own drawing threshold) is *seen*. The others are treated by
+joint group:
+
+- **shoulders** must be seen, or they are written as missing and the frame is
+  lost: they set the body frame of both arms, so a wrong shoulder would tilt
+  all six angles; and with the demonstrator facing the camera they are seen
+  (visibility 0.998 in the test photo).
+- **elbows and wrists** keep MediaPipe's estimate (``keep_estimated=True``,
+  the default) and are reported as estimated, *occluded* when inside the
+  picture and *off the picture* when outside (the legacy API does not set
+  ``presence``, so this is read from the image landmark's position). Filmed
+  from the waist up, the wrists are routinely below the threshold (0.13 and
+  0.32 in the test photo, hands at the bottom edge and behind a helmet); a
+  missing wrist would lose the whole frame, both arms, and the skeleton reader
+  would put its own guess there instead (interpolated, held or rest pose),
+  one made without the picture. With ``keep_estimated=False`` they are
+  written as missing.
+
+:class:`.video_report.VideoPoses` reports each arm joint's share of frames
+seen, estimated and lost, with advice. The CSV's ``visibility`` column keeps
+MediaPipe's value per joint (the skeleton reader ignores it).
 
 Axes
 ----
@@ -59,10 +85,13 @@ from typing import Any
 import numpy as np
 
 from ..errors import AssistlearnError
+from .video_report import ARM_JOINTS, SHOULDERS, FramePose, JointStatus, Position, VideoPoses
 
 __all__ = [
     "VIDEO_JOINTS",
+    "JointStatus",
     "VideoError",
+    "VideoPoses",
     "frames_to_skeleton_csv",
     "pose_from_frames",
     "read_video_frames",
@@ -70,9 +99,6 @@ __all__ = [
     "video_to_skeleton_csv",
     "write_skeleton_csv",
 ]
-
-Position = tuple[float, float, float]
-FramePose = dict[str, "Position | None"]
 
 VIDEO_JOINTS = ("torso", "left_shoulder", "left_elbow", "left_hand", "right_shoulder", "right_elbow", "right_hand")
 """The joints written, in this order, for every frame."""
@@ -134,34 +160,41 @@ def _check_rate(rate_hz: float) -> float:
 
 
 def _frame_pose(
-    result: Any, landmark_index: Any, *, min_visibility: float, mirrored: bool, depth_m: float
-) -> FramePose:
+    result: Any, landmark_index: Any, *, min_visibility: float, keep_estimated: bool, mirrored: bool, depth_m: float
+) -> tuple[FramePose, list[str], list[float]]:
+    """A frame's pose, and per arm joint its status and visibility (module docstring)."""
     pose: FramePose = dict.fromkeys(VIDEO_JOINTS)
     world = result.pose_world_landmarks
     if world is None:
-        return pose
+        return pose, [JointStatus.NO_PERSON.value] * len(ARM_JOINTS), [math.nan] * len(ARM_JOINTS)
     marks = world.landmark
+    image = result.pose_landmarks.landmark if result.pose_landmarks is not None else None
     sx = -1.0 if mirrored else 1.0
 
     def sensor(name: str) -> Position:
         m = marks[landmark_index[name]]
         return (sx * float(m.x), -float(m.y), float(m.z) + depth_m)
 
-    def seen(name: str) -> bool:
-        m = marks[landmark_index[name]]
-        return float(m.visibility) >= min_visibility and all(math.isfinite(v) for v in (m.x, m.y, m.z))
-
-    for joint, name in _LANDMARKS.items():
+    status, visibility = [], []
+    for joint in ARM_JOINTS:
+        name = _LANDMARKS[joint]
         if mirrored:  # MediaPipe's LEFT is the subject's right in a mirror image
             name = name.replace("LEFT", "@").replace("RIGHT", "LEFT").replace("@", "RIGHT")
-        if seen(name):
+        m = marks[landmark_index[name]]
+        at = image[landmark_index[name]] if image is not None else None
+        inside = at is None or (0.0 <= at.x <= 1.0 and 0.0 <= at.y <= 1.0)  # normalized image coordinates
+        seen = float(m.visibility) >= min_visibility
+        status.append((JointStatus.SEEN if seen else JointStatus.OCCLUDED if inside else JointStatus.OFF_FRAME).value)
+        visibility.append(float(m.visibility))
+        keep = seen or (keep_estimated and joint not in SHOULDERS)
+        if keep and all(math.isfinite(v) for v in (m.x, m.y, m.z)):
             pose[joint] = sensor(name)
     ls, rs = pose["left_shoulder"], pose["right_shoulder"]
     if ls is not None and rs is not None:
         hips = np.mean([sensor(h) for h in _HIPS], axis=0)
         shoulders = (np.asarray(ls) + np.asarray(rs)) / 2
         pose["torso"] = tuple(float(v) for v in (shoulders + hips) / 2)  # type: ignore[assignment]
-    return pose
+    return pose, status, visibility
 
 
 def pose_from_frames(
@@ -169,14 +202,15 @@ def pose_from_frames(
     *,
     rate_hz: float = _DEFAULT_RATE_HZ,
     min_visibility: float = 0.5,
+    keep_estimated: bool = True,
     static_image_mode: bool = False,
     min_detection_confidence: float = 0.5,
     min_tracking_confidence: float = 0.5,
     smooth_landmarks: bool = True,
     mirrored: bool = False,
     depth_m: float = 2.0,
-) -> list[FramePose]:
-    """The skeleton joints of each RGB frame, in the sensor frame (module docstring).
+) -> VideoPoses:
+    """The skeleton joints of each RGB frame, in the sensor frame, and how well they were seen (module docstring).
 
     Parameters
     ----------
@@ -187,7 +221,11 @@ def pose_from_frames(
         The frame rate; MediaPipe's landmark smoothing in video mode is given
         these timestamps.
     min_visibility
-        Landmarks MediaPipe rates less visible than this (0-1) are missing.
+        Landmarks MediaPipe rates at least this visible (0-1) are seen; a
+        shoulder less visible is missing.
+    keep_estimated
+        True (default): an elbow or wrist less visible keeps MediaPipe's
+        estimate, reported as estimated; False: it is missing.
     static_image_mode
         False (default): a video, tracked from frame to frame; True: each frame
         on its own (slower, no smoothing).
@@ -200,7 +238,9 @@ def pose_from_frames(
 
     Returns
     -------
-    One ``{joint: (x, y, z) or None}`` per frame for :data:`VIDEO_JOINTS`.
+    VideoPoses
+        ``poses``: one ``{joint: (x, y, z) or None}`` per frame for
+        :data:`VIDEO_JOINTS`; per arm joint its status and visibility; ``report()``.
     """
     rate = _check_rate(rate_hz)
     if not 0.0 <= min_visibility <= 1.0:
@@ -210,6 +250,8 @@ def pose_from_frames(
     mp = _mediapipe()
     landmark_index = {lm.name: lm.value for lm in mp.solutions.pose.PoseLandmark}
     poses: list[FramePose] = []
+    status: list[list[str]] = []
+    visibility: list[list[float]] = []
     with mp.solutions.pose.Pose(
         static_image_mode=static_image_mode,
         model_complexity=1,  # the one landmark model in the wheel; 0 and 2 are downloaded
@@ -228,36 +270,53 @@ def pose_from_frames(
             if hasattr(estimator, "_simulated_timestamp"):
                 estimator._simulated_timestamp = stamp_us - 33333
             result = estimator.process(image)
-            poses.append(
-                _frame_pose(result, landmark_index, min_visibility=min_visibility, mirrored=mirrored, depth_m=depth_m)
-            )
-    return poses
+            pose, seen, vis = _frame_pose(result, landmark_index, min_visibility=min_visibility,
+                                          keep_estimated=keep_estimated, mirrored=mirrored, depth_m=depth_m)
+            poses.append(pose)
+            status.append(seen)
+            visibility.append(vis)
+    shape = (len(poses), len(ARM_JOINTS))
+    return VideoPoses(tuple(poses), np.array(status, dtype=str).reshape(shape),
+                      np.array(visibility, dtype=float).reshape(shape), float(min_visibility), bool(keep_estimated))
 
 
-def write_skeleton_csv(poses: Iterable[FramePose], csv_path: str | Path, *, rate_hz: float = _DEFAULT_RATE_HZ) -> int:
-    """Write per-frame poses as the skeleton CSV (frames numbered from 0); the number of frames."""
+def write_skeleton_csv(
+    poses: VideoPoses | Iterable[FramePose], csv_path: str | Path, *, rate_hz: float = _DEFAULT_RATE_HZ
+) -> int:
+    """Write per-frame poses as the skeleton CSV (frames numbered from 0); the number of frames.
+
+    The columns are ``frame,joint,x,y,z,time,visibility``; ``visibility`` is
+    MediaPipe's for the arm joints of a :class:`VideoPoses`, else empty.
+    """
     rate = _check_rate(rate_hz)
     path = Path(csv_path)
+    visibility = poses.visibility if isinstance(poses, VideoPoses) else None
     n = 0
     with path.open("w", newline="", encoding="utf-8") as out:
         writer = csv.writer(out, lineterminator="\n")
-        writer.writerow(["frame", "joint", "x", "y", "z", "time"])
-        for frame, pose in enumerate(poses):
+        writer.writerow(["frame", "joint", "x", "y", "z", "time", "visibility"])
+        for frame, pose in enumerate(poses.poses if isinstance(poses, VideoPoses) else poses):
             time = f"{frame / rate:.6f}"
             for joint in VIDEO_JOINTS:
                 xyz = pose.get(joint)
                 values = ["", "", ""] if xyz is None else [f"{v:.5f}" for v in xyz]
-                writer.writerow([frame, joint, *values, time])
+                known = visibility is not None and joint in ARM_JOINTS
+                vis = visibility[frame, ARM_JOINTS.index(joint)] if known else math.nan
+                writer.writerow([frame, joint, *values, time, "" if math.isnan(vis) else f"{vis:.3f}"])
             n += 1
     return n
 
 
 def frames_to_skeleton_csv(
     frames: Iterable[np.ndarray], csv_path: str | Path, rate_hz: float = _DEFAULT_RATE_HZ, **options: Any
-) -> int:
-    """Pose of each RGB frame (:func:`pose_from_frames`, ``options``) written as a skeleton CSV; the frame count."""
+) -> VideoPoses:
+    """Pose of each RGB frame (:func:`pose_from_frames`, ``options``) written as a skeleton CSV; the poses.
+
+    ``report()`` of the result says how well each arm joint was seen.
+    """
     poses = pose_from_frames(frames, rate_hz=rate_hz, **options)
-    return write_skeleton_csv(poses, csv_path, rate_hz=rate_hz)
+    write_skeleton_csv(poses, csv_path, rate_hz=rate_hz)
+    return poses
 
 
 def video_rate_hz(video_path: str | Path) -> float | None:
@@ -305,16 +364,16 @@ def read_video_frames(video_path: str | Path) -> Iterator[np.ndarray]:
 
 def video_to_skeleton_csv(
     video_path: str | Path, csv_path: str | Path, *, rate_hz: float | None = None, **options: Any
-) -> int:
-    """A video file to a skeleton CSV; the number of frames.
+) -> VideoPoses:
+    """A video file to a skeleton CSV; the poses (:func:`frames_to_skeleton_csv`).
 
     ``rate_hz`` defaults to the rate the file declares (30 if none).
     ``options`` go to :func:`pose_from_frames`. A video with no decodable frame
     is a :class:`VideoError`.
     """
     rate = rate_hz if rate_hz is not None else (video_rate_hz(video_path) or _DEFAULT_RATE_HZ)
-    n = frames_to_skeleton_csv(read_video_frames(video_path), csv_path, rate, **options)
-    if n == 0:
+    poses = frames_to_skeleton_csv(read_video_frames(video_path), csv_path, rate, **options)
+    if poses.n_frames == 0:
         Path(csv_path).unlink(missing_ok=True)
         raise VideoError("no frame could be decoded", file=video_path)
-    return n
+    return poses

@@ -1,0 +1,131 @@
+"""A skeleton track in memory, assembled from the per-frame joint positions a file reader collected.
+
+The readers (:func:`.skeleton.read_skeleton_csv`, :func:`.kinect.read_azure_kinect_json`)
+parse their formats and hand the same three things to :func:`build_track`: the
+positions of the arm joints per frame number, the times given per frame, and
+where in the file each time came from, so that an error names the place.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Mapping
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+
+from ..errors import SkeletonError
+from .retarget import ARM_SKELETON_JOINTS
+
+__all__ = ["KNOWN_UNUSED_JOINTS", "MAX_FRAMES", "USED_JOINTS", "SkeletonTrack", "Where", "build_track"]
+
+USED_JOINTS = ARM_SKELETON_JOINTS
+"""Joints read from the file (each must appear at least once), OpenNI/NiTE names."""
+KNOWN_UNUSED_JOINTS = frozenset(
+    {"torso", "head", "neck", "left_hip", "right_hip", "left_knee", "right_knee", "left_foot", "right_foot"}
+)
+"""OpenNI/NiTE joints the retargeting does not need; other unknown names are ignored too."""
+MAX_FRAMES = 2_000_000
+"""At most this many frames between the first and the last frame number (18.5 h at 30 Hz)."""
+
+Where = dict
+"""Where a value is in its file, as :class:`~assistlearn.errors.SkeletonError` keyword
+arguments: ``{"line": 17, "field": "time"}`` (CSV) or ``{"field": "frames[3].timestamp_usec"}`` (JSON)."""
+
+
+@dataclass(frozen=True)
+class SkeletonTrack:
+    """Joint positions read from a skeleton file, one row per frame number from first to last."""
+
+    source: str
+    frames: np.ndarray = field(repr=False)
+    """Frame numbers, ``first, first + 1, ..., last``."""
+    times: np.ndarray = field(repr=False)
+    """Seconds per frame: the file's times (interpolated where absent), else ``(frame - first) / rate_hz``."""
+    rate_hz: float
+    rate_from_time: bool
+    """Whether ``rate_hz`` was estimated from the file's times (else it is the default)."""
+    positions: dict[str, np.ndarray] = field(repr=False)
+    """``{joint: (n, 3)}`` for :data:`USED_JOINTS`, meters in the sensor frame, NaN where not tracked."""
+    ignored_joints: tuple[str, ...] = ()
+    """Joint names in the file that were not used, sorted."""
+    warnings: tuple[str, ...] = ()
+    """What the reader noticed about the file (e.g. several bodies in an Azure Kinect file)."""
+
+
+def _place(where: Where) -> str:
+    return f"line {where['line']}" if "line" in where else str(where.get("field"))
+
+
+def build_track(
+    path: Path,
+    rows: Mapping[int, Mapping[str, np.ndarray]],
+    times: Mapping[int, tuple[float, Where]],
+    *,
+    default_rate_hz: float,
+    frame_field: str,
+    ignored_joints: tuple[str, ...] = (),
+    warnings: tuple[str, ...] = (),
+) -> SkeletonTrack:
+    """The track of per-frame joint positions.
+
+    Parameters
+    ----------
+    path
+        The file, for the track's ``source`` and for errors.
+    rows
+        ``{frame number: {joint: (3,) meters}}``, every frame the file has (with
+        no joints if none was tracked); joints not in :data:`USED_JOINTS` are ignored.
+    times
+        ``{frame number: (seconds, where)}`` for the frames the file gives a time.
+    default_rate_hz
+        The frame rate if fewer than two frames have a time.
+    frame_field
+        The frame numbers' field, named if they span too many frames.
+
+    Raises
+    ------
+    SkeletonError
+        If the frame numbers span more than :data:`MAX_FRAMES`, or the times do
+        not increase with the frame number (naming the place of the later one).
+    """
+    first, last = min(rows), max(rows)
+    if last - first + 1 > MAX_FRAMES:
+        raise SkeletonError(
+            f"frame numbers run from {first} to {last}, more than {MAX_FRAMES} frames", file=path, field=frame_field
+        )
+    frames = np.arange(first, last + 1)
+    known = sorted(times)
+    for a, b in zip(known, known[1:]):
+        if times[b][0] <= times[a][0]:
+            raise SkeletonError(
+                f"{times[b][0]} is not after {times[a][0]} of frame {a} ({_place(times[a][1])})",
+                file=path,
+                **times[b][1],
+            )
+    rate, track_times, from_time = _frame_times(frames, {f: t for f, (t, _) in times.items()}, default_rate_hz)
+    positions = {j: np.full((len(frames), 3), np.nan) for j in USED_JOINTS}
+    for frame, joints in rows.items():
+        for joint, xyz in joints.items():
+            if joint in positions:
+                positions[joint][frame - first] = xyz
+    return SkeletonTrack(str(path), frames, track_times, rate, from_time, positions, ignored_joints, warnings)
+
+
+def _frame_times(
+    frames: np.ndarray, times: Mapping[int, float], default_rate_hz: float
+) -> tuple[float, np.ndarray, bool]:
+    """Frame rate (from the least-squares time per frame) and per-frame times."""
+    known = sorted(times)
+    if len(known) < 2:
+        t0, f0 = (times[known[0]], known[0]) if known else (0.0, int(frames[0]))
+        return default_rate_hz, t0 + (frames - f0) / default_rate_hz, False
+    kf = np.array(known)
+    kt = np.array([times[f] for f in known])
+    # The least-squares slope averages out timestamp jitter and rounding; rounded to
+    # a thousandth of a hertz so that times printed to a few digits give 30.0.
+    rate = round(float(1.0 / np.polyfit(kf - kf[0], kt - kt[0], 1)[0]), 3)
+    out = np.interp(frames, kf, kt)
+    out = np.where(frames < kf[0], kt[0] + (frames - kf[0]) / rate, out)
+    out = np.where(frames > kf[-1], kt[-1] + (frames - kf[-1]) / rate, out)
+    return rate, out, True
