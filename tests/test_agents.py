@@ -259,11 +259,11 @@ def test_a_never_helping_candidate_set_is_widened(tea):
     agent = QLearningUCB(CandidateSpec.from_proposer(tea, WrongFirst()), seed=0)
     s = tea.encode("teabag", "focused", "completed")
     assert agent.candidate_mask(s).sum() == 9
-    for _ in range(2 * 9):
+    for _ in range(agent.config.fallback_after * 9):
         a = agent.act(s)
         agent.update(s, a, -0.4, s, terminated=False)
     assert agent.depth[s] == 1
-    a = agent.act(s)  # all tried twice, none helped: the right behavior is admitted
+    a = agent.act(s)  # all tried fallback_after times, none helped: the right behavior is admitted
     assert agent.depth[s] == 2
     assert a // N_LABELS == tea.behavior_index("instruct_next_step")
 

@@ -23,6 +23,9 @@ COMBOS = [
     ("user3", 0.9, "rl_only", 4, 14, 25, 60, QLearningConfig()),
     # The other options of the learner.
     ("user5", 0.9, "oracle", 5, 15, 30, 10_000, QLearningConfig(alpha_power=0.6, optimistic=True, lam=0.3)),
+    # Labels shared across states (narrowed candidates, states that open all labels).
+    ("user2", 0.9, "oracle", 6, 16, 40, 10_000, QLearningConfig(share_labels=True)),
+    ("user5", 0.9, "rl_only", 7, 17, 15, 10_000, QLearningConfig(share_labels=True)),
 ]
 
 
@@ -51,6 +54,8 @@ def _assert_same(result, runs, row, agent, history):
     assert np.array_equal(result.counts[row], agent.counts)
     assert np.array_equal(result.depth[row], agent.depth)
     assert np.array_equal(result.keys[row], agent.keys)
+    assert np.array_equal(result.label_helped[row], agent.label_helped)
+    assert np.array_equal(result.open_labels[row], agent.open_labels)
     assert np.array_equal(result.greedy_policy(runs)[row], agent.greedy_policy())
 
 
@@ -108,3 +113,24 @@ def test_train_batch_rejects_bad_arguments(tea, tiny_activity, tiny_model):
     other = RunSpec(tiny_model(1.0), _spec(tiny_activity, "oracle"), 0, 0)
     with pytest.raises(ValueError, match="one activity"):
         train_batch([run, other], 5)
+
+
+@pytest.mark.parametrize("method", ["oracle", "rl_only"])
+def test_batched_equals_the_plain_agent_with_shared_labels_and_gaps_in_the_repository(tea, method):
+    """Labeled behaviors missing, the user's preferred ones among them: narrowed sets fall back to every label."""
+    model = UserModel.build(tea, load_profile("user1"), 0.9)
+    available = np.random.default_rng(4).random(tea.n_actions) < 0.7
+    preferred = tea.encode_action("social_conversation", model.profile.preferred_speech, model.profile.preferred_movement)
+    available[preferred] = False
+    if method == "rl_only":
+        spec = CandidateSpec.all_actions(tea, available)
+    else:
+        spec = CandidateSpec.from_proposer(tea, GroundTruthProposer(), available)
+    config = QLearningConfig(share_labels=True)
+    env = gym.make("assistlearn/TeaMaking-v0", user="user1", compliance=0.9, max_episode_steps=10_000)
+    agent = QLearningUCB(spec, config, seed=21)
+    history = agent.learn(env, 25, env_seed=20)
+    run = RunSpec(model, spec, 20, 21)
+    result = train_batch([run], 25, config)
+    _assert_same(result, [run], 0, agent, history)
+    assert np.isfinite(agent.q).all()

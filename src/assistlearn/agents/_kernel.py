@@ -32,12 +32,25 @@ def _sample(cdf, u):
 
 
 @njit(cache=True, inline="always")
-def _is_cand(rank_pos, available, c, s, a, d):
-    return rank_pos[c, s, a // N_LAB] < d and available[c, a]
+def _is_cand(rank_pos, available, c, s, a, d, lab_ok, all_s):
+    # lab_ok: the run's helpful labels (all True unless share_labels); all_s: the state takes every label.
+    return rank_pos[c, s, a // N_LAB] < d and available[c, a] and (all_s or lab_ok[a % N_LAB])
+
+
+@njit(cache=True, inline="always")
+def _all_labels(rank_pos, available, c, s, d, lab_ok, open_s):
+    # Every label: the state opened them, or none of its admitted variants has a helpful one
+    # (QLearningUCB.candidate_mask).
+    if open_s:
+        return True
+    for a in range(available.shape[1]):
+        if rank_pos[c, s, a // N_LAB] < d and available[c, a] and lab_ok[a % N_LAB]:
+            return False
+    return True
 
 
 @njit(cache=True)
-def _greedy_is_optimal(q, keys, rank_pos, available, depth, optimal_actions, reach, r, c):
+def _greedy_is_optimal(q, keys, rank_pos, available, depth, lab_ok, open_lab, optimal_actions, reach, r, c):
     # The greedy action (ties by key, as QLearningUCB.greedy_policy) is optimal in
     # every state the optimal policy can reach: then the greedy policy's return is
     # the optimal return.
@@ -46,11 +59,12 @@ def _greedy_is_optimal(q, keys, rank_pos, available, depth, optimal_actions, rea
         if not reach[r, s]:
             continue
         d = depth[r, s]
+        all_s = _all_labels(rank_pos, available, c, s, d, lab_ok[r], open_lab[r, s])
         best = -np.inf
         best_key = -1.0
         act = -1
         for a in range(A):
-            if not _is_cand(rank_pos, available, c, s, a, d):
+            if not _is_cand(rank_pos, available, c, s, a, d, lab_ok[r], all_s):
                 continue
             v = q[r, s, a]
             if v > best or (v == best and keys[r, s, a] > best_key):
@@ -64,10 +78,10 @@ def _greedy_is_optimal(q, keys, rank_pos, available, depth, optimal_actions, rea
 
 @njit(cache=True, parallel=True)
 def run_kernel(
-    n_episodes, max_steps, gamma, alpha, alpha_power, lam, fallback_after,
+    n_episodes, max_steps, gamma, alpha, alpha_power, lam, fallback_after, share,
     cdf_fnc, cdf_ac, cdf_step, reward, start,
     model_of, spec_of, rank_pos, available,
-    q, counts, helped, visits, depth, keys,
+    q, counts, helped, visits, depth, keys, label_helped, lab_ok, open_lab,
     ubuf, upos, uend,
     state, episode, t_in, ep_ret, ep_bad,
     steps_out, returns_out, bad_out, term_out,
@@ -82,17 +96,18 @@ def run_kernel(
         c = spec_of[r]
         while episode[r] < n_episodes and upos[r] + 4 <= uend[r]:
             s = state[r]
-            # Widen the candidate set while it is empty or has never helped.
+            # Widen the candidate set while it is empty or has never helped:
+            # the next ranked behavior, or every label (share_labels) when no
+            # behavior is left (QLearningUCB._admit).
             while True:
                 d = depth[r, s]
-                if d >= B:
-                    break
+                all_s = _all_labels(rank_pos, available, c, s, d, lab_ok[r], open_lab[r, s])
                 n_cand = 0
                 tries = 0
                 all_tried = True
                 ever_helped = False
                 for a in range(A):
-                    if _is_cand(rank_pos, available, c, s, a, d):
+                    if _is_cand(rank_pos, available, c, s, a, d, lab_ok[r], all_s):
                         n_cand += 1
                         tries += counts[r, s, a]
                         if counts[r, s, a] == 0:
@@ -101,8 +116,14 @@ def run_kernel(
                             ever_helped = True
                 if n_cand > 0 and not (all_tried and tries >= fallback_after * n_cand and not ever_helped):
                     break
-                depth[r, s] = d + 1
+                if share and not open_lab[r, s] and d >= B:
+                    open_lab[r, s] = True
+                elif d < B:
+                    depth[r, s] = d + 1
+                else:
+                    break
             d = depth[r, s]
+            all_s = _all_labels(rank_pos, available, c, s, d, lab_ok[r], open_lab[r, s])
             # UCB choice with tie-break keys.
             total = max(float(visits[r, s]), 1.0)
             logn = math.log(total)
@@ -110,7 +131,7 @@ def run_kernel(
             best_key = -1.0
             act = 0
             for a in range(A):
-                if not _is_cand(rank_pos, available, c, s, a, d):
+                if not _is_cand(rank_pos, available, c, s, a, d, lab_ok[r], all_s):
                     continue
                 n = counts[r, s, a]
                 if n == 0:
@@ -145,9 +166,10 @@ def run_kernel(
                 target = rew
             else:
                 d2 = depth[r, s2]
+                all_s2 = _all_labels(rank_pos, available, c, s2, d2, lab_ok[r], open_lab[r, s2])
                 nb = -np.inf
                 for a in range(A):
-                    if _is_cand(rank_pos, available, c, s2, a, d2) and q[r, s2, a] > nb:
+                    if _is_cand(rank_pos, available, c, s2, a, d2, lab_ok[r], all_s2) and q[r, s2, a] > nb:
                         nb = q[r, s2, a]
                 target = rew + gamma * nb
             counts[r, s, act] += 1
@@ -155,6 +177,10 @@ def run_kernel(
             q[r, s, act] += step_size * (target - q[r, s, act])
             if rew >= 0:
                 helped[r, s, act] += 1
+                label_helped[r, act % N_LAB] += 1
+                if share:  # the helpful labels are now those that helped
+                    for lab in range(N_LAB):
+                        lab_ok[r, lab] = label_helped[r, lab] > 0
             visits[r, s] += 1
             t_in[r] += 1
             ep_ret[r] += rew
@@ -169,7 +195,7 @@ def run_kernel(
                 term_out[r, e] = term
                 if optimal_actions.shape[0] > 0:
                     greedy_ok_out[r, e] = _greedy_is_optimal(
-                        q, keys, rank_pos, available, depth, optimal_actions, reach, r, c
+                        q, keys, rank_pos, available, depth, lab_ok, open_lab, optimal_actions, reach, r, c
                     )
                 episode[r] = e + 1
                 t_in[r] = 0

@@ -22,7 +22,8 @@ import numpy as np
 from ..users.env import cumulative
 from ..users.model import UserModel
 from . import _kernel
-from .candidates import CandidateSpec
+from ..states import N_LABELS
+from .candidates import CandidateSpec, narrow_to_labels
 from .qlearning import QLearningConfig
 from .ucb import argmax_tiebreak
 
@@ -62,6 +63,11 @@ class BatchResult:
     counts: np.ndarray
     depth: np.ndarray
     keys: np.ndarray
+    label_helped: np.ndarray
+    """``(n_runs, N_LABELS)``: tries that helped, per label, over all states."""
+    open_labels: np.ndarray
+    """``(n_runs, n_states)``: states whose candidates have every label."""
+    share_labels: bool
 
     def greedy_policy(self, specs: Sequence[RunSpec]) -> np.ndarray:
         """``(n_runs, n_states)`` greedy action of each run, ties broken as the plain agent does."""
@@ -69,6 +75,8 @@ class BatchResult:
         states = np.arange(self.q.shape[1])
         for r, spec in enumerate(specs):
             cand = spec.candidates.mask(states, self.depth[r])
+            if self.share_labels:
+                cand = narrow_to_labels(cand, self.label_helped[r], self.open_labels[r])
             out[r] = argmax_tiebreak(np.where(cand, self.q[r], -np.inf), self.keys[r])
         return out
 
@@ -119,6 +127,9 @@ def train_batch(
     helped = np.zeros((R, S, A), dtype=np.int64)
     visits = np.zeros((R, S), dtype=np.int64)
     depth = np.stack([c.start_depth for c in cands])
+    label_helped = np.zeros((R, N_LABELS), dtype=np.int64)
+    lab_ok = np.ones((R, N_LABELS), dtype=np.bool_)
+    open_lab = np.zeros((R, S), dtype=np.bool_)
     keys = np.stack([np.random.default_rng(r.agent_seed).random((S, A)) for r in runs])
 
     rngs = [np.random.default_rng(r.env_seed) for r in runs]
@@ -149,8 +160,8 @@ def train_batch(
     while True:
         _kernel.run_kernel(
             n_episodes, max_episode_steps, config.gamma, config.alpha, config.alpha_power, config.lam, config.fallback_after,
-            cdf_fnc, cdf_ac, cdf_step, reward, start, model_of, spec_of, rank_pos, available,
-            q, counts, helped, visits, depth, keys, ubuf, upos, uend,
+            config.share_labels, cdf_fnc, cdf_ac, cdf_step, reward, start, model_of, spec_of, rank_pos, available,
+            q, counts, helped, visits, depth, keys, label_helped, lab_ok, open_lab, ubuf, upos, uend,
             state, episode, t_in, ep_ret, ep_bad, steps, returns, bad, term,
             optimal_actions, reach, greedy_ok,
         )
@@ -166,4 +177,6 @@ def train_batch(
             ubuf[r, : len(tail)] = tail
             ubuf[r, len(tail) :] = rngs[r].random(UNIFORM_BLOCK - len(tail))
             upos[r], uend[r] = 0, UNIFORM_BLOCK
-    return BatchResult(steps, returns, bad, term, greedy_ok if track else None, q, counts, depth, keys)
+    return BatchResult(
+        steps, returns, bad, term, greedy_ok if track else None, q, counts, depth, keys, label_helped, open_lab, config.share_labels
+    )

@@ -11,6 +11,11 @@ i.e. a negative reward), the next behavior of the ranking is admitted (see
 rule right when even the best behavior has a negative value, as it has for a
 user who complies only 90% of the time. RL-only is the same machinery
 with every behavior admitted from the start.
+
+With ``QLearningConfig(share_labels=True)`` the agent also narrows the labels: a
+state's candidates keep only the labels that have helped this user in any state
+(:func:`helpful_labels`), and a state whose narrowed candidates are
+:func:`exhausted` opens all labels before it admits the next behavior.
 """
 
 from __future__ import annotations
@@ -139,21 +144,50 @@ def _available(activity: Activity, available: np.ndarray | None) -> np.ndarray:
     return available
 
 
-def needs_expansion(
-    cand: np.ndarray, counts: np.ndarray, helped: np.ndarray, depth: np.ndarray, n_behaviors: int, min_tries: int
-) -> np.ndarray:
-    """Whether a state's candidate set must admit the next ranked behavior.
+def exhausted(cand: np.ndarray, counts: np.ndarray, helped: np.ndarray, min_tries: int) -> np.ndarray:
+    """Whether a state's candidate set is empty or has been tried in vain.
 
     True where the set is empty, or every candidate was tried, the candidates were
     tried ``min_tries`` times each *on average*, and no try ever helped (``helped``
-    counts the tries that did not end in an undesirable state) -- as long as a
-    behavior is left to admit. Counting tries over the whole set matters: UCB keeps
-    re-choosing the least bad candidate, so a per-candidate count may never be
-    reached by the others.
+    counts the tries that did not end in an undesirable state). Counting tries over
+    the whole set matters: UCB keeps re-choosing the least bad candidate, so a
+    per-candidate count may never be reached by the others.
     """
     any_cand = cand.any(axis=-1)
     all_tried = np.where(cand, counts > 0, True).all(axis=-1)
     tries = np.where(cand, counts, 0).sum(axis=-1)
     enough = tries >= min_tries * cand.sum(axis=-1)
     never_helped = ~np.where(cand, helped > 0, False).any(axis=-1)
-    return (depth < n_behaviors) & (~any_cand | (all_tried & enough & never_helped))
+    return ~any_cand | (all_tried & enough & never_helped)
+
+
+def needs_expansion(
+    cand: np.ndarray, counts: np.ndarray, helped: np.ndarray, depth: np.ndarray, n_behaviors: int, min_tries: int
+) -> np.ndarray:
+    """Whether a state's candidate set must admit the next ranked behavior: it is
+    :func:`exhausted` and a behavior is left to admit."""
+    return (depth < n_behaviors) & exhausted(cand, counts, helped, min_tries)
+
+
+def helpful_labels(label_helped: np.ndarray) -> np.ndarray:
+    """``(..., N_LABELS)`` bool: the (speech, movement) labels that have helped this user anywhere.
+
+    All labels while none has helped yet. This is what ``share_labels`` learns
+    across states: a user's preferred labels are a trait of the user (the paper's
+    six users each prefer one speech and one movement label), so a state the
+    robot meets for the first time need not try every label again.
+    """
+    ok = np.asarray(label_helped) > 0
+    return ok | ~ok.any(axis=-1, keepdims=True)
+
+
+def narrow_to_labels(cand: np.ndarray, label_helped: np.ndarray, open_labels: np.ndarray) -> np.ndarray:
+    """``share_labels``: keep the candidates with a :func:`helpful_labels` label.
+
+    ``cand`` is ``(..., n_actions)`` and ``open_labels`` the matching ``(...)``
+    states that take every label. A state none of whose candidates has a helpful
+    label keeps them all, so a candidate set is never emptied.
+    """
+    labels = np.tile(helpful_labels(label_helped), cand.shape[-1] // N_LABELS)
+    narrowed = cand & (labels | np.asarray(open_labels)[..., None])
+    return np.where(narrowed.any(axis=-1, keepdims=True), narrowed, cand)

@@ -11,12 +11,13 @@ import json
 import zipfile
 from dataclasses import asdict, dataclass
 from pathlib import Path
-from typing import Callable
+from typing import BinaryIO, Callable
 
 import numpy as np
 
 from ..errors import ModelFileError
-from .candidates import CandidateSpec, needs_expansion
+from ..states import N_LABELS
+from .candidates import CandidateSpec, exhausted, narrow_to_labels
 from .ucb import argmax_tiebreak, ucb_scores
 
 FORMAT = "assistlearn.q_policy/1"
@@ -40,6 +41,10 @@ class QLearningConfig:
     """Largest one-step reward, for the optimistic start."""
     fallback_after: int = 2
     """Admit the next proposed behavior once the candidates were tried this often each (on average) and none helped."""
+    share_labels: bool = False
+    """Narrow every state's candidates to the labels that have helped this user in any state
+    (:func:`~assistlearn.agents.candidates.helpful_labels`); a state whose narrowed candidates
+    never help opens all labels. Off is the paper's learner."""
 
     def __post_init__(self) -> None:
         if not 0 <= self.gamma < 1:
@@ -54,6 +59,18 @@ class QLearningConfig:
     @property
     def q_init(self) -> float:
         return self.r_max / (1 - self.gamma) if self.optimistic else 0.0
+
+
+def shared_labels_config(**changes) -> QLearningConfig:
+    """Our learner: ``share_labels`` with ``fallback_after = 3``.
+
+    With shared labels a state's narrowed candidate is usually one labeled
+    behavior backed by its help in every other state; a user who complies 90% of
+    the time fails it twice in a row once in a hundred tries, three times once
+    in a thousand, so two failures are weak evidence against it
+    (docs/personalization.md shows both).
+    """
+    return QLearningConfig(**{"share_labels": True, "fallback_after": 3, **changes})
 
 
 @dataclass
@@ -93,22 +110,47 @@ class QLearningUCB:
         self.helped = np.zeros((S, A), dtype=np.int64)
         self.visits = np.zeros(S, dtype=np.int64)
         self.depth = candidates.start_depth
+        self.label_helped = np.zeros(N_LABELS, dtype=np.int64)
+        """Tries, in any state, that helped, per (speech, movement) label."""
+        self.open_labels = np.zeros(S, dtype=bool)
+        """States whose candidates have every label (``share_labels``)."""
         self.episodes = 0
 
     @property
     def n_states(self) -> int:
         return self.q.shape[0]
 
-    def candidate_mask(self, state: int) -> np.ndarray:
-        return self.spec.mask(np.asarray(state), self.depth[state])
+    def candidate_mask(self, state: int | np.ndarray) -> np.ndarray:
+        """Candidate actions of ``state`` (an int or an array of states).
+
+        With ``share_labels``, the admitted variants with a helpful label, unless
+        the state has opened every label or none of its variants has one.
+        """
+        state = np.asarray(state)
+        cand = self.spec.mask(state, self.depth[state])
+        if self.config.share_labels:
+            cand = narrow_to_labels(cand, self.label_helped, self.open_labels[state])
+        return cand
 
     def _admit(self, state: int) -> np.ndarray:
-        cand = self.candidate_mask(state)
+        """The state's candidates, widened while they are exhausted.
+
+        The next ranked behavior is admitted first (a tree mistake is likelier than
+        labels that helped everywhere else failing here); a state opens every label
+        when no behavior is left to admit.
+        """
         c = self.config
-        while needs_expansion(cand, self.counts[state], self.helped[state], self.depth[state], self.spec.n_behaviors, c.fallback_after):
-            self.depth[state] += 1
+        B = self.spec.n_behaviors
+        while True:
             cand = self.candidate_mask(state)
-        return cand
+            if not exhausted(cand, self.counts[state], self.helped[state], c.fallback_after):
+                return cand
+            if c.share_labels and not self.open_labels[state] and self.depth[state] >= B:
+                self.open_labels[state] = True
+            elif self.depth[state] < B:
+                self.depth[state] += 1
+            else:
+                return cand
 
     def act(self, state: int) -> int:
         """Choose a labeled behavior by UCB (may widen the state's candidate set)."""
@@ -128,6 +170,7 @@ class QLearningUCB:
         step_size = c.alpha if c.alpha_power == 0.0 else c.alpha * self.counts[state, action] ** (-c.alpha_power)
         self.q[state, action] += step_size * (target - self.q[state, action])
         self.helped[state, action] += reward >= 0
+        self.label_helped[action % N_LABELS] += reward >= 0
         self.visits[state] += 1
 
     def predict(self, state: int, deterministic: bool = True) -> tuple[int, None]:
@@ -139,7 +182,7 @@ class QLearningUCB:
 
     def greedy_policy(self) -> np.ndarray:
         """The greedy action of every state."""
-        cand = self.spec.mask(np.arange(self.n_states), self.depth)
+        cand = self.candidate_mask(np.arange(self.n_states))
         return argmax_tiebreak(np.where(cand, self.q, -np.inf), self.keys)
 
     def run_episode(self, env, learn: bool = True) -> EpisodeStats:
@@ -183,38 +226,53 @@ class QLearningUCB:
         return history
 
     # -- persistence (no pickle) -------------------------------------------------
-    def save(self, path: str | Path) -> Path:
-        """Save Q, counts, depths, keys, candidate spec and parameters to an ``.npz``."""
-        path = Path(path)
-        path.parent.mkdir(parents=True, exist_ok=True)
+    def save(self, file: str | Path | BinaryIO) -> str | Path | BinaryIO:
+        """Save Q, counts, depths, keys, label statistics, candidate spec and parameters as ``.npz``.
+
+        ``file`` is a path or a binary file object (``io.BytesIO`` for a database blob).
+        """
+        if isinstance(file, (str, Path)):
+            file = Path(file)
+            file.parent.mkdir(parents=True, exist_ok=True)
         meta = {"format": FORMAT, "config": asdict(self.config), "seed": self.seed, "episodes": self.episodes,
                 "initial_depth": self.spec.initial_depth}
-        with path.open("wb") as fh:
-            np.savez_compressed(
-                fh, meta=np.array(json.dumps(meta)), q=self.q, counts=self.counts, helped=self.helped, visits=self.visits,
-                depth=self.depth, keys=self.keys, rank_position=self.spec.rank_position, available=self.spec.available,
-            )
-        return path
+        np.savez_compressed(
+            file, meta=np.array(json.dumps(meta)), rank_position=self.spec.rank_position, available=self.spec.available,
+            **{name: getattr(self, name) for name in _STATE},
+        )
+        return file
 
     @classmethod
-    def load(cls, path: str | Path) -> QLearningUCB:
-        """Load an agent saved by :meth:`save`; ``ModelFileError`` if the file is not one."""
-        path = Path(path)
+    def load(cls, file: str | Path | BinaryIO, source: str | Path | None = None) -> QLearningUCB:
+        """Load an agent saved by :meth:`save` from a path or binary file object.
+
+        ``ModelFileError`` (naming ``source``, or the path) if it is not one. Files
+        written before the label statistics existed load with them empty.
+        """
+        source = source if source is not None else (file if isinstance(file, (str, Path)) else "<bytes>")
         try:
-            with np.load(path, allow_pickle=False) as data:
+            with np.load(file, allow_pickle=False) as data:
                 arrays = {k: data[k] for k in data.files}
             meta = json.loads(str(arrays.pop("meta")))
             if not isinstance(meta, dict) or meta.get("format") != FORMAT:
                 raise ValueError("format")
             spec = CandidateSpec(arrays["rank_position"], arrays["available"].astype(bool), int(meta["initial_depth"]))
             agent = cls(spec, QLearningConfig(**meta["config"]), meta["seed"])
-            for name in ("q", "counts", "helped", "visits", "depth", "keys"):
+            for name in _STATE:
+                if name not in arrays and name in _ADDED:
+                    continue
                 if arrays[name].shape != getattr(agent, name).shape:
                     raise ValueError(name)
                 setattr(agent, name, arrays[name].astype(getattr(agent, name).dtype))
             agent.episodes = int(meta["episodes"])
         except FileNotFoundError:
-            raise ModelFileError("no such file", file=path) from None
+            raise ModelFileError("no such file", file=source) from None
         except (OSError, EOFError, zipfile.BadZipFile, ValueError, KeyError, TypeError) as exc:
-            raise ModelFileError(f"not an assistlearn Q-policy file ({exc.__class__.__name__}: {exc})", file=path) from None
+            raise ModelFileError(f"not an assistlearn Q-policy file ({exc.__class__.__name__}: {exc})", file=source) from None
         return agent
+
+
+_STATE = ("q", "counts", "helped", "visits", "depth", "keys", "label_helped", "open_labels")
+"""The learned arrays :meth:`QLearningUCB.save` writes."""
+_ADDED = ("label_helped", "open_labels")
+"""Arrays that files of the first format version lack."""

@@ -38,22 +38,10 @@ def study(
         progress.close()
     _print_table("Learning from demonstration (ours vs the paper)", ("quantity", "ours", "paper"), report.lfd_rows(results))
     _print_table("Per-behavior rates, 10-fold CV", ("behavior", "TPR", "FPR", "paper TPR", "paper FPR"), report.behavior_rows(results))
-    _print_table(
-        f"Personalization over the repository's {results['available_labeled_behaviors']} labeled behaviors",
-        report.PERSONALIZATION_HEADER, report.personalization_rows(results["summary"], episodes),
-    )
-    _print_table(
-        "Personalization with all 81 labeled behaviors (the paper's premise)",
-        report.PERSONALIZATION_HEADER, report.personalization_rows(results["all_labels"]["summary"], episodes),
-    )
-    _print_table(
-        "Ablation: lambda = 0, all 81 labeled behaviors",
-        report.PERSONALIZATION_HEADER, report.personalization_rows(results["ablation_lambda0_all_labels"]["summary"], episodes),
-    )
-    for name, key in (("repository labels", "speedup"), ("all labels", None), ("lambda 0, all labels", "ablation")):
-        block = results["speedup"] if key == "speedup" else (results["all_labels"]["speedup"] if key is None else results["ablation_lambda0_all_labels"]["speedup"])
-        for line in report.speedup_lines(block):
-            console.print(f"{line} ({name})")
+    for title, summary, speedup in report.variant_blocks(results):
+        _print_table(title, report.PERSONALIZATION_HEADER, report.personalization_rows(summary, episodes))
+        for line in report.speedup_lines(speedup):
+            console.print(line)
     console.print(f"results: {out / 'results.json'}")
     console.print(f"figures: {out / 'figures'}")
     console.print(f"report:  {out / 'report.html'}")
@@ -70,12 +58,13 @@ def personalize(
     runs: int = typer.Option(5, min=1, help="Runs per method, user and compliance."),
     alpha_power: float = typer.Option(0.0, min=0.0, help="Step size alpha * n(s,a)^-p; 0 is the paper's constant 0.3."),
     lam: float = typer.Option(0.1, min=0.0, help="UCB exploration weight lambda."),
+    share_labels: bool = typer.Option(False, "--share-labels", help="Our learner: share across states which labels helped the user (fallback after 3 tries)."),
 ) -> None:
     """The personalization experiment alone (Figures 8 and 9), every labeled behavior available."""
     from .._files import write_json
     from ..activities import load_activity
     from ..agents.candidates import GroundTruthProposer
-    from ..agents.qlearning import QLearningConfig
+    from ..agents.qlearning import QLearningConfig, shared_labels_config
     from ..experiments import report
     from ..experiments.figures import plot_cumulative_reward, plot_steps
     from ..experiments.personalization import PersonalizationConfig, run_personalization, speedups, summarize
@@ -88,7 +77,7 @@ def personalize(
         from ..lfd.proposer import CARTProposer
 
         name, proposer = "lfd_rl", CARTProposer(CARTPolicy.load(tree))
-    config = PersonalizationConfig(n_runs=runs, n_episodes=episodes, seed=seed, learner=QLearningConfig(alpha_power=alpha_power, lam=lam))
+    config = PersonalizationConfig(n_runs=runs, n_episodes=episodes, seed=seed, learner=(shared_labels_config if share_labels else QLearningConfig)(alpha_power=alpha_power, lam=lam))
     total = len(config.users) * len(config.compliances) * 2 * runs * episodes
     with _bars() as bars:
         task = bars.add_task("Q-learning with UCB", total=total)

@@ -23,7 +23,7 @@ from .. import __version__
 from .._files import write_json
 from ..activities import Activity, load_activity
 from ..agents.candidates import available_actions
-from ..agents.qlearning import QLearningConfig
+from ..agents.qlearning import QLearningConfig, shared_labels_config
 from ..demonstrations.jsonl import read_jsonl
 from ..demonstrations.study import StudyConfig, simulate_study
 from ..errors import DemonstrationError
@@ -136,7 +136,7 @@ def run_pipeline(config: PipelineConfig, progress: Progress | None = None) -> di
     config = replace(config, out=out)
     repo, thresholds, building = _fill_repository(config, activity, progress)
     try:
-        results, result, policy, cv = _learn(config, activity, repo, thresholds, progress)
+        results, result, policy, cv, variant_curves = _learn(config, activity, repo, thresholds, progress)
     except BaseException:
         repo.close()
         if building is not None:
@@ -148,10 +148,11 @@ def run_pipeline(config: PipelineConfig, progress: Progress | None = None) -> di
     results["repository"] = str(out / "behaviors.db") if building is not None else str(config.database)
 
     progress.stage("figures and report")
-    write_json(out / "curves.json", {"config": result.config, "curves": result.curves})
+    write_json(out / "curves.json", {"config": result.config, "curves": result.curves, "variants": variant_curves})
     from . import report  # matplotlib only now
 
-    results["files"] = report.write_all(results, result.to_dict(), policy, cv, out)
+    shared = {"config": result.config, "records": results["shared_labels"]["personalization"], "curves": variant_curves["shared_labels"]}
+    results["files"] = report.write_all(results, result.to_dict(), policy, cv, out, shared)
     write_json(out / "results.json", results)
     return results
 
@@ -189,22 +190,30 @@ def _learn(config: PipelineConfig, activity: Activity, repo: Repository, thresho
     )
     summary = summarize(result.records)
     speed = speedups(summary, "lfd_rl")
-    # The paper assumes all nine labeled variants of every behavior exist; a
-    # repository of 15 demonstrators rarely has them all. Run that premise too,
-    # so the two can be compared.
-    progress.stage("personalization with all 81 labeled behaviors (the paper's premise)", total)
-    premise = run_personalization(
-        activity, {"lfd_rl": CARTProposer(policy), "rl_only": None}, pconf, None, progress.advance, optima
-    )
-    premise_summary = summarize(premise.records)
-    # Ablation: "untried first, then greedy" (lambda = 0), the reading of the
-    # paper's UCB under which its 100%-compliance numbers come out.
-    progress.stage("ablation: lambda = 0, all labeled behaviors", total)
-    greedy_conf = replace(pconf, learner=replace(config.learner, lam=0.0))
-    greedy = run_personalization(
-        activity, {"lfd_rl": CARTProposer(policy), "rl_only": None}, greedy_conf, None, progress.advance, optima
-    )
-    greedy_summary = summarize(greedy.records)
+
+    def variant(description: str, learner: QLearningConfig, labeled: np.ndarray | None) -> dict:
+        progress.stage(description, total)
+        run = run_personalization(
+            activity, {"lfd_rl": CARTProposer(policy), "rl_only": None}, replace(pconf, learner=learner), labeled,
+            progress.advance, optima,
+        )
+        rows = summarize(run.records)
+        return {"personalization": run.records, "summary": rows,
+                "speedup": {f"{c:g}": v for c, v in speedups(rows, "lfd_rl").items()}, "curves": run.curves}
+
+    shared = replace(config.learner, share_labels=True, fallback_after=shared_labels_config().fallback_after)
+    variants = {
+        # The paper assumes all nine labeled variants of every behavior exist; a
+        # repository of 15 demonstrators rarely has them all.
+        "all_labels": variant("personalization with all 81 labeled behaviors (the paper's premise)", config.learner, None),
+        # "Untried first, then greedy": the reading of the paper's UCB under which
+        # its 100%-compliance numbers come out.
+        "ablation_lambda0_all_labels": variant("ablation: lambda = 0, all labeled behaviors", replace(config.learner, lam=0.0), None),
+        # Our learner: the labels that help this user are shared across states.
+        "shared_labels": variant("shared labels, repository's labeled behaviors", shared, available),
+        "shared_labels_all_labels": variant("shared labels, all labeled behaviors", shared, None),
+    }
+    curves = {key: v.pop("curves") for key, v in variants.items()}
     thresholds_dict = thresholds.to_dict() if thresholds is not None else None
     results = {
         "assistlearn_version": __version__,
@@ -232,15 +241,7 @@ def _learn(config: PipelineConfig, activity: Activity, repo: Repository, thresho
         "summary": summary,
         "speedup": {f"{c:g}": v for c, v in speed.items()},
         "missing_preferred": _missing_preferred(activity, available, config.users),
-        "ablation_lambda0_all_labels": {
-            "summary": greedy_summary,
-            "speedup": {f"{c:g}": v for c, v in speedups(greedy_summary, "lfd_rl").items()},
-        },
-        "all_labels": {
-            "personalization": premise.records,
-            "summary": premise_summary,
-            "speedup": {f"{c:g}": v for c, v in speedups(premise_summary, "lfd_rl").items()},
-        },
+        **variants,
         "paper": {
             "lfd": PAPER_LFD,
             "labels": PAPER_LABELS,
@@ -251,7 +252,7 @@ def _learn(config: PipelineConfig, activity: Activity, repo: Repository, thresho
     }
     repo.add_model("q_policies", "q_policy", str(out / "curves.json"), asdict(config.learner),
                    {f"speedup_{k}": v["ratio"] for k, v in results["speedup"].items()})
-    return results, result, policy, cv
+    return results, result, policy, cv, curves
 
 
 def _missing_preferred(activity: Activity, available: np.ndarray, users) -> dict[str, list[str]]:

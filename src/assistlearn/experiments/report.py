@@ -96,8 +96,27 @@ def speedup_lines(speedup: dict) -> list[str]:
     return lines
 
 
-def write_all(results: dict, personalization: dict, policy, cv, out: Path) -> dict[str, str]:
-    """Write every figure and ``report.html``; returns their paths by name."""
+VARIANTS = (
+    ("all_labels", "The paper's premise: all nine labeled variants of every behavior available"),
+    ("ablation_lambda0_all_labels", "Ablation: lambda = 0 (every candidate once, then greedy), all labeled behaviors"),
+    ("shared_labels", "Shared labels (our learner), the repository's labeled behaviors"),
+    ("shared_labels_all_labels", "Shared labels (our learner), all labeled behaviors"),
+)
+"""The study's other learning runs: ``results[key]`` and a title."""
+
+
+def variant_blocks(results: dict) -> list[tuple[str, list[dict], dict]]:
+    """``(title, summary, speedup)`` of the main run and of each variant the results hold."""
+    blocks = [(f"The paper's learner, the repository's {results['available_labeled_behaviors']} labeled behaviors",
+               results["summary"], results["speedup"])]
+    return blocks + [(title, results[key]["summary"], results[key]["speedup"]) for key, title in VARIANTS if key in results]
+
+
+def write_all(results: dict, personalization: dict, policy, cv, out: Path, shared: dict | None = None) -> dict[str, str]:
+    """Write every figure and ``report.html``; returns their paths by name.
+
+    ``shared`` (curves of the shared-labels learner) adds its Figure 8.
+    """
     fig = Path(out) / "figures"
     files = {
         "figure7_tree": plot_tree_figure(policy, fig / "figure7_tree.png"),
@@ -107,6 +126,8 @@ def write_all(results: dict, personalization: dict, policy, cv, out: Path) -> di
         "figure9_steps": plot_steps(personalization, fig / "figure9_steps.png"),
         "table4_labels": plot_label_distribution(results["labels"], fig / "table4_labels.png", PAPER_LABELS),
     }
+    if shared is not None:
+        files["figure8_shared_labels"] = plot_cumulative_reward(shared, fig / "figure8_shared_labels.png")
     files["report"] = write_html(results, files, Path(out) / "report.html")
     return {k: str(v) for k, v in files.items()}
 
@@ -151,19 +172,16 @@ def write_html(results: dict, files: dict[str, Path], path: Path) -> Path:
         f"<pre>{html.escape(results['lfd']['rules'])}</pre>",
         f"<h3>Labels (Table 4)</h3><img src='{rel['table4_labels']}' alt='label distribution'>",
         "<h2>Personalization: LfD+RL against RL-only</h2>",
-        "<p>Labeled behaviors available: those the repository holds "
-        f"({results['available_labeled_behaviors']} of 81).</p>",
-        _table(PERSONALIZATION_HEADER, personalization_rows(results["summary"], conf["episodes"])),
-        "<ul>" + "".join(f"<li>{html.escape(x)}</li>" for x in speedup_lines(results["speedup"])) + "</ul>",
+        "<p>The paper's learner is tabular Q-learning with UCB (gamma 0.8, alpha 0.3, lambda 0.1). Our learner "
+        "also shares, across states, which labels have helped this user (docs/personalization.md).</p>",
+        *[
+            f"<h3>{html.escape(title)}</h3>" + _table(PERSONALIZATION_HEADER, personalization_rows(summary, conf["episodes"]))
+            + "<ul>" + "".join(f"<li>{html.escape(x)}</li>" for x in speedup_lines(speedup)) + "</ul>"
+            for title, summary, speedup in variant_blocks(results)
+        ],
         "<p>Preferred labeled behaviors the repository lacks, per user (the robot cannot show them; "
         "the optimum then goes through a lapse and its repair):</p>",
         _table(("user", "missing"), [(u, ", ".join(m) or "none") for u, m in results["missing_preferred"].items()]),
-        "<h3>The paper's premise: all nine labeled variants of every behavior available</h3>",
-        _table(PERSONALIZATION_HEADER, personalization_rows(results["all_labels"]["summary"], conf["episodes"])),
-        "<ul>" + "".join(f"<li>{html.escape(x)}</li>" for x in speedup_lines(results["all_labels"]["speedup"])) + "</ul>",
-        "<h3>Ablation: lambda = 0 (every candidate once, then greedy), all labeled behaviors</h3>",
-        _table(PERSONALIZATION_HEADER, personalization_rows(results["ablation_lambda0_all_labels"]["summary"], conf["episodes"])),
-        "<ul>" + "".join(f"<li>{html.escape(x)}</li>" for x in speedup_lines(results["ablation_lambda0_all_labels"]["speedup"])) + "</ul>",
         "<p>Convergence: the first episode from which every window of "
         f"{20} episodes of the mean-over-runs cumulative reward stays within the tolerance of the optimal "
         "policy's expected cumulative reward (computed exactly by value iteration); tolerance = "
@@ -176,6 +194,8 @@ def write_html(results: dict, files: dict[str, Path], path: Path) -> Path:
         "of several hundred turns, so an eye reading Figure 8 sees convergence much earlier than the criterion does.</p>",
         f"<img src='{rel['figure8_shortfall']}' alt='shortfall from the optimum'>",
         f"<h3>Steps per episode (Figure 9)</h3><img src='{rel['figure9_steps']}' alt='Figure 9'>",
+        *([f"<h3>Cumulative reward per episode, shared labels</h3><img src='{rel['figure8_shared_labels']}' "
+           "alt='Figure 8, shared labels'>"] if "figure8_shared_labels" in rel else []),
         "<h3>Per user</h3>",
         _table(
             ("method", "compliance", "user", "convergence", "first-episode steps", "optimal return", "final return", "undesirable before convergence"),
