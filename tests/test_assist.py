@@ -3,7 +3,10 @@
 from __future__ import annotations
 
 import io
+import json
+import re
 import shutil
+import sqlite3
 from pathlib import Path
 
 import numpy as np
@@ -11,8 +14,9 @@ import pytest
 from typer.testing import CliRunner
 
 from assistlearn.activities import load_activity
-from assistlearn.agents.qlearning import QLearningUCB
 from assistlearn.cli import app
+from assistlearn.repository import Repository, load_policy
+from assistlearn.robot.display import SOURCES
 from assistlearn.robot.assist import SimulatedUser, TypedUser, Workspace, run_session
 from assistlearn.robot.backends import make_robot
 from assistlearn.users import load_profile
@@ -44,6 +48,19 @@ def session(folder: Path, tea, user: str, seed: int, **kw) -> dict:
         return run_session(Workspace(folder, tea), user, SimulatedUser(tea, load_profile(user), seed), robot, seed=seed, **kw)
 
 
+def stored_policy(folder: Path, user: str):
+    """The user's policy and its info, read from the workspace's repository."""
+    with Repository(folder / "behaviors.db", create=False) as repo:
+        return load_policy(repo, user, "tea-making")
+
+
+def stored_blob(folder: Path, user: str) -> bytes:
+    with sqlite3.connect(folder / "behaviors.db") as conn:
+        (blob,), = conn.execute("SELECT npz FROM policies WHERE user = ?", (user,)).fetchall()
+    conn.close()
+    return blob
+
+
 def test_a_session_completes_the_activity_and_logs_every_turn(prepared, tea, tmp_path) -> None:
     folder = fresh(prepared, tmp_path / "w")
     log = tmp_path / "log.json"
@@ -52,7 +69,28 @@ def test_a_session_completes_the_activity_and_logs_every_turn(prepared, tea, tmp
     turn = record["turns"][0]
     assert turn["state"] == {"step": "invite", "functioning": "focused", "activity": "idle"}
     assert set(turn["behavior"]) == {"behavior", "speech", "movement"} and turn["utterance"]
-    assert log.exists() and (folder / "policies" / "user4.npz").exists()
+    # The policy is in the repository, not in a file.
+    assert not (folder / "policies").exists() and sorted(p.name for p in folder.iterdir()) == ["behaviors.db", "cart.skops"]
+    agent, info = stored_policy(folder, "user4")
+    assert (info.turns, info.sessions) == (record["n_turns"], 1) and agent.episodes == 1
+    assert int(agent.counts.sum()) == record["n_turns"]
+    assert record["policy"] == {"repository": str(folder / "behaviors.db"), "turns": record["n_turns"], "sessions": 1}
+
+
+def test_the_log_says_where_the_words_and_the_gesture_came_from(prepared, tea, tmp_path) -> None:
+    folder = fresh(prepared, tmp_path / "w")
+    log = tmp_path / "log.json"
+    session(folder, tea, "user1", 2, log=log)
+    turns = json.loads(log.read_text())["turns"]
+    with Repository(folder / "behaviors.db", create=False) as repo:
+        for turn in turns:
+            assert turn["source"] in SOURCES
+            words, gesture = repo.get(turn["words"]), repo.get(turn["gesture"])
+            b, step = turn["behavior"], turn["state"]["step"]
+            assert words.text == turn["utterance"] and words.behavior == gesture.behavior == b["behavior"]
+            assert (words.speech_label.value, gesture.movement_label.value) == (b["speech"], b["movement"])
+            assert (words.step == step) == (turn["source"] != "other_step")
+            assert (words.id == gesture.id) == (turn["source"] != "composed")
 
 
 def test_the_second_session_resumes_and_needs_fewer_turns(prepared, tea, tmp_path) -> None:
@@ -60,9 +98,12 @@ def test_the_second_session_resumes_and_needs_fewer_turns(prepared, tea, tmp_pat
     for seed in range(4):
         folder = fresh(prepared, tmp_path / f"w{seed}")
         a = session(folder, tea, "user2", seed)
-        stored = QLearningUCB.load(folder / "policies" / "user2.npz")
+        stored, info = stored_policy(folder, "user2")
         b = session(folder, tea, "user2", seed + 100)
         assert b["episodes_before"] == 1 and stored.episodes == 1
+        assert (info.turns, info.sessions) == (a["n_turns"], 1)
+        assert stored_policy(folder, "user2")[1].sessions == 2
+        assert b["policy"]["turns"] == a["n_turns"] + b["n_turns"]
         first.append(a["n_turns"])
         second.append(b["n_turns"])
     assert np.mean(second) < np.mean(first), (first, second)
@@ -75,15 +116,15 @@ def test_an_interrupted_session_keeps_the_policy_of_the_last_completed_turn(prep
     def stop_at_five(turn: dict) -> None:
         seen.append(turn)
         if turn["turn"] == 5:
-            snapshot.append((folder / "policies" / "user1.npz").read_bytes())
+            snapshot.append(stored_blob(folder, "user1"))
             raise KeyboardInterrupt
 
     snapshot: list[bytes] = []
     with pytest.raises(KeyboardInterrupt):
         session(folder, tea, "user1", 0, on_turn=stop_at_five)
-    stored = QLearningUCB.load(folder / "policies" / "user1.npz")
-    assert int(stored.counts.sum()) == 5
-    assert (folder / "policies" / "user1.npz").read_bytes() == snapshot[0]
+    stored, info = stored_policy(folder, "user1")
+    assert int(stored.counts.sum()) == 5 and (info.turns, info.sessions) == (5, 1)
+    assert stored_blob(folder, "user1") == snapshot[0]
 
 
 def test_typed_states_reject_unknown_names_and_ask_again(tea) -> None:
@@ -102,6 +143,21 @@ def test_cli_assist_prints_each_turn(prepared, tmp_path) -> None:
     result = CliRunner().invoke(app, ["assist", "--user", "user4", "--seed", "0", "--out", str(folder)])
     assert result.exit_code == 0, result.output
     assert "turn   1  invite/focused/idle -> invite" in result.output
-    assert "completed the activity" in result.output
+    assert "completed the activity" in result.output and "policy in " in result.output
+    for line in (x for x in result.output.splitlines() if x.startswith("turn ")):
+        assert re.search(r'" \[(this_step|composed|other_step): (\S+|words \S+, gesture \S+)\] -> ', line), line
     bad = CliRunner().invoke(app, ["assist", "--user", "nobody", "--out", str(folder)])
     assert bad.exit_code == 2 and "nobody" in bad.output
+
+
+def test_cli_a_corrupt_stored_policy_is_one_clear_line(prepared, tmp_path) -> None:
+    folder = fresh(prepared, tmp_path / "w")
+    runner = CliRunner(env={"ASSISTLEARN_DEBUG": None})
+    assert runner.invoke(app, ["assist", "--user", "user4", "--out", str(folder), "--max-turns", "2"]).exit_code == 0
+    with sqlite3.connect(folder / "behaviors.db") as conn:
+        conn.execute("UPDATE policies SET npz = ? WHERE user = 'user4'", (b"PK\x03\x04 not a zip",))
+    conn.close()
+    result = runner.invoke(app, ["assist", "--user", "user4", "--out", str(folder)])
+    assert result.exit_code == 2 and "Traceback" not in result.output
+    message = " ".join(result.output.split())
+    assert "behaviors.db: record user4/tea-making: field 'policies.npz': stored policy is corrupt" in message

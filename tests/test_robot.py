@@ -1,4 +1,7 @@
-"""The robot side: model (FK vs retargeting), trajectory preparation, the four backends, display."""
+"""The robot side: model (FK vs retargeting), trajectory preparation, the four backends.
+
+Choosing what to display is tested in ``test_robot_display.py``.
+"""
 
 from __future__ import annotations
 
@@ -14,19 +17,15 @@ from PIL import Image
 from rosbags.rosbag2 import Reader
 
 from assistlearn.demonstrations.record import Demonstration, Utterance
-from assistlearn.errors import RepositoryError
 from assistlearn.ingest.retarget import ROBOT_JOINT_LIMITS, retarget
-from assistlearn.repository import Repository
 from assistlearn.robot import (
     ARM_JOINT_NAMES,
     JOINT_LIMITS,
     NECK_JOINT_NAMES,
-    DemonstrationChooser,
     Expression,
     RobotError,
     arm_directions,
     arm_points,
-    choose_demonstration,
     display,
     make_robot,
     prepare_trajectory,
@@ -349,58 +348,3 @@ def test_make_robot_knows_the_four_backends():
     assert [backend_class(n).__name__ for n in BACKENDS] == ["ConsoleRobot", "AudioRobot", "SimRobot", "RosbagRobot"]
     with pytest.raises(ValueError, match="unknown robot backend 'nao'.*console, audio, sim, rosbag"):
         make_robot("nao")
-
-
-# -- choosing a demonstration ---------------------------------------------------------------------
-def ramp(activity: float, n: int = 31) -> np.ndarray:
-    """A track whose movement activity (mean |change| per frame and joint) is ``activity``."""
-    q = np.zeros((n, 6)) + 0.1
-    q[:, 3] += 6 * activity * np.arange(n)
-    return q
-
-
-@pytest.fixture
-def repo():
-    demos = [
-        demo("a", ramp(0.004)), demo("b", ramp(0.002)), demo("c", ramp(0.010)),
-        demo("d", ramp(0.003)), demo("e", ramp(0.003)),  # the median, twice: "d" wins the tie
-        demo("x", ramp(0.003), usable=False, unusable_reason="tracking lost"),
-        demo("y", ramp(0.003), movement_label=MovementLabel.HIGH),
-        demo("z", ramp(0.003), behavior="ask_sugar", speech_label=SpeechLabel.OTHER),
-    ]
-    with Repository("sqlite://") as r:
-        r.import_demonstrations(demos)
-        yield r
-
-
-def test_typical_is_the_median_movement_ties_by_id(repo):
-    chosen = choose_demonstration(repo, "instruct_next_step", "suggestive", "medium")
-    assert chosen.id == "d"
-    assert choose_demonstration(repo, "instruct_next_step", "suggestive", "high").id == "y"
-
-
-def test_varied_is_uniform_without_immediate_repeats_and_reproducible(repo):
-    def run(seed: int) -> list[str]:
-        chooser = DemonstrationChooser(repo, rule="varied", rng=np.random.default_rng(seed))
-        return [chooser.choose("instruct_next_step", SpeechLabel.SUGGESTIVE, MovementLabel.MEDIUM).id
-                for _ in range(150)]
-
-    ids = run(7)
-    assert ids == run(7)
-    assert set(ids) == {"a", "b", "c", "d", "e"}  # never the unusable one or other labels
-    assert all(x != y for x, y in zip(ids, ids[1:]))
-    counts = np.array([ids.count(i) for i in "abcde"])
-    assert counts.min() > 15  # about 30 each
-    only = DemonstrationChooser(repo, rule="varied", rng=np.random.default_rng(0))
-    assert [only.choose("instruct_next_step", "suggestive", "high").id for _ in range(3)] == ["y"] * 3
-
-
-def test_no_demonstration_is_a_clear_error(repo):
-    with pytest.raises(RepositoryError, match="no usable demonstration of behavior 'instruct_next_step' with "
-                                              "speech 'assertive' and movement 'low'; it has suggestive/high, "
-                                              "suggestive/medium"):
-        choose_demonstration(repo, "instruct_next_step", "assertive", "low")
-    with pytest.raises(ValueError, match="Generator"):
-        choose_demonstration(repo, "instruct_next_step", "suggestive", "medium", rule="varied")
-    with pytest.raises(ValueError, match="unknown rule"):
-        choose_demonstration(repo, "instruct_next_step", "suggestive", "medium", rule="best")

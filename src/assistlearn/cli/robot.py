@@ -62,6 +62,10 @@ def teach(
         console.print("still without a demonstration:")
         for title in result.missing:
             console.print(f"  {title}", highlight=False)
+    if result.gaps:
+        console.print("never demonstrated at these steps (the robot borrows another step's):")
+        for behavior, steps in result.gaps.items():
+            console.print(f"  {behavior}: {', '.join(steps)}", highlight=False, soft_wrap=True)
 
 
 @app.command()
@@ -93,18 +97,21 @@ def assist(
 
     def show(turn: dict) -> None:
         s, b, r = turn["state"], turn["behavior"], turn["response"]
+        shown = turn["words"] if turn["words"] == turn["gesture"] else f"words {turn['words']}, gesture {turn['gesture']}"
         console.print(
             f"turn {turn['turn']:3d}  {s['step']}/{s['functioning']}/{s['activity']} -> "
-            f"{b['behavior']} ({b['speech']}, {b['movement']}): \"{turn['utterance']}\" -> "
-            f"{r['functioning']}/{r['activity']} ({turn['reward']:+.1f})", highlight=False,
-        )
+            f"{b['behavior']} ({b['speech']}, {b['movement']}): \"{turn['utterance']}\" [{turn['source']}: {shown}] -> "
+            f"{r['functioning']}/{r['activity']} ({turn['reward']:+.1f})", highlight=False, soft_wrap=True,
+        )  # one line per turn, however wide the terminal
 
     with make_robot(robot, **options) as casper:
         record = run_session(workspace, profile.name, person, casper, seed=seed, max_turns=max_turns, log=log, on_turn=show)
     for note in record["notes"]:
         err.print(note)
     status = "completed the activity" if record["completed"] else f"stopped after {max_turns} turns"
+    policy = record["policy"]
     console.print(f"{profile.name}: {status} in {record['n_turns']} turns, reward {record['total_reward']:+.1f}; "
-                  f"policy {workspace.policy_path(profile.name)}; log {log}")
+                  f"policy in {policy['repository']} ({policy['turns']} turns over {policy['sessions']} sessions); "
+                  f"log {log}", highlight=False)
 
 

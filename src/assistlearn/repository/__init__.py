@@ -1,11 +1,14 @@
-"""The behavior repository: demonstrations with their labels, trained models and settings.
+"""The behavior repository: demonstrations with their labels, trained models, settings and users' policies.
 
 SQLAlchemy 2 on SQLite by default, any database by URL. Each demonstration is
 stored as rows (scalars, utterances, one row per joint frame), so it can be
-queried in SQL as well as through :class:`Repository`.
+queried in SQL as well as through :class:`Repository`; a user's learned policy
+is stored whole (:mod:`.policies`).
 """
 
 from .models import SCHEMA_VERSION
+from .policies import PolicyInfo, load_policy, save_policy
 from .store import ImportInfo, LabeledBehavior, ModelInfo, Repository
 
-__all__ = ["SCHEMA_VERSION", "ImportInfo", "LabeledBehavior", "ModelInfo", "Repository"]
+__all__ = ["SCHEMA_VERSION", "ImportInfo", "LabeledBehavior", "ModelInfo", "PolicyInfo", "Repository", "load_policy",
+           "save_policy"]

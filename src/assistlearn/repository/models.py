@@ -4,7 +4,8 @@ One row per demonstration, per utterance and per joint frame, so that every part
 of a demonstration can be queried in plain SQL (``SELECT avg(left_shoulder) FROM
 joint_frames ...``) rather than hidden in a blob. Vocabulary columns are strings
 with ``CHECK`` constraints, so a row written by hand in SQL cannot hold a state or
-label that the package does not know either.
+label that the package does not know either. The one blob is a user's learned
+policy (:class:`PolicyRow`): the agent's own ``.npz`` file, read and written whole.
 """
 
 from __future__ import annotations
@@ -21,6 +22,7 @@ from sqlalchemy import (
     ForeignKey,
     Index,
     Integer,
+    LargeBinary,
     String,
     Text,
 )
@@ -33,6 +35,9 @@ SCHEMA_VERSION = 1
 """Version of the table layout below; bump it with every incompatible change."""
 APPLICATION = "assistlearn"
 """Marker in the meta table telling an assistlearn repository from other databases."""
+ADDED_TABLES = ("policies",)
+"""Tables added to schema version 1 without changing the others: opening a repository
+that lacks them adds them (older assistlearn versions ignore them)."""
 
 
 def _one_of(column: str, names: tuple[str, ...], *, nullable: bool = False) -> CheckConstraint:
@@ -159,6 +164,31 @@ class ModelImport(Base):
 
     model_id: Mapped[int] = mapped_column(ForeignKey("models.id"), primary_key=True)
     import_id: Mapped[int] = mapped_column(ForeignKey("imports.id"), primary_key=True)
+
+
+class PolicyRow(Base):
+    """A user's learned policy for one activity, stored whole: the agent's ``.npz`` bytes.
+
+    Rewritten after every completed turn of an assistance session (see
+    :mod:`assistlearn.repository.policies`), so it is always the policy as it
+    was after the last completed turn.
+    """
+
+    __tablename__ = "policies"
+    __table_args__ = (
+        CheckConstraint("turns >= 0", name="ck_policy_turns"),
+        CheckConstraint("sessions >= 0", name="ck_policy_sessions"),
+    )
+
+    user: Mapped[str] = mapped_column(String(255), primary_key=True)
+    activity: Mapped[str] = mapped_column(String(255), primary_key=True)
+    npz: Mapped[bytes] = mapped_column(LargeBinary)
+    """:meth:`QLearningUCB.save`'s file, byte for byte (NumPy arrays and JSON; loaded without pickle)."""
+    turns: Mapped[int] = mapped_column(Integer)
+    """Completed turns the policy has learned from, over all sessions."""
+    sessions: Mapped[int] = mapped_column(Integer)
+    """Sessions with at least one completed turn."""
+    updated: Mapped[datetime] = mapped_column(DateTime(timezone=True))
 
 
 class Setting(Base):

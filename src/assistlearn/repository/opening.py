@@ -2,7 +2,8 @@
 
 Opening never modifies a database that is not already an assistlearn
 repository: it is inspected first (read-only for SQLite files) and refused with
-a :class:`~assistlearn.errors.RepositoryError` naming the file.
+a :class:`~assistlearn.errors.RepositoryError` naming the file. A repository
+of this schema version that lacks a table added since (``ADDED_TABLES``) gets it.
 """
 
 from __future__ import annotations
@@ -17,7 +18,7 @@ from sqlalchemy.exc import ArgumentError, DBAPIError, SQLAlchemyError
 from sqlalchemy.pool import StaticPool
 
 from ..errors import RepositoryError
-from .models import APPLICATION, SCHEMA_VERSION, Base, Meta
+from .models import ADDED_TABLES, APPLICATION, SCHEMA_VERSION, Base, Meta
 
 _SQLITE_MAGIC = b"SQLite format 3\x00"
 """The first 16 bytes of every SQLite 3 database file."""
@@ -50,6 +51,8 @@ def open_engine(url_or_path: str | Path, *, create: bool) -> tuple[Engine, str]:
             if not create:
                 raise fail("empty database, not an assistlearn repository (open it with create=True)")
             _create_schema(engine, fail)
+        else:
+            _add_tables(engine, fail)
     except BaseException:
         engine.dispose()
         raise
@@ -134,7 +137,7 @@ def _inspect(engine: Engine, fail) -> bool:
     version = meta.get("schema_version")
     if version != str(SCHEMA_VERSION):
         raise fail(f"repository has schema version {version}, this assistlearn reads version {SCHEMA_VERSION}")
-    missing = sorted(set(Base.metadata.tables) - names)
+    missing = sorted(set(Base.metadata.tables) - set(ADDED_TABLES) - names)
     if missing:
         raise fail(f"corrupt database: missing tables {', '.join(missing)}")
     return True
@@ -173,3 +176,12 @@ def _create_schema(engine: Engine, fail) -> None:
             ])
     except SQLAlchemyError as exc:
         raise fail(f"cannot create the repository: {reason(exc)}") from None
+
+
+def _add_tables(engine: Engine, fail) -> None:
+    """Create the tables added since the repository was made, if it lacks them."""
+    try:
+        with engine.begin() as conn:
+            Base.metadata.create_all(conn, tables=[Base.metadata.tables[n] for n in ADDED_TABLES], checkfirst=True)
+    except SQLAlchemyError as exc:
+        raise fail(f"cannot add the tables {', '.join(ADDED_TABLES)}: {reason(exc)}") from None

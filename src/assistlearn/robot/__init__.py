@@ -4,7 +4,7 @@
 - :mod:`.interface`: the :class:`Robot` interface and :func:`prepare_trajectory`;
 - :mod:`.backends`: ``console``, ``audio`` (espeak-ng), ``sim`` (animated GIF),
   ``rosbag`` (ROS 2 bag), by name with :func:`make_robot`;
-- :mod:`.display`: which demonstration to imitate, and :func:`display`.
+- :mod:`.display`: whose words and whose gesture to imitate (:class:`Choice`), and :func:`display`.
 """
 
 from __future__ import annotations
@@ -12,7 +12,7 @@ from __future__ import annotations
 from typing import Any
 
 from .backends import BACKENDS, make_robot
-from .display import DemonstrationChooser, choose_demonstration, display
+from .display import Choice, DemonstrationChooser, choose_demonstration, display
 from .interface import Robot, RobotError, Trajectory, prepare_trajectory, speaking_time
 from .model import (
     ARM_JOINT_NAMES,
@@ -31,6 +31,7 @@ __all__ = [
     "NECK_JOINT_NAMES",
     "ROBOT_JOINT_NAMES",
     "AudioRobot",
+    "Choice",
     "ConsoleRobot",
     "DemonstrationChooser",
     "Expression",

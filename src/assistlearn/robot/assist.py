@@ -3,15 +3,17 @@
 One session is one run of the activity. Each turn the current state goes to the
 user's policy (Q-learning with UCB over the labeled variants that the CART
 proposes, :mod:`assistlearn.agents`), the chosen labeled behavior is displayed by
-imitating a demonstration that carries those labels, and the next state comes
-from the simulated user (:class:`~assistlearn.users.AssistanceEnv`) or from a
-person who types it (:class:`TypedUser`). The policy keeps learning; it is saved
-after every completed turn (written beside and renamed over the old file), so an
-interrupted session leaves it as it was after the last completed turn, and the
-next session resumes exactly there.
+imitating demonstrations that carry those labels and fit the step
+(:func:`~assistlearn.robot.display.choose_demonstration`), and the next state
+comes from the simulated user (:class:`~assistlearn.users.AssistanceEnv`) or from
+a person who types it (:class:`TypedUser`). The policy keeps learning; it is
+written to the repository after every completed turn, in one transaction
+(:func:`~assistlearn.repository.save_policy`), so an interrupted session leaves
+it as it was after the last completed turn, and the next session resumes
+exactly there.
 
-The working folder holds ``behaviors.db`` (the behavior repository), ``cart.skops``
-and ``policies/<user>.npz``; on first use, when it has none, the default
+The working folder holds ``behaviors.db`` (the behavior repository, with the
+users' policies) and ``cart.skops``; on first use, when it has none, the default
 repository is built from the simulated study and the CART trained on it.
 """
 
@@ -30,7 +32,7 @@ from ..agents.candidates import CandidateSpec, available_actions
 from ..agents.qlearning import QLearningUCB
 from ..lfd import CARTPolicy, state_features
 from ..lfd.proposer import CARTProposer
-from ..repository import Repository
+from ..repository import PolicyInfo, Repository, load_policy, save_policy
 from ..states import ActivityState, FunctioningState
 from ..users import AssistanceEnv, UserModel
 from .display import DemonstrationChooser, display
@@ -102,7 +104,7 @@ class TypedUser:
 
 @dataclass
 class Workspace:
-    """The assistance folder: repository, tree and per-user policies."""
+    """The assistance folder: the repository (with the users' policies) and the tree."""
 
     folder: Path
     activity: Activity
@@ -111,9 +113,6 @@ class Workspace:
     @property
     def repository(self) -> Path:
         return self.folder / "behaviors.db"
-
-    def policy_path(self, user: str) -> Path:
-        return self.folder / "policies" / f"{user}.npz"
 
     def prepare(self, seed: int = 0) -> tuple[Repository, CARTPolicy]:
         """Open the repository and the CART, building both on first use (and saying so)."""
@@ -141,20 +140,14 @@ class Workspace:
             self.notes.append(f"trained the CART on the repository: {cart_path}")
         return repo, cart
 
-    def agent(self, user: str, repo: Repository, cart: CARTPolicy, seed: int) -> QLearningUCB:
-        path = self.policy_path(user)
-        if path.exists():
-            return QLearningUCB.load(path)
+    def agent(self, user: str, repo: Repository, cart: CARTPolicy, seed: int) -> tuple[QLearningUCB, PolicyInfo | None]:
+        """The user's stored policy for this activity and what is known of it, or a new one (and ``None``)."""
+        stored = load_policy(repo, user, self.activity.name)
+        if stored is not None:
+            return stored
         available = available_actions(self.activity, repo.labeled_behaviors(activity=self.activity.name))
         self.notes.append(f"started a new policy for {user}")
-        return QLearningUCB(CandidateSpec.from_proposer(self.activity, CARTProposer(cart), available), seed=seed)
-
-    def save_agent(self, user: str, agent: QLearningUCB) -> Path:
-        path = self.policy_path(user)
-        tmp = path.with_name(path.name + ".saving.npz")
-        agent.save(tmp)
-        os.replace(tmp, path)
-        return path
+        return QLearningUCB(CandidateSpec.from_proposer(self.activity, CARTProposer(cart), available), seed=seed), None
 
 
 def run_session(
@@ -172,8 +165,9 @@ def run_session(
     repo, cart = workspace.prepare(seed)
     activity = workspace.activity
     try:
-        agent = workspace.agent(user_name, repo, cart, seed)
-        chooser = DemonstrationChooser(repo, rule="varied", rng=np.random.default_rng(seed))
+        agent, info = workspace.agent(user_name, repo, cart, seed)
+        turns_before, sessions = (0, 0) if info is None else (info.turns, info.sessions)
+        chooser = DemonstrationChooser(repo, rule="varied", rng=np.random.default_rng(seed), activity=activity.name)
         state = user.reset()
         turns, total, done = [], 0.0, False
         record = {"user": user_name, "activity": activity.name, "seed": seed, "episodes_before": agent.episodes, "turns": turns}
@@ -181,25 +175,28 @@ def run_session(
             action = agent.act(state)
             labeled = activity.action_names(action)
             step = activity.step_ids[activity.decode(state)[0]]
-            demo = chooser.choose(labeled["behavior"], labeled["speech"], labeled["movement"], step=step)
-            display(robot, demo)
+            choice = chooser.choose(labeled["behavior"], labeled["speech"], labeled["movement"], step=step)
+            display(robot, choice)
             nxt, reward, done = user.respond(state, action)
             agent.update(state, action, reward, nxt, done)
             turn = {
                 "turn": len(turns) + 1, "state": activity.state_names(state), "behavior": labeled,
-                "demonstration": demo.id, "utterance": demo.text, "response": activity.state_names(nxt), "reward": reward,
+                "source": choice.source, "words": choice.words.id, "gesture": choice.gesture.id,
+                "utterance": choice.text, "response": activity.state_names(nxt), "reward": reward,
             }
             turns.append(turn)
             total += reward
             if done:
                 agent.episodes += 1
-            workspace.save_agent(user_name, agent)  # after every completed turn
+            if len(turns) == 1:
+                sessions += 1
+            # After every completed turn, in one transaction: an interruption keeps the last one.
+            save_policy(repo, user_name, activity.name, agent, turns=turns_before + len(turns), sessions=sessions)
             if on_turn is not None:
                 on_turn(turn)
             state = nxt
-        record.update({"completed": done, "n_turns": len(turns), "total_reward": total, "notes": list(workspace.notes)})
-        repo.add_model(f"policy:{user_name}", "q_policy", str(workspace.policy_path(user_name)),
-                       {"seed": seed}, {"turns": len(turns), "completed": done})
+        record.update({"completed": done, "n_turns": len(turns), "total_reward": total, "notes": list(workspace.notes),
+                       "policy": {"repository": repo.location, "turns": turns_before + len(turns), "sessions": sessions}})
     finally:
         repo.close()
     if log is not None:

@@ -6,7 +6,10 @@ For each behavior the activity asks caregivers to demonstrate (Table 1 and
 recording, and the caregiver accepts it, asks for the next recording of the same
 behavior (redo), or skips the behavior. Accepted demonstrations are labeled and
 imported into the repository in one transaction at the end; the summary names the
-behaviors that still lack a demonstration.
+behaviors that still lack a demonstration and, per behavior, the steps at which
+the repository has none (:func:`demonstration_gaps`): there the robot can only
+show a demonstration given at another step, whose words may name another step's
+objects.
 """
 
 from __future__ import annotations
@@ -35,6 +38,33 @@ class TeachingResult:
     rejected: list[str] = field(default_factory=list)
     missing: list[str] = field(default_factory=list)
     """The activity's demonstrated behaviors ("3. Instruct the senior to fill the kettle.") with none accepted."""
+    gaps: dict[str, list[str]] = field(default_factory=dict)
+    """Behavior id -> the steps at which it was never demonstrated (:func:`demonstration_gaps`), after the import."""
+
+
+def demonstration_gaps(activity: Activity, repo: Repository) -> dict[str, list[str]]:
+    """Per behavior, the steps that may call for it at which the repository has no demonstration of it.
+
+    The steps that may call for a behavior are those at which the activity's
+    assistance rules make it appropriate in some functioning state, and those
+    of the scenarios it is to be demonstrated in. A demonstration counts if it
+    is of this activity, usable and labeled (what the robot can show).
+
+    Returns
+    -------
+    dict
+        Behavior id -> step ids in activity order, for the behaviors (in
+        activity order) that have such steps.
+    """
+    wanted: dict[str, set[str]] = {b: set() for b in activity.behavior_ids}
+    for k, step in enumerate(activity.steps):
+        for b in set(activity.appropriate[k].tolist()):
+            wanted[activity.behavior_ids[b]].add(step.id)
+    for entry in activity.demonstrations:
+        wanted[entry.behavior].update(entry.scenario.steps)
+    shown = {(d.behavior, d.step) for d in repo.demonstrations(activity=activity.name, usable=True, labeled=True)}
+    gaps = {b: [s for s in activity.step_ids if s in steps and (b, s) not in shown] for b, steps in wanted.items()}
+    return {b: steps for b, steps in gaps.items() if steps}
 
 
 def _ask_choice(ask: Callable[[str], str], tell: Callable[[str], None], prompt: str) -> str:
@@ -82,4 +112,5 @@ def teach(
             result.accepted.append(taken)
     if result.accepted:
         result.accepted, _ = import_labeled(repo, result.accepted, activity=activity, source=str(sessions))
+    result.gaps = demonstration_gaps(activity, repo)
     return result
