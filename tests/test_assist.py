@@ -121,10 +121,13 @@ def test_an_interrupted_session_keeps_the_policy_of_the_last_completed_turn(prep
 
     snapshot: list[bytes] = []
     with pytest.raises(KeyboardInterrupt):
-        session(folder, tea, "user1", 0, on_turn=stop_at_five)
+        session(folder, tea, "user1", 0, on_turn=stop_at_five, log=tmp_path / "log.json")
     stored, info = stored_policy(folder, "user1")
     assert int(stored.counts.sum()) == 5 and (info.turns, info.sessions) == (5, 1)
     assert stored_blob(folder, "user1") == snapshot[0]
+    # The log keeps the completed turns and says the session was interrupted.
+    log = json.loads((tmp_path / "log.json").read_text())
+    assert log["interrupted"] and not log["completed"] and log["turns"] == seen and log["n_turns"] == 5
 
 
 def test_typed_states_reject_unknown_names_and_ask_again(tea) -> None:

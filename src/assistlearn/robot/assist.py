@@ -161,9 +161,14 @@ def run_session(
     log: Path | None = None,
     on_turn: Callable[[dict], None] | None = None,
 ) -> dict:
-    """Run one session; returns (and writes to ``log``) the session record with every turn."""
+    """Run one session; returns (and writes to ``log``) the session record with every turn.
+
+    An interrupted session (Ctrl-C, or any error) still writes the turns it
+    completed, with ``"interrupted": true``, before the exception goes on.
+    """
     repo, cart = workspace.prepare(seed)
     activity = workspace.activity
+    record = None
     try:
         agent, info = workspace.agent(user_name, repo, cart, seed)
         turns_before, sessions = (0, 0) if info is None else (info.turns, info.sessions)
@@ -195,10 +200,16 @@ def run_session(
             if on_turn is not None:
                 on_turn(turn)
             state = nxt
-        record.update({"completed": done, "n_turns": len(turns), "total_reward": total, "notes": list(workspace.notes),
-                       "policy": {"repository": repo.location, "turns": turns_before + len(turns), "sessions": sessions}})
+    except BaseException:
+        if record is not None:
+            record["interrupted"] = True
+        raise
     finally:
         repo.close()
-    if log is not None:
-        write_json(log, record)
+        if record is not None:
+            record.setdefault("interrupted", False)
+            record.update({"completed": done, "n_turns": len(turns), "total_reward": total, "notes": list(workspace.notes),
+                           "policy": {"repository": repo.location, "turns": turns_before + len(turns), "sessions": sessions}})
+            if log is not None:
+                write_json(log, record)
     return record

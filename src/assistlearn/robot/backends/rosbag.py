@@ -19,8 +19,9 @@ message is stamped in the bag at the robot time its command starts, from
 ``start_time_ns``; speech at the time it is commanded (the robot's speech node
 is expected to queue utterances, as :class:`~assistlearn.robot.interface.Robot`
 does). The bag is rosbag2 format version 8 (``sqlite3`` or ``mcap`` storage),
-the format of ROS 2 Iron, read by Iron and later (Humble's rosbag2 writes and
-reads version 5, which ``rosbags`` does not write); the message definitions
+the format of ROS 2 Iron, read by Iron and later (Humble's rosbag2 reads older
+versions only, which ``rosbags`` does not write: see docs/robot.md for the
+``ros2 bag reindex`` route); the message definitions
 are from the ``rosbags`` type store of ``distro`` (these three types are the
 same in Humble and Jazzy).
 """
