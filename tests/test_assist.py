@@ -164,3 +164,17 @@ def test_cli_a_corrupt_stored_policy_is_one_clear_line(prepared, tmp_path) -> No
     assert result.exit_code == 2 and "Traceback" not in result.output
     message = " ".join(result.output.split())
     assert "behaviors.db: record user4/tea-making: field 'policies.npz': stored policy is corrupt" in message
+
+
+def test_a_new_policy_uses_the_chosen_learner_and_a_stored_one_keeps_its_own(prepared, tmp_path) -> None:
+    runner = CliRunner(env={"ASSISTLEARN_DEBUG": None})
+    shared, paper = fresh(prepared, tmp_path / "s"), fresh(prepared, tmp_path / "p")
+    assert runner.invoke(app, ["assist", "--user", "user2", "--out", str(shared), "--max-turns", "3"]).exit_code == 0
+    assert runner.invoke(app, ["assist", "--user", "user2", "--out", str(paper), "--max-turns", "3", "--learner", "paper"]).exit_code == 0
+    assert stored_policy(shared, "user2")[0].config.share_labels
+    assert not stored_policy(paper, "user2")[0].config.share_labels
+    again = runner.invoke(app, ["assist", "--user", "user2", "--out", str(paper), "--max-turns", "3"])
+    assert again.exit_code == 0 and "keeps its own learner" in again.output
+    assert not stored_policy(paper, "user2")[0].config.share_labels
+    bad = runner.invoke(app, ["assist", "--user", "user2", "--out", str(paper), "--learner", "greedy"])
+    assert bad.exit_code == 2 and "unknown learner 'greedy'" in bad.output

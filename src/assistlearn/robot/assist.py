@@ -29,7 +29,7 @@ import numpy as np
 from .._files import write_json
 from ..activities import Activity
 from ..agents.candidates import CandidateSpec, available_actions
-from ..agents.qlearning import QLearningUCB
+from ..agents.qlearning import QLearningConfig, QLearningUCB, shared_labels_config
 from ..lfd import CARTPolicy, state_features
 from ..lfd.proposer import CARTProposer
 from ..repository import PolicyInfo, Repository, load_policy, save_policy
@@ -108,6 +108,9 @@ class Workspace:
 
     folder: Path
     activity: Activity
+    learner: QLearningConfig = field(default_factory=shared_labels_config)
+    """The learner of a user's new policy (a stored policy keeps its own): ours by default,
+    which meets far fewer undesirable user states than the paper's (docs/personalization.md)."""
     notes: list[str] = field(default_factory=list)
 
     @property
@@ -144,10 +147,15 @@ class Workspace:
         """The user's stored policy for this activity and what is known of it, or a new one (and ``None``)."""
         stored = load_policy(repo, user, self.activity.name)
         if stored is not None:
+            agent, info = stored
+            if agent.config != self.learner:
+                self.notes.append(f"{user}'s stored policy keeps its own learner (share_labels={agent.config.share_labels})")
             return stored
         available = available_actions(self.activity, repo.labeled_behaviors(activity=self.activity.name))
-        self.notes.append(f"started a new policy for {user}")
-        return QLearningUCB(CandidateSpec.from_proposer(self.activity, CARTProposer(cart), available), seed=seed), None
+        kind = "shared labels" if self.learner.share_labels else "the paper's learner"
+        self.notes.append(f"started a new policy for {user} ({kind})")
+        spec = CandidateSpec.from_proposer(self.activity, CARTProposer(cart), available)
+        return QLearningUCB(spec, self.learner, seed=seed), None
 
 
 def run_session(
