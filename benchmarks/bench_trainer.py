@@ -49,6 +49,7 @@ def parse_args(argv=None) -> argparse.Namespace:
              "four method x compliance cells, so the default 8 is two per cell; 0 skips the plain loop",
     )
     p.add_argument("--seed", type=int, default=0, help="root seed of the grid (as PersonalizationConfig.seed)")
+    p.add_argument("--share-labels", action="store_true", help="time our learner (shared_labels_config) instead of the paper's")
     p.add_argument("--repeats", type=int, default=3, help="timed repetitions of the fast grid (median reported)")
     p.add_argument(
         "--cold-compile", action="store_true",
@@ -115,13 +116,13 @@ def run(args: argparse.Namespace) -> int:
     from assistlearn.agents import _kernel
     from assistlearn.agents.batched import RunSpec, train_batch
     from assistlearn.agents.candidates import CandidateSpec, GroundTruthProposer
-    from assistlearn.agents.qlearning import QLearningConfig, QLearningUCB
+    from assistlearn.agents.qlearning import QLearningConfig, QLearningUCB, shared_labels_config
     from assistlearn.experiments.personalization import run_seeds
     from assistlearn.users import UserModel, load_profile
     from assistlearn.users.mdp import solve
 
     tic = time.perf_counter()
-    config = QLearningConfig()
+    config = shared_labels_config() if args.share_labels else QLearningConfig()
     tea = load_activity("tea-making")
     specs = {"oracle_rl": CandidateSpec.from_proposer(tea, GroundTruthProposer()), "rl_only": CandidateSpec.all_actions(tea)}
 
