@@ -27,7 +27,8 @@ def _save(fig: Figure, path: str | Path, dpi: int = 130) -> Path:
     return path
 
 
-def _panels(result: Mapping, metric: str, ylabel: str, path, log_y: bool, methods: Sequence[str] | None = None) -> Path:
+def _panels(result: Mapping, metric: str, ylabel: str, path, log_y: bool, methods: Sequence[str] | None = None,
+            learner: str | None = None) -> Path:
     records = result["records"]
     curves = result["curves"]
     methods = list(methods or dict.fromkeys(r["method"] for r in records))
@@ -57,13 +58,15 @@ def _panels(result: Mapping, metric: str, ylabel: str, path, log_y: bool, method
                 ax.set_ylabel(ylabel)
             ax.grid(alpha=0.3)
     axes[0, -1].legend(fontsize=7, loc="lower right" if metric == "returns" else "upper right")
-    fig.suptitle(f"{ylabel} per episode (mean over {records[0]['n_runs']} runs; dotted: convergence)", fontsize=11)
+    who = f"{learner}: " if learner else ""
+    fig.suptitle(f"{who}{ylabel} per episode (mean over {records[0]['n_runs']} runs; dotted: convergence)", fontsize=11)
     return _save(fig, path)
 
 
-def plot_cumulative_reward(result: Mapping, path: str | Path, methods: Sequence[str] | None = None) -> Path:
-    """The paper's Figure 8 from a personalization result dict."""
-    return _panels(result, "returns", "cumulative reward", path, log_y=False, methods=methods)
+def plot_cumulative_reward(result: Mapping, path: str | Path, methods: Sequence[str] | None = None,
+                           learner: str | None = None) -> Path:
+    """The paper's Figure 8 from a personalization result dict (``learner`` names it in the title)."""
+    return _panels(result, "returns", "cumulative reward", path, log_y=False, methods=methods, learner=learner)
 
 
 def plot_shortfall(result: Mapping, path: str | Path, window: int = 20, methods: Sequence[str] | None = None) -> Path:

@@ -127,7 +127,7 @@ def write_all(results: dict, personalization: dict, policy, cv, out: Path, share
         "table4_labels": plot_label_distribution(results["labels"], fig / "table4_labels.png", PAPER_LABELS),
     }
     if shared is not None:
-        files["figure8_shared_labels"] = plot_cumulative_reward(shared, fig / "figure8_shared_labels.png")
+        files["figure8_shared_labels"] = plot_cumulative_reward(shared, fig / "figure8_shared_labels.png", learner="shared labels")
     files["report"] = write_html(results, files, Path(out) / "report.html")
     return {k: str(v) for k, v in files.items()}
 
