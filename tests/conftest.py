@@ -1,7 +1,18 @@
-"""Shared fixtures: a tiny two-step activity and a user whose optimum is computable by hand."""
+"""Shared fixtures: a tiny two-step activity, a user whose optimum is computable by hand, tea-making.
+
+And what the tests of the ``assistlearn`` command (``test_cli.py``, ``test_cli_study.py``)
+share: the study run in the background, simulated demonstrations, a corrupt database.
+"""
 
 from __future__ import annotations
 
+import json
+import os
+import subprocess
+import sys
+from pathlib import Path
+
+import numpy as np
 import pytest
 
 from assistlearn.activities import Activity, load_activity
@@ -62,3 +73,67 @@ def tiny_model(tiny_activity):
         return UserModel.build(tiny_activity, profile)
 
     return build
+
+
+@pytest.fixture(scope="module")
+def tea() -> Activity:
+    """The bundled tea-making activity, loaded once per module."""
+    return load_activity("tea-making")
+
+
+# -- the assistlearn command: what test_cli.py and test_cli_study.py share ---------------
+# cli_support (typer, the whole command) is imported in the fixtures, not here, so that
+# a run without the command's tests does not load it.
+
+
+@pytest.fixture(scope="session")
+def study_process(tmp_path_factory):
+    """Start ``assistlearn study --out DIR --episodes 30 --runs 1``; yield (DIR, process, log folder).
+
+    The study runs through the real entry point (``python -m assistlearn``) in a
+    subprocess, once per session, started the first time a test asks for it:
+    ``test_cli.py`` asks before its first test when the run will need the study, so
+    that its quick tests run while the study works; ``study`` waits for it.
+    """
+    from cli_support import EPISODES, RUNNER
+
+    out, logs = tmp_path_factory.mktemp("study"), tmp_path_factory.mktemp("study-logs")
+    argv = [sys.executable, "-m", "assistlearn", "study", "--out", str(out), "--episodes", str(EPISODES), "--runs", "1"]
+    # Files, not pipes: nobody reads the output until the study is needed.
+    with open(logs / "stdout", "wb") as stdout, open(logs / "stderr", "wb") as stderr:
+        env = {k: v for k, v in os.environ.items() if k not in RUNNER.env}
+        proc = subprocess.Popen(argv, stdout=stdout, stderr=stderr, env=env)
+    yield out, proc, logs
+    if proc.poll() is None:  # the run ended before a test waited for it (-x, Ctrl-C)
+        proc.kill()
+        proc.wait()
+
+
+@pytest.fixture(scope="session")
+def study(study_process):
+    """The finished study: (DIR, its stdout, results.json)."""
+    out, proc, logs = study_process
+    proc.wait(timeout=600)
+    stderr = (logs / "stderr").read_text(encoding="utf-8")
+    assert proc.returncode == 0, stderr
+    assert "Traceback" not in stderr
+    stdout = (logs / "stdout").read_text(encoding="utf-8")
+    return out, stdout, json.loads((out / "results.json").read_text(encoding="utf-8"))
+
+
+@pytest.fixture(scope="session")
+def demos_file(tmp_path_factory) -> Path:
+    """A small simulated study (2 demonstrators) written by ``demos simulate``."""
+    from cli_support import assert_ok, run
+
+    path = tmp_path_factory.mktemp("demos") / "demos.jsonl"
+    assert_ok(run("demos", "simulate", path, "--demonstrators", 2, "--seed", 3))
+    return path
+
+
+@pytest.fixture
+def corrupt_db(tmp_path) -> Path:
+    """8 KiB of random bytes where a repository is expected."""
+    path = tmp_path / "corrupt.db"
+    path.write_bytes(np.random.default_rng(0).bytes(8192))
+    return path

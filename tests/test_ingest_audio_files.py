@@ -1,0 +1,135 @@
+"""Audio ingestion's input files: WAV formats and resampling, files that are not usable audio,
+and transcripts the user already has (text and JSON).
+
+The WAV files are written by hand (``audio_support.write_wav``), so no speech engine is needed.
+"""
+
+from __future__ import annotations
+
+import struct
+import wave
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from assistlearn.errors import AudioError
+from assistlearn.ingest.audio import ingest_audio, ingest_transcript, read_wav, resample
+from assistlearn.ingest.recognize import read_transcript
+from audio_support import TEA, Echo, silence, write_wav
+
+
+# -- reading WAV files ---------------------------------------------------------------
+@pytest.mark.parametrize(
+    "bits, float_, extensible, tol",
+    [(8, False, False, 1 / 100), (16, False, False, 1e-4), (24, False, False, 1e-6), (24, False, True, 1e-6),
+     (32, False, False, 1e-8), (32, True, False, 1e-6), (16, False, True, 1e-4)],
+)  # fmt: skip
+def test_read_wav_decodes_every_sample_format(tmp_path, bits, float_, extensible, tol) -> None:
+    rate = 11025
+    t = np.arange(rate // 10) / rate
+    x = 0.5 * np.sin(2 * np.pi * 440 * t)
+    audio = read_wav(write_wav(tmp_path / "x.wav", x, rate, bits, float_=float_, extensible=extensible))
+    assert audio.rate == rate
+    np.testing.assert_allclose(audio.samples, x, atol=tol)
+
+
+def test_read_wav_averages_channels_and_agrees_with_the_wave_module(tmp_path) -> None:
+    rate = 8000
+    x = np.linspace(-0.5, 0.5, 800)
+    stereo = np.stack([x, x / 2], axis=1)
+    path = write_wav(tmp_path / "s.wav", stereo, rate)
+    with wave.open(str(path)) as w:
+        assert (w.getnchannels(), w.getsampwidth(), w.getnframes()) == (2, 2, 800)
+    np.testing.assert_allclose(read_wav(path).samples, 0.75 * x, atol=1e-4)
+
+
+def test_resample_keeps_duration_and_pitch() -> None:
+    rate = 44100
+    x = np.sin(2 * np.pi * 1000 * np.arange(rate) / rate)
+    y = resample(x, rate, 16000)
+    assert len(y) == 16000
+    spectrum = np.abs(np.fft.rfft(y))
+    assert np.argmax(spectrum) == 1000  # 1 Hz bins over one second
+
+
+# -- bad inputs ----------------------------------------------------------------------
+def _one_line(e: pytest.ExceptionInfo, path: Path) -> str:
+    message = str(e.value)
+    assert "\n" not in message and message.startswith(str(path))
+    return message
+
+
+def test_random_bytes_are_not_a_wav_file(tmp_path) -> None:
+    path = tmp_path / "noise.wav"
+    path.write_bytes(np.random.default_rng(0).bytes(5000))
+    with pytest.raises(AudioError) as e:
+        ingest_audio(path, activity=TEA)
+    assert "not a WAV file" in _one_line(e, path)
+
+
+@pytest.mark.parametrize("keep, problem", [(0, "empty file"), (8, "truncated header"), (30, "truncated"),
+                                           (44, "no audio samples")])  # fmt: skip
+def test_empty_and_truncated_files(tmp_path, keep, problem) -> None:
+    good = write_wav(tmp_path / "good.wav", np.zeros(1000), 16000)
+    path = tmp_path / "bad.wav"
+    path.write_bytes(good.read_bytes()[:keep])
+    with pytest.raises(AudioError) as e:
+        read_wav(path)
+    assert problem in _one_line(e, path)
+
+
+def test_missing_file_and_compressed_wav(tmp_path) -> None:
+    with pytest.raises(AudioError, match="cannot read"):
+        read_wav(tmp_path / "absent.wav")
+    path = write_wav(tmp_path / "a.wav", np.zeros(100), 8000)
+    data = bytearray(path.read_bytes())
+    data[20:22] = struct.pack("<H", 6)  # A-law
+    path.write_bytes(bytes(data))
+    with pytest.raises(AudioError, match="unsupported encoding"):
+        read_wav(path)
+
+
+def test_silence_has_no_speech(tmp_path) -> None:
+    path = write_wav(tmp_path / "quiet.wav", silence(3.0, 16000), 16000)
+    with pytest.raises(AudioError) as e:
+        ingest_audio(path, activity=TEA, recognizer=Echo())
+    assert _one_line(e, path) == f"{path}: no speech found (longest voiced stretch 0.0 s)"
+
+
+# -- transcripts the user already has ------------------------------------------------
+def test_text_transcript_is_labeled_without_audio(tmp_path) -> None:
+    path = tmp_path / "t.txt"
+    path.write_text("# start end text\n0.0 1.5 Fill the kettle.\n\n2.5\t4.0\tMaybe add some milk?\n"
+                    "5 6.2 How are you today?\n")  # fmt: skip
+    records = ingest_transcript(path, activity=TEA)
+    assert [r["speech_label"] for r in records] == ["assertive", "suggestive", "other"]
+    assert records[1] == {"start": 2.5, "end": 4.0, "text": "Maybe add some milk?", "speech_label": "suggestive"}
+
+
+@pytest.mark.parametrize("content, where", [
+    ("0 1 Fill it.\n1 2\n", "line 2: expected 'start end text'"),
+    ("0 1 Fill it.\n\nabc 2 Stir.\n", "line 3: start and end must be seconds"),
+    ("3 1 Fill it.\n", "line 1: times must satisfy 0 <= start <= end"),
+])  # fmt: skip
+def test_malformed_text_transcript_names_the_line(tmp_path, content, where) -> None:
+    path = tmp_path / "t.txt"
+    path.write_text(content)
+    with pytest.raises(AudioError) as e:
+        read_transcript(path)
+    assert _one_line(e, path).startswith(f"{path}: {where}")
+
+
+@pytest.mark.parametrize("data, where", [
+    ('[{"start": 0, "end": 1, "text": "Fill it."}, {"start": 0, "text": "x"}]', "record 1: field 'end'"),
+    ('{"utterances": [{"start": 0, "end": 1, "text": 5}]}', "record 0: field 'text'"),
+    ('[1]', "record 0: expected an object"),
+    ('{"a": 1}', "expected a list of utterances"),
+    ('[{"start": 0,', "line 1: invalid JSON"),
+])  # fmt: skip
+def test_malformed_json_transcript_names_the_record(tmp_path, data, where) -> None:
+    path = tmp_path / "t.json"
+    path.write_text(data)
+    with pytest.raises(AudioError) as e:
+        read_transcript(path)
+    assert where in _one_line(e, path)

@@ -1,0 +1,76 @@
+"""The domain language model the recognizer uses: a distribution over its vocabulary,
+pronunciations, n-grams, and held-out sentences that no template produces.
+"""
+
+from __future__ import annotations
+
+import math
+from pathlib import Path
+
+import pytest
+
+from assistlearn.ingest.language_model import (
+    EOS,
+    domain_sentences,
+    ngram_counts,
+    pronounce,
+    read_dictionary,
+    tokenize,
+    write_language_model,
+)
+from audio_support import LEX, TEA, heldout_lines
+
+
+# -- the domain language model -------------------------------------------------------
+def _read_arpa(path: Path) -> tuple[dict, dict]:
+    prob, bow, n = {}, {}, 0
+    for line in path.read_text().splitlines():
+        if line.startswith("\\") and line.endswith("-grams:"):
+            n = int(line[1])
+        elif n and line and not line.startswith("\\"):
+            parts = line.split("\t")
+            gram = tuple(parts[1].split())
+            prob[gram] = 10 ** float(parts[0])
+            if len(parts) > 2:
+                bow[gram] = 10 ** float(parts[2])
+    return prob, bow
+
+
+def _p(word: str, history: tuple[str, ...], prob: dict, bow: dict) -> float:
+    if (*history, word) in prob:
+        return prob[(*history, word)]
+    return bow.get(history, 1.0) * _p(word, history[1:], prob, bow) if history else 0.0
+
+
+@pytest.fixture(scope="session")
+def tea_model(tmp_path_factory):
+    return write_language_model(tmp_path_factory.mktemp("lm"), TEA, LEX)
+
+
+def test_the_model_is_a_distribution_over_its_vocabulary(tea_model) -> None:
+    files = tea_model
+    prob, bow = _read_arpa(files.lm)
+    words = [*files.vocabulary, EOS]
+    for history in [("<s>",), ("<s>", "can"), ("the",), ("fill", "the"), ("kettle",), ("zebra", "the")]:
+        history = tuple(h for h in history if (h,) in prob)
+        assert math.isclose(sum(_p(w, history, prob, bow) for w in words), 1.0, abs_tol=2e-3), history
+
+
+def test_unknown_words_are_dropped_and_compounds_pronounced(tmp_path, tea_model) -> None:
+    files = write_language_model(tmp_path, extra_sentences=["qzxv the teabag"])
+    assert "qzxv" in files.dropped and "qzxv" not in files.vocabulary and "qzxv" not in files.lm.read_text()
+    assert "teabag" in tea_model.vocabulary and "teabag" in files.vocabulary
+    prons = read_dictionary()
+    assert pronounce("teabag", prons) == (f"{prons['tea'][0]} {prons['bag'][0]}",)
+    dict_words = {line.split()[0].split("(")[0] for line in files.dictionary.read_text().splitlines()}
+    assert dict_words == set(files.vocabulary)
+
+
+def test_dropped_words_break_the_ngrams() -> None:
+    counts = ngram_counts([["fill", None, "kettle"]], 3)
+    assert ("fill", "kettle") not in counts[1] and ("<s>", "fill") in counts[1] and ("kettle",) in counts[0]
+
+
+def test_heldout_sentences_are_in_no_template() -> None:
+    sentences = {s for group in domain_sentences(TEA, LEX).values() for s in group}
+    assert not [t for t in heldout_lines() if " ".join(tokenize(t)) in sentences]
