@@ -256,6 +256,7 @@ def test_cli_reads_json_by_extension_or_format(tmp_path):
     [
         (["--format", "csv"], "skel.json: line 1: field 'frame': missing column"),
         (["--body-id", "9"], "no body 9 in the file"),
+        (["--body-id", "one"], "an Azure Kinect body_id is a whole number, got 'one'"),
         (["--format", "openni"], "unknown skeleton format 'openni'"),
         (["--out", "{path}"], "would overwrite the skeleton file"),
     ],

@@ -63,9 +63,10 @@ class AudioError(AssistlearnError):
 
 
 class SkeletonError(AssistlearnError):
-    """A skeleton track file (CSV) is malformed.
+    """A skeleton track (CSV, Azure Kinect JSON or a ROS4HRI bag) is malformed.
 
-    Names the file, the line (1 is the header) and the field:
+    Names the file, the record (a CSV line, 1 is the header; a JSON path or a
+    bag's topic and message) and the field:
     ``skel.csv: line 17: field 'x': 'abc' is not a number``.
     """
 

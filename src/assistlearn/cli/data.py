@@ -107,11 +107,14 @@ def repo_list(
 @user_errors
 def ingest_skeleton_cmd(
     file: Path = typer.Argument(..., help="Skeleton track: long CSV 'frame,joint,x,y,z' (optional 'time'), meters, "
-                                "OpenNI names; or Azure Kinect body tracking JSON (.json, offline_processor output)."),
-    out: Optional[Path] = typer.Option(None, help="JSON file for the robot joint track "
-                                       "(default: FILE with .json; FILE.joints.json for a .json FILE)."),
-    format: str = typer.Option("auto", "--format", help="auto (by extension: .json is azure-kinect), csv or azure-kinect."),
-    body_id: Optional[int] = typer.Option(None, help="Azure Kinect: the body to use (default: the one in most frames)."),
+                                "OpenNI names; Azure Kinect body tracking JSON (.json, offline_processor output); "
+                                "or a ROS 2 bag of ROS4HRI body tracking (/tf): its folder, .mcap or .db3."),
+    out: Optional[Path] = typer.Option(None, help="JSON file for the robot joint track (default: FILE with .json; "
+                                       "FILE.joints.json for a .json FILE; FOLDER.json beside a bag folder)."),
+    format: str = typer.Option("auto", "--format", help="auto (a folder, .mcap or .db3 is ros4hri, .json "
+                               "azure-kinect, anything else csv), csv, azure-kinect or ros4hri."),
+    body_id: Optional[str] = typer.Option(None, help="Azure Kinect or ROS4HRI: the body to use (a Kinect body_id; "
+                                          "the <id> of a bag's body_<id> frame); default: the one in most frames."),
     mirror: bool = typer.Option(False, help="Mirror the demonstrator (their right arm drives the robot's left)."),
     max_gap: int = typer.Option(10, min=0, help="Longest tracking gap (frames) filled by interpolation."),
     max_lost: float = typer.Option(0.3, min=0.0, max=1.0, help="Lost-frame fraction above which the track is unusable."),
@@ -120,7 +123,12 @@ def ingest_skeleton_cmd(
     from ..ingest.skeleton import ingest_skeleton, write_joint_track_json
     from ..labeling import movement_activity
 
-    target = out or (file.with_suffix(".json") if file.suffix.lower() != ".json" else file.with_suffix(".joints.json"))
+    if out is not None:
+        target = out
+    elif file.is_dir():  # a bag folder: its name may hold dots (with_suffix would cut them)
+        target = file.with_name(file.name + ".json")
+    else:
+        target = file.with_suffix(".json") if file.suffix.lower() != ".json" else file.with_suffix(".joints.json")
     if target.resolve() == file.resolve():
         raise ValueError(f"--out {target} would overwrite the skeleton file")
     result = ingest_skeleton(file, mirror=mirror, max_gap=max_gap, max_lost_fraction=max_lost, format=format,

@@ -46,10 +46,11 @@ retargeting uses the six arm joints only.
 Bodies
 ------
 The SDK tracks everyone in view, each with a ``body_id``. One body is used for
-the whole file: ``body_id`` if given, else the body present in the most frames
-(the demonstrator is the one the recording is of; an onlooker or a passer-by is
-in part of it); if several are equally frequent, the nearest to the sensor (the
-smallest median depth of its shoulders' midpoint), then the smallest id. The
+the whole file (:func:`.track.choose_body`): ``body_id`` if given, else the
+body present in the most frames (the demonstrator is the one the recording is
+of; an onlooker or a passer-by is in part of it); if several are equally
+frequent, the nearest to the sensor (the smallest median depth of its
+shoulders' midpoint), then the smallest id. The
 track's warnings name the other bodies seen. The SDK gives a person it lost and
 found again a new id: the demonstrator's track is then split between two ids,
 and the frames of the other one count as lost.
@@ -67,7 +68,7 @@ import numpy as np
 
 from ..demonstrations.record import FRAME_RATE_HZ
 from ..errors import SkeletonError
-from .track import USED_JOINTS, SkeletonTrack, Where, build_track
+from .track import USED_JOINTS, SkeletonTrack, Where, build_track, choose_body
 
 __all__ = ["AZURE_KINECT_JOINTS", "JOINT_MAP", "read_azure_kinect_json"]
 
@@ -155,38 +156,6 @@ def _body(path: Path, body: Any, where: str, columns: dict[str, int], n_joints: 
     return body_id, out * _TO_SENSOR
 
 
-def _choose_body(bodies: dict[int, dict[int, np.ndarray]], body_id: int | None) -> tuple[int | None, list[str]]:
-    """The body used (module docstring) and a warning naming the others, if any."""
-    if body_id is not None:
-        if body_id not in bodies:
-            seen = ", ".join(map(str, sorted(bodies))) or "none"
-            raise ValueError(f"no body {body_id} in the file (bodies seen: {seen})")
-    if not bodies:
-        return None, []
-
-    def depth(b: int) -> float:
-        z = [(p[USED_JOINTS.index("left_shoulder"), 2] + p[USED_JOINTS.index("right_shoulder"), 2]) / 2
-             for p in bodies[b].values()]
-        with np.errstate(all="ignore"):
-            d = float(np.nanmedian(z)) if np.isfinite(z).any() else math.inf
-        return d
-
-    ranked = sorted(bodies, key=lambda b: (-len(bodies[b]), depth(b), b))
-    chosen = ranked[0] if body_id is None else body_id
-    if len(bodies) == 1:
-        return chosen, []
-    why = "given" if body_id is not None else "the one in most frames" + (
-        ", nearest the sensor" if len(bodies[ranked[1]]) == len(bodies[ranked[0]]) else "")
-    def frames(b: int) -> str:
-        return f"{len(bodies[b])} frame{'s' if len(bodies[b]) != 1 else ''}"
-
-    others = ", ".join(f"body {b} ({frames(b)}, {depth(b):.1f} m)" for b in ranked if b != chosen)
-    return chosen, [
-        f"{len(bodies)} bodies in the file: used body {chosen} ({why}; {frames(chosen)}, "
-        f"{depth(chosen):.1f} m away); also seen: {others}. Choose another with body_id (--body-id)"
-    ]
-
-
 def read_azure_kinect_json(
     path: str | Path, *, body_id: int | None = None, default_rate_hz: float = FRAME_RATE_HZ
 ) -> SkeletonTrack:
@@ -252,7 +221,7 @@ def read_azure_kinect_json(
                 raise _fail(path, f"body_id {bid} is twice in this frame", f"{where}.bodies[{k}].body_id")
             in_frame.add(bid)
             bodies.setdefault(bid, {})[number] = xyz
-    chosen, warnings = _choose_body(bodies, body_id)
+    chosen, warnings = choose_body(bodies, body_id)
     track = bodies.get(chosen, {}) if chosen is not None else {}
     rows = {n: dict(zip(USED_JOINTS, track[n])) if n in track else {} for n in numbers}
     return build_track(path, rows, times, default_rate_hz=default_rate_hz,

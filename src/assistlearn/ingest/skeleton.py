@@ -1,4 +1,4 @@
-"""Skeleton tracks (CSV, Azure Kinect JSON) to robot arm joint tracks, with tracking loss filled and reported.
+"""Skeleton tracks (CSV, Azure Kinect JSON, ROS4HRI bags) to robot arm joint tracks, tracking loss filled and reported.
 
 The CSV file is the long format written by a skeleton tracker's exporter, one
 row per frame and joint::
@@ -15,8 +15,9 @@ names are OpenNI/NiTE's, the demonstrator's own sides: ``left_shoulder``,
 and any other joint (``head``, ``neck``, hips...) are accepted and ignored, as
 are extra columns; column and joint names are matched ignoring case and
 surrounding spaces. An empty field or ``nan`` is a joint the tracker lost.
-The Azure Kinect Body Tracking SDK's JSON is read by :mod:`.kinect` into the
-same track (:func:`read_skeleton` picks the reader).
+The Azure Kinect Body Tracking SDK's JSON is read by :mod:`.kinect`, and the
+TF frames of a ROS4HRI body tracker recorded in a ROS 2 bag by :mod:`.ros4hri`,
+into the same track (:func:`read_skeleton` picks the reader).
 
 Each frame is retargeted to Casper's angles by :func:`.retarget.retarget`
 (Eqs 8-12; frames, axes and the paper departures are in that module). A frame
@@ -43,10 +44,12 @@ import numpy as np
 from ..demonstrations.record import FRAME_RATE_HZ
 from ..errors import SkeletonError
 from .kinect import read_azure_kinect_json
+from .ros4hri import read_ros4hri_bag
 from .retarget import Gap, RetargetResult, heading_angle, retarget
 from .track import KNOWN_UNUSED_JOINTS, USED_JOINTS, SkeletonTrack, Where, build_track
 
 __all__ = [
+    "BAG_SUFFIXES",
     "FORMATS",
     "Gap",
     "RetargetResult",
@@ -61,8 +64,11 @@ __all__ = [
 
 COLUMNS = ("frame", "joint", "x", "y", "z")
 """Required columns; ``time`` is optional."""
-FORMATS = ("auto", "csv", "azure-kinect")
-"""Skeleton file formats: ``auto`` is ``azure-kinect`` for a ``.json`` file, else ``csv``."""
+FORMATS = ("auto", "csv", "azure-kinect", "ros4hri")
+"""Skeleton file formats; ``auto``: a folder or :data:`BAG_SUFFIXES` is ``ros4hri``, ``.json``
+``azure-kinect``, anything else ``csv``."""
+BAG_SUFFIXES = (".mcap", ".db3")
+"""The storage files of a ROS 2 bag (a bag is also a folder, with ``metadata.yaml``)."""
 MAX_JUMP_M = 0.5
 """A shoulder midpoint moving farther than this between consecutive frames is a possible identity switch."""
 
@@ -187,23 +193,35 @@ def read_skeleton_csv(path: str | Path, *, default_rate_hz: float = FRAME_RATE_H
 
 
 def read_skeleton(
-    path: str | Path, *, format: str = "auto", body_id: int | None = None, default_rate_hz: float = FRAME_RATE_HZ
+    path: str | Path, *, format: str = "auto", body_id: int | str | None = None,
+    default_rate_hz: float = FRAME_RATE_HZ,
 ) -> SkeletonTrack:
     """Read a skeleton track in one of :data:`FORMATS`.
 
-    ``format="auto"`` reads a ``.json`` file as Azure Kinect body tracking output
-    (:func:`.kinect.read_azure_kinect_json`) and any other as the long CSV
-    (:func:`read_skeleton_csv`). ``body_id`` chooses the body of an Azure Kinect
-    file (default: see :mod:`.kinect`); it is refused for a CSV file.
+    ``format="auto"`` reads a folder or a :data:`BAG_SUFFIXES` file as a ROS 2 bag
+    of ROS4HRI body tracking (:func:`.ros4hri.read_ros4hri_bag`), a ``.json``
+    file as Azure Kinect body tracking output (:func:`.kinect.read_azure_kinect_json`)
+    and any other as the long CSV (:func:`read_skeleton_csv`). ``body_id`` chooses
+    the body of an Azure Kinect file (a whole number) or a bag (a REP-155 id);
+    default: see those modules. It is refused for a CSV file.
     """
     if format not in FORMATS:
         raise ValueError(f"unknown skeleton format {format!r} (choose from {', '.join(FORMATS)})")
+    path = Path(path)
     if format == "auto":
-        format = "azure-kinect" if Path(path).suffix.lower() == ".json" else "csv"
+        suffix = path.suffix.lower()
+        format = ("ros4hri" if path.is_dir() or suffix in BAG_SUFFIXES
+                  else "azure-kinect" if suffix == ".json" else "csv")
+    if format == "ros4hri":
+        return read_ros4hri_bag(path, body_id=body_id, default_rate_hz=default_rate_hz)
     if format == "azure-kinect":
+        if isinstance(body_id, str):
+            if not body_id.strip().lstrip("-").isdigit():
+                raise ValueError(f"an Azure Kinect body_id is a whole number, got {body_id!r}")
+            body_id = int(body_id)
         return read_azure_kinect_json(path, body_id=body_id, default_rate_hz=default_rate_hz)
     if body_id is not None:
-        raise ValueError("body_id chooses a body in an Azure Kinect file; a CSV track holds one person")
+        raise ValueError("body_id chooses a body in an Azure Kinect file or a ROS 2 bag; a CSV track holds one person")
     return read_skeleton_csv(path, default_rate_hz=default_rate_hz)
 
 
@@ -264,14 +282,15 @@ def ingest_skeleton(
     heading: str = "shoulders",
     default_rate_hz: float = FRAME_RATE_HZ,
     format: str = "auto",
-    body_id: int | None = None,
+    body_id: int | str | None = None,
 ) -> RetargetResult:
     """Read a skeleton track and retarget it to Casper's arm joint angles.
 
     Parameters
     ----------
     path
-        The skeleton file: a CSV (module docstring) or an Azure Kinect JSON (:mod:`.kinect`).
+        The skeleton file: a CSV (module docstring), an Azure Kinect JSON (:mod:`.kinect`)
+        or a ROS 2 bag of ROS4HRI body tracking (:mod:`.ros4hri`).
     mirror
         False (default): the robot uses the demonstrator's arm on the same side;
         True: it moves as their mirror image. See :mod:`.retarget`.
@@ -289,7 +308,8 @@ def ingest_skeleton(
     Raises
     ------
     SkeletonError
-        If the file is malformed (:func:`read_skeleton_csv`, :func:`.kinect.read_azure_kinect_json`).
+        If the file is malformed (:func:`read_skeleton_csv`, :func:`.kinect.read_azure_kinect_json`,
+        :func:`.ros4hri.read_ros4hri_bag`).
     ValueError
         If an argument is out of range.
     """

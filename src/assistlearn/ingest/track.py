@@ -1,14 +1,17 @@
 """A skeleton track in memory, assembled from the per-frame joint positions a file reader collected.
 
-The readers (:func:`.skeleton.read_skeleton_csv`, :func:`.kinect.read_azure_kinect_json`)
-parse their formats and hand the same three things to :func:`build_track`: the
-positions of the arm joints per frame number, the times given per frame, and
-where in the file each time came from, so that an error names the place.
+The readers (:func:`.skeleton.read_skeleton_csv`, :func:`.kinect.read_azure_kinect_json`,
+:func:`.ros4hri.read_ros4hri_bag`) parse their formats and hand the same three
+things to :func:`build_track`: the positions of the arm joints per frame number,
+the times given per frame, and where in the file each time came from, so that an
+error names the place. The readers of multi-person formats pick the person with
+:func:`choose_body`, one rule for all of them.
 """
 
 from __future__ import annotations
 
-from collections.abc import Mapping
+import math
+from collections.abc import Hashable, Mapping
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -17,7 +20,7 @@ import numpy as np
 from ..errors import SkeletonError
 from .retarget import ARM_SKELETON_JOINTS
 
-__all__ = ["KNOWN_UNUSED_JOINTS", "MAX_FRAMES", "USED_JOINTS", "SkeletonTrack", "Where", "build_track"]
+__all__ = ["KNOWN_UNUSED_JOINTS", "MAX_FRAMES", "USED_JOINTS", "SkeletonTrack", "Where", "build_track", "choose_body"]
 
 USED_JOINTS = ARM_SKELETON_JOINTS
 """Joints read from the file (each must appear at least once), OpenNI/NiTE names."""
@@ -110,6 +113,64 @@ def build_track(
             if joint in positions:
                 positions[joint][frame - first] = xyz
     return SkeletonTrack(str(path), frames, track_times, rate, from_time, positions, ignored_joints, warnings)
+
+
+def choose_body(
+    bodies: Mapping[Hashable, Mapping[int, np.ndarray]], body_id: Hashable | None
+) -> tuple[Hashable | None, list[str]]:
+    """The body a multi-person recording's track follows, and a warning naming the others, if any.
+
+    ``body_id`` if given; else the body present in the most frames (the recording
+    is of the demonstrator; an onlooker or a passer-by is in part of it); among
+    equally frequent bodies the nearest to the sensor (the smallest median depth
+    of its shoulders' midpoint), then the smallest id.
+
+    Parameters
+    ----------
+    bodies
+        ``{body id: {frame: (6, 3) positions}}``, rows in :data:`USED_JOINTS`
+        order, meters in the sensor frame (NaN where not tracked).
+    body_id
+        The body asked for, or None.
+
+    Returns
+    -------
+    chosen, warnings
+        The body id (None if there is no body at all) and at most one warning.
+
+    Raises
+    ------
+    ValueError
+        If ``body_id`` is not one of ``bodies``.
+    """
+    if body_id is not None:
+        if body_id not in bodies:
+            seen = ", ".join(map(str, sorted(bodies))) or "none"
+            raise ValueError(f"no body {body_id} in the file (bodies seen: {seen})")
+    if not bodies:
+        return None, []
+
+    def depth(b: Hashable) -> float:
+        z = [(p[USED_JOINTS.index("left_shoulder"), 2] + p[USED_JOINTS.index("right_shoulder"), 2]) / 2
+             for p in bodies[b].values()]
+        with np.errstate(all="ignore"):
+            d = float(np.nanmedian(z)) if np.isfinite(z).any() else math.inf
+        return d
+
+    ranked = sorted(bodies, key=lambda b: (-len(bodies[b]), depth(b), b))
+    chosen = ranked[0] if body_id is None else body_id
+    if len(bodies) == 1:
+        return chosen, []
+    why = "given" if body_id is not None else "the one in most frames" + (
+        ", nearest the sensor" if len(bodies[ranked[1]]) == len(bodies[ranked[0]]) else "")
+    def frames(b: Hashable) -> str:
+        return f"{len(bodies[b])} frame{'s' if len(bodies[b]) != 1 else ''}"
+
+    others = ", ".join(f"body {b} ({frames(b)}, {depth(b):.1f} m)" for b in ranked if b != chosen)
+    return chosen, [
+        f"{len(bodies)} bodies in the file: used body {chosen} ({why}; {frames(chosen)}, "
+        f"{depth(chosen):.1f} m away); also seen: {others}. Choose another with body_id (--body-id)"
+    ]
 
 
 def _frame_times(
