@@ -122,8 +122,7 @@ def run_kernel(
                     depth[r, s] = d + 1
                 else:
                     break
-            d = depth[r, s]
-            all_s = _all_labels(rank_pos, available, c, s, d, lab_ok[r], open_lab[r, s])
+            # d and all_s are the state's as the loop left them: it only breaks right after computing them.
             # UCB choice with tie-break keys.
             total = max(float(visits[r, s]), 1.0)
             logn = math.log(total)

@@ -9,7 +9,7 @@ from __future__ import annotations
 
 import json
 import zipfile
-from dataclasses import asdict, dataclass
+from dataclasses import asdict, dataclass, replace
 from pathlib import Path
 from typing import BinaryIO, Callable
 
@@ -61,8 +61,8 @@ class QLearningConfig:
         return self.r_max / (1 - self.gamma) if self.optimistic else 0.0
 
 
-def shared_labels_config(**changes) -> QLearningConfig:
-    """Our learner: ``share_labels`` with ``fallback_after = 3``.
+def shared_labels_config(base: QLearningConfig | None = None, **changes) -> QLearningConfig:
+    """Our learner: ``base`` (default: the paper's values) with ``share_labels`` and ``fallback_after = 3``.
 
     With shared labels a state's narrowed candidate is usually one labeled
     behavior backed by its help in every other state; a user who complies 90% of
@@ -70,7 +70,7 @@ def shared_labels_config(**changes) -> QLearningConfig:
     in a thousand, so two failures are weak evidence against it
     (docs/personalization.md shows both).
     """
-    return QLearningConfig(**{"share_labels": True, "fallback_after": 3, **changes})
+    return replace(base or QLearningConfig(), **{"share_labels": True, "fallback_after": 3, **changes})
 
 
 @dataclass

@@ -201,7 +201,7 @@ def _learn(config: PipelineConfig, activity: Activity, repo: Repository, thresho
         return {"personalization": run.records, "summary": rows,
                 "speedup": {f"{c:g}": v for c, v in speedups(rows, "lfd_rl").items()}, "curves": run.curves}
 
-    shared = replace(config.learner, share_labels=True, fallback_after=shared_labels_config().fallback_after)
+    shared = shared_labels_config(config.learner)
     variants = {
         # The paper assumes all nine labeled variants of every behavior exist; a
         # repository of 15 demonstrators rarely has them all.
