@@ -13,41 +13,34 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 from hypothesis.extra import numpy as hnp
 
-from assistlearn.agents.candidates import CandidateSpec, GroundTruthProposer, needs_expansion
-from assistlearn.agents.ucb import argmax_tiebreak, ucb_scores
+from assistlearn.agents.candidates import CandidateSpec, GroundTruthProposer
+from assistlearn.agents.rules import admit, argmax_keys, exhausted, ucb_choose
+from assistlearn.agents.ucb import ucb_score
 from assistlearn.states import N_LABELS
 
 
 # -- the UCB score ---------------------------------------------------------------------
 
 
+def scores(q, counts, visits, lam, cand):
+    return np.array([ucb_score(q[a], counts[a], visits, lam) if cand[a] else -np.inf for a in range(len(q))])
+
+
 def test_ucb_known_values():
     q = np.array([0.5, -0.2, 0.1, 0.3])
     counts = np.array([4, 1, 0, 2])
     cand = np.array([True, True, True, False])
-    s = ucb_scores(q, counts, np.array(16), 0.1, cand)
+    s = scores(q, counts, 16, 0.1, cand)
     assert s[0] == pytest.approx(0.5 + 0.1 * math.sqrt(math.log(16) / 4))
     assert s[1] == pytest.approx(-0.2 + 0.1 * math.sqrt(math.log(16) / 1))
     assert s[2] == np.inf  # untried candidate
-    assert s[3] == -np.inf  # not a candidate, however promising
+    # Not a candidate, however promising: never chosen.
+    assert ucb_choose(np.array([0.0, 9.0]), np.array([1, 1]), 2, 0.1, np.array([True, False]), np.zeros(2)) == 0
 
 
-def test_untried_non_candidates_are_minus_infinity():
-    s = ucb_scores(np.zeros(3), np.zeros(3, int), np.array(0), 0.1, np.array([False, True, False]))
-    assert s.tolist() == [-np.inf, np.inf, -np.inf]
-
-
-def test_ucb_rejects_negative_lambda():
-    with pytest.raises(ValueError, match="-0.1"):
-        ucb_scores(np.zeros(2), np.ones(2, int), np.array(2), -0.1, np.ones(2, bool))
-
-
-def test_ucb_broadcasts_over_states():
-    q = np.array([[0.0, 1.0], [2.0, 0.0]])
-    counts = np.array([[1, 1], [1, 0]])
-    s = ucb_scores(q, counts, np.array([1, 1]), 0.5, np.ones((2, 2), bool))
-    # N(s) = 1: ln 1 = 0, no bonus yet.
-    assert s.tolist() == [[0.0, 1.0], [2.0, np.inf]]
+def test_ucb_has_no_bonus_before_a_second_visit():
+    # N(s) = 1: ln 1 = 0.
+    assert ucb_score(2.0, 1, 1, 0.5) == 2.0 and ucb_score(0.0, 0, 1, 0.5) == np.inf
 
 
 @st.composite
@@ -58,33 +51,36 @@ def ucb_inputs(draw):
     total = draw(st.integers(int(counts.sum()), int(counts.sum()) + 100))
     cand = draw(hnp.arrays(np.bool_, n))
     lam = sorted(draw(st.lists(st.floats(0, 10), min_size=2, max_size=2)))
-    return q, counts, np.array(total), cand, lam
+    return q, counts, total, cand, lam
 
 
 @settings(max_examples=200, deadline=None)
 @given(ucb_inputs())
 def test_ucb_invariants(inputs):
     q, counts, total, cand, (lam1, lam2) = inputs
-    s0 = ucb_scores(q, counts, total, 0.0, cand)
-    s1 = ucb_scores(q, counts, total, lam1, cand)
-    s2 = ucb_scores(q, counts, total, lam2, cand)
+    s0 = scores(q, counts, total, 0.0, cand)
+    s1 = scores(q, counts, total, lam1, cand)
+    s2 = scores(q, counts, total, lam2, cand)
     tried = cand & (counts > 0)
     assert np.array_equal(s0[tried], q[tried])  # lambda 0 is greedy Q
     assert (s1[cand & (counts == 0)] == np.inf).all()
-    assert (s1[~cand] == -np.inf).all()
     assert (s2 >= s1).all() and (s1 >= s0).all()  # monotone in lambda
+    # The choice is a best-scoring candidate.
+    a = ucb_choose(q, counts, total, lam1, cand, np.zeros(len(q)))
+    assert (a == -1) == (not cand.any())
+    if a >= 0:
+        assert cand[a] and s1[a] == s1[cand].max()
 
 
-def test_argmax_tiebreak_picks_the_larger_key_on_ties():
-    scores = np.array([1.0, 3.0, 3.0, 2.0, 3.0])
-    assert argmax_tiebreak(scores, np.array([0.9, 0.1, 0.7, 0.99, 0.2])) == 2
-    assert argmax_tiebreak(scores, np.array([0.9, 0.8, 0.7, 0.99, 0.2])) == 1
-    # No tie: the key does not matter.
-    assert argmax_tiebreak(np.array([0.0, 5.0]), np.array([0.9, 0.0])) == 1
-    # Infinite ties (untried actions) and rows.
-    rows = np.array([[np.inf, -np.inf, np.inf], [0.0, 0.0, -1.0]])
-    keys = np.array([[0.2, 0.9, 0.3], [0.4, 0.1, 0.9]])
-    assert argmax_tiebreak(rows, keys).tolist() == [2, 0]
+def test_argmax_keys_picks_the_larger_key_on_ties():
+    values = np.array([1.0, 3.0, 3.0, 2.0, 3.0])
+    cand = np.ones(5, bool)
+    assert argmax_keys(values, cand, np.array([0.9, 0.1, 0.7, 0.99, 0.2])) == 2
+    assert argmax_keys(values, cand, np.array([0.9, 0.8, 0.7, 0.99, 0.2])) == 1
+    # No tie: the key does not matter; non-candidates are never chosen.
+    assert argmax_keys(np.array([0.0, 5.0]), np.ones(2, bool), np.array([0.9, 0.0])) == 1
+    assert argmax_keys(np.array([0.0, 5.0]), np.array([True, False]), np.array([0.0, 0.9])) == 0
+    assert argmax_keys(np.array([0.0]), np.array([False]), np.array([0.0])) == -1
 
 
 # -- candidate sets --------------------------------------------------------------------
@@ -147,21 +143,30 @@ def test_candidate_spec_rejects_bad_inputs(tea):
         CandidateSpec.from_proposer(tea, Short())
 
 
-def test_needs_expansion_semantics():
+def test_exhausted_semantics():
     cand = np.array([True, True, False])
-    never = np.zeros(3, int)
-    depth, B = np.array(1), 4
-    # Every candidate tried twice, none helped: expand.
-    assert needs_expansion(cand, np.array([2, 3, 0]), never, depth, B, 2)
-    # One candidate tried only once: not yet.
-    assert not needs_expansion(cand, np.array([2, 1, 0]), never, depth, B, 2)
+    never = np.zeros(3, np.int64)
+    # Every candidate tried twice on average, none helped: exhausted.
+    assert exhausted(cand, np.array([2, 3, 0]), never, 2)
+    # Not enough tries on average: not yet.
+    assert not exhausted(cand, np.array([2, 1, 0]), never, 2)
+    # A candidate never tried: not yet.
+    assert not exhausted(cand, np.array([4, 0, 0]), never, 2)
     # Some candidate helped once: keep the set.
-    assert not needs_expansion(cand, np.array([2, 3, 0]), np.array([0, 1, 0]), depth, B, 2)
+    assert not exhausted(cand, np.array([2, 3, 0]), np.array([0, 1, 0]), 2)
     # Help by a non-candidate does not count.
-    assert needs_expansion(cand, np.array([2, 3, 5]), np.array([0, 0, 5]), depth, B, 2)
-    # An empty set always expands; nothing is left to admit: never.
-    assert needs_expansion(np.zeros(3, bool), never, never, depth, B, 2)
-    assert not needs_expansion(cand, np.array([2, 3, 0]), never, np.array(4), B, 2)
-    # Row-wise over states.
-    out = needs_expansion(np.stack([cand, cand]), np.array([[2, 2, 0], [2, 0, 0]]), np.zeros((2, 3), int), np.array([1, 1]), B, 2)
-    assert out.tolist() == [True, False]
+    assert exhausted(cand, np.array([2, 3, 5]), np.array([0, 0, 5]), 2)
+    # An empty set is exhausted.
+    assert exhausted(np.zeros(3, bool), never, never, 2)
+
+
+def test_admit_widens_an_exhausted_state_until_a_behavior_is_left():
+    rank_pos = np.array([[0, 1, 2]])
+    available = np.ones(3 * N_LABELS, bool)
+    depth, open_labels = np.array([1]), np.zeros(1, bool)
+    counts = np.zeros(3 * N_LABELS, np.int64)
+    counts[:N_LABELS] = 2
+    out = np.zeros(3 * N_LABELS, bool)
+    n = admit(rank_pos[0], available, depth, open_labels, 0, False, np.zeros(N_LABELS, np.int64), counts,
+              np.zeros_like(counts), 2, out)
+    assert depth[0] == 2 and n == 2 * N_LABELS and out[: 2 * N_LABELS].all() and not out[2 * N_LABELS :].any()

@@ -108,3 +108,44 @@ def test_the_optimal_policy_itself_is_converged_at_episode_0():
                 obs, _ = env.reset()
         verdicts.append(CRITERION.episode(returns, opt.expected_return, opt.return_std))
     assert sum(v == 0 for v in verdicts) >= 19, verdicts
+
+
+# -- recovery after a change (a drifting user) ---------------------------------------
+
+
+def drifting(change: int, back: int, n_episodes: int = 200) -> np.ndarray:
+    """Optimal (1.0) until ``change``, then -1.0 until ``back``, then the new optimum 0.5."""
+    returns = np.full((5, n_episodes), 1.0)
+    returns[:, change:back] = -1.0
+    returns[:, back:] = 0.5
+    return returns
+
+
+@pytest.mark.parametrize("delay", [0, 1, 13, 40])
+def test_a_step_function_recovers_at_the_step(delay):
+    returns = drifting(100, 100 + delay)
+    assert CRITERION.recovery(returns, 0, 100, 1.0, 0.0) == 0
+    assert CRITERION.recovery(returns, 100, 200, 0.5, 0.0) == delay
+    # The same as the criterion on the phase alone, wherever the phase ends.
+    assert CRITERION.recovery(returns, 100, 180, 0.5, 0.0) == CRITERION.episode(returns[:, 100:180], 0.5, 0.0)
+
+
+def test_never_recovering_gives_none():
+    assert CRITERION.recovery(drifting(100, 200), 100, 200, 0.5, 0.0) is None
+    # Near the new optimum, then not again before the phase ends.
+    relapse = drifting(100, 110)
+    relapse[:, 190:] = -1.0
+    assert CRITERION.recovery(relapse, 100, 200, 0.5, 0.0) is None
+    # Judged only up to the end of its phase: a later relapse does not count.
+    assert CRITERION.recovery(relapse, 100, 190, 0.5, 0.0) == 10
+
+
+def test_a_too_short_phase_gives_none():
+    returns = drifting(100, 100)
+    assert CRITERION.recovery(returns, 100, 119, 0.5, 0.0) is None
+    assert CRITERION.recovery(returns, 100, 120, 0.5, 0.0) == 0
+    assert CRITERION.recovery(returns, 200, 200, 0.5, 0.0) is None
+    with pytest.raises(ValueError, match="start"):
+        CRITERION.recovery(returns, 150, 140, 0.5, 0.0)
+    with pytest.raises(ValueError, match="start"):
+        CRITERION.recovery(returns, 100, 201, 0.5, 0.0)

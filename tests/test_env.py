@@ -15,7 +15,8 @@ from stable_baselines3.common.env_checker import check_env as sb3_check_env
 import assistlearn  # noqa: F401  (registers the environments)
 from assistlearn.activities import activity_path
 from assistlearn.users import AssistanceEnv, load_profile
-from assistlearn.users.env import cumulative, sample_index
+from assistlearn.users.env import cumulative
+from assistlearn.users.step import sample
 from assistlearn.users.profile import profile_path
 
 USERS = ("user1", "user2", "user3", "user4", "user5", "user6")
@@ -240,7 +241,11 @@ def test_ansi_render_and_bad_render_mode():
         AssistanceEnv(render_mode="human")
 
 
-def test_sample_index_is_inverse_cdf():
+def sample_index(cdf, u):
+    return np.array([sample(cdf, float(x)) for x in np.atleast_1d(u)])
+
+
+def test_sample_is_inverse_cdf():
     p = np.array([0.2, 0.0, 0.5, 0.3, 0.0])
     cdf = cumulative(p)
     assert cdf[-1] == 1.0

@@ -9,8 +9,8 @@ import numpy as np
 import pytest
 
 from assistlearn.activities import load_activity
-from assistlearn.users import AssistanceEnv, UserModel, load_profile
-from assistlearn.users.mdp import TabularMDP, solve
+from assistlearn.users import AssistanceEnv, UserModel, bundled_population, load_profile
+from assistlearn.users.mdp import TabularMDP, optimal_support, solve
 
 GAMMA = 0.8
 
@@ -178,3 +178,33 @@ def test_a_mask_restricts_the_optimum(tiny_activity, tiny_model):
     # Its best policy never finishes, so it has no expected cumulative reward.
     with pytest.raises(ValueError, match="does not terminate"):
         solve(tiny_model(1.0), mask=mask)
+
+
+@pytest.mark.parametrize(
+    "user, compliance, masked",
+    [("user1", 1.0, False), ("user4", 0.9, False), ("user6", 0.6, True), ("by-step-03", 0.9, False),
+     ("mixed-05", 0.9, True), ("graded-03", 1.0, False), ("drifting-02", 0.9, False)],
+)
+def test_policy_iteration_agrees_with_value_iteration(tea, user, compliance, masked):
+    """solve's policy iteration gives value iteration's values, optimal actions (ties within 1e-9) and reach."""
+    profile = load_profile(user if user.startswith("user") else bundled_population() / f"{user}.yaml")
+    model = UserModel.build(tea, profile, compliance)
+    mdp = TabularMDP.from_model(model)
+    mask = None
+    if masked:  # a repository that lacks a third of the labeled behaviors (the same ones in every state)
+        keep = np.random.default_rng(3).random(mdp.n_actions) > 1 / 3
+        mask = np.broadcast_to(keep, (mdp.n_states, mdp.n_actions))
+    V_vi, Q_vi = mdp.value_iteration(GAMMA, mask)
+    V_pi, Q_pi = mdp.policy_iteration(GAMMA, mask)
+    np.testing.assert_allclose(V_pi, V_vi, rtol=0, atol=1e-10)
+    assert (np.isneginf(Q_pi) == np.isneginf(Q_vi)).all()
+    finite = np.isfinite(Q_vi)
+    np.testing.assert_allclose(Q_pi[finite], Q_vi[finite], rtol=0, atol=1e-10)
+    want_optimal, want_reach = optimal_support(mdp, Q_vi)
+    sol = solve(model, GAMMA, mask, mdp=mdp)
+    assert sol.discounted_value == pytest.approx(V_vi[mdp.start], abs=1e-10)
+    assert sol.optimal_actions[np.arange(mdp.n_states), sol.policy].all()
+    unique = want_optimal.sum(axis=1) == 1
+    np.testing.assert_array_equal(sol.policy[unique], Q_vi.argmax(axis=1)[unique])
+    np.testing.assert_array_equal(sol.optimal_actions, want_optimal)
+    np.testing.assert_array_equal(sol.reach, want_reach)

@@ -8,7 +8,8 @@ import numpy as np
 import pytest
 
 from assistlearn.activities import load_activity
-from assistlearn.agents.candidates import CandidateSpec, GroundTruthProposer, helpful_labels
+from assistlearn.agents.candidates import CandidateSpec, GroundTruthProposer
+from assistlearn.agents.rules import candidates
 from assistlearn.agents.qlearning import QLearningUCB, shared_labels_config
 from assistlearn.errors import ModelFileError
 from assistlearn.experiments.personalization import PersonalizationConfig, run_personalization, summarize
@@ -23,11 +24,17 @@ def tea():
 
 
 def test_helpful_labels_are_those_that_helped_or_all_before_any_did():
-    assert helpful_labels(np.zeros(N_LABELS, int)).all()
-    counts = np.zeros(N_LABELS, int)
+    rank_pos, available, out = np.array([0]), np.ones(N_LABELS, bool), np.zeros(N_LABELS, bool)
+    assert candidates(rank_pos, available, 1, True, np.zeros(N_LABELS, np.int64), False, out) == N_LABELS and out.all()
+    counts = np.zeros(N_LABELS, np.int64)
     counts[4] = 3
-    assert np.flatnonzero(helpful_labels(counts)).tolist() == [4]
-    assert helpful_labels(np.stack([counts, np.zeros(N_LABELS, int)])).sum(axis=1).tolist() == [1, N_LABELS]
+    assert candidates(rank_pos, available, 1, True, counts, False, out) == 1 and np.flatnonzero(out).tolist() == [4]
+    # A state that opened every label, or the paper's learner (no narrowing), keeps them all.
+    assert candidates(rank_pos, available, 1, True, counts, True, out) == N_LABELS
+    assert candidates(rank_pos, available, 1, False, counts, False, out) == N_LABELS
+    # None of the state's variants has a helpful label: all of them stay.
+    available[4] = False
+    assert candidates(rank_pos, available, 1, True, counts, False, out) == N_LABELS - 1
 
 
 def test_a_label_that_helped_in_one_state_narrows_every_other_state(tea):

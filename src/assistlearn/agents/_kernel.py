@@ -1,204 +1,142 @@
 """The compiled inner loop of the batched trainer (Numba).
 
 Each run is independent, so runs are spread over cores with ``prange``; within a
-run every turn is exactly :meth:`QLearningUCB.act` + ``AssistanceEnv.step`` +
-:meth:`QLearningUCB.update`. A run stops early when its block of uniforms runs
-low; the caller refills the block from the run's generator and calls again, so
-the random stream is the one the environment would draw.
+run every turn is the plain agent's ``act`` + the environment's ``step`` + the
+agent's ``update``, made of the same rule functions (:mod:`.rules`,
+:mod:`.evidence`). A run stops early when its block of uniforms runs low; the
+caller refills the block from the run's generator and calls again, so the random
+stream is the one the environment would draw.
+
+The arguments travel in four named tuples: the ``World`` (the user models'
+tables and each run's phases), the ``Cands`` (candidate specs), the ``Learned``
+arrays of every run and the ``Outputs``.
 """
 
 from __future__ import annotations
 
-import math
+from collections import namedtuple
 
 import numpy as np
 from numba import njit, prange
 
-N_F = 5
-N_AC = 5
-N_LAB = 9
-FOCUSED = 0
-COMPLETED = 0
+from ..users.step import user_step
+from . import evidence, rules
 
+Q_LEARNING = 0
+POOLED = 1
 
-@njit(cache=True, inline="always")
-def _sample(cdf, u):
-    n = cdf.shape[0]
-    i = 0
-    for j in range(n):
-        if cdf[j] <= u:
-            i += 1
-    return min(i, n - 1)
-
-
-@njit(cache=True, inline="always")
-def _is_cand(rank_pos, available, c, s, a, d, lab_ok, all_s):
-    # lab_ok: the run's helpful labels (all True unless share_labels); all_s: the state takes every label.
-    return rank_pos[c, s, a // N_LAB] < d and available[c, a] and (all_s or lab_ok[a % N_LAB])
-
-
-@njit(cache=True, inline="always")
-def _all_labels(rank_pos, available, c, s, d, lab_ok, open_s):
-    # Every label: the state opened them, or none of its admitted variants has a helpful one
-    # (QLearningUCB.candidate_mask).
-    if open_s:
-        return True
-    for a in range(available.shape[1]):
-        if rank_pos[c, s, a // N_LAB] < d and available[c, a] and lab_ok[a % N_LAB]:
-            return False
-    return True
+World = namedtuple("World", "cdf_fnc cdf_ac cdf_step reward start phase_start phase_model phase_optimal")
+"""Stacked tables of the distinct user models; ``phase_start[r, p]`` (padded with a huge
+number), ``phase_model[r, p]`` and ``phase_optimal[r, p]`` (index into ``Outputs.optimal``)."""
+Cands = namedtuple("Cands", "rank_pos available spec_of")
+Learned = namedtuple(
+    "Learned", "q counts helped visits depth keys label_helped open_lab succ fail cusum score cells cells_of"
+)
+"""Per-run arrays; ``cells`` is stacked and ``cells_of[r, p]`` picks a run's (per phase)."""
+Outputs = namedtuple("Outputs", "steps returns bad term greedy_ok optimal reach")
+Stream = namedtuple("Stream", "ubuf upos uend state episode t_in ep_ret ep_bad")
 
 
 @njit(cache=True)
-def _greedy_is_optimal(q, keys, rank_pos, available, depth, lab_ok, open_lab, optimal_actions, reach, r, c):
-    # The greedy action (ties by key, as QLearningUCB.greedy_policy) is optimal in
-    # every state the optimal policy can reach: then the greedy policy's return is
-    # the optimal return.
-    A = q.shape[2]
-    for s in range(q.shape[1]):
-        if not reach[r, s]:
+def _phase(world, r, e):
+    p = 0
+    while p + 1 < world.phase_start.shape[1] and world.phase_start[r, p + 1] <= e:
+        p += 1
+    return p
+
+
+@njit(cache=True)
+def _greedy(kind, lr, r, cells, s, cand, kg, ks, state_level):
+    if kind == Q_LEARNING:
+        return rules.argmax_keys(lr.q[r, s], cand, lr.keys[r, s])
+    return evidence.choose(cells, lr.succ[r], lr.fail[r], lr.score[r], s, cand, lr.keys[r, s], kg, ks, state_level, 0.0, True)
+
+
+@njit(cache=True)
+def _greedy_is_optimal(kind, cands, lr, out, r, c, p_opt, cells, narrow, kg, ks, state_level, cand):
+    # The greedy action is optimal in every state the optimal policy can reach:
+    # then the greedy policy earns the optimal return.
+    for s in range(lr.q.shape[1] if kind == Q_LEARNING else lr.counts.shape[1]):
+        if not out.reach[p_opt, s]:
             continue
-        d = depth[r, s]
-        all_s = _all_labels(rank_pos, available, c, s, d, lab_ok[r], open_lab[r, s])
-        best = -np.inf
-        best_key = -1.0
-        act = -1
-        for a in range(A):
-            if not _is_cand(rank_pos, available, c, s, a, d, lab_ok[r], all_s):
-                continue
-            v = q[r, s, a]
-            if v > best or (v == best and keys[r, s, a] > best_key):
-                best = v
-                best_key = keys[r, s, a]
-                act = a
-        if act < 0 or not optimal_actions[r, s, act]:
+        rules.candidates(cands.rank_pos[c, s], cands.available[c], lr.depth[r, s], narrow, lr.label_helped[r],
+                         lr.open_lab[r, s], cand)
+        act = _greedy(kind, lr, r, cells, s, cand, kg, ks, state_level)
+        if act < 0 or not out.optimal[p_opt, s, act]:
             return False
     return True
 
 
 @njit(cache=True, parallel=True)
-def run_kernel(
-    n_episodes, max_steps, gamma, alpha, alpha_power, lam, fallback_after, share,
-    cdf_fnc, cdf_ac, cdf_step, reward, start,
-    model_of, spec_of, rank_pos, available,
-    q, counts, helped, visits, depth, keys, label_helped, lab_ok, open_lab,
-    ubuf, upos, uend,
-    state, episode, t_in, ep_ret, ep_bad,
-    steps_out, returns_out, bad_out, term_out,
-    optimal_actions, reach, greedy_ok_out,
-):  # pragma: no cover - compiled; tested through train_batch
-    R = q.shape[0]
-    A = q.shape[2]
-    M = reward.shape[0]
-    B = rank_pos.shape[2]
-    for r in prange(R):
-        mo = model_of[r]
-        c = spec_of[r]
-        while episode[r] < n_episodes and upos[r] + 4 <= uend[r]:
-            s = state[r]
-            # Widen the candidate set while it is empty or has never helped:
-            # the next ranked behavior, or every label (share_labels) when no
-            # behavior is left (QLearningUCB._admit).
-            while True:
-                d = depth[r, s]
-                all_s = _all_labels(rank_pos, available, c, s, d, lab_ok[r], open_lab[r, s])
-                n_cand = 0
-                tries = 0
-                all_tried = True
-                ever_helped = False
-                for a in range(A):
-                    if _is_cand(rank_pos, available, c, s, a, d, lab_ok[r], all_s):
-                        n_cand += 1
-                        tries += counts[r, s, a]
-                        if counts[r, s, a] == 0:
-                            all_tried = False
-                        if helped[r, s, a] > 0:
-                            ever_helped = True
-                if n_cand > 0 and not (all_tried and tries >= fallback_after * n_cand and not ever_helped):
-                    break
-                if share and not open_lab[r, s] and d >= B:
-                    open_lab[r, s] = True
-                elif d < B:
-                    depth[r, s] = d + 1
-                else:
-                    break
-            # d and all_s are the state's as the loop left them: it only breaks right after computing them.
-            # UCB choice with tie-break keys.
-            total = max(float(visits[r, s]), 1.0)
-            logn = math.log(total)
-            best = -np.inf
-            best_key = -1.0
-            act = 0
-            for a in range(A):
-                if not _is_cand(rank_pos, available, c, s, a, d, lab_ok[r], all_s):
-                    continue
-                n = counts[r, s, a]
-                if n == 0:
-                    score = np.inf
-                else:
-                    score = q[r, s, a] + lam * math.sqrt(logn / n)
-                if score > best or (score == best and keys[r, s, a] > best_key):
-                    best = score
-                    best_key = keys[r, s, a]
-                    act = a
-            # The environment's step.
-            p = upos[r]
-            u0 = ubuf[r, p]
-            u1 = ubuf[r, p + 1]
-            u2 = ubuf[r, p + 2]
-            upos[r] = p + 3
-            k = s // (N_F * N_AC)
-            rest = s % (N_F * N_AC)
-            f = rest // N_AC
-            ac = rest % N_AC
-            f2 = _sample(cdf_fnc[mo, f, k, act], u0)
-            ac2 = _sample(cdf_ac[mo, f2, ac, k], u1)
-            rew = reward[k, f2, ac2]
-            success = f2 == FOCUSED and ac2 == COMPLETED
-            term = success and k == M - 1
-            k2 = k
-            if success and not term:
-                k2 = _sample(cdf_step[mo, k], u2)
-            s2 = (k2 * N_F + f2) * N_AC + ac2
-            # The Q-learning update.
-            if term:
-                target = rew
-            else:
-                d2 = depth[r, s2]
-                all_s2 = _all_labels(rank_pos, available, c, s2, d2, lab_ok[r], open_lab[r, s2])
-                nb = -np.inf
-                for a in range(A):
-                    if _is_cand(rank_pos, available, c, s2, a, d2, lab_ok[r], all_s2) and q[r, s2, a] > nb:
-                        nb = q[r, s2, a]
-                target = rew + gamma * nb
-            counts[r, s, act] += 1
-            step_size = alpha if alpha_power == 0.0 else alpha * counts[r, s, act] ** (-alpha_power)
-            q[r, s, act] += step_size * (target - q[r, s, act])
-            if rew >= 0:
-                helped[r, s, act] += 1
-                label_helped[r, act % N_LAB] += 1
-                if share:  # the helpful labels are now those that helped
-                    for lab in range(N_LAB):
-                        lab_ok[r, lab] = label_helped[r, lab] > 0
-            visits[r, s] += 1
-            t_in[r] += 1
-            ep_ret[r] += rew
-            if rew < 0:
-                ep_bad[r] += 1
-            state[r] = s2
-            if term or t_in[r] >= max_steps:
-                e = episode[r]
-                steps_out[r, e] = t_in[r]
-                returns_out[r, e] = ep_ret[r]
-                bad_out[r, e] = ep_bad[r]
-                term_out[r, e] = term
-                if optimal_actions.shape[0] > 0:
-                    greedy_ok_out[r, e] = _greedy_is_optimal(
-                        q, keys, rank_pos, available, depth, lab_ok, open_lab, optimal_actions, reach, r, c
-                    )
-                episode[r] = e + 1
-                t_in[r] = 0
-                ep_ret[r] = 0.0
-                ep_bad[r] = 0
-                state[r] = start
-                upos[r] += 1  # the reset's uniform
+def run_kernel(target, max_steps, kind, qp, pp, world, cands, lr, stream, out):  # pragma: no cover - compiled
+    """Advance every run to ``target`` episodes (or until its uniforms run low).
+
+    ``qp = (gamma, alpha, alpha_power, lam, fallback_after, narrow)``;
+    ``pp = (kappa_group, kappa_state, rho, z, threshold, state_level, forget_on_change)``.
+    The loop over runs is all that is parallel: a run's turns are :func:`_run`.
+    """
+    for r in prange(lr.counts.shape[0]):
+        _run(r, target, max_steps, kind, qp, pp, world, cands, lr, stream, out)
+
+
+@njit(cache=True)
+def _run(r, target, max_steps, kind, qp, pp, world, cands, lr, stream, out):  # pragma: no cover - compiled
+    gamma, alpha, alpha_power, lam, fallback_after, narrow = qp
+    kg, ks, rho, z, threshold, state_level, forget_on_change = pp
+    A = lr.counts.shape[2]
+    track = out.optimal.shape[0] > 0
+    c = cands.spec_of[r]
+    cand = np.zeros(A, dtype=np.bool_)
+    cand2 = np.zeros(A, dtype=np.bool_)
+    p = _phase(world, r, stream.episode[r])
+    mo = world.phase_model[r, p]
+    cells = lr.cells[lr.cells_of[r, p]]
+    while stream.episode[r] < target and stream.upos[r] + 4 <= stream.uend[r]:
+        s = stream.state[r]
+        rules.admit(cands.rank_pos[c, s], cands.available[c], lr.depth[r], lr.open_lab[r], s, narrow,
+                    lr.label_helped[r], lr.counts[r, s], lr.helped[r, s], fallback_after, cand)
+        if kind == Q_LEARNING:
+            act = rules.ucb_choose(lr.q[r, s], lr.counts[r, s], lr.visits[r, s], lam, cand, lr.keys[r, s])
+        else:
+            act = evidence.choose(cells, lr.succ[r], lr.fail[r], lr.score[r], s, cand, lr.keys[r, s],
+                                  kg, ks, state_level, z, False)
+        u = stream.upos[r]
+        s2, rew, term = user_step(world.cdf_fnc[mo], world.cdf_ac[mo], world.cdf_step[mo], world.reward, s, act,
+                                        stream.ubuf[r, u], stream.ubuf[r, u + 1], stream.ubuf[r, u + 2])
+        stream.upos[r] = u + 3
+        if kind == Q_LEARNING:
+            rules.candidates(cands.rank_pos[c, s2], cands.available[c], lr.depth[r, s2], narrow, lr.label_helped[r],
+                             lr.open_lab[r, s2], cand2)
+            rules.record(lr.counts[r], lr.helped[r], lr.visits[r], lr.label_helped[r], s, act, rew)
+            rules.q_update(lr.q[r], lr.counts[r], s, act, rew, s2, term, cand2, gamma, alpha, alpha_power)
+        else:
+            rules.record(lr.counts[r], lr.helped[r], lr.visits[r], lr.label_helped[r], s, act, rew)
+            evidence.update(cells, lr.succ[r], lr.fail[r], lr.cusum[r], lr.score[r], s, act, rew >= 0,
+                            kg, rho, threshold)
+        stream.t_in[r] += 1
+        stream.ep_ret[r] += rew
+        if rew < 0:
+            stream.ep_bad[r] += 1
+        stream.state[r] = s2
+        if term or stream.t_in[r] >= max_steps:
+            e = stream.episode[r]
+            out.steps[r, e] = stream.t_in[r]
+            out.returns[r, e] = stream.ep_ret[r]
+            out.bad[r, e] = stream.ep_bad[r]
+            out.term[r, e] = term
+            if track:
+                out.greedy_ok[r, e] = _greedy_is_optimal(kind, cands, lr, out, r, c, world.phase_optimal[r, p], cells,
+                                                         narrow, kg, ks, state_level, cand2)
+            stream.episode[r] = e + 1
+            stream.t_in[r] = 0
+            stream.ep_ret[r] = 0.0
+            stream.ep_bad[r] = 0
+            stream.state[r] = world.start
+            stream.upos[r] += 1  # the reset's uniform
+            p2 = _phase(world, r, e + 1)
+            if p2 != p:
+                p = p2
+                mo = world.phase_model[r, p]
+                cells = lr.cells[lr.cells_of[r, p]]
+                if forget_on_change and kind == POOLED:
+                    evidence.forget(lr.succ[r], lr.fail[r], lr.cusum[r], lr.score[r])

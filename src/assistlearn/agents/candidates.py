@@ -6,16 +6,16 @@ from demonstration lives here: a *proposer* ranks the behaviors for each state
 of the top ``depth[s]`` behaviors that exist in the behavior repository. A tree
 mistake cannot trap the user: when every candidate of a state has been tried and
 none of them has ever helped (every try put the user in an undesirable state,
-i.e. a negative reward), the next behavior of the ranking is admitted (see
-:func:`needs_expansion`). Counting help rather than comparing values keeps the
+i.e. a negative reward), the next behavior of the ranking is admitted
+(:func:`.rules.exhausted`, :func:`.rules.admit`). Counting help rather than comparing values keeps the
 rule right when even the best behavior has a negative value, as it has for a
 user who complies only 90% of the time. RL-only is the same machinery
 with every behavior admitted from the start.
 
 With ``QLearningConfig(share_labels=True)`` the agent also narrows the labels: a
 state's candidates keep only the labels that have helped this user in any state
-(:func:`helpful_labels`), and a state whose narrowed candidates are
-:func:`exhausted` opens all labels before it admits the next behavior.
+(:func:`.rules.candidates`), and a state whose narrowed candidates are
+exhausted opens all labels before it admits the next behavior.
 """
 
 from __future__ import annotations
@@ -27,6 +27,7 @@ import numpy as np
 
 from ..activities import Activity
 from ..states import N_LABELS
+from . import rules
 
 
 class BehaviorProposer(Protocol):
@@ -113,10 +114,17 @@ class CandidateSpec:
         return cls(position, _available(activity, available), 1)
 
     def mask(self, state: np.ndarray, depth: np.ndarray) -> np.ndarray:
-        """Candidate actions of ``state`` given its ``depth``; shape ``state.shape + (n_actions,)``."""
-        pos = self.rank_position[state]  # (..., B)
-        admitted = pos < np.asarray(depth)[..., None]
-        return np.repeat(admitted, N_LABELS, axis=-1) & self.available
+        """Candidate actions of ``state`` given its ``depth``; shape ``state.shape + (n_actions,)``.
+
+        The admitted variants, by :func:`.rules.candidates` (no label narrowing).
+        """
+        state = np.asarray(state)
+        depth = np.broadcast_to(np.asarray(depth), state.shape)
+        out = np.zeros(state.shape + self.available.shape, dtype=bool)
+        no_labels = np.zeros(N_LABELS, dtype=np.int64)
+        for i in np.ndindex(state.shape):
+            rules.candidates(self.rank_position[state[i]], self.available, depth[i], False, no_labels, False, out[i])
+        return out
 
 
 def available_actions(activity: Activity, labeled_counts: dict) -> np.ndarray:
@@ -142,52 +150,3 @@ def _available(activity: Activity, available: np.ndarray | None) -> np.ndarray:
     if not available.any():
         raise ValueError("no labeled behavior is available")
     return available
-
-
-def exhausted(cand: np.ndarray, counts: np.ndarray, helped: np.ndarray, min_tries: int) -> np.ndarray:
-    """Whether a state's candidate set is empty or has been tried in vain.
-
-    True where the set is empty, or every candidate was tried, the candidates were
-    tried ``min_tries`` times each *on average*, and no try ever helped (``helped``
-    counts the tries that did not end in an undesirable state). Counting tries over
-    the whole set matters: UCB keeps re-choosing the least bad candidate, so a
-    per-candidate count may never be reached by the others.
-    """
-    any_cand = cand.any(axis=-1)
-    all_tried = np.where(cand, counts > 0, True).all(axis=-1)
-    tries = np.where(cand, counts, 0).sum(axis=-1)
-    enough = tries >= min_tries * cand.sum(axis=-1)
-    never_helped = ~np.where(cand, helped > 0, False).any(axis=-1)
-    return ~any_cand | (all_tried & enough & never_helped)
-
-
-def needs_expansion(
-    cand: np.ndarray, counts: np.ndarray, helped: np.ndarray, depth: np.ndarray, n_behaviors: int, min_tries: int
-) -> np.ndarray:
-    """Whether a state's candidate set must admit the next ranked behavior: it is
-    :func:`exhausted` and a behavior is left to admit."""
-    return (depth < n_behaviors) & exhausted(cand, counts, helped, min_tries)
-
-
-def helpful_labels(label_helped: np.ndarray) -> np.ndarray:
-    """``(..., N_LABELS)`` bool: the (speech, movement) labels that have helped this user anywhere.
-
-    All labels while none has helped yet. This is what ``share_labels`` learns
-    across states: a user's preferred labels are a trait of the user (the paper's
-    six users each prefer one speech and one movement label), so a state the
-    robot meets for the first time need not try every label again.
-    """
-    ok = np.asarray(label_helped) > 0
-    return ok | ~ok.any(axis=-1, keepdims=True)
-
-
-def narrow_to_labels(cand: np.ndarray, label_helped: np.ndarray, open_labels: np.ndarray) -> np.ndarray:
-    """``share_labels``: keep the candidates with a :func:`helpful_labels` label.
-
-    ``cand`` is ``(..., n_actions)`` and ``open_labels`` the matching ``(...)``
-    states that take every label. A state none of whose candidates has a helpful
-    label keeps them all, so a candidate set is never emptied.
-    """
-    labels = np.tile(helpful_labels(label_helped), cand.shape[-1] // N_LABELS)
-    narrowed = cand & (labels | np.asarray(open_labels)[..., None])
-    return np.where(narrowed.any(axis=-1, keepdims=True), narrowed, cand)

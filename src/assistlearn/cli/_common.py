@@ -23,9 +23,11 @@ app = typer.Typer(
 demos_app = typer.Typer(no_args_is_help=True, help="Demonstration files: simulate, check.")
 repo_app = typer.Typer(no_args_is_help=True, help="The behavior repository: import, export, list.")
 ingest_app = typer.Typer(no_args_is_help=True, help="Recordings to demonstration parts: skeleton tracks, audio.")
+users_app = typer.Typer(no_args_is_help=True, help="Simulated users: generate populations of user profiles.")
 app.add_typer(demos_app, name="demos")
 app.add_typer(ingest_app, name="ingest")
 app.add_typer(repo_app, name="repo")
+app.add_typer(users_app, name="users")
 # Markup off: file names, ids and texts from the user's data are printed as they are
 # (a '[/]' in a record must neither vanish nor crash the error message).
 console = Console(markup=False)

@@ -97,21 +97,32 @@ def personalize(
 @user_errors
 def optimum(
     user: str = typer.Option("user1", help="Bundled user name or profile YAML file."),
-    compliance: Optional[float] = typer.Option(None, help="Override the profile's compliance."),
+    compliance: Optional[float] = typer.Option(None, help="Override the profile's (base) compliance."),
     activity: str = typer.Option("tea-making", help="Bundled activity name or activity YAML file."),
+    all_phases: bool = typer.Option(False, "--all-phases", help="A drifting user: the optimal behaviors of every phase, not only the first."),
 ) -> None:
-    """The exact optimum of a user model (value iteration): return, spread, and the optimal path."""
+    """The exact optimum of a user model (value iteration): return, spread, and the optimal path.
+
+    A drifting user has one optimum per phase (from the phase's first episode on).
+    """
     from ..activities import load_activity
-    from ..users import UserModel, load_profile
+    from ..users import build_phases, load_profile
     from ..users.mdp import solve
 
     act = load_activity(activity)
-    sol = solve(UserModel.build(act, load_profile(user), compliance))
-    console.print(f"expected cumulative reward {sol.expected_return:.4f} (std {sol.return_std:.4f}); "
-                  f"discounted value {sol.discounted_value:.4f}")
-    rows = [(act.state_names(s)["step"], act.state_names(s)["functioning"], act.state_names(s)["activity"],
-             " / ".join(act.action_names(int(sol.policy[s])).values())) for s in range(act.n_states) if sol.reach[s]]
-    _print_table("Optimal behavior in the states an optimal policy reaches", ("step", "functioning", "activity", "labeled behavior"), rows)
+    phases = build_phases(act, load_profile(user), compliance)
+    for i, phase in enumerate(phases):
+        sol = solve(phase.model)
+        where = f"from episode {phase.from_episode}: " if len(phases) > 1 else ""
+        console.print(f"{where}expected cumulative reward {sol.expected_return:.4f} (std {sol.return_std:.4f}); "
+                      f"discounted value {sol.discounted_value:.4f}")
+        if i > 0 and not all_phases:
+            continue
+        rows = [(act.state_names(s)["step"], act.state_names(s)["functioning"], act.state_names(s)["activity"],
+                 " / ".join(act.action_names(int(sol.policy[s])).values())) for s in range(act.n_states) if sol.reach[s]]
+        title = "Optimal behavior in the states an optimal policy reaches"
+        _print_table(title + (f", from episode {phase.from_episode}" if len(phases) > 1 else ""),
+                     ("step", "functioning", "activity", "labeled behavior"), rows)
 
 
 @app.command("list")

@@ -14,6 +14,13 @@ fully compliant user (``sigma = 0``) gets the ``floor``; a user who complies
 90% of the time, whose episodes vary even under the best policy, gets a wider
 band. With the defaults, the optimal policy itself is judged converged at
 episode 0 in all but a fraction of a percent of seeds (a test checks this).
+
+A drifting user changes during an experiment, and with it the optimum. Each
+phase (from the episode of a change to the next one) has its own optimal return
+and spread, and :meth:`ConvergenceCriterion.recovery` applies the same criterion
+to the phase alone: the episodes after the change until the learner is within
+tolerance of the new optimum for the rest of the phase (``None`` if never, or
+if the phase is shorter than one window).
 """
 
 from __future__ import annotations
@@ -55,3 +62,19 @@ class ConvergenceCriterion:
             return 0
         first = int(outside[-1]) + 1
         return first if first < windows.size else None
+
+    def recovery(self, returns: np.ndarray, start: int, end: int, optimal_return: float, optimal_std: float) -> int | None:
+        """Episodes after ``start`` until the phase ``start..end-1`` of ``returns`` converges, or ``None``.
+
+        ``returns`` has shape ``(n_runs, n_episodes)``; the phase's optimum is
+        ``optimal_return`` (spread ``optimal_std``). This is :meth:`episode` on the
+        phase's episodes alone, so the learner must stay within tolerance until the
+        phase ends. ``None`` too when the phase has fewer than ``window`` episodes.
+        """
+        returns = np.atleast_2d(np.asarray(returns, dtype=np.float64))
+        n_episodes = returns.shape[1]
+        if not 0 <= start <= end <= n_episodes:
+            raise ValueError(f"need 0 <= start <= end <= {n_episodes}, got start={start}, end={end}")
+        if end - start < self.window:
+            return None
+        return self.episode(returns[:, start:end], optimal_return, optimal_std)

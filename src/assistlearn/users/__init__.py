@@ -1,7 +1,25 @@
 """User cognitive models, user profiles, and the Gymnasium environment."""
 
+from .drift import Phase, build_phases, phase_at
 from .env import AssistanceEnv
-from .model import UserModel
-from .profile import Profile, bundled_profiles, load_profile
+from .model import UserModel, preference_groups
+from .population import KINDS, bundled_population, generate_profiles, write_population
+from .profile import DriftEntry, Profile, bundled_profiles, load_profile, resolve_users
 
-__all__ = ["AssistanceEnv", "Profile", "UserModel", "bundled_profiles", "load_profile"]
+__all__ = [
+    "KINDS",
+    "AssistanceEnv",
+    "DriftEntry",
+    "Phase",
+    "Profile",
+    "UserModel",
+    "build_phases",
+    "bundled_population",
+    "bundled_profiles",
+    "generate_profiles",
+    "load_profile",
+    "phase_at",
+    "preference_groups",
+    "resolve_users",
+    "write_population",
+]

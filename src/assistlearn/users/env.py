@@ -10,25 +10,16 @@ import numpy as np
 from gymnasium import spaces
 
 from ..activities import Activity, load_activity
-from ..states import N_ACTIVITY, N_FUNCTIONING
-from .model import COMPLETED, FOCUSED, UserModel
+from .drift import build_phases, phase_at
+from .model import UserModel
 from .profile import Profile, load_profile
+from .step import user_step
 
 
 def cumulative(p: np.ndarray) -> np.ndarray:
     """Row-wise CDFs whose last entry is exactly 1 (zero-probability tails stay 1)."""
     c = np.cumsum(p, axis=-1)
     return c / c[..., -1:]
-
-
-def sample_index(cdf: np.ndarray, u: np.ndarray | float) -> np.ndarray:
-    """Inverse-CDF sampling along the last axis: the first index whose CDF exceeds ``u``.
-
-    The environment and the batched trainer both sample with this function, so one
-    uniform stream gives the same trajectory in both.
-    """
-    u = np.asarray(u)
-    return np.minimum((cdf <= u[..., None]).sum(axis=-1), cdf.shape[-1] - 1)
 
 
 class AssistanceEnv(gym.Env):
@@ -65,7 +56,13 @@ class AssistanceEnv(gym.Env):
     ## Arguments
     ``activity`` (name or YAML file), ``user`` (bundled profile name, YAML file or
     :class:`Profile`), ``compliance`` (overrides the profile's; the paper runs 1.0
-    and 0.9), ``render_mode`` ("ansi" returns a text line per turn).
+    and 0.9), ``render_mode`` ("ansi" returns a text line per turn),
+    ``episode_offset`` (the user's episode number of the first reset, for a
+    drifting user who already had that many episodes).
+
+    A drifting user (a profile with ``drift``) changes between resets: each
+    ``reset`` starts the user's episode ``episode_offset + earlier resets``
+    (``user_episode``) and switches ``model`` to that episode's phase (``phases``).
     """
 
     metadata = {"render_modes": ["ansi"], "render_fps": 4}
@@ -76,18 +73,33 @@ class AssistanceEnv(gym.Env):
         user: str | Path | Profile = "user1",
         compliance: float | None = None,
         render_mode: str | None = None,
+        episode_offset: int = 0,
     ) -> None:
         if render_mode is not None and render_mode not in self.metadata["render_modes"]:
             raise ValueError(f"render_mode must be one of {self.metadata['render_modes']}, got {render_mode!r}")
+        if isinstance(episode_offset, bool) or not isinstance(episode_offset, (int, np.integer)) or episode_offset < 0:
+            raise ValueError(f"episode_offset must be an integer >= 0, got {episode_offset!r}")
         self.activity = activity if isinstance(activity, Activity) else load_activity(activity)
-        self.model = UserModel.build(self.activity, load_profile(user), compliance)
+        self.phases = build_phases(self.activity, load_profile(user), compliance)
         self.render_mode = render_mode
         self.observation_space = spaces.Discrete(self.activity.n_states)
         self.action_space = spaces.Discrete(self.activity.n_actions)
-        # Built once, as in Gymnasium's toy-text environments; step only samples.
-        self._cdf_fnc = cumulative(self.model.T_fnc)
-        self._cdf_ac = cumulative(self.model.T_ac)
-        self._cdf_step = cumulative(np.where(self.model.step_next.sum(1, keepdims=True) > 0, self.model.step_next, 1.0))
+        # Built once per phase, as in Gymnasium's toy-text environments; reset only
+        # switches between them and step only samples.
+        self._phase_tables = [
+            (
+                m,
+                cumulative(m.T_fnc),
+                cumulative(m.T_ac),
+                cumulative(np.where(m.step_next.sum(1, keepdims=True) > 0, m.step_next, 1.0)),
+            )
+            for m in (phase.model for phase in self.phases)
+        ]
+        self.episode_offset = int(episode_offset)
+        self._resets = 0
+        # Until the first reset, the model of the first episode.
+        self.user_episode = self.episode_offset
+        self.model, self._cdf_fnc, self._cdf_ac, self._cdf_step = self._phase_tables[phase_at(self.phases, self.user_episode)]
         self._reward = UserModel.reward_table(self.activity.n_steps)
         self._start = self.activity.encode(*self.activity.start)
         self.state = self._start
@@ -105,6 +117,10 @@ class AssistanceEnv(gym.Env):
         # One uniform per reset keeps the random stream aligned with the batched
         # trainer even though the start state is fixed.
         self.np_random.random()
+        # A new episode of the user: a drifting user may be in a new phase.
+        self.user_episode = self.episode_offset + self._resets
+        self._resets += 1
+        self.model, self._cdf_fnc, self._cdf_ac, self._cdf_step = self._phase_tables[phase_at(self.phases, self.user_episode)]
         self.state = self._start
         self._last = f"start: {self._info(self.state)}"
         return self.state, self._info(self.state)
@@ -112,16 +128,11 @@ class AssistanceEnv(gym.Env):
     def step(self, action: int):
         if not self.action_space.contains(action):
             raise ValueError(f"action {action!r} is not in {self.action_space}")
-        k, f, ac = self.activity.decode(self.state)
-        f, ac = f.index, ac.index
         u = self.np_random.random(3)
-        f2 = int(sample_index(self._cdf_fnc[f, k, action], u[0]))
-        ac2 = int(sample_index(self._cdf_ac[f2, ac, k], u[1]))
-        reward = float(self._reward[k, f2, ac2])
-        success = f2 == FOCUSED and ac2 == COMPLETED
-        terminated = bool(success and k == self.activity.terminal_step)
-        k2 = int(sample_index(self._cdf_step[k], u[2])) if success and not terminated else k
-        self.state = (k2 * N_FUNCTIONING + f2) * N_ACTIVITY + ac2
+        self.state, reward, terminated = user_step(
+            self._cdf_fnc, self._cdf_ac, self._cdf_step, self._reward, self.state, int(action), u[0], u[1], u[2]
+        )
+        self.state, reward, terminated = int(self.state), float(reward), bool(terminated)
         info = self._info(self.state)
         info["undesirable"] = reward < 0
         if self.render_mode == "ansi":

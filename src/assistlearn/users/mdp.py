@@ -1,18 +1,43 @@
-"""The exact MDP of a user model: value iteration and policy evaluation.
+"""The exact MDP of a user model: the optimum (policy iteration) and policy evaluation.
 
 The learner never sees this; it is the yardstick. Convergence is measured against
 the optimal policy's expected return computed here from the tables, not eyeballed
-from a curve.
+from a curve, and a learner's greedy policy is measured by :func:`policy_return`:
+its exact expected cumulative reward per episode from the start state.
 """
 
 from __future__ import annotations
 
+import functools
 from dataclasses import dataclass
+from functools import cached_property
 
 import numpy as np
+from threadpoolctl import ThreadpoolController
 
 from ..states import N_ACTIVITY, N_FUNCTIONING
 from .model import COMPLETED, FOCUSED, UserModel
+
+
+@functools.cache
+def _blas() -> ThreadpoolController:
+    return ThreadpoolController()
+
+
+def one_blas_thread(func):
+    """Run ``func`` with BLAS on one thread.
+
+    The solves here are small (at most 300 x 300): on one thread each takes about
+    a millisecond, while BLAS threads on a busy machine, or beside a parallel
+    trainer's threads that still spin, can make it a hundred times slower.
+    """
+
+    @functools.wraps(func)
+    def wrapper(*args, **kwargs):
+        with _blas().limit(limits=1, user_api="blas"):
+            return func(*args, **kwargs)
+
+    return wrapper
 
 
 @dataclass(frozen=True, eq=False)
@@ -39,6 +64,13 @@ class TabularMDP:
 
     @classmethod
     def from_model(cls, model: UserModel) -> TabularMDP:
+        """The dense tables of ``model``.
+
+        Building them takes a fraction of a second and ``P`` holds ``S * A * S``
+        floats (58 MB for tea-making), so build one per user model and reuse it:
+        what :func:`policy_return` needs besides ``P`` (the expected immediate
+        rewards) is computed on its first call and kept with the tables.
+        """
         act = model.activity
         M, A = act.n_steps, act.n_actions
         F, C = N_FUNCTIONING, N_ACTIVITY
@@ -72,16 +104,20 @@ class TabularMDP:
         """``r[s, a]``: the expected immediate reward."""
         return np.einsum("sat,st->sa", self.P, self.R) + self.P_exit * self.R_exit[:, None]
 
+    @cached_property
+    def _reward_sa(self) -> np.ndarray:
+        # Kept for policy_return; the tables never change (frozen, built once).
+        return self.expected_reward()
+
+    def policy_return(self, policy: np.ndarray, horizon: int = 10_000) -> float:
+        """:func:`policy_return` of ``policy`` on these tables."""
+        return policy_return(self, policy, horizon)
+
     def value_iteration(
         self, gamma: float, mask: np.ndarray | None = None, tol: float = 1e-12, max_iter: int = 100_000
     ) -> tuple[np.ndarray, np.ndarray]:
         """Optimal ``(V, Q)`` with discount ``gamma < 1`` over the allowed actions ``mask[s, a]``."""
-        if not 0 <= gamma < 1:
-            raise ValueError(f"value iteration needs 0 <= gamma < 1, got {gamma}")
-        r = self.expected_reward()
-        allowed = np.ones(r.shape, bool) if mask is None else np.asarray(mask, bool)
-        if not allowed.any(axis=1).all():
-            raise ValueError("every state needs at least one allowed action")
+        r, allowed = self._discounted_problem(gamma, mask)
         V = np.zeros(self.n_states)
         for _ in range(max_iter):
             Q = r + gamma * self.P @ V
@@ -93,9 +129,45 @@ class TabularMDP:
         Q = np.where(allowed, r + gamma * self.P @ V, -np.inf)
         return V, Q
 
+    @one_blas_thread
+    def policy_iteration(self, gamma: float, mask: np.ndarray | None = None, max_iter: int = 1_000) -> tuple[np.ndarray, np.ndarray]:
+        """Optimal ``(V, Q)`` as :meth:`value_iteration` gives them, by policy iteration (exact for ``gamma < 1``).
+
+        Evaluate the current policy exactly (one linear solve), improve it greedily,
+        and stop when no state's action can be improved by more than rounding: a
+        state keeps its action unless another is better by ``1e-12`` (relative), so
+        tied actions cannot make it cycle. The result is exact to rounding, where
+        value iteration stops within its tolerance; a handful of iterations instead
+        of a few hundred sweeps (about 0.03 s against 0.3-0.5 s on tea-making).
+        """
+        r, allowed = self._discounted_problem(gamma, mask)
+        s = np.arange(self.n_states)
+        eye = np.eye(self.n_states)
+        policy = np.where(allowed, r, -np.inf).argmax(axis=1)
+        for _ in range(max_iter):
+            V = np.linalg.solve(eye - gamma * self.P[s, policy], r[s, policy])
+            Q = np.where(allowed, r + gamma * (self.P @ V), -np.inf)
+            best = Q.max(axis=1)
+            better = best > Q[s, policy] + 1e-12 * np.maximum(1.0, np.abs(best))
+            if not better.any():
+                return V, Q
+            policy = np.where(better, Q.argmax(axis=1), policy)
+        raise RuntimeError(f"policy iteration did not settle in {max_iter} iterations")
+
+    def _discounted_problem(self, gamma: float, mask: np.ndarray | None) -> tuple[np.ndarray, np.ndarray]:
+        """``(r, allowed)`` of a discounted problem, its arguments checked."""
+        if not 0 <= gamma < 1:
+            raise ValueError(f"a discounted problem needs 0 <= gamma < 1, got {gamma}")
+        r = self.expected_reward()
+        allowed = np.ones(r.shape, bool) if mask is None else np.asarray(mask, bool)
+        if not allowed.any(axis=1).all():
+            raise ValueError("every state needs at least one allowed action")
+        return r, allowed
+
     def greedy_policy(self, Q: np.ndarray) -> np.ndarray:
         return np.argmax(Q, axis=1)
 
+    @one_blas_thread
     def evaluate(self, policy: np.ndarray, gamma: float = 1.0) -> tuple[np.ndarray, np.ndarray]:
         """Mean and standard deviation of the return of a deterministic policy, per start state.
 
@@ -120,12 +192,91 @@ class TabularMDP:
         return mean, np.sqrt(np.maximum(second - mean**2, 0.0))
 
 
+@one_blas_thread
+def policy_return(mdp: TabularMDP, policy: np.ndarray, horizon: int = 10_000) -> float:
+    """Exact expected cumulative (undiscounted) reward per episode of ``policy`` from the start state.
+
+    Only the states ``policy`` reaches from ``mdp.start`` matter (``policy`` may
+    loop forever elsewhere): the value recursion ``V = r + P V`` is solved on
+    them alone. If, within them, ``policy`` does not terminate with probability
+    one (some reachable state cannot reach an exit; or, numerically, the system
+    is singular or its solution fails it), the episode would run until the
+    environment's safety limit, so the return is instead the exact expected
+    reward of the first ``horizon`` turns, ``sum_{t < horizon} P^t r``: the
+    recursion ``V_h = r + P V_(h-1)`` iterated ``horizon`` times, computed by
+    repeated squaring. It never raises for a valid policy.
+
+    Parameters
+    ----------
+    mdp
+        The tables; build them once per user model (:meth:`TabularMDP.from_model`).
+    policy
+        ``(S,)`` integer: the action of each state (a learner's greedy policy).
+    horizon
+        Turns of the safety limit (``max_episode_steps`` of the environment).
+
+    Returns
+    -------
+    float
+        The expected return. On tea-making one call takes well under a millisecond.
+    """
+    S, A = mdp.n_states, mdp.n_actions
+    policy = np.asarray(policy)
+    if policy.shape != (S,) or not np.issubdtype(policy.dtype, np.integer):
+        raise ValueError(f"policy must be an integer array of shape ({S},), got {policy.dtype} {policy.shape}")
+    if policy.min() < 0 or policy.max() >= A:
+        raise ValueError(f"policy actions must be in 0..{A - 1}, got {policy.min()}..{policy.max()}")
+    if horizon < 0:
+        raise ValueError(f"horizon must be >= 0, got {horizon}")
+    states = _reachable(mdp, policy)
+    acts = policy[states]
+    P = mdp.P[states[:, None], acts[:, None], states[None, :]]  # (n, n): nothing leaves the reachable set
+    r = mdp._reward_sa[states, acts]
+    start = int(np.searchsorted(states, mdp.start))
+    if _terminates(P, mdp.P_exit[states, acts]):
+        system = np.eye(states.size) - P
+        try:
+            V = np.linalg.solve(system, r)
+        except np.linalg.LinAlgError:
+            V = None
+        if V is not None and np.isfinite(V).all() and np.abs(system @ V - r).max() <= 1e-6:
+            return float(V[start])
+    # [[P, r], [0, 1]]^h = [[P^h, sum_{t<h} P^t r], [0, 1]]: the h-turn values in the last column.
+    n = states.size
+    M = np.zeros((n + 1, n + 1))
+    M[:n, :n], M[:n, n], M[n, n] = P, r, 1.0
+    return float(np.linalg.matrix_power(M, int(horizon))[start, n])
+
+
+def _reachable(mdp: TabularMDP, policy: np.ndarray) -> np.ndarray:
+    """Sorted states reachable from the start under ``policy`` (``P[s, policy[s]] > 0``)."""
+    reach = np.zeros(mdp.n_states, dtype=bool)
+    reach[mdp.start] = True
+    frontier = np.array([mdp.start])
+    while frontier.size:
+        nxt = (mdp.P[frontier, policy[frontier]] > 0).any(axis=0) & ~reach
+        reach |= nxt
+        frontier = np.flatnonzero(nxt)
+    return np.flatnonzero(reach)
+
+
+def _terminates(P: np.ndarray, exit_p: np.ndarray) -> bool:
+    """Whether every state of the closed chain ``P`` can reach a state with ``exit_p > 0``."""
+    can = exit_p > 0
+    step = P > 0
+    while True:
+        new = step[:, can].any(axis=1) & ~can
+        if not new.any():
+            return bool(can.all())
+        can |= new
+
+
 @dataclass(frozen=True)
 class OptimalSolution:
     """What the optimum of a user model is, for reports and the convergence criterion."""
 
     discounted_value: float
-    """Optimal expected discounted return from the start state (value iteration)."""
+    """Optimal expected discounted return from the start state."""
     expected_return: float
     """Expected cumulative (undiscounted) reward per episode of that policy."""
     return_std: float
@@ -153,10 +304,18 @@ def optimal_support(mdp: TabularMDP, Q: np.ndarray, atol: float = 1e-9) -> tuple
     return optimal, reach
 
 
-def solve(model: UserModel, gamma: float = 0.8, mask: np.ndarray | None = None) -> OptimalSolution:
-    """Optimal policy of a user model over the allowed labeled behaviors ``mask``."""
-    mdp = TabularMDP.from_model(model)
-    V, Q = mdp.value_iteration(gamma, mask)
+@one_blas_thread
+def solve(
+    model: UserModel, gamma: float = 0.8, mask: np.ndarray | None = None, mdp: TabularMDP | None = None
+) -> OptimalSolution:
+    """Optimal policy of a user model over the allowed labeled behaviors ``mask``.
+
+    ``mdp``: the model's tables if the caller already built them (to measure
+    greedy policies with :func:`policy_return` against this optimum without
+    building them twice); by default they are built here.
+    """
+    mdp = TabularMDP.from_model(model) if mdp is None else mdp
+    V, Q = mdp.policy_iteration(gamma, mask)
     policy = mdp.greedy_policy(Q)
     mean, std = mdp.evaluate(policy, gamma=1.0)
     optimal, reach = optimal_support(mdp, Q)

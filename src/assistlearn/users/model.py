@@ -73,7 +73,9 @@ class UserModel:
     def build(cls, activity: Activity, profile: Profile, compliance: float | None = None) -> UserModel:
         """Build and check the tables for ``profile`` doing ``activity``.
 
-        ``compliance`` overrides the profile's (the paper runs 1.0 and 0.9).
+        ``compliance`` overrides the profile's (the paper runs 1.0 and 0.9). A
+        drifting profile's ``drift`` is not applied: this is its base phase
+        (:func:`~assistlearn.users.drift.build_phases` builds every phase).
         """
         if compliance is not None:
             profile = profile.with_compliance(compliance)
@@ -81,7 +83,8 @@ class UserModel:
         for i, o in enumerate(profile.overrides):
             for s in o.steps:
                 if s not in activity.step_ids:
-                    raise ProfileError(f"unknown step {s!r} for activity {activity.name!r}", file=file, field=f"overrides.{i}.when.step")
+                    where = o.origin or f"overrides.{i}"
+                    raise ProfileError(f"unknown step {s!r} for activity {activity.name!r}", file=file, field=f"{where}.when.step")
         for s in profile.declines:
             if s not in activity.step_ids:
                 raise ProfileError(f"unknown step {s!r} for activity {activity.name!r}", file=file, field=f"declines.{s}")
@@ -165,3 +168,23 @@ class UserModel:
         R[:, 1:, IDLE] = -0.4
         R[n_steps - 1, FOCUSED, COMPLETED] = 1.0
         return R
+
+
+def preference_groups(activity: Activity, profile: Profile) -> np.ndarray:
+    """``group[s]`` of every state: states where the same labels help the user share a group.
+
+    Two states are in one group when the profile prefers the same (speech,
+    movement) pair in them and the same ``partial_success`` applies; groups are
+    numbered by first appearance in state order. It is what a learner that knows
+    the structure of the user's preferences, but not the labels, is given. A
+    drifting profile gives its base phase's groups (pass a phase's profile for
+    another).
+    """
+    partial = (profile.partial_success["speech_only"], profile.partial_success["movement_only"])
+    ids: dict[tuple, int] = {}
+    groups = np.empty(activity.n_states, dtype=np.int64)
+    for s in range(activity.n_states):
+        k, f, _ = activity.decode(s)
+        key = (*profile.preferred_for(activity.step_ids[k], f), *partial)
+        groups[s] = ids.setdefault(key, len(ids))
+    return groups

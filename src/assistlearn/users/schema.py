@@ -17,6 +17,25 @@ _PREFERRED = {
     },
 }
 _UNDESIRABLE_FNC = [f for f in FunctioningState.names() if f != "focused"]
+_OVERRIDES = {
+    "type": "array",
+    "items": {
+        "type": "object",
+        "required": ["when", "preferred"],
+        "additionalProperties": False,
+        "properties": {
+            "when": {
+                "type": "object",
+                "additionalProperties": False,
+                "minProperties": 1,
+                "properties": {"step": _NAMES_OR_LIST, "functioning": _NAMES_OR_LIST},
+            },
+            "preferred": {**_PREFERRED, "minProperties": 1},
+        },
+    },
+}
+KIND_PATTERN = r"^[A-Za-z0-9][A-Za-z0-9_.-]*$"
+"""A profile's ``kind``: a short label such as ``by-step`` (letters, digits, ``_.-``)."""
 
 PROFILE_SCHEMA: dict = {
     "type": "object",
@@ -24,6 +43,7 @@ PROFILE_SCHEMA: dict = {
     "additionalProperties": False,
     "properties": {
         "name": {"type": "string", "minLength": 1},
+        "kind": {"type": "string", "minLength": 1, "maxLength": 40, "pattern": KIND_PATTERN},
         "description": {"type": "string"},
         "preferred": {**_PREFERRED, "required": ["speech", "movement"]},
         "compliance": _PROB,
@@ -54,20 +74,18 @@ PROFILE_SCHEMA: dict = {
         "noise": _PROB,
         "seed": {"type": "integer", "minimum": 0},
         "declines": {"type": "object", "additionalProperties": _PROB},
-        "overrides": {
+        "overrides": _OVERRIDES,
+        "drift": {
             "type": "array",
             "items": {
                 "type": "object",
-                "required": ["when", "preferred"],
+                "required": ["from_episode"],
                 "additionalProperties": False,
                 "properties": {
-                    "when": {
-                        "type": "object",
-                        "additionalProperties": False,
-                        "minProperties": 1,
-                        "properties": {"step": _NAMES_OR_LIST, "functioning": _NAMES_OR_LIST},
-                    },
+                    "from_episode": {"type": "integer", "minimum": 0},
                     "preferred": {**_PREFERRED, "minProperties": 1},
+                    "overrides": _OVERRIDES,
+                    "compliance": _PROB,
                 },
             },
         },

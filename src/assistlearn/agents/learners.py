@@ -1,0 +1,69 @@
+"""The learners by name, and loading any learner's saved policy.
+
+``paper``: the paper's Q-learning with UCB. ``shared``: the same, with the labels
+that helped shared across states (session 2's learner). ``pooled``: pooled
+Bayesian evidence with change detection, the default. ``limit``: the pooled
+learner told the user's preference structure (which states share preferred
+labels) and when the user changes, but not the labels: the information limit
+a learner without that knowledge is measured against.
+"""
+
+from __future__ import annotations
+
+import io
+from pathlib import Path
+from typing import BinaryIO, Union
+
+from .base import TabularAgent, _read
+from .candidates import CandidateSpec
+from .pooled import PooledConfig, PooledLearner
+from .qlearning import QLearningConfig, QLearningUCB, shared_labels_config
+
+LearnerConfig = Union[QLearningConfig, PooledConfig]
+
+DEFAULT_LEARNER = "pooled"
+LEARNER_NAMES = ("pooled", "shared", "paper")
+"""Learners a user may choose (``limit`` needs the simulator's ground truth)."""
+
+
+def learner_config(name: str) -> LearnerConfig:
+    """The config of a learner by name; ``ValueError`` naming the choices."""
+    configs = {
+        "paper": QLearningConfig,
+        "shared": shared_labels_config,
+        "pooled": PooledConfig,
+        "limit": lambda: PooledConfig(levels=("given",), state_level=False, forget_on_change=True),
+    }
+    if name not in configs:
+        raise ValueError(f"unknown learner {name!r} (choose from {', '.join(configs)})")
+    return configs[name]()
+
+
+def learner_name(config: LearnerConfig) -> str:
+    """The name of a config made by :func:`learner_config` (``custom`` for any other)."""
+    for name in ("paper", "shared", "pooled", "limit"):
+        if learner_config(name) == config:
+            return name
+    return "custom"
+
+
+def make_agent(spec: CandidateSpec, config: LearnerConfig, seed: int | None = None, groups=None) -> TabularAgent:
+    """A new agent of the learner ``config`` describes."""
+    if isinstance(config, PooledConfig):
+        return PooledLearner(spec, config, seed, groups)
+    return QLearningUCB(spec, config, seed)
+
+
+def load_agent(file: str | Path | BinaryIO, source: str | Path | None = None) -> TabularAgent:
+    """Load any learner's saved policy: the file's format names its learner."""
+    data = Path(file).read_bytes() if isinstance(file, (str, Path)) and Path(file).is_file() else None
+    if data is None and not isinstance(file, (str, Path)):
+        data = file.read()
+    if data is None:
+        return QLearningUCB.load(file, source)  # its error names the missing file
+    try:
+        fmt = _read(io.BytesIO(data))[1].get("format")
+    except Exception:  # noqa: BLE001  the loader below names what is wrong
+        fmt = None
+    cls = PooledLearner if fmt == PooledLearner.FORMAT else QLearningUCB
+    return cls.load(io.BytesIO(data), source if source is not None else (file if isinstance(file, (str, Path)) else None))

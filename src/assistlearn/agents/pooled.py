@@ -1,0 +1,176 @@
+"""Our default learner: pooled Bayesian evidence of what helps this user.
+
+People differ in *how* a behavior helps them (which speech and movement labels),
+and the difference may follow their functioning state, the step of the
+activity, the behavior, all of these, or none; and it changes as the disease
+progresses. The learner does not assume one of these: it keeps evidence of
+P(helped | state, labeled behavior) at every grouping at once, weighs each
+grouping by how well it has predicted this user (Bayesian model averaging with
+forgetting), lets a state's own evidence take over as it accumulates, and
+forgets a group's evidence when a change test says the user changed there
+(the rules are :mod:`.evidence`). It keeps the LfD machinery unchanged: the
+proposer's ranking, the candidate sets and their fallback (:mod:`.candidates`).
+
+Why a one-turn target, not Q values: in the user model (and in the paper's
+reward) a labeled behavior's effect is a mixture of "the user is helped" and the
+state's own unhelped outcome, so the behavior most likely to help is also the
+one with the largest return; estimating that probability directly needs no
+bootstrapped values and pools across states, which values do not.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from ..states import N_ACTIVITY, N_FUNCTIONING, N_LABELS
+from . import evidence, rules
+from .base import TabularAgent
+from .candidates import CandidateSpec
+
+LEVELS = ("all", "functioning", "step", "behavior", "step_functioning")
+"""The groupings of states whose evidence about a label is pooled (plus the state's own)."""
+
+
+@dataclass(frozen=True)
+class PooledConfig:
+    """Parameters of the pooled learner, set from first principles (docs/personalization.md)."""
+
+    levels: tuple[str, ...] = LEVELS
+    """Groupings pooled, first is the base (``all``, or ``given``: a partition of the states supplied per run)."""
+    state_level: bool = True
+    """Let each state's own evidence update the pooled estimate."""
+    kappa_group: float = 2.0
+    """Weight (in tries) of the base estimate in a group's estimate."""
+    kappa_state: float = 2.0
+    """Weight (in tries) of the pooled estimate in a state's estimate: two own tries outweigh it."""
+    rho: float = 0.98
+    """Forgetting of the groupings' predictive scores per try (memory about 50 tries, a few episodes)."""
+    z: float = 1.0
+    """Optimism: standard deviations added to a candidate's estimate when choosing."""
+    threshold: float = math.log(1000.0)
+    """CUSUM threshold: a run of outcomes 1000 times likelier under a fresh start than under the cell's estimate."""
+    fallback_after: int = 2
+    """Admit the next proposed behavior once the candidates were tried this often each (on average) and none helped."""
+    forget_on_change: bool = False
+    """Forget everything when the user's phase changes (only a learner told the change points: the information limit)."""
+
+    def __post_init__(self) -> None:
+        unknown = set(self.levels) - set(LEVELS) - {"given"}
+        if not self.levels or unknown or self.levels[0] not in ("all", "given"):
+            raise ValueError(f"levels must start with 'all' or 'given' and be among {LEVELS}, got {self.levels}")
+        for name in ("kappa_group", "kappa_state", "z", "threshold"):
+            value = getattr(self, name)
+            if not (math.isfinite(value) and value > 0):
+                raise ValueError(f"{name} must be a positive finite number, got {value}")
+        if not 0 < self.rho <= 1:
+            raise ValueError(f"rho must be in (0, 1], got {self.rho}")
+        if self.fallback_after < 1:
+            raise ValueError(f"fallback_after must be >= 1, got {self.fallback_after}")
+
+
+def level_cells(config: PooledConfig, n_steps: int, n_behaviors: int, groups: np.ndarray | None = None) -> np.ndarray:
+    """``cells[level, s, a]``: the evidence cell of each (state, action) at each level, numbered apart.
+
+    ``groups`` (``(n_states,)`` ints) is the partition of level ``given``.
+    """
+    S = n_steps * N_FUNCTIONING * N_ACTIVITY
+    A = n_behaviors * N_LABELS
+    s = np.arange(S)[:, None]
+    a = np.arange(A)[None, :]
+    k, f = s // (N_FUNCTIONING * N_ACTIVITY), (s // N_ACTIVITY) % N_FUNCTIONING
+    label, behavior = a % N_LABELS, a // N_LABELS
+    if "given" in config.levels and groups is None:
+        raise ValueError("level 'given' needs the partition of the states (groups)")
+    keyed = {
+        "all": (np.zeros_like(s), 1),
+        "functioning": (f, N_FUNCTIONING),
+        "step": (k, n_steps),
+        "behavior": (behavior, n_behaviors),
+        "step_functioning": (k * N_FUNCTIONING + f, n_steps * N_FUNCTIONING),
+    }
+    if groups is not None:
+        groups = np.asarray(groups, dtype=np.int64)
+        keyed["given"] = (groups[:, None], int(groups.max()) + 1)
+    tables, offset = [], 0
+    for name in config.levels:
+        key, n = keyed[name]
+        tables.append(offset + np.broadcast_to(key * N_LABELS + label, (S, A)))
+        offset += n * N_LABELS
+    if config.state_level:
+        tables.append(offset + s * A + a)
+    return np.ascontiguousarray(np.stack(tables), dtype=np.int64)
+
+
+def n_cells(cells: np.ndarray) -> int:
+    return int(cells.max()) + 1
+
+
+class PooledLearner(TabularAgent):
+    """The pooled learner over a candidate set of labeled behaviors (see the module docstring).
+
+    ``groups`` is the partition of the states for a config whose levels include
+    ``given`` (the information limit is told the user's structure this way).
+    """
+
+    FORMAT = "assistlearn.pooled_policy/1"
+    CONFIG = PooledConfig
+    LEARNED = ("succ", "fail", "cusum", "score", "cells")
+
+    def __init__(
+        self, candidates: CandidateSpec, config: PooledConfig | None = None, seed: int | None = None,
+        groups: np.ndarray | None = None,
+    ) -> None:
+        super().__init__(candidates, config, seed)
+        n_steps = self.n_states // (N_FUNCTIONING * N_ACTIVITY)
+        self.cells = level_cells(self.config, n_steps, candidates.n_behaviors, groups)
+        C = n_cells(self.cells)
+        self.succ = np.zeros(C)
+        self.fail = np.zeros(C)
+        self.cusum = np.zeros(C)
+        self.score = np.zeros(len(self.config.levels))
+
+    def _choose(self, state: int, cand: np.ndarray) -> int:
+        c = self.config
+        return evidence.choose(self.cells, self.succ, self.fail, self.score, state, cand, self.keys[state],
+                               c.kappa_group, c.kappa_state, c.state_level, c.z, False)
+
+    def _learn(self, state: int, action: int, reward: float, next_state: int, terminated: bool) -> None:
+        c = self.config
+        rules.record(self.counts, self.helped, self.visits, self.label_helped, state, action, reward)
+        evidence.update(self.cells, self.succ, self.fail, self.cusum, self.score, state, action, reward >= 0,
+                        c.kappa_group, c.rho, c.threshold)
+
+    def helped_probability(self, state: int, action: int) -> float:
+        """The learner's estimate that ``action`` keeps the user out of an undesirable state in ``state``."""
+        c = self.config
+        return float(evidence.predict(self.cells, self.succ, self.fail, self.score, state, action,
+                                      c.kappa_group, c.kappa_state, c.state_level)[0])
+
+    def greedy_policy(self) -> np.ndarray:
+        c = self.config
+        cand = self.candidate_mask(np.arange(self.n_states))
+        return evidence.greedy_table(self.cells, self.succ, self.fail, self.score, cand, self.keys,
+                                     c.kappa_group, c.kappa_state, c.state_level)
+
+    def forget(self) -> None:
+        """Forget the evidence (the user changed, and the learner was told)."""
+        evidence.forget(self.succ, self.fail, self.cusum, self.score)
+
+    @classmethod
+    def _from_arrays(cls, arrays: dict, meta: dict) -> PooledLearner:
+        config = PooledConfig(**{**meta["config"], "levels": tuple(meta["config"]["levels"])})
+        spec = CandidateSpec(arrays["rank_position"], arrays["available"].astype(bool), int(meta["initial_depth"]))
+        agent = cls.__new__(cls)
+        TabularAgent.__init__(agent, spec, config, meta["seed"])
+        for name in cls.LEARNED + cls._COMMON:
+            setattr(agent, name, np.array(arrays[name]))
+        if agent.cells.ndim != 3 or agent.cells.shape[1:] != agent.counts.shape:
+            raise ValueError("cells")
+        for name in ("succ", "fail", "cusum"):
+            if getattr(agent, name).shape != (n_cells(agent.cells),):
+                raise ValueError(name)
+        agent.episodes = int(meta["episodes"])
+        return agent

@@ -1,0 +1,301 @@
+"""Comparing learners over a population of users: summaries per kind of user, a figure, a page.
+
+``assistlearn compare-learners`` runs several learners over users grouped by
+kind (how their preferences are structured: ``global``, ``by-step``, ``drifting``
+...) and writes one plain record per (learner, compliance, user). Here those
+records become one :class:`KindSummary` per (learner, compliance, kind); the
+figure, the HTML page and the terminal table read only the summaries.
+
+A record is a dict with the keys
+
+``learner, compliance, user, kind``
+    ``kind`` may be ``None`` (a user outside the population); it is summarized
+    as :data:`NO_KIND`.
+``converged, convergence_episode, n_episodes``
+    The convergence criterion's verdict (:mod:`.convergence`) and the episodes run.
+``greedy_return``
+    Episodes learned (``int`` or its string, as JSON has it) -> the exact
+    expected return of the greedy policy after them
+    (:func:`assistlearn.users.mdp.policy_return`).
+``optimal_return``
+    The user's optimal expected return.
+``undesirable_before_convergence, undesirable_total``
+    Undesirable user states until convergence and over the whole run (mean over runs).
+``phases``
+    ``[{"from_episode", "optimal_return", "recovery_episodes"}, ...]``: the user's
+    phases (one for a user who does not drift). The first phase's recovery is
+    ignored (it is not a change); a greedy return after ``e`` episodes is judged
+    against the optimum of the phase in effect at episode ``e``.
+"""
+
+from __future__ import annotations
+
+import base64
+import html
+from dataclasses import asdict, dataclass, field
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+from matplotlib.backends.backend_agg import FigureCanvasAgg
+from matplotlib.figure import Figure
+from matplotlib.lines import Line2D
+from matplotlib.patches import Patch
+
+NO_KIND = "none"
+"""The kind of a user whose record has ``kind: None``."""
+
+WITHIN = 0.1
+"""A greedy policy is as good as the optimum when its return is this close to it (``within_01``)."""
+
+COMPARE_LEGEND = (
+    "conv: episodes until converged, mean over users ('>=': some never did, counted as the episodes run); "
+    "G<n>: mean exact return of the greedy policy after n episodes; opt: mean optimal return; "
+    "ok<n>: users whose greedy return after n episodes is within 0.1 of their optimum; "
+    "bad: undesirable user states until converged (mean per user); "
+    "recov: episodes to recover after a change of a drifting user ('>=': some never did, counted as "
+    "the phase's length), recovered/changes."
+)
+"""What the short column headers of :func:`compare_table_header` mean."""
+
+
+@dataclass(frozen=True)
+class KindSummary:
+    """One learner on the users of one kind at one compliance (means are over users)."""
+
+    learner: str
+    compliance: float
+    kind: str
+    users: int
+    converged_users: int
+    """Users for whom the learner met the convergence criterion."""
+    convergence_mean: float
+    """Mean convergence episode; a user who did not converge counts as ``n_episodes`` (a lower bound)."""
+    greedy_return: dict[int, float]
+    """Episodes learned -> mean exact return of the greedy policy (episodes every user has)."""
+    optimal_return: float
+    within_01: dict[int, int]
+    """Episodes learned -> users whose greedy return is within :data:`WITHIN` of their optimum."""
+    undesirable_until_convergence: float
+    undesirable_total: float
+    recovery_mean: float | None
+    """Mean episodes to recover after a change; a phase never recovered counts as its length
+    (a lower bound when ``recovered_phases < phases``); ``None`` without changes."""
+    recovery_max: int | None
+    recovered_phases: int
+    phases: int
+    """Changes (phases after the first) of the kind's users."""
+    optimal_at: dict[int, float] = field(default_factory=dict)
+    """Episodes learned -> mean optimum in effect then (differs from ``optimal_return`` for drifting users)."""
+
+    def to_dict(self) -> dict[str, Any]:
+        return asdict(self)
+
+    def shortfall(self, episodes: int) -> float:
+        """Mean optimum minus mean greedy return after ``episodes`` (``nan`` if not recorded)."""
+        if episodes not in self.greedy_return:
+            return float("nan")
+        return self.optimal_at.get(episodes, self.optimal_return) - self.greedy_return[episodes]
+
+
+def _optimum_at(record: dict, episodes: int) -> float:
+    """The optimum of the phase in effect at episode ``episodes`` (the record's without phases)."""
+    best = record["optimal_return"]
+    for phase in sorted(record.get("phases") or [], key=lambda p: p["from_episode"]):
+        if phase["from_episode"] <= episodes:
+            best = phase["optimal_return"]
+    return float(best)
+
+
+def _changes(record: dict) -> list[tuple[int | None, int]]:
+    """``(recovery_episodes, phase length)`` of each phase after the first."""
+    phases = sorted(record.get("phases") or [], key=lambda p: p["from_episode"])
+    ends = [p["from_episode"] for p in phases[1:]] + [record["n_episodes"]]
+    return [(p["recovery_episodes"], end - p["from_episode"]) for p, end in zip(phases, ends)][1:]
+
+
+def summarize_kinds(records: list[dict]) -> list[KindSummary]:
+    """One :class:`KindSummary` per (learner, compliance, kind) of ``records`` (module docstring).
+
+    Ordered by compliance (highest first), then kinds and learners as they first
+    appear in ``records`` (users without a kind last).
+    """
+    def kind_of(r: dict) -> str:
+        return NO_KIND if r["kind"] is None else str(r["kind"])
+
+    learners = list(dict.fromkeys(r["learner"] for r in records))
+    kinds = list(dict.fromkeys([kind_of(r) for r in records if r["kind"] is not None] + [kind_of(r) for r in records]))
+    compliances = sorted({float(r["compliance"]) for r in records}, reverse=True)
+    out = []
+    for c in compliances:
+        for kind in kinds:
+            for learner in learners:
+                group = [r for r in records if r["learner"] == learner and float(r["compliance"]) == c and kind_of(r) == kind]
+                if group:
+                    out.append(_summary(learner, c, kind, group))
+    return out
+
+
+def _summary(learner: str, compliance: float, kind: str, group: list[dict]) -> KindSummary:
+    greedy = [{int(e): float(v) for e, v in r["greedy_return"].items()} for r in group]
+    episodes = sorted(set.intersection(*(set(g) for g in greedy)))
+    optimum = {e: [_optimum_at(r, e) for r in group] for e in episodes}
+    conv = [r["convergence_episode"] if r["converged"] else r["n_episodes"] for r in group]
+    changes = [c for r in group for c in _changes(r)]
+    recovery = [length if rec is None else rec for rec, length in changes]
+    return KindSummary(
+        learner=learner,
+        compliance=compliance,
+        kind=kind,
+        users=len(group),
+        converged_users=sum(bool(r["converged"]) for r in group),
+        convergence_mean=float(np.mean(conv)),
+        greedy_return={e: float(np.mean([g[e] for g in greedy])) for e in episodes},
+        optimal_return=float(np.mean([r["optimal_return"] for r in group])),
+        within_01={e: sum(abs(g[e] - o) <= WITHIN + 1e-12 for g, o in zip(greedy, optimum[e])) for e in episodes},
+        undesirable_until_convergence=float(np.mean([r["undesirable_before_convergence"] for r in group])),
+        undesirable_total=float(np.mean([r["undesirable_total"] for r in group])),
+        recovery_mean=float(np.mean(recovery)) if recovery else None,
+        recovery_max=int(max(recovery)) if recovery else None,
+        recovered_phases=sum(rec is not None for rec, _ in changes),
+        phases=len(changes),
+        optimal_at={e: float(np.mean(o)) for e, o in optimum.items()},
+    )
+
+
+# -- the figure -----------------------------------------------------------------------
+
+
+def _episodes(summaries: list[KindSummary]) -> list[int]:
+    return sorted({e for s in summaries for e in s.greedy_return})
+
+
+def _tex_safe(text: str) -> str:
+    # Matplotlib reads text between dollar signs as mathematics.
+    return text.replace("$", r"\$")
+
+
+def plot_compare(summaries: list[KindSummary], path: str | Path) -> Path:
+    """Shortfall of each learner's greedy policy from the optimum, per kind of user.
+
+    A panel per compliance; on each, per kind, a group of bars per learner (one
+    colour each), one bar per number of episodes learned (lighter: fewer). The
+    axis is linear below 0.01 and logarithmic above, since a greedy policy that
+    never finishes falls short by thousands; dotted: the 0.1 of ``within_01``.
+    """
+    compliances = sorted({s.compliance for s in summaries}, reverse=True)
+    learners = list(dict.fromkeys(s.learner for s in summaries))
+    kinds = list(dict.fromkeys(s.kind for s in summaries))
+    episodes = _episodes(summaries)
+    colors = [f"C{i % 10}" for i in range(len(learners))]
+    shades = np.linspace(0.35, 1.0, max(len(episodes), 1))
+    n_bars = len(kinds) * len(learners) * len(episodes)
+    fig = Figure(figsize=(min(max(8.0, 0.13 * n_bars + 2.0), 22.0), 3.8 * max(len(compliances), 1)), layout="constrained")
+    axes = fig.subplots(max(len(compliances), 1), 1, squeeze=False)[:, 0]
+    group = 0.8 / max(len(learners), 1)
+    width = group / max(len(episodes), 1)
+    x = np.arange(len(kinds))
+    for ax, c in zip(axes, compliances):
+        by = {(s.kind, s.learner): s for s in summaries if s.compliance == c}
+        for li, learner in enumerate(learners):
+            for ei, e in enumerate(episodes):
+                y = [by[k, learner].shortfall(e) if (k, learner) in by else np.nan for k in kinds]
+                offset = -0.4 + li * group + (ei + 0.5) * width
+                ax.bar(x + offset, np.maximum(y, 0.0), width, color=colors[li], alpha=float(shades[ei]),
+                       edgecolor="white", linewidth=0.3)
+        ax.set_yscale("symlog", linthresh=0.01)
+        ax.axhline(WITHIN, color="0.3", ls=":", lw=1)
+        ax.set_xticks(x, [_tex_safe(k) for k in kinds])
+        ax.set_ylabel("optimum minus greedy return")
+        ax.grid(axis="y", alpha=0.3)
+        ax.set_title(_tex_safe(f"{', '.join(learners)} at {c:.0%} compliance: shortfall of the greedy policy "
+                               f"after {', '.join(map(str, episodes))} episodes"), fontsize=10)
+    handles = [Patch(color=col, label=_tex_safe(name)) for col, name in zip(colors, learners)]
+    handles += [Patch(color="0.2", alpha=float(a), label=f"after {e} episodes") for a, e in zip(shades, episodes)]
+    handles.append(Line2D([], [], color="0.3", ls=":", lw=1, label=f"{WITHIN:g}: as good as the optimum"))
+    fig.legend(handles=handles, fontsize=8, loc="outside right upper")
+    path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    FigureCanvasAgg(fig)
+    fig.savefig(path, dpi=100)
+    return path
+
+
+# -- the tables and the page --------------------------------------------------------------
+
+
+def _ok_episode(episodes: list[int]) -> int | None:
+    if not episodes:
+        return None
+    return 30 if 30 in episodes else episodes[len(episodes) // 2]
+
+
+def _number(x: float) -> str:
+    return f"{x:.0f}" if abs(x) >= 100 else f"{x:.2f}"
+
+
+def compare_table_header(summaries: list[KindSummary], compliance: float) -> tuple[str, ...]:
+    """Short column headers of :func:`compare_table_rows` (explained by :data:`COMPARE_LEGEND`)."""
+    episodes = _episodes([s for s in summaries if s.compliance == compliance])
+    ok = _ok_episode(episodes)
+    return ("kind", "learner", "conv", *(f"G{e}" for e in episodes), "opt", *((f"ok{ok}",) if ok is not None else ()),
+            "bad", "recov")
+
+
+def compare_table_rows(summaries: list[KindSummary], compliance: float) -> list[tuple[str, ...]]:
+    """One row of short strings per (kind, learner) at ``compliance``, for an 80-column terminal."""
+    chosen = [s for s in summaries if s.compliance == compliance]
+    episodes = _episodes(chosen)
+    ok = _ok_episode(episodes)
+    rows = []
+    for s in chosen:
+        conv = ("" if s.converged_users == s.users else ">=") + f"{s.convergence_mean:.0f}"
+        greedy = tuple(_number(s.greedy_return[e]) if e in s.greedy_return else "-" for e in episodes)
+        within = () if ok is None else (f"{s.within_01[ok]}/{s.users}" if ok in s.within_01 else "-",)
+        if s.phases == 0:
+            recov = "-"
+        else:
+            recov = ("" if s.recovered_phases == s.phases else ">=") + f"{s.recovery_mean:.0f} {s.recovered_phases}/{s.phases}"
+        rows.append((s.kind, s.learner, conv, *greedy, f"{s.optimal_return:.2f}", *within,
+                     f"{s.undesirable_until_convergence:.0f}", recov))
+    return rows
+
+
+def compare_table_text(summaries: list[KindSummary], compliance: float) -> str:
+    """The table of :func:`compare_table_rows` with its header, in aligned columns."""
+    table = [compare_table_header(summaries, compliance), *compare_table_rows(summaries, compliance)]
+    widths = [max(len(row[i]) for row in table) for i in range(len(table[0]))]
+    lines = [" ".join(cell.ljust(w) if i < 2 else cell.rjust(w) for i, (cell, w) in enumerate(zip(row, widths)))
+             for row in table]
+    return "\n".join(line.rstrip() for line in lines)
+
+
+def _html_table(header: tuple[str, ...], rows: list[tuple[str, ...]]) -> str:
+    head = "".join(f"<th>{html.escape(h)}</th>" for h in header)
+    body = "".join("<tr>" + "".join(f"<td>{html.escape(c)}</td>" for c in row) + "</tr>" for row in rows)
+    return f"<table><thead><tr>{head}</tr></thead><tbody>{body}</tbody></table>"
+
+
+def render_compare_html(summaries: list[KindSummary], figure_path: str | Path, out_path: str | Path,
+                        meta: dict[str, Any]) -> Path:
+    """One self-contained HTML page: ``meta``, the figure (embedded) and a table per compliance."""
+    image = base64.b64encode(Path(figure_path).read_bytes()).decode("ascii")
+    learners = list(dict.fromkeys(s.learner for s in summaries))
+    parts = [
+        "<!doctype html><html><head><meta charset='utf-8'><title>assistlearn: learners compared</title>",
+        "<style>body{font-family:sans-serif;max-width:1200px;margin:2em auto;line-height:1.4}"
+        "table{border-collapse:collapse;margin:1em 0}td,th{border:1px solid #bbb;padding:3px 8px;text-align:right}"
+        "td:nth-child(-n+2),th:nth-child(-n+2){text-align:left}th{background:#eee}img{max-width:100%}"
+        ".legend{color:#444;font-size:90%}</style></head><body>",
+        f"<h1>Learners compared: {html.escape(', '.join(learners))}</h1>",
+        "<ul>" + "".join(f"<li>{html.escape(str(k))}: {html.escape(str(v))}</li>" for k, v in meta.items()) + "</ul>",
+        f"<img src='data:image/png;base64,{image}' alt='shortfall of the greedy policy from the optimum per kind of user'>",
+    ]
+    for c in sorted({s.compliance for s in summaries}, reverse=True):
+        parts.append(f"<h2>{html.escape(f'{c:.0%}')} compliance</h2>")
+        parts.append(_html_table(compare_table_header(summaries, c), compare_table_rows(summaries, c)))
+    parts += [f"<p class='legend'>{html.escape(COMPARE_LEGEND)}</p>", "</body></html>"]
+    out_path = Path(out_path)
+    out_path.parent.mkdir(parents=True, exist_ok=True)
+    out_path.write_text("\n".join(parts), encoding="utf-8")
+    return out_path

@@ -1,0 +1,216 @@
+"""The pooled learner: its rules, the plain agent against the batched trainer, drift, saving."""
+
+from __future__ import annotations
+
+import io
+
+import gymnasium as gym
+import numpy as np
+import pytest
+import yaml
+
+import assistlearn  # noqa: F401  (registers the environments)
+from assistlearn.activities import load_activity
+from assistlearn.agents import evidence
+from assistlearn.agents.batched import RunSpec, train_batch
+from assistlearn.agents.candidates import CandidateSpec, GroundTruthProposer
+from assistlearn.agents.learners import learner_config, load_agent, make_agent
+from assistlearn.agents.pooled import PooledConfig, PooledLearner, level_cells
+from assistlearn.agents.qlearning import QLearningUCB
+from assistlearn.errors import ModelFileError
+from assistlearn.states import N_LABELS
+from assistlearn.users import build_phases, load_profile, preference_groups
+from assistlearn.users.drift import phase_at
+
+
+@pytest.fixture(scope="module")
+def tea():
+    return load_activity("tea-making")
+
+
+@pytest.fixture(scope="module")
+def profiles(tmp_path_factory):
+    root = tmp_path_factory.mktemp("profiles")
+    by_f = {"name": "byf", "preferred": {"speech": "assertive", "movement": "medium"}, "noise": 0.2, "seed": 3,
+            "overrides": [
+                {"when": {"functioning": ["distracted", "apathetic"]}, "preferred": {"speech": "suggestive", "movement": "high"}},
+                {"when": {"functioning": ["memory_lapse", "misjudgment"]}, "preferred": {"speech": "suggestive", "movement": "low"}},
+            ]}
+    drift = {"name": "drifter", "preferred": {"speech": "assertive", "movement": "high"}, "seed": 4,
+             "partial_success": {"speech_only": 0.4},
+             "drift": [{"from_episode": 6, "preferred": {"speech": "other", "movement": "low"}},
+                       {"from_episode": 11, "preferred": {"movement": "medium"}, "compliance": 0.8}]}
+    paths = {}
+    for p in (by_f, drift):
+        paths[p["name"]] = root / f"{p['name']}.yaml"
+        paths[p["name"]].write_text(yaml.safe_dump(p))
+    return paths
+
+
+def _spec(activity, method):
+    return CandidateSpec.all_actions(activity) if method == "rl_only" else CandidateSpec.from_proposer(activity, GroundTruthProposer())
+
+
+def _groups(activity, profile, compliance):
+    return tuple(preference_groups(activity, p) for _, p in load_profile(profile).phases())
+
+
+def _plain(activity, user, compliance, method, env_seed, agent_seed, n, config, max_steps=10_000, snapshot=None):
+    env = gym.make("assistlearn/Assistance-v0", activity=activity, user=user, compliance=compliance, max_episode_steps=max_steps)
+    groups = _groups(activity, user, compliance) if "given" in config.levels else (None,)
+    agent = PooledLearner(_spec(activity, method), config, seed=agent_seed, groups=groups[0])
+    snaps = {}
+    phases = env.unwrapped.phases
+
+    def after(episode, stats):
+        if episode + 1 == snapshot:
+            snaps[snapshot] = agent.greedy_policy()
+        new, old = phase_at(phases, episode + 1), phase_at(phases, episode)
+        if new != old:  # told the change (only the information limit is)
+            if config.forget_on_change:
+                agent.forget()
+            if groups[0] is not None:
+                agent.cells = level_cells(config, activity.n_steps, activity.n_behaviors, groups[min(new, len(groups) - 1)])
+
+    history = agent.learn(env, n, env_seed=env_seed, callback=after)
+    return agent, history, snaps
+
+
+def _run(activity, user, compliance, method, env_seed, agent_seed, config):
+    phases = build_phases(activity, load_profile(user), compliance)
+    groups = _groups(activity, user, compliance) if "given" in getattr(config, "levels", ()) else ()
+    return RunSpec(phases[0].model, _spec(activity, method), env_seed, agent_seed, phases=phases, groups=groups)
+
+
+COMBOS = [
+    ("user1", 1.0, "oracle", 0, 10, 25, PooledConfig()),
+    ("user4", 0.9, "oracle", 1, 11, 25, PooledConfig()),
+    ("byf", 0.9, "oracle", 2, 12, 25, PooledConfig()),
+    ("drifter", 1.0, "oracle", 3, 13, 18, PooledConfig()),
+    ("user6", 0.9, "rl_only", 4, 14, 6, PooledConfig()),
+    ("byf", 1.0, "oracle", 5, 15, 20, PooledConfig(levels=("all", "step"), state_level=False, z=0.5)),
+    ("drifter", 0.9, "oracle", 6, 16, 18, learner_config("limit")),
+]
+
+
+@pytest.mark.parametrize("user, compliance, method, env_seed, agent_seed, n, config", COMBOS)
+def test_batched_equals_the_plain_pooled_agent(tea, profiles, user, compliance, method, env_seed, agent_seed, n, config):
+    user = profiles.get(user, user)
+    agent, history, snaps = _plain(tea, user, compliance, method, env_seed, agent_seed, n, config, snapshot=5)
+    runs = [_run(tea, user, compliance, method, env_seed, agent_seed, config)] * 2
+    result = train_batch(runs, n, config, snapshots=(5,))
+    for row in range(2):
+        assert result.steps[row].tolist() == [h.steps for h in history]
+        assert result.returns[row].tolist() == [h.total_reward for h in history]
+        assert result.undesirable[row].tolist() == [h.undesirable for h in history]
+        for name in ("succ", "fail", "cusum", "score"):
+            np.testing.assert_allclose(getattr(result, name)[row][: getattr(agent, name).size], getattr(agent, name), rtol=0, atol=1e-9)
+        assert np.array_equal(result.counts[row], agent.counts)
+        assert np.array_equal(result.depth[row], agent.depth)
+        assert np.array_equal(result.greedy_at[5][row], snaps[5])
+        assert np.array_equal(result.greedy_policy()[row], agent.greedy_policy())
+
+
+def test_the_paper_learner_meets_a_drifting_user_the_same_way_in_both(tea, profiles):
+    config = learner_config("paper")
+    env = gym.make("assistlearn/Assistance-v0", activity=tea, user=profiles["drifter"], compliance=1.0)
+    agent = QLearningUCB(_spec(tea, "oracle"), config, seed=9)
+    history = agent.learn(env, 14, env_seed=8)
+    result = train_batch([_run(tea, profiles["drifter"], 1.0, "oracle", 8, 9, config)], 14, config)
+    assert result.returns[0].tolist() == [h.total_reward for h in history]
+    np.testing.assert_allclose(result.q[0], agent.q, rtol=0, atol=1e-12)
+
+
+def test_a_drifting_user_changes_at_the_episode_the_profile_says(tea, profiles):
+    # Greedy play of a policy learned on phase 0 keeps helping until episode 6, then fails.
+    phases = build_phases(tea, load_profile(profiles["drifter"]), 1.0)
+    assert [p.from_episode for p in phases] == [0, 6, 11]
+    assert phases[2].model.profile.compliance == 0.8
+    assert phases[1].model.profile.preferred_speech.value == "other"
+
+
+def test_level_cells_are_numbered_apart_and_group_as_named(tea):
+    cells = level_cells(PooledConfig(), tea.n_steps, tea.n_behaviors)
+    assert cells.shape == (6, tea.n_states, tea.n_actions)
+    s1, s2 = tea.encode("invite", "focused", "idle"), tea.encode("teabag", "focused", "completed")
+    s3 = tea.encode("invite", "distracted", "idle")
+    assert cells[0, s1, 3] == cells[0, s2, 3 + N_LABELS] != cells[0, s1, 4]  # all states: by label only
+    assert cells[1, s1, 3] == cells[1, s2, 3] != cells[1, s3, 3]  # functioning
+    assert cells[2, s1, 3] == cells[2, s3, 3] != cells[2, s2, 3]  # step
+    assert len(np.unique(cells[5])) == tea.n_states * tea.n_actions  # the state's own
+    levels = [set(np.unique(c)) for c in cells]
+    assert all(a.isdisjoint(b) for i, a in enumerate(levels) for b in levels[i + 1 :])
+
+
+def _tiny(config=None):
+    config = config or PooledConfig()
+    cells = level_cells(config, 1, 1)
+    return cells, np.zeros(cells.max() + 1), np.zeros(cells.max() + 1), np.zeros(cells.max() + 1), np.zeros(len(config.levels))
+
+
+def test_evidence_pools_a_label_that_helped_into_an_unseen_state():
+    config = PooledConfig()
+    cells, succ, fail, cusum, score = _tiny(config)
+    for _ in range(3):
+        evidence.update(cells, succ, fail, cusum, score, 0, 4, True, config.kappa_group, config.rho, config.threshold)
+    seen = evidence.predict(cells, succ, fail, score, 0, 4, config.kappa_group, config.kappa_state, True)[0]
+    unseen = evidence.predict(cells, succ, fail, score, 7, 4, config.kappa_group, config.kappa_state, True)[0]
+    other = evidence.predict(cells, succ, fail, score, 7, 5, config.kappa_group, config.kappa_state, True)[0]
+    assert seen > unseen > other == pytest.approx(0.5)
+    cand = np.ones(N_LABELS, bool)
+    assert evidence.choose(cells, succ, fail, score, 7, cand, np.zeros(N_LABELS), 2.0, 2.0, True, config.z, True) == 4
+
+
+def test_a_run_of_failures_after_success_forgets_the_group():
+    config = PooledConfig()
+    cells, succ, fail, cusum, score = _tiny(config)
+    for _ in range(40):
+        evidence.update(cells, succ, fail, cusum, score, 0, 4, True, config.kappa_group, config.rho, config.threshold)
+    c = cells[0, 0, 4]
+    assert succ[c] == 40
+    evidence.update(cells, succ, fail, cusum, score, 0, 4, False, config.kappa_group, config.rho, config.threshold)
+    assert succ[c] == 40  # one failure of a user who always complied is not yet a change
+    for _ in range(3):
+        evidence.update(cells, succ, fail, cusum, score, 0, 4, False, config.kappa_group, config.rho, config.threshold)
+    assert succ[c] == 0 and fail[c] >= 1  # the user changed: the old evidence is gone
+
+
+def test_a_usual_failure_rate_never_forgets():
+    # 90% compliance: failures are part of the user; a long run keeps its evidence.
+    config = PooledConfig()
+    cells, succ, fail, cusum, score = _tiny(config)
+    rng = np.random.default_rng(0)
+    for _ in range(300):
+        evidence.update(cells, succ, fail, cusum, score, 0, 4, bool(rng.random() < 0.95), config.kappa_group, config.rho, config.threshold)
+    assert succ[cells[0, 0, 4]] + fail[cells[0, 0, 4]] > 100
+
+
+def test_pooled_save_load_round_trips_through_bytes_and_load_agent(tea, tmp_path):
+    agent = PooledLearner(_spec(tea, "oracle"), PooledConfig(z=0.7), seed=3)
+    s = tea.encode(*tea.start)
+    for _ in range(20):
+        a = agent.act(s)
+        agent.update(s, a, 0.0 if a % 2 else -0.4, s, terminated=False)
+    buffer = io.BytesIO()
+    agent.save(buffer)
+    buffer.seek(0)
+    back = load_agent(buffer)
+    assert isinstance(back, PooledLearner) and back.config == agent.config
+    for name in PooledLearner.LEARNED + PooledLearner._COMMON:
+        assert np.array_equal(getattr(back, name), getattr(agent, name)), name
+    assert np.array_equal(back.greedy_policy(), agent.greedy_policy())
+    path = agent.save(tmp_path / "p.npz")
+    assert isinstance(load_agent(path), PooledLearner)
+    q = make_agent(_spec(tea, "oracle"), learner_config("paper"), 0).save(tmp_path / "q.npz")
+    assert isinstance(load_agent(q), QLearningUCB)
+    (tmp_path / "bad.npz").write_bytes(b"not a policy")
+    with pytest.raises(ModelFileError, match="bad.npz"):
+        load_agent(tmp_path / "bad.npz")
+
+
+def test_pooled_config_checks_its_values():
+    for bad in ({"rho": 0.0}, {"z": float("nan")}, {"kappa_state": -1.0}, {"levels": ("step",)}, {"levels": ("nosuch",)}):
+        with pytest.raises(ValueError):
+            PooledConfig(**bad)
+    with pytest.raises(ValueError, match="unknown learner"):
+        learner_config("nosuch")
