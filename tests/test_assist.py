@@ -14,6 +14,7 @@ import pytest
 from typer.testing import CliRunner
 
 from assistlearn.activities import load_activity
+from assistlearn.agents.learners import learner_name
 from assistlearn.cli import app
 from assistlearn.repository import Repository, load_policy
 from assistlearn.robot.display import SOURCES
@@ -168,13 +169,27 @@ def test_cli_a_corrupt_stored_policy_is_one_clear_line(prepared, tmp_path) -> No
 
 def test_a_new_policy_uses_the_chosen_learner_and_a_stored_one_keeps_its_own(prepared, tmp_path) -> None:
     runner = CliRunner(env={"ASSISTLEARN_DEBUG": None})
-    shared, paper = fresh(prepared, tmp_path / "s"), fresh(prepared, tmp_path / "p")
-    assert runner.invoke(app, ["assist", "--user", "user2", "--out", str(shared), "--max-turns", "3"]).exit_code == 0
+    pooled, paper = fresh(prepared, tmp_path / "s"), fresh(prepared, tmp_path / "p")
+    assert runner.invoke(app, ["assist", "--user", "user2", "--out", str(pooled), "--max-turns", "3"]).exit_code == 0
     assert runner.invoke(app, ["assist", "--user", "user2", "--out", str(paper), "--max-turns", "3", "--learner", "paper"]).exit_code == 0
-    assert stored_policy(shared, "user2")[0].config.share_labels
-    assert not stored_policy(paper, "user2")[0].config.share_labels
+    assert learner_name(stored_policy(pooled, "user2")[0].config) == "pooled"
+    assert learner_name(stored_policy(paper, "user2")[0].config) == "paper"
     again = runner.invoke(app, ["assist", "--user", "user2", "--out", str(paper), "--max-turns", "3"])
-    assert again.exit_code == 0 and "keeps its own learner" in again.output
-    assert not stored_policy(paper, "user2")[0].config.share_labels
+    assert again.exit_code == 0 and "keeps its own learner (paper)" in " ".join(again.output.split())
+    assert learner_name(stored_policy(paper, "user2")[0].config) == "paper"
     bad = runner.invoke(app, ["assist", "--user", "user2", "--out", str(paper), "--learner", "greedy"])
     assert bad.exit_code == 2 and "unknown learner 'greedy'" in bad.output
+
+
+def test_a_drifting_user_is_met_in_the_phase_of_their_session(prepared, tea, tmp_path) -> None:
+    # The user changes preferred labels from their 2nd episode (0-based 1): the second session
+    # meets phase 1's tables, counted over sessions of the user, not per process.
+    profile = tmp_path / "drifter.yaml"
+    profile.write_text("name: drifter\npreferred: {speech: assertive, movement: high}\n"
+                       "drift:\n- {from_episode: 1, preferred: {speech: other, movement: low}}\n")
+    folder = fresh(prepared, tmp_path / "w")
+    user = SimulatedUser(tea, load_profile(profile), seed=0)
+    first = run_session(Workspace(folder, tea), "drifter", user, make_robot("console", stream=io.StringIO()), seed=0)
+    assert first["user_episode"] == 0 and user.env.model.profile.preferred_speech.value == "assertive"
+    second = run_session(Workspace(folder, tea), "drifter", user, make_robot("console", stream=io.StringIO()), seed=0)
+    assert second["user_episode"] == 1 and user.env.model.profile.preferred_speech.value == "other"

@@ -15,7 +15,7 @@ from assistlearn.agents import evidence
 from assistlearn.agents.batched import RunSpec, train_batch
 from assistlearn.agents.candidates import CandidateSpec, GroundTruthProposer
 from assistlearn.agents.learners import learner_config, load_agent, make_agent
-from assistlearn.agents.pooled import PooledConfig, PooledLearner, level_cells
+from assistlearn.agents.pooled import PooledConfig, PooledLearner, level_cells, n_scores
 from assistlearn.agents.qlearning import QLearningUCB
 from assistlearn.errors import ModelFileError
 from assistlearn.states import N_LABELS
@@ -145,33 +145,33 @@ def test_level_cells_are_numbered_apart_and_group_as_named(tea):
 def _tiny(config=None):
     config = config or PooledConfig()
     cells = level_cells(config, 1, 1)
-    return cells, np.zeros(cells.max() + 1), np.zeros(cells.max() + 1), np.zeros(cells.max() + 1), np.zeros(len(config.levels))
+    return cells, np.zeros(cells.max() + 1), np.zeros(cells.max() + 1), np.zeros(cells.max() + 1), np.zeros(n_scores(config))
 
 
 def test_evidence_pools_a_label_that_helped_into_an_unseen_state():
     config = PooledConfig()
     cells, succ, fail, cusum, score = _tiny(config)
     for _ in range(3):
-        evidence.update(cells, succ, fail, cusum, score, 0, 4, True, config.kappa_group, config.rho, config.threshold)
-    seen = evidence.predict(cells, succ, fail, score, 0, 4, config.kappa_group, config.kappa_state, True)[0]
-    unseen = evidence.predict(cells, succ, fail, score, 7, 4, config.kappa_group, config.kappa_state, True)[0]
-    other = evidence.predict(cells, succ, fail, score, 7, 5, config.kappa_group, config.kappa_state, True)[0]
+        evidence.update(cells, succ, fail, cusum, score, 0, 4, True, True, config.kappa_state, config.state_level, config.rho, config.threshold)
+    seen = evidence.predict(cells, succ, fail, score, 0, 4, config.kappa_state, True)[0]
+    unseen = evidence.predict(cells, succ, fail, score, 7, 4, config.kappa_state, True)[0]
+    other = evidence.predict(cells, succ, fail, score, 7, 5, config.kappa_state, True)[0]
     assert seen > unseen > other == pytest.approx(0.5)
     cand = np.ones(N_LABELS, bool)
-    assert evidence.choose(cells, succ, fail, score, 7, cand, np.zeros(N_LABELS), 2.0, 2.0, True, config.z, True) == 4
+    assert evidence.choose(cells, succ, fail, score, 7, cand, np.zeros(N_LABELS), 2.0, True, config.z, True) == 4
 
 
 def test_a_run_of_failures_after_success_forgets_the_group():
     config = PooledConfig()
     cells, succ, fail, cusum, score = _tiny(config)
     for _ in range(40):
-        evidence.update(cells, succ, fail, cusum, score, 0, 4, True, config.kappa_group, config.rho, config.threshold)
+        evidence.update(cells, succ, fail, cusum, score, 0, 4, True, True, config.kappa_state, config.state_level, config.rho, config.threshold)
     c = cells[0, 0, 4]
     assert succ[c] == 40
-    evidence.update(cells, succ, fail, cusum, score, 0, 4, False, config.kappa_group, config.rho, config.threshold)
+    evidence.update(cells, succ, fail, cusum, score, 0, 4, False, True, config.kappa_state, config.state_level, config.rho, config.threshold)
     assert succ[c] == 40  # one failure of a user who always complied is not yet a change
     for _ in range(3):
-        evidence.update(cells, succ, fail, cusum, score, 0, 4, False, config.kappa_group, config.rho, config.threshold)
+        evidence.update(cells, succ, fail, cusum, score, 0, 4, False, True, config.kappa_state, config.state_level, config.rho, config.threshold)
     assert succ[c] == 0 and fail[c] >= 1  # the user changed: the old evidence is gone
 
 
@@ -181,7 +181,7 @@ def test_a_usual_failure_rate_never_forgets():
     cells, succ, fail, cusum, score = _tiny(config)
     rng = np.random.default_rng(0)
     for _ in range(300):
-        evidence.update(cells, succ, fail, cusum, score, 0, 4, bool(rng.random() < 0.95), config.kappa_group, config.rho, config.threshold)
+        evidence.update(cells, succ, fail, cusum, score, 0, 4, bool(rng.random() < 0.95), True, config.kappa_state, config.state_level, config.rho, config.threshold)
     assert succ[cells[0, 0, 4]] + fail[cells[0, 0, 4]] > 100
 
 
@@ -209,7 +209,7 @@ def test_pooled_save_load_round_trips_through_bytes_and_load_agent(tea, tmp_path
 
 
 def test_pooled_config_checks_its_values():
-    for bad in ({"rho": 0.0}, {"z": float("nan")}, {"kappa_state": -1.0}, {"levels": ("step",)}, {"levels": ("nosuch",)}):
+    for bad in ({"rho": 0.0}, {"z": float("nan")}, {"kappa_state": -1.0}, {"threshold": float("inf")}, {"levels": ("step",)}, {"levels": ("nosuch",)}):
         with pytest.raises(ValueError):
             PooledConfig(**bad)
     with pytest.raises(ValueError, match="unknown learner"):

@@ -28,7 +28,7 @@ POOLED = 1
 World = namedtuple("World", "cdf_fnc cdf_ac cdf_step reward start phase_start phase_model phase_optimal")
 """Stacked tables of the distinct user models; ``phase_start[r, p]`` (padded with a huge
 number), ``phase_model[r, p]`` and ``phase_optimal[r, p]`` (index into ``Outputs.optimal``)."""
-Cands = namedtuple("Cands", "rank_pos available spec_of")
+Cands = namedtuple("Cands", "rank_pos available initial_depth spec_of")
 Learned = namedtuple(
     "Learned", "q counts helped visits depth keys label_helped open_lab succ fail cusum score cells cells_of"
 )
@@ -46,14 +46,14 @@ def _phase(world, r, e):
 
 
 @njit(cache=True)
-def _greedy(kind, lr, r, cells, s, cand, kg, ks, state_level):
+def _greedy(kind, lr, r, cells, s, cand, ks, state_level):
     if kind == Q_LEARNING:
         return rules.argmax_keys(lr.q[r, s], cand, lr.keys[r, s])
-    return evidence.choose(cells, lr.succ[r], lr.fail[r], lr.score[r], s, cand, lr.keys[r, s], kg, ks, state_level, 0.0, True)
+    return evidence.choose(cells, lr.succ[r], lr.fail[r], lr.score[r], s, cand, lr.keys[r, s], ks, state_level, 0.0, True)
 
 
 @njit(cache=True)
-def _greedy_is_optimal(kind, cands, lr, out, r, c, p_opt, cells, narrow, kg, ks, state_level, cand):
+def _greedy_is_optimal(kind, cands, lr, out, r, c, p_opt, cells, narrow, ks, state_level, cand):
     # The greedy action is optimal in every state the optimal policy can reach:
     # then the greedy policy earns the optimal return.
     for s in range(lr.q.shape[1] if kind == Q_LEARNING else lr.counts.shape[1]):
@@ -61,7 +61,7 @@ def _greedy_is_optimal(kind, cands, lr, out, r, c, p_opt, cells, narrow, kg, ks,
             continue
         rules.candidates(cands.rank_pos[c, s], cands.available[c], lr.depth[r, s], narrow, lr.label_helped[r],
                          lr.open_lab[r, s], cand)
-        act = _greedy(kind, lr, r, cells, s, cand, kg, ks, state_level)
+        act = _greedy(kind, lr, r, cells, s, cand, ks, state_level)
         if act < 0 or not out.optimal[p_opt, s, act]:
             return False
     return True
@@ -72,7 +72,7 @@ def run_kernel(target, max_steps, kind, qp, pp, world, cands, lr, stream, out): 
     """Advance every run to ``target`` episodes (or until its uniforms run low).
 
     ``qp = (gamma, alpha, alpha_power, lam, fallback_after, narrow)``;
-    ``pp = (kappa_group, kappa_state, rho, z, threshold, state_level, forget_on_change)``.
+    ``pp = (kappa_state, rho, z, threshold, state_level, forget_on_change)``.
     The loop over runs is all that is parallel: a run's turns are :func:`_run`.
     """
     for r in prange(lr.counts.shape[0]):
@@ -82,7 +82,7 @@ def run_kernel(target, max_steps, kind, qp, pp, world, cands, lr, stream, out): 
 @njit(cache=True)
 def _run(r, target, max_steps, kind, qp, pp, world, cands, lr, stream, out):  # pragma: no cover - compiled
     gamma, alpha, alpha_power, lam, fallback_after, narrow = qp
-    kg, ks, rho, z, threshold, state_level, forget_on_change = pp
+    ks, rho, z, threshold, state_level, forget_on_change = pp
     A = lr.counts.shape[2]
     track = out.optimal.shape[0] > 0
     c = cands.spec_of[r]
@@ -99,7 +99,7 @@ def _run(r, target, max_steps, kind, qp, pp, world, cands, lr, stream, out):  # 
             act = rules.ucb_choose(lr.q[r, s], lr.counts[r, s], lr.visits[r, s], lam, cand, lr.keys[r, s])
         else:
             act = evidence.choose(cells, lr.succ[r], lr.fail[r], lr.score[r], s, cand, lr.keys[r, s],
-                                  kg, ks, state_level, z, False)
+                                  ks, state_level, z, False)
         u = stream.upos[r]
         s2, rew, term = user_step(world.cdf_fnc[mo], world.cdf_ac[mo], world.cdf_step[mo], world.reward, s, act,
                                         stream.ubuf[r, u], stream.ubuf[r, u + 1], stream.ubuf[r, u + 2])
@@ -111,8 +111,9 @@ def _run(r, target, max_steps, kind, qp, pp, world, cands, lr, stream, out):  # 
             rules.q_update(lr.q[r], lr.counts[r], s, act, rew, s2, term, cand2, gamma, alpha, alpha_power)
         else:
             rules.record(lr.counts[r], lr.helped[r], lr.visits[r], lr.label_helped[r], s, act, rew)
+            prop = rules.proposed(cands.rank_pos[c, s], cands.initial_depth[c], act)
             evidence.update(cells, lr.succ[r], lr.fail[r], lr.cusum[r], lr.score[r], s, act, rew >= 0,
-                            kg, rho, threshold)
+                            prop, ks, state_level, rho, threshold)
         stream.t_in[r] += 1
         stream.ep_ret[r] += rew
         if rew < 0:
@@ -126,7 +127,7 @@ def _run(r, target, max_steps, kind, qp, pp, world, cands, lr, stream, out):  # 
             out.term[r, e] = term
             if track:
                 out.greedy_ok[r, e] = _greedy_is_optimal(kind, cands, lr, out, r, c, world.phase_optimal[r, p], cells,
-                                                         narrow, kg, ks, state_level, cand2)
+                                                         narrow, ks, state_level, cand2)
             stream.episode[r] = e + 1
             stream.t_in[r] = 0
             stream.ep_ret[r] = 0.0

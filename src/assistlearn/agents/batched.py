@@ -27,7 +27,7 @@ from ..users.model import UserModel
 from . import _kernel, evidence, rules
 from .candidates import CandidateSpec
 from .learners import LearnerConfig
-from .pooled import PooledConfig, level_cells, n_cells
+from .pooled import PooledConfig, level_cells, n_cells, n_scores
 from .qlearning import QLearningConfig
 
 UNIFORM_BLOCK = 1 << 14
@@ -110,10 +110,10 @@ def _params(config: LearnerConfig) -> tuple[int, tuple, tuple]:
     if isinstance(config, PooledConfig):
         c = config
         return _kernel.POOLED, (0.0, 1.0, 0.0, 0.0, c.fallback_after, False), (
-            c.kappa_group, c.kappa_state, c.rho, c.z, c.threshold, c.state_level, c.forget_on_change)
+            c.kappa_state, c.rho, c.z, c.threshold, c.state_level, c.forget_on_change)
     c = config
     return _kernel.Q_LEARNING, (c.gamma, c.alpha, c.alpha_power, c.lam, c.fallback_after, c.share_labels), (
-        1.0, 1.0, 1.0, 0.0, 1.0, False, False)
+        1.0, 1.0, 0.0, 1.0, False, False)
 
 
 def _world(runs: Sequence[RunSpec]) -> tuple[_kernel.World, list, int]:
@@ -190,11 +190,12 @@ def train_batch(
     cand_specs = [r.candidates for r in runs]
     rank_pos, spec_of = _stack_unique(cand_specs, lambda c: c.rank_position.astype(np.int64))
     available, _ = _stack_unique(cand_specs, lambda c: c.available.astype(np.bool_))
-    cands = _kernel.Cands(rank_pos, available, spec_of)
+    initial, _ = _stack_unique(cand_specs, lambda c: np.int64(c.initial_depth))
+    cands = _kernel.Cands(rank_pos, available, initial, spec_of)
     cells, cells_of = _cells(runs, config, P, activity.n_steps, activity.n_behaviors)
     pooled = kind == _kernel.POOLED
     C = n_cells(cells) if pooled else 1
-    L = len(config.levels) if pooled else 1
+    L = n_scores(config) if pooled else 1
     lr = _kernel.Learned(
         q=np.full((R, S, A) if not pooled else (R, 1, 1), 0.0 if pooled else config.q_init),
         counts=np.zeros((R, S, A), dtype=np.int64), helped=np.zeros((R, S, A), dtype=np.int64),
@@ -250,7 +251,7 @@ def _greedy_policies(kind, qp, pp, world, cands, lr, stream) -> np.ndarray:
     R, S, _ = lr.counts.shape
     policy = np.empty((R, S), dtype=np.int64)
     narrow = bool(qp[5])
-    kg, ks, state_level = pp[0], pp[1], pp[5]
+    ks, state_level = pp[0], pp[4]
     for r in range(R):
         c = cands.spec_of[r]
         table = rules.candidate_table(cands.rank_pos[c], cands.available[c], lr.depth[r], narrow, lr.label_helped[r], lr.open_lab[r])
@@ -258,7 +259,7 @@ def _greedy_policies(kind, qp, pp, world, cands, lr, stream) -> np.ndarray:
             # The cells of the phase the run's next episode is in.
             p = _kernel._phase(world, r, stream.episode[r])
             cells = lr.cells[lr.cells_of[r, p]]
-            policy[r] = evidence.greedy_table(cells, lr.succ[r], lr.fail[r], lr.score[r], table, lr.keys[r], kg, ks, state_level)
+            policy[r] = evidence.greedy_table(cells, lr.succ[r], lr.fail[r], lr.score[r], table, lr.keys[r], ks, state_level)
         else:
             policy[r] = [rules.argmax_keys(lr.q[r, s], table[s], lr.keys[r, s]) for s in range(S)]
     return policy

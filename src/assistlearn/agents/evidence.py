@@ -9,13 +9,14 @@ functioning state, the same step, the same behavior, the same step and
 functioning state; :mod:`.pooled` builds them); the last level, when
 ``state_level``, is the state's own ``(s, a)``.
 
-* **Prediction.** The first level (all states) has a uniform Beta(1, 1) prior;
-  every other group level backs off to it with weight ``kappa_group``. The
-  group levels are averaged with weights ``exp(score)``: ``score`` is each
-  level's discounted log predictive score on what this user did (Bayesian model
-  averaging over "which grouping holds", with forgetting ``rho`` so the answer
-  may change). The state's own evidence then updates that pooled mean as a prior
-  of weight ``kappa_state``: a state trusts its own evidence as it accumulates.
+* **Prediction.** Each group level's cell has a uniform Beta(1, 1) prior; the
+  group levels are averaged with weights ``exp(score)``: ``score`` is each level's
+  discounted log predictive score on what this user did (Bayesian model averaging
+  over "which grouping holds", forgetting ``rho`` so the answer may change). The
+  state's own evidence then updates that pooled mean as a prior; how much weight
+  the prior keeps (``kappa_state * 4**j``, j < 3) is averaged the same way, so a
+  user whose states differ learns to trust a state's own few tries, and a user
+  whose states agree learns to trust the pool.
 * **Choice.** An optimistic index, the pooled mean plus ``z`` posterior standard
   deviations, among the state's candidates; ties go to the agent's keys.
 * **Change.** Each cell runs a CUSUM test of its recent outcomes against its own
@@ -37,18 +38,26 @@ _LAB = N_LABELS
 _EPS = 1e-6
 
 
+N_TRUST = 3
+"""Prior weights of a state's own evidence compared: ``kappa_state * 4**j``."""
+
+
 @njit(cache=True)
-def _level_mean(cells, succ, fail, level, s, a, p0, kappa):
+def _log_lik(p, helped):
+    p = min(max(p, _EPS), 1.0 - _EPS)
+    return math.log(p if helped else 1.0 - p)
+
+
+@njit(cache=True)
+def _level_mean(cells, succ, fail, level, s, a):
+    # A group level's own estimate: the Beta(1, 1) posterior mean of its cell.
     c = cells[level, s, a]
-    return (succ[c] + kappa * p0) / (succ[c] + fail[c] + kappa)
+    return (succ[c] + 1.0) / (succ[c] + fail[c] + 2.0)
 
 
 @njit(cache=True)
-def predict(cells, succ, fail, score, s, a, kappa_group, kappa_state, state_level):
-    """``(P(helped), evidence)`` of action ``a`` in state ``s``: pooled mean, then the state's own."""
-    n_group = score.shape[0]
-    c0 = cells[0, s, a]
-    p0 = (succ[c0] + 1.0) / (succ[c0] + fail[c0] + 2.0)
+def _pooled_mean(cells, succ, fail, score, n_group, s, a):
+    # The group levels' estimates averaged with weights exp(score).
     top = score[0]
     for g in range(1, n_group):
         top = max(top, score[g])
@@ -56,19 +65,45 @@ def predict(cells, succ, fail, score, s, a, kappa_group, kappa_state, state_leve
     mean = 0.0
     for g in range(n_group):
         w = math.exp(score[g] - top)
-        p = p0 if g == 0 else _level_mean(cells, succ, fail, g, s, a, 0.5, kappa_group)
         total += w
-        mean += w * p
-    mean /= total
-    if not state_level:
-        return mean, succ[c0] + fail[c0] + 2.0
-    c = cells[n_group, s, a]
-    n = succ[c] + fail[c]
-    return (succ[c] + kappa_state * mean) / (n + kappa_state), n + kappa_state
+        mean += w * _level_mean(cells, succ, fail, g, s, a)
+    return mean / total
 
 
 @njit(cache=True)
-def choose(cells, succ, fail, score, s, cand, keys_s, kappa_group, kappa_state, state_level, z, greedy):
+def predict(cells, succ, fail, score, s, a, kappa_state, state_level):
+    """``(P(helped), evidence)`` of action ``a`` in state ``s``.
+
+    The group levels' estimates averaged by their scores; then, with
+    ``state_level``, the state's own evidence on that prior, with the prior's weight
+    one of ``kappa_state * 4**j`` (``j < N_TRUST``) averaged by their scores too:
+    how far to trust a state's own few tries is learned per user.
+    """
+    n_group = cells.shape[0] - 1 if state_level else cells.shape[0]
+    mean = _pooled_mean(cells, succ, fail, score, n_group, s, a)
+    if not state_level:
+        c0 = cells[0, s, a]
+        return mean, succ[c0] + fail[c0] + 2.0
+    c = cells[n_group, s, a]
+    n = succ[c] + fail[c]
+    top = score[n_group]
+    for j in range(1, N_TRUST):
+        top = max(top, score[n_group + j])
+    total = 0.0
+    p = 0.0
+    weight = 0.0
+    kappa = kappa_state
+    for j in range(N_TRUST):
+        w = math.exp(score[n_group + j] - top)
+        total += w
+        p += w * (succ[c] + kappa * mean) / (n + kappa)
+        weight += w * kappa
+        kappa *= 4.0
+    return p / total, n + weight / total
+
+
+@njit(cache=True)
+def choose(cells, succ, fail, score, s, cand, keys_s, kappa_state, state_level, z, greedy):
     """The candidate with the largest optimistic index (``greedy``: the largest mean); -1 if none."""
     best = -np.inf
     best_key = -1.0
@@ -76,7 +111,7 @@ def choose(cells, succ, fail, score, s, cand, keys_s, kappa_group, kappa_state, 
     for a in range(cand.shape[0]):
         if not cand[a]:
             continue
-        p, n = predict(cells, succ, fail, score, s, a, kappa_group, kappa_state, state_level)
+        p, n = predict(cells, succ, fail, score, s, a, kappa_state, state_level)
         v = p if greedy else p + z * math.sqrt(p * (1.0 - p) / (n + 1.0))
         if act < 0 or v > best or (v == best and keys_s[a] > best_key):
             best = v
@@ -86,29 +121,51 @@ def choose(cells, succ, fail, score, s, cand, keys_s, kappa_group, kappa_state, 
 
 
 @njit(cache=True)
-def update(cells, succ, fail, cusum, score, s, a, helped, kappa_group, rho, threshold):
-    """Learn from one try: the levels' scores (before the outcome is counted), then every cell's evidence."""
+def update(cells, succ, fail, cusum, score, s, a, helped, proposed, kappa_state, state_level, rho, threshold):
+    """Learn from one try: the levels' scores (before the outcome is counted), then the cells' evidence.
+
+    A try of a behavior the proposer did not propose for ``s`` (``proposed`` false:
+    the learner is searching for the right behavior) is evidence about that
+    behavior in that state, not about the user's labels: only the state's own
+    cell counts it.
+    """
     y = 1.0 if helped else 0.0
-    n_group = score.shape[0]
-    c0 = cells[0, s, a]
-    p0 = (succ[c0] + 1.0) / (succ[c0] + fail[c0] + 2.0)
+    n_group = cells.shape[0] - 1 if state_level else cells.shape[0]
+    if not proposed:
+        if state_level:
+            _count(cells, succ, fail, cusum, n_group, s, a, helped, threshold)
+        return
     for g in range(n_group):
-        p = p0 if g == 0 else _level_mean(cells, succ, fail, g, s, a, 0.5, kappa_group)
-        p = min(max(p, _EPS), 1.0 - _EPS)
-        score[g] = rho * score[g] + math.log(p if helped else 1.0 - p)
+        score[g] = rho * score[g] + _log_lik(_level_mean(cells, succ, fail, g, s, a), helped)
+    if state_level:
+        mean = _pooled_mean(cells, succ, fail, score, n_group, s, a)
+        c = cells[n_group, s, a]
+        kappa = kappa_state
+        for j in range(N_TRUST):
+            p = (succ[c] + kappa * mean) / (succ[c] + fail[c] + kappa)
+            score[n_group + j] = rho * score[n_group + j] + _log_lik(p, helped)
+            kappa *= 4.0
     for level in range(cells.shape[0]):
-        c = cells[level, s, a]
-        own = (succ[c] + 1.0) / (succ[c] + fail[c] + 2.0)
-        cusum[c] = max(0.0, cusum[c] + math.log(0.5 / (own if helped else 1.0 - own)))
-        if cusum[c] > threshold:
-            first = a - a % _LAB
-            for b in range(first, first + _LAB):
-                g = cells[level, s, b]
-                succ[g] = 0.0
-                fail[g] = 0.0
-                cusum[g] = 0.0
-        succ[c] += y
-        fail[c] += 1.0 - y
+        _count(cells, succ, fail, cusum, level, s, a, helped, threshold)
+
+
+@njit(cache=True)
+def _count(cells, succ, fail, cusum, level, s, a, helped, threshold):
+    # The cell's change test (forgetting its group on a change), then the outcome.
+    c = cells[level, s, a]
+    own = (succ[c] + 1.0) / (succ[c] + fail[c] + 2.0)
+    cusum[c] = max(0.0, cusum[c] + math.log(0.5 / (own if helped else 1.0 - own)))
+    if cusum[c] > threshold:
+        first = a - a % _LAB
+        for b in range(first, first + _LAB):
+            g = cells[level, s, b]
+            succ[g] = 0.0
+            fail[g] = 0.0
+            cusum[g] = 0.0
+    if helped:
+        succ[c] += 1.0
+    else:
+        fail[c] += 1.0
 
 
 @njit(cache=True)
@@ -121,10 +178,10 @@ def forget(succ, fail, cusum, score):
 
 
 @njit(cache=True)
-def greedy_table(cells, succ, fail, score, cand_table, keys, kappa_group, kappa_state, state_level):
+def greedy_table(cells, succ, fail, score, cand_table, keys, kappa_state, state_level):
     """``(n_states,)`` greedy action of every state among its candidates."""
     S = cand_table.shape[0]
     out = np.empty(S, dtype=np.int64)
     for s in range(S):
-        out[s] = choose(cells, succ, fail, score, s, cand_table[s], keys[s], kappa_group, kappa_state, state_level, 0.0, True)
+        out[s] = choose(cells, succ, fail, score, s, cand_table[s], keys[s], kappa_state, state_level, 0.0, True)
     return out

@@ -42,12 +42,12 @@ class PooledConfig:
     """Groupings pooled, first is the base (``all``, or ``given``: a partition of the states supplied per run)."""
     state_level: bool = True
     """Let each state's own evidence update the pooled estimate."""
-    kappa_group: float = 2.0
-    """Weight (in tries) of the base estimate in a group's estimate."""
     kappa_state: float = 2.0
-    """Weight (in tries) of the pooled estimate in a state's estimate: two own tries outweigh it."""
-    rho: float = 0.98
-    """Forgetting of the groupings' predictive scores per try (memory about 50 tries, a few episodes)."""
+    """Smallest weight (in tries) of the pooled estimate in a state's estimate (also 4x and 16x are weighed)."""
+    rho: float = 0.995
+    """Forgetting of the groupings' predictive scores per try: a memory of about 200 tries (15
+    episodes), long enough to tell groupings apart at 90% compliance; changes of the user are
+    the CUSUM's job, not this one's."""
     z: float = 1.0
     """Optimism: standard deviations added to a candidate's estimate when choosing."""
     threshold: float = math.log(1000.0)
@@ -61,7 +61,7 @@ class PooledConfig:
         unknown = set(self.levels) - set(LEVELS) - {"given"}
         if not self.levels or unknown or self.levels[0] not in ("all", "given"):
             raise ValueError(f"levels must start with 'all' or 'given' and be among {LEVELS}, got {self.levels}")
-        for name in ("kappa_group", "kappa_state", "z", "threshold"):
+        for name in ("kappa_state", "z", "threshold"):
             value = getattr(self, name)
             if not (math.isfinite(value) and value > 0):
                 raise ValueError(f"{name} must be a positive finite number, got {value}")
@@ -104,6 +104,11 @@ def level_cells(config: PooledConfig, n_steps: int, n_behaviors: int, groups: np
     return np.ascontiguousarray(np.stack(tables), dtype=np.int64)
 
 
+def n_scores(config: PooledConfig) -> int:
+    """Scores kept: one per group level, and one per trust in a state's own evidence."""
+    return len(config.levels) + (evidence.N_TRUST if config.state_level else 0)
+
+
 def n_cells(cells: np.ndarray) -> int:
     return int(cells.max()) + 1
 
@@ -130,30 +135,31 @@ class PooledLearner(TabularAgent):
         self.succ = np.zeros(C)
         self.fail = np.zeros(C)
         self.cusum = np.zeros(C)
-        self.score = np.zeros(len(self.config.levels))
+        self.score = np.zeros(n_scores(self.config))
 
     def _choose(self, state: int, cand: np.ndarray) -> int:
         c = self.config
         return evidence.choose(self.cells, self.succ, self.fail, self.score, state, cand, self.keys[state],
-                               c.kappa_group, c.kappa_state, c.state_level, c.z, False)
+                               c.kappa_state, c.state_level, c.z, False)
 
     def _learn(self, state: int, action: int, reward: float, next_state: int, terminated: bool) -> None:
         c = self.config
         rules.record(self.counts, self.helped, self.visits, self.label_helped, state, action, reward)
+        proposed = rules.proposed(self.spec.rank_position[state], self.spec.initial_depth, action)
         evidence.update(self.cells, self.succ, self.fail, self.cusum, self.score, state, action, reward >= 0,
-                        c.kappa_group, c.rho, c.threshold)
+                        proposed, c.kappa_state, c.state_level, c.rho, c.threshold)
 
     def helped_probability(self, state: int, action: int) -> float:
         """The learner's estimate that ``action`` keeps the user out of an undesirable state in ``state``."""
         c = self.config
         return float(evidence.predict(self.cells, self.succ, self.fail, self.score, state, action,
-                                      c.kappa_group, c.kappa_state, c.state_level)[0])
+                                      c.kappa_state, c.state_level)[0])
 
     def greedy_policy(self) -> np.ndarray:
         c = self.config
         cand = self.candidate_mask(np.arange(self.n_states))
         return evidence.greedy_table(self.cells, self.succ, self.fail, self.score, cand, self.keys,
-                                     c.kappa_group, c.kappa_state, c.state_level)
+                                     c.kappa_state, c.state_level)
 
     def forget(self) -> None:
         """Forget the evidence (the user changed, and the learner was told)."""

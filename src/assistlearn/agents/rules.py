@@ -55,6 +55,12 @@ def candidates(rank_pos_s, available, d, narrow, label_helped, open_s, out):
 
 
 @njit(cache=True)
+def proposed(rank_pos_s, initial_depth, a):
+    """Whether ``a`` is a variant of a behavior the proposer proposed for the state (among its first ``initial_depth``)."""
+    return rank_pos_s[a // _LAB] < initial_depth
+
+
+@njit(cache=True)
 def exhausted(cand, counts_s, helped_s, min_tries):
     """Whether a state's candidates are none, or were all tried in vain.
 

@@ -15,6 +15,10 @@ import math
 import numpy as np
 from numba import njit
 
+from .._numba_cache import drop_stale
+
+drop_stale()  # before anything here or above is compiled
+
 
 @njit(cache=True)
 def ucb_score(q, n, visits, lam):

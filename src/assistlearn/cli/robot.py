@@ -78,7 +78,7 @@ def assist(
     seed: int = typer.Option(0, help="Seed of the simulated user and of the demonstration choice."),
     out: Path = typer.Option(Path("out/assist"), help="Working folder: repository, CART, policies, session logs."),
     max_turns: int = typer.Option(500, min=1, help="Stop a session after this many turns."),
-    learner: str = typer.Option("shared", help="Learner of a new policy: 'shared' (ours: labels shared across states) or 'paper'."),
+    learner: str = typer.Option("pooled", help="Learner of a new policy: pooled (the default), shared or paper; a stored policy keeps its own."),
 ) -> None:
     """Run one assistance session; the user's policy keeps learning across sessions."""
     from ..activities import load_activity
@@ -86,14 +86,13 @@ def assist(
     from ..robot.backends import make_robot
     from ..users import load_profile
 
-    from ..agents.qlearning import QLearningConfig, shared_labels_config
+    from ..agents.learners import LEARNER_NAMES, learner_config
 
-    learners = {"shared": shared_labels_config, "paper": QLearningConfig}
-    if learner not in learners:
-        raise ValueError(f"unknown learner {learner!r} (choose from {', '.join(learners)})")
+    if learner not in LEARNER_NAMES:
+        raise ValueError(f"unknown learner {learner!r} (choose from {', '.join(LEARNER_NAMES)})")
     act = load_activity(activity)
     profile = load_profile(user)
-    workspace = Workspace(out, act, learners[learner]())
+    workspace = Workspace(out, act, learner_config(learner))
     logs = out / "sessions"
     n = len(list(logs.glob(f"{profile.name}-*.json"))) if logs.exists() else 0
     stem = f"{profile.name}-{n + 1:03d}"

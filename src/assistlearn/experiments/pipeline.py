@@ -23,6 +23,7 @@ from .. import __version__
 from .._files import write_json
 from ..activities import Activity, load_activity
 from ..agents.candidates import available_actions
+from ..agents.learners import DEFAULT_LEARNER, LearnerConfig, learner_config, learner_name
 from ..agents.qlearning import QLearningConfig, shared_labels_config
 from ..demonstrations.jsonl import read_jsonl
 from ..demonstrations.study import StudyConfig, simulate_study
@@ -75,7 +76,9 @@ class PipelineConfig:
     compliances: tuple[float, ...] = (1.0, 0.9)
     """User compliance cases."""
     learner: QLearningConfig = field(default_factory=QLearningConfig)
-    """Q-learning with UCB hyperparameters."""
+    """The paper's Q-learning with UCB: its hyperparameters (also of the shared-labels learner)."""
+    headline: LearnerConfig = field(default_factory=lambda: learner_config(DEFAULT_LEARNER))
+    """The learner of the study's headline (the pooled learner by default), run beside the paper's."""
     study: StudyConfig | None = None
     """Simulated-study parameters; ``None`` is the default study with ``seed``."""
     cart_encoding: str = "onehot"
@@ -191,7 +194,7 @@ def _learn(config: PipelineConfig, activity: Activity, repo: Repository, thresho
     summary = summarize(result.records)
     speed = speedups(summary, "lfd_rl")
 
-    def variant(description: str, learner: QLearningConfig, labeled: np.ndarray | None) -> dict:
+    def variant(description: str, learner: LearnerConfig, labeled: np.ndarray | None) -> dict:
         progress.stage(description, total)
         run = run_personalization(
             activity, {"lfd_rl": CARTProposer(policy), "rl_only": None}, replace(pconf, learner=learner), labeled,
@@ -202,7 +205,11 @@ def _learn(config: PipelineConfig, activity: Activity, repo: Repository, thresho
                 "speedup": {f"{c:g}": v for c, v in speedups(rows, "lfd_rl").items()}, "curves": run.curves}
 
     shared = shared_labels_config(config.learner)
+    name = learner_name(config.headline)
     variants = {
+        # The headline: the product's learner, LfD+RL against RL-only.
+        "learner": {"name": name, **variant(f"{name} learner, repository's labeled behaviors", config.headline, available)},
+        "learner_all_labels": {"name": name, **variant(f"{name} learner, all labeled behaviors", config.headline, None)},
         # The paper assumes all nine labeled variants of every behavior exist; a
         # repository of 15 demonstrators rarely has them all.
         "all_labels": variant("personalization with all 81 labeled behaviors (the paper's premise)", config.learner, None),

@@ -52,8 +52,7 @@ def personalization_rows(summary: list[dict], episodes: int) -> list[tuple[str, 
     rows = []
     for s in summary:
         paper = PAPER_PERSONALIZATION.get((s["method"], s["compliance"]), {})
-        bound = "" if s["converged_users"] == s["users"] else ">="
-        ours = f"{bound}{s['convergence_mean']:.0f} ({s['convergence_min']}-{s['convergence_max']})"
+        ours = _convergence(s)
         if s["converged_users"] < s["users"]:
             ours += f", {s['users'] - s['converged_users']}/{s['users']} users not within {episodes}"
         theirs = f"{paper['convergence_episode']} ({paper['min']}-{paper['max']})" if paper else "n/a"
@@ -71,6 +70,36 @@ def personalization_rows(summary: list[dict], episodes: int) -> list[tuple[str, 
             )
         )
     return rows
+
+
+def _convergence(s: dict) -> str:
+    bound = "" if s["converged_users"] == s["users"] else ">="
+    return f"{bound}{s['convergence_mean']:.0f} ({s['convergence_min']}-{s['convergence_max']})"
+
+
+def personalize_rows(summary: list[dict]) -> list[tuple[str, ...]]:
+    """The short table of ``assistlearn personalize`` (fits 80 columns; :data:`PERSONALIZE_LEGEND`)."""
+    return [
+        (
+            METHOD_TITLES.get(s["method"], s["method"]),
+            f"{s['compliance']:.0%}",
+            _convergence(s),
+            f"{s['converged_users']}/{s['users']}",
+            f"{s['first_episode_steps']:.0f}",
+            f"{s['undesirable_before_convergence']:.0f} / {s['undesirable_total']:.0f}",
+            f"{s['greedy_return']:.2f} / {s['last_phase_optimal_return']:.2f}",
+        )
+        for s in summary
+    ]
+
+
+PERSONALIZE_HEADER = ("method", "compl.", "converged at", "users", "1st steps", "undesirable", "greedy / opt.")
+PERSONALIZE_LEGEND = (
+    "converged at: mean episode over users (min-max); '>=': some users never converged, counted as the episodes "
+    "run. users: converged / all. 1st steps: turns of the first episode. undesirable: user states until "
+    "converged / in the whole run (mean per run). greedy / opt.: exact return of the final greedy policy / "
+    "the optimum (of the last phase, for a drifting user), means over users."
+)
 
 
 PERSONALIZATION_HEADER = (
@@ -106,9 +135,14 @@ VARIANTS = (
 
 
 def variant_blocks(results: dict) -> list[tuple[str, list[dict], dict]]:
-    """``(title, summary, speedup)`` of the main run and of each variant the results hold."""
-    blocks = [(f"The paper's learner, the repository's {results['available_labeled_behaviors']} labeled behaviors",
-               results["summary"], results["speedup"])]
+    """``(title, summary, speedup)``: the headline learner's first, then the paper's and each variant."""
+    n = results["available_labeled_behaviors"]
+    blocks = []
+    for key, labels in (("learner", f"the repository's {n} labeled behaviors"), ("learner_all_labels", "all labeled behaviors")):
+        if key in results:
+            v = results[key]
+            blocks.append((f"Headline: the {v['name']} learner, {labels}", v["summary"], v["speedup"]))
+    blocks.append((f"The paper's learner, the repository's {n} labeled behaviors", results["summary"], results["speedup"]))
     return blocks + [(title, results[key]["summary"], results[key]["speedup"]) for key, title in VARIANTS if key in results]
 
 

@@ -183,7 +183,7 @@ class PolicyRow(Base):
     user: Mapped[str] = mapped_column(String(255), primary_key=True)
     activity: Mapped[str] = mapped_column(String(255), primary_key=True)
     npz: Mapped[bytes] = mapped_column(LargeBinary)
-    """:meth:`QLearningUCB.save`'s file, byte for byte (NumPy arrays and JSON; loaded without pickle)."""
+    """:meth:`TabularAgent.save <assistlearn.agents.base.TabularAgent.save>`'s file, byte for byte (NumPy arrays and JSON; loaded without pickle)."""
     turns: Mapped[int] = mapped_column(Integer)
     """Completed turns the policy has learned from, over all sessions."""
     sessions: Mapped[int] = mapped_column(Integer)

@@ -1,6 +1,6 @@
 """Users' learned policies in the repository: one row per user and activity, the agent's file as bytes.
 
-The robot's personalized policy (:class:`~assistlearn.agents.qlearning.QLearningUCB`)
+The robot's personalized policy (:class:`~assistlearn.agents.qlearning.TabularAgent`)
 is kept with the demonstrations it chooses among, so that one database is the
 robot's whole memory and a copy of it moves a resident's robot to another machine.
 A row holds the agent's ``.npz`` file byte for byte (NumPy arrays and JSON, read
@@ -8,7 +8,7 @@ with ``allow_pickle=False``), how many turns and sessions it has learned from,
 and when it was last written. :func:`save_policy` replaces the row in one
 transaction: a failure or an interruption leaves the previous policy whole.
 
-The bytes go through :meth:`QLearningUCB.save` and :meth:`QLearningUCB.load`
+The bytes go through :meth:`TabularAgent.save` and :meth:`TabularAgent.load`
 (a file in a private temporary folder), so there is one serialization of the
 agent, not two.
 """
@@ -21,7 +21,8 @@ from datetime import datetime
 
 from sqlalchemy import select
 
-from ..agents.qlearning import QLearningUCB
+from ..agents.base import TabularAgent
+from ..agents.learners import load_agent
 from ..errors import ModelFileError
 from .models import PolicyRow
 from .queries import MAX_NAME
@@ -47,30 +48,30 @@ class PolicyInfo:
     """Bytes of the stored ``.npz``."""
 
 
-def policy_bytes(agent: QLearningUCB) -> bytes:
-    """The agent's ``.npz`` file (:meth:`QLearningUCB.save`) as bytes."""
+def policy_bytes(agent: TabularAgent) -> bytes:
+    """The agent's ``.npz`` file (:meth:`TabularAgent.save`) as bytes."""
     buffer = io.BytesIO()
     agent.save(buffer)
     return buffer.getvalue()
 
 
-def policy_from_bytes(data: bytes, *, file: str | None = None, record: str | None = None) -> QLearningUCB:
+def policy_from_bytes(data: bytes, *, file: str | None = None, record: str | None = None) -> TabularAgent:
     """The agent saved in ``data`` by :func:`policy_bytes`.
 
     Raises
     ------
     ModelFileError
-        If ``data`` is not an assistlearn Q-policy; it names ``file``,
+        If ``data`` is not an assistlearn policy; it names ``file``,
         ``record`` and the field :data:`FIELD`.
     """
     try:
-        return QLearningUCB.load(io.BytesIO(data), source=file)
+        return load_agent(io.BytesIO(data), source=file)
     except ModelFileError as exc:
         raise ModelFileError(f"stored policy is corrupt: {exc.message}", file=file, record=record,
                              field=FIELD) from None
 
 
-def save_policy(repo: Repository, user: str, activity: str, agent: QLearningUCB, *, turns: int,
+def save_policy(repo: Repository, user: str, activity: str, agent: TabularAgent, *, turns: int,
                 sessions: int) -> PolicyInfo:
     """Store the user's policy for an activity, replacing the old one, in one transaction.
 
@@ -107,13 +108,13 @@ def save_policy(repo: Repository, user: str, activity: str, agent: QLearningUCB,
     return info
 
 
-def load_policy(repo: Repository, user: str, activity: str) -> tuple[QLearningUCB, PolicyInfo] | None:
+def load_policy(repo: Repository, user: str, activity: str) -> tuple[TabularAgent, PolicyInfo] | None:
     """The user's stored policy for an activity and what is known of it; ``None`` if there is none.
 
     Raises
     ------
     ModelFileError
-        If the stored bytes are not an assistlearn Q-policy, naming the
+        If the stored bytes are not an assistlearn policy, naming the
         repository, the record (``user/activity``) and the field.
     """
     with repo._transaction("query") as s:

@@ -29,7 +29,8 @@ import numpy as np
 from .._files import write_json
 from ..activities import Activity
 from ..agents.candidates import CandidateSpec, available_actions
-from ..agents.qlearning import QLearningConfig, QLearningUCB, shared_labels_config
+from ..agents.base import TabularAgent
+from ..agents.learners import DEFAULT_LEARNER, LearnerConfig, learner_config, learner_name, make_agent
 from ..lfd import CARTPolicy, state_features
 from ..lfd.proposer import CARTProposer
 from ..repository import PolicyInfo, Repository, load_policy, save_policy
@@ -42,7 +43,8 @@ from .interface import Robot
 class User(Protocol):
     """Where the user's next state comes from."""
 
-    def reset(self) -> int: ...
+    def reset(self, episode: int = 0) -> int:
+        """The start state of the user's ``episode``-th episode (0-based, over all sessions)."""
 
     def respond(self, state: int, action: int) -> tuple[int, float, bool]:
         """``(next state, reward, activity finished)``."""
@@ -52,10 +54,13 @@ class SimulatedUser:
     """The user cognitive model as the user (an :class:`AssistanceEnv`)."""
 
     def __init__(self, activity: Activity, profile, seed: int | None) -> None:
+        self.activity, self.profile = activity, profile
         self.env = AssistanceEnv(activity, profile)
         self.seed = seed
 
-    def reset(self) -> int:
+    def reset(self, episode: int = 0) -> int:
+        # A drifting user is in the phase of this episode of theirs.
+        self.env = AssistanceEnv(self.activity, self.profile, episode_offset=episode)
         state, _ = self.env.reset(seed=self.seed)
         return state
 
@@ -79,7 +84,7 @@ class TypedUser:
         self.tell = tell
         self.reward = UserModel.reward_table(activity.n_steps)
 
-    def reset(self) -> int:
+    def reset(self, episode: int = 0) -> int:
         return self.activity.encode(*self.activity.start)
 
     def _read(self) -> tuple[FunctioningState, ActivityState]:
@@ -108,9 +113,9 @@ class Workspace:
 
     folder: Path
     activity: Activity
-    learner: QLearningConfig = field(default_factory=shared_labels_config)
-    """The learner of a user's new policy (a stored policy keeps its own): ours by default,
-    which meets far fewer undesirable user states than the paper's (docs/personalization.md)."""
+    learner: LearnerConfig = field(default_factory=lambda: learner_config(DEFAULT_LEARNER))
+    """The learner of a user's new policy (a stored policy keeps its own): the pooled learner by
+    default, which meets far fewer undesirable user states than the paper's (docs/personalization.md)."""
     notes: list[str] = field(default_factory=list)
 
     @property
@@ -143,19 +148,18 @@ class Workspace:
             self.notes.append(f"trained the CART on the repository: {cart_path}")
         return repo, cart
 
-    def agent(self, user: str, repo: Repository, cart: CARTPolicy, seed: int) -> tuple[QLearningUCB, PolicyInfo | None]:
+    def agent(self, user: str, repo: Repository, cart: CARTPolicy, seed: int) -> tuple[TabularAgent, PolicyInfo | None]:
         """The user's stored policy for this activity and what is known of it, or a new one (and ``None``)."""
         stored = load_policy(repo, user, self.activity.name)
         if stored is not None:
             agent, info = stored
             if agent.config != self.learner:
-                self.notes.append(f"{user}'s stored policy keeps its own learner (share_labels={agent.config.share_labels})")
+                self.notes.append(f"{user}'s stored policy keeps its own learner ({learner_name(agent.config)})")
             return stored
         available = available_actions(self.activity, repo.labeled_behaviors(activity=self.activity.name))
-        kind = "shared labels" if self.learner.share_labels else "the paper's learner"
-        self.notes.append(f"started a new policy for {user} ({kind})")
+        self.notes.append(f"started a new policy for {user} (learner {learner_name(self.learner)})")
         spec = CandidateSpec.from_proposer(self.activity, CARTProposer(cart), available)
-        return QLearningUCB(spec, self.learner, seed=seed), None
+        return make_agent(spec, self.learner, seed=seed), None
 
 
 def run_session(
@@ -181,9 +185,11 @@ def run_session(
         agent, info = workspace.agent(user_name, repo, cart, seed)
         turns_before, sessions = (0, 0) if info is None else (info.turns, info.sessions)
         chooser = DemonstrationChooser(repo, rule="varied", rng=np.random.default_rng(seed), activity=activity.name)
-        state = user.reset()
+        # One session is one episode of the user's: the sessions before it number it.
+        state = user.reset(sessions)
         turns, total, done = [], 0.0, False
-        record = {"user": user_name, "activity": activity.name, "seed": seed, "episodes_before": agent.episodes, "turns": turns}
+        record = {"user": user_name, "activity": activity.name, "seed": seed, "episodes_before": agent.episodes,
+                  "user_episode": sessions, "turns": turns}
         while not done and len(turns) < max_turns:
             action = agent.act(state)
             labeled = activity.action_names(action)
