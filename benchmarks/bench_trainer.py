@@ -49,7 +49,9 @@ def parse_args(argv=None) -> argparse.Namespace:
              "four method x compliance cells, so the default 8 is two per cell; 0 skips the plain loop",
     )
     p.add_argument("--seed", type=int, default=0, help="root seed of the grid (as PersonalizationConfig.seed)")
-    p.add_argument("--share-labels", action="store_true", help="time our learner (shared_labels_config) instead of the paper's")
+    p.add_argument("--learner", default="paper", choices=("paper", "shared", "pooled"),
+                   help="the learner timed: the paper's Q-learning with UCB, shared labels, or the pooled learner")
+    p.add_argument("--share-labels", action="store_const", const="shared", dest="learner", help="the same as --learner shared")
     p.add_argument("--repeats", type=int, default=3, help="timed repetitions of the fast grid (median reported)")
     p.add_argument(
         "--cold-compile", action="store_true",
@@ -116,13 +118,13 @@ def run(args: argparse.Namespace) -> int:
     from assistlearn.agents import _kernel
     from assistlearn.agents.batched import RunSpec, train_batch
     from assistlearn.agents.candidates import CandidateSpec, GroundTruthProposer
-    from assistlearn.agents.qlearning import QLearningConfig, QLearningUCB, shared_labels_config
+    from assistlearn.agents.learners import learner_config, make_agent
     from assistlearn.experiments.personalization import run_seeds
     from assistlearn.users import UserModel, load_profile
     from assistlearn.users.mdp import solve
 
     tic = time.perf_counter()
-    config = shared_labels_config() if args.share_labels else QLearningConfig()
+    config = learner_config(args.learner)
     tea = load_activity("tea-making")
     specs = {"oracle_rl": CandidateSpec.from_proposer(tea, GroundTruthProposer()), "rl_only": CandidateSpec.all_actions(tea)}
 
@@ -146,7 +148,7 @@ def run(args: argparse.Namespace) -> int:
         profile = load_profile(user)
         for ci, compliance in enumerate(COMPLIANCES):
             models[ui, ci] = UserModel.build(tea, profile, compliance)
-            optima[ui, ci] = solve(models[ui, ci], config.gamma, mask)
+            optima[ui, ci] = solve(models[ui, ci], 0.8, mask)
             for method in METHODS:
                 for run in range(args.runs):
                     env_seed, agent_seed = run_seeds(args.seed, ui, ci, run)
@@ -204,7 +206,7 @@ def run(args: argparse.Namespace) -> int:
 
     # -- plain loop: a sample of the same runs ---------------------------------------------------
     sample = sample_cells(args.plain_runs, args.runs)
-    print(f"\nplain loop (QLearningUCB.learn on gymnasium.make('assistlearn/TeaMaking-v0')), "
+    print(f"\nplain loop (the plain agent's learn on gymnasium.make('assistlearn/TeaMaking-v0')), "
           f"{len(sample)} of the grid's runs")
     print(f"  {'method':<10} {'user':<6} {'compl':>5} {'run':>3} {'steps':>8} {'plain s':>8} {'steps/s':>8}  same episodes")
     plain_steps, plain_s, all_same = 0, 0.0, True
@@ -213,7 +215,7 @@ def run(args: argparse.Namespace) -> int:
         spec = runs[row_of[method, ui, ci, run]]
         t0 = time.perf_counter()
         env = gym.make("assistlearn/TeaMaking-v0", user=USERS[ui], compliance=COMPLIANCES[ci])
-        agent = QLearningUCB(specs[method], config, seed=spec.agent_seed)
+        agent = make_agent(specs[method], config, seed=spec.agent_seed)
         history = agent.learn(env, args.episodes, env_seed=spec.env_seed)
         dt = time.perf_counter() - t0
         env.close()

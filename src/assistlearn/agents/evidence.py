@@ -56,18 +56,56 @@ def _level_mean(cells, succ, fail, level, s, a):
 
 
 @njit(cache=True)
-def _pooled_mean(cells, succ, fail, score, n_group, s, a):
-    # The group levels' estimates averaged with weights exp(score).
-    top = score[0]
-    for g in range(1, n_group):
+def _softmax(score, first, n):
+    # exp(score) over score[first:first + n], normalized.
+    top = score[first]
+    for g in range(first + 1, first + n):
         top = max(top, score[g])
+    w = np.empty(n)
     total = 0.0
+    for g in range(n):
+        w[g] = math.exp(score[first + g] - top)
+        total += w[g]
+    return w / total
+
+
+@njit(cache=True)
+def weights(cells, score, state_level):
+    """The group levels' weights and the trust weights (``N_TRUST``, none without ``state_level``)."""
+    n_group = cells.shape[0] - 1 if state_level else cells.shape[0]
+    trust = _softmax(score, n_group, N_TRUST) if state_level else np.empty(0)
+    return _softmax(score, 0, n_group), trust
+
+
+@njit(cache=True)
+def _pooled_mean(cells, succ, fail, w_group, s, a):
+    # (mean, evidence): the weighted group estimates and how many tries (plus the prior's 2) back them.
     mean = 0.0
-    for g in range(n_group):
-        w = math.exp(score[g] - top)
-        total += w
-        mean += w * _level_mean(cells, succ, fail, g, s, a)
-    return mean / total
+    n = 0.0
+    for g in range(w_group.shape[0]):
+        c = cells[g, s, a]
+        mean += w_group[g] * _level_mean(cells, succ, fail, g, s, a)
+        n += w_group[g] * (succ[c] + fail[c] + 2.0)
+    return mean, n
+
+
+@njit(cache=True)
+def _predict(cells, succ, fail, w_group, w_trust, s, a, kappa_state):
+    # The prior's weight counts as evidence only as far as the pool has tries behind it:
+    # a label nobody has tried stays uncertain however much the pool is trusted.
+    mean, n_pool = _pooled_mean(cells, succ, fail, w_group, s, a)
+    if w_trust.shape[0] == 0:
+        return mean, n_pool
+    c = cells[w_group.shape[0], s, a]
+    n = succ[c] + fail[c]
+    p = 0.0
+    weight = 0.0
+    kappa = kappa_state
+    for j in range(w_trust.shape[0]):
+        p += w_trust[j] * (succ[c] + kappa * mean) / (n + kappa)
+        weight += w_trust[j] * min(kappa, n_pool)
+        kappa *= 4.0
+    return p, n + weight
 
 
 @njit(cache=True)
@@ -79,39 +117,21 @@ def predict(cells, succ, fail, score, s, a, kappa_state, state_level):
     one of ``kappa_state * 4**j`` (``j < N_TRUST``) averaged by their scores too:
     how far to trust a state's own few tries is learned per user.
     """
-    n_group = cells.shape[0] - 1 if state_level else cells.shape[0]
-    mean = _pooled_mean(cells, succ, fail, score, n_group, s, a)
-    if not state_level:
-        c0 = cells[0, s, a]
-        return mean, succ[c0] + fail[c0] + 2.0
-    c = cells[n_group, s, a]
-    n = succ[c] + fail[c]
-    top = score[n_group]
-    for j in range(1, N_TRUST):
-        top = max(top, score[n_group + j])
-    total = 0.0
-    p = 0.0
-    weight = 0.0
-    kappa = kappa_state
-    for j in range(N_TRUST):
-        w = math.exp(score[n_group + j] - top)
-        total += w
-        p += w * (succ[c] + kappa * mean) / (n + kappa)
-        weight += w * kappa
-        kappa *= 4.0
-    return p / total, n + weight / total
+    w_group, w_trust = weights(cells, score, state_level)
+    return _predict(cells, succ, fail, w_group, w_trust, s, a, kappa_state)
 
 
 @njit(cache=True)
 def choose(cells, succ, fail, score, s, cand, keys_s, kappa_state, state_level, z, greedy):
     """The candidate with the largest optimistic index (``greedy``: the largest mean); -1 if none."""
+    w_group, w_trust = weights(cells, score, state_level)
     best = -np.inf
     best_key = -1.0
     act = -1
     for a in range(cand.shape[0]):
         if not cand[a]:
             continue
-        p, n = predict(cells, succ, fail, score, s, a, kappa_state, state_level)
+        p, n = _predict(cells, succ, fail, w_group, w_trust, s, a, kappa_state)
         v = p if greedy else p + z * math.sqrt(p * (1.0 - p) / (n + 1.0))
         if act < 0 or v > best or (v == best and keys_s[a] > best_key):
             best = v
@@ -138,7 +158,7 @@ def update(cells, succ, fail, cusum, score, s, a, helped, proposed, kappa_state,
     for g in range(n_group):
         score[g] = rho * score[g] + _log_lik(_level_mean(cells, succ, fail, g, s, a), helped)
     if state_level:
-        mean = _pooled_mean(cells, succ, fail, score, n_group, s, a)
+        mean = _pooled_mean(cells, succ, fail, weights(cells, score, state_level)[0], s, a)[0]
         c = cells[n_group, s, a]
         kappa = kappa_state
         for j in range(N_TRUST):
