@@ -75,7 +75,7 @@ COMMANDS = list(_commands(get_command(app)))
 
 def test_every_command_is_covered() -> None:
     paths = {p for p, _ in COMMANDS}
-    assert {("study",), ("personalize",), ("optimum",), ("list",), ("explain",), ("demos", "simulate"),
+    assert {("study",), ("personalize",), ("compare-learners",), ("optimum",), ("list",), ("explain",), ("demos", "simulate"),
             ("demos", "check"), ("repo", "import"), ("repo", "export"), ("repo", "list")} <= paths
 
 
@@ -85,7 +85,7 @@ def test_help(path: tuple[str, ...], command) -> None:
     assert_ok(result)
     assert "Usage: assistlearn" in result.stdout
     for param in command.params:
-        if param.name == "help":
+        if param.name == "help" or getattr(param, "hidden", False):  # hidden: deprecated aliases
             continue
         if param.param_type_name == "argument":
             assert param.name in result.stdout, param.name
@@ -185,7 +185,7 @@ def test_a_file_that_is_not_a_tree(content: bytes, tmp_path) -> None:
     tree = tmp_path / "notatree.skops"
     tree.write_bytes(content)
     out = tmp_path / "out"
-    assert_user_error(run("personalize", "--tree", tree, "--out", out, "--episodes", EPISODES, "--runs", 1), tree)
+    assert_user_error(run("personalize", "--proposer", tree, "--out", out, "--episodes", EPISODES, "--runs", 1), tree)
     assert not out.exists()
     assert_user_error(run("explain", tree), tree)
     assert tree.read_bytes() == content

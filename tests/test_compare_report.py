@@ -29,7 +29,7 @@ def record(learner, user, kind, greedy, *, compliance=1.0, conv=None, optimum=1.
         "converged": conv is not None,
         "convergence_episode": conv,
         "n_episodes": n_episodes,
-        "greedy_return": greedy,
+        "greedy_return_at": greedy,
         "optimal_return": optimum,
         "undesirable_before_convergence": bad[0],
         "undesirable_total": bad[1],
@@ -102,7 +102,7 @@ def test_drifting_users_are_judged_against_the_phase_in_effect(records):
 def test_episodes_missing_for_some_users_are_left_out_and_the_record_serializes(records):
     n = by(summarize_kinds(records), "paper", NO_KIND)
     assert n.users == 1 and n.kind == NO_KIND
-    both = summarize_kinds([records[0], {**records[1], "greedy_return": {"10": 0.0, "30": 0.0}}])
+    both = summarize_kinds([records[0], {**records[1], "greedy_return_at": {"10": 0.0, "30": 0.0}}])
     assert set(both[0].greedy_return) == {10, 30}
     d = both[0].to_dict()
     assert set(d) >= set(KindSummary.__dataclass_fields__) and d["greedy_return"][10] == 0.25
@@ -113,15 +113,15 @@ def test_episodes_missing_for_some_users_are_left_out_and_the_record_serializes(
 def test_terminal_table(records):
     summaries = summarize_kinds(records)
     header = compare_table_header(summaries, 1.0)
-    assert header == ("kind", "learner", "conv", "G10", "G30", "G100", "G150", "opt", "ok30", "bad", "recov")
+    assert header == ("kind", "learner", "conv", "G10", "G30", "G100", "G150", "opt", "ok30", "bad", "all", "recov")
     rows = compare_table_rows(summaries, 1.0)
     assert all(len(r) == len(header) for r in rows)
-    assert rows[0] == ("global", "paper", ">=106", "-2000", "0.90", "0.96", "-", "1.00", "1/2", "17", "-")
+    assert rows[0] == ("global", "paper", ">=106", "-2000", "0.90", "0.96", "-", "1.00", "1/2", "17", "30", "-")
     assert rows[2][0] == "drifting" and rows[2][-1] == ">=65 1/2"
     text = compare_table_text(summaries, 1.0)
     assert max(map(len, text.splitlines())) <= 80, text
     assert [r[0] for r in compare_table_rows(summaries, 0.9)] == ["<odd>"]
-    for h in ("conv", "G<n>", "opt", "ok<n>", "bad", "recov"):
+    for h in ("conv", "G<n>", "opt", "ok<n>", "bad", "all", "recov"):
         assert f"{h}:" in COMPARE_LEGEND
 
 

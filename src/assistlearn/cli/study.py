@@ -7,7 +7,8 @@ from typing import Optional
 
 import typer
 
-from ._common import _Bars, _bars, _print_table, app, console, user_errors
+from ._common import _Bars, _bars, _print_table, app, console, err, user_errors
+from ._experiment import LEARNER_HELP, PROPOSER_HELP, learner_option, print_wrapped, proposer_option
 
 
 @app.command()
@@ -22,15 +23,19 @@ def study(
     runs: int = typer.Option(5, min=1, help="Learning runs per method, user and compliance."),
     alpha_power: float = typer.Option(0.0, min=0.0, help="Step size alpha * n(s,a)^-p; 0 is the paper's constant 0.3."),
     lam: float = typer.Option(0.1, min=0.0, help="UCB exploration weight lambda."),
+    learner: str = typer.Option("pooled", help="The headline's learner: pooled (the default), shared or paper; the paper's learner always runs beside it."),
 ) -> None:
     """Run the whole study: demonstrations, repository, labels, CART, personalization, report."""
+    from ..agents.learners import LEARNER_NAMES, learner_config
     from ..agents.qlearning import QLearningConfig
     from ..experiments import report
     from ..experiments.pipeline import PipelineConfig, run_pipeline
 
+    if learner not in LEARNER_NAMES:
+        raise ValueError(f"unknown learner {learner!r} (choose from {', '.join(LEARNER_NAMES)})")
     config = PipelineConfig(
         out=out, seed=seed, activity=activity, demos=demos, database=database, episodes=episodes, runs=runs,
-        learner=QLearningConfig(alpha_power=alpha_power, lam=lam),
+        learner=QLearningConfig(alpha_power=alpha_power, lam=lam), headline=learner_config(learner),
     )
     with _bars() as bars:
         progress = _Bars(bars)
@@ -50,46 +55,58 @@ def study(
 @app.command()
 @user_errors
 def personalize(
-    out: Path = typer.Option(Path("out/personalize"), help="Folder for results.json and the figures."),
-    tree: Optional[Path] = typer.Option(None, help="A saved CART (.skops) as proposer; without it the activity's ground truth is used and labeled 'oracle'."),
-    activity: str = typer.Option("tea-making", help="Bundled activity name or activity YAML file."),
-    seed: int = typer.Option(0, help="Root seed."),
+    users: Optional[str] = typer.Option(None, help="Users: comma-separated bundled user names, profile files and folders of profiles; default: the paper's six, user1..user6."),
+    compliance: list[float] = typer.Option([1.0, 0.9], "--compliance", help="A user compliance to run; repeat the option for several."),
+    learner: Optional[str] = typer.Option(None, help="The learner: " + LEARNER_HELP + "; or limit, told the user's preference structure (see compare-learners)."),
+    proposer: str = typer.Option("oracle", help=PROPOSER_HELP),
     episodes: int = typer.Option(500, min=20, help="Episodes per run."),
     runs: int = typer.Option(5, min=1, help="Runs per method, user and compliance."),
-    alpha_power: float = typer.Option(0.0, min=0.0, help="Step size alpha * n(s,a)^-p; 0 is the paper's constant 0.3."),
-    lam: float = typer.Option(0.1, min=0.0, help="UCB exploration weight lambda."),
-    share_labels: bool = typer.Option(False, "--share-labels", help="Our learner: share across states which labels helped the user (fallback after 3 tries)."),
+    seed: int = typer.Option(0, help="Root seed."),
+    out: Path = typer.Option(Path("out/personalize"), help="Folder for results.json and the figures."),
+    activity: str = typer.Option("tea-making", help="Bundled activity name or activity YAML file."),
+    alpha_power: float = typer.Option(0.0, min=0.0, help="Q-learning learners (paper, shared) only: step size alpha * n(s,a)^-p; 0 is the paper's constant 0.3."),
+    lam: float = typer.Option(0.1, min=0.0, help="Q-learning learners (paper, shared) only: UCB exploration weight lambda."),
+    share_labels: bool = typer.Option(False, "--share-labels", hidden=True, help="Deprecated: --learner shared."),
+    tree: Optional[Path] = typer.Option(None, hidden=True, help="Deprecated: --proposer FILE."),
 ) -> None:
-    """The personalization experiment alone (Figures 8 and 9), every labeled behavior available."""
+    """The personalization experiment alone (Figures 8 and 9): LfD+RL against RL-only, every labeled behavior available.
+
+    Writes OUT/results.json (records per method, compliance and user, mean curves,
+    summary, speedup, config) and OUT/figures/.
+    """
     from .._files import write_json
     from ..activities import load_activity
-    from ..agents.candidates import GroundTruthProposer
-    from ..agents.qlearning import QLearningConfig, shared_labels_config
     from ..experiments import report
+    from ..experiments.compare_report import text_table
     from ..experiments.figures import plot_cumulative_reward, plot_steps
-    from ..experiments.personalization import PersonalizationConfig, run_personalization, speedups, summarize
+    from ..experiments.methods import RL_ONLY
+    from ..experiments.personalization import PAPER_USERS, PersonalizationConfig, run_learners, speedups, summarize
+    from ..users import resolve_users
 
+    if share_labels:
+        err.print("--share-labels is deprecated: use --learner shared")
+        learner = "shared"
+    learner, config = learner_option(learner, alpha_power, lam)
     act = load_activity(activity)
-    if tree is None:
-        name, proposer = "oracle_rl", GroundTruthProposer()
-    else:
-        from ..lfd import CARTPolicy
-        from ..lfd.proposer import CARTProposer
-
-        name, proposer = "lfd_rl", CARTProposer(CARTPolicy.load(tree))
-    config = PersonalizationConfig(n_runs=runs, n_episodes=episodes, seed=seed, learner=(shared_labels_config if share_labels else QLearningConfig)(alpha_power=alpha_power, lam=lam))
-    total = len(config.users) * len(config.compliances) * 2 * runs * episodes
+    method, chosen = proposer_option(str(tree) if tree is not None else proposer)
+    pconf = PersonalizationConfig(users=tuple(resolve_users(users)) if users else PAPER_USERS, compliances=tuple(compliance), n_runs=runs,
+                                  n_episodes=episodes, seed=seed, learner=config)
+    total = len(pconf.users) * len(pconf.compliances) * 2 * runs * episodes
     with _bars() as bars:
-        task = bars.add_task("Q-learning with UCB", total=total)
-        result = run_personalization(act, {name: proposer, "rl_only": None}, config, None, lambda n: bars.advance(task, n))
+        task = bars.add_task(f"{learner} learner: LfD+RL and RL-only", total=total)
+        result = run_learners(act, {method: chosen, RL_ONLY: None}, {learner: config}, pconf, None,
+                              lambda n: bars.advance(task, n))[learner]
     summary = summarize(result.records)
-    data = {**result.to_dict(), "summary": summary, "speedup": {f"{c:g}": v for c, v in speedups(summary, name).items()}}
+    data = {**result.to_dict(), "summary": summary, "speedup": {f"{c:g}": v for c, v in speedups(summary, method).items()}}
     write_json(out / "results.json", data)
-    plot_cumulative_reward(data, out / "figures" / "figure8_cumulative_reward.png")
+    plot_cumulative_reward(data, out / "figures" / "figure8_cumulative_reward.png", learner=f"{learner} learner")
     plot_steps(data, out / "figures" / "figure9_steps.png")
-    _print_table("Personalization", report.PERSONALIZATION_HEADER, report.personalization_rows(summary, episodes))
+    console.print(f"Personalization, {learner} learner, {len(pconf.users)} users, {runs} runs x {episodes} episodes")
+    console.print(text_table(report.PERSONALIZE_HEADER, report.personalize_rows(summary)), highlight=False,
+                  soft_wrap=True)
+    print_wrapped(report.PERSONALIZE_LEGEND)
     for line in report.speedup_lines(data["speedup"]):
-        console.print(line.replace("LfD+RL", "oracle+RL") if tree is None else line)
+        console.print(line.replace("LfD+RL", "oracle+RL") if chosen.name == "oracle" else line)
     console.print(f"results: {out / 'results.json'}\nfigures: {out / 'figures'}")
 
 
@@ -101,7 +118,7 @@ def optimum(
     activity: str = typer.Option("tea-making", help="Bundled activity name or activity YAML file."),
     all_phases: bool = typer.Option(False, "--all-phases", help="A drifting user: the optimal behaviors of every phase, not only the first."),
 ) -> None:
-    """The exact optimum of a user model (value iteration): return, spread, and the optimal path.
+    """The exact optimum of a user model (policy iteration): return, spread, and the optimal path.
 
     A drifting user has one optimum per phase (from the phase's first episode on).
     """

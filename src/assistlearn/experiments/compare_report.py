@@ -6,14 +6,14 @@ kind (how their preferences are structured: ``global``, ``by-step``, ``drifting`
 records become one :class:`KindSummary` per (learner, compliance, kind); the
 figure, the HTML page and the terminal table read only the summaries.
 
-A record is a dict with the keys
+A record (:class:`~.records.PersonalizationRecord` as a dict) has, among others, the keys
 
 ``learner, compliance, user, kind``
     ``kind`` may be ``None`` (a user outside the population); it is summarized
     as :data:`NO_KIND`.
 ``converged, convergence_episode, n_episodes``
     The convergence criterion's verdict (:mod:`.convergence`) and the episodes run.
-``greedy_return``
+``greedy_return_at``
     Episodes learned (``int`` or its string, as JSON has it) -> the exact
     expected return of the greedy policy after them
     (:func:`assistlearn.users.mdp.policy_return`).
@@ -52,7 +52,7 @@ COMPARE_LEGEND = (
     "conv: episodes until converged, mean over users ('>=': some never did, counted as the episodes run); "
     "G<n>: mean exact return of the greedy policy after n episodes; opt: mean optimal return; "
     "ok<n>: users whose greedy return after n episodes is within 0.1 of their optimum; "
-    "bad: undesirable user states until converged (mean per user); "
+    "bad: undesirable user states until converged (mean per user); all: the same over the whole run; "
     "recov: episodes to recover after a change of a drifting user ('>=': some never did, counted as "
     "the phase's length), recovered/changes."
 )
@@ -137,7 +137,7 @@ def summarize_kinds(records: list[dict]) -> list[KindSummary]:
 
 
 def _summary(learner: str, compliance: float, kind: str, group: list[dict]) -> KindSummary:
-    greedy = [{int(e): float(v) for e, v in r["greedy_return"].items()} for r in group]
+    greedy = [{int(e): float(v) for e, v in r["greedy_return_at"].items()} for r in group]
     episodes = sorted(set.intersection(*(set(g) for g in greedy)))
     optimum = {e: [_optimum_at(r, e) for r in group] for e in episodes}
     conv = [r["convergence_episode"] if r["converged"] else r["n_episodes"] for r in group]
@@ -231,7 +231,13 @@ def _ok_episode(episodes: list[int]) -> int | None:
 
 
 def _number(x: float) -> str:
-    return f"{x:.0f}" if abs(x) >= 100 else f"{x:.2f}"
+    if abs(x) >= 100:
+        return f"{x:.0f}"
+    return f"{x:.1f}" if abs(x) >= 10 else f"{x:.2f}"
+
+
+def _count(x: float) -> str:
+    return f"{x:.0f}" if x < 9999.5 else f"{x / 1000:.0f}k"
 
 
 def compare_table_header(summaries: list[KindSummary], compliance: float) -> tuple[str, ...]:
@@ -239,7 +245,7 @@ def compare_table_header(summaries: list[KindSummary], compliance: float) -> tup
     episodes = _episodes([s for s in summaries if s.compliance == compliance])
     ok = _ok_episode(episodes)
     return ("kind", "learner", "conv", *(f"G{e}" for e in episodes), "opt", *((f"ok{ok}",) if ok is not None else ()),
-            "bad", "recov")
+            "bad", "all", "recov")
 
 
 def compare_table_rows(summaries: list[KindSummary], compliance: float) -> list[tuple[str, ...]]:
@@ -257,15 +263,20 @@ def compare_table_rows(summaries: list[KindSummary], compliance: float) -> list[
         else:
             recov = ("" if s.recovered_phases == s.phases else ">=") + f"{s.recovery_mean:.0f} {s.recovered_phases}/{s.phases}"
         rows.append((s.kind, s.learner, conv, *greedy, f"{s.optimal_return:.2f}", *within,
-                     f"{s.undesirable_until_convergence:.0f}", recov))
+                     _count(s.undesirable_until_convergence), _count(s.undesirable_total), recov))
     return rows
 
 
 def compare_table_text(summaries: list[KindSummary], compliance: float) -> str:
     """The table of :func:`compare_table_rows` with its header, in aligned columns."""
-    table = [compare_table_header(summaries, compliance), *compare_table_rows(summaries, compliance)]
-    widths = [max(len(row[i]) for row in table) for i in range(len(table[0]))]
-    lines = [" ".join(cell.ljust(w) if i < 2 else cell.rjust(w) for i, (cell, w) in enumerate(zip(row, widths)))
+    return text_table(compare_table_header(summaries, compliance), compare_table_rows(summaries, compliance))
+
+
+def text_table(header: tuple[str, ...], rows: list[tuple[str, ...]], left: int = 2) -> str:
+    """``header`` and ``rows`` in aligned columns, the first ``left`` to the left and the others to the right."""
+    table = [header, *rows]
+    widths = [max(len(row[i]) for row in table) for i in range(len(header))]
+    lines = [" ".join(cell.ljust(w) if i < left else cell.rjust(w) for i, (cell, w) in enumerate(zip(row, widths)))
              for row in table]
     return "\n".join(line.rstrip() for line in lines)
 

@@ -1,26 +1,39 @@
 """The paper's personalization experiment: LfD+RL against RL-only (Figures 8 and 9).
 
 For each user profile and compliance, each method learns ``n_runs`` times from
-scratch for ``n_episodes`` episodes. Runs of different methods with the same
-(user, compliance, run) share their environment seed, so the methods meet the
-same user randomness (paired comparison). The experiment returns records and
-curves; figures and tables read only those.
+scratch for ``n_episodes`` episodes. Runs of different methods (and, in
+:func:`run_learners`, of different learners) with the same (user, compliance,
+run) share their environment seed, so they meet the same user randomness
+(paired comparison). A drifting user changes during the runs; every phase has its
+own exact optimum. The experiment returns records
+(:class:`~.records.PersonalizationRecord`) and curves; figures and tables read
+only those.
 """
 
 from __future__ import annotations
 
-from dataclasses import asdict, dataclass, field
+from collections import defaultdict
+from dataclasses import asdict, dataclass, field, replace
+from pathlib import Path
 from typing import Callable, Mapping
 
 import numpy as np
 
 from ..activities import Activity
-from ..agents.batched import RunSpec, train_batch
+from ..agents.batched import train_batch
 from ..agents.candidates import BehaviorProposer, CandidateSpec
+from ..agents.learners import LearnerConfig, learner_name
+from ..agents.pooled import PooledConfig
 from ..agents.qlearning import QLearningConfig
-from ..users import UserModel, load_profile
-from ..users.mdp import OptimalSolution, solve
+from ..users import load_profile
+from .cases import SolvedCase, TablePool, build_cases, chunks, solve_case
 from .convergence import ConvergenceCriterion
+from .records import GREEDY_EPISODES, PersonalizationRecord, measure, policy_convergence
+
+__all__ = [
+    "PAPER_USERS", "PersonalizationConfig", "PersonalizationResult", "curve_key", "policy_convergence",
+    "run_learners", "run_personalization", "run_seeds", "speedups", "summarize",
+]
 
 PAPER_USERS = ("user1", "user2", "user3", "user4", "user5", "user6")
 
@@ -29,7 +42,7 @@ PAPER_USERS = ("user1", "user2", "user3", "user4", "user5", "user6")
 class PersonalizationConfig:
     """Settings of the personalization experiment (paper values by default)."""
 
-    users: tuple[str, ...] = PAPER_USERS
+    users: tuple[str | Path, ...] = PAPER_USERS
     """Bundled profile names or profile files."""
     compliances: tuple[float, ...] = (1.0, 0.9)
     """The paper's two cases: the user always complies, or 90% of the time."""
@@ -39,8 +52,11 @@ class PersonalizationConfig:
     """Episodes per run (an episode is one whole tea-making)."""
     seed: int = 0
     """Root seed; every run's seeds derive from it."""
-    learner: QLearningConfig = field(default_factory=QLearningConfig)
-    """Q-learning with UCB hyperparameters."""
+    learner: LearnerConfig = field(default_factory=QLearningConfig)
+    """The learner (:class:`QLearningConfig`: the paper's Q-learning with UCB; or a
+    :class:`~assistlearn.agents.pooled.PooledConfig`)."""
+    gamma: float = 0.8
+    """Discount of the exact optimum every learner is measured against (the paper's)."""
     criterion: ConvergenceCriterion = field(default_factory=ConvergenceCriterion)
     """The convergence criterion."""
     max_episode_steps: int = 10_000
@@ -87,7 +103,7 @@ def run_personalization(
     progress: Callable[[int], None] | None = None,
     optima_cache: dict | None = None,
 ) -> PersonalizationResult:
-    """Run the experiment.
+    """Run the experiment with ``config.learner``.
 
     Parameters
     ----------
@@ -102,93 +118,87 @@ def run_personalization(
     progress
         Called with the number of episodes finished since its last call.
     optima_cache
-        A dict to keep the exact optima in across calls (value iteration is the
-        slowest part of a small experiment); keyed by user, compliance, gamma and
-        the available labeled behaviors.
+        A dict to keep the exact optima in across calls; keyed by user,
+        compliance, phase, gamma and the available labeled behaviors.
     """
     config = config or PersonalizationConfig()
+    name = learner_name(config.learner)
+    return run_learners(activity, methods, {name: config.learner}, config, available, progress, optima_cache)[name]
+
+
+def run_learners(
+    activity: Activity,
+    methods: Mapping[str, BehaviorProposer | None],
+    learners: Mapping[str, LearnerConfig],
+    config: PersonalizationConfig,
+    available: np.ndarray | None = None,
+    progress: Callable[[int], None] | None = None,
+    optima_cache: dict | None = None,
+) -> dict[str, PersonalizationResult]:
+    """:func:`run_personalization` for each of ``learners`` (name -> config) on the same paired runs.
+
+    ``config.learner`` is not used. The users are met a few at a time
+    (:func:`~.cases.chunks`): each phase's tables are built once, solved, shared by
+    every learner, and dropped once the learners' greedy policies are measured.
+    """
     specs = {
-        name: CandidateSpec.all_actions(activity, available) if p is None else CandidateSpec.from_proposer(activity, p, available)
-        for name, p in methods.items()
+        m: CandidateSpec.all_actions(activity, available) if p is None else CandidateSpec.from_proposer(activity, p, available)
+        for m, p in methods.items()
     }
     mask = np.broadcast_to(next(iter(specs.values())).available, (activity.n_states, activity.n_actions))
-    models: dict[tuple[int, int], UserModel] = {}
-    optima: dict[tuple[int, int], OptimalSolution] = {}
-    runs, index = [], []
-    for ui, user in enumerate(config.users):
-        profile = load_profile(user)
-        for ci, compliance in enumerate(config.compliances):
-            model = UserModel.build(activity, profile, compliance)
-            models[ui, ci] = model
-            key = (profile.source or profile.name, compliance, config.learner.gamma, mask[0].tobytes())
-            if optima_cache is not None and key in optima_cache:
-                optima[ui, ci] = optima_cache[key]
-            else:
-                optima[ui, ci] = solve(model, config.learner.gamma, mask)
-                if optima_cache is not None:
-                    optima_cache[key] = optima[ui, ci]
-            for name, spec in specs.items():
-                for run in range(config.n_runs):
-                    env_seed, agent_seed = run_seeds(config.seed, ui, ci, run)
-                    runs.append(RunSpec(model, spec, env_seed, agent_seed, optima[ui, ci].optimal_actions, optima[ui, ci].reach))
-                    index.append((name, ui, ci))
-    result = train_batch(runs, config.n_episodes, config.learner, config.max_episode_steps, progress)
-
-    records, curves = [], {}
-    index_arr = np.array([f"{n}|{u}|{c}" for n, u, c in index])
-    for name in specs:
-        for ci, compliance in enumerate(config.compliances):
-            for ui, user in enumerate(config.users):
-                rows = np.flatnonzero(index_arr == f"{name}|{ui}|{ci}")
-                opt = optima[ui, ci]
-                returns, steps, bad = result.returns[rows], result.steps[rows], result.undesirable[rows]
-                conv = config.criterion.episode(returns, opt.expected_return, opt.return_std)
-                policy_conv = [policy_convergence(row) for row in result.greedy_optimal[rows]]
-                until = config.n_episodes if conv is None else conv
-                records.append(
-                    {
-                        "method": name,
-                        "compliance": compliance,
-                        "user": models[ui, ci].profile.name,
-                        "convergence_episode": conv,
-                        "converged": conv is not None,
-                        "policy_convergence_episode": None if None in policy_conv else float(np.mean(policy_conv)),
-                        "policy_convergence_per_run": policy_conv,
-                        "first_episode_steps": float(steps[:, 0].mean()),
-                        "optimal_return": opt.expected_return,
-                        "optimal_return_std": opt.return_std,
-                        "optimal_discounted_value": opt.discounted_value,
-                        "tolerance": config.criterion.tolerance(opt.return_std, len(rows)),
-                        "undesirable_before_convergence": float(bad[:, :until].sum(axis=1).mean()),
-                        "steps_before_convergence": float(steps[:, :until].sum(axis=1).mean()),
-                        "final_return": float(returns[:, -config.criterion.window :].mean()),
-                        "truncated_episodes": int((~result.terminated[rows]).sum()),
-                        "n_runs": len(rows),
-                        "n_episodes": config.n_episodes,
-                    }
-                )
-                curves[curve_key(name, compliance, models[ui, ci].profile.name)] = {
-                    "returns": returns.mean(axis=0).round(6).tolist(),
-                    "steps": steps.mean(axis=0).round(3).tolist(),
-                }
-    cfg = asdict(config)
-    cfg["methods"] = {n: (None if p is None else p.name) for n, p in methods.items()}
-    return PersonalizationResult(records, curves, cfg)
+    with_groups = any(isinstance(c, PooledConfig) and "given" in c.levels for c in learners.values())
+    cases = build_cases(activity, [load_profile(u) for u in config.users], config.compliances, config.n_episodes)
+    found: dict[str, dict[_Cell, PersonalizationRecord]] = {name: {} for name in learners}
+    curves: dict[str, dict[_Cell, dict[str, list[float]]]] = {name: {} for name in learners}
+    pool = TablePool()
+    for chunk in chunks(cases):
+        solved = [solve_case(case, config.gamma, mask, optima_cache, with_groups, pool) for case in chunk]
+        for name, learner in learners.items():
+            _train(solved, specs, name, learner, config, progress, found[name], curves[name])
+        pool.release(solved)
+    cells = sorted(found[next(iter(learners))], key=lambda c: (list(specs).index(c.method), c.compliance, c.user))
+    out = {}
+    for name, learner in learners.items():
+        cfg = asdict(replace(config, learner=learner))
+        cfg["users"] = [str(u) for u in config.users]  # files as their paths
+        cfg["learner_name"] = name
+        cfg["methods"] = {m: (None if p is None else p.name) for m, p in methods.items()}
+        out[name] = PersonalizationResult(
+            [found[name][c].to_dict() for c in cells],
+            {curve_key(c.method, config.compliances[c.compliance], found[name][c].user): curves[name][c] for c in cells},
+            cfg,
+        )
+    return out
 
 
-def policy_convergence(greedy_optimal: np.ndarray) -> int | None:
-    """First episode (0-based) from which a run's greedy policy stays optimal, or ``None``.
+@dataclass(frozen=True)
+class _Cell:
+    """The runs of one method on one user at one compliance (indices into the experiment's lists)."""
 
-    The greedy policy is optimal when its action is an optimal action in every
-    state the optimal policy can reach: then it earns the optimal return. Unlike
-    the convergence criterion this ignores exploration; it says when the robot
-    *knows* what to do for this user, not when it stops trying other things.
-    """
-    bad = np.flatnonzero(~np.asarray(greedy_optimal, dtype=bool))
-    if bad.size == 0:
-        return 0
-    first = int(bad[-1]) + 1
-    return first if first < len(greedy_optimal) else None
+    method: str
+    user: int
+    compliance: int
+
+
+def _train(solved: list[SolvedCase], specs: Mapping[str, CandidateSpec], name: str, learner: LearnerConfig,
+           config: PersonalizationConfig, progress: Callable[[int], None] | None, records: dict, curves: dict) -> None:
+    """Train ``learner`` on every run of the ``solved`` cases; add their records and mean curves."""
+    runs, rows, of = [], defaultdict(list), {}
+    for s in solved:
+        for method, spec in specs.items():
+            cell = _Cell(method, s.case.user_index, s.case.compliance_index)
+            of[cell] = s
+            for run in range(config.n_runs):
+                rows[cell].append(len(runs))
+                runs.append(s.run_spec(spec, *run_seeds(config.seed, cell.user, cell.compliance, run)))
+    batch = train_batch(runs, config.n_episodes, learner, config.max_episode_steps, progress, GREEDY_EPISODES)
+    for cell, index in rows.items():
+        index = np.array(index)
+        records[cell] = measure(cell.method, name, of[cell], batch, index, config.criterion, config.max_episode_steps)
+        curves[cell] = {
+            "returns": batch.returns[index].mean(axis=0).round(6).tolist(),
+            "steps": batch.steps[index].mean(axis=0).round(3).tolist(),
+        }
 
 
 def summarize(records: list[dict]) -> list[dict]:
@@ -217,7 +227,10 @@ def summarize(records: list[dict]) -> list[dict]:
                     r["n_episodes"] if r["policy_convergence_episode"] is None else r["policy_convergence_episode"] for r in group
                 ])),
                 "undesirable_before_convergence": float(np.mean([r["undesirable_before_convergence"] for r in group])),
+                "undesirable_total": float(np.mean([r["undesirable_total"] for r in group])),
                 "final_return": float(np.mean([r["final_return"] for r in group])),
+                "greedy_return": float(np.mean([r["greedy_return"] for r in group])),
+                "last_phase_optimal_return": float(np.mean([r["phases"][-1]["optimal_return"] for r in group])),
                 "optimal_return": float(np.mean([r["optimal_return"] for r in group])),
             }
         )

@@ -218,7 +218,7 @@ def write_html(results: dict, files: dict[str, Path], path: Path) -> Path:
         _table(("user", "missing"), [(u, ", ".join(m) or "none") for u, m in results["missing_preferred"].items()]),
         "<p>Convergence: the first episode from which every window of "
         f"{20} episodes of the mean-over-runs cumulative reward stays within the tolerance of the optimal "
-        "policy's expected cumulative reward (computed exactly by value iteration); tolerance = "
+        "policy's expected cumulative reward (computed exactly from the user model); tolerance = "
         "max(0.05, 4 sigma / sqrt(runs x window)), sigma the optimal policy's own spread "
         f"(here {crit['tolerance']:.3f} at {crit['compliance']:.0%} compliance). "
         "A '>=' mean counts a user who never converged as the number of episodes run.</p>",

@@ -9,6 +9,7 @@ its exact expected cumulative reward per episode from the start state.
 from __future__ import annotations
 
 import functools
+import math
 from dataclasses import dataclass
 from functools import cached_property
 
@@ -63,20 +64,33 @@ class TabularMDP:
     start: int
 
     @classmethod
-    def from_model(cls, model: UserModel) -> TabularMDP:
+    def from_model(cls, model: UserModel, out: np.ndarray | None = None) -> TabularMDP:
         """The dense tables of ``model``.
 
         Building them takes a fraction of a second and ``P`` holds ``S * A * S``
         floats (58 MB for tea-making), so build one per user model and reuse it:
         what :func:`policy_return` needs besides ``P`` (the expected immediate
         rewards) is computed on its first call and kept with the tables.
+
+        ``out``: a C-contiguous float64 array of ``S * A * S`` elements to build
+        ``P`` in (overwritten; the tables then share it). Memory fresh from the
+        system can cost ten times the building itself when many tables are alive
+        (each page is faulted in), so an experiment that builds many tables
+        reuses the memory of those it no longer needs.
         """
         act = model.activity
         M, A = act.n_steps, act.n_actions
         F, C = N_FUNCTIONING, N_ACTIVITY
         # J[k, f, ac, a, f2, ac2] = T_fnc[f, k, a, f2] * T_ac[f2, ac, k, ac2]
         J = np.einsum("fkaF,FckC->kfcaFC", model.T_fnc, model.T_ac)
-        P = np.zeros((M, F, C, A, M, F, C))
+        shape = (M, F, C, A, M, F, C)
+        if out is None:
+            P = np.zeros(shape)
+        else:
+            if out.dtype != np.float64 or out.size != math.prod(shape) or not out.flags.c_contiguous:
+                raise ValueError(f"out must be a C-contiguous float64 array of {math.prod(shape)} elements")
+            P = out.reshape(shape)
+            P.fill(0.0)
         ks = np.arange(M)
         P[ks, :, :, :, ks] = J.transpose(0, 4, 5, 1, 2, 3).reshape(M, F, C, F, C, A).transpose(0, 3, 4, 5, 1, 2)
         # Success (focused, completed): move to the next step instead of staying.

@@ -1,0 +1,60 @@
+"""The ``compare-learners`` command: learners compared over a population of users."""
+
+from __future__ import annotations
+
+from pathlib import Path
+from typing import Optional
+
+import typer
+
+from ..experiments.methods import LIMIT_METHOD
+from ._common import _bars, app, console, user_errors
+from ._experiment import LEARNER_HELP, PROPOSER_HELP, print_wrapped, proposer_option
+
+HELP = (
+    "Compare learners over a population of users, per kind of user (LfD+RL only).\n\n"
+    "Every learner learns every user of the population at each compliance, RUNS times, with the same seeds "
+    "for every learner: episodes to converge (the one convergence criterion), exact return of the greedy "
+    "policy after 10, 30 and 100 episodes, undesirable user states until convergence and in all, recovery "
+    "after a drifting user changes. Writes OUT/compare.json (records, summaries per kind, config), "
+    "OUT/compare.png and OUT/compare.html.\n\n" + LIMIT_METHOD
+)
+
+
+@app.command("compare-learners", help=HELP)
+@user_errors
+def compare_learners(
+    population: Optional[str] = typer.Option(None, help="Users: a folder of profiles, or comma-separated bundled names, files and folders; default: the bundled population (10 users of each kind)."),
+    learners: str = typer.Option("paper,shared,pooled", help="Comma-separated learners to compare, of: " + LEARNER_HELP + ". The limit always runs beside them."),
+    compliance: list[float] = typer.Option([1.0, 0.9], "--compliance", help="A user compliance to run; repeat the option for several."),
+    episodes: int = typer.Option(200, min=20, help="Episodes per run."),
+    runs: int = typer.Option(5, min=1, help="Runs per learner, user and compliance."),
+    seed: int = typer.Option(0, help="Root seed (the same runs' seeds for every learner)."),
+    proposer: str = typer.Option("oracle", help=PROPOSER_HELP),
+    out: Path = typer.Option(Path("out/compare"), help="Folder for compare.json, compare.png and compare.html."),
+    activity: str = typer.Option("tea-making", help="Bundled activity name or activity YAML file."),
+) -> None:
+    from ..activities import load_activity
+    from ..experiments.compare import CompareConfig, run_compare, total_episodes, write_compare
+    from ..experiments.compare_report import COMPARE_LEGEND, compare_table_text
+    from ..users import resolve_users
+
+    config = CompareConfig(
+        users=tuple(resolve_users(population)) if population else (),
+        learners=tuple(name.strip() for name in learners.split(",")), compliances=tuple(compliance),
+        n_runs=runs, n_episodes=episodes, seed=seed,
+    )
+    act = load_activity(activity)
+    method, chosen = proposer_option(proposer)
+    with _bars() as bars:
+        task = bars.add_task(f"{', '.join(config.all_learners)} on {len(config.personalization().users)} users",
+                             total=total_episodes(config))
+        result = run_compare(act, chosen, method, config, lambda n: bars.advance(task, n))
+    files = write_compare(result, out)
+    for c in sorted(set(config.compliances), reverse=True):
+        console.print(f"\n{c:.0%} compliance, {method}, {runs} runs x {episodes} episodes")
+        console.print(compare_table_text(result.summaries, c), highlight=False, soft_wrap=True)
+    console.print()
+    print_wrapped(COMPARE_LEGEND)
+    for name, path in files.items():
+        console.print(f"{name}: {path}")

@@ -1,0 +1,170 @@
+"""The users of a personalization experiment, each at each compliance, with their exact optima.
+
+A :class:`UserCase` is one user at one compliance: the phases the user goes
+through within the experiment's episodes (one for a user who does not drift).
+:func:`solve_case` gives it its yardstick, a :class:`SolvedCase`: each phase's
+dense tables (:class:`~assistlearn.users.mdp.TabularMDP`), exact optimum
+(:func:`~assistlearn.users.mdp.solve`) and, for the information limit, the
+user's preference groups. The tables are built once per phase and serve both the
+optimum before learning and the exact return of the greedy policies after it;
+since they hold 58 MB each on tea-making, :func:`chunks` splits an experiment's
+cases so that only a few of them are alive at once, and a :class:`TablePool`
+gives the memory of one chunk's tables to the next.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Iterable, Iterator, Sequence
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from ..activities import Activity
+from ..agents.batched import RunSpec
+from ..agents.candidates import CandidateSpec
+from ..users import Phase, Profile, UserModel, build_phases, phase_at, preference_groups
+from ..users.mdp import OptimalSolution, TabularMDP, policy_return, solve
+
+MDP_BUDGET = 16
+"""Phases whose dense tables may be alive at once (about 0.9 GB on tea-making)."""
+
+
+@dataclass(frozen=True, eq=False)
+class UserCase:
+    """One user at one compliance, as an experiment meets them."""
+
+    user_index: int
+    """Position of the user in the experiment's list (seeds derive from it)."""
+    compliance_index: int
+    """Position of the compliance in the experiment's list (seeds derive from it)."""
+    compliance: float
+    profile: Profile
+    phases: tuple[Phase, ...]
+    """The phases in force in at least one of the experiment's episodes: ``from_episode``
+    strictly increasing, the first 0 (a phase shadowed by a later one from the same
+    episode, or starting after the last episode, is left out)."""
+    phase_ids: tuple[int, ...]
+    """Index of each phase among all of the profile's phases (:func:`build_phases`)."""
+
+    @classmethod
+    def build(cls, activity: Activity, profile: Profile, user_index: int, compliance_index: int, compliance: float,
+              n_episodes: int) -> UserCase:
+        every = build_phases(activity, profile, compliance)
+        ids = tuple(j for j, p in enumerate(every) if p.from_episode < n_episodes
+                    and (j + 1 == len(every) or every[j + 1].from_episode > p.from_episode))
+        return cls(user_index, compliance_index, compliance, profile, tuple(every[j] for j in ids), ids)
+
+    def phase_ends(self, n_episodes: int) -> list[int]:
+        """The episode after the last of each phase."""
+        return [p.from_episode for p in self.phases[1:]] + [n_episodes]
+
+    def phase_at(self, episode: int) -> int:
+        """The phase in force in ``episode`` (the last if it is past the experiment's end)."""
+        return phase_at(self.phases, episode)
+
+
+def build_cases(activity: Activity, profiles: Sequence[Profile], compliances: Sequence[float],
+                n_episodes: int) -> list[UserCase]:
+    """Every (user, compliance) of an experiment, users outer."""
+    return [UserCase.build(activity, profile, ui, ci, c, n_episodes)
+            for ui, profile in enumerate(profiles) for ci, c in enumerate(compliances)]
+
+
+def chunks(cases: Sequence[UserCase], budget: int = MDP_BUDGET, first: int = 4) -> Iterator[list[UserCase]]:
+    """Consecutive runs of ``cases`` with at most ``budget`` phases each (a case is never split).
+
+    The first has at most ``first``: learning, and with it a progress bar, starts
+    after a few tables are built rather than a chunk's worth.
+    """
+    chunk: list[UserCase] = []
+    limit = min(first, budget)
+    for case in cases:
+        if chunk and sum(len(c.phases) for c in chunk) + len(case.phases) > limit:
+            yield chunk
+            chunk, limit = [], budget
+        chunk.append(case)
+    if chunk:
+        yield chunk
+
+
+@dataclass(frozen=True, eq=False)
+class SolvedCase:
+    """A case with every phase's tables and optimum: what its learners are measured against."""
+
+    case: UserCase
+    mdps: list[TabularMDP]
+    """Each phase's tables (emptied when a :class:`TablePool` takes their memory back)."""
+    optima: tuple[OptimalSolution, ...]
+    groups: tuple[np.ndarray, ...]
+    """Each phase's preference groups (empty unless asked for: only the information limit is told them)."""
+    _returns: dict = field(default_factory=dict, repr=False)
+
+    def run_spec(self, candidates: CandidateSpec, env_seed: int, agent_seed: int) -> RunSpec:
+        """One learning run of this case (the optima tracked, the groups given)."""
+        return RunSpec(
+            self.case.phases[0].model, candidates, env_seed, agent_seed,
+            phases=self.case.phases,
+            phase_optima=tuple((o.optimal_actions, o.reach) for o in self.optima),
+            groups=self.groups,
+        )
+
+    def greedy_return(self, policies: np.ndarray, episode: int, horizon: int) -> float:
+        """Mean over ``policies`` (``(n_runs, n_states)``) of their exact return in the phase of ``episode``.
+
+        ``horizon`` is the episode's safety limit (:func:`~assistlearn.users.mdp.policy_return`).
+        Runs often agree on a policy, so each distinct one is evaluated once.
+        """
+        p = self.case.phase_at(episode)
+        values = []
+        for policy in np.asarray(policies):
+            key = (p, horizon, policy.tobytes())
+            if key not in self._returns:
+                self._returns[key] = policy_return(self.mdps[p], policy, horizon)
+            values.append(self._returns[key])
+        return float(np.mean(values))
+
+
+class TablePool:
+    """Memory for dense tables, handed from the cases of one chunk to those of the next.
+
+    Memory fresh from the system costs ten times building the tables in it
+    (:meth:`TabularMDP.from_model`); one chunk's memory serves the next.
+    """
+
+    def __init__(self) -> None:
+        self._free: list[np.ndarray] = []
+
+    def tables(self, model: UserModel) -> TabularMDP:
+        return TabularMDP.from_model(model, self._free.pop() if self._free else None)
+
+    def release(self, solved: Iterable[SolvedCase]) -> None:
+        """Take back the memory of ``solved``'s tables: they can measure no policy after this."""
+        for s in solved:
+            self._free.extend(m.P for m in s.mdps)
+            s.mdps.clear()
+
+
+def solve_case(case: UserCase, gamma: float, mask: np.ndarray, optima_cache: dict | None = None,
+               with_groups: bool = False, pool: TablePool | None = None) -> SolvedCase:
+    """Build each phase's tables (in ``pool``'s memory), solve it (or take its optimum from ``optima_cache``).
+
+    ``optima_cache`` keeps optima across calls, keyed by the user's file (or name),
+    the compliance, the phase, ``gamma`` and the allowed labeled behaviors ``mask``.
+    ``with_groups``: also the preference groups of each phase.
+    """
+    pool = pool or TablePool()
+    mdps, optima = [], []
+    source = case.profile.source or case.profile.name
+    for j, phase in zip(case.phase_ids, case.phases):
+        mdp = pool.tables(phase.model)
+        key = (source, case.compliance, j, gamma, np.asarray(mask)[0].tobytes())
+        solution = None if optima_cache is None else optima_cache.get(key)
+        if solution is None:
+            solution = solve(phase.model, gamma, mask, mdp=mdp)
+            if optima_cache is not None:
+                optima_cache[key] = solution
+        mdps.append(mdp)
+        optima.append(solution)
+    activity = case.phases[0].model.activity
+    groups = tuple(preference_groups(activity, p.model.profile) for p in case.phases) if with_groups else ()
+    return SolvedCase(case, mdps, tuple(optima), groups)
