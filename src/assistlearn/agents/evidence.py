@@ -33,6 +33,7 @@ import numpy as np
 from numba import njit
 
 from ..states import N_LABELS
+from .rules import argmax_keys
 
 _LAB = N_LABELS
 _EPS = 1e-6
@@ -125,19 +126,12 @@ def predict(cells, succ, fail, score, s, a, kappa_state, state_level):
 def choose(cells, succ, fail, score, s, cand, keys_s, kappa_state, state_level, z, greedy):
     """The candidate with the largest optimistic index (``greedy``: the largest mean); -1 if none."""
     w_group, w_trust = weights(cells, score, state_level)
-    best = -np.inf
-    best_key = -1.0
-    act = -1
+    index = np.empty(cand.shape[0])
     for a in range(cand.shape[0]):
-        if not cand[a]:
-            continue
-        p, n = _predict(cells, succ, fail, w_group, w_trust, s, a, kappa_state)
-        v = p if greedy else p + z * math.sqrt(p * (1.0 - p) / (n + 1.0))
-        if act < 0 or v > best or (v == best and keys_s[a] > best_key):
-            best = v
-            best_key = keys_s[a]
-            act = a
-    return act
+        if cand[a]:
+            p, n = _predict(cells, succ, fail, w_group, w_trust, s, a, kappa_state)
+            index[a] = p if greedy else p + z * math.sqrt(p * (1.0 - p) / (n + 1.0))
+    return argmax_keys(index, cand, keys_s)
 
 
 @njit(cache=True)

@@ -132,18 +132,11 @@ def argmax_keys(values_s, cand, keys_s):
 @njit(cache=True)
 def ucb_choose(q_s, counts_s, visits_s, lam, cand, keys_s):
     """The candidate with the best :func:`~.ucb.ucb_score`; ties go to the largest key."""
-    best = -np.inf
-    best_key = -1.0
-    act = -1
+    scores = np.empty(q_s.shape[0])
     for a in range(q_s.shape[0]):
-        if not cand[a]:
-            continue
-        score = ucb_score(q_s[a], counts_s[a], visits_s, lam)
-        if act < 0 or score > best or (score == best and keys_s[a] > best_key):
-            best = score
-            best_key = keys_s[a]
-            act = a
-    return act
+        if cand[a]:
+            scores[a] = ucb_score(q_s[a], counts_s[a], visits_s, lam)
+    return argmax_keys(scores, cand, keys_s)
 
 
 @njit(cache=True)
