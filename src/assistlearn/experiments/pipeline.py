@@ -154,8 +154,11 @@ def run_pipeline(config: PipelineConfig, progress: Progress | None = None) -> di
     write_json(out / "curves.json", {"config": result.config, "curves": result.curves, "variants": variant_curves})
     from . import report  # matplotlib only now
 
-    shared = {"config": result.config, "records": results["shared_labels"]["personalization"], "curves": variant_curves["shared_labels"]}
-    results["files"] = report.write_all(results, result.to_dict(), policy, cv, out, shared)
+    learners = {
+        name: {"config": result.config, "records": results[key]["personalization"], "curves": variant_curves[key]}
+        for name, key in ((results["learner"]["name"], "learner"), ("shared labels", "shared_labels"))
+    }
+    results["files"] = report.write_all(results, result.to_dict(), policy, cv, out, learners)
     write_json(out / "results.json", results)
     return results
 

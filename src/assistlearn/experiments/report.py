@@ -146,10 +146,11 @@ def variant_blocks(results: dict) -> list[tuple[str, list[dict], dict]]:
     return blocks + [(title, results[key]["summary"], results[key]["speedup"]) for key, title in VARIANTS if key in results]
 
 
-def write_all(results: dict, personalization: dict, policy, cv, out: Path, shared: dict | None = None) -> dict[str, str]:
+def write_all(results: dict, personalization: dict, policy, cv, out: Path, learners: dict[str, dict] | None = None) -> dict[str, str]:
     """Write every figure and ``report.html``; returns their paths by name.
 
-    ``shared`` (curves of the shared-labels learner) adds its Figure 8.
+    ``learners`` (a learner's name -> its records and curves, the repository's labeled
+    behaviors) adds a Figure 8 of each (``figure8_<name>``).
     """
     fig = Path(out) / "figures"
     files = {
@@ -160,8 +161,9 @@ def write_all(results: dict, personalization: dict, policy, cv, out: Path, share
         "figure9_steps": plot_steps(personalization, fig / "figure9_steps.png"),
         "table4_labels": plot_label_distribution(results["labels"], fig / "table4_labels.png", PAPER_LABELS),
     }
-    if shared is not None:
-        files["figure8_shared_labels"] = plot_cumulative_reward(shared, fig / "figure8_shared_labels.png", learner="shared labels")
+    for name, data in (learners or {}).items():
+        key = "figure8_" + name.replace(" ", "_")
+        files[key] = plot_cumulative_reward(data, fig / f"{key}.png", learner=f"{name} learner")
     files["report"] = write_html(results, files, Path(out) / "report.html")
     return {k: str(v) for k, v in files.items()}
 
@@ -228,8 +230,9 @@ def write_html(results: dict, files: dict[str, Path], path: Path) -> Path:
         "of several hundred turns, so an eye reading Figure 8 sees convergence much earlier than the criterion does.</p>",
         f"<img src='{rel['figure8_shortfall']}' alt='shortfall from the optimum'>",
         f"<h3>Steps per episode (Figure 9)</h3><img src='{rel['figure9_steps']}' alt='Figure 9'>",
-        *([f"<h3>Cumulative reward per episode, shared labels</h3><img src='{rel['figure8_shared_labels']}' "
-           "alt='Figure 8, shared labels'>"] if "figure8_shared_labels" in rel else []),
+        *[f"<h3>Cumulative reward per episode, the {html.escape(k[len('figure8_'):].replace('_', ' '))} learner, "
+          f"the repository's labeled behaviors</h3><img src='{rel[k]}' alt='Figure 8, {html.escape(k)}'>"
+          for k in rel if k.startswith("figure8_") and k not in ("figure8_cumulative_reward", "figure8_shortfall")],
         "<h3>Per user</h3>",
         _table(
             ("method", "compliance", "user", "convergence", "first-episode steps", "optimal return", "final return", "undesirable before convergence"),
