@@ -214,3 +214,14 @@ def test_pooled_config_checks_its_values():
             PooledConfig(**bad)
     with pytest.raises(ValueError, match="unknown learner"):
         learner_config("nosuch")
+
+
+def test_a_tampered_pooled_policy_is_a_clear_error(tea, tmp_path):
+    agent = PooledLearner(_spec(tea, "oracle"), seed=1)
+    path = agent.save(tmp_path / "p.npz")
+    with np.load(path) as data:
+        arrays = {k: data[k] for k in data.files}
+    for name, bad in (("succ", np.zeros(3)), ("cells", -np.ones_like(arrays["cells"])), ("score", np.full(arrays["score"].shape, np.nan))):
+        np.savez(tmp_path / "bad.npz", **{**arrays, name: bad})
+        with pytest.raises(ModelFileError, match=name):
+            load_agent(tmp_path / "bad.npz")

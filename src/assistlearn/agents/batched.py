@@ -87,13 +87,17 @@ class BatchResult:
     learned: _kernel.Learned
     """The final arrays of every run (``q`` for Q-learning, ``succ``/``fail``/... for the pooled learner)."""
 
-    def __getattr__(self, name: str):
-        # The learned arrays by name (result.q, result.depth, ...), and the old names.
-        learned = object.__getattribute__(self, "learned")
-        name = {"open_labels": "open_lab"}.get(name, name)
-        if name in learned._fields:
-            return getattr(learned, name)
-        raise AttributeError(name)
+    # The learned arrays by name, as the plain agents name them.
+    q = property(lambda self: self.learned.q)
+    counts = property(lambda self: self.learned.counts)
+    depth = property(lambda self: self.learned.depth)
+    keys = property(lambda self: self.learned.keys)
+    label_helped = property(lambda self: self.learned.label_helped)
+    open_labels = property(lambda self: self.learned.open_lab)
+    succ = property(lambda self: self.learned.succ)
+    fail = property(lambda self: self.learned.fail)
+    cusum = property(lambda self: self.learned.cusum)
+    score = property(lambda self: self.learned.score)
 
     def greedy_policy(self, specs: Sequence[RunSpec] | None = None) -> np.ndarray:
         """``(n_runs, n_states)`` greedy action of each run at the end, ties broken as the plain agents do."""

@@ -14,6 +14,7 @@ import io
 from pathlib import Path
 from typing import BinaryIO, Union
 
+from ..errors import ModelFileError
 from .base import TabularAgent, _read
 from .candidates import CandidateSpec
 from .pooled import PooledConfig, PooledLearner
@@ -55,15 +56,19 @@ def make_agent(spec: CandidateSpec, config: LearnerConfig, seed: int | None = No
 
 
 def load_agent(file: str | Path | BinaryIO, source: str | Path | None = None) -> TabularAgent:
-    """Load any learner's saved policy: the file's format names its learner."""
-    data = Path(file).read_bytes() if isinstance(file, (str, Path)) and Path(file).is_file() else None
-    if data is None and not isinstance(file, (str, Path)):
-        data = file.read()
-    if data is None:
-        return QLearningUCB.load(file, source)  # its error names the missing file
+    """Load any learner's saved policy (a path or a binary file object): the file's format names its learner."""
+    if isinstance(file, (str, Path)):
+        source = file if source is None else source
+        try:
+            file = io.BytesIO(Path(file).read_bytes())
+        except FileNotFoundError:
+            raise ModelFileError("no such file", file=source) from None
+        except OSError as exc:
+            raise ModelFileError(f"cannot read file ({exc.strerror or exc})", file=source) from None
+    data = file.read()
     try:
         fmt = _read(io.BytesIO(data))[1].get("format")
     except Exception:  # noqa: BLE001  the loader below names what is wrong
         fmt = None
     cls = PooledLearner if fmt == PooledLearner.FORMAT else QLearningUCB
-    return cls.load(io.BytesIO(data), source if source is not None else (file if isinstance(file, (str, Path)) else None))
+    return cls.load(io.BytesIO(data), source)

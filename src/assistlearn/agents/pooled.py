@@ -170,13 +170,20 @@ class PooledLearner(TabularAgent):
         config = PooledConfig(**{**meta["config"], "levels": tuple(meta["config"]["levels"])})
         spec = CandidateSpec(arrays["rank_position"], arrays["available"].astype(bool), int(meta["initial_depth"]))
         agent = cls.__new__(cls)
-        TabularAgent.__init__(agent, spec, config, meta["seed"])
-        for name in cls.LEARNED + cls._COMMON:
-            setattr(agent, name, np.array(arrays[name]))
-        if agent.cells.ndim != 3 or agent.cells.shape[1:] != agent.counts.shape:
-            raise ValueError("cells")
-        for name in ("succ", "fail", "cusum"):
-            if getattr(agent, name).shape != (n_cells(agent.cells),):
+        TabularAgent.__init__(agent, spec, config, meta["seed"])  # the partition of 'given' is in the file's cells
+        for name in cls._COMMON:
+            if arrays[name].shape != getattr(agent, name).shape:
                 raise ValueError(name)
+            setattr(agent, name, arrays[name].astype(getattr(agent, name).dtype))
+        cells = arrays["cells"].astype(np.int64)
+        levels = len(config.levels) + config.state_level
+        if cells.ndim != 3 or cells.shape != (levels, *agent.counts.shape) or cells.min() < 0:
+            raise ValueError("cells")
+        agent.cells = cells
+        for name, shape in (("succ", (n_cells(cells),)), ("fail", (n_cells(cells),)), ("cusum", (n_cells(cells),)),
+                            ("score", (n_scores(config),))):
+            if arrays[name].shape != shape or not np.isfinite(arrays[name]).all():
+                raise ValueError(name)
+            setattr(agent, name, arrays[name].astype(np.float64))
         agent.episodes = int(meta["episodes"])
         return agent
