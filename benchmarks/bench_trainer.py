@@ -216,7 +216,7 @@ def run(args: argparse.Namespace) -> int:
         t0 = time.perf_counter()
         env = gym.make("assistlearn/TeaMaking-v0", user=USERS[ui], compliance=COMPLIANCES[ci])
         agent = make_agent(specs[method], config, seed=spec.agent_seed)
-        history = agent.learn(env, args.episodes, env_seed=spec.env_seed)
+        history = agent.learn(env, args.episodes, env_seed=spec.env_seed).history_
         dt = time.perf_counter() - t0
         env.close()
         steps = [h.steps for h in history]

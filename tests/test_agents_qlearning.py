@@ -120,7 +120,7 @@ def test_known_answer_on_the_tiny_activity(tiny_activity, tiny_model):
     path = optimal_path(model, sol.policy)
     assert len(path) == 2
     agent = QLearningUCB(CandidateSpec.all_actions(tiny_activity), seed=1)
-    history = agent.learn(AssistanceEnv(tiny_activity, model.profile), 150, env_seed=1)
+    history = agent.learn(AssistanceEnv(tiny_activity, model.profile), 150, env_seed=1).history_
     assert history[0].steps > 2 and history[-1].steps == 2 and history[-1].total_reward == 1.0
     greedy = agent.greedy_policy()
     assert [greedy[s] for s in path] == [sol.policy[s] for s in path]
@@ -137,7 +137,7 @@ def test_lfd_rl_learns_the_optimal_path_on_tea_making(tea, user, seed):
     path = optimal_path(model, sol.policy)
     assert len(path) == 12
     agent = QLearningUCB(CandidateSpec.from_proposer(tea, GroundTruthProposer()), seed=seed)
-    history = agent.learn(AssistanceEnv(tea, model.profile), 200, env_seed=seed)
+    history = agent.learn(AssistanceEnv(tea, model.profile), 200, env_seed=seed).history_
     greedy = agent.greedy_policy()
     assert [int(greedy[s]) for s in path] == [int(sol.policy[s]) for s in path]
     assert [h.steps for h in history[-5:]] == [12] * 5
@@ -149,7 +149,7 @@ def test_a_proposer_mistake_does_not_keep_the_learner_from_the_optimum(tiny_acti
     model = tiny_model(1.0)
     sol = solve(model)
     agent = QLearningUCB(CandidateSpec.from_proposer(tiny_activity, WrongFirst()), seed=seed)
-    history = agent.learn(AssistanceEnv(tiny_activity, model.profile), 300, env_seed=seed)
+    history = agent.learn(AssistanceEnv(tiny_activity, model.profile), 300, env_seed=seed).history_
     path = optimal_path(model, sol.policy)
     assert [int(agent.greedy_policy()[s]) for s in path] == [int(sol.policy[s]) for s in path]
     assert history[-1].total_reward == pytest.approx(sol.expected_return)
@@ -159,7 +159,7 @@ def test_learn_calls_back_and_reports_episodes(tiny_activity, tiny_model):
     seen = []
     agent = QLearningUCB(CandidateSpec.from_proposer(tiny_activity, GroundTruthProposer()), seed=0)
     history = agent.learn(AssistanceEnv(tiny_activity, tiny_model(0.9).profile), 7, env_seed=0,
-                          callback=lambda e, stats: seen.append((e, stats)))  # fmt: skip
+                          callback=lambda e, stats: seen.append((e, stats))).history_  # fmt: skip
     assert [e for e, _ in seen] == list(range(7)) and [s for _, s in seen] == history
     for h in history:
         assert h.terminated and h.steps >= 2
@@ -196,7 +196,7 @@ def test_save_load_round_trips_exactly(tiny_activity, tiny_model, seed, episodes
     assert loaded.spec.initial_depth == agent.spec.initial_depth
     assert (loaded.config, loaded.seed, loaded.episodes) == (agent.config, agent.seed, agent.episodes)
     # The same subsequent actions and learning.
-    more = [a.learn(AssistanceEnv(tiny_activity, profile), 3, env_seed=seed + 1) for a in (agent, loaded)]
+    more = [a.learn(AssistanceEnv(tiny_activity, profile), 3, env_seed=seed + 1).history_ for a in (agent, loaded)]
     assert more[0] == more[1]
     for name in ARRAYS:
         assert np.array_equal(getattr(loaded, name), getattr(agent, name)), name

@@ -41,7 +41,7 @@ def _spec(activity, method: str) -> CandidateSpec:
 def _plain(user, compliance, method, env_seed, agent_seed, n_episodes, max_steps, config):
     env = gym.make("assistlearn/TeaMaking-v0", user=user, compliance=compliance, max_episode_steps=max_steps)
     agent = QLearningUCB(_spec(env.unwrapped.activity, method), config, seed=agent_seed)
-    return agent, agent.learn(env, n_episodes, env_seed=env_seed)
+    return agent, agent.learn(env, n_episodes, env_seed=env_seed).history_
 
 
 def _assert_same(result, runs, row, agent, history):
@@ -129,7 +129,7 @@ def test_batched_equals_the_plain_agent_with_shared_labels_and_gaps_in_the_repos
     config = QLearningConfig(share_labels=True)
     env = gym.make("assistlearn/TeaMaking-v0", user="user1", compliance=0.9, max_episode_steps=10_000)
     agent = QLearningUCB(spec, config, seed=21)
-    history = agent.learn(env, 25, env_seed=20)
+    history = agent.learn(env, 25, env_seed=20).history_
     run = RunSpec(model, spec, 20, 21)
     result = train_batch([run], 25, config)
     _assert_same(result, [run], 0, agent, history)

@@ -72,7 +72,7 @@ def _plain(activity, user, compliance, method, env_seed, agent_seed, n, config, 
             if groups[0] is not None:
                 agent.cells = level_cells(config, activity.n_steps, activity.n_behaviors, groups[min(new, len(groups) - 1)])
 
-    history = agent.learn(env, n, env_seed=env_seed, callback=after)
+    history = agent.learn(env, n, env_seed=env_seed, callback=after).history_
     return agent, history, snaps
 
 
@@ -115,7 +115,7 @@ def test_the_paper_learner_meets_a_drifting_user_the_same_way_in_both(tea, profi
     config = learner_config("paper")
     env = gym.make("assistlearn/Assistance-v0", activity=tea, user=profiles["drifter"], compliance=1.0)
     agent = QLearningUCB(_spec(tea, "oracle"), config, seed=9)
-    history = agent.learn(env, 14, env_seed=8)
+    history = agent.learn(env, 14, env_seed=8).history_
     result = train_batch([_run(tea, profiles["drifter"], 1.0, "oracle", 8, 9, config)], 14, config)
     assert result.returns[0].tolist() == [h.total_reward for h in history]
     np.testing.assert_allclose(result.q[0], agent.q, rtol=0, atol=1e-12)
@@ -225,3 +225,15 @@ def test_a_tampered_pooled_policy_is_a_clear_error(tea, tmp_path):
         np.savez(tmp_path / "bad.npz", **{**arrays, name: bad})
         with pytest.raises(ModelFileError, match=name):
             load_agent(tmp_path / "bad.npz")
+
+
+@pytest.mark.parametrize("name", ["paper", "pooled"])
+def test_learn_returns_the_agent_and_predict_changes_nothing(tea, name):
+    agent = make_agent(CandidateSpec.all_actions(tea), learner_config(name), seed=2)
+    env = gym.make("assistlearn/TeaMaking-v0", user="user1")
+    assert agent.learn(env, 2, env_seed=0) is agent and len(agent.history_) == 2
+    before = {k: np.copy(getattr(agent, k)) for k in ("depth", "open_labels", "counts", "visits")}
+    for s in range(tea.n_states):
+        agent.predict(s, deterministic=False)
+        agent.predict(s)
+    assert all(np.array_equal(before[k], getattr(agent, k)) for k in before)

@@ -97,9 +97,12 @@ class TabularAgent:
         self._learn(state, action, reward, next_state, terminated)
 
     def predict(self, state: int, deterministic: bool = True) -> tuple[int, None]:
-        """Stable-Baselines3-style: the greedy candidate (``deterministic``) or the exploring choice."""
+        """Stable-Baselines3-style: the greedy candidate (``deterministic``) or the exploring choice.
+
+        No side effects: unlike :meth:`act` it never widens a candidate set.
+        """
         if not deterministic:
-            return self.act(state), None
+            return int(self._choose(state, self.candidate_mask(state))), None
         return int(self.greedy_policy()[state]), None
 
     def greedy_policy(self) -> np.ndarray:
@@ -131,20 +134,21 @@ class TabularAgent:
         n_episodes: int,
         env_seed: int | None = None,
         callback: Callable[[int, EpisodeStats], None] | None = None,
-    ) -> list[EpisodeStats]:
-        """Learn for ``n_episodes`` episodes in ``env``; returns each episode's stats.
+    ) -> TabularAgent:
+        """Learn for ``n_episodes`` episodes in ``env``; returns ``self`` (Stable-Baselines3's way).
 
-        ``env_seed`` seeds the environment's first reset (later resets continue
-        its random stream). ``callback(episode, stats)`` is called after each episode.
+        ``history_`` then holds each episode's :class:`EpisodeStats`. ``env_seed``
+        seeds the environment's first reset (later resets continue its random
+        stream). ``callback(episode, stats)`` is called after each episode.
         """
         self._state, _ = env.reset(seed=env_seed)
-        history = []
+        self.history_: list[EpisodeStats] = []
         for episode in range(n_episodes):
             stats = self.run_episode(env, learn=True)
-            history.append(stats)
+            self.history_.append(stats)
             if callback is not None:
                 callback(episode, stats)
-        return history
+        return self
 
     # -- persistence (no pickle) -------------------------------------------------
     _COMMON = ("counts", "helped", "visits", "depth", "keys", "label_helped", "open_labels")

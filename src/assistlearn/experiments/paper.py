@@ -1,4 +1,4 @@
-"""The numbers the paper reports, to stand beside ours (DESIGN.md, "What the paper reports")."""
+"""The numbers the paper reports (its Tables 1-4 and Figures 8-9), to stand beside ours in every report."""
 
 from __future__ import annotations
 

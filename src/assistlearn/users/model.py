@@ -6,7 +6,7 @@ the paper's two functions. ``step_next[k, k']`` is where the activity goes when
 the user completes step ``k`` focused: the next step, or past an optional step
 the user declines. Every row is checked to be a probability distribution.
 
-How a profile becomes tables (the paper leaves this open; see DESIGN.md):
+How a profile becomes tables (the paper leaves this open; docs/personalization.md):
 
 * The appropriate behavior (the activity's ground truth for ``(k, f)``) shown
   with the preferred labels makes the user focused with probability
