@@ -2,7 +2,12 @@
 
 from __future__ import annotations
 
+import hashlib
 import json
+import math
+import os
+import re
+import tempfile
 from importlib import resources
 from pathlib import Path
 from typing import Any
@@ -32,8 +37,64 @@ def _error_order(error: jsonschema.ValidationError) -> tuple:
     return len(parts), parts
 
 
-def validate(data: Any, schema: dict, *, file: str | Path, error: type[AssistlearnError]) -> None:
-    """Validate ``data`` against a JSON schema, raising ``error`` for the first problem."""
+SAFE_NAME = r"^[A-Za-z0-9][A-Za-z0-9_.-]{0,99}$"
+"""A name read from a file that may become part of a file name (a user's, a session's id):
+letters, digits and ``_.-``, not starting with a dot, at most 100 characters. Never a path."""
+
+
+def file_stem(name: str) -> str:
+    """A file name made from ``name``, one path component that never leaves its folder.
+
+    ``name`` itself when it is a :data:`SAFE_NAME`; otherwise its safe characters
+    and a hash of the whole name, so two names never share a file.
+    """
+    if re.fullmatch(SAFE_NAME, name):
+        return name
+    kept = re.sub(r"[^A-Za-z0-9_.-]+", "_", name).lstrip("._-")[:60] or "name"
+    return f"{kept}-{hashlib.sha256(name.encode('utf-8', 'surrogatepass')).hexdigest()[:10]}"
+
+
+NUMBER_LIMIT = 2.0**53
+"""The largest magnitude of any number in a user's file (beyond it integers are not exact)."""
+
+
+def _bad_number(data: Any, skip: frozenset[str] = frozenset()) -> tuple[str, str] | None:
+    """The first number in ``data`` that is not finite or beyond :data:`NUMBER_LIMIT`: (field, problem).
+
+    JSON schemas cannot say "finite": NaN passes every ``minimum`` and ``maximum``
+    (each comparison is false), and ``1e308`` is an ``integer`` to jsonschema.
+    """
+    if isinstance(data, dict) and skip:
+        data = {k: v for k, v in data.items() if k not in skip}
+    stack: list[tuple[tuple, Any]] = [((), data)]
+    while stack:
+        where, value = stack.pop()
+        if isinstance(value, dict):
+            stack.extend(((*where, k), v) for k, v in reversed(value.items()))
+        elif isinstance(value, list):
+            stack.extend(((*where, i), v) for i, v in reversed(list(enumerate(value))))
+        elif isinstance(value, (int, float)) and not isinstance(value, bool):
+            if isinstance(value, float) and not math.isfinite(value):
+                problem = f"not a finite number ({value})"
+            elif abs(value) > NUMBER_LIMIT:
+                problem = "number out of range (more than 2**53 in magnitude)"
+            else:
+                continue
+            return ".".join(str(p) for p in where) or "(top level)", problem
+    return None
+
+
+def validate(data: Any, schema: dict, *, file: str | Path, error: type[AssistlearnError],
+             numbers_checked: frozenset[str] = frozenset()) -> None:
+    """Validate ``data`` against a JSON schema, raising ``error`` for the first problem.
+
+    Every number must also be finite and at most :data:`NUMBER_LIMIT` in magnitude,
+    whatever the schema says (see :func:`_bad_number`), except under the top-level
+    keys ``numbers_checked``, which the caller checks itself.
+    """
+    bad = _bad_number(data, numbers_checked)
+    if bad is not None:
+        raise error(bad[1], file=file, field=bad[0])
     validator = jsonschema.Draft202012Validator(schema)
     problems = sorted(validator.iter_errors(data), key=_error_order)
     if problems:
@@ -44,6 +105,9 @@ def validate(data: Any, schema: dict, *, file: str | Path, error: type[Assistlea
             message = "missing required field"
         elif first.validator == "additionalProperties":
             message = "unknown field"
+        elif first.validator == "pattern":  # a bounded excerpt of the value: it may be anything at all
+            shown = repr(first.instance) if len(repr(first.instance)) <= 40 else repr(first.instance)[:37] + "..."
+            message = f"{shown} does not match {first.validator_value}"
         raise error(message, file=file, field=field)
 
 
@@ -66,11 +130,49 @@ def load_yaml(path: str | Path, schema: dict, *, error: type[AssistlearnError]) 
     return data
 
 
-def write_json(path: str | Path, data: Any) -> Path:
-    """Write ``data`` as indented JSON, creating parent folders."""
+def write_json(path: str | Path, data: Any, *, private: bool = False) -> Path:
+    """Write ``data`` as indented JSON, creating parent folders (``private``: see :func:`write_private`)."""
     path = Path(path)
+    text = json.dumps(data, indent=2, sort_keys=False) + "\n"
+    if private:
+        return write_private(path, text)
     path.parent.mkdir(parents=True, exist_ok=True)
-    path.write_text(json.dumps(data, indent=2, sort_keys=False) + "\n", encoding="utf-8")
+    path.write_text(text, encoding="utf-8")
+    return path
+
+
+PRIVATE_FOLDER = 0o700
+"""Folders created for health data (demonstrations, residents' policies and logs): the owner's only."""
+
+
+def private_folder(path: str | Path) -> Path:
+    """``path`` as a folder; each folder created on the way is :data:`PRIVATE_FOLDER` (0700)."""
+    path = Path(path)
+    missing = []
+    while not path.exists() and path != path.parent:
+        missing.append(path)
+        path = path.parent
+    for folder in reversed(missing):
+        folder.mkdir(mode=PRIVATE_FOLDER, exist_ok=True)
+    return Path(missing[0]) if missing else path
+
+
+def write_private(path: str | Path, text: str) -> Path:
+    """Write ``text`` to a file only its owner can read (0600), atomically; its folders as :func:`private_folder`.
+
+    The text goes to a temporary file (which ``mkstemp`` creates 0600) renamed over
+    ``path``, so a crash leaves either the old file or the new one.
+    """
+    path = Path(path)
+    private_folder(path.parent)
+    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
+    try:
+        with os.fdopen(fd, "w", encoding="utf-8", newline="\n") as out:
+            out.write(text)
+        os.replace(tmp, path)
+    except BaseException:
+        Path(tmp).unlink(missing_ok=True)
+        raise
     return path
 
 

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import functools
+import math
 import os
 from pathlib import Path
 
@@ -32,6 +33,28 @@ app.add_typer(users_app, name="users")
 # (a '[/]' in a record must neither vanish nor crash the error message).
 console = Console(markup=False)
 err = Console(stderr=True, markup=False)
+
+
+MAX_SEED = 2**32 - 1
+"""The largest seed an option takes (seeds are non-negative)."""
+
+
+def _finite(value):
+    # click's FloatRange lets nan and inf through: every comparison with nan is false.
+    for v in value if isinstance(value, (list, tuple)) else (value,):
+        if isinstance(v, float) and not math.isfinite(v):
+            raise typer.BadParameter(f"{v} is not a finite number")
+    return value
+
+
+def number_option(default, *names: str, min: float | None = None, max: float | None = None, help: str):
+    """A float option (or a repeated one): finite and within ``[min, max]``, checked as it is parsed."""
+    return typer.Option(default, *names, min=min, max=max, callback=_finite, help=help)
+
+
+def seed_option(help: str):
+    """A seed option: an integer in ``[0, MAX_SEED]``, checked as it is parsed."""
+    return typer.Option(0, min=0, max=MAX_SEED, help=help)
 
 
 def user_errors(func):

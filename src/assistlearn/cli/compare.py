@@ -8,7 +8,7 @@ from typing import Optional
 import typer
 
 from ..experiments.methods import LIMIT_METHOD
-from ._common import _bars, app, console, user_errors
+from ._common import _bars, app, console, number_option, seed_option, user_errors
 from ._experiment import LEARNER_HELP, PROPOSER_HELP, print_wrapped, proposer_option
 
 HELP = (
@@ -26,10 +26,10 @@ HELP = (
 def compare_learners(
     population: Optional[str] = typer.Option(None, help="Users: a folder of profiles, or comma-separated bundled names, files and folders; default: the bundled population (10 users of each kind)."),
     learners: str = typer.Option("paper,shared,pooled", help="Comma-separated learners to compare, of: " + LEARNER_HELP + ". The limit always runs beside them."),
-    compliance: list[float] = typer.Option([1.0, 0.9], "--compliance", help="A user compliance to run; repeat the option for several."),
+    compliance: list[float] = number_option([1.0, 0.9], "--compliance", min=0.0, max=1.0, help="A user compliance to run; repeat the option for several."),
     episodes: int = typer.Option(200, min=20, help="Episodes per run."),
     runs: int = typer.Option(5, min=1, help="Runs per learner, user and compliance."),
-    seed: int = typer.Option(0, help="Root seed (the same runs' seeds for every learner)."),
+    seed: int = seed_option("Root seed (the same runs' seeds for every learner)."),
     proposer: str = typer.Option("oracle", help=PROPOSER_HELP),
     out: Path = typer.Option(Path("out/compare"), help="Folder for compare.json, compare.png and compare.html."),
     activity: str = typer.Option("tea-making", help="Bundled activity name or activity YAML file."),

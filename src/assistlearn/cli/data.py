@@ -7,14 +7,14 @@ from typing import Optional
 
 import typer
 
-from ._common import _print_table, console, demos_app, err, ingest_app, repo_app, user_errors
+from ._common import _print_table, console, demos_app, err, ingest_app, number_option, repo_app, seed_option, user_errors
 
 
 @demos_app.command("simulate")
 @user_errors
 def demos_simulate(
     out: Path = typer.Argument(..., help="JSON Lines file to write."),
-    seed: int = typer.Option(0, help="Seed of the simulated study."),
+    seed: int = seed_option("Seed of the simulated study."),
     activity: str = typer.Option("tea-making", help="Bundled activity name or activity YAML file."),
     demonstrators: int = typer.Option(15, min=1, help="Number of simulated demonstrators."),
 ) -> None:
@@ -117,7 +117,7 @@ def ingest_skeleton_cmd(
                                           "the <id> of a bag's body_<id> frame); default: the one in most frames."),
     mirror: bool = typer.Option(False, help="Mirror the demonstrator (their right arm drives the robot's left)."),
     max_gap: int = typer.Option(10, min=0, help="Longest tracking gap (frames) filled by interpolation."),
-    max_lost: float = typer.Option(0.3, min=0.0, max=1.0, help="Lost-frame fraction above which the track is unusable."),
+    max_lost: float = number_option(0.3, min=0.0, max=1.0, help="Lost-frame fraction above which the track is unusable."),
 ) -> None:
     """Map a demonstrator's skeleton track to Casper's arm angles (Eqs 8-12)."""
     from ..ingest.skeleton import ingest_skeleton, write_joint_track_json
@@ -151,7 +151,7 @@ def ingest_audio_cmd(
     activity: str = typer.Option("tea-making", help="Bundled activity name or activity YAML file (its vocabulary)."),
     transcript: Optional[Path] = typer.Option(None, help="Use this transcript ('start end text' lines, or JSON) instead of recognition."),
     recognizer: str = typer.Option("pocketsphinx", help="Speech recognizer: pocketsphinx (domain language model) or pocketsphinx-general."),
-    min_silence: float = typer.Option(1.0, min=0.1, help="Silence (s) that separates two utterances."),
+    min_silence: float = number_option(1.0, min=0.1, max=60.0, help="Silence (s) that separates two utterances, in [0.1, 60]."),
 ) -> None:
     """Split a recording into utterances at silences, recognize them offline and label their speech."""
     from ..activities import load_activity
@@ -179,7 +179,7 @@ def ingest_video_cmd(
     file: Path = typer.Argument(..., help="A video of the demonstrator facing the camera."),
     out: Optional[Path] = typer.Option(None, help="Skeleton CSV to write (default: FILE with .csv)."),
     mirrored: bool = typer.Option(False, help="The video is mirrored (selfie view)."),
-    min_visibility: float = typer.Option(0.5, min=0.0, max=1.0, help="Landmarks at least this visible are seen; "
+    min_visibility: float = number_option(0.5, min=0.0, max=1.0, help="Landmarks at least this visible are seen; "
                                          "shoulders less visible are lost."),
     keep_estimated: bool = typer.Option(True, "--keep-estimated/--drop-estimated", help="Elbows and wrists MediaPipe cannot see keep its estimate "
                                         "(reported as estimated); --drop-estimated: they are lost."),

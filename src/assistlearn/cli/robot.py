@@ -7,7 +7,7 @@ from typing import Optional
 
 import typer
 
-from ._common import app, console, err, robot_output, user_errors
+from ._common import app, console, err, robot_output, seed_option, user_errors
 
 
 @app.command()
@@ -19,13 +19,14 @@ def replay(
     out: Optional[Path] = typer.Option(None, help="Output: the GIF (sim), the bag folder (rosbag) or the WAV folder (audio)."),
 ) -> None:
     """Show one demonstration on the robot: its words and its gesture."""
+    from .._files import file_stem
     from ..repository import Repository
     from ..robot import display
     from ..robot.backends import make_robot
 
     with Repository(db, create=False) as repo:
         demo = repo.get(demo_id)
-    options = robot_output(robot, Path(demo_id), out)
+    options = robot_output(robot, Path(file_stem(demo_id)), out)
     with make_robot(robot, **options) as casper:
         display(casper, demo)
     if options:
@@ -75,12 +76,13 @@ def assist(
     activity: str = typer.Option("tea-making", help="Bundled activity name or activity YAML file."),
     robot: str = typer.Option("console", help="Robot backend: console, audio, sim or rosbag."),
     interactive: bool = typer.Option(False, help="A person types the user's state each turn instead of the simulated user."),
-    seed: int = typer.Option(0, help="Seed of the simulated user and of the demonstration choice."),
+    seed: int = seed_option("Seed of the simulated user and of the demonstration choice."),
     out: Path = typer.Option(Path("out/assist"), help="Working folder: repository, CART, policies, session logs."),
     max_turns: int = typer.Option(500, min=1, help="Stop a session after this many turns."),
     learner: str = typer.Option("pooled", help="Learner of a new policy: pooled (the default), shared or paper; a stored policy keeps its own."),
 ) -> None:
     """Run one assistance session; the user's policy keeps learning across sessions."""
+    from .._files import file_stem
     from ..activities import load_activity
     from ..robot.assist import SimulatedUser, TypedUser, Workspace, run_session
     from ..robot.backends import make_robot
@@ -94,8 +96,9 @@ def assist(
     profile = load_profile(user)
     workspace = Workspace(out, act, learner_config(learner))
     logs = out / "sessions"
-    n = len(list(logs.glob(f"{profile.name}-*.json"))) if logs.exists() else 0
-    stem = f"{profile.name}-{n + 1:03d}"
+    name = file_stem(profile.name)  # a name from a file is never a path
+    n = len(list(logs.glob(f"{name}-*.json"))) if logs.exists() else 0
+    stem = f"{name}-{n + 1:03d}"
     log = logs / f"{stem}.json"
     person = TypedUser(act, tell=console.print) if interactive else SimulatedUser(act, profile, seed)
     options = robot_output(robot, out / stem)

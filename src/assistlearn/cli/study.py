@@ -7,7 +7,7 @@ from typing import Optional
 
 import typer
 
-from ._common import _Bars, _bars, _print_table, app, console, err, user_errors
+from ._common import _Bars, _bars, _print_table, app, console, err, number_option, seed_option, user_errors
 from ._experiment import LEARNER_HELP, PROPOSER_HELP, learner_option, print_wrapped, proposer_option
 
 
@@ -15,14 +15,14 @@ from ._experiment import LEARNER_HELP, PROPOSER_HELP, learner_option, print_wrap
 @user_errors
 def study(
     out: Path = typer.Option(Path("out/study"), help="Folder for the repository, models, results, figures, report."),
-    seed: int = typer.Option(0, help="Root seed of the simulated study and of every learning run."),
+    seed: int = seed_option("Root seed of the simulated study and of every learning run."),
     activity: str = typer.Option("tea-making", help="Bundled activity name or activity YAML file."),
     demos: Optional[Path] = typer.Option(None, help="Demonstrations (JSON Lines) instead of the simulated study."),
     database: Optional[str] = typer.Option(None, help="Repository file or SQLAlchemy URL to use instead of OUT/behaviors.db."),
     episodes: int = typer.Option(500, min=20, help="Learning episodes per run."),
     runs: int = typer.Option(5, min=1, help="Learning runs per method, user and compliance."),
-    alpha_power: float = typer.Option(0.0, min=0.0, help="Step size alpha * n(s,a)^-p; 0 is the paper's constant 0.3."),
-    lam: float = typer.Option(0.1, min=0.0, help="UCB exploration weight lambda."),
+    alpha_power: float = number_option(0.0, min=0.0, max=1.0, help="Step size alpha * n(s,a)^-p, p in [0, 1]; 0 is the paper's constant 0.3."),
+    lam: float = number_option(0.1, min=0.0, max=100.0, help="UCB exploration weight lambda, in [0, 100]."),
     learner: str = typer.Option("pooled", help="The headline's learner: pooled (the default), shared or paper; the paper's learner always runs beside it."),
 ) -> None:
     """Run the whole study: demonstrations, repository, labels, CART, personalization, report."""
@@ -56,16 +56,16 @@ def study(
 @user_errors
 def personalize(
     users: Optional[str] = typer.Option(None, help="Users: comma-separated bundled user names, profile files and folders of profiles; default: the paper's six, user1..user6."),
-    compliance: list[float] = typer.Option([1.0, 0.9], "--compliance", help="A user compliance to run; repeat the option for several."),
+    compliance: list[float] = number_option([1.0, 0.9], "--compliance", min=0.0, max=1.0, help="A user compliance to run; repeat the option for several."),
     learner: Optional[str] = typer.Option(None, help="The learner: " + LEARNER_HELP + "; or limit, told the user's preference structure (see compare-learners)."),
     proposer: str = typer.Option("oracle", help=PROPOSER_HELP),
     episodes: int = typer.Option(500, min=20, help="Episodes per run."),
     runs: int = typer.Option(5, min=1, help="Runs per method, user and compliance."),
-    seed: int = typer.Option(0, help="Root seed."),
+    seed: int = seed_option("Root seed."),
     out: Path = typer.Option(Path("out/personalize"), help="Folder for results.json and the figures."),
     activity: str = typer.Option("tea-making", help="Bundled activity name or activity YAML file."),
-    alpha_power: float = typer.Option(0.0, min=0.0, help="Q-learning learners (paper, shared) only: step size alpha * n(s,a)^-p; 0 is the paper's constant 0.3."),
-    lam: float = typer.Option(0.1, min=0.0, help="Q-learning learners (paper, shared) only: UCB exploration weight lambda."),
+    alpha_power: float = number_option(0.0, min=0.0, max=1.0, help="Q-learning learners (paper, shared) only: step size alpha * n(s,a)^-p, p in [0, 1]; 0 is the paper's constant 0.3."),
+    lam: float = number_option(0.1, min=0.0, max=100.0, help="Q-learning learners (paper, shared) only: UCB exploration weight lambda, in [0, 100]."),
     share_labels: bool = typer.Option(False, "--share-labels", hidden=True, help="Deprecated: --learner shared."),
     tree: Optional[Path] = typer.Option(None, hidden=True, help="Deprecated: --proposer FILE."),
 ) -> None:
@@ -114,7 +114,7 @@ def personalize(
 @user_errors
 def optimum(
     user: str = typer.Option("user1", help="Bundled user name or profile YAML file."),
-    compliance: Optional[float] = typer.Option(None, help="Override the profile's (base) compliance."),
+    compliance: Optional[float] = number_option(None, min=0.0, max=1.0, help="Override the profile's (base) compliance."),
     activity: str = typer.Option("tea-making", help="Bundled activity name or activity YAML file."),
     all_phases: bool = typer.Option(False, "--all-phases", help="A drifting user: the optimal behaviors of every phase, not only the first."),
 ) -> None:

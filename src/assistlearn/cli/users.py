@@ -6,7 +6,7 @@ from pathlib import Path
 
 import typer
 
-from ._common import console, user_errors, users_app
+from ._common import console, seed_option, user_errors, users_app
 
 
 @users_app.command("generate")
@@ -14,7 +14,7 @@ from ._common import console, user_errors, users_app
 def users_generate(
     kind: str = typer.Option(..., help="Kind of users: global, by-functioning, by-step, graded, drifting, mixed."),
     n: int = typer.Option(10, "--n", min=1, help="Number of users."),
-    seed: int = typer.Option(0, min=0, help="Seed of the population: same seed, same files."),
+    seed: int = seed_option("Seed of the population: same seed, same files."),
     out: Path = typer.Option(..., help="Folder for the profiles (<kind>-<NN>.yaml)."),
     activity: str = typer.Option("tea-making", help="Bundled activity name or activity YAML file."),
 ) -> None:

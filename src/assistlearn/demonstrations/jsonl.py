@@ -20,7 +20,7 @@ from collections.abc import Iterable
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
-from .._files import validate
+from .._files import private_folder, validate
 from ..errors import DemonstrationError
 from ..states import ActivityState, FunctioningState, MovementLabel, SpeechLabel
 from .record import JOINT_NAMES, Demonstration
@@ -126,7 +126,7 @@ def write_jsonl(path: str | Path, demos: Iterable[Demonstration]) -> Path:
         If a demonstration holds a non-finite number (JSON has none).
     """
     path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
+    private_folder(path.parent)  # demonstrations are health data: the folder and the file (mkstemp) 0700/0600
     fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
     try:
         with os.fdopen(fd, "w", encoding="utf-8", newline="\n") as out:
@@ -233,7 +233,8 @@ def _parse_line(line: str, path: Path, n: int) -> Demonstration:
     if not isinstance(data, dict):
         raise DemonstrationError(f"expected a JSON object, got {type(data).__name__}", file=path, record=record)
     try:
-        validate(data, _FAST_SCHEMA, file=path, error=DemonstrationError)
+        # validate_joints checks the joints' numbers (finite, shape) and names the field 'joints'.
+        validate(data, _FAST_SCHEMA, file=path, error=DemonstrationError, numbers_checked=frozenset({"joints"}))
     except DemonstrationError as exc:
         raise DemonstrationError(exc.message, file=path, record=record, field=exc.field) from None
     return Demonstration.from_dict(data, file=str(path), record=record)

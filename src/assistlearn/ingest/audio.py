@@ -22,6 +22,7 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
+from .._files import write_private
 from ..errors import AudioError
 from ..labeling.speech import DEFAULT_LEXICON, SpeechLexicon, label_utterance
 from .recognize import PocketSphinxRecognizer, Recognizer, read_transcript
@@ -227,7 +228,4 @@ def _record(start: float, end: float, text: str, lexicon: SpeechLexicon) -> dict
 
 def write_utterances(utterances: list[dict[str, Any]], path: str | Path) -> Path:
     """Write :func:`ingest_audio` records to a JSON file (a list, readable by ``read_transcript``)."""
-    path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    path.write_text(json.dumps(list(utterances), indent=2, ensure_ascii=False) + "\n", encoding="utf-8")
-    return path
+    return write_private(Path(path), json.dumps(list(utterances), indent=2, ensure_ascii=False) + "\n")

@@ -226,7 +226,7 @@ def read_transcript(path: str | Path) -> list[dict[str, Any]]:
         parts = line.split(None, 2)
 
         def fail(problem: str) -> AudioError:
-            return AudioError(f"line {n}: {problem} in {line[:60]!r}", file=path)
+            return AudioError(f"line {n}: {problem}", file=path)  # not the line: it may be anything
 
         if len(parts) < 3:
             raise fail("expected 'start end text'")

@@ -8,8 +8,10 @@ A session is a folder holding one demonstration::
       skeleton.csv      the caregiver's skeleton track (see assistlearn.ingest.skeleton),
                         or skeleton.json from the Azure Kinect Body Tracking SDK (assistlearn.ingest.kinect)
 
-``scenario.yaml`` may also give ``id``; otherwise the folder name is the id. A
-folder of such folders is many sessions. :func:`read_sessions` turns them into
+``scenario.yaml`` may also give ``id``; otherwise the folder name is the id
+(either a safe name, :data:`~assistlearn._files.SAFE_NAME`: it may name files). A
+folder of such folders is many sessions. Every file read is a regular file inside
+its session folder: a link that leads out of it is refused. :func:`read_sessions` turns them into
 :class:`~assistlearn.demonstrations.Demonstration` records (unlabeled); the CLI
 labels them and imports them into the repository in one transaction.
 """
@@ -18,7 +20,9 @@ from __future__ import annotations
 
 from pathlib import Path
 
-from .._files import load_yaml
+import re
+
+from .._files import SAFE_NAME, load_yaml
 from ..activities import Activity
 from ..demonstrations.jsonl import check_activity
 from ..demonstrations.record import Demonstration, Utterance
@@ -39,7 +43,7 @@ SCENARIO_SCHEMA: dict = {
     "anyOf": [{"required": ["behavior"]}, {"required": ["number"]}],
     "additionalProperties": False,
     "properties": {
-        "id": {"type": "string", "minLength": 1},
+        "id": {"type": "string", "pattern": SAFE_NAME},
         "demonstrator": {"type": "string", "minLength": 1},
         "behavior": {"type": "string"},
         "number": {"type": "integer", "minimum": 1},
@@ -74,6 +78,19 @@ def _number(activity: Activity, behavior: str, step: str, file: Path) -> int:
     return entries[0].number
 
 
+def _own_file(folder: Path, path: Path) -> Path:
+    """``path``, if it is a regular file inside ``folder`` once links are followed."""
+    try:
+        target = path.resolve(strict=True)
+    except (OSError, RuntimeError):
+        raise DemonstrationError("cannot read file (a broken or looping link)", file=path) from None
+    if not target.is_relative_to(folder.resolve()):
+        raise DemonstrationError("links outside its session folder: refused", file=path)
+    if not target.is_file():
+        raise DemonstrationError("not a regular file", file=path)
+    return path
+
+
 def read_session(
     folder: str | Path, activity: Activity, recognizer: Recognizer | None = None, *, min_silence: float = 1.0
 ) -> Demonstration:
@@ -85,8 +102,11 @@ def read_session(
         Naming the file (and field) that is wrong.
     """
     folder = Path(folder)
-    scenario_file = folder / SCENARIO_FILE
+    scenario_file = _own_file(folder, folder / SCENARIO_FILE)
     sc = load_yaml(scenario_file, SCENARIO_SCHEMA, error=DemonstrationError)
+    if "id" not in sc and not re.fullmatch(SAFE_NAME, folder.name):
+        raise DemonstrationError(f"the folder's name is not a safe id ({SAFE_NAME}): give one as id",
+                                 file=scenario_file, field="id")
     if "behavior" in sc and sc["behavior"] not in activity.behavior_ids:
         raise DemonstrationError(
             f"unknown behavior {sc['behavior']!r} (choose from {', '.join(activity.behavior_ids)})",
@@ -103,8 +123,8 @@ def read_session(
         behavior = sc["behavior"]
         number = _number(activity, behavior, sc["step"], scenario_file)
 
-    transcript = next((folder / t for t in TRANSCRIPTS if (folder / t).exists()), None)
-    wavs = sorted(folder.glob("*.wav"))
+    transcript = next((_own_file(folder, folder / t) for t in TRANSCRIPTS if (folder / t).exists()), None)
+    wavs = [_own_file(folder, w) for w in sorted(folder.glob("*.wav"))]
     if transcript is not None:
         records = ingest_transcript(transcript, activity=activity)
     elif wavs:
@@ -118,7 +138,7 @@ def read_session(
     if len(skeletons) != 1:
         found = "both " + " and ".join(SKELETONS) if skeletons else "no " + " or ".join(SKELETONS)
         raise DemonstrationError(f"a session holds one skeleton track, found {found}", file=folder)
-    track = ingest_skeleton(skeletons[0])
+    track = ingest_skeleton(_own_file(folder, skeletons[0]))
     reasons = []
     if not track.usable:
         reasons.append(track.unusable_reason)

@@ -41,6 +41,7 @@ from pathlib import Path
 
 import numpy as np
 
+from .._files import write_private
 from ..demonstrations.record import FRAME_RATE_HZ
 from ..errors import SkeletonError
 from .kinect import read_azure_kinect_json
@@ -138,7 +139,7 @@ def read_skeleton_csv(path: str | Path, *, default_rate_hz: float = FRAME_RATE_H
             for col in COLUMNS:
                 if col not in names:
                     raise SkeletonError(
-                        f"missing column (header is {','.join(header)!r}; expected {','.join(COLUMNS)}[,time])",
+                        f"missing column (expected the header {','.join(COLUMNS)}[,time])",
                         file=path,
                         line=header_line,
                         field=col,
@@ -362,4 +363,4 @@ def ingest_skeleton(
 
 def write_joint_track_json(result: RetargetResult, path: str | Path) -> None:
     """Write ``result.to_dict()`` as JSON (the output of ``assistlearn ingest skeleton``)."""
-    Path(path).write_text(json.dumps(result.to_dict(), allow_nan=False) + "\n", encoding="utf-8")
+    write_private(Path(path), json.dumps(result.to_dict(), allow_nan=False) + "\n")

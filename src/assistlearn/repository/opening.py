@@ -4,10 +4,20 @@ Opening never modifies a database that is not already an assistlearn
 repository: it is inspected first (read-only for SQLite files) and refused with
 a :class:`~assistlearn.errors.RepositoryError` naming the file. A repository
 of this schema version that lacks a table added since (``ADDED_TABLES``) gets it.
+
+A write interrupted by a crash leaves a hot journal (``X.db-journal``) or a
+write-ahead log beside the file; SQLite restores the last committed state from it,
+but only on a read-write connection. So when one is present the inspection opens
+the file read-write and lets SQLite roll back, as any SQLite client would. A
+database another process is writing is waited for (``ASSISTLEARN_DB_TIMEOUT``
+seconds, :data:`BUSY_TIMEOUT` by default) and then reported as in use, never as
+corrupt: only SQLite's own corruption codes are called corrupt.
 """
 
 from __future__ import annotations
 
+import math
+import os
 import sqlite3
 from pathlib import Path
 from typing import Any
@@ -22,6 +32,13 @@ from .models import ADDED_TABLES, APPLICATION, SCHEMA_VERSION, Base, Meta
 
 _SQLITE_MAGIC = b"SQLite format 3\x00"
 """The first 16 bytes of every SQLite 3 database file."""
+BUSY_TIMEOUT = 10.0
+"""Seconds to wait for another process's write before calling the database in use."""
+_TIMEOUT_VARIABLE = "ASSISTLEARN_DB_TIMEOUT"
+_RECOVERY_FILES = ("-journal", "-wal")
+"""What an interrupted write leaves beside an SQLite file, for SQLite to recover from."""
+# SQLite's primary result codes (an extended code's low byte).
+_SQLITE_BUSY, _SQLITE_LOCKED, _SQLITE_READONLY, _SQLITE_CORRUPT, _SQLITE_NOTADB = 5, 6, 8, 11, 26
 
 
 def open_engine(url_or_path: str | Path, *, create: bool) -> tuple[Engine, str]:
@@ -66,6 +83,40 @@ def reason(exc: SQLAlchemyError) -> str:
     return str(exc).split("\n")[0]
 
 
+def problem(exc: SQLAlchemyError | sqlite3.Error, action: str) -> str:
+    """What went wrong while doing ``action``, in words that do not mislead.
+
+    Busy or locked is another process at work, read-only is a permission, and only
+    SQLite's corruption codes say the file is damaged.
+    """
+    orig = exc.orig if isinstance(exc, DBAPIError) else exc
+    code = getattr(orig, "sqlite_errorcode", None)
+    primary = None if code is None else code & 0xFF
+    text = reason(exc) if isinstance(exc, SQLAlchemyError) else str(exc)
+    if primary in (_SQLITE_BUSY, _SQLITE_LOCKED):
+        return (f"in use by another process (still busy after {busy_timeout():g} s; "
+                f"try again when it has finished, or set {_TIMEOUT_VARIABLE} to wait longer)")
+    if primary in (_SQLITE_CORRUPT, _SQLITE_NOTADB):
+        return f"corrupt database: {text}"
+    if primary == _SQLITE_READONLY:
+        return f"{action}: the file or its folder is not writable ({text})"
+    return f"{action}: {text}"
+
+
+def busy_timeout() -> float:
+    """Seconds to wait for a busy database: ``ASSISTLEARN_DB_TIMEOUT``, else :data:`BUSY_TIMEOUT`."""
+    text = os.environ.get(_TIMEOUT_VARIABLE)
+    if text is None or text == "":
+        return BUSY_TIMEOUT
+    try:
+        value = float(text)
+    except ValueError:
+        value = math.nan
+    if not math.isfinite(value) or not 0 <= value <= 86400:
+        raise ValueError(f"{_TIMEOUT_VARIABLE} must be a number of seconds in [0, 86400], got {text!r}")
+    return value
+
+
 def _resolve(url_or_path: str | Path) -> tuple[URL, Path | None]:
     """The URL to connect to, and the file path when it is an SQLite file."""
     if not isinstance(url_or_path, (str, Path)):
@@ -94,6 +145,7 @@ def _inspect_file(path: Path, create: bool, fail) -> bool:
             raise fail("no such repository")
         if not path.parent.is_dir():
             raise fail(f"folder {path.parent} does not exist")
+        _create_private(path, fail)
         return False
     if path.is_dir():
         raise fail("is a folder, not a database file")
@@ -106,13 +158,30 @@ def _inspect_file(path: Path, create: bool, fail) -> bool:
         return False  # SQLite takes an empty file for an empty database
     if head != _SQLITE_MAGIC:
         raise fail("corrupt database or not a database at all (no SQLite header): not an assistlearn repository")
-    # mode=ro: a foreign or damaged file must come out of this byte for byte.
-    uri = path.resolve().as_uri() + "?mode=ro"
-    reader = create_engine("sqlite://", creator=lambda: sqlite3.connect(uri, uri=True), poolclass=StaticPool)
+    # mode=ro: a foreign or damaged file must come out of this byte for byte; unless an
+    # interrupted write left a journal, which only a read-write connection rolls back.
+    recover = any(Path(f"{path}{suffix}").exists() for suffix in _RECOVERY_FILES)
+    uri = path.resolve().as_uri() + ("?mode=rw" if recover else "?mode=ro")
+    timeout = busy_timeout()
+    reader = create_engine("sqlite://", creator=lambda: sqlite3.connect(uri, uri=True, timeout=timeout),
+                           poolclass=StaticPool)
     try:
         return _inspect(reader, fail)
     finally:
         reader.dispose()
+
+
+def _create_private(path: Path, fail) -> None:
+    """Create the empty file SQLite will fill, readable by the owner only: it holds health data.
+
+    SQLite creates its journals with the database file's permissions.
+    """
+    try:
+        os.close(os.open(path, os.O_WRONLY | os.O_CREAT | os.O_EXCL, 0o600))
+    except FileExistsError:
+        pass  # another process was first; SQLite takes it from here
+    except OSError as exc:
+        raise fail(f"cannot create the repository: {exc.strerror}") from None
 
 
 def _inspect(engine: Engine, fail) -> bool:
@@ -120,7 +189,7 @@ def _inspect(engine: Engine, fail) -> bool:
     try:
         conn = engine.connect()
     except SQLAlchemyError as exc:
-        raise fail(f"cannot open the database: {reason(exc)}") from None
+        raise fail(problem(exc, "cannot open the database")) from None
     try:
         with conn:
             names = set(inspect(conn).get_table_names())
@@ -131,7 +200,7 @@ def _inspect(engine: Engine, fail) -> bool:
                 raise fail(f"not an assistlearn repository (the database has other tables: {shown})")
             meta = dict(conn.execute(select(Meta.key, Meta.value)).all())
     except SQLAlchemyError as exc:
-        raise fail(f"corrupt database: {reason(exc)}") from None
+        raise fail(problem(exc, "cannot read the database")) from None
     if meta.get("application") != APPLICATION:
         raise fail("not an assistlearn repository")
     version = meta.get("schema_version")
@@ -148,12 +217,14 @@ def _connect(url: URL, fail) -> Engine:
     if url.get_backend_name() == "sqlite" and url.database in (None, "", ":memory:"):
         # One shared connection, or every new connection would see a new, empty database.
         options = {"poolclass": StaticPool, "connect_args": {"check_same_thread": False}}
+    elif url.get_backend_name() == "sqlite":
+        options = {"connect_args": {"timeout": busy_timeout()}}
     try:
         engine = create_engine(url, **options)
     except ImportError as exc:
         raise fail(f"the database driver is not installed: {exc}") from None
     except SQLAlchemyError as exc:
-        raise fail(f"cannot open the database: {reason(exc)}") from None
+        raise fail(problem(exc, "cannot open the database")) from None
     if engine.dialect.name == "sqlite":
         event.listen(engine, "connect", _sqlite_foreign_keys)
     return engine
@@ -175,7 +246,7 @@ def _create_schema(engine: Engine, fail) -> None:
                 {"key": "schema_version", "value": str(SCHEMA_VERSION)},
             ])
     except SQLAlchemyError as exc:
-        raise fail(f"cannot create the repository: {reason(exc)}") from None
+        raise fail(problem(exc, "cannot create the repository")) from None
 
 
 def _add_tables(engine: Engine, fail) -> None:
@@ -184,4 +255,4 @@ def _add_tables(engine: Engine, fail) -> None:
         with engine.begin() as conn:
             Base.metadata.create_all(conn, tables=[Base.metadata.tables[n] for n in ADDED_TABLES], checkfirst=True)
     except SQLAlchemyError as exc:
-        raise fail(f"cannot add the tables {', '.join(ADDED_TABLES)}: {reason(exc)}") from None
+        raise fail(problem(exc, f"cannot add the tables {', '.join(ADDED_TABLES)}")) from None

@@ -23,7 +23,7 @@ from ..demonstrations.record import JOINT_NAMES, Demonstration
 from ..errors import DemonstrationError, RepositoryError
 from ..states import MovementLabel, SpeechLabel
 from .models import DemonstrationRow, ImportBatch, JointFrame, ModelImport, ModelRow, Setting, UtteranceRow
-from .opening import open_engine, reason
+from .opening import open_engine, problem
 from .queries import chunked, demonstration_filters, load_demonstrations, record_rows, vocabulary_value
 
 Filter = str | Iterable[str] | None
@@ -102,7 +102,7 @@ class Repository:
             with Session(self._engine) as session, session.begin():
                 yield session
         except SQLAlchemyError as exc:
-            raise self._fail(f"{action} failed: {reason(exc)}") from None
+            raise self._fail(problem(exc, f"{action} failed")) from None
 
     # -- demonstrations -----------------------------------------------------------
     def import_demonstrations(

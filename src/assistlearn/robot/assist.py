@@ -26,7 +26,7 @@ from typing import Callable, Protocol
 
 import numpy as np
 
-from .._files import write_json
+from .._files import private_folder, write_json
 from ..activities import Activity
 from ..agents.candidates import CandidateSpec, available_actions
 from ..agents.base import TabularAgent
@@ -124,7 +124,7 @@ class Workspace:
 
     def prepare(self, seed: int = 0) -> tuple[Repository, CARTPolicy]:
         """Open the repository and the CART, building both on first use (and saying so)."""
-        self.folder.mkdir(parents=True, exist_ok=True)
+        private_folder(self.folder)  # the repository, residents' policies and session logs
         if not self.repository.exists():
             from ..demonstrations.study import StudyConfig, simulate_study
             from ..labeling import import_labeled
@@ -225,5 +225,5 @@ def run_session(
             record.update({"completed": done, "n_turns": len(turns), "total_reward": total, "notes": list(workspace.notes),
                            "policy": {"repository": repo.location, "turns": turns_before + len(turns), "sessions": sessions}})
             if log is not None:
-                write_json(log, record)
+                write_json(log, record, private=True)
     return record

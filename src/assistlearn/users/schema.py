@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+from .._files import SAFE_NAME
 from ..states import ActivityState, FunctioningState, MovementLabel, SpeechLabel
 
 _PROB = {"type": "number", "minimum": 0.0, "maximum": 1.0}
@@ -42,7 +43,7 @@ PROFILE_SCHEMA: dict = {
     "required": ["name", "preferred"],
     "additionalProperties": False,
     "properties": {
-        "name": {"type": "string", "minLength": 1},
+        "name": {"type": "string", "pattern": SAFE_NAME},  # it names the user's session logs
         "kind": {"type": "string", "minLength": 1, "maxLength": 40, "pattern": KIND_PATTERN},
         "description": {"type": "string"},
         "preferred": {**_PREFERRED, "required": ["speech", "movement"]},

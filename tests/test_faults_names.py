@@ -1,0 +1,116 @@
+"""Names from files are never paths, links never lead out of a session, errors never echo contents.
+
+Each command runs with a working folder ``work/`` as the current folder; whatever a
+file says, nothing is written outside it, and a refused file gives one line naming
+the file and the field, without the file's contents.
+"""
+
+from __future__ import annotations
+
+import json
+import re
+from pathlib import Path
+
+import pytest
+
+from assistlearn._files import SAFE_NAME, file_stem
+from cli_support import assert_ok, assert_user_error, run, snapshot
+from test_ingest_session import make_session, write_skeleton
+
+SECRET = "SECRET-CONTENT:x:0:0:root:/root:/bin/bash"
+
+
+@pytest.fixture
+def work(tmp_path, monkeypatch) -> Path:
+    """The working folder, made the current folder; ``tmp_path`` around it holds what must not change."""
+    folder = tmp_path / "a" / "work"
+    folder.mkdir(parents=True)
+    (tmp_path / "secret.txt").write_text(SECRET + "\n", encoding="utf-8")
+    monkeypatch.chdir(folder)
+    return folder
+
+
+def outside(work: Path) -> dict[str, str]:
+    """Every file under the test's folder that is not in ``work``."""
+    root = work.parent.parent
+    return {k: v for k, v in snapshot(root).items() if not k.startswith("a/work/")}
+
+
+@pytest.mark.parametrize("name", ["../../x", "/tmp/x", "..", ".hidden", "a/b", "a\\b", "é", "x" * 200, "ok\n", ""])
+def test_a_file_stem_is_one_safe_component(name) -> None:
+    stem = file_stem(name)
+    assert re.fullmatch(SAFE_NAME, stem) and "/" not in stem and not stem.startswith(".")
+    assert file_stem(name) == stem and (stem == name) == bool(re.fullmatch(SAFE_NAME, name))
+
+
+def test_file_stems_of_different_names_differ() -> None:
+    assert len({file_stem(n) for n in ["../x", "./x", "_x", "x/", "x"]}) == 5
+
+
+@pytest.mark.parametrize("id_", ["../../x", "/tmp/x", ".x", "a/b"])
+def test_a_session_id_that_is_a_path_is_refused(id_, work) -> None:
+    make_session(work / "sessions" / "s1", id_=json.dumps(id_))
+    before = outside(work)
+    assert_user_error(run("ingest", "session", "sessions", "--db", "b.db"), "scenario.yaml", "field 'id'")
+    for command in (("teach", "--from", "sessions", "--db", "b.db", "--robot", "sim"),):
+        assert_user_error(run(*command), "scenario.yaml", "field 'id'")
+    assert outside(work) == before
+
+
+def test_a_session_folder_named_unsafely_needs_an_id(work) -> None:
+    make_session(work / "sessions" / "a b;c")
+    assert_user_error(run("ingest", "session", "sessions", "--db", "b.db"), "scenario.yaml", "field 'id'")
+
+
+@pytest.mark.parametrize("name", ["../../ESCAPED", "/tmp/ESCAPED", "a/b", ".hidden"])
+def test_a_profile_name_that_is_a_path_is_refused(name, work) -> None:
+    profile = work / "evil.yaml"
+    profile.write_text(f"name: {json.dumps(name)}\npreferred: {{speech: suggestive, movement: high}}\n", encoding="utf-8")
+    before = outside(work)
+    for command in (("assist", "--user", profile, "--out", "out", "--robot", "sim", "--max-turns", 1),
+                    ("optimum", "--user", profile)):
+        assert_user_error(run(*command), profile, "field 'name'")
+    assert outside(work) == before
+    assert not (work / "out").exists()
+
+
+def test_replay_of_a_demonstration_whose_id_is_a_path_writes_in_the_working_folder(demos_file, work) -> None:
+    records = [json.loads(x) for x in demos_file.read_text(encoding="utf-8").splitlines()[:2]]
+    records[1]["id"] = "../../x"
+    demos = work / "demos.jsonl"
+    demos.write_text("".join(json.dumps(r) + "\n" for r in records), encoding="utf-8")
+    assert_ok(run("repo", "import", demos, "--db", "b.db"))
+    before = outside(work)
+    assert_ok(run("replay", "../../x", "--db", "b.db", "--robot", "sim"))
+    assert outside(work) == before
+    gifs = list(work.glob("*.gif"))
+    assert [g.name for g in gifs] == [f"{file_stem('../../x')}.gif"]
+
+
+# -- links out of a session folder, and contents in errors ------------------------------
+
+
+@pytest.mark.parametrize("name", ["scenario.yaml", "transcript.txt", "skeleton.csv", "audio.wav"])
+def test_a_link_out_of_the_session_folder_is_refused_without_its_contents(name, work) -> None:
+    session = make_session(work / "sessions" / "s1")
+    (session / name).unlink(missing_ok=True)
+    (session / name).symlink_to(work.parent.parent / "secret.txt")
+    line = assert_user_error(run("ingest", "session", "sessions", "--db", "b.db"), name, "outside its session folder")
+    assert "SECRET" not in line and "root" not in line
+    assert not (work / "b.db").exists() or "s1" not in run("repo", "list", "--db", "b.db").output
+
+
+def test_a_link_inside_the_session_folder_is_read(work) -> None:
+    session = make_session(work / "sessions" / "s1")
+    write_skeleton(session / "track.csv", wave=0.5)
+    (session / "skeleton.csv").unlink()
+    (session / "skeleton.csv").symlink_to("track.csv")
+    assert_ok(run("ingest", "session", "sessions", "--db", "b.db"))
+
+
+@pytest.mark.parametrize("name", ["transcript.txt", "skeleton.csv"])
+def test_a_bad_session_file_is_named_not_echoed(name, work) -> None:
+    session = make_session(work / "sessions" / "s1")
+    (session / name).write_text(SECRET + "\n", encoding="utf-8")
+    line = assert_user_error(run("ingest", "session", "sessions", "--db", "b.db"), name)
+    assert "SECRET" not in line and "root" not in line
