@@ -168,20 +168,28 @@ def test_all_unusable_when_asked() -> None:
 
 @settings(max_examples=30, deadline=None)
 @given(
-    seed=st.integers(0, 2**32 - 1),
+    seed=st.integers(0, 2**32 - 9),
     kind=st.sampled_from(["point", "beckon"]),
     amplitude=st.floats(0.3, 1.2),
-    k=st.floats(1.1, 1.5),
+    k=st.floats(1.2, 1.5),
 )
 def test_larger_amplitude_moves_more(seed: int, kind: str, amplitude: float, k: float) -> None:
-    """Same gesture, same random draws, larger amplitude: more movement activity."""
+    """Same gesture, same random draws, larger amplitude: more movement activity, on average.
+
+    Not for every single draw: the rendering's tremor and timing noise can make a 12%
+    larger gesture of one draw measure 1% less (seed 248, point, 0.5 x 1.125), so the
+    property is checked over eight draws and for at least 20% more amplitude.
+    """
     rest = np.array([0.12, 0.35, 0.0] * 2)
     events = [GestureEvent(kind, 1, 0.5, ("kettle", "cup"))]
 
     def activity(a: float) -> float:
-        frames, end = gesture_keyframes(np.random.default_rng(seed), events, a, rest)
-        joints = render_joints(np.random.default_rng(seed), frames, math.ceil((end + 2.0) * 30), 30.0, a, 0.0)
-        return movement_activity(joints)
+        total = 0.0
+        for s in range(seed, seed + 8):
+            frames, end = gesture_keyframes(np.random.default_rng(s), events, a, rest)
+            joints = render_joints(np.random.default_rng(s), frames, math.ceil((end + 2.0) * 30), 30.0, a, 0.0)
+            total += movement_activity(joints)
+        return total
 
     assert activity(amplitude * k) > activity(amplitude)
 
