@@ -9,6 +9,7 @@ these quick tests run while it works.
 from __future__ import annotations
 
 import json
+import re
 import sqlite3
 from pathlib import Path
 
@@ -73,10 +74,17 @@ def _commands(command, path: tuple[str, ...] = ()):
 COMMANDS = list(_commands(get_command(app)))
 
 
+def _invokes(path: tuple[str, ...]) -> str:
+    """A pattern of a test invoking ``assistlearn PATH``: ``run("repo", "list", ...)``, an argv list, a tuple."""
+    return r"[\[(]\s*" + r",\s*".join(re.escape(f'"{name}"') for name in path) + r"\s*[,)\]]"
+
+
 def test_every_command_is_covered() -> None:
-    paths = {p for p, _ in COMMANDS}
-    assert {("study",), ("personalize",), ("compare-learners",), ("optimum",), ("list",), ("explain",), ("demos", "simulate"),
-            ("demos", "check"), ("repo", "import"), ("repo", "export"), ("repo", "list")} <= paths
+    # Every command of the app, found by walking typer's click group, is invoked by some test.
+    tests = "\n".join(f.read_text(encoding="utf-8") for f in Path(__file__).parent.glob("*.py"))
+    leaves = [path for path, command in COMMANDS if not getattr(command, "commands", None)]
+    assert len(leaves) >= 19  # the walk found the sub-groups' commands
+    assert [path for path in leaves if not re.search(_invokes(path), tests)] == []
 
 
 @pytest.mark.parametrize("path, command", COMMANDS, ids=[" ".join(p) or "assistlearn" for p, _ in COMMANDS])

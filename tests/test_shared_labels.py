@@ -94,7 +94,7 @@ def test_a_file_without_label_statistics_loads_them_empty(tea, tmp_path):
     assert np.array_equal(back.q, agent.q)
 
 
-def test_shared_labels_cost_a_90_percent_user_fewer_lapses_than_the_paper_learner(tea):
+def test_shared_labels_cost_a_90_percent_user_fewer_lapses_and_end_better_than_the_paper_learner(tea):
     # Not a fixed number: the comparison of the two learners on the same paired
     # runs (same users, seeds and episodes).
     config = PersonalizationConfig(users=("user2", "user5"), compliances=(0.9,), n_runs=2, n_episodes=150, seed=3)
@@ -103,6 +103,8 @@ def test_shared_labels_cost_a_90_percent_user_fewer_lapses_than_the_paper_learne
     ours = summarize(run_personalization(tea, methods, PersonalizationConfig(**{**config.__dict__, "learner": SHARED})).records)
     for p, o in zip(paper, ours):
         assert (p["method"], o["method"]) == (o["method"], p["method"])
+        # Lapses: the undesirable user states (distracted, memory lapse, ...) the user went through.
+        assert o["undesirable_total"] < p["undesirable_total"], (o["method"], o["undesirable_total"], p["undesirable_total"])
         assert o["final_return"] > p["final_return"]
     lfd = next(r for r in ours if r["method"] == "lfd_rl")
     rl = next(r for r in ours if r["method"] == "rl_only")

@@ -2,12 +2,17 @@
 
 from __future__ import annotations
 
+import contextlib
+import fcntl
 import hashlib
 import json
 import math
 import os
 import re
+import secrets
+import stat
 import tempfile
+import time
 from importlib import resources
 from pathlib import Path
 from typing import Any
@@ -15,7 +20,121 @@ from typing import Any
 import jsonschema
 import yaml
 
-from .errors import AssistlearnError
+from .errors import AssistlearnError, InUseError, TooLargeError
+
+MAX_FILE_MB_VARIABLE = "ASSISTLEARN_MAX_FILE_MB"
+DEFAULT_MAX_FILE_MB = 512
+"""The largest file assistlearn reads (MB), unless ``ASSISTLEARN_MAX_FILE_MB`` says otherwise."""
+
+
+def max_file_bytes() -> int:
+    """The size limit of every file a user gives (``ASSISTLEARN_MAX_FILE_MB``, default 512 MB)."""
+    text = os.environ.get(MAX_FILE_MB_VARIABLE, "").strip()
+    try:
+        mb = float(text) if text else DEFAULT_MAX_FILE_MB
+    except ValueError:
+        mb = math.nan
+    if not (math.isfinite(mb) and mb > 0):
+        raise TooLargeError(f"{MAX_FILE_MB_VARIABLE} must be a positive number of megabytes, got {text[:20]!r}")
+    return int(mb * 1024 * 1024)
+
+
+def read_bytes(path: str | Path, *, error: type[AssistlearnError], limit: int | None = None) -> bytes:
+    """The bytes of a regular file of at most ``limit`` bytes (:func:`max_file_bytes`), or ``error``.
+
+    A device (``/dev/zero``, ``/dev/urandom``), a FIFO or a folder is refused before a
+    byte is read: it is opened non-blocking (a FIFO without a writer would wait for
+    ever) and checked with ``fstat``. At most ``limit + 1`` bytes are ever read, so a
+    file that grows while it is read cannot exhaust memory either.
+    """
+    path = Path(path)
+    limit = max_file_bytes() if limit is None else limit
+    try:
+        fd = os.open(path, os.O_RDONLY | os.O_NONBLOCK)
+    except OSError as exc:
+        raise error(f"cannot read file ({exc.strerror or exc})", file=path) from None
+    try:
+        info = os.fstat(fd)
+        if not stat.S_ISREG(info.st_mode):
+            raise error("cannot read file: not a regular file (a device, FIFO or folder is never read)", file=path)
+        if info.st_size > limit:
+            raise error(f"file too large ({info.st_size / 2**20:.1f} MB; the limit is {limit / 2**20:g} MB, "
+                        f"set by {MAX_FILE_MB_VARIABLE})", file=path)
+        os.set_blocking(fd, True)
+        with os.fdopen(fd, "rb", closefd=False) as fh:
+            data = fh.read(limit + 1)
+    except OSError as exc:
+        raise error(f"cannot read file ({exc.strerror or exc})", file=path) from None
+    finally:
+        os.close(fd)
+    if len(data) > limit:
+        raise error(f"file too large (more than the limit of {limit / 2**20:g} MB, set by {MAX_FILE_MB_VARIABLE})", file=path)
+    return data
+
+
+def read_text(path: str | Path, *, error: type[AssistlearnError], encoding: str = "utf-8") -> str:
+    """The text of a regular file within the size limit (see :func:`read_bytes`), or ``error``."""
+    data = read_bytes(path, error=error)
+    try:
+        return data.decode(encoding)
+    except UnicodeDecodeError as exc:
+        raise error(f"not {encoding} text (byte {exc.start})", file=path) from None
+
+
+class NoAliasLoader(yaml.SafeLoader):
+    """``yaml.SafeLoader`` that refuses aliases (``*name``): an alias bomb of a few lines
+    expands to gigabytes, and no file of assistlearn needs one."""
+
+    def compose_node(self, parent, index):
+        if self.check_event(yaml.AliasEvent):
+            raise yaml.composer.ComposerError(None, None, "YAML aliases (*name) are not allowed",
+                                              self.peek_event().start_mark)
+        return super().compose_node(parent, index)
+
+
+def parse_yaml(text: str):
+    """``yaml.safe_load`` without aliases (:class:`NoAliasLoader`): for every file a user gives."""
+    return yaml.load(text, Loader=NoAliasLoader)  # noqa: S506 -- a SafeLoader subclass
+
+
+def excerpt(value: Any, width: int = 40) -> str:
+    """``repr(value)`` cut to ``width`` characters: a bad value may be anything, of any size."""
+    shown = repr(value) if not isinstance(value, str) or len(value) <= width * 4 else repr(value[: width * 4])
+    return shown if len(shown) <= width else shown[: width - 3] + "..."
+
+
+_HELD: set[str] = set()
+
+
+@contextlib.contextmanager
+def exclusive_lock(path: str | Path, what: str, *, wait: bool = False):
+    """Hold an exclusive lock on ``path`` (a folder, or a file created 0600) for the block; if another
+    process holds it, wait (``wait``) or raise :class:`~assistlearn.errors.InUseError` at once.
+
+    ``fcntl.flock`` locks die with their process, so a killed run never leaves a
+    stale lock; the file itself stays (removing it would race with the next holder).
+    A lock this process already holds is held again at once (the command and the
+    library function it calls may both take it).
+    """
+    path = Path(path)
+    private_folder(path.parent)
+    key = str(path.resolve())
+    if key in _HELD:
+        yield path
+        return
+    fd = os.open(path, os.O_RDONLY) if path.is_dir() else os.open(path, os.O_RDWR | os.O_CREAT, 0o600)
+    try:
+        try:
+            fcntl.flock(fd, fcntl.LOCK_EX | (0 if wait else fcntl.LOCK_NB))
+        except BlockingIOError:
+            raise InUseError(f"in use by another process: {what}; wait for it to end") from None
+        _HELD.add(key)
+        try:
+            yield path
+        finally:
+            _HELD.discard(key)
+    finally:
+        os.close(fd)
 
 
 def _field_path(error: jsonschema.ValidationError) -> str:
@@ -106,24 +225,23 @@ def validate(data: Any, schema: dict, *, file: str | Path, error: type[Assistlea
         elif first.validator == "additionalProperties":
             message = "unknown field"
         elif first.validator == "pattern":  # a bounded excerpt of the value: it may be anything at all
-            shown = repr(first.instance) if len(repr(first.instance)) <= 40 else repr(first.instance)[:37] + "..."
-            message = f"{shown} does not match {first.validator_value}"
+            message = f"{excerpt(first.instance)} does not match {first.validator_value}"
+        elif len(message) > 160:  # jsonschema quotes the whole value, which may be anything
+            message = f"{excerpt(first.instance)} is not valid ({first.validator}: {excerpt(first.validator_value)})"
         raise error(message, file=file, field=field)
 
 
 def load_yaml(path: str | Path, schema: dict, *, error: type[AssistlearnError]) -> dict:
     """Load a YAML mapping from ``path`` and validate it against ``schema``."""
     path = Path(path)
+    text = read_text(path, error=error)
     try:
-        text = path.read_text(encoding="utf-8")
-    except OSError as exc:
-        raise error(f"cannot read file ({exc.strerror or exc})", file=path) from None
-    try:
-        data = yaml.safe_load(text)
+        data = parse_yaml(text)
     except yaml.YAMLError as exc:
         mark = getattr(exc, "problem_mark", None)
         where = f" at line {mark.line + 1}" if mark is not None else ""
-        raise error(f"not valid YAML{where}", file=path) from None
+        alias = "aliases" in str(getattr(exc, "problem", ""))
+        raise error(f"YAML aliases (*name) are not allowed{where}" if alias else f"not valid YAML{where}", file=path) from None
     if not isinstance(data, dict):
         raise error("expected a mapping at the top level", file=path)
     validate(data, schema, file=path, error=error)
@@ -174,6 +292,22 @@ def write_private(path: str | Path, text: str) -> Path:
         Path(tmp).unlink(missing_ok=True)
         raise
     return path
+
+
+def create_unique(folder: str | Path, stem: str, suffix: str, text: str) -> Path:
+    """A new file ``folder/stem-<UTC time>-<random>suffix`` holding ``text`` (0600), created
+    exclusively: two processes, or a deleted earlier file, never give two writers one name."""
+    private_folder(folder)
+    folder = Path(folder)
+    while True:
+        name = f"{stem}-{time.strftime('%Y%m%dT%H%M%SZ', time.gmtime())}-{secrets.token_hex(3)}{suffix}"
+        try:
+            fd = os.open(folder / name, os.O_WRONLY | os.O_CREAT | os.O_EXCL, 0o600)
+        except FileExistsError:
+            continue
+        with os.fdopen(fd, "w", encoding="utf-8", newline="\n") as out:
+            out.write(text)
+        return folder / name
 
 
 def bundled_names(package: str, folder: str) -> list[str]:

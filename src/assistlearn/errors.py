@@ -1,13 +1,17 @@
-"""Named errors for bad files and data.
+"""Named errors for bad files, data, option values and missing extras.
 
 Each error carries where the problem is (file, record, field) so the command line
 can print one line and exit non-zero. ``ValueError`` stays for bad arguments to
-functions; these classes are for bad *input data*.
+functions; these classes are for what a *user* gets wrong (their files, their
+option values, an extra they did not install). The command line turns these, and
+nothing else, into one line: any other exception is a bug and keeps its traceback.
 """
 
 from __future__ import annotations
 
+import importlib
 from pathlib import Path
+from types import ModuleType
 
 
 class AssistlearnError(Exception):
@@ -54,6 +58,14 @@ class RepositoryError(AssistlearnError):
     """The behavior repository cannot be opened or is corrupt."""
 
 
+class InUseError(AssistlearnError):
+    """Another process holds the folder or file (two runs at once), so this one is refused."""
+
+
+class TooLargeError(AssistlearnError):
+    """An input or a run would need more than a limit allows (a file's size, memory)."""
+
+
 class ModelFileError(AssistlearnError):
     """A saved model or policy file cannot be loaded."""
 
@@ -92,3 +104,40 @@ class SkeletonError(AssistlearnError):
             if part is not None
         ]
         return (": ".join(where) + ": " if where else "") + self.message
+
+
+class UsageError(AssistlearnError, ValueError):
+    """A bad option value: an unknown learner, user kind, behavior or label name.
+
+    Also a ``ValueError``, so a library caller who passes a bad name gets the
+    exception the rest of the library raises for bad arguments.
+    """
+
+
+class MissingExtraError(AssistlearnError, ImportError):
+    """An optional dependency is not installed: one of an extra's (``video``), or one of the
+    dependencies imported only when a command needs it (``extra=None``: a broken install)."""
+
+    def __init__(self, module: str, extra: str | None, purpose: str) -> None:
+        self.module = module
+        self.extra = extra
+        if extra is None:
+            what, spec, package = "", ".", "assistlearn"
+        else:
+            what, spec, package = f", from the optional extra [{extra}]", f"'.[{extra}]'", f"'assistlearn[{extra}]'"
+        super().__init__(
+            f"{purpose} needs {module}{what}: install it with .venv/bin/pip install -e {spec} "
+            f"in a checkout (pip install {package} otherwise)"
+        )
+
+
+def require(module: str, extra: str | None, purpose: str) -> ModuleType:
+    """Import ``module``, or raise :class:`MissingExtraError` naming the command that installs it.
+
+    ``extra`` is the package extra that holds it (``None``: a core dependency that is
+    imported only when needed); ``purpose`` says what needs it (``"pose from video"``).
+    """
+    try:
+        return importlib.import_module(module)
+    except ImportError as exc:
+        raise MissingExtraError(module, extra, purpose) from exc

@@ -14,20 +14,22 @@ from __future__ import annotations
 
 import enum
 
+from .errors import UsageError
+
 
 class _Vocabulary(str, enum.Enum):
     """A string enum whose members are looked up by value with a clear error."""
 
     @classmethod
     def parse(cls, value: str | _Vocabulary) -> _Vocabulary:
-        """Return the member named ``value``; raise ``ValueError`` naming the choices."""
+        """Return the member named ``value``; raise :class:`~assistlearn.errors.UsageError` (a ``ValueError``) naming the choices."""
         if isinstance(value, cls):
             return value
         try:
             return cls(value)
         except ValueError:
             choices = ", ".join(m.value for m in cls)
-            raise ValueError(f"unknown {cls.kind()} {value!r} (choose from {choices})") from None
+            raise UsageError(f"unknown {cls.kind()} {value!r} (choose from {choices})") from None
 
     @classmethod
     def kind(cls) -> str:

@@ -5,6 +5,8 @@ from __future__ import annotations
 import functools
 import math
 import os
+import sys
+import traceback
 from pathlib import Path
 
 import typer
@@ -25,6 +27,24 @@ demos_app = typer.Typer(no_args_is_help=True, help="Demonstration files: simulat
 repo_app = typer.Typer(no_args_is_help=True, help="The behavior repository: import, export, list.")
 ingest_app = typer.Typer(no_args_is_help=True, help="Recordings to demonstration parts: skeleton tracks, audio.")
 users_app = typer.Typer(no_args_is_help=True, help="Simulated users: generate populations of user profiles.")
+
+
+def _print_version(value: bool) -> None:
+    if value:
+        from .. import __version__
+
+        typer.echo(f"assistlearn {__version__}")
+        raise typer.Exit()
+
+
+@app.callback()
+def _options(
+    version: bool = typer.Option(False, "--version", callback=_print_version, is_eager=True,
+                                 help="Print the version and exit."),
+) -> None:
+    """Options of `assistlearn` itself (its help is the app's)."""
+
+
 app.add_typer(demos_app, name="demos")
 app.add_typer(ingest_app, name="ingest")
 app.add_typer(repo_app, name="repo")
@@ -57,14 +77,25 @@ def seed_option(help: str):
     return typer.Option(0, min=0, max=MAX_SEED, help=help)
 
 
+USER_ERRORS = (AssistlearnError, FileNotFoundError, IsADirectoryError, NotADirectoryError, PermissionError)
+"""What a user can cause: the project's named errors, and an input path that is missing or
+unreadable. Anything else is a bug in assistlearn and keeps its traceback."""
+
+BUG_REPORT = (
+    "this is a bug in assistlearn, not a mistake in your input: please report it to the maintainers "
+    "(the project's issue tracker) with the command you ran and the traceback above"
+)
+
+
 def user_errors(func):
-    """Turn user errors into one line on stderr and exit status 2."""
+    """Turn user errors into one line on stderr and exit status 2; a bug into its traceback,
+    a line saying it is one, and exit status 1."""
 
     @functools.wraps(func)
     def wrapper(*args, **kwargs):
         try:
             return func(*args, **kwargs)
-        except (AssistlearnError, ValueError, FileNotFoundError) as exc:
+        except USER_ERRORS as exc:
             if os.environ.get("ASSISTLEARN_DEBUG"):
                 raise
             err.print(f"[bold red]error:[/] {escape(str(exc))}", markup=True, highlight=False, soft_wrap=True)
@@ -72,6 +103,14 @@ def user_errors(func):
         except KeyboardInterrupt:
             err.print("interrupted")
             raise typer.Exit(130) from None
+        except (typer.Exit, typer.Abort, typer.TyperException):
+            raise  # typer's own: a usage error or an exit a command asked for
+        except Exception:
+            if os.environ.get("ASSISTLEARN_DEBUG"):
+                raise
+            traceback.print_exc(file=sys.stderr)
+            err.print(BUG_REPORT, highlight=False, soft_wrap=True)
+            raise typer.Exit(1) from None
 
     return wrapper
 

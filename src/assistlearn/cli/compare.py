@@ -7,6 +7,7 @@ from typing import Optional
 
 import typer
 
+from .._text import plural
 from ..experiments.methods import LIMIT_METHOD
 from ._common import _bars, app, console, number_option, seed_option, user_errors
 from ._experiment import LEARNER_HELP, PROPOSER_HELP, print_wrapped, proposer_option
@@ -47,12 +48,12 @@ def compare_learners(
     act = load_activity(activity)
     method, chosen = proposer_option(proposer)
     with _bars() as bars:
-        task = bars.add_task(f"{', '.join(config.all_learners)} on {len(config.personalization().users)} users",
+        task = bars.add_task(f"{', '.join(config.all_learners)} on {plural(len(config.personalization().users), 'user')}",
                              total=total_episodes(config))
         result = run_compare(act, chosen, method, config, lambda n: bars.advance(task, n))
     files = write_compare(result, out)
     for c in sorted(set(config.compliances), reverse=True):
-        console.print(f"\n{c:.0%} compliance, {method}, {runs} runs x {episodes} episodes")
+        console.print(f"\n{c:.0%} compliance, {method}, {plural(runs, 'run')} x {plural(episodes, 'episode')}")
         console.print(compare_table_text(result.summaries, c), highlight=False, soft_wrap=True)
     console.print()
     print_wrapped(COMPARE_LEGEND)

@@ -7,6 +7,8 @@ from typing import Optional
 
 import typer
 
+from .._text import plural
+from ..errors import UsageError
 from ._common import _print_table, console, demos_app, err, ingest_app, number_option, repo_app, seed_option, user_errors
 
 
@@ -25,7 +27,7 @@ def demos_simulate(
 
     demos = simulate_study(load_activity(activity), StudyConfig(seed=seed, n_demonstrators=demonstrators))
     write_jsonl(out, demos)
-    console.print(f"{len(demos)} demonstrations ({sum(d.usable for d in demos)} usable) -> {out}")
+    console.print(f"{plural(len(demos), 'demonstration')} ({sum(d.usable for d in demos)} usable) -> {out}")
 
 
 @demos_app.command("check")
@@ -33,13 +35,23 @@ def demos_simulate(
 def demos_check(
     file: Path = typer.Argument(..., help="JSON Lines file of demonstrations."),
     activity: str = typer.Option("tea-making", help="Bundled activity name or activity YAML file."),
+    every: bool = typer.Option(False, "--all", help="List every bad record (one line each), not only the first."),
 ) -> None:
     """Validate a demonstrations file against the schema and the activity."""
     from ..activities import load_activity
-    from ..demonstrations.jsonl import read_jsonl
+    from ..demonstrations.jsonl import check_jsonl, read_jsonl
 
-    demos = read_jsonl(file, activity=load_activity(activity))
-    console.print(f"{file}: {len(demos)} demonstrations, all valid")
+    act = load_activity(activity)
+    if not every:
+        demos = read_jsonl(file, activity=act)
+    else:
+        demos, errors = check_jsonl(file, activity=act)
+        for error in errors:
+            err.print(f"error: {error}", highlight=False, soft_wrap=True)
+        if errors:
+            err.print(f"{file}: {plural(len(errors), 'bad record')} of {len(demos) + len(errors)}", highlight=False, soft_wrap=True)
+            raise typer.Exit(2)
+    console.print(f"{file}: {plural(len(demos), 'demonstration')}, all valid")
 
 
 @repo_app.command("import")
@@ -64,7 +76,7 @@ def repo_import(
         else:
             n = repo.import_demonstrations(demos, source=str(file))
         total = repo.count()
-    console.print(f"imported {n} demonstrations into {db} ({total} in all)")
+    console.print(f"imported {plural(n, 'demonstration')} into {db} ({total} in all)")
 
 
 @repo_app.command("export")
@@ -80,7 +92,7 @@ def repo_export(
     with Repository(db, create=False) as repo:
         demos = repo.export()
     write_jsonl(out, demos)
-    console.print(f"{len(demos)} demonstrations -> {out}")
+    console.print(f"{plural(len(demos), 'demonstration')} -> {out}")
 
 
 @repo_app.command("list")
@@ -97,10 +109,14 @@ def repo_list(
 
     with Repository(db, create=False) as repo:
         demos = repo.demonstrations(behavior=behavior, speech=speech, movement=movement, demonstrator=demonstrator)
+        # A name the repository does not hold is a typo, as an unknown label is (labels have a vocabulary).
+        for option, value, held in (("behavior", behavior, repo.behaviors), ("demonstrator", demonstrator, repo.demonstrators)):
+            if value is not None and not demos and value not in (names := held()):
+                raise UsageError(f"unknown {option} {value!r} in {db} (choose from {', '.join(names) or 'none: it is empty'})")
     rows = [(d.id, d.demonstrator, d.behavior, f"{d.step}/{d.functioning.value}/{d.activity_state.value}",
              d.speech_label.value if d.speech_label else "-", d.movement_label.value if d.movement_label else "-",
              "yes" if d.usable else f"no ({d.unusable_reason})", d.text[:60]) for d in demos]
-    _print_table(f"{len(rows)} demonstrations", ("id", "demonstrator", "behavior", "scenario", "speech", "movement", "usable", "text"), rows)
+    _print_table(plural(len(rows), "demonstration"), ("id", "demonstrator", "behavior", "scenario", "speech", "movement", "usable", "text"), rows)
 
 
 @ingest_app.command("skeleton")
@@ -130,13 +146,13 @@ def ingest_skeleton_cmd(
     else:
         target = file.with_suffix(".json") if file.suffix.lower() != ".json" else file.with_suffix(".joints.json")
     if target.resolve() == file.resolve():
-        raise ValueError(f"--out {target} would overwrite the skeleton file")
+        raise UsageError(f"--out {target} would overwrite the skeleton file")
     result = ingest_skeleton(file, mirror=mirror, max_gap=max_gap, max_lost_fraction=max_lost, format=format,
                              body_id=body_id)
     write_joint_track_json(result, target)
     status = "usable" if result.usable else f"unusable: {result.unusable_reason}"
     console.print(
-        f"{len(result.joints)} frames at {result.rate_hz:g} Hz, {result.filled_frames} filled, "
+        f"{plural(len(result.joints), 'frame')} at {result.rate_hz:g} Hz, {result.filled_frames} filled, "
         f"movement activity {movement_activity(result.joints):.4f} rad/frame, {status} -> {target}"
     )
     for warning in result.warnings:
@@ -170,7 +186,7 @@ def ingest_audio_cmd(
     write_utterances(records, target)
     for r in records:
         console.print(f"{r['start']:7.2f}-{r['end']:7.2f}  {r['speech_label']:<10}  {r['text']}", highlight=False)
-    console.print(f"{len(records)} utterances -> {target}")
+    console.print(f"{plural(len(records), 'utterance')} -> {target}")
 
 
 @ingest_app.command("video")
@@ -184,7 +200,8 @@ def ingest_video_cmd(
     keep_estimated: bool = typer.Option(True, "--keep-estimated/--drop-estimated", help="Elbows and wrists MediaPipe cannot see keep its estimate "
                                         "(reported as estimated); --drop-estimated: they are lost."),
 ) -> None:
-    """Pose from video with MediaPipe (the [video] extra), written as a skeleton CSV for `ingest skeleton`."""
+    r"""Pose from video with MediaPipe (the \[video] extra), written as a skeleton CSV for `ingest skeleton`."""
+    # (\[ : the help is rich markup, where a bare [video] is a style tag and vanishes.)
     from ..ingest.video import video_to_skeleton_csv
 
     target = out or file.with_suffix(".csv")
@@ -192,7 +209,7 @@ def ingest_video_cmd(
                                   keep_estimated=keep_estimated)
     report = poses.report()
     rows = [(joint, *(f"{s[k]:.0%}" for k in ("seen", "estimated", "lost"))) for joint, s in report["joints"].items()]
-    _print_table(f"{poses.n_frames} frames -> {target}", ("joint", "seen", "estimated", "lost"), rows)
+    _print_table(f"{plural(poses.n_frames, 'frame')} -> {target}", ("joint", "seen", "estimated", "lost"), rows)
     for advice in report["advice"]:
         err.print(f"note: {advice}")
 
@@ -220,6 +237,6 @@ def ingest_session_cmd(
         status = "usable" if d.usable else f"unusable ({d.unusable_reason})"
         console.print(f"{d.id}: {d.behavior}, {d.speech_label.value if d.speech_label else '-'} speech, "
                       f"{d.movement_label.value if d.movement_label else '-'} movement, {status}", highlight=False)
-    console.print(f"imported {len(labeled)} demonstrations into {db}")
+    console.print(f"imported {plural(len(labeled), 'demonstration')} into {db}")
 
 

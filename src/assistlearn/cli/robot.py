@@ -7,6 +7,7 @@ from typing import Optional
 
 import typer
 
+from .._text import plural
 from ._common import app, console, err, robot_output, seed_option, user_errors
 
 
@@ -82,26 +83,32 @@ def assist(
     learner: str = typer.Option("pooled", help="Learner of a new policy: pooled (the default), shared or paper; a stored policy keeps its own."),
 ) -> None:
     """Run one assistance session; the user's policy keeps learning across sessions."""
-    from .._files import file_stem
+    from .._files import create_unique, file_stem
     from ..activities import load_activity
-    from ..robot.assist import SimulatedUser, TypedUser, Workspace, run_session
-    from ..robot.backends import make_robot
+    from ..robot.assist import Workspace
     from ..users import load_profile
 
     from ..agents.learners import LEARNER_NAMES, learner_config
+    from ..errors import UsageError
 
     if learner not in LEARNER_NAMES:
-        raise ValueError(f"unknown learner {learner!r} (choose from {', '.join(LEARNER_NAMES)})")
+        raise UsageError(f"unknown learner {learner!r} (choose from {', '.join(LEARNER_NAMES)})")
     act = load_activity(activity)
     profile = load_profile(user)
     workspace = Workspace(out, act, learner_config(learner))
-    logs = out / "sessions"
-    name = file_stem(profile.name)  # a name from a file is never a path
-    n = len(list(logs.glob(f"{name}-*.json"))) if logs.exists() else 0
-    stem = f"{name}-{n + 1:03d}"
-    log = logs / f"{stem}.json"
+    with workspace.session_lock(profile.name):  # a second session of this user now is refused
+        # A new name, created exclusively: never an earlier session's (a name from a file is never a path).
+        log = create_unique(out / "sessions", file_stem(profile.name), ".json",
+                            '{"interrupted": true, "turns": []}\n')
+        _assist(workspace, profile, act, robot, interactive, seed, max_turns, out, log)
+
+
+def _assist(workspace, profile, act, robot: str, interactive: bool, seed: int, max_turns: int, out: Path, log: Path) -> None:
+    from ..robot.assist import SimulatedUser, TypedUser, run_session
+    from ..robot.backends import make_robot
+
     person = TypedUser(act, tell=console.print) if interactive else SimulatedUser(act, profile, seed)
-    options = robot_output(robot, out / stem)
+    options = robot_output(robot, out / log.stem)
 
     def show(turn: dict) -> None:
         s, b, r = turn["state"], turn["behavior"], turn["response"]
@@ -116,10 +123,10 @@ def assist(
         record = run_session(workspace, profile.name, person, casper, seed=seed, max_turns=max_turns, log=log, on_turn=show)
     for note in record["notes"]:
         err.print(note)
-    status = "completed the activity" if record["completed"] else f"stopped after {max_turns} turns"
+    status = "completed the activity" if record["completed"] else f"stopped after {plural(max_turns, 'turn')}"
     policy = record["policy"]
-    console.print(f"{profile.name}: {status} in {record['n_turns']} turns, reward {record['total_reward']:+.1f}; "
-                  f"policy in {policy['repository']} ({policy['turns']} turns over {policy['sessions']} sessions); "
+    console.print(f"{profile.name}: {status} in {plural(record['n_turns'], 'turn')}, reward {record['total_reward']:+.1f}; "
+                  f"policy in {policy['repository']} ({plural(policy['turns'], 'turn')} over {plural(policy['sessions'], 'session')}); "
                   f"log {log}", highlight=False)
 
 

@@ -7,6 +7,7 @@ from typing import Optional
 
 import typer
 
+from .._text import plural
 from ._common import _Bars, _bars, _print_table, app, console, err, number_option, seed_option, user_errors
 from ._experiment import LEARNER_HELP, PROPOSER_HELP, learner_option, print_wrapped, proposer_option
 
@@ -28,11 +29,12 @@ def study(
     """Run the whole study: demonstrations, repository, labels, CART, personalization, report."""
     from ..agents.learners import LEARNER_NAMES, learner_config
     from ..agents.qlearning import QLearningConfig
+    from ..errors import UsageError
     from ..experiments import report
     from ..experiments.pipeline import PipelineConfig, run_pipeline
 
     if learner not in LEARNER_NAMES:
-        raise ValueError(f"unknown learner {learner!r} (choose from {', '.join(LEARNER_NAMES)})")
+        raise UsageError(f"unknown learner {learner!r} (choose from {', '.join(LEARNER_NAMES)})")
     config = PipelineConfig(
         out=out, seed=seed, activity=activity, demos=demos, database=database, episodes=episodes, runs=runs,
         learner=QLearningConfig(alpha_power=alpha_power, lam=lam), headline=learner_config(learner),
@@ -101,7 +103,7 @@ def personalize(
     write_json(out / "results.json", data)
     plot_cumulative_reward(data, out / "figures" / "figure8_cumulative_reward.png", learner=f"{learner} learner")
     plot_steps(data, out / "figures" / "figure9_steps.png")
-    console.print(f"Personalization, {learner} learner, {len(pconf.users)} users, {runs} runs x {episodes} episodes")
+    console.print(f"Personalization, {learner} learner, {plural(len(pconf.users), 'user')}, {plural(runs, 'run')} x {plural(episodes, 'episode')}")
     console.print(text_table(report.PERSONALIZE_HEADER, report.personalize_rows(summary)), highlight=False,
                   soft_wrap=True)
     print_wrapped(report.PERSONALIZE_LEGEND)

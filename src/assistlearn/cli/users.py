@@ -6,6 +6,7 @@ from pathlib import Path
 
 import typer
 
+from .._text import plural
 from ._common import console, seed_option, user_errors, users_app
 
 
@@ -23,4 +24,4 @@ def users_generate(
     from ..users.population import write_population
 
     paths = write_population(out, load_activity(activity), kind, n, seed)
-    console.print(f"{len(paths)} users of kind {kind} -> {out}")
+    console.print(f"{plural(len(paths), 'user')} of kind {kind} -> {out}")

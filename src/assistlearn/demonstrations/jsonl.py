@@ -20,7 +20,7 @@ from collections.abc import Iterable
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
-from .._files import private_folder, validate
+from .._files import private_folder, read_text, validate
 from ..errors import DemonstrationError
 from ..states import ActivityState, FunctioningState, MovementLabel, SpeechLabel
 from .record import JOINT_NAMES, Demonstration
@@ -167,27 +167,49 @@ def read_jsonl(path: str | Path, activity: Activity | None = None) -> list[Demon
         (missing field, wrong type, unknown state or label name), joints of the
         wrong shape or not finite, a duplicate id, or not fitting ``activity``.
     """
+    return _read(path, activity, every=False)[0]
+
+
+def check_jsonl(
+    path: str | Path, activity: Activity | None = None
+) -> tuple[list[Demonstration], list[DemonstrationError]]:
+    """Check every record of a JSON Lines file, as :func:`read_jsonl` does, without stopping at the first bad one.
+
+    Returns
+    -------
+    (list of Demonstration, list of DemonstrationError)
+        The good records and an error for each bad one, both in file order. An
+        unreadable file still raises :class:`DemonstrationError`.
+    """
+    return _read(path, activity, every=True)
+
+
+def _read(path: str | Path, activity: Activity | None, *, every: bool):
     path = Path(path)
-    try:
-        text = path.read_text(encoding="utf-8")
-    except (OSError, UnicodeDecodeError) as exc:
-        raise DemonstrationError(f"cannot read file ({getattr(exc, 'strerror', None) or exc})", file=path) from None
+    text = read_text(path, error=DemonstrationError)
     demos: list[Demonstration] = []
+    errors: list[DemonstrationError] = []
     seen: dict[str, int] = {}
     for n, line in enumerate(text.splitlines(), start=1):
         if not line.strip():
             continue
-        demo = _parse_line(line, path, n)
-        record = _record(n, demo.id)
-        if demo.id in seen:
-            raise DemonstrationError(
-                f"duplicate id (first on line {seen[demo.id]})", file=path, record=record, field="id"
-            )
-        seen[demo.id] = n
-        if activity is not None:
-            check_activity(demo, activity, file=path, record=record)
+        try:
+            demo = _parse_line(line, path, n)
+            record = _record(n, demo.id)
+            if demo.id in seen:
+                raise DemonstrationError(
+                    f"duplicate id (first on line {seen[demo.id]})", file=path, record=record, field="id"
+                )
+            seen[demo.id] = n
+            if activity is not None:
+                check_activity(demo, activity, file=path, record=record)
+        except DemonstrationError as exc:
+            if not every:
+                raise
+            errors.append(exc)
+            continue
         demos.append(demo)
-    return demos
+    return demos, errors
 
 
 def check_activity(

@@ -20,6 +20,7 @@ from .._files import write_json
 from ..activities import Activity
 from ..agents.candidates import BehaviorProposer
 from ..agents.learners import LEARNER_NAMES, learner_config
+from ..errors import UsageError
 from ..users import bundled_population
 from .compare_report import KindSummary, summarize_kinds
 from .convergence import ConvergenceCriterion
@@ -46,10 +47,10 @@ class CompareConfig:
 
     def __post_init__(self) -> None:
         if not self.learners:
-            raise ValueError("no learner to compare")
+            raise UsageError("no learner to compare")
         for name in self.learners:
             if name not in (*LEARNER_NAMES, LIMIT):
-                raise ValueError(f"unknown learner {name!r} (choose from {', '.join(LEARNER_NAMES)})")
+                raise UsageError(f"unknown learner {name!r} (choose from {', '.join(LEARNER_NAMES)})")
 
     @property
     def all_learners(self) -> tuple[str, ...]:

@@ -13,6 +13,8 @@ ground truth is never read by the learners.
 from __future__ import annotations
 
 import os
+import shutil
+import tempfile
 from dataclasses import asdict, dataclass, field, replace
 from pathlib import Path
 from typing import Protocol
@@ -20,14 +22,14 @@ from typing import Protocol
 import numpy as np
 
 from .. import __version__
-from .._files import write_json
+from .._files import exclusive_lock, write_json
 from ..activities import Activity, load_activity
 from ..agents.candidates import available_actions
 from ..agents.learners import DEFAULT_LEARNER, LearnerConfig, learner_config, learner_name
 from ..agents.qlearning import QLearningConfig, shared_labels_config
 from ..demonstrations.jsonl import read_jsonl
 from ..demonstrations.study import StudyConfig, simulate_study
-from ..errors import DemonstrationError
+from ..errors import DemonstrationError, TooLargeError
 from ..labeling import THRESHOLDS_SETTING, MovementThresholds, import_labeled
 from ..lfd import CARTPolicy, cross_validate_policy, generalization_accuracy, state_features
 from ..lfd.proposer import CARTProposer
@@ -93,11 +95,11 @@ def _label_counts(demos) -> dict[str, dict[str, int]]:
     }
 
 
-def _fill_repository(config: PipelineConfig, activity: Activity, progress: Progress) -> tuple[Repository, MovementThresholds | None, Path | None]:
+def _fill_repository(config: PipelineConfig, activity: Activity, progress: Progress, work: Path) -> tuple[Repository, MovementThresholds | None]:
     """Load or simulate the demonstrations, label and import them; returns the open repository.
 
     The input file is checked whole before a database is touched; a fresh default
-    repository is built beside the old one and replaces it only when complete.
+    repository is built in the run's private folder ``work`` (see :func:`run_pipeline`).
     Labels use the repository's movement cut points (:func:`~assistlearn.labeling.import_labeled`).
     """
     progress.stage("demonstrations")
@@ -117,53 +119,122 @@ def _fill_repository(config: PipelineConfig, activity: Activity, progress: Progr
         if thresholds is None:
             stored = repo.get_setting(THRESHOLDS_SETTING)
             thresholds = MovementThresholds.from_dict(stored) if stored else None
-        return repo, thresholds, None
-    building = config.out / "behaviors.db.building"
-    building.unlink(missing_ok=True)
-    repo = Repository(building)
+        return repo, thresholds
+    repo = Repository(work / "behaviors.db")
     try:
         _, thresholds = import_labeled(repo, demos, activity=activity, source=source)
     except BaseException:
         repo.close()
-        building.unlink(missing_ok=True)
         raise
-    return repo, thresholds, building
+    return repo, thresholds
+
+
+N_VARIANTS = 7
+"""Personalization runs of a study: the main one and the six variants of :func:`_learn`."""
+PER_EPISODE_BYTES = 4 * 8
+"""What a run keeps per episode (about four float64 arrays: rewards, steps, undesirable states, ...)."""
+
+
+def memory_needed(config: PipelineConfig) -> int:
+    """Bytes a study's per-episode records take: runs x episodes x ~4 arrays x 8 bytes, over
+    every (method, user, compliance) and the :data:`N_VARIANTS` personalization runs."""
+    runs = len(config.users) * len(config.compliances) * 2 * config.runs
+    return runs * config.episodes * PER_EPISODE_BYTES * N_VARIANTS
+
+
+def check_memory(config: PipelineConfig) -> None:
+    """Refuse a study that cannot fit in this machine's memory, before anything is written."""
+    need = memory_needed(config)
+    try:
+        have = os.sysconf("SC_PHYS_PAGES") * os.sysconf("SC_PAGE_SIZE")
+    except (ValueError, OSError):
+        return  # unknown: let the run try
+    if need > have // 2:
+        raise TooLargeError(
+            f"this study needs about {need / 2**30:,.1f} GB for its per-episode records ({config.runs} runs x "
+            f"{config.episodes} episodes), more than half this machine's {have / 2**30:.1f} GB of memory: "
+            "use fewer --episodes or --runs")
+
+
+WORK_PREFIX, WORK_SUFFIX = ".study-", ".tmp"
+COMPLETE = ".complete"
 
 
 def run_pipeline(config: PipelineConfig, progress: Progress | None = None) -> dict:
-    """Run the whole study; returns the results dict also written to ``out/results.json``."""
+    """Run the whole study; returns the results dict also written to ``out/results.json``.
+
+    A run's outputs appear together or not at all: they are built in a private folder
+    inside ``out`` (``.study-*.tmp``, 0700) and moved into ``out`` only when all are
+    written, so a run that fails or is killed leaves the old outputs intact; the next
+    run removes its leftovers. One study writes to ``out`` at a time: a second is
+    refused (:class:`~assistlearn.errors.InUseError`). A study that cannot fit in
+    memory is refused before ``out`` is touched (:func:`check_memory`).
+    """
     progress = progress or _Silent()
     activity = load_activity(config.activity)
+    check_memory(config)
     out = Path(config.out)
     out.mkdir(parents=True, exist_ok=True)
     config = replace(config, out=out)
-    repo, thresholds, building = _fill_repository(config, activity, progress)
+    with exclusive_lock(out, f"another study is writing {out}"):
+        recover(out)
+        work = Path(tempfile.mkdtemp(prefix=WORK_PREFIX, suffix=WORK_SUFFIX, dir=out))
+        try:
+            results = _run_into(config, activity, progress, work)
+            _swap_in(work, out)
+        finally:
+            shutil.rmtree(work, ignore_errors=True)
+    return results
+
+
+def recover(out: Path) -> None:
+    """Remove what killed runs left in ``out``; finish moving in the outputs of one that was
+    complete. Only called with ``out`` locked, so no live run owns these folders."""
+    for stale in Path(out).glob(f"{WORK_PREFIX}*{WORK_SUFFIX}"):
+        if (stale / COMPLETE).exists():
+            _swap_in(stale, out)  # it was moving its complete outputs in: finish that
+        shutil.rmtree(stale, ignore_errors=True)
+
+
+def _swap_in(work: Path, out: Path) -> None:
+    """Move every output of ``work`` into ``out`` (``results.json`` last), replacing the old.
+
+    ``work/.complete`` marks the point after which a killed run is rolled forward by
+    the next one: from there the moves are repeated until all are done.
+    """
+    (work / COMPLETE).touch()
+    names = sorted((p.name for p in work.iterdir() if not p.name.startswith(".")), key=lambda n: (n == "results.json", n))
+    for name in names:
+        target = out / name
+        if (work / name).is_dir() and target.is_dir():  # a folder cannot be renamed over a full one
+            os.replace(target, work / f".old-{name}")
+        os.replace(work / name, target)
+
+
+def _run_into(config: PipelineConfig, activity: Activity, progress: Progress, work: Path) -> dict:
+    out = config.out
+    repo, thresholds = _fill_repository(config, activity, progress, work)
     try:
-        results, result, policy, cv, variant_curves = _learn(config, activity, repo, thresholds, progress)
-    except BaseException:
+        results, result, policy, cv, variant_curves = _learn(config, activity, repo, thresholds, progress, work)
+    finally:
         repo.close()
-        if building is not None:
-            building.unlink(missing_ok=True)  # the old repository stays as it was
-        raise
-    repo.close()
-    if building is not None:
-        os.replace(building, out / "behaviors.db")
-    results["repository"] = str(out / "behaviors.db") if building is not None else str(config.database)
+    results["repository"] = str(out / "behaviors.db") if config.database is None else str(config.database)
 
     progress.stage("figures and report")
-    write_json(out / "curves.json", {"config": result.config, "curves": result.curves, "variants": variant_curves})
+    write_json(work / "curves.json", {"config": result.config, "curves": result.curves, "variants": variant_curves})
     from . import report  # matplotlib only now
 
     learners = {
         name: {"config": result.config, "records": results[key]["personalization"], "curves": variant_curves[key]}
         for name, key in ((results["learner"]["name"], "learner"), ("shared labels", "shared_labels"))
     }
-    results["files"] = report.write_all(results, result.to_dict(), policy, cv, out, learners)
-    write_json(out / "results.json", results)
+    files = report.write_all(results, result.to_dict(), policy, cv, work, learners)
+    results["files"] = {k: str(out / Path(v).relative_to(work)) for k, v in files.items()}  # where they will be
+    write_json(work / "results.json", results)
     return results
 
 
-def _learn(config: PipelineConfig, activity: Activity, repo: Repository, thresholds, progress: Progress):
+def _learn(config: PipelineConfig, activity: Activity, repo: Repository, thresholds, progress: Progress, work: Path):
     out = config.out
     demos = repo.demonstrations(activity=activity.name)
     usable = [d for d in demos if d.usable]
@@ -178,9 +249,9 @@ def _learn(config: PipelineConfig, activity: Activity, repo: Repository, thresho
     cart = CARTPolicy.for_activity(activity, encoding=config.cart_encoding, random_state=config.seed)
     cv = cross_validate_policy(cart, X, y, n_splits=10, seed=config.seed, classes=list(activity.behavior_ids))
     policy = CARTPolicy.for_activity(activity, encoding=config.cart_encoding, random_state=config.seed).fit(X, y)
-    models = out / "models"
-    models.mkdir(exist_ok=True)
-    cart_path = policy.save(models / "cart.skops")
+    (work / "models").mkdir(exist_ok=True)
+    policy.save(work / "models" / "cart.skops")
+    cart_path = out / "models" / "cart.skops"  # where it will be once the run is complete
     repo.add_model("cart", "cart", str(cart_path), {"encoding": config.cart_encoding}, {"cv_accuracy": cv.accuracy})
 
     available = available_actions(activity, repo.labeled_behaviors(activity=activity.name))

@@ -22,7 +22,7 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
-from .._files import write_private
+from .._files import read_bytes, write_private
 from ..errors import AudioError
 from ..labeling.speech import DEFAULT_LEXICON, SpeechLexicon, label_utterance
 from .recognize import PocketSphinxRecognizer, Recognizer, read_transcript
@@ -85,10 +85,7 @@ def read_wav(path: str | Path) -> Audio:
     def fail(problem: str) -> AudioError:
         return AudioError(problem, file=path)
 
-    try:
-        data = path.read_bytes()
-    except OSError as e:
-        raise fail(f"cannot read ({e.strerror or e})") from None
+    data = read_bytes(path, error=AudioError)  # a regular file within the size limit
     chunks = _chunks(data, fail)
     fmt = chunks.get(b"fmt ")
     if fmt is None or len(fmt) < 16:

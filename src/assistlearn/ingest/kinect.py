@@ -66,6 +66,7 @@ from typing import Any
 
 import numpy as np
 
+from .._files import read_text
 from ..demonstrations.record import FRAME_RATE_HZ
 from ..errors import SkeletonError
 from .track import USED_JOINTS, SkeletonTrack, Where, build_track, choose_body
@@ -183,11 +184,7 @@ def read_azure_kinect_json(
     """
     path = Path(path)
     try:
-        data = json.loads(path.read_text(encoding="utf-8-sig"))
-    except OSError as exc:
-        raise SkeletonError(f"cannot read file ({exc.strerror or exc})", file=path) from None
-    except UnicodeDecodeError:
-        raise SkeletonError("not a UTF-8 text file", file=path) from None
+        data = json.loads(read_text(path, error=SkeletonError, encoding="utf-8-sig"))
     except json.JSONDecodeError as exc:
         raise SkeletonError(f"not valid JSON ({exc.msg}, column {exc.colno})", file=path, line=exc.lineno) from None
     if isinstance(data, dict) and "joints" in data and "report" in data:

@@ -38,6 +38,7 @@ from pathlib import Path
 from typing import TYPE_CHECKING
 
 from ..demonstrations.phrases import FOLLOW_UPS, TEMPLATES, gerund
+from ..errors import require
 from ..labeling.speech import DEFAULT_LEXICON, SpeechLexicon, label_utterance
 from ..states import SpeechLabel
 
@@ -206,7 +207,7 @@ def label_balance(groups: dict[SpeechLabel, list[str]]) -> dict[SpeechLabel, int
 # -- pronunciations --------------------------------------------------------------
 def default_dictionary() -> Path:
     """The CMU pronouncing dictionary bundled with pocketsphinx."""
-    import pocketsphinx
+    pocketsphinx = require("pocketsphinx", None, "speech recognition")
 
     return Path(pocketsphinx.get_model_path()) / "en-us" / "cmudict-en-us.dict"
 

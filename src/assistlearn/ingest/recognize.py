@@ -25,7 +25,8 @@ from typing import TYPE_CHECKING, Any, Protocol, runtime_checkable
 
 import numpy as np
 
-from ..errors import AudioError
+from .._files import read_text
+from ..errors import AudioError, UsageError, require
 from ..labeling.speech import DEFAULT_LEXICON, SpeechLexicon, _is_vocative_or_filler, _starts_with
 from .language_model import default_dictionary, write_language_model
 from .segment import to_pcm16
@@ -102,7 +103,7 @@ class PocketSphinxRecognizer:
         self._decoder = None
 
     def _build(self):
-        import pocketsphinx
+        pocketsphinx = require("pocketsphinx", None, "speech recognition")
 
         model = Path(pocketsphinx.get_model_path()) / "en-us"
         settings = dict(hmm=str(model / "en-us"), samprate=16000, lw=self.language_weight, loglevel="FATAL")
@@ -189,7 +190,7 @@ def make_recognizer(
     try:
         factory = RECOGNIZERS[name]
     except KeyError:
-        raise ValueError(f"unknown recognizer {name!r} (choose from {', '.join(RECOGNIZERS)})") from None
+        raise UsageError(f"unknown recognizer {name!r} (choose from {', '.join(RECOGNIZERS)})") from None
     return factory(activity, lexicon, **options)
 
 
@@ -212,10 +213,7 @@ def read_transcript(path: str | Path) -> list[dict[str, Any]]:
         Naming the file and the line (text) or record and field (JSON).
     """
     path = Path(path)
-    try:
-        content = path.read_text(encoding="utf-8")
-    except (OSError, UnicodeDecodeError) as e:
-        raise AudioError(f"cannot read transcript ({e})", file=path) from None
+    content = read_text(path, error=AudioError)
     if path.suffix.lower() == ".json" or content.lstrip()[:1] in ("[", "{"):
         return _json_transcript(path, content)
     out = []

@@ -15,6 +15,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from ..errors import require
+
 VAD_RATES = (8000, 16000, 32000, 48000)
 """Sample rates the WebRTC detector accepts."""
 
@@ -47,7 +49,7 @@ def voiced_frames(
     frame_ms
         10, 20 or 30.
     """
-    import webrtcvad
+    webrtcvad = require("webrtcvad", None, "finding speech in a recording")
 
     if rate not in VAD_RATES:
         raise ValueError(f"the voice detector needs a sample rate in {VAD_RATES}, got {rate}")

@@ -35,15 +35,16 @@ from __future__ import annotations
 
 import csv
 import difflib
+import io
 import json
 import math
 from pathlib import Path
 
 import numpy as np
 
-from .._files import write_private
+from .._files import read_text, write_private
 from ..demonstrations.record import FRAME_RATE_HZ
-from ..errors import SkeletonError
+from ..errors import SkeletonError, UsageError
 from .kinect import read_azure_kinect_json
 from .ros4hri import read_ros4hri_bag
 from .retarget import Gap, RetargetResult, heading_angle, retarget
@@ -124,7 +125,7 @@ def read_skeleton_csv(path: str | Path, *, default_rate_hz: float = FRAME_RATE_H
     times: dict[int, tuple[float, Where]] = {}
     unknown: set[str] = set()
     try:
-        with path.open(newline="", encoding="utf-8-sig") as fh:
+        with io.StringIO(read_text(path, error=SkeletonError, encoding="utf-8-sig"), newline="") as fh:
             reader = csv.reader(fh)
             header = next(reader, None)
             while header is not None and not header:
@@ -207,7 +208,7 @@ def read_skeleton(
     default: see those modules. It is refused for a CSV file.
     """
     if format not in FORMATS:
-        raise ValueError(f"unknown skeleton format {format!r} (choose from {', '.join(FORMATS)})")
+        raise UsageError(f"unknown skeleton format {format!r} (choose from {', '.join(FORMATS)})")
     path = Path(path)
     if format == "auto":
         suffix = path.suffix.lower()
@@ -218,11 +219,11 @@ def read_skeleton(
     if format == "azure-kinect":
         if isinstance(body_id, str):
             if not body_id.strip().lstrip("-").isdigit():
-                raise ValueError(f"an Azure Kinect body_id is a whole number, got {body_id!r}")
+                raise UsageError(f"an Azure Kinect body_id is a whole number, got {body_id!r}")
             body_id = int(body_id)
         return read_azure_kinect_json(path, body_id=body_id, default_rate_hz=default_rate_hz)
     if body_id is not None:
-        raise ValueError("body_id chooses a body in an Azure Kinect file or a ROS 2 bag; a CSV track holds one person")
+        raise UsageError("body_id chooses a body in an Azure Kinect file or a ROS 2 bag; a CSV track holds one person")
     return read_skeleton_csv(path, default_rate_hz=default_rate_hz)
 
 

@@ -17,7 +17,8 @@ from pathlib import Path
 
 import numpy as np
 
-from ..errors import SkeletonError
+from .._text import plural
+from ..errors import SkeletonError, UsageError
 from .retarget import ARM_SKELETON_JOINTS
 
 __all__ = ["KNOWN_UNUSED_JOINTS", "MAX_FRAMES", "USED_JOINTS", "SkeletonTrack", "Where", "build_track", "choose_body"]
@@ -146,7 +147,7 @@ def choose_body(
     if body_id is not None:
         if body_id not in bodies:
             seen = ", ".join(map(str, sorted(bodies))) or "none"
-            raise ValueError(f"no body {body_id} in the file (bodies seen: {seen})")
+            raise UsageError(f"no body {body_id} in the file (bodies seen: {seen})")
     if not bodies:
         return None, []
 
@@ -164,7 +165,7 @@ def choose_body(
     why = "given" if body_id is not None else "the one in most frames" + (
         ", nearest the sensor" if len(bodies[ranked[1]]) == len(bodies[ranked[0]]) else "")
     def frames(b: Hashable) -> str:
-        return f"{len(bodies[b])} frame{'s' if len(bodies[b]) != 1 else ''}"
+        return plural(len(bodies[b]), "frame")
 
     others = ", ".join(f"body {b} ({frames(b)}, {depth(b):.1f} m)" for b in ranked if b != chosen)
     return chosen, [

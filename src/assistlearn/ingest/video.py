@@ -84,7 +84,7 @@ from typing import Any
 
 import numpy as np
 
-from ..errors import AssistlearnError
+from ..errors import AssistlearnError, MissingExtraError, require
 from .video_report import ARM_JOINTS, SHOULDERS, FramePose, JointStatus, Position, VideoPoses
 
 __all__ = [
@@ -114,7 +114,6 @@ _LANDMARKS = {
 """OpenNI joint name -> MediaPipe ``PoseLandmark`` name (both the subject's own sides)."""
 
 _HIPS = ("LEFT_HIP", "RIGHT_HIP")
-_INSTALL_HINT = "pip install 'assistlearn[video]'"
 _DEFAULT_RATE_HZ = 30.0
 
 
@@ -123,24 +122,15 @@ class VideoError(AssistlearnError):
 
 
 def _mediapipe() -> Any:
-    try:
-        import mediapipe as mp
-    except ImportError as exc:  # pragma: no cover - depends on the environment
-        raise ImportError(f"pose from video needs MediaPipe, an optional extra: {_INSTALL_HINT}") from exc
+    mp = require("mediapipe", "video", "pose from video")
     if not hasattr(mp, "solutions") or not hasattr(mp.solutions, "pose"):  # pragma: no cover
-        raise ImportError(
-            f"this MediaPipe ({getattr(mp, '__version__', '?')}) has no mp.solutions.pose; "
-            f"install the pinned version: {_INSTALL_HINT}"
-        )
+        version = getattr(mp, "__version__", "?")
+        raise MissingExtraError("mediapipe", "video", f"pose from video (this MediaPipe {version} has no mp.solutions.pose)")
     return mp
 
 
 def _cv2() -> Any:
-    try:
-        import cv2
-    except ImportError as exc:  # pragma: no cover - depends on the environment
-        raise ImportError(f"reading video files needs OpenCV, installed with the video extra: {_INSTALL_HINT}") from exc
-    return cv2
+    return require("cv2", "video", "reading video files")
 
 
 def _check_frame(frame: Any, index: int) -> np.ndarray:
@@ -371,6 +361,7 @@ def video_to_skeleton_csv(
     ``options`` go to :func:`pose_from_frames`. A video with no decodable frame
     is a :class:`VideoError`.
     """
+    _mediapipe()  # both extras' modules before the video is opened: a missing one is said first
     rate = rate_hz if rate_hz is not None else (video_rate_hz(video_path) or _DEFAULT_RATE_HZ)
     poses = frames_to_skeleton_csv(read_video_frames(video_path), csv_path, rate, **options)
     if poses.n_frames == 0:

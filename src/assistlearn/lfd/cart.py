@@ -18,7 +18,9 @@ with one split.
 
 from __future__ import annotations
 
+import io
 import re
+import zipfile
 from collections.abc import Sequence
 from pathlib import Path
 from typing import TYPE_CHECKING
@@ -30,6 +32,7 @@ from sklearn.tree import DecisionTreeClassifier, export_text
 from sklearn.utils.multiclass import check_classification_targets
 from sklearn.utils.validation import check_is_fitted, validate_data
 
+from .._files import max_file_bytes, read_bytes
 from ..errors import ModelFileError
 from ..states import ActivityState, FunctioningState
 from .features import FEATURES
@@ -49,6 +52,20 @@ TRUSTED_TYPES = ("assistlearn.lfd.cart.CARTPolicy", "sklearn.tree._tree.Tree")
 # A split test as export_text / plot_tree print it: "<feature> <= 0.50" or "<feature> >  0.50".
 _SPLIT = re.compile(r"([\w.-]+(?:=[\w.-]+)?) (<=|>)\s+(-?\d+(?:\.\d+)?)")
 
+
+
+def _check_expansion(data: bytes, path: Path) -> None:
+    """Refuse a skops archive (a zip) whose members would unpack to more than the file size
+    limit (:func:`~assistlearn._files.max_file_bytes`): a 2 MB zip can hold gigabytes."""
+    try:
+        with zipfile.ZipFile(io.BytesIO(data)) as archive:
+            size = sum(info.file_size for info in archive.infolist())
+    except (zipfile.BadZipFile, ValueError, OSError):
+        return  # not a zip: skops says what it is below
+    limit = max_file_bytes()
+    if size > limit:
+        raise ModelFileError(f"model archive too large unpacked ({size / 2**20:.0f} MB; the limit is "
+                             f"{limit / 2**20:g} MB, set by ASSISTLEARN_MAX_FILE_MB)", file=path)
 
 class CARTPolicy(ClassifierMixin, BaseEstimator):
     """A CART decision tree from environment states to behavior ids.
@@ -260,10 +277,8 @@ class CARTPolicy(ClassifierMixin, BaseEstimator):
             types, or does not hold a fitted :class:`CARTPolicy`.
         """
         path = Path(path)
-        try:
-            data = path.read_bytes()
-        except OSError as exc:
-            raise ModelFileError(f"cannot read file ({exc.strerror or exc})", file=path) from None
+        data = read_bytes(path, error=ModelFileError)
+        _check_expansion(data, path)
         try:
             untrusted = sio.get_untrusted_types(data=data)
         except Exception as exc:  # noqa: BLE001 -- any failure to parse means "not a skops file"

@@ -18,6 +18,7 @@ from __future__ import annotations
 
 import math
 import os
+import stat
 import sqlite3
 from pathlib import Path
 from typing import Any
@@ -27,7 +28,7 @@ from sqlalchemy.engine import URL, make_url
 from sqlalchemy.exc import ArgumentError, DBAPIError, SQLAlchemyError
 from sqlalchemy.pool import StaticPool
 
-from ..errors import RepositoryError
+from ..errors import RepositoryError, UsageError
 from .models import ADDED_TABLES, APPLICATION, SCHEMA_VERSION, Base, Meta
 
 _SQLITE_MAGIC = b"SQLite format 3\x00"
@@ -113,14 +114,14 @@ def busy_timeout() -> float:
     except ValueError:
         value = math.nan
     if not math.isfinite(value) or not 0 <= value <= 86400:
-        raise ValueError(f"{_TIMEOUT_VARIABLE} must be a number of seconds in [0, 86400], got {text!r}")
+        raise UsageError(f"{_TIMEOUT_VARIABLE} must be a number of seconds in [0, 86400], got {text!r}")
     return value
 
 
 def _resolve(url_or_path: str | Path) -> tuple[URL, Path | None]:
     """The URL to connect to, and the file path when it is an SQLite file."""
     if not isinstance(url_or_path, (str, Path)):
-        raise ValueError(f"expected a path or database URL, got {url_or_path!r}")
+        raise UsageError(f"expected a path or database URL, got {url_or_path!r}")
     text = str(url_or_path)
     if text == ":memory:":
         return make_url("sqlite://"), None
@@ -150,6 +151,8 @@ def _inspect_file(path: Path, create: bool, fail) -> bool:
     if path.is_dir():
         raise fail("is a folder, not a database file")
     try:
+        if not stat.S_ISREG(path.stat().st_mode):  # a FIFO would block the read below for ever
+            raise fail("not a regular file (a device or FIFO is never opened)")
         with path.open("rb") as fh:
             head = fh.read(len(_SQLITE_MAGIC))
     except OSError as exc:

@@ -20,7 +20,7 @@ from sqlalchemy.exc import SQLAlchemyError
 from sqlalchemy.orm import Session
 
 from ..demonstrations.record import JOINT_NAMES, Demonstration
-from ..errors import DemonstrationError, RepositoryError
+from ..errors import DemonstrationError, RepositoryError, UsageError
 from ..states import MovementLabel, SpeechLabel
 from .models import DemonstrationRow, ImportBatch, JointFrame, ModelImport, ModelRow, Setting, UtteranceRow
 from .opening import open_engine, problem
@@ -269,9 +269,15 @@ class Repository:
 
     def demonstrators(self) -> list[str]:
         """The demonstrators who have demonstrations in the repository, sorted."""
+        return self._distinct(DemonstrationRow.demonstrator)
+
+    def behaviors(self) -> list[str]:
+        """The behaviors that have demonstrations in the repository, sorted."""
+        return self._distinct(DemonstrationRow.behavior)
+
+    def _distinct(self, column: Any) -> list[str]:
         with self._transaction("query") as s:
-            return list(s.scalars(select(DemonstrationRow.demonstrator).distinct().order_by(
-                DemonstrationRow.demonstrator)))
+            return list(s.scalars(select(column).distinct().order_by(column)))
 
     def imports(self) -> list[ImportInfo]:
         """Every import batch, oldest first."""
@@ -313,7 +319,7 @@ class Repository:
             wanted = sorted(batches) if trained_on is None else sorted(set(trained_on))
             unknown = [b for b in wanted if b not in batches]
             if unknown:
-                raise ValueError(f"no import batch {unknown[0]} in {self.location}")
+                raise UsageError(f"no import batch {unknown[0]} in {self.location}")
             model = ModelRow(name=name, kind=kind, created=_now(), uri=str(uri), params=params, metrics=metrics)
             s.add(model)
             s.flush()

@@ -26,7 +26,7 @@ from typing import Callable, Protocol
 
 import numpy as np
 
-from .._files import private_folder, write_json
+from .._files import exclusive_lock, file_stem, private_folder, write_json
 from ..activities import Activity
 from ..agents.candidates import CandidateSpec, available_actions
 from ..agents.base import TabularAgent
@@ -125,17 +125,30 @@ class Workspace:
     def prepare(self, seed: int = 0) -> tuple[Repository, CARTPolicy]:
         """Open the repository and the CART, building both on first use (and saying so)."""
         private_folder(self.folder)  # the repository, residents' policies and session logs
-        if not self.repository.exists():
-            from ..demonstrations.study import StudyConfig, simulate_study
-            from ..labeling import import_labeled
+        # One process at a time builds (the others wait, then find it built): a repository
+        # replaced under a session that has it open would lose that session's turns.
+        with exclusive_lock(self.folder / ".locks" / "prepare.lock", "the working folder is being prepared", wait=True):
+            for stale in self.folder.glob("behaviors.db.building*"):  # from a killed first run
+                stale.unlink(missing_ok=True)
+            if not self.repository.exists():
+                self._build_repository(seed)
+            return self._open(seed)
 
-            demos = simulate_study(self.activity, StudyConfig(seed=seed))
-            building = self.folder / "behaviors.db.building"
-            building.unlink(missing_ok=True)
+    def _build_repository(self, seed: int) -> None:
+        from ..demonstrations.study import StudyConfig, simulate_study
+        from ..labeling import import_labeled
+
+        demos = simulate_study(self.activity, StudyConfig(seed=seed))
+        building = self.folder / f"behaviors.db.building-{os.getpid()}"
+        try:
             with Repository(building) as repo:
                 import_labeled(repo, demos, activity=self.activity, source="simulated study")
             os.replace(building, self.repository)
-            self.notes.append(f"built the default behavior repository from the simulated study: {self.repository}")
+        finally:
+            building.unlink(missing_ok=True)
+        self.notes.append(f"built the default behavior repository from the simulated study: {self.repository}")
+
+    def _open(self, seed: int) -> tuple[Repository, CARTPolicy]:
         repo = Repository(self.repository, create=False)
         cart_path = self.folder / "cart.skops"
         if cart_path.exists():
@@ -147,6 +160,14 @@ class Workspace:
             repo.add_model("cart", "cart", str(cart_path))
             self.notes.append(f"trained the CART on the repository: {cart_path}")
         return repo, cart
+
+    def session_lock(self, user: str):
+        """The lock of ``user``'s sessions of this activity, held for a whole session: a second
+        session at the same time is refused (:class:`~assistlearn.errors.InUseError`), so the
+        stored policy counts every completed turn of both (never last writer wins)."""
+        name = f"{file_stem(user)}.{file_stem(self.activity.name)}.lock"
+        return exclusive_lock(self.folder / ".locks" / name,
+                              f"a session of {user} for {self.activity.name} is running in {self.folder}")
 
     def agent(self, user: str, repo: Repository, cart: CARTPolicy, seed: int) -> tuple[TabularAgent, PolicyInfo | None]:
         """The user's stored policy for this activity and what is known of it, or a new one (and ``None``)."""
@@ -178,6 +199,12 @@ def run_session(
     An interrupted session (Ctrl-C, or any error) still writes the turns it
     completed, with ``"interrupted": true``, before the exception goes on.
     """
+    with workspace.session_lock(user_name):
+        return _run_session(workspace, user_name, user, robot, seed=seed, max_turns=max_turns, log=log, on_turn=on_turn)
+
+
+def _run_session(workspace: Workspace, user_name: str, user: User, robot: Robot, *, seed: int, max_turns: int,
+                 log: Path | None, on_turn: Callable[[dict], None] | None) -> dict:
     repo, cart = workspace.prepare(seed)
     activity = workspace.activity
     record = None

@@ -45,7 +45,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from ..demonstrations.record import Demonstration
-from ..errors import RepositoryError
+from ..errors import RepositoryError, UsageError
 from ..labeling import movement_activity
 from ..repository.store import Repository
 from ..states import MovementLabel, SpeechLabel
@@ -70,7 +70,7 @@ class Choice:
 
     def __post_init__(self) -> None:
         if self.source not in SOURCES:
-            raise ValueError(f"unknown source {self.source!r} (choose from {', '.join(SOURCES)})")
+            raise UsageError(f"unknown source {self.source!r} (choose from {', '.join(SOURCES)})")
 
     @classmethod
     def of(cls, demonstration: Demonstration, source: str = "this_step") -> Choice:
@@ -148,7 +148,7 @@ def choose_demonstration(
         For an unknown rule or label, or ``"varied"`` without ``rng``.
     """
     if rule not in RULES:
-        raise ValueError(f"unknown rule {rule!r} (choose from {', '.join(RULES)})")
+        raise UsageError(f"unknown rule {rule!r} (choose from {', '.join(RULES)})")
     if rule == "varied" and not isinstance(rng, np.random.Generator):
         raise ValueError(f"rule 'varied' needs a numpy.random.Generator as rng, got {rng!r}")
     speech, movement = SpeechLabel.parse(speech), MovementLabel.parse(movement)

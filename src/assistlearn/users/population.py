@@ -58,6 +58,7 @@ import numpy as np
 import yaml
 
 from ..activities import Activity
+from ..errors import UsageError
 from ..states import N_LABELS, FunctioningState, label_pair
 
 KINDS = ("global", "by-functioning", "by-step", "graded", "drifting", "mixed")
@@ -125,7 +126,7 @@ def _segments(rng: np.random.Generator, activity: Activity) -> list[list[str]]:
     """The activity's steps in 2 to 4 contiguous segments."""
     steps = list(activity.step_ids)
     if len(steps) < 2:
-        raise ValueError(f"activity {activity.name!r} has one step: its users cannot differ along it")
+        raise UsageError(f"activity {activity.name!r} has one step: its users cannot differ along it")
     g = int(rng.integers(2, min(4, len(steps)) + 1))
     cuts = np.sort(rng.choice(np.arange(1, len(steps)), size=g - 1, replace=False))
     return [steps[a:b] for a, b in zip([0, *cuts.tolist()], [*cuts.tolist(), len(steps)])]
@@ -210,7 +211,7 @@ def _structure(rng: np.random.Generator, activity: Activity, kind: str) -> dict[
         if rng.random() < 1 / 3:
             out["drift"] = _drift(rng, lambda prev: _mixed(rng, segments, groups, prev), out["_pair"])
         return out
-    raise ValueError(f"unknown kind of user {kind!r} (choose from {', '.join(KINDS)})")
+    raise UsageError(f"unknown kind of user {kind!r} (choose from {', '.join(KINDS)})")
 
 
 def user_name(kind: str, i: int, n: int) -> str:
@@ -227,7 +228,7 @@ def generate_profiles(activity: Activity, kind: str, n: int, seed: int) -> list[
         For an unknown kind, ``n < 1`` or a negative seed.
     """
     if kind not in KINDS:
-        raise ValueError(f"unknown kind of user {kind!r} (choose from {', '.join(KINDS)})")
+        raise UsageError(f"unknown kind of user {kind!r} (choose from {', '.join(KINDS)})")
     if n < 1:
         raise ValueError(f"n must be at least 1, got {n}")
     if seed < 0:

@@ -10,6 +10,7 @@ from __future__ import annotations
 from importlib import import_module
 from typing import Any
 
+from ...errors import MissingExtraError, UsageError
 from ..interface import Robot
 
 BACKENDS = {
@@ -24,9 +25,15 @@ BACKENDS = {
 def backend_class(name: str) -> type[Robot]:
     """The class of the backend called ``name``."""
     if name not in BACKENDS:
-        raise ValueError(f"unknown robot backend {name!r} (choose from {', '.join(BACKENDS)})")
+        raise UsageError(f"unknown robot backend {name!r} (choose from {', '.join(BACKENDS)})")
     module, cls = BACKENDS[name]
-    return getattr(import_module(f"{__name__}.{module}"), cls)
+    try:
+        loaded = import_module(f"{__name__}.{module}")
+    except ModuleNotFoundError as exc:
+        if exc.name is None or exc.name.split(".")[0] == "assistlearn":
+            raise  # a missing module of our own is a bug, not an install to fix
+        raise MissingExtraError(exc.name.split(".")[0], None, f"the {name} robot backend") from exc
+    return getattr(loaded, cls)
 
 
 def make_robot(name: str, **options: Any) -> Robot:

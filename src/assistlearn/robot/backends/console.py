@@ -7,6 +7,7 @@ from typing import TextIO
 
 import numpy as np
 
+from ..._text import plural
 from ..interface import Robot, Trajectory
 from ..model import Expression
 
@@ -66,7 +67,7 @@ class ConsoleRobot(Robot):
 def describe_motion(trajectory: Trajectory, max_velocity: float) -> str:
     """``"42 frames over 1.4 s, peak right shoulder 1.2 rad"`` (see :class:`ConsoleRobot`)."""
     q = trajectory.joints
-    text = f"{trajectory.n_frames} frames over {trajectory.duration:.1f} s"
+    text = f"{plural(trajectory.n_frames, 'frame')} over {trajectory.duration:.1f} s"
     excursion = np.abs(q - q[0])
     frame, joint = np.unravel_index(np.argmax(excursion), excursion.shape)
     if excursion[frame, joint] < 1e-3:

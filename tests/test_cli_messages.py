@@ -1,0 +1,122 @@
+"""What the command says when something is missing or wrong: extras, user errors, bugs, small words."""
+
+from __future__ import annotations
+
+import json
+import os
+import subprocess
+import sys
+
+import pytest
+from rich.text import Text
+from typer.main import get_command
+
+from assistlearn import __version__
+from assistlearn._text import plural
+from assistlearn.cli import app
+from assistlearn.errors import AssistlearnError, MissingExtraError, UsageError, require
+from cli_support import assert_ok, assert_user_error, edit_line, run
+
+
+def _run_without(module: str, *argv: str, cwd) -> subprocess.CompletedProcess:
+    # The module cannot be imported (None in sys.modules), as when its extra is not installed.
+    code = (f"import sys; sys.modules[{module!r}] = None; from assistlearn.cli import main; "
+            f"sys.argv = ['assistlearn', *{list(argv)!r}]; main()")
+    env = {k: v for k, v in os.environ.items() if k not in ("ASSISTLEARN_DEBUG", "ASSISTLEARN_PROGRESS")}
+    return subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, cwd=cwd, env=env, timeout=120)
+
+
+@pytest.mark.parametrize("module", ["cv2", "mediapipe"])
+def test_a_missing_extra_is_one_line_with_the_install_command(module, tmp_path) -> None:
+    video = tmp_path / "clip.mp4"
+    video.write_bytes(b"\0" * 64)
+    result = _run_without(module, "ingest", "video", str(video), cwd=tmp_path)
+    assert result.returncode == 2, result.stderr
+    lines = result.stderr.strip().splitlines()
+    assert len(lines) == 1, result.stderr
+    assert lines[0].startswith("error: ") and "[video]" in lines[0]  # mediapipe imports cv2: either names the extra
+    assert ".venv/bin/pip install -e '.[video]'" in lines[0]
+
+
+def test_a_missing_core_dependency_names_the_reinstall(tmp_path) -> None:
+    with pytest.raises(MissingExtraError, match=r"install -e \. ") as info:
+        require("assistlearn_no_such_module", None, "testing")
+    assert isinstance(info.value, AssistlearnError) and isinstance(info.value, ImportError)
+
+
+def _help_texts(command, path=()):
+    yield path, command.help or ""
+    for param in command.params:
+        yield path, getattr(param, "help", None) or ""
+    for name, sub in getattr(command, "commands", {}).items():
+        yield from _help_texts(sub, path + (name,))
+
+
+def test_no_help_text_loses_brackets_to_rich_markup() -> None:
+    # typer renders help as rich markup: a bare "[video]" is a style tag and vanishes.
+    for path, text in _help_texts(get_command(app)):
+        assert Text.from_markup(text).plain == text.replace("\\[", "["), (path, text)
+    result = run("ingest", "video", "--help")
+    assert_ok(result)
+    assert "(the [video] extra)" in result.stdout
+
+
+def test_version() -> None:
+    result = run("--version")
+    assert_ok(result)
+    assert result.stdout.strip() == f"assistlearn {__version__}"
+
+
+def test_plural() -> None:
+    assert (plural(1, "utterance"), plural(0, "utterance"), plural(2, "body", "bodies")) == ("1 utterance", "0 utterances", "2 bodies")
+
+
+def test_ingest_audio_with_a_transcript_says_1_utterance(tmp_path) -> None:
+    wav, transcript = tmp_path / "talk.wav", tmp_path / "talk.txt"
+    wav.write_bytes(b"")  # not read: the transcript stands in for recognition
+    transcript.write_text("0.5 2.0 Please pour the water into the cup.\n", encoding="utf-8")
+    result = run("ingest", "audio", wav, "--transcript", transcript)
+    assert_ok(result)
+    assert "1 utterance -> " in result.stdout
+    assert len(json.loads((tmp_path / "talk.json").read_text(encoding="utf-8"))) == 1
+
+
+def test_demos_check_all_lists_every_bad_record(demos_file, tmp_path) -> None:
+    bad = edit_line(demos_file, tmp_path / "bad.jsonl", 2, lambda r: r.update(behavior="dance"))
+    edit_line(bad, bad, 6, lambda r: r.pop("behavior"))
+    first = assert_user_error(run("demos", "check", bad), "line 2")
+    assert "line 6" not in first
+    result = run("demos", "check", bad, "--all")
+    assert result.exit_code == 2, result.output
+    lines = result.stderr.strip().splitlines()
+    assert len(lines) == 3 and "line 2" in lines[0] and "line 6" in lines[1], lines
+    assert lines[2].startswith(f"{bad}: 2 bad records of ")
+    assert_ok(run("demos", "check", demos_file, "--all"))
+
+
+@pytest.mark.parametrize("option", ["--behavior", "--demonstrator", "--speech"])
+def test_repo_list_of_an_unknown_name_is_a_user_error(option, demos_file, tmp_path) -> None:
+    db = tmp_path / "x.db"
+    assert_ok(run("repo", "import", demos_file, "--db", db))
+    assert_user_error(run("repo", "list", "--db", db, option, "nosuch"), "nosuch")
+
+
+def test_a_bug_shows_its_traceback_and_says_it_is_a_bug(monkeypatch, tmp_path) -> None:
+    import assistlearn.users.population as population
+
+    def broken(*args, **kwargs):
+        raise ValueError("an internal mistake")
+
+    monkeypatch.setattr(population, "write_population", broken)
+    result = run("users", "generate", "--kind", "global", "--out", tmp_path)
+    assert result.exit_code == 1, result.output
+    assert "Traceback" in result.stderr and "ValueError: an internal mistake" in result.stderr
+    assert result.stderr.strip().splitlines()[-1].startswith("this is a bug in assistlearn")
+
+
+def test_a_bad_option_value_is_a_usage_error_and_a_value_error() -> None:
+    from assistlearn.users.population import write_population
+
+    with pytest.raises(UsageError, match="unknown kind of user 'nosuch'") as info:
+        write_population("unused", None, "nosuch", 1, 0)
+    assert isinstance(info.value, ValueError)
