@@ -120,3 +120,55 @@ def test_a_bad_option_value_is_a_usage_error_and_a_value_error() -> None:
     with pytest.raises(UsageError, match="unknown kind of user 'nosuch'") as info:
         write_population("unused", None, "nosuch", 1, 0)
     assert isinstance(info.value, ValueError)
+
+
+def test_the_console_robot_never_prints_control_characters():
+    import io
+
+    from assistlearn.robot.backends import make_robot
+
+    stream = io.StringIO()
+    make_robot("console", stream=stream)._line(0.0, "[say] Fill \x1b[2Jthe kettle\r\x07 \ud800 thé")
+    out = stream.getvalue()
+    assert out == "[say] Fill \\x1b[2Jthe kettle\\r\\x07 \\ud800 thé\n"
+    assert not any(ord(c) < 32 for c in out[:-1])
+
+
+def test_a_lone_surrogate_is_refused_by_check_and_import_before_a_database_exists(tmp_path) -> None:
+    from assistlearn.activities import load_activity
+    from assistlearn.demonstrations.jsonl import write_jsonl
+    from assistlearn.demonstrations.study import StudyConfig, simulate_study
+
+    demos = [d for d in simulate_study(load_activity("tea-making"), StudyConfig(n_demonstrators=1)) if d.utterances][:2]
+    good = tmp_path / "good.jsonl"
+    write_jsonl(good, demos)
+    records = [json.loads(line) for line in good.read_text().splitlines()]
+    records[1]["utterances"][0]["text"] += "\ud800"
+    bad = tmp_path / "bad.jsonl"
+    bad.write_text("".join(json.dumps(r) + "\n" for r in records))  # json escapes the surrogate
+    for args in (("demos", "check", bad), ("repo", "import", bad, "--db", tmp_path / "new.db")):
+        line = assert_user_error(run(*args), bad, "utterances.0.text")
+        assert "not valid Unicode" in line
+    assert not (tmp_path / "new.db").exists()
+
+
+def _skeleton_csv(path, frames: int, far: bool = False):
+    from assistlearn.ingest.track import USED_JOINTS
+
+    rows = ["frame,joint,x,y,z"]
+    for f in range(frames):
+        for i, joint in enumerate(USED_JOINTS):
+            x = 1e308 if far and f == 0 and i == 0 else 0.1 * i + 0.01 * f
+            rows.append(f"{f},{joint},{x},{0.3 - 0.05 * i},2.0")
+    path.write_text("\n".join(rows) + "\n")
+    return path
+
+
+def test_a_one_frame_track_is_unusable_and_a_coordinate_past_any_sensor_is_refused(tmp_path) -> None:
+    one = _skeleton_csv(tmp_path / "one.csv", 1)
+    result = run("ingest", "skeleton", one)
+    assert_ok(result)
+    assert "unusable: one frame only" in " ".join(result.output.split())
+    far = _skeleton_csv(tmp_path / "far.csv", 10, far=True)
+    line = assert_user_error(run("ingest", "skeleton", far), far)
+    assert "more than 100 m from the sensor" in line

@@ -237,3 +237,17 @@ def test_learn_returns_the_agent_and_predict_changes_nothing(tea, name):
         agent.predict(s, deterministic=False)
         agent.predict(s)
     assert all(np.array_equal(before[k], getattr(agent, k)) for k in before)
+
+
+def test_a_policy_archive_that_unpacks_too_large_is_refused(tea, tmp_path, monkeypatch):
+    agent = PooledLearner(_spec(tea, "oracle"), seed=1)
+    path = agent.save(tmp_path / "p.npz")
+    with np.load(path) as data:
+        arrays = {k: data[k] for k in data.files}
+    np.savez_compressed(tmp_path / "bomb.npz", **arrays, padding=np.zeros(2**19))  # 4 MB of zeros, a few KB zipped
+    monkeypatch.setenv("ASSISTLEARN_MAX_FILE_MB", "1")
+    assert (tmp_path / "bomb.npz").stat().st_size < 2**20
+    with pytest.raises(ModelFileError, match="too large unpacked"):
+        load_agent(tmp_path / "bomb.npz")
+    with pytest.raises(ModelFileError, match="too large unpacked"):
+        load_agent(io.BytesIO((tmp_path / "bomb.npz").read_bytes()))

@@ -9,3 +9,9 @@ def plural(n: int, word: str, many: str | None = None) -> str:
     ``many`` is the plural when it is not ``word + "s"`` (``plural(n, "body", "bodies")``).
     """
     return f"{n} {word if n == 1 else (many or word + 's')}"
+
+
+def printable(text: str) -> str:
+    """``text`` safe for a terminal: control characters (an ANSI escape, a carriage return) and
+    lone surrogates written as their escapes (``\\x1b``), everything else as it is."""
+    return "".join(ch if ch.isprintable() else ch.encode("unicode_escape", "backslashreplace").decode("ascii") for ch in text)

@@ -14,6 +14,7 @@ import io
 from pathlib import Path
 from typing import BinaryIO, Union
 
+from .._files import check_archive_expansion, read_bytes
 from ..errors import ModelFileError
 from .base import TabularAgent, _read
 from .candidates import CandidateSpec
@@ -59,13 +60,12 @@ def load_agent(file: str | Path | BinaryIO, source: str | Path | None = None) ->
     """Load any learner's saved policy (a path or a binary file object): the file's format names its learner."""
     if isinstance(file, (str, Path)):
         source = file if source is None else source
-        try:
-            file = io.BytesIO(Path(file).read_bytes())
-        except FileNotFoundError:
-            raise ModelFileError("no such file", file=source) from None
-        except OSError as exc:
-            raise ModelFileError(f"cannot read file ({exc.strerror or exc})", file=source) from None
-    data = file.read()
+        if not Path(file).exists():
+            raise ModelFileError("no such file", file=source)
+        data = read_bytes(file, error=ModelFileError)  # regular files only, size-limited
+    else:
+        data = file.read()
+    check_archive_expansion(data, file=source, error=ModelFileError)
     try:
         fmt = _read(io.BytesIO(data))[1].get("format")
     except Exception:  # noqa: BLE001  the loader below names what is wrong

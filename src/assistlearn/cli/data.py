@@ -151,9 +151,10 @@ def ingest_skeleton_cmd(
                              body_id=body_id)
     write_joint_track_json(result, target)
     status = "usable" if result.usable else f"unusable: {result.unusable_reason}"
+    activity = f"{movement_activity(result.joints):.4f} rad/frame" if len(result.joints) >= 2 else "none (one frame)"
     console.print(
         f"{plural(len(result.joints), 'frame')} at {result.rate_hz:g} Hz, {result.filled_frames} filled, "
-        f"movement activity {movement_activity(result.joints):.4f} rad/frame, {status} -> {target}"
+        f"movement activity {activity}, {status} -> {target}"
     )
     for warning in result.warnings:
         err.print(f"warning: {warning}")

@@ -147,6 +147,8 @@ class Demonstration:
         reason = data.get("unusable_reason")
         if reason is not None and not isinstance(reason, str):
             raise fail(f"expected a string or null, got {reason!r}", "unusable_reason")
+        if reason is not None:
+            unicode_text(reason, "unusable_reason", fail)
         labels = data.get("labels") or {}
         if not isinstance(labels, dict):
             raise fail(f"expected an object or null, got {labels!r}", "labels")
@@ -190,13 +192,22 @@ def _mapping(data: dict[str, Any], key: str, fail) -> dict[str, Any]:
     return data[key]
 
 
+def unicode_text(value: str, where: str, fail) -> str:
+    """``value`` if it can be stored as UTF-8 (by a file or any database); lone surrogates cannot."""
+    try:
+        value.encode("utf-8")
+    except UnicodeEncodeError:
+        raise fail("the string is not valid Unicode text", where) from None
+    return value
+
+
 def _string(data: dict[str, Any], key: str, where: str, fail) -> str:
     if key not in data:
         raise fail("missing required field", where)
     value = data[key]
     if not isinstance(value, str) or not value:
         raise fail(f"expected a non-empty string, got {value!r}", where)
-    return value
+    return unicode_text(value, where, fail)
 
 
 def _vocabulary(kind, data: dict[str, Any], key: str, where: str, fail, optional: bool = False):
@@ -217,6 +228,7 @@ def _utterance(u: Any, i: int, fail) -> Utterance:
     text = u.get("text")
     if not isinstance(text, str):
         raise fail(f"expected a string, got {text!r}", f"{where}.text")
+    unicode_text(text, f"{where}.text", fail)
     for key in ("start", "end"):
         value = u.get(key)
         if not _is_number(value) or not math.isfinite(value) or value < 0:
@@ -226,6 +238,8 @@ def _utterance(u: Any, i: int, fail) -> Utterance:
     audio = u.get("audio")
     if audio is not None and not isinstance(audio, str):
         raise fail(f"expected a path string or null, got {audio!r}", f"{where}.audio")
+    if audio is not None:
+        unicode_text(audio, f"{where}.audio", fail)
     return Utterance(float(u["start"]), float(u["end"]), text, audio)
 
 

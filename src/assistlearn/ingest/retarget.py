@@ -316,12 +316,15 @@ class RetargetResult:
 
     @property
     def usable(self) -> bool:
-        return self.lost_fraction <= self.max_lost_fraction
+        # A movement label needs motion: at least two frames (Eqs 4-5).
+        return self.n_frames >= 2 and self.lost_fraction <= self.max_lost_fraction
 
     @property
     def unusable_reason(self) -> str | None:
         if self.usable:
             return None
+        if self.n_frames < 2:
+            return "one frame only: a movement needs at least two"
         lost, limit = f"{self.lost_fraction:.0%}", f"{self.max_lost_fraction:.0%}"
         if lost == limit:
             lost, limit = f"{self.lost_fraction:.1%}", f"{self.max_lost_fraction:.1%}"

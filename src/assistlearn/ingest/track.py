@@ -61,6 +61,10 @@ def _place(where: Where) -> str:
     return f"line {where['line']}" if "line" in where else str(where.get("field"))
 
 
+MAX_DISTANCE_M = 100.0
+"""No body tracker sees a joint farther than this (meters): a larger coordinate is a unit or file error."""
+
+
 def build_track(
     path: Path,
     rows: Mapping[int, Mapping[str, np.ndarray]],
@@ -90,10 +94,16 @@ def build_track(
     Raises
     ------
     SkeletonError
-        If the frame numbers span more than :data:`MAX_FRAMES`, or the times do
-        not increase with the frame number (naming the place of the later one).
+        If the frame numbers span more than :data:`MAX_FRAMES`, a position is farther than
+        :data:`MAX_DISTANCE_M` from the sensor, or the times do not increase with the
+        frame number (naming the place of the later one).
     """
     first, last = min(rows), max(rows)
+    for frame, joints in rows.items():
+        for joint, xyz in joints.items():
+            if np.nanmax(np.abs(xyz), initial=0.0) > MAX_DISTANCE_M:
+                raise SkeletonError(f"joint {joint!r} at frame {frame} is more than {MAX_DISTANCE_M:g} m from the sensor",
+                                    file=path, field=frame_field)
     if last - first + 1 > MAX_FRAMES:
         raise SkeletonError(
             f"frame numbers run from {first} to {last}, more than {MAX_FRAMES} frames", file=path, field=frame_field

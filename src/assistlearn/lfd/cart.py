@@ -20,7 +20,6 @@ from __future__ import annotations
 
 import io
 import re
-import zipfile
 from collections.abc import Sequence
 from pathlib import Path
 from typing import TYPE_CHECKING
@@ -32,7 +31,7 @@ from sklearn.tree import DecisionTreeClassifier, export_text
 from sklearn.utils.multiclass import check_classification_targets
 from sklearn.utils.validation import check_is_fitted, validate_data
 
-from .._files import max_file_bytes, read_bytes
+from .._files import check_archive_expansion, read_bytes
 from ..errors import ModelFileError
 from ..states import ActivityState, FunctioningState
 from .features import FEATURES
@@ -53,19 +52,6 @@ TRUSTED_TYPES = ("assistlearn.lfd.cart.CARTPolicy", "sklearn.tree._tree.Tree")
 _SPLIT = re.compile(r"([\w.-]+(?:=[\w.-]+)?) (<=|>)\s+(-?\d+(?:\.\d+)?)")
 
 
-
-def _check_expansion(data: bytes, path: Path) -> None:
-    """Refuse a skops archive (a zip) whose members would unpack to more than the file size
-    limit (:func:`~assistlearn._files.max_file_bytes`): a 2 MB zip can hold gigabytes."""
-    try:
-        with zipfile.ZipFile(io.BytesIO(data)) as archive:
-            size = sum(info.file_size for info in archive.infolist())
-    except (zipfile.BadZipFile, ValueError, OSError):
-        return  # not a zip: skops says what it is below
-    limit = max_file_bytes()
-    if size > limit:
-        raise ModelFileError(f"model archive too large unpacked ({size / 2**20:.0f} MB; the limit is "
-                             f"{limit / 2**20:g} MB, set by ASSISTLEARN_MAX_FILE_MB)", file=path)
 
 class CARTPolicy(ClassifierMixin, BaseEstimator):
     """A CART decision tree from environment states to behavior ids.
@@ -278,7 +264,7 @@ class CARTPolicy(ClassifierMixin, BaseEstimator):
         """
         path = Path(path)
         data = read_bytes(path, error=ModelFileError)
-        _check_expansion(data, path)
+        check_archive_expansion(data, file=path, error=ModelFileError)
         try:
             untrusted = sio.get_untrusted_types(data=data)
         except Exception as exc:  # noqa: BLE001 -- any failure to parse means "not a skops file"

@@ -16,7 +16,7 @@ import numpy as np
 from sqlalchemy import ColumnElement, select
 from sqlalchemy.orm import Session
 
-from ..demonstrations.record import Demonstration, Utterance, validate_joints
+from ..demonstrations.record import Demonstration, Utterance, unicode_text, validate_joints
 from ..errors import DemonstrationError, RepositoryError
 from ..states import ActivityState, FunctioningState, MovementLabel, SpeechLabel, _Vocabulary
 from .models import JOINT_COLUMNS, DemonstrationRow, JointFrame, UtteranceRow
@@ -108,12 +108,7 @@ def _is_real(value: Any) -> bool:
 def _text(value: Any, field: str, fail) -> str:
     if not isinstance(value, str):
         raise fail(f"expected a string, got {value!r}", field)
-    try:
-        value.encode("utf-8")
-    except UnicodeEncodeError:
-        # Lone surrogates cannot be stored as UTF-8 by any database.
-        raise fail("the string is not valid Unicode text", field) from None
-    return value
+    return unicode_text(value, field, fail)
 
 
 def _name(value: Any, field: str, fail) -> str:

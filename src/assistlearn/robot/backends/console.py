@@ -7,7 +7,7 @@ from typing import TextIO
 
 import numpy as np
 
-from ..._text import plural
+from ..._text import plural, printable
 from ..interface import Robot, Trajectory
 from ..model import Expression
 
@@ -42,7 +42,7 @@ class ConsoleRobot(Robot):
 
     def _line(self, start: float, text: str) -> None:
         prefix = f"{start:6.2f} s " if self.timestamps else ""
-        print(prefix + text, file=self.stream)
+        print(prefix + printable(text), file=self.stream)  # a recorded utterance may hold escapes
 
     def _say(self, text: str, when: float, start: float) -> None:
         self._line(when, f"[say] {text}")
