@@ -172,3 +172,13 @@ def test_a_one_frame_track_is_unusable_and_a_coordinate_past_any_sensor_is_refus
     far = _skeleton_csv(tmp_path / "far.csv", 10, far=True)
     line = assert_user_error(run("ingest", "skeleton", far), far)
     assert "more than 100 m from the sensor" in line
+
+
+def test_the_command_line_never_prints_control_characters_from_data() -> None:
+    import io
+
+    from assistlearn.cli._common import _Console
+
+    out = io.StringIO()
+    _Console(file=out, markup=False, width=200).print("utterance: Fill \x1b[2Jthe kettle\nnext line")
+    assert out.getvalue() == "utterance: Fill \\x1b[2Jthe kettle\nnext line\n"

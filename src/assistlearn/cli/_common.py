@@ -15,6 +15,7 @@ from rich.markup import escape
 from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeElapsedColumn
 from rich.table import Table
 
+from .._text import printable
 from ..errors import AssistlearnError
 
 app = typer.Typer(
@@ -51,8 +52,16 @@ app.add_typer(repo_app, name="repo")
 app.add_typer(users_app, name="users")
 # Markup off: file names, ids and texts from the user's data are printed as they are
 # (a '[/]' in a record must neither vanish nor crash the error message).
-console = Console(markup=False)
-err = Console(stderr=True, markup=False)
+class _Console(Console):
+    """A console that writes the control characters of a text (an ANSI escape in a recorded
+    utterance, a file name) as escapes: data from files never drives the terminal."""
+
+    def print(self, *objects, **kwargs) -> None:
+        super().print(*(printable(o, keep="\n\t") if isinstance(o, str) else o for o in objects), **kwargs)
+
+
+console = _Console(markup=False)
+err = _Console(stderr=True, markup=False)
 
 
 MAX_SEED = 2**32 - 1
@@ -159,7 +168,7 @@ def _print_table(title: str, header, rows) -> None:
     for h in header:
         table.add_column(h)
     for row in rows:
-        table.add_row(*[str(c) for c in row])
+        table.add_row(*[printable(str(c)) for c in row])
     console.print(table)
 
 
