@@ -22,7 +22,7 @@ from typing import Callable, Sequence
 import numpy as np
 
 from ..states import N_LABELS
-from ..users.env import cumulative
+from ..users.env import cumulative, step_cdf
 from ..users.model import UserModel
 from . import _kernel, evidence, rules
 from .candidates import CandidateSpec
@@ -126,9 +126,7 @@ def _world(runs: Sequence[RunSpec]) -> tuple[_kernel.World, list, int]:
     models = [m for p in phases for _, m in p]
     cdf_fnc, model_index = _stack_unique(models, lambda m: cumulative(m.T_fnc))
     cdf_ac, _ = _stack_unique(models, lambda m: cumulative(m.T_ac))
-    cdf_step, _ = _stack_unique(
-        models, lambda m: cumulative(np.where(m.step_next.sum(1, keepdims=True) > 0, m.step_next, 1.0))
-    )
+    cdf_step, _ = _stack_unique(models, step_cdf)
     start = np.full((len(runs), P), np.iinfo(np.int64).max, dtype=np.int64)
     phase_model = np.zeros((len(runs), P), dtype=np.int64)
     phase_optimal = np.zeros((len(runs), P), dtype=np.int64)
@@ -265,5 +263,5 @@ def _greedy_policies(kind, qp, pp, world, cands, lr, stream) -> np.ndarray:
             cells = lr.cells[lr.cells_of[r, p]]
             policy[r] = evidence.greedy_table(cells, lr.succ[r], lr.fail[r], lr.score[r], table, lr.keys[r], ks, state_level)
         else:
-            policy[r] = [rules.argmax_keys(lr.q[r, s], table[s], lr.keys[r, s]) for s in range(S)]
+            policy[r] = rules.greedy_table(lr.q[r], table, lr.keys[r])
     return policy

@@ -107,4 +107,4 @@ class QLearningUCB(TabularAgent):
     def greedy_policy(self) -> np.ndarray:
         """The greedy action of every state."""
         cand = self.candidate_mask(np.arange(self.n_states))
-        return np.array([rules.argmax_keys(self.q[s], cand[s], self.keys[s]) for s in range(self.n_states)])
+        return rules.greedy_table(self.q, cand, self.keys)

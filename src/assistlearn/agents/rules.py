@@ -128,6 +128,15 @@ def argmax_keys(values_s, cand, keys_s):
     return act
 
 
+@njit(cache=True)
+def greedy_table(values, cand_table, keys):
+    """``(n_states,)`` :func:`argmax_keys` of every state (the greedy policy of a Q table)."""
+    out = np.empty(values.shape[0], dtype=np.int64)
+    for s in range(values.shape[0]):
+        out[s] = argmax_keys(values[s], cand_table[s], keys[s])
+    return out
+
+
 # -- Q-learning with UCB (the paper's learner) -------------------------------------------
 @njit(cache=True)
 def ucb_choose(q_s, counts_s, visits_s, lam, cand, keys_s):

@@ -22,6 +22,12 @@ def cumulative(p: np.ndarray) -> np.ndarray:
     return c / c[..., -1:]
 
 
+def step_cdf(model: UserModel) -> np.ndarray:
+    """``step_next`` as CDFs for :func:`~assistlearn.users.step.user_step`; the terminal row
+    (no next step) gets a uniform placeholder it never draws from."""
+    return cumulative(np.where(model.step_next.sum(1, keepdims=True) > 0, model.step_next, 1.0))
+
+
 class AssistanceEnv(gym.Env):
     """One user with a cognitive model doing one activity; the agent is the robot.
 
@@ -91,7 +97,7 @@ class AssistanceEnv(gym.Env):
                 m,
                 cumulative(m.T_fnc),
                 cumulative(m.T_ac),
-                cumulative(np.where(m.step_next.sum(1, keepdims=True) > 0, m.step_next, 1.0)),
+                step_cdf(m),
             )
             for m in (phase.model for phase in self.phases)
         ]
