@@ -38,7 +38,7 @@ class QLearningConfig:
     """Admit the next proposed behavior once the candidates were tried this often each (on average) and none helped."""
     share_labels: bool = False
     """Narrow every state's candidates to the labels that have helped this user in any state
-    (:func:`~assistlearn.agents.candidates.helpful_labels`); a state whose narrowed candidates
+    (:func:`~assistlearn.agents.rules.candidates`); a state whose narrowed candidates
     never help opens all labels. Off is the paper's learner."""
 
     def __post_init__(self) -> None:

@@ -192,7 +192,7 @@ def simulate_study(activity: Activity, config: StudyConfig | None = None) -> lis
         once by every demonstrator (tea-making: 15 x 18 = 270 records, where the
         paper has 15 x 17 = 255 because its Table 1 omits "remind").
     config
-        The settings; the default is :class:`StudyConfig()`.
+        The settings; the default is ``StudyConfig()``.
 
     Returns
     -------

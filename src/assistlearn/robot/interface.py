@@ -185,7 +185,7 @@ class Trajectory:
 
     @property
     def duration(self) -> float:
-        """Seconds: each frame lasts one frame period (as :attr:`Demonstration.duration`)."""
+        """Seconds: each frame lasts one frame period (as :attr:`~assistlearn.demonstrations.Demonstration.duration`)."""
         return self.n_frames / self.rate_hz
 
     @property
