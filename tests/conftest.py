@@ -137,3 +137,28 @@ def corrupt_db(tmp_path) -> Path:
     path = tmp_path / "corrupt.db"
     path.write_bytes(np.random.default_rng(0).bytes(8192))
     return path
+
+
+# -- the repository's back ends: SQLite, and a PostgreSQL server of the tests' own ---------
+
+
+@pytest.fixture(scope="session")
+def postgres():
+    """A PostgreSQL server started once for the whole run (``pg_support``); stopped at the end."""
+    from pg_support import PostgresServer
+
+    server = PostgresServer()
+    yield server
+    server.close()
+
+
+@pytest.fixture(params=["sqlite", "postgresql"])
+def new_db(request, tmp_path):
+    """``new_db()``: the URL of a new, empty database on the back end of the parameter.
+
+    SQLite: a file in the test's folder; PostgreSQL: a new database on the session's server.
+    """
+    if request.param == "postgresql":
+        return request.getfixturevalue("postgres").new_database
+    files = iter(range(1_000_000))
+    return lambda: f"sqlite:///{tmp_path / f'repository-{next(files)}.db'}"

@@ -81,6 +81,17 @@ def number_option(default, *names: str, min: float | None = None, max: float | N
     return typer.Option(default, *names, min=min, max=max, callback=_finite, help=help)
 
 
+DEFAULT_DB = "behaviors.db"
+"""Where every command's repository is when neither ``--db`` nor ``ASSISTLEARN_DB`` says."""
+DB_VARIABLE = "ASSISTLEARN_DB"
+
+
+def db_option(default: str | None = DEFAULT_DB, help: str = "Repository: an SQLite file or a database URL "
+              "(postgresql+psycopg://user@host/db)."):
+    """The ``--db`` option every command takes: ``ASSISTLEARN_DB`` if set, else :data:`DEFAULT_DB`."""
+    return typer.Option(default, "--db", envvar=DB_VARIABLE, show_envvar=True, help=help)
+
+
 def seed_option(help: str):
     """A seed option: an integer in ``[0, MAX_SEED]``, checked as it is parsed."""
     return typer.Option(0, min=0, max=MAX_SEED, help=help)

@@ -2,8 +2,11 @@
 
 Opening never modifies a database that is not already an assistlearn
 repository: it is inspected first (read-only for SQLite files) and refused with
-a :class:`~assistlearn.errors.RepositoryError` naming the file. A repository
-of this schema version that lacks a table added since (``ADDED_TABLES``) gets it.
+a :class:`~assistlearn.errors.RepositoryError` naming the file. A new
+repository is created at the newest schema revision (:mod:`.migrating`); one at
+an older revision is refused with the command that upgrades it
+(``assistlearn repo upgrade``, :func:`open_engine` with ``upgrade=True``), and
+one at a revision newer than this assistlearn knows is refused.
 
 A write interrupted by a crash leaves a hot journal (``X.db-journal``) or a
 write-ahead log beside the file; SQLite restores the last committed state from it,
@@ -20,15 +23,17 @@ import math
 import os
 import stat
 import sqlite3
+from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
-from sqlalchemy import Engine, create_engine, event, insert, inspect, select
+from sqlalchemy import Connection, Engine, create_engine, event, inspect, select
 from sqlalchemy.engine import URL, make_url
 from sqlalchemy.exc import ArgumentError, DBAPIError, SQLAlchemyError
 from sqlalchemy.pool import StaticPool
 
 from ..errors import RepositoryError, UsageError
+from . import migrating
 from .models import ADDED_TABLES, APPLICATION, SCHEMA_VERSION, Base, Meta
 
 _SQLITE_MAGIC = b"SQLite format 3\x00"
@@ -42,8 +47,19 @@ _RECOVERY_FILES = ("-journal", "-wal")
 _SQLITE_BUSY, _SQLITE_LOCKED, _SQLITE_READONLY, _SQLITE_CORRUPT, _SQLITE_NOTADB = 5, 6, 8, 11, 26
 
 
-def open_engine(url_or_path: str | Path, *, create: bool) -> tuple[Engine, str]:
-    """An engine on a checked repository, and where it is (file, or URL without password).
+def open_engine(url_or_path: str | Path, *, create: bool, upgrade: bool = False) -> tuple[Engine, str, str | None]:
+    """An engine on a checked repository, where it is (file, or URL without password), and
+    the revision it was at before this call (``None`` if it was new).
+
+    Parameters
+    ----------
+    url_or_path
+        What to open (see :class:`~assistlearn.repository.Repository`).
+    create
+        Create the repository when the database is missing or empty.
+    upgrade
+        Bring a repository of an older schema revision to the newest; without it
+        such a repository is refused with the command that does it.
 
     Raises
     ------
@@ -51,8 +67,8 @@ def open_engine(url_or_path: str | Path, *, create: bool) -> tuple[Engine, str]:
         If ``url_or_path`` is neither a string nor a path.
     RepositoryError
         If the database cannot be opened, is corrupt, is not an assistlearn
-        repository or has another schema version, or is missing or empty and
-        ``create`` is false.
+        repository, has a schema newer than this assistlearn knows or an older one
+        (and ``upgrade`` is false), or is missing or empty and ``create`` is false.
     """
     url, path = _resolve(url_or_path)
     location = str(path) if path is not None else url.render_as_string(hide_password=True)
@@ -60,21 +76,51 @@ def open_engine(url_or_path: str | Path, *, create: bool) -> tuple[Engine, str]:
     def fail(message: str) -> RepositoryError:
         return RepositoryError(message, file=location)
 
-    initialized = _inspect_file(path, create, fail) if path is not None else None
+    found = _inspect_file(path, create, fail) if path is not None else None
     engine = _connect(url, fail)
     try:
-        if initialized is None:
-            initialized = _inspect(engine, fail)
-        if not initialized:
+        if path is None:
+            found = _inspect(engine, fail)
+        if found is None:
             if not create:
                 raise fail("empty database, not an assistlearn repository (open it with create=True)")
-            _create_schema(engine, fail)
-        else:
-            _add_tables(engine, fail)
+        elif found.revision != migrating.head() and not upgrade:
+            command = migrating.UPGRADE_COMMAND.format(location=location)
+            raise fail(f"the repository's schema is at revision {found.revision}, this assistlearn needs revision "
+                       f"{migrating.head()}: upgrade it with `{command}`")
+        before = _change_schema(engine, fail) if found is None or found.changes else found.revision
     except BaseException:
         engine.dispose()
         raise
-    return engine, location
+    return engine, location, before
+
+
+@dataclass(frozen=True)
+class UpgradeInfo:
+    """What :func:`upgrade_repository` did."""
+
+    location: str
+    """The repository's file, or its URL without the password."""
+    before: str | None
+    """The schema revision it was at; ``None`` when it was created."""
+    after: str
+    """The revision it is at now: the newest this assistlearn knows."""
+
+    def to_dict(self) -> dict:
+        return {"location": self.location, "before": self.before, "after": self.after}
+
+
+def upgrade_repository(url_or_path: str | Path) -> UpgradeInfo:
+    """Bring a repository to the newest schema revision in one transaction, creating it if it is new.
+
+    Raises
+    ------
+    RepositoryError
+        As :func:`open_engine` does, but never for an older revision.
+    """
+    engine, location, before = open_engine(url_or_path, create=True, upgrade=True)
+    engine.dispose()
+    return UpgradeInfo(location, before, migrating.head())
 
 
 def reason(exc: SQLAlchemyError) -> str:
@@ -136,18 +182,20 @@ def _resolve(url_or_path: str | Path) -> tuple[URL, Path | None]:
     if (url.get_backend_name() == "sqlite" and database not in (None, "", ":memory:")
             and not database.startswith("file:") and not url.query.get("uri")):
         return url, Path(database).expanduser()
+    if url.drivername == "postgresql":  # SQLAlchemy's default would be psycopg2; the driver installed is psycopg 3
+        url = url.set(drivername="postgresql+psycopg")
     return url, None
 
 
-def _inspect_file(path: Path, create: bool, fail) -> bool:
-    """Check an SQLite file without writing to it; say whether it holds the schema."""
+def _inspect_file(path: Path, create: bool, fail) -> _Found | None:
+    """Check an SQLite file without writing to it; what :func:`_inspect` says of it."""
     if not path.exists():
         if not create:
             raise fail("no such repository")
         if not path.parent.is_dir():
             raise fail(f"folder {path.parent} does not exist")
         _create_private(path, fail)
-        return False
+        return None
     if path.is_dir():
         raise fail("is a folder, not a database file")
     try:
@@ -158,7 +206,7 @@ def _inspect_file(path: Path, create: bool, fail) -> bool:
     except OSError as exc:
         raise fail(f"cannot read: {exc.strerror}") from None
     if not head:
-        return False  # SQLite takes an empty file for an empty database
+        return None  # SQLite takes an empty file for an empty database
     if head != _SQLITE_MAGIC:
         raise fail("corrupt database or not a database at all (no SQLite header): not an assistlearn repository")
     # mode=ro: a foreign or damaged file must come out of this byte for byte; unless an
@@ -187,32 +235,60 @@ def _create_private(path: Path, fail) -> None:
         raise fail(f"cannot create the repository: {exc.strerror}") from None
 
 
-def _inspect(engine: Engine, fail) -> bool:
-    """Say whether the database holds this schema version; refuse any other content."""
+@dataclass(frozen=True)
+class _Found:
+    """What an existing repository holds."""
+
+    revision: str
+    stamped: bool
+    """Whether it records its revision (a repository from before revisions does not)."""
+    lacking: bool
+    """Whether it lacks one of ``ADDED_TABLES``."""
+
+    @property
+    def changes(self) -> bool:
+        """Whether opening it writes: to upgrade it, stamp it or add a table."""
+        return self.revision != migrating.head() or not self.stamped or self.lacking
+
+
+def _inspect(engine: Engine, fail) -> _Found | None:
+    """What the repository holds (``None``: an empty database).
+
+    Refuses any other content, and a revision newer than this assistlearn knows.
+    """
     try:
         conn = engine.connect()
     except SQLAlchemyError as exc:
         raise fail(problem(exc, "cannot open the database")) from None
     try:
         with conn:
-            names = set(inspect(conn).get_table_names())
-            if not names:
-                return False
-            if Meta.__tablename__ not in names:
-                shown = ", ".join(sorted(names)[:5])
-                raise fail(f"not an assistlearn repository (the database has other tables: {shown})")
-            meta = dict(conn.execute(select(Meta.key, Meta.value)).all())
+            return _examine(conn, fail)
     except SQLAlchemyError as exc:
         raise fail(problem(exc, "cannot read the database")) from None
+
+
+def _examine(conn: Connection, fail) -> _Found | None:
+    names = set(inspect(conn).get_table_names())
+    if not names:
+        return None
+    if Meta.__tablename__ not in names:
+        shown = ", ".join(sorted(names)[:5])
+        raise fail(f"not an assistlearn repository (the database has other tables: {shown})")
+    meta = dict(conn.execute(select(Meta.key, Meta.value)).all())
     if meta.get("application") != APPLICATION:
         raise fail("not an assistlearn repository")
     version = meta.get("schema_version")
     if version != str(SCHEMA_VERSION):
         raise fail(f"repository has schema version {version}, this assistlearn reads version {SCHEMA_VERSION}")
-    missing = sorted(set(Base.metadata.tables) - set(ADDED_TABLES) - names)
+    revision = migrating.revision_of(conn, names)
+    if not migrating.known(revision):
+        raise fail(f"the repository's schema is at revision {revision}, newer than this assistlearn knows "
+                   f"(its newest is {migrating.head()}): use a newer assistlearn")
+    # Tables added to layout 1 without a revision (ADDED_TABLES) may be missing: opening adds them.
+    missing = sorted(set(Base.metadata.tables) - set(ADDED_TABLES) - names) if revision == migrating.head() else []
     if missing:
         raise fail(f"corrupt database: missing tables {', '.join(missing)}")
-    return True
+    return _Found(revision, migrating.VERSION_TABLE in names, bool(set(ADDED_TABLES) - names))
 
 
 def _connect(url: URL, fail) -> Engine:
@@ -222,6 +298,10 @@ def _connect(url: URL, fail) -> Engine:
         options = {"poolclass": StaticPool, "connect_args": {"check_same_thread": False}}
     elif url.get_backend_name() == "sqlite":
         options = {"connect_args": {"timeout": busy_timeout()}}
+    elif url.get_backend_name() == "postgresql":
+        # A pooled connection is tried before use, so a server that restarted between two
+        # turns costs a reconnection, not the turn; a server that is down is told within seconds.
+        options = {"pool_pre_ping": True, "connect_args": {"connect_timeout": max(1, round(busy_timeout()))}}
     try:
         engine = create_engine(url, **options)
     except ImportError as exc:
@@ -229,33 +309,46 @@ def _connect(url: URL, fail) -> Engine:
     except SQLAlchemyError as exc:
         raise fail(problem(exc, "cannot open the database")) from None
     if engine.dialect.name == "sqlite":
-        event.listen(engine, "connect", _sqlite_foreign_keys)
+        event.listen(engine, "connect", _sqlite_connection)
+        event.listen(engine, "begin", _sqlite_begin)
     return engine
 
 
-def _sqlite_foreign_keys(dbapi_connection: Any, _record: Any) -> None:
-    # SQLite ignores foreign keys unless asked, per connection.
+IMMEDIATE = "assistlearn_immediate"
+"""Execution option: on SQLite, take the write lock when the transaction begins.
+
+A read-modify-write that began as a reader fails at once (SQLITE_BUSY, no waiting)
+when another process wrote in between; one that begins as the writer waits its turn."""
+
+
+def _sqlite_connection(dbapi_connection: Any, _record: Any) -> None:
+    # Python's sqlite3 begins a transaction only before INSERT/UPDATE/DELETE, so CREATE TABLE
+    # would commit on its own: hand the transactions to SQLAlchemy (its documented recipe),
+    # so that creating or upgrading a repository is one transaction as on PostgreSQL.
+    dbapi_connection.isolation_level = None
     cursor = dbapi_connection.cursor()
-    cursor.execute("PRAGMA foreign_keys=ON")
+    cursor.execute("PRAGMA foreign_keys=ON")  # SQLite ignores foreign keys unless asked, per connection
     cursor.close()
 
 
-def _create_schema(engine: Engine, fail) -> None:
-    try:
-        with engine.begin() as conn:
-            Base.metadata.create_all(conn)
-            conn.execute(insert(Meta), [
-                {"key": "application", "value": APPLICATION},
-                {"key": "schema_version", "value": str(SCHEMA_VERSION)},
-            ])
-    except SQLAlchemyError as exc:
-        raise fail(problem(exc, "cannot create the repository")) from None
+def _sqlite_begin(conn: Connection) -> None:
+    # On the driver's connection, as the driver would begin it: not a statement of ours.
+    conn.connection.dbapi_connection.execute("BEGIN IMMEDIATE" if conn.get_execution_options().get(IMMEDIATE) else "BEGIN")
 
 
-def _add_tables(engine: Engine, fail) -> None:
-    """Create the tables added since the repository was made, if it lacks them."""
+def _change_schema(engine: Engine, fail) -> str | None:
+    """Create the repository, or bring it to the newest revision, in one transaction; the
+    revision it was at (``None``: it was new).
+
+    Looked at again under the lock of schema changes: another process may have done it meanwhile.
+    """
     try:
         with engine.begin() as conn:
-            Base.metadata.create_all(conn, tables=[Base.metadata.tables[n] for n in ADDED_TABLES], checkfirst=True)
+            migrating.lock(conn)
+            found = _examine(conn, fail)
+            if found is None:
+                migrating.create(conn)
+                return None
+            return migrating.upgrade_connection(conn, set(inspect(conn).get_table_names()))
     except SQLAlchemyError as exc:
-        raise fail(problem(exc, f"cannot add the tables {', '.join(ADDED_TABLES)}")) from None
+        raise fail(problem(exc, "cannot create or upgrade the repository's tables")) from None

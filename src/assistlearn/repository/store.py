@@ -85,7 +85,7 @@ class Repository:
     """
 
     def __init__(self, url_or_path: str | Path, *, create: bool = True) -> None:
-        engine, location = open_engine(url_or_path, create=create)
+        engine, location, _ = open_engine(url_or_path, create=create)
         self.location: str = location
         """Where the repository is: its file, or its URL without the password."""
         self._engine: Engine | None = engine
