@@ -16,7 +16,8 @@ from typer.testing import CliRunner
 from assistlearn.activities import load_activity
 from assistlearn.agents.learners import learner_name
 from assistlearn.cli import app
-from assistlearn.repository import Repository, load_policy
+from assistlearn.agents.stored import load_stored_agent
+from assistlearn.repository import Repository
 from assistlearn.robot.display import SOURCES
 from assistlearn.robot.assist import SimulatedUser, TypedUser, Workspace, run_session
 from assistlearn.robot.backends import make_robot
@@ -52,7 +53,7 @@ def session(folder: Path, tea, user: str, seed: int, **kw) -> dict:
 def stored_policy(folder: Path, user: str):
     """The user's policy and its info, read from the workspace's repository."""
     with Repository(folder / "behaviors.db", create=False) as repo:
-        return load_policy(repo, user, "tea-making")
+        return load_stored_agent(repo, user, "tea-making")
 
 
 def stored_blob(folder: Path, user: str) -> bytes:
@@ -88,7 +89,10 @@ def test_the_log_says_where_the_words_and_the_gesture_came_from(prepared, tea, t
             assert turn["source"] in SOURCES
             words, gesture = repo.get(turn["words"]), repo.get(turn["gesture"])
             b, step = turn["behavior"], turn["state"]["step"]
-            assert words.text == turn["utterance"] and words.behavior == gesture.behavior == b["behavior"]
+            assert words.behavior == gesture.behavior == b["behavior"]
+            # Borrowed words are restated for the step (or a neutral sentence); its own are said as they were.
+            assert (turn["wording"] == "as_demonstrated") == (words.step == step)
+            assert (words.text == turn["utterance"]) or turn["wording"] != "as_demonstrated"
             assert (words.speech_label.value, gesture.movement_label.value) == (b["speech"], b["movement"])
             assert (words.step == step) == (turn["source"] != "other_step")
             assert (words.id == gesture.id) == (turn["source"] != "composed")

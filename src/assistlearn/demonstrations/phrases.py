@@ -21,6 +21,7 @@ import re
 
 import numpy as np
 
+from ..activities.wording import gerund
 from ..states import SpeechLabel
 
 A, S, O = SpeechLabel.ASSERTIVE, SpeechLabel.SUGGESTIVE, SpeechLabel.OTHER
@@ -136,21 +137,6 @@ def phrase_kind(behavior: str) -> str:
     if behavior in TEMPLATES:
         return behavior
     return "ask" if behavior.startswith("ask") else "instruct"
-
-
-def gerund(action: str) -> str:
-    """The action with its first word in -ing form: "stir the tea" -> "stirring the tea"."""
-    verb, _, rest = action.partition(" ")
-    v = verb.lower()
-    if v.endswith("ie"):
-        ing = v[:-2] + "ying"
-    elif v.endswith("e") and not v.endswith(("ee", "ye", "oe")):
-        ing = v[:-1] + "ing"
-    elif len(re.findall(r"[aeiou]+", v)) == 1 and re.search(r"[^aeiou][aeiou][^aeiouwxy]$", v):
-        ing = v + v[-1] + "ing"  # one-syllable consonant-vowel-consonant: stir, put, chat
-    else:
-        ing = v + "ing"
-    return f"{ing} {rest}".strip()
 
 
 def _capitalize(text: str) -> str:

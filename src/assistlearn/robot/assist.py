@@ -8,7 +8,7 @@ imitating demonstrations that carry those labels and fit the step
 comes from the simulated user (:class:`~assistlearn.users.AssistanceEnv`) or from
 a person who types it (:class:`TypedUser`). The policy keeps learning; it is
 written to the repository after every completed turn, in one transaction
-(:func:`~assistlearn.repository.save_policy`), so an interrupted session leaves
+(:func:`~assistlearn.agents.stored.save_agent`), so an interrupted session leaves
 it as it was after the last completed turn, and the next session resumes
 exactly there.
 
@@ -31,9 +31,10 @@ from ..activities import Activity
 from ..agents.candidates import CandidateSpec, available_actions
 from ..agents.base import TabularAgent
 from ..agents.learners import DEFAULT_LEARNER, LearnerConfig, learner_config, learner_name, make_agent
+from ..agents.stored import load_stored_agent, save_agent
 from ..lfd import CARTPolicy, state_features
 from ..lfd.proposer import CARTProposer
-from ..repository import PolicyInfo, Repository, load_policy, save_policy
+from ..repository import PolicyInfo, Repository
 from ..states import ActivityState, FunctioningState
 from ..users import AssistanceEnv, UserModel
 from .display import DemonstrationChooser, display
@@ -171,7 +172,7 @@ class Workspace:
 
     def agent(self, user: str, repo: Repository, cart: CARTPolicy, seed: int) -> tuple[TabularAgent, PolicyInfo | None]:
         """The user's stored policy for this activity and what is known of it, or a new one (and ``None``)."""
-        stored = load_policy(repo, user, self.activity.name)
+        stored = load_stored_agent(repo, user, self.activity.name)
         if stored is not None:
             agent, info = stored
             if agent.config != self.learner:
@@ -211,7 +212,7 @@ def _run_session(workspace: Workspace, user_name: str, user: User, robot: Robot,
     try:
         agent, info = workspace.agent(user_name, repo, cart, seed)
         turns_before, sessions = (0, 0) if info is None else (info.turns, info.sessions)
-        chooser = DemonstrationChooser(repo, rule="varied", rng=np.random.default_rng(seed), activity=activity.name)
+        chooser = DemonstrationChooser(repo, rule="varied", rng=np.random.default_rng(seed), activity=activity)
         # One session is one episode of the user's: the sessions before it number it.
         state = user.reset(sessions)
         turns, total, done = [], 0.0, False
@@ -228,7 +229,7 @@ def _run_session(workspace: Workspace, user_name: str, user: User, robot: Robot,
             turn = {
                 "turn": len(turns) + 1, "state": activity.state_names(state), "behavior": labeled,
                 "source": choice.source, "words": choice.words.id, "gesture": choice.gesture.id,
-                "utterance": choice.text, "response": activity.state_names(nxt), "reward": reward,
+                "wording": choice.wording, "utterance": choice.text, "response": activity.state_names(nxt), "reward": reward,
             }
             turns.append(turn)
             total += reward
@@ -237,7 +238,7 @@ def _run_session(workspace: Workspace, user_name: str, user: User, robot: Robot,
             if len(turns) == 1:
                 sessions += 1
             # After every completed turn, in one transaction: an interruption keeps the last one.
-            save_policy(repo, user_name, activity.name, agent, turns=turns_before + len(turns), sessions=sessions)
+            save_agent(repo, user_name, activity.name, agent, turns=turns_before + len(turns), sessions=sessions)
             if on_turn is not None:
                 on_turn(turn)
             state = nxt

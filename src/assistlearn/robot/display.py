@@ -18,8 +18,16 @@ first of three levels that has candidates, and says which one it took
    the joint track (Eqs 4-5), so the behavior shown has exactly the chosen
    labels.
 3. ``"other_step"``: a demonstration with both labels given at another step,
-   words and gesture together; the words may name another step's objects, and
-   the choice says so.
+   words and gesture together.
+
+Words borrowed from another step never name that step's objects or action
+(:func:`words_for_step`, :attr:`Choice.wording`): they are restated for this
+step (:func:`~assistlearn.activities.wording.restatements`: "Stop, pour the boiling
+water into the cup instead." at the invitation becomes "Stop, make a cup of tea
+instead."), provided the restatement names nothing of another step and keeps
+the words' speech label under the speech rule; otherwise the robot says a
+step-neutral sentence of that label (:data:`NEUTRAL_WORDS`). Words demonstrated
+at this step are said as they were.
 
 Within a level, each part (the words' candidates, the gesture's candidates)
 is picked by a rule:
@@ -40,13 +48,15 @@ replays the demonstrator's speech and gesture).
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 
 import numpy as np
 
-from ..demonstrations.record import Demonstration
+from ..activities import Activity
+from ..activities.wording import foreign_mentions, restatements
+from ..demonstrations.record import Demonstration, Utterance
 from ..errors import RepositoryError, UsageError
-from ..labeling import movement_activity
+from ..labeling import DEFAULT_LEXICON, label_speech, label_utterance, movement_activity
 from ..repository.store import Repository
 from ..states import MovementLabel, SpeechLabel
 from .interface import Robot
@@ -55,6 +65,19 @@ from .model import Expression
 RULES = ("typical", "varied")
 SOURCES = ("this_step", "composed", "other_step")
 """The levels of :func:`choose_demonstration`, in the order they are tried."""
+WORDINGS = ("as_demonstrated", "restated", "neutral")
+"""How the words of a :class:`Choice` are said (:func:`words_for_step`)."""
+
+NEUTRAL_WORDS: dict[SpeechLabel, tuple[str, ...]] = {
+    SpeechLabel.ASSERTIVE: ("Look at me, please.", "Stay with me, please."),
+    SpeechLabel.SUGGESTIVE: ("Maybe we could do it together?", "Let's do it together."),
+    SpeechLabel.OTHER: ("I am right here with you.", "We are doing this together."),
+}
+"""Step-neutral sentences by speech label, for borrowed words that cannot be restated.
+
+They name no object (no noun at all), so they fit any step of any activity; the
+first that names nothing of another step is said. Each carries its label under
+the speech rule (a test checks it)."""
 
 
 @dataclass(frozen=True)
@@ -67,10 +90,18 @@ class Choice:
     """The demonstration whose arm trajectory is played; it carries the chosen movement label."""
     source: str
     """``"this_step"``, ``"composed"`` or ``"other_step"`` (module docstring)."""
+    said: tuple[Utterance, ...] | None = None
+    """What the robot says, timed as in the words' demonstration; ``None``: the words' own utterances."""
+    wording: str = "as_demonstrated"
+    """``"as_demonstrated"``, ``"restated"`` or ``"neutral"`` (:func:`words_for_step`)."""
 
     def __post_init__(self) -> None:
         if self.source not in SOURCES:
             raise UsageError(f"unknown source {self.source!r} (choose from {', '.join(SOURCES)})")
+        if self.wording not in WORDINGS:
+            raise UsageError(f"unknown wording {self.wording!r} (choose from {', '.join(WORDINGS)})")
+        if self.said is None:
+            object.__setattr__(self, "said", self.words.utterances)
 
     @classmethod
     def of(cls, demonstration: Demonstration, source: str = "this_step") -> Choice:
@@ -84,8 +115,8 @@ class Choice:
 
     @property
     def text(self) -> str:
-        """What the robot says."""
-        return self.words.text
+        """What the robot says, all utterances joined with spaces."""
+        return " ".join(u.text for u in self.said)
 
 
 def _pick(candidates: list[Demonstration], rule: str, rng: np.random.Generator | None,
@@ -99,6 +130,53 @@ def _pick(candidates: list[Demonstration], rule: str, rng: np.random.Generator |
     return fresh[int(rng.integers(len(fresh)))]
 
 
+def words_for_step(
+    words: Demonstration, step: str, activity: Activity | None = None
+) -> tuple[tuple[Utterance, ...], str]:
+    """What the robot says at ``step`` with the words of ``words``, and how they are worded.
+
+    Parameters
+    ----------
+    words
+        A labeled demonstration whose words are to be said.
+    step
+        The step the robot is at.
+    activity
+        The activity of the steps; without it, words from another step cannot be
+        restated and a neutral sentence is said.
+
+    Returns
+    -------
+    utterances : tuple of Utterance
+        At the words' own step, their utterances. Otherwise each utterance
+        restated for ``step``: the first of its
+        :func:`~assistlearn.activities.wording.restatements` with the same
+        speech label under the speech rule (the repository's default lexicon
+        for the activity), when every utterance has one; else one
+        sentence of :data:`NEUTRAL_WORDS` for the words' speech label, from the
+        first utterance's start to the last one's end. A restated or neutral
+        utterance has no recorded audio.
+    wording : str
+        ``"as_demonstrated"``, ``"restated"`` or ``"neutral"``.
+    """
+    utterances = words.utterances
+    if words.step == step or not utterances:
+        return utterances, "as_demonstrated"
+    if activity is not None and words.activity == activity.name:
+        lexicon = DEFAULT_LEXICON.for_activity(activity)
+        restated = [next((t for t in restatements(activity, u.text, words.step, step)
+                          if label_utterance(t, lexicon) is label_utterance(u.text, lexicon)), None)
+                    for u in utterances]  # fmt: skip
+        if None not in restated and label_speech(restated, lexicon) is label_speech(utterances, lexicon):
+            return tuple(replace(u, text=t, audio=None) for u, t in zip(utterances, restated)), "restated"
+    label = words.speech_label or label_speech(utterances)
+    neutral = NEUTRAL_WORDS[label]
+    if activity is not None:
+        neutral = [t for t in neutral if not foreign_mentions(activity, t, step)] or neutral
+    start, end = min(u.start for u in utterances), max(u.end for u in utterances)
+    return (Utterance(start, end, neutral[0]),), "neutral"
+
+
 def choose_demonstration(
     repo: Repository,
     behavior: str,
@@ -106,7 +184,7 @@ def choose_demonstration(
     movement: MovementLabel | str,
     *,
     step: str,
-    activity: str | None = None,
+    activity: Activity | str | None = None,
     rng: np.random.Generator | None = None,
     rule: str = "typical",
     previous: Choice | None = None,
@@ -123,7 +201,11 @@ def choose_demonstration(
         The activity step the robot is at (an id of the activity's steps).
     activity
         Only this activity's demonstrations (step ids mean something within
-        one activity); ``None`` for every activity's.
+        one activity), by :class:`~assistlearn.activities.Activity` or name;
+        ``None`` for every activity's. Words from another step are restated
+        for this one only when the Activity itself is given (it has the steps'
+        actions and objects); otherwise they become a neutral sentence
+        (:func:`words_for_step`).
     rng
         The random source of ``"varied"`` (required for it, unused by ``"typical"``).
     rule
@@ -136,7 +218,7 @@ def choose_demonstration(
     Returns
     -------
     Choice
-        The words' and the gesture's demonstrations and the level used.
+        The words' and the gesture's demonstrations, the level used and what is said.
 
     Raises
     ------
@@ -152,27 +234,34 @@ def choose_demonstration(
     if rule == "varied" and not isinstance(rng, np.random.Generator):
         raise ValueError(f"rule 'varied' needs a numpy.random.Generator as rng, got {rng!r}")
     speech, movement = SpeechLabel.parse(speech), MovementLabel.parse(movement)
+    steps = activity if isinstance(activity, Activity) else None
+    name = activity.name if isinstance(activity, Activity) else activity
     said = None if previous is None else previous.words.id
     moved = None if previous is None else previous.gesture.id
 
     def candidates(**where) -> list[Demonstration]:
         # Each level loads only what it needs: a behavior's demonstrations are many, a step's few.
-        found = repo.demonstrations(behavior=behavior, activity=activity, usable=True, labeled=True, **where)
+        found = repo.demonstrations(behavior=behavior, activity=name, usable=True, labeled=True, **where)
         return sorted(found, key=lambda d: d.id)
+
+    def choice(words: Demonstration, gesture: Demonstration, source: str) -> Choice:
+        return Choice(words, gesture, source, *words_for_step(words, step, steps))
 
     here = candidates(step=step)
     both = [d for d in here if d.speech_label is speech and d.movement_label is movement]
     if both:
-        return Choice.of(_pick(both, rule, rng, said), "this_step")
+        shown = _pick(both, rule, rng, said)
+        return choice(shown, shown, "this_step")
     words = [d for d in here if d.speech_label is speech]
     if words:
         gestures = [d for d in here if d.movement_label is movement] or candidates(movement=movement)
         if gestures:
-            return Choice(_pick(words, rule, rng, said), _pick(gestures, rule, rng, moved), "composed")
+            return choice(_pick(words, rule, rng, said), _pick(gestures, rule, rng, moved), "composed")
     elsewhere = candidates(speech=speech, movement=movement)
     if elsewhere:
-        return Choice.of(_pick(elsewhere, rule, rng, said), "other_step")
-    have = sorted(f"{s.value}/{m.value}" for (b, s, m) in repo.labeled_behaviors(activity) if b == behavior)
+        shown = _pick(elsewhere, rule, rng, said)
+        return choice(shown, shown, "other_step")
+    have = sorted(f"{s.value}/{m.value}" for (b, s, m) in repo.labeled_behaviors(name) if b == behavior)
     offer = f"; it has {', '.join(have)}" if have else "; it has no labeled usable demonstrations"
     raise RepositoryError(
         f"no usable demonstration of behavior {behavior!r} with speech {speech.value!r} and movement "
@@ -192,13 +281,15 @@ class DemonstrationChooser:
     rng
         The random source (``"varied"``).
     activity
-        Only this activity's demonstrations (``None``: every activity's).
+        Only this activity's demonstrations (``None``: every activity's); give
+        the Activity, not its name, to have borrowed words restated (see
+        :func:`choose_demonstration`).
     """
 
     repo: Repository
     rule: str = "typical"
     rng: np.random.Generator | None = None
-    activity: str | None = None
+    activity: Activity | str | None = None
     last: dict[tuple[str, SpeechLabel, MovementLabel], Choice] = field(default_factory=dict)
     """Labeled behavior -> what was chosen last for it."""
 
@@ -218,9 +309,9 @@ def display(robot: Robot, shown: Choice | Demonstration, *, tablet: bool = False
 
     1. The face turns neutral (attentive, no judgment yet).
     2. The arms play the gesture's joint track at its rate (prepared by
-       :func:`~assistlearn.robot.interface.prepare_trajectory`), and each of the
-       words' utterances is said, in order of its start, at its start time in
-       the demonstration, so words stay with the gesture they came with (where
+       :func:`~assistlearn.robot.interface.prepare_trajectory`), and each
+       utterance of :attr:`Choice.said` is said, in order of its start, at its
+       start time in the words' demonstration, so words stay with the gesture they came with (where
        the motion is slowed down for the speed limit, they move with the pose
        they came with). When the words and the gesture come from two
        demonstrations (a ``"composed"`` choice), the start times are scaled by
@@ -238,10 +329,10 @@ def display(robot: Robot, shown: Choice | Demonstration, *, tablet: bool = False
     choice = shown if isinstance(shown, Choice) else Choice.of(shown)
     words, gesture = choice.words, choice.gesture
     scale = 1.0 if words is gesture else gesture.duration / words.duration
-    utterances = sorted(words.utterances, key=lambda u: u.start)
+    utterances = sorted(choice.said, key=lambda u: u.start)
     robot.express(Expression.NEUTRAL)
     if tablet and utterances:
-        robot.show(words.text)
+        robot.show(choice.text)
     sent = robot.play(gesture.joints, gesture.rate_hz, speech=[(u.start * scale, u.text) for u in utterances])
     robot.express(Expression.HAPPY)
     if tablet and utterances:
