@@ -8,14 +8,14 @@ OUT ?= out/study
 
 .PHONY: demo test setup setup-test system-deps bench clean
 
-# espeak-ng (speech synthesis, used by the audio tests), sox and the PostgreSQL server
-# (the repository's tests start one of their own) come from Debian's packages;
-# install them when they are missing.
+# espeak-ng (speech synthesis, used by the audio tests), sox, the PostgreSQL server
+# (the repository's tests start one of their own) and chromium (the web app's browser
+# tests) come from Debian's packages; install them when they are missing.
 system-deps:
 	@if ! command -v espeak-ng >/dev/null 2>&1 || ! command -v sox >/dev/null 2>&1 \
-	    || ! ls /usr/lib/postgresql/*/bin/pg_ctl >/dev/null 2>&1; then \
+	    || ! ls /usr/lib/postgresql/*/bin/pg_ctl >/dev/null 2>&1 || ! command -v chromium >/dev/null 2>&1; then \
 	  SUDO=$$( [ "$$(id -u)" = 0 ] || echo sudo ); \
-	  $$SUDO apt-get update -q && $$SUDO apt-get install -y -q --no-install-recommends espeak-ng sox postgresql; \
+	  $$SUDO apt-get update -q && $$SUDO apt-get install -y -q --no-install-recommends espeak-ng sox postgresql chromium; \
 	fi
 
 $(VENV)/.installed: pyproject.toml

@@ -7,7 +7,7 @@ and exit with status 2; set ``ASSISTLEARN_DEBUG=1`` for the traceback.
 
 from __future__ import annotations
 
-from . import compare, data, robot, study, users  # noqa: F401  (registering the commands)
+from . import compare, data, robot, study, users, web  # noqa: F401  (registering the commands)
 from ._common import app, console, err, user_errors
 
 __all__ = ["app", "console", "err", "main", "user_errors"]

@@ -6,6 +6,7 @@ queried in SQL as well as through :class:`Repository`; a user's learned policy
 is stored whole (:mod:`.policies`).
 """
 
+from . import site  # noqa: F401  (registers the web app's tables on the same Base)
 from .models import SCHEMA_VERSION
 from .policies import PolicyInfo, load_policy, save_policy
 from .store import ImportInfo, LabeledBehavior, ModelInfo, Repository

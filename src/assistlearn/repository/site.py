@@ -1,0 +1,195 @@
+"""The web app's own tables: accounts, the audit log, label corrections and unusable marks.
+
+They sit in the behavior repository beside the demonstrations they are about, on the
+same :class:`~assistlearn.repository.models.Base`, so one database is still the
+robot's whole memory. A correction or a mark never loses what it replaces: the
+demonstration row takes the new value (so every reader, the CART training first,
+uses it), and the correction row keeps the old one with who changed it and when.
+
+Every change made through the web app writes one :class:`AuditRow` in the same
+transaction as the change itself (:func:`audited`): an entry exists exactly when
+the change does.
+"""
+
+from __future__ import annotations
+
+import json
+from collections.abc import Iterator
+from contextlib import contextmanager
+from dataclasses import asdict, dataclass
+from datetime import datetime
+from typing import Any
+
+from sqlalchemy import Boolean, CheckConstraint, DateTime, ForeignKey, Integer, String, Text, select
+from sqlalchemy.orm import Mapped, Session, mapped_column
+
+from ..errors import UsageError
+from .models import Base
+from .queries import MAX_NAME
+from .store import Repository, _now, _utc
+
+ROLES = ("caregiver", "admin")
+"""Account roles: a caregiver teaches, reviews and runs sessions; an admin also manages
+accounts and deletes data."""
+
+
+class AccountRow(Base):
+    """A person who signs in to the web app; only a memory-hard hash of the password is kept."""
+
+    __tablename__ = "accounts"
+    __table_args__ = (CheckConstraint("role IN ('caregiver', 'admin')", name="ck_account_role"),)
+
+    name: Mapped[str] = mapped_column(String(255), primary_key=True)
+    role: Mapped[str] = mapped_column(String(16))
+    password_hash: Mapped[str] = mapped_column(Text)
+    """An argon2id hash in its PHC string form (``$argon2id$v=19$...``)."""
+    created: Mapped[datetime] = mapped_column(DateTime(timezone=True))
+
+
+class AuditRow(Base):
+    """One change: who made it, what it was, to what, and when (UTC)."""
+
+    __tablename__ = "audit"
+
+    id: Mapped[int] = mapped_column(Integer, primary_key=True)
+    at: Mapped[datetime] = mapped_column(DateTime(timezone=True), index=True)
+    who: Mapped[str] = mapped_column(String(255))
+    action: Mapped[str] = mapped_column(String(64))
+    target: Mapped[str] = mapped_column(Text)
+    detail: Mapped[str] = mapped_column(Text)
+    """JSON of what changed (old and new values)."""
+
+
+class LabelCorrectionRow(Base):
+    """A caregiver's correction of a demonstration's labels; ``*_before`` keep the originals."""
+
+    __tablename__ = "label_corrections"
+
+    id: Mapped[int] = mapped_column(Integer, primary_key=True)
+    demonstration_pk: Mapped[int] = mapped_column(ForeignKey("demonstrations.pk"), index=True)
+    at: Mapped[datetime] = mapped_column(DateTime(timezone=True))
+    who: Mapped[str] = mapped_column(String(255))
+    speech_before: Mapped[str | None] = mapped_column(String(32))
+    movement_before: Mapped[str | None] = mapped_column(String(32))
+    speech: Mapped[str | None] = mapped_column(String(32))
+    movement: Mapped[str | None] = mapped_column(String(32))
+
+
+class UnusableMarkRow(Base):
+    """A caregiver marked a demonstration unusable; ``*_before`` keep what it was."""
+
+    __tablename__ = "unusable_marks"
+
+    id: Mapped[int] = mapped_column(Integer, primary_key=True)
+    demonstration_pk: Mapped[int] = mapped_column(ForeignKey("demonstrations.pk"), index=True)
+    at: Mapped[datetime] = mapped_column(DateTime(timezone=True))
+    who: Mapped[str] = mapped_column(String(255))
+    reason: Mapped[str] = mapped_column(Text)
+    usable_before: Mapped[bool] = mapped_column(Boolean)
+    reason_before: Mapped[str | None] = mapped_column(Text)
+
+
+SITE_TABLES = (AccountRow.__tablename__, AuditRow.__tablename__, LabelCorrectionRow.__tablename__,
+               UnusableMarkRow.__tablename__)
+"""The tables of this module, added to an older repository when it is opened."""
+
+
+@dataclass(frozen=True)
+class Account:
+    """A signed-up person (never their password hash)."""
+
+    name: str
+    role: str
+    created: datetime
+
+    def to_dict(self) -> dict[str, Any]:
+        return {**asdict(self), "created": self.created.isoformat()}
+
+    @property
+    def admin(self) -> bool:
+        return self.role == "admin"
+
+
+@dataclass(frozen=True)
+class AuditEntry:
+    """One row of the audit log."""
+
+    id: int
+    at: datetime
+    who: str
+    action: str
+    target: str
+    detail: dict[str, Any]
+
+    def to_dict(self) -> dict[str, Any]:
+        return {**asdict(self), "at": self.at.isoformat()}
+
+
+def check_name(name: Any, what: str = "account name") -> str:
+    """``name`` if it is 1 to 255 characters without control characters; else a UsageError."""
+    if not isinstance(name, str) or not 1 <= len(name) <= MAX_NAME or not name.isprintable() or name != name.strip():
+        raise UsageError(f"{what} must be 1 to {MAX_NAME} printable characters without surrounding spaces, "
+                         f"got {name!r}")
+    return name
+
+
+@contextmanager
+def audited(repo: Repository, who: str, action: str, target: str, detail: dict[str, Any]) -> Iterator[Session]:
+    """One transaction of ``repo`` that also writes the audit entry of the change it makes.
+
+    The block may add to ``detail`` (old values it reads); the entry is written last,
+    so a change that fails leaves no entry.
+    """
+    with repo._transaction(action) as s:
+        yield s
+        s.add(AuditRow(at=_now(), who=who, action=action, target=target, detail=json.dumps(detail, sort_keys=True)))
+
+
+def record_change(repo: Repository, who: str, action: str, target: str, detail: dict[str, Any]) -> None:
+    """Write the audit entry of a change made elsewhere (a session started, a study job)."""
+    with audited(repo, who, action, target, detail):
+        pass
+
+
+def audit_log(repo: Repository, *, limit: int = 200, target: str | None = None) -> list[AuditEntry]:
+    """The newest ``limit`` audit entries (of one ``target``, if given), newest first."""
+    query = select(AuditRow).order_by(AuditRow.id.desc()).limit(limit)
+    if target is not None:
+        query = query.where(AuditRow.target == target)
+    with repo._transaction("query") as s:
+        return [AuditEntry(r.id, _utc(r.at), r.who, r.action, r.target, json.loads(r.detail)) for r in s.scalars(query)]
+
+
+def add_account(repo: Repository, name: str, role: str, password_hash: str, *, who: str) -> Account:
+    """Store a new account (its password already hashed); UsageError if the name is taken."""
+    check_name(name)
+    if role not in ROLES:
+        raise UsageError(f"unknown role {role!r} (choose from {', '.join(ROLES)})")
+    created = _now()
+    with audited(repo, who, "account.add", name, {"role": role}) as s:
+        if s.get(AccountRow, name) is not None:
+            raise UsageError(f"there is already an account {name!r} in {repo.location}")
+        s.add(AccountRow(name=name, role=role, password_hash=password_hash, created=created))
+    return Account(name, role, created)
+
+
+def account_hash(repo: Repository, name: str) -> tuple[Account, str] | None:
+    """The account called ``name`` and its password hash, or ``None``."""
+    with repo._transaction("query") as s:
+        row = s.get(AccountRow, name)
+        return None if row is None else (Account(row.name, row.role, _utc(row.created)), row.password_hash)
+
+
+def set_password_hash(repo: Repository, name: str, password_hash: str) -> None:
+    """Replace an account's hash (argon2 asks for it when its parameters have changed); not audited:
+    the password stays the same."""
+    with repo._transaction("saving the account") as s:
+        row = s.get(AccountRow, name)
+        if row is not None:
+            row.password_hash = password_hash
+
+
+def accounts(repo: Repository) -> list[Account]:
+    """Every account, by name."""
+    with repo._transaction("query") as s:
+        return [Account(r.name, r.role, _utc(r.created)) for r in s.scalars(select(AccountRow).order_by(AccountRow.name))]

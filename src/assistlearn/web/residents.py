@@ -1,0 +1,4 @@
+"""placeholder"""
+from .app import protected
+
+router = protected()

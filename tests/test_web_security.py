@@ -1,0 +1,119 @@
+"""The web app refuses what it must: no session, no CSRF token, wrong passwords, foreign uploads, caregivers on
+admin pages; and shows data as text (real repository, the real app through Starlette's test client)."""
+
+from __future__ import annotations
+
+import time
+
+import pytest
+from starlette.testclient import TestClient
+
+from assistlearn.repository import Repository
+from assistlearn.repository.site import audit_log
+from assistlearn.web import create_app
+from assistlearn.web.app import routers
+from web_support import ADMIN, CAREGIVER, SCRIPT, build_repository, config, sign_in, token
+
+
+@pytest.fixture(scope="module")
+def db(tmp_path_factory):
+    return build_repository(tmp_path_factory.mktemp("web"))
+
+
+@pytest.fixture
+def client(db):
+    with TestClient(create_app(config(db))) as c:
+        yield c
+
+
+def _routes():
+    for router in routers()[1:]:  # every router but the sign-in's
+        for route in router.routes:
+            for method in route.methods:
+                yield method, route.path.replace("{demo_id}", "x").replace("{", "").replace("}", "")
+
+
+def test_every_route_is_refused_without_a_session(client):
+    routes = list(_routes())
+    assert len(routes) > 10
+    for method, path in routes:
+        response = client.request(method, path, follow_redirects=False)
+        if method == "GET":
+            assert response.status_code == 303 and response.headers["location"] == "/login", (method, path)
+        else:
+            assert response.status_code == 401, (method, path)
+
+
+def test_a_form_without_its_csrf_token_is_refused_and_changes_nothing(client, db):
+    good = sign_in(client)
+    demo = client.get("/demos").text.split('href="/demos/')[1].split('"')[0]
+    for data in ({"speech": "assertive", "movement": "high"}, {"speech": "assertive", "movement": "high", "csrf": "x" + good}):
+        response = client.post(f"/demos/{demo}/labels", data=data, follow_redirects=False)
+        assert response.status_code == 403
+    with Repository(db) as repo:
+        assert not [e for e in audit_log(repo) if e.action == "labels.correct" and e.target == demo]
+    assert client.post(f"/demos/{demo}/unusable", data={"reason": "blurred", "csrf": good},
+                       follow_redirects=False).status_code == 303
+
+
+def test_the_session_cookie_is_httponly_and_samesite_strict(client, db):
+    page = client.get("/login")
+    cookie = page.headers["set-cookie"].lower()
+    assert "httponly" in cookie and "samesite=strict" in cookie and "secure" not in cookie
+    with TestClient(create_app(config(db, host="0.0.0.0"))) as remote:
+        assert "secure" in remote.get("/login").headers["set-cookie"].lower()
+
+
+def test_a_wrong_password_is_refused_and_repeated_failures_slowed(client):
+    page = client.get("/login")
+    csrf = token(page.text)
+    name, _, password = CAREGIVER
+    statuses = [client.post("/login", data={"name": name, "password": "wrong-password", "csrf": csrf}).status_code
+                for _ in range(3)]
+    assert statuses == [401, 401, 401]
+    # Past the free failures even the right password must wait.
+    slowed = client.post("/login", data={"name": name, "password": password, "csrf": csrf})
+    assert slowed.status_code == 429 and "try again in" in slowed.text
+    assert client.get("/demos", follow_redirects=False).status_code == 303
+
+
+def test_an_unknown_name_costs_the_same_hash(client):
+    csrf = token(client.get("/login").text)
+    times = {}
+    for name in ("nobody-at-all", ADMIN[0]):
+        start = time.perf_counter()
+        assert client.post("/login", data={"name": name, "password": "not-it-at-all", "csrf": csrf}).status_code == 401
+        times[name] = time.perf_counter() - start
+    assert times["nobody-at-all"] > 0.3 * times[ADMIN[0]]
+
+
+def test_an_utterance_with_a_script_tag_is_shown_as_text(client):
+    sign_in(client)
+    listing = client.get("/demos").text
+    assert SCRIPT not in listing and "&lt;script&gt;alert(" in listing
+    row = next(r for r in listing.split("<tr") if "&lt;script&gt;" in r)
+    demo = row.split('href="/demos/')[1].split('"')[0]
+    page = client.get(f"/demos/{demo}").text
+    assert "<script>alert" not in page and "&lt;script&gt;alert(" in page
+    assert "default-src 'self'" in client.get(f"/demos/{demo}").headers["content-security-policy"]
+
+
+def test_a_caregiver_cannot_reach_admin_pages(client):
+    csrf = sign_in(client, CAREGIVER)
+    assert client.get("/admin/accounts").status_code == 403
+    assert client.get("/admin/audit").status_code == 403
+    response = client.post("/admin/accounts", data={"name": "mallory", "role": "admin", "password": "x" * 12,
+                                                    "csrf": csrf})
+    assert response.status_code == 403
+    demo = client.get("/demos").text.split('href="/demos/')[1].split('"')[0]
+    assert client.post(f"/demos/{demo}/delete", data={"csrf": csrf}).status_code == 403
+    assert "Accounts" not in client.get("/demos").text.split("<main>")[0]
+
+
+def test_an_admin_adds_an_account_and_it_is_audited(client, db):
+    csrf = sign_in(client, ADMIN)
+    assert client.post("/admin/accounts", data={"name": "dora", "role": "caregiver", "password": "dora-password",
+                                                "csrf": csrf}, follow_redirects=False).status_code == 303
+    assert "dora" in client.get("/admin/accounts").text
+    audit = client.get("/admin/audit").text
+    assert "account.add" in audit and "dora" in audit

@@ -1,0 +1,54 @@
+"""What the web app's tests share: a small real repository with two accounts, the app, signing in."""
+
+from __future__ import annotations
+
+import re
+from dataclasses import replace
+from pathlib import Path
+
+from assistlearn.activities import load_activity
+from assistlearn.demonstrations.study import StudyConfig, simulate_study
+from assistlearn.labeling import import_labeled
+from assistlearn.repository import Repository
+from assistlearn.web import WebConfig
+from assistlearn.web.security import Throttle, create_account
+
+ADMIN = ("ada", "admin", "ada-password-1")
+CAREGIVER = ("cara", "caregiver", "cara-password-1")
+SCRIPT = "<script>alert('x')</script> Fill the kettle"
+
+
+def build_repository(folder: Path, n_demonstrators: int = 3) -> Path:
+    """``folder/behaviors.db``: the simulated study of ``n_demonstrators`` caregivers, labeled, with
+    an admin and a caregiver account; one utterance holds a ``<script>`` tag."""
+    tea = load_activity("tea-making")
+    demos = simulate_study(tea, StudyConfig(n_demonstrators=n_demonstrators, seed=0))
+    i = next(i for i, d in enumerate(demos) if d.utterances and d.usable)
+    u = demos[i].utterances[0]
+    demos[i] = replace(demos[i], utterances=(replace(u, text=SCRIPT), *demos[i].utterances[1:]))
+    path = folder / "behaviors.db"
+    with Repository(path) as repo:
+        import_labeled(repo, demos, activity=tea, source="simulated study")
+        for name, role, password in (ADMIN, CAREGIVER):
+            create_account(repo, name, role, password, who="test")
+    return path
+
+
+def config(db: Path, **options) -> WebConfig:
+    """Settings for a test: sign-in waits short enough to test, long enough to see."""
+    options.setdefault("throttle", Throttle(free=2, base=60.0))
+    return WebConfig(db=str(db), **options)
+
+
+def token(html: str) -> str:
+    """The CSRF token in a page's form."""
+    return re.search(r'name="csrf" value="([^"]+)"', html).group(1)
+
+
+def sign_in(client, account=CAREGIVER) -> str:
+    """Sign ``client`` in; return the new session's CSRF token."""
+    page = client.get("/login")
+    response = client.post("/login", data={"name": account[0], "password": account[2], "csrf": token(page.text)},
+                           follow_redirects=False)
+    assert response.status_code == 303, response.text
+    return token(client.get("/demos").text)
