@@ -39,10 +39,11 @@ def workspace(study, tmp_path) -> Path:
 
 
 def stored_turns(out: Path) -> int:
-    from assistlearn.repository import Repository, load_policy
+    from assistlearn.agents.stored import load_stored_agent
+    from assistlearn.repository import Repository
 
     with Repository(out / "behaviors.db", create=False) as repo:
-        return load_policy(repo, "user4", "tea-making")[1].turns
+        return load_stored_agent(repo, "user4", "tea-making")[1].turns
 
 
 def logs(out: Path) -> list[Path]:

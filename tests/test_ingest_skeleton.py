@@ -10,10 +10,10 @@ import pytest
 from hypothesis import assume, given, settings
 from hypothesis import strategies as st
 
-from assistlearn.demonstrations.gestures import LOWER, UPPER
+from assistlearn.casper import ARM_JOINT_LIMITS, ARM_LOWER, ARM_UPPER
 from assistlearn.demonstrations.record import JOINT_NAMES
 from assistlearn.errors import SkeletonError
-from assistlearn.ingest.retarget import ROBOT_JOINT_LIMITS, mirror_joints, retarget
+from assistlearn.ingest.retarget import mirror_joints, retarget
 from assistlearn.ingest.skeleton import fill_gaps, ingest_skeleton, read_skeleton_csv, write_joint_track_json
 from assistlearn.labeling.movement import MovementThresholds, label_movement, movement_activity
 from assistlearn.states import MovementLabel
@@ -120,10 +120,11 @@ def test_turned_demonstrator_is_measured_from_their_own_front():
     assert not np.allclose(angles(frame, heading="sensor"), square, atol=1e-3)
 
 
-def test_limits_are_the_simulated_studys():
-    assert list(ROBOT_JOINT_LIMITS) == list(JOINT_NAMES)
-    np.testing.assert_array_equal([lo for lo, _ in ROBOT_JOINT_LIMITS.values()], LOWER)
-    np.testing.assert_array_equal([hi for _, hi in ROBOT_JOINT_LIMITS.values()], UPPER)
+def test_limit_arrays_follow_the_demonstration_columns():
+    # The arrays clip a demonstration's joints column by column, so their order is the columns'.
+    assert list(ARM_JOINT_LIMITS) == list(JOINT_NAMES)
+    for k, (lo, hi) in enumerate(ARM_JOINT_LIMITS.values()):
+        assert ARM_LOWER[k] == lo < hi == ARM_UPPER[k]
 
 
 def test_missing_or_collapsed_joints_give_a_nan_frame():
@@ -163,7 +164,7 @@ def _regular(upper: np.ndarray, fore: np.ndarray) -> bool:
 def test_random_poses_give_finite_angles_within_limits(ul, fl, ur, fr, l1, l2, torso, mirror):
     got = angles(pose(left=(ul, fl), right=(ur, fr), torso=torso, lengths=(l1, l2)), mirror=mirror)
     assert np.isfinite(got).all()
-    assert (got >= LOWER).all() and (got <= UPPER).all()
+    assert (got >= ARM_LOWER).all() and (got <= ARM_UPPER).all()
 
 
 @settings(max_examples=100, deadline=None)

@@ -19,9 +19,9 @@ import numpy as np
 import pytest
 from typer.testing import CliRunner
 
+from assistlearn.casper import ARM_JOINT_LIMITS
 from assistlearn.cli import app
 from assistlearn.demonstrations.record import JOINT_NAMES
-from assistlearn.ingest.retarget import ROBOT_JOINT_LIMITS
 from assistlearn.ingest.skeleton import ingest_skeleton, read_skeleton_csv
 from assistlearn.ingest.video import (
     VIDEO_JOINTS,
@@ -138,7 +138,7 @@ def test_retargeted_angles_are_finite_within_limits_and_the_black_frame_is_lost(
     assert [(g.first_frame, g.n_frames, g.filled) for g in result.gaps] == [(BLACK_FRAME, 1, "interpolated")]
     assert np.isfinite(result.joints).all()
     for k, name in enumerate(JOINT_NAMES):
-        lo, hi = ROBOT_JOINT_LIMITS[name]
+        lo, hi = ARM_JOINT_LIMITS[name]
         assert (result.joints[:, k] >= lo - 1e-9).all() and (result.joints[:, k] <= hi + 1e-9).all()
     # Arms hanging (holding a helmet low): the shoulders are far from raised.
     for arm in ("left", "right"):

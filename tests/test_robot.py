@@ -17,7 +17,7 @@ from PIL import Image
 from rosbags.rosbag2 import Reader
 
 from assistlearn.demonstrations.record import Demonstration, Utterance
-from assistlearn.ingest.retarget import ROBOT_JOINT_LIMITS, retarget
+from assistlearn.ingest.retarget import retarget
 from assistlearn.robot import (
     ARM_JOINT_NAMES,
     JOINT_LIMITS,
@@ -74,7 +74,6 @@ def test_model_joints_and_limits():
     assert ARM_JOINT_NAMES == ("left_shoulder", "left_elbow_pitch", "left_elbow_yaw",
                                "right_shoulder", "right_elbow_pitch", "right_elbow_yaw")
     assert NECK_JOINT_NAMES == ("neck_pitch", "neck_yaw")
-    assert {n: JOINT_LIMITS[n] for n in ARM_JOINT_NAMES} == ROBOT_JOINT_LIMITS
     assert all(lo < 0 < hi for lo, hi in (JOINT_LIMITS[n] for n in NECK_JOINT_NAMES))
     assert [e.value for e in Expression] == ["neutral", "happy", "sad", "surprised", "angry"]
     with pytest.raises(ValueError, match="unknown expression 'grumpy'"):

@@ -11,7 +11,8 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from assistlearn.activities import load_activity
-from assistlearn.demonstrations.gestures import LOWER, UPPER, GestureEvent, gesture_keyframes, render_joints
+from assistlearn.casper import ARM_LOWER, ARM_UPPER
+from assistlearn.demonstrations.gestures import GestureEvent, gesture_keyframes, render_joints
 from assistlearn.demonstrations.phrases import gerund, phrase_kind
 from assistlearn.demonstrations.record import JOINT_NAMES
 from assistlearn.demonstrations.study import StudyConfig, simulate_study, simulate_study_with_truth
@@ -87,7 +88,7 @@ def test_joint_tracks_are_smooth_and_within_limits(study) -> None:
         j = d.joints
         assert j.shape[1] == len(JOINT_NAMES) and j.shape[0] >= 2 and d.rate_hz == 30.0
         assert np.isfinite(j).all()
-        assert (j >= LOWER - 1e-12).all() and (j <= UPPER + 1e-12).all()
+        assert (j >= ARM_LOWER - 1e-12).all() and (j <= ARM_UPPER + 1e-12).all()
         assert np.abs(np.diff(j, axis=0)).max() < 0.35  # no jumps: < 10 rad/s
         assert 2.0 < d.duration < 20.0
 

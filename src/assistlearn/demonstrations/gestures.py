@@ -1,13 +1,12 @@
 """Synthetic arm gestures for the simulated study: pointing, beckoning, resting.
 
-Tracks are robot joint angles (columns :data:`~assistlearn.demonstrations.record.JOINT_NAMES`)
+Tracks are robot joint angles (columns :data:`~assistlearn.demonstrations.record.JOINT_NAMES`, within
+Casper's limits :data:`~assistlearn.casper.ARM_JOINT_LIMITS`)
 built from keyframes joined by minimum-jerk segments (Flash & Hogan 1985: the
 smooth bell-shaped speed profile of human reaching), plus a slow postural sway
 and white tracker noise.
 
-Angle conventions (radians): shoulder 0 = arm hanging down, pi/2 = pointing
-forward, pi = straight up; elbow pitch 0 = straight, up to 0.9 pi flexed; elbow
-yaw 0 = forearm straight ahead, +-pi/2 to either side.
+Angle conventions: :mod:`assistlearn.casper`'s.
 
 The ``amplitude`` of a demonstrator scales how far the arm moves away from rest
 and how many extra strokes (jabs while pointing, waves while beckoning) they add,
@@ -16,19 +15,16 @@ so the amount of motion of Eq. 5 grows with it.
 
 from __future__ import annotations
 
-import math
 import zlib
 from collections.abc import Sequence
 from dataclasses import dataclass
 
 import numpy as np
 
+from ..casper import ARM_LOWER, ARM_UPPER
+
 GESTURES = ("point", "beckon", "rest")
 """Gesture kinds of the study (Fig. 6: pointing at the sugar, at the box of tea)."""
-
-LOWER = np.array([0.0, 0.0, -math.pi / 2] * 2)
-UPPER = np.array([math.pi, 0.9 * math.pi, math.pi / 2] * 2)
-"""Joint limits of both arms, columns as :data:`JOINT_NAMES`."""
 
 REST_POSE = np.array([0.12, 0.35, 0.0])
 """One arm at rest: hanging, elbow slightly bent."""
@@ -155,4 +151,4 @@ def render_joints(
     sway[0] = 0.0
     joints += _interpolate(list(sway_t), list(sway), t)
     joints += rng.normal(0.0, noise_rad, joints.shape)
-    return np.clip(joints, LOWER, UPPER)
+    return np.clip(joints, ARM_LOWER, ARM_UPPER)

@@ -14,13 +14,12 @@ from typing import Any
 
 import numpy as np
 
+from ..casper import ARM_JOINT_NAMES, ARM_JOINTS, ARMS  # ARMS, ARM_JOINTS: the package names them too
 from ..errors import DemonstrationError
 from ..states import ActivityState, FunctioningState, MovementLabel, SpeechLabel
 
-ARMS = ("left", "right")
-ARM_JOINTS = ("shoulder", "elbow_pitch", "elbow_yaw")
-JOINT_NAMES = tuple(f"{arm}_{joint}" for arm in ARMS for joint in ARM_JOINTS)
-"""Columns of :attr:`Demonstration.joints`: both 3-DOF arms of Casper, radians."""
+JOINT_NAMES = ARM_JOINT_NAMES
+"""Columns of :attr:`Demonstration.joints`: both 3-DOF arms of Casper (:mod:`assistlearn.casper`), radians."""
 FRAME_RATE_HZ = 30.0
 """The skeleton tracker's rate in the paper."""
 

@@ -73,7 +73,7 @@ Where this departs from the printed equations, and why
    the elbow at a right angle: it stays continuous with a straight elbow, where
    a rotation about the upper arm is undefined and tracker noise would make it
    jump (and inflate the movement activity of Eqs 4-5).
-5. All angles are clamped to :data:`ROBOT_JOINT_LIMITS`; Eqs 10-12 have none.
+5. All angles are clamped to Casper's :data:`~assistlearn.casper.ARM_JOINT_LIMITS`; Eqs 10-12 have none.
 
 Mirroring
 ---------
@@ -100,17 +100,8 @@ from typing import Any
 
 import numpy as np
 
-from ..demonstrations.gestures import LOWER, UPPER
-from ..demonstrations.record import ARMS, JOINT_NAMES
-
-ROBOT_JOINT_LIMITS: dict[str, tuple[float, float]] = {
-    name: (float(lo), float(hi)) for name, lo, hi in zip(JOINT_NAMES, LOWER, UPPER)
-}
-"""Casper's arm joint limits, radians, ``{joint name: (lower, upper)}``.
-
-Read from :mod:`assistlearn.demonstrations.gestures` so that the simulated study
-and the retargeting share one set of limits.
-"""
+from ..casper import ARM_JOINT_LIMITS, ARM_LOWER, ARM_UPPER, ARMS
+from ..demonstrations.record import JOINT_NAMES
 
 ARM_SKELETON_JOINTS = tuple(f"{arm}_{joint}" for arm in ARMS for joint in ("shoulder", "elbow", "hand"))
 """The tracker joints the angles need; ``hand`` is the wrist in OpenNI/NiTE."""
@@ -119,8 +110,6 @@ HEADINGS = ("shoulders", "sensor")
 MIN_LENGTH_M = 1e-3
 """Shorter segments (or a shoulder line shorter horizontally) mean a collapsed skeleton."""
 
-_LOWER = np.array([lo for lo, _ in ROBOT_JOINT_LIMITS.values()])
-_UPPER = np.array([hi for _, hi in ROBOT_JOINT_LIMITS.values()])
 _YAW_COLUMNS = [JOINT_NAMES.index(f"{arm}_elbow_yaw") for arm in ARMS]
 _SENSOR_AXES = (np.array([0.0, 0.0, -1.0]), np.array([1.0, 0.0, 0.0]), np.array([0.0, 1.0, 0.0]))
 
@@ -189,7 +178,7 @@ def _arm_angles(
     sh = np.arctan2(a_f, -a_u)
     sh = np.where(sh < -np.pi / 2, sh + 2 * np.pi, sh)  # branch cut straight behind (item 2)
     sh = np.where(np.hypot(a_f, a_u) <= 1e-6 * a_len, np.pi / 2, sh)
-    sh = np.clip(sh, *ROBOT_JOINT_LIMITS[f"{arm}_shoulder"])
+    sh = np.clip(sh, *ARM_JOINT_LIMITS[f"{arm}_shoulder"])
     # The robot's upper arm, and the way its elbow bends at zero yaw (towards the front when hanging).
     r = np.sin(sh)[:, None] * forward - np.cos(sh)[:, None] * up
     bend = np.cos(sh)[:, None] * forward + np.sin(sh)[:, None] * up
@@ -235,7 +224,7 @@ def retarget(
     -------
     numpy.ndarray
         ``(n, 6)`` radians, columns :data:`~assistlearn.demonstrations.record.JOINT_NAMES`,
-        within :data:`ROBOT_JOINT_LIMITS`; a frame with a missing (NaN) or
+        within :data:`~assistlearn.casper.ARM_JOINT_LIMITS`; a frame with a missing (NaN) or
         collapsed joint is a row of NaN.
 
     Raises
@@ -253,7 +242,7 @@ def retarget(
     axes = body_axes(p["left_shoulder"], p["right_shoulder"], heading)
     with np.errstate(invalid="ignore"):
         joints = np.hstack([_arm_angles(arm, p, axes) for arm in ARMS])
-        joints = np.clip(joints, _LOWER, _UPPER)  # NaN rows stay NaN
+        joints = np.clip(joints, ARM_LOWER, ARM_UPPER)  # NaN rows stay NaN
     joints[~np.isfinite(joints).all(axis=1)] = np.nan
     return mirror_joints(joints) if mirror else joints
 

@@ -5,6 +5,7 @@ from __future__ import annotations
 from collections.abc import Iterable
 from typing import TYPE_CHECKING
 
+from .label import label_demonstrations
 from .movement import MovementThresholds
 from .speech import SpeechLexicon
 
@@ -32,8 +33,6 @@ def import_labeled(
     cut points computed from its usable demonstrations together with the new
     ones, stored after the import succeeds (a failed import changes nothing).
     """
-    from . import label_demonstrations
-
     demos = list(demos)
     stored = repo.get_setting(THRESHOLDS_SETTING)
     thresholds = MovementThresholds.from_dict(stored) if stored else None

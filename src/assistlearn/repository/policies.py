@@ -1,29 +1,24 @@
 """Users' learned policies in the repository: one row per user and activity, the agent's file as bytes.
 
-The robot's personalized policy (:class:`~assistlearn.agents.qlearning.TabularAgent`)
-is kept with the demonstrations it chooses among, so that one database is the
-robot's whole memory and a copy of it moves a resident's robot to another machine.
-A row holds the agent's ``.npz`` file byte for byte (NumPy arrays and JSON, read
-with ``allow_pickle=False``), how many turns and sessions it has learned from,
-and when it was last written. :func:`save_policy` replaces the row in one
-transaction: a failure or an interruption leaves the previous policy whole.
+The robot's personalized policy is kept with the demonstrations it chooses among,
+so that one database is the robot's whole memory and a copy of it moves a
+resident's robot to another machine. A row holds the agent's ``.npz`` file byte
+for byte, how many turns and sessions it has learned from, and when it was last
+written. :func:`save_policy` replaces the row in one transaction: a failure or an
+interruption leaves the previous policy whole.
 
-The bytes go through :meth:`TabularAgent.save` and :meth:`TabularAgent.load`
-(a file in a private temporary folder), so there is one serialization of the
-agent, not two.
+The repository stores the bytes and never reads them: the agents layer, above
+it, turns an agent into them and back (:mod:`assistlearn.agents.stored`), so
+there is one serialization of the agent and imports flow down.
 """
 
 from __future__ import annotations
 
-import io
 from dataclasses import dataclass
 from datetime import datetime
 
 from sqlalchemy import select
 
-from ..agents.base import TabularAgent
-from ..agents.learners import load_agent
-from ..errors import ModelFileError
 from .models import PolicyRow
 from .queries import MAX_NAME
 from .store import Repository, _now, _utc
@@ -48,30 +43,18 @@ class PolicyInfo:
     """Bytes of the stored ``.npz``."""
 
 
-def policy_bytes(agent: TabularAgent) -> bytes:
-    """The agent's ``.npz`` file (:meth:`TabularAgent.save`) as bytes."""
-    buffer = io.BytesIO()
-    agent.save(buffer)
-    return buffer.getvalue()
+@dataclass(frozen=True)
+class StoredPolicy:
+    """A stored policy as the repository holds it: the agent's file and what is known of it."""
+
+    npz: bytes
+    """The agent's ``.npz`` file, byte for byte."""
+    info: PolicyInfo
+    record: str
+    """How errors name the row: ``user/activity``."""
 
 
-def policy_from_bytes(data: bytes, *, file: str | None = None, record: str | None = None) -> TabularAgent:
-    """The agent saved in ``data`` by :func:`policy_bytes`.
-
-    Raises
-    ------
-    ModelFileError
-        If ``data`` is not an assistlearn policy; it names ``file``,
-        ``record`` and the field :data:`FIELD`.
-    """
-    try:
-        return load_agent(io.BytesIO(data), source=file)
-    except ModelFileError as exc:
-        raise ModelFileError(f"stored policy is corrupt: {exc.message}", file=file, record=record,
-                             field=FIELD) from None
-
-
-def save_policy(repo: Repository, user: str, activity: str, agent: TabularAgent, *, turns: int,
+def save_policy(repo: Repository, user: str, activity: str, npz: bytes, *, turns: int,
                 sessions: int) -> PolicyInfo:
     """Store the user's policy for an activity, replacing the old one, in one transaction.
 
@@ -81,15 +64,15 @@ def save_policy(repo: Repository, user: str, activity: str, agent: TabularAgent,
         The repository.
     user, activity
         Whose policy, for which activity (names of 1 to 255 characters).
-    agent
-        The learned agent.
+    npz
+        The agent's file (:func:`assistlearn.agents.stored.agent_bytes`).
     turns, sessions
         Completed turns and sessions it has learned from in all (non-negative).
 
     Raises
     ------
     ValueError
-        For an empty or too long name, or a negative count.
+        For an empty or too long name, a negative count, or ``npz`` that is not bytes.
     RepositoryError
         If the database refuses the write; the old policy is kept then.
     """
@@ -99,7 +82,9 @@ def save_policy(repo: Repository, user: str, activity: str, agent: TabularAgent,
     for what, count in (("turns", turns), ("sessions", sessions)):
         if isinstance(count, bool) or not isinstance(count, int) or count < 0:
             raise ValueError(f"{what} must be a non-negative integer, got {count!r}")
-    row = PolicyRow(user=user, activity=activity, npz=policy_bytes(agent), turns=turns, sessions=sessions,
+    if not isinstance(npz, bytes):
+        raise ValueError(f"npz must be bytes, got {type(npz).__name__}")
+    row = PolicyRow(user=user, activity=activity, npz=npz, turns=turns, sessions=sessions,
                     updated=_now())
     info = _info(row)
     # The repository's own transaction: database errors become a RepositoryError naming it.
@@ -108,21 +93,13 @@ def save_policy(repo: Repository, user: str, activity: str, agent: TabularAgent,
     return info
 
 
-def load_policy(repo: Repository, user: str, activity: str) -> tuple[TabularAgent, PolicyInfo] | None:
-    """The user's stored policy for an activity and what is known of it; ``None`` if there is none.
-
-    Raises
-    ------
-    ModelFileError
-        If the stored bytes are not an assistlearn policy, naming the
-        repository, the record (``user/activity``) and the field.
-    """
+def load_policy(repo: Repository, user: str, activity: str) -> StoredPolicy | None:
+    """The user's stored policy for an activity, as bytes, and what is known of it; ``None`` if there is none."""
     with repo._transaction("query") as s:
         row = s.scalars(select(PolicyRow).where(PolicyRow.user == user, PolicyRow.activity == activity)).first()
         if row is None:
             return None
-        info, data = _info(row), row.npz
-    return policy_from_bytes(data, file=repo.location, record=f"{user}/{activity}"), info
+        return StoredPolicy(row.npz, _info(row), f"{user}/{activity}")
 
 
 def _info(row: PolicyRow) -> PolicyInfo:

@@ -2,8 +2,8 @@
 
 Casper has two 3-DOF arms (shoulder, elbow pitch, elbow yaw), a 2-DOF neck
 (nodding and shaking), an LED face with five expressions and a tablet on its
-chest. The arm joints and their limits are the retargeting's
-(:mod:`assistlearn.ingest.retarget`), so a retargeted demonstration is a
+chest. The joints and their limits are :mod:`assistlearn.casper`'s, the same
+ones the simulated study and the retargeting use, so a demonstration is a
 command this model can draw.
 
 Robot frame
@@ -36,31 +36,19 @@ import math
 
 import numpy as np
 
-from ..demonstrations.record import ARMS, JOINT_NAMES
-from ..ingest.retarget import ROBOT_JOINT_LIMITS
+# The joints and limits belong to every stage; the model draws them and names them for its callers.
+from ..casper import (
+    ARM_JOINT_NAMES,
+    ARM_LOWER,
+    ARM_UPPER,
+    ARMS,
+    JOINT_LIMITS,
+    NECK_JOINT_NAMES,
+    NECK_LOWER,
+    NECK_UPPER,
+    ROBOT_JOINT_NAMES,
+)
 from ..states import _Vocabulary
-
-ARM_JOINT_NAMES: tuple[str, ...] = JOINT_NAMES
-"""The six arm joints, in the column order of a demonstration's ``joints``."""
-NECK_JOINT_NAMES: tuple[str, ...] = ("neck_pitch", "neck_yaw")
-"""The neck: ``neck_pitch`` nods (positive tips the face down), ``neck_yaw`` shakes
-(positive turns the face to the robot's left)."""
-ROBOT_JOINT_NAMES: tuple[str, ...] = ARM_JOINT_NAMES + NECK_JOINT_NAMES
-"""All eight joints of the model."""
-
-NECK_JOINT_LIMITS: dict[str, tuple[float, float]] = {
-    "neck_pitch": (-math.radians(20), math.radians(25)),
-    "neck_yaw": (-math.radians(50), math.radians(50)),
-}
-"""Neck limits, radians. The paper gives none; these are a human-like range for a
-head on a pan-tilt unit, ample for the nod and shake below."""
-JOINT_LIMITS: dict[str, tuple[float, float]] = {**ROBOT_JOINT_LIMITS, **NECK_JOINT_LIMITS}
-"""Every joint's ``(lower, upper)`` limit, radians; the arms' are the retargeting's."""
-
-ARM_LOWER = np.array([JOINT_LIMITS[n][0] for n in ARM_JOINT_NAMES])
-ARM_UPPER = np.array([JOINT_LIMITS[n][1] for n in ARM_JOINT_NAMES])
-NECK_LOWER = np.array([JOINT_LIMITS[n][0] for n in NECK_JOINT_NAMES])
-NECK_UPPER = np.array([JOINT_LIMITS[n][1] for n in NECK_JOINT_NAMES])
 
 # Dimensions for drawing, meters. The paper gives none; these are a plausible
 # build of a table-height assistant (about 1.3 m tall).
