@@ -1,8 +1,12 @@
-"""Tests of the behavior repository: round trips, queries, transactions and refusing foreign files."""
+"""Tests of the behavior repository: round trips, queries, transactions and refusing foreign files.
+
+On both back ends: the ``new_db`` fixture (conftest.py) gives each test an SQLite file and a
+database on the session's own PostgreSQL server. What only an SQLite file can show (its bytes
+left untouched, a path without a URL) runs on SQLite alone.
+"""
 
 from __future__ import annotations
 
-import sqlite3
 import zlib
 from pathlib import Path
 
@@ -11,11 +15,12 @@ import pytest
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 from hypothesis.extra.numpy import arrays
-from sqlalchemy import event
+from sqlalchemy import create_engine, delete, event, inspect, text
 
 from assistlearn.demonstrations.record import JOINT_NAMES, Demonstration, Utterance
 from assistlearn.errors import DemonstrationError, RepositoryError
 from assistlearn.repository import Repository
+from assistlearn.repository.models import Base
 from assistlearn.states import ActivityState, FunctioningState, MovementLabel, SpeechLabel
 
 # -- building records ---------------------------------------------------------------
@@ -34,11 +39,13 @@ def make_demo(id: str, **fields) -> Demonstration:
     return Demonstration(**base)
 
 
-names = st.text(st.characters(codec="utf-8"), min_size=1, max_size=12)
+# No NUL: PostgreSQL cannot store it in text, so the repository refuses it (a test below).
+text_characters = st.characters(codec="utf-8", exclude_characters="\x00")
+names = st.text(text_characters, min_size=1, max_size=12)
 finite = st.floats(allow_nan=False, allow_infinity=False)
 utterances = st.builds(
     lambda start, length, text, audio: Utterance(start, start + length, text, audio),
-    st.floats(0, 1e4), st.floats(0, 100), st.text(st.characters(codec="utf-8"), max_size=30),
+    st.floats(0, 1e4), st.floats(0, 100), st.text(text_characters, max_size=30),
     st.none() | names,
 )
 demonstrations = st.builds(
@@ -67,10 +74,39 @@ def same_records(got: list[Demonstration], want: list[Demonstration]) -> bool:
     return got == want and all((g.joints + 0.0).tobytes() == (w.joints + 0.0).tobytes() for g, w in zip(got, want))
 
 
+def sql(url: str, statement: str) -> list[tuple]:
+    """Run one SQL statement on the database at ``url`` outside assistlearn; its rows (if any)."""
+    engine = create_engine(url)
+    try:
+        with engine.begin() as conn:
+            result = conn.execute(text(statement))
+            return [tuple(row) for row in result] if result.returns_rows else []
+    finally:
+        engine.dispose()
+
+
+def emptied(repo: Repository) -> Repository:
+    """``repo`` with every row deleted (children first), as new: one database serves many examples."""
+    with repo._engine.begin() as conn:
+        for table in reversed(Base.metadata.sorted_tables):
+            if table.name not in ("assistlearn_meta", "alembic_version"):
+                conn.execute(delete(table))
+    return repo
+
+
 @pytest.fixture
-def repo():
-    with Repository("sqlite://") as r:
+def repo(new_db):
+    with Repository(new_db()) as r:
         yield r
+
+
+@pytest.fixture
+def pair(new_db):
+    """Two repositories on the back end of the test, to be emptied by each example (SQLite's in memory)."""
+    urls = [new_db(), new_db()]
+    urls = ["sqlite://", "sqlite://"] if urls[0].startswith("sqlite") else urls
+    with Repository(urls[0]) as first, Repository(urls[1]) as second:
+        yield first, second
 
 
 @pytest.fixture
@@ -94,23 +130,30 @@ def study(repo):
 # -- round trips ----------------------------------------------------------------------
 
 
-@settings(max_examples=30, deadline=None, suppress_health_check=[HealthCheck.too_slow])
-@given(batches)
-def test_import_export_import_gives_identical_records(batch):
-    with Repository("sqlite://") as first, Repository("sqlite://") as second:
-        assert first.import_demonstrations(batch) == len(batch)
-        exported = first.export()
-        assert same_records(exported, batch)
-        second.import_demonstrations(exported)
-        assert same_records(second.export(), exported)
+@settings(max_examples=30, deadline=None, suppress_health_check=[HealthCheck.too_slow,
+                                                                   HealthCheck.function_scoped_fixture])
+@given(batch=batches)
+def test_import_export_import_gives_identical_records(pair, batch):
+    first, second = map(emptied, pair)
+    assert first.import_demonstrations(batch) == len(batch)
+    exported = first.export()
+    assert same_records(exported, batch)
+    second.import_demonstrations(exported)
+    assert same_records(second.export(), exported)
 
 
-@settings(max_examples=10, deadline=None)
-@given(batches)
-def test_dicts_import_like_records(batch):
-    with Repository("sqlite://") as repo:
-        repo.import_demonstrations([d.to_dict() for d in batch])
-        assert same_records(repo.export(), batch)
+@settings(max_examples=10, deadline=None, suppress_health_check=[HealthCheck.function_scoped_fixture])
+@given(batch=batches)
+def test_dicts_import_like_records(repo, batch):
+    emptied(repo).import_demonstrations([d.to_dict() for d in batch])
+    assert same_records(repo.export(), batch)
+
+
+def test_a_nul_character_is_refused_on_every_back_end(repo):
+    with pytest.raises(DemonstrationError) as info:
+        repo.import_demonstrations([make_demo("x", behavior="moti\x00vate")])
+    assert (info.value.record, info.value.field) == ("x", "behavior")
+    assert repo.count() == 0
 
 
 def test_export_keeps_import_order_across_batches(repo):
@@ -134,15 +177,15 @@ def test_file_path_and_sqlite_url_open_the_same_repository(tmp_path):
         assert repo.location == str(path)
 
 
-def test_joint_frames_are_rows_queryable_in_sql(tmp_path):
-    path = tmp_path / "r.db"
+def test_joint_frames_are_rows_queryable_in_sql(new_db):
+    url = new_db()
     demo = make_demo("x")
-    with Repository(path) as repo:
+    with Repository(url) as repo:
         repo.import_demonstrations([demo])
-    with sqlite3.connect(path) as conn:
-        columns = [row[1] for row in conn.execute("PRAGMA table_info(joint_frames)")][2:]
-        n, mean = conn.execute("SELECT count(*), avg(left_shoulder) FROM joint_frames").fetchone()
-    conn.close()
+    engine = create_engine(url)
+    columns = [c["name"] for c in inspect(engine).get_columns("joint_frames")][2:]
+    engine.dispose()
+    (n, mean), = sql(url, "SELECT count(*), avg(left_shoulder) FROM joint_frames")
     assert columns == list(JOINT_NAMES)
     assert n == len(demo.joints)
     assert mean == pytest.approx(demo.joints[:, 0].mean())
@@ -281,83 +324,6 @@ def test_import_is_a_handful_of_statements(repo):
     event.listen(repo._engine, "before_cursor_execute", lambda *args: statements.append(args[2]))
     repo.import_demonstrations([make_demo(f"d{i}") for i in range(270)])
     assert len(statements) < 15  # executemany for utterances and frames, not one insert per row
-
-
-# -- opening ----------------------------------------------------------------------------
-
-
-@pytest.mark.parametrize("content", [
-    bytes(np.random.default_rng(1).integers(0, 256, 4096, dtype=np.uint8)),
-    b"id,behavior\n1,motivate\n",
-    b"SQLite format 3\x00" + b"\xff" * 200,  # the header, then garbage
-])
-def test_a_file_that_is_not_a_database_is_refused_untouched(tmp_path, content):
-    path = tmp_path / "junk.db"
-    path.write_bytes(content)
-    with pytest.raises(RepositoryError, match="corrupt database") as info:
-        Repository(path)
-    assert str(path) in str(info.value)
-    assert path.read_bytes() == content
-    assert sorted(p.name for p in tmp_path.iterdir()) == ["junk.db"]
-
-
-def _foreign_database(path: Path) -> bytes:
-    conn = sqlite3.connect(path)
-    conn.execute("CREATE TABLE patients (name TEXT)")
-    conn.execute("INSERT INTO patients VALUES ('someone')")
-    conn.commit()
-    conn.close()
-    return path.read_bytes()
-
-
-def test_another_applications_database_is_refused_untouched(tmp_path):
-    path = tmp_path / "other.db"
-    content = _foreign_database(path)
-    for target in (path, f"sqlite:///{path}"):
-        with pytest.raises(RepositoryError, match="not an assistlearn repository") as info:
-            Repository(target)
-        assert str(path) in str(info.value)
-    assert path.read_bytes() == content
-
-
-def test_another_schema_version_is_refused_untouched(tmp_path):
-    path = tmp_path / "future.db"
-    Repository(path).close()
-    with sqlite3.connect(path) as conn:
-        conn.execute("UPDATE assistlearn_meta SET value = '99' WHERE key = 'schema_version'")
-    conn.close()
-    content = path.read_bytes()
-    with pytest.raises(RepositoryError, match="schema version 99"):
-        Repository(path)
-    assert path.read_bytes() == content
-
-
-def test_missing_and_empty_databases(tmp_path):
-    with pytest.raises(RepositoryError, match="no such repository"):
-        Repository(tmp_path / "absent.db", create=False)
-    assert not (tmp_path / "absent.db").exists()
-    with pytest.raises(RepositoryError, match="does not exist"):
-        Repository(tmp_path / "no" / "folder.db")
-    with pytest.raises(RepositoryError, match="folder"):
-        Repository(tmp_path)
-    empty = tmp_path / "empty.db"
-    empty.touch()
-    with pytest.raises(RepositoryError, match="empty database"):
-        Repository(empty, create=False)
-    with Repository(empty) as repo:  # an empty file is an empty database: it becomes a repository
-        assert repo.count() == 0
-
-
-def test_bad_urls_and_missing_drivers_are_repository_errors():
-    with pytest.raises(RepositoryError):
-        Repository("nosuchdialect://host/db")
-
-
-def test_closed_repository_refuses_work():
-    with Repository(":memory:") as repo:
-        pass
-    with pytest.raises(RepositoryError, match="closed"):
-        repo.count()
 
 
 # -- models and settings --------------------------------------------------------------------

@@ -16,6 +16,7 @@ from assistlearn.repository import Repository
 from assistlearn.repository.migrating import BASELINE, VERSION_TABLE, _config, head, scripts
 from assistlearn.repository.models import Base
 from assistlearn.repository.opening import upgrade_repository
+from pg_support import PASSWORD
 from test_repository import make_demo, same_records
 
 
@@ -82,18 +83,46 @@ def test_a_revision_newer_than_known_is_refused_untouched(new_db):
     assert _revision(url) == "ffff"
 
 
+def _at_baseline(url: str) -> None:
+    """Make the database at ``url`` a repository as it was when revisions began."""
+    engine = create_engine(url)
+    try:
+        with engine.begin() as conn:
+            command.upgrade(_config(conn), BASELINE)
+    finally:
+        engine.dispose()
+
+
 def test_a_repository_from_before_revisions_is_upgraded_with_its_data(new_db):
     url = new_db()
-    demos = [make_demo("a"), make_demo("b")]
-    with Repository(url) as repo:
-        repo.import_demonstrations(demos, source="old.jsonl")
+    _at_baseline(url)
     _execute(url, f"DROP TABLE {VERSION_TABLE}", "DROP TABLE policies")  # as a repository made before both
+    with pytest.raises(RepositoryError, match=f"revision {BASELINE}, this assistlearn needs revision {head()}"):
+        Repository(url)
     info = upgrade_repository(url)
     assert (info.before, info.after) == (BASELINE, head())
     assert _revision(url) == head()
     with Repository(url, create=False) as repo:
+        assert repo.count() == 0
+
+
+def test_an_older_repository_is_refused_naming_the_command_then_upgraded_keeping_its_data(new_db):
+    url = new_db()
+    _at_baseline(url)
+    demos = [make_demo("a"), make_demo("b")]
+    _execute(url, "INSERT INTO imports (source, created, count) VALUES ('old.jsonl', '2026-01-01', 0)")
+    with pytest.raises(RepositoryError) as info:
+        Repository(url)
+    message = str(info.value)
+    location = url.removeprefix("sqlite:///").replace(PASSWORD, "***")  # the file, or the URL without the password
+    assert message.startswith(f"{location}: ") and message.endswith(f"`assistlearn repo upgrade --db {location}`")
+    assert "\n" not in message and PASSWORD not in message
+    assert _revision(url) == BASELINE  # refused: nothing written
+    assert upgrade_repository(url).before == BASELINE
+    with Repository(url, create=False) as repo:
+        repo.import_demonstrations(demos)
+        assert [b.source for b in repo.imports()] == ["old.jsonl", None]
         assert same_records(repo.export(), demos)
-        assert [b.source for b in repo.imports()] == ["old.jsonl"]
 
 
 def test_a_refused_sqlite_file_is_left_byte_for_byte(tmp_path):

@@ -124,9 +124,12 @@ def upgrade_repository(url_or_path: str | Path) -> UpgradeInfo:
 
 
 def reason(exc: SQLAlchemyError) -> str:
-    """The database's own message, without SQLAlchemy's statement dump and links."""
+    """The database's own message on one line, without SQLAlchemy's statement dump and links.
+
+    PostgreSQL's messages have lines of their own (DETAIL, HINT): they are joined.
+    """
     if isinstance(exc, DBAPIError) and exc.orig is not None:
-        return str(exc.orig).strip() or type(exc.orig).__name__
+        return " ".join(str(exc.orig).split()) or type(exc.orig).__name__
     return str(exc).split("\n")[0]
 
 

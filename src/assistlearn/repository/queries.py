@@ -108,6 +108,8 @@ def _is_real(value: Any) -> bool:
 def _text(value: Any, field: str, fail) -> str:
     if not isinstance(value, str):
         raise fail(f"expected a string, got {value!r}", field)
+    if "\x00" in value:  # SQLite keeps it, PostgreSQL cannot: refused on every back end alike
+        raise fail("the string contains a NUL character, which a database cannot store as text", field)
     return unicode_text(value, field, fail)
 
 
