@@ -17,9 +17,10 @@ from sqlalchemy import delete, func, select
 
 from ..errors import RepositoryError, UsageError
 from ..states import MovementLabel, SpeechLabel
-from .models import DemonstrationRow, JointFrame, UtteranceRow
+from .models import DemonstrationRow, JointFrame, PolicyRow, UtteranceRow
 from .queries import demonstration_filters
 from .site import LabelCorrectionRow, UnusableMarkRow, audited
+from .policies import PolicyInfo, _info
 from .store import Repository, _now, _utc
 
 
@@ -188,3 +189,10 @@ def coverage(repo: Repository, activity: str | None = None) -> dict[tuple[str, s
     with repo._transaction("query") as s:
         return {(b, sp, mv, st): n for b, sp, mv, st, n in s.execute(query)}
 
+
+
+def residents(repo: Repository, activity: str) -> list[PolicyInfo]:
+    """What is known of every stored policy for ``activity`` (not the agents), by user."""
+    with repo._transaction("query") as s:
+        return [_info(row) for row in s.scalars(select(PolicyRow).where(PolicyRow.activity == activity)
+                                                 .order_by(PolicyRow.user))]

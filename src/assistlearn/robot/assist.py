@@ -37,7 +37,7 @@ from ..lfd.proposer import CARTProposer
 from ..repository import PolicyInfo, Repository
 from ..states import ActivityState, FunctioningState
 from ..users import AssistanceEnv, UserModel
-from .display import DemonstrationChooser, display
+from .display import Choice, DemonstrationChooser, display
 from .interface import Robot
 
 
@@ -194,18 +194,23 @@ def run_session(
     max_turns: int = 500,
     log: Path | None = None,
     on_turn: Callable[[dict], None] | None = None,
+    on_choice: Callable[[Choice], None] | None = None,
 ) -> dict:
     """Run one session; returns (and writes to ``log``) the session record with every turn.
 
-    An interrupted session (Ctrl-C, or any error) still writes the turns it
-    completed, with ``"interrupted": true``, before the exception goes on.
+    ``on_choice`` is told each turn's choice before the robot shows it (the web app's live
+    session shows it to the caregiver, who may veto it). An interrupted session (Ctrl-C,
+    or any error) still writes the turns it completed, with ``"interrupted": true``,
+    before the exception goes on.
     """
     with workspace.session_lock(user_name):
-        return _run_session(workspace, user_name, user, robot, seed=seed, max_turns=max_turns, log=log, on_turn=on_turn)
+        return _run_session(workspace, user_name, user, robot, seed=seed, max_turns=max_turns, log=log, on_turn=on_turn,
+                            on_choice=on_choice)
 
 
 def _run_session(workspace: Workspace, user_name: str, user: User, robot: Robot, *, seed: int, max_turns: int,
-                 log: Path | None, on_turn: Callable[[dict], None] | None) -> dict:
+                 log: Path | None, on_turn: Callable[[dict], None] | None,
+                 on_choice: Callable[[Choice], None] | None = None) -> dict:
     repo, cart = workspace.prepare(seed)
     activity = workspace.activity
     record = None
@@ -223,6 +228,8 @@ def _run_session(workspace: Workspace, user_name: str, user: User, robot: Robot,
             labeled = activity.action_names(action)
             step = activity.step_ids[activity.decode(state)[0]]
             choice = chooser.choose(labeled["behavior"], labeled["speech"], labeled["movement"], step=step)
+            if on_choice is not None:
+                on_choice(choice)
             display(robot, choice)
             nxt, reward, done = user.respond(state, action)
             agent.update(state, action, reward, nxt, done)

@@ -1,4 +1,120 @@
-"""placeholder"""
-from .app import protected
+"""The live session pages: start a session for a resident, then each turn show or veto, and click
+the resident's state (the loop itself is :mod:`.session`)."""
 
-router = protected()
+from __future__ import annotations
+
+import threading
+from pathlib import Path
+
+from fastapi import Depends, Request
+from fastapi.responses import FileResponse, HTMLResponse, RedirectResponse, Response
+from starlette.concurrency import run_in_threadpool
+
+from .._files import create_unique, file_stem
+from ..agents.learners import DEFAULT_LEARNER, LEARNER_NAMES, learner_config
+from ..cli._common import robot_output
+from ..errors import UsageError
+from ..repository.site import Account, check_name, record_change
+from ..robot.assist import Workspace
+from ..robot.backends import BACKENDS, make_robot
+from ..states import ActivityState, FunctioningState
+from . import media
+from .app import Site, protected, signed_in, site
+from .session import LiveSession
+
+router = protected("/live")
+MAX_TURNS = 200
+"""The default turn limit of a live session (``assist``'s is 500, for a simulated user)."""
+
+
+def _workspace_problem(s: Site) -> str | None:
+    """Why live sessions cannot run over this repository, or ``None``: ``assist``'s workspace
+    keeps its repository at ``WORK/behaviors.db``."""
+    if "://" in s.config.db or Path(s.config.db).resolve() != (s.work / "behaviors.db").resolve():
+        return (f"live sessions run on the workspace's repository {s.work / 'behaviors.db'}: "
+                f"serve with --db {s.work / 'behaviors.db'} (or --work the folder of {s.config.db})")
+    return None
+
+
+def _session(request: Request, session_id: str) -> LiveSession:
+    live = site(request).jobs.get(("live", session_id))
+    if live is None:
+        raise UsageError("no such live session (a server restart ends them; their completed turns are kept)")
+    return live
+
+
+@router.get("", response_class=HTMLResponse)
+def start_page(request: Request) -> HTMLResponse:
+    s = site(request)
+    running = [j for k, j in s.jobs.items() if k[0] == "live"]
+    return s.page(request, "live_start.html", running=running, robots=list(BACKENDS), learners=LEARNER_NAMES,
+                  default_learner=DEFAULT_LEARNER, resident=request.query_params.get("resident", ""),
+                  max_turns=MAX_TURNS, problem=_workspace_problem(s))
+
+
+@router.post("")
+async def start(request: Request, account: Account = Depends(signed_in)) -> Response:
+    s = site(request)
+    form = await request.form()
+    problem = _workspace_problem(s)
+    if problem:
+        raise UsageError(problem)
+    resident = check_name(str(form.get("resident", "")).strip(), "resident's name")
+    robot, learner = str(form.get("robot", "console")), str(form.get("learner", DEFAULT_LEARNER))
+    if robot not in BACKENDS or learner not in LEARNER_NAMES:
+        raise UsageError(f"choose a robot from {', '.join(BACKENDS)} and a learner from {', '.join(LEARNER_NAMES)}")
+    try:
+        max_turns = int(str(form.get("max_turns", MAX_TURNS)))
+        seed = int(str(form.get("seed", "0")))
+    except ValueError:
+        raise UsageError("the turn limit and the seed are whole numbers") from None
+    if not 1 <= max_turns <= 500 or not 0 <= seed < 2**32:
+        raise UsageError("the turn limit is 1 to 500 and the seed 0 to 2**32 - 1")
+    # A new log, created exclusively, as `assist` makes it: never an earlier session's.
+    log = create_unique(s.work / "sessions", file_stem(resident), ".json", '{"interrupted": true, "turns": []}\n')
+    live = LiveSession(resident, account.name, s.activity, robot, log)
+    live.on_turn = lambda turn: record_change(
+        s.repo, account.name, "session.veto" if turn.get("vetoed") else "session.turn", resident,
+        {"session": live.id, "turn": turn["turn"], "state": turn["state"], "behavior": turn["behavior"],
+         "response": turn["response"], "reward": turn["reward"]})
+    device = make_robot(robot, **robot_output(robot, s.work / "live" / log.stem))
+    workspace = Workspace(s.work, s.activity, learner_config(learner))
+    record_change(s.repo, account.name, "session.start", resident,
+                  {"session": live.id, "robot": robot, "learner": learner, "log": log.name})
+    s.jobs[("live", live.id)] = live
+    threading.Thread(target=live.run, args=(workspace, device), kwargs={"seed": seed, "max_turns": max_turns},
+                     name=f"live-{live.id}", daemon=True).start()
+    await run_in_threadpool(live.wait_started)
+    return RedirectResponse(f"/live/{live.id}", status_code=303)
+
+
+def _panel(request: Request, live: LiveSession, full: bool) -> HTMLResponse:
+    return site(request).page(request, "live.html" if full else "live_panel.html", live=live,
+                              functioning=FunctioningState.names(), activity_states=ActivityState.names())
+
+
+@router.get("/{session_id}", response_class=HTMLResponse)
+def session_page(request: Request, session_id: str) -> HTMLResponse:
+    return _panel(request, _session(request, session_id), "hx-request" not in request.headers)
+
+
+@router.post("/{session_id}/{kind}", response_class=HTMLResponse)
+async def click(request: Request, session_id: str, kind: str) -> Response:
+    live = _session(request, session_id)
+    value = str((await request.form()).get("state", ""))
+    try:
+        await run_in_threadpool(live.click, kind, value)
+    except ValueError as exc:
+        raise UsageError(str(exc)) from None
+    if "hx-request" in request.headers:
+        return _panel(request, live, False)
+    return RedirectResponse(f"/live/{session_id}", status_code=303)
+
+
+@router.get("/{session_id}/choice.gif")
+def choice_replay(request: Request, session_id: str) -> Response:
+    live = _session(request, session_id)
+    if live.choice is None:
+        return Response("no choice yet\n", status_code=404, media_type="text/plain")
+    path = media.replay(live.choice, site(request).cache("replay"), "choice")
+    return FileResponse(path, media_type="image/gif")

@@ -1,0 +1,212 @@
+"""A live assistance session driven by a caregiver's clicks: ``assist``'s own loop in a background thread.
+
+:class:`LiveSession` runs :func:`~assistlearn.robot.assist.run_session`, the loop of
+``assist`` itself, so the policy is chosen, updated and saved after every completed
+turn exactly as there (a closed browser tab, or a stopped server, loses no completed
+turn: the policy in the repository is as after the last one). The caregiver's
+clicks come in through a queue:
+
+1. Each turn the loop's choice (:class:`~assistlearn.robot.display.Choice`) is shown on
+   the page before the robot shows it: the robot's commands are held
+   (:class:`HeldRobot`) until the caregiver lets it show them, or vetoes them.
+2. Shown: the caregiver clicks the resident's observed state, which goes to
+   :class:`~assistlearn.robot.assist.TypedUser` as if typed (the same step rule).
+3. Vetoed: the robot shows nothing, the resident stays as they were, and the learner
+   takes the turn as a failed try there: the reward of an undesirable state
+   (:data:`VETO_REWARD`). The turn is logged with ``"vetoed": true``.
+"""
+
+from __future__ import annotations
+
+import queue
+import secrets
+import threading
+from dataclasses import dataclass, field
+from datetime import datetime, timezone
+from pathlib import Path
+from typing import Any, Callable
+
+from ..activities import Activity
+from ..robot.assist import TypedUser, Workspace, run_session
+from ..robot.display import Choice
+from ..states import ActivityState, FunctioningState
+from ..users import UserModel
+
+VETO_REWARD = float(UserModel.reward_table(1).min())
+"""What a vetoed turn teaches the learner: the reward of entering an undesirable state (Table 5)."""
+IDLE_HOURS = 4
+"""A session nobody clicks in for this long is stopped (its completed turns are kept)."""
+WHY = {
+    "this_step": "a demonstration of this behavior at this step, with both labels",
+    "composed": "the words of a demonstration at this step with this speech label, and the gesture of one "
+                "with this movement label",
+    "other_step": "a demonstration with both labels given at another step (no demonstration at this one)",
+}
+"""Why the demonstration was chosen, for each level of :func:`~assistlearn.robot.display.choose_demonstration`."""
+
+
+class SessionStopped(Exception):
+    """The caregiver stopped the session (or nobody clicked for :data:`IDLE_HOURS`)."""
+
+
+class HeldRobot:
+    """Takes the robot commands of :func:`~assistlearn.robot.display.display` and holds them
+    until :meth:`release` sends them to the real robot (or :meth:`drop` forgets them)."""
+
+    def __init__(self, robot: Any) -> None:
+        self.robot = robot
+        self._held: list[Callable[[], Any]] = []
+
+    def express(self, expression) -> None:
+        self._held.append(lambda: self.robot.express(expression))
+
+    def show(self, text: str) -> None:
+        self._held.append(lambda: self.robot.show(text))
+
+    def say(self, text: str) -> None:
+        self._held.append(lambda: self.robot.say(text))
+
+    def play(self, joints, rate_hz: float, *, speech=()):
+        self._held.append(lambda: self.robot.play(joints, rate_hz, speech=speech))
+        return joints
+
+    def release(self) -> None:
+        held, self._held = self._held, []
+        for command in held:
+            command()
+
+    def drop(self) -> None:
+        self._held = []
+
+
+@dataclass
+class LiveSession:
+    """One resident's session in the browser (see the module docstring)."""
+
+    resident: str
+    account: str
+    activity: Activity
+    robot: str
+    log: Path
+    id: str = field(default_factory=lambda: secrets.token_urlsafe(12))
+    started: datetime = field(default_factory=lambda: datetime.now(timezone.utc))
+    phase: str = "starting"
+    """``starting``, ``proposed`` (show or veto?), ``shown`` (which state?), ``finished`` or ``failed``."""
+    proposal: dict[str, Any] | None = None
+    choice: Choice | None = None
+    turns: list[dict] = field(default_factory=list)
+    error: str | None = None
+    record: dict | None = None
+    on_turn: Callable[[dict], None] | None = None
+    """Told each completed turn after the loop has saved the policy (the audit entry)."""
+    _clicks: queue.Queue = field(default_factory=queue.Queue)
+    _changed: threading.Condition = field(default_factory=threading.Condition)
+    _vetoed: bool = False
+
+    # -- the loop's side (its thread) ---------------------------------------------------------
+    def run(self, workspace: Workspace, robot: Any, *, seed: int, max_turns: int) -> None:
+        """Run the session to its end (the thread's target); every outcome is a phase."""
+        held = HeldRobot(robot)
+        user = _ClickedUser(self, held)
+        try:
+            with robot:
+                self.record = run_session(workspace, self.resident, user, held, seed=seed, max_turns=max_turns,
+                                          log=self.log, on_turn=self._turned, on_choice=self._proposed)
+            self._set("finished")
+        except SessionStopped:
+            self._set("finished")
+        except Exception as exc:  # shown on the page; the turns done are saved already
+            self.error = str(exc)
+            self._set("failed")
+
+    def _proposed(self, choice: Choice) -> None:
+        self.choice = choice
+        state = self.turns[-1]["response"] if self.turns else self.activity.state_names(
+            self.activity.encode(*self.activity.start))
+        self.proposal = {
+            "turn": len(self.turns) + 1, "state": state, "behavior": choice.words.behavior, "speech": choice.words.speech_label.value,
+            "movement": choice.gesture.movement_label.value, "words": choice.text, "source": choice.source,
+            "why": WHY[choice.source], "demonstrations": list(choice.ids),
+        }
+        self._set("proposed")
+
+    def _turned(self, turn: dict) -> None:
+        if self._vetoed:
+            turn["vetoed"] = True  # the log's record of this turn (run_session writes it)
+        with self._changed:
+            self.turns.append(turn)
+            self._changed.notify_all()
+        if self.on_turn is not None:
+            self.on_turn(turn)
+
+    def _set(self, phase: str) -> None:
+        with self._changed:
+            self.phase = phase
+            self._changed.notify_all()
+
+    def next_click(self) -> tuple[str, str]:
+        try:
+            click = self._clicks.get(timeout=IDLE_HOURS * 3600)
+        except queue.Empty:
+            raise SessionStopped() from None
+        if click[0] == "stop":
+            raise SessionStopped()
+        return click
+
+    # -- the pages' side -------------------------------------------------------------------------
+    def click(self, kind: str, value: str = "", *, wait: float = 30.0) -> None:
+        """Pass the caregiver's click to the loop and wait (up to ``wait`` s) until it has acted on it.
+
+        Raises
+        ------
+        ValueError
+            For a click that does not fit the session's phase or an unknown state.
+        """
+        expected = {"show": "proposed", "veto": "proposed", "state": "shown", "stop": None}
+        if kind not in expected or (expected[kind] is not None and self.phase != expected[kind]):
+            raise ValueError(f"the session is not waiting for {kind!r} now (it is {self.phase})")
+        if self.phase in ("finished", "failed"):
+            return
+        if kind == "state":
+            parts = value.split()
+            if len(parts) != 2:
+                raise ValueError("a state is a functioning state and an activity state")
+            FunctioningState.parse(parts[0]), ActivityState.parse(parts[1])
+        with self._changed:
+            before = self._waiting_for()
+            self._clicks.put((kind, value))
+            self._changed.wait_for(lambda: self._waiting_for() != before, timeout=wait)
+
+    def _waiting_for(self) -> tuple[str, int]:
+        """What the session waits for now: its phase, and the turn it is at."""
+        return self.phase, 0 if self.proposal is None else self.proposal["turn"]
+
+    def wait_started(self, timeout: float = 120.0) -> None:
+        with self._changed:
+            self._changed.wait_for(lambda: self.phase != "starting", timeout=timeout)
+
+
+class _ClickedUser(TypedUser):
+    """:class:`TypedUser` whose lines are the caregiver's clicks; a veto is answered before it asks."""
+
+    def __init__(self, live: LiveSession, held: HeldRobot) -> None:
+        super().__init__(live.activity, ask=self._ask, tell=lambda text: None)
+        self.live, self.held = live, held
+
+    def respond(self, state: int, action: int) -> tuple[int, float, bool]:
+        kind, _ = self.live.next_click()
+        while kind not in ("show", "veto"):
+            kind, _ = self.live.next_click()
+        self.live._vetoed = kind == "veto"
+        if self.live._vetoed:
+            self.held.drop()
+            return state, VETO_REWARD, False
+        self.held.release()
+        self.live._set("shown")
+        return super().respond(state, action)
+
+    def _ask(self, prompt: str) -> str:
+        kind, value = self.live.next_click()
+        while kind != "state":
+            kind, value = self.live.next_click()
+        return value

@@ -1,0 +1,90 @@
+"""A live session by clicks, over a real repository and `assist`'s own loop: show, veto, states, the log,
+the policy saved after every turn, and the resident's page with its plots after two sessions."""
+
+from __future__ import annotations
+
+import json
+import re
+
+import pytest
+from starlette.testclient import TestClient
+
+from assistlearn.activities import load_activity
+from assistlearn.agents.stored import load_stored_agent
+from assistlearn.repository import Repository
+from assistlearn.repository.site import audit_log
+from assistlearn.web import create_app
+from assistlearn.web.session import VETO_REWARD
+from web_support import build_repository, config, sign_in
+
+HX = {"HX-Request": "true"}
+
+
+@pytest.fixture
+def db(tmp_path):
+    return build_repository(tmp_path)
+
+
+def _run(client, csrf: str, resident: str, *, veto_first: bool) -> str:
+    """Start a session and click it to the end of the activity; return its page."""
+    started = client.post("/live", data={"resident": resident, "robot": "console", "learner": "pooled",
+                                         "max_turns": "60", "csrf": csrf}, follow_redirects=False)
+    assert started.status_code == 303, started.text
+    url = started.headers["location"]
+    headers = {**HX, "X-CSRF-Token": csrf}
+    page = client.get(url, headers=HX).text
+    vetoed = not veto_first
+    for _ in range(60):
+        if 'id="finished"' in page or 'id="failed"' in page:
+            break
+        assert 'data-phase="proposed"' in page, page
+        if not vetoed:
+            page = client.post(f"{url}/veto", headers=headers).text
+            vetoed = True
+            continue
+        page = client.post(f"{url}/show", headers=headers).text
+        assert 'data-phase="shown"' in page and 'data-state="focused completed"' in page
+        page = client.post(f"{url}/state", data={"state": "focused completed"}, headers=headers).text
+    assert 'id="finished"' in page and "the activity was completed" in page, page
+    return page
+
+
+def test_a_live_session_by_clicks_with_a_veto_saves_every_turn(db, tmp_path):
+    tea = load_activity("tea-making")
+    with TestClient(create_app(config(db))) as client:
+        csrf = sign_in(client)
+        page = _run(client, csrf, "Mrs <b>Rose</b>", veto_first=True)
+        assert "vetoed" in page and "&lt;b&gt;Rose" in client.get("/residents").text
+    # One turn per step, and the veto before them; the policy counts every completed turn.
+    with Repository(db) as repo:
+        agent, info = load_stored_agent(repo, "Mrs <b>Rose</b>", tea.name)
+        assert (info.turns, info.sessions) == (tea.n_steps + 1, 1)
+        assert sum(e.action == "session.turn" for e in audit_log(repo)) == tea.n_steps
+        veto = next(e for e in audit_log(repo) if e.action == "session.veto")
+    assert veto.detail["reward"] == VETO_REWARD and veto.detail["state"] == veto.detail["response"]
+    logs = list((tmp_path / "sessions").glob("*.json"))
+    record = json.loads(logs[0].read_text())
+    assert record["completed"] and record["turns"][0]["vetoed"] and not record["turns"][1].get("vetoed")
+    assert record["turns"][0]["reward"] == VETO_REWARD
+    # The vetoed try counts as a failed one for the learner, in the state it was proposed in.
+    first = record["turns"][0]
+    state = tea.encode(tea.step_ids.index(first["state"]["step"]), first["state"]["functioning"],
+                       first["state"]["activity"])
+    b = first["behavior"]
+    action = tea.encode_action(tea.behavior_ids.index(b["behavior"]), b["speech"], b["movement"])
+    assert agent.counts[state, action] >= 1 and agent.helped[state, action] == 0
+
+
+def test_the_resident_page_after_two_sessions(db):
+    with TestClient(create_app(config(db))) as client:
+        csrf = sign_in(client)
+        for _ in range(2):
+            _run(client, csrf, "rose", veto_first=False)
+        page = client.get("/residents/view?name=rose").text
+        assert page.count("activity completed") == 2 and "The policy in words" in page
+        assert re.search(r"helped \d+ of \d+ tries", page)
+        plot = client.get("/residents/history.png?name=rose")
+        assert plot.status_code == 200 and plot.content[:8] == b"\x89PNG\r\n\x1a\n"
+        log = re.search(r'href="(/residents/log\?[^"]+)"', page).group(1).replace("&amp;", "&")
+        assert client.get(log).json()["user"] == "rose"
+        assert client.get("/residents/log?name=rose&file=../behaviors.db").status_code == 404
