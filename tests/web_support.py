@@ -26,6 +26,7 @@ def build_repository(folder: Path, n_demonstrators: int = 3) -> Path:
     i = next(i for i, d in enumerate(demos) if d.utterances and d.usable)
     u = demos[i].utterances[0]
     demos[i] = replace(demos[i], utterances=(replace(u, text=SCRIPT), *demos[i].utterances[1:]))
+    folder.mkdir(parents=True, exist_ok=True)
     path = folder / "behaviors.db"
     with Repository(path) as repo:
         import_labeled(repo, demos, activity=tea, source="simulated study")

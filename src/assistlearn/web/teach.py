@@ -1,4 +1,164 @@
-"""placeholder"""
-from .app import protected
+"""The teach pages: upload a recorded session, see and hear the robot's replay, accept, redo or skip.
 
-router = protected()
+The files go into a new private folder under names chosen here (``scenario.yaml``,
+``skeleton.csv`` ...: the uploaded names are checked, never used as paths), which is
+then a session folder as ``ingest session`` reads it: :func:`~assistlearn.ingest.session.read_sessions`
+reads it, with the same checks and error messages. Accepting imports it with
+:func:`~assistlearn.labeling.import_labeled` in one transaction, as ``teach`` does, and
+the page says what the activity still lacks (:func:`~assistlearn.robot.teach.demonstration_gaps`).
+A redone or skipped recording's folder is deleted.
+"""
+
+from __future__ import annotations
+
+import re
+import secrets
+import shutil
+from dataclasses import dataclass
+from pathlib import Path
+
+from fastapi import Depends, Request
+from fastapi.responses import FileResponse, HTMLResponse, RedirectResponse, Response
+from starlette.concurrency import run_in_threadpool
+from starlette.datastructures import UploadFile
+
+from .._files import SAFE_NAME, private_folder
+from ..demonstrations.record import Demonstration
+from ..errors import UsageError
+from ..ingest.recognize import make_recognizer
+from ..ingest.session import read_sessions
+from ..labeling import import_labeled
+from ..repository.site import Account, record_change
+from ..robot.teach import demonstration_gaps
+from . import media
+from .app import Site, protected, signed_in, site
+
+router = protected("/teach")
+FILES = {
+    "scenario": {".yaml": "scenario.yaml", ".yml": "scenario.yaml"},
+    "skeleton": {".csv": "skeleton.csv", ".json": "skeleton.json"},
+    "audio": {".wav": "audio.wav"},
+    "transcript": {".txt": "transcript.txt", ".json": "transcript.json"},
+}
+"""Form field -> allowed extension -> the name the file gets in the session folder."""
+REQUIRED = ("scenario", "skeleton")
+
+
+@dataclass
+class Pending:
+    """An uploaded recording waiting for the caregiver's accept, redo or skip."""
+
+    token: str
+    folder: Path
+    demo: Demonstration
+    account: str
+
+
+def _target(field: str, upload: UploadFile) -> str:
+    """The session folder's name for an uploaded file; UsageError for a name that is not a plain file name."""
+    name = upload.filename or ""
+    if not re.fullmatch(SAFE_NAME, name) or ".." in name:
+        raise UsageError(f"the {field} file's name {name!r} is not a plain file name (letters, digits, _.-): refused")
+    suffix = Path(name).suffix.lower()
+    if suffix not in FILES[field]:
+        raise UsageError(f"the {field} file must end in {' or '.join(FILES[field])}, got {name!r}")
+    return FILES[field][suffix]
+
+
+def _uploads(form) -> dict[str, tuple[str, UploadFile]]:
+    """The form's files by field, each with its name in the session folder; checked before anything is written."""
+    found = {}
+    for field in FILES:
+        upload = form.get(field)
+        if isinstance(upload, UploadFile) and (upload.filename or upload.size):
+            found[field] = (_target(field, upload), upload)
+        elif field in REQUIRED:
+            raise UsageError(f"a recorded session needs its {field} file")
+    return found
+
+
+def _teach_page(request: Request, message: str | None = None, status_code: int = 200) -> HTMLResponse:
+    s = site(request)
+    missing = [f"{d.number}. {d.text}" for d in s.activity.demonstrations
+               if not s.repo.count(activity=s.activity.name, behavior=d.behavior, usable=True, labeled=True)]
+    return s.page(request, "teach.html", status_code, message=message, missing=missing,
+                  gaps=demonstration_gaps(s.activity, s.repo))
+
+
+@router.get("", response_class=HTMLResponse)
+def teach_page(request: Request) -> HTMLResponse:
+    return _teach_page(request)
+
+
+def _ingest(s: Site, files: dict[str, tuple[str, bytes]]) -> tuple[Path, Demonstration]:
+    folder = private_folder(s.work / "recordings") / f"web-{secrets.token_hex(6)}"
+    try:
+        folder.mkdir(mode=0o700)
+        for name, data in files.values():
+            (folder / name).write_bytes(data)
+        recognizer = make_recognizer("pocketsphinx", s.activity) if "audio" in files and "transcript" not in files else None
+        [demo] = read_sessions(folder, s.activity, recognizer)
+    except BaseException:
+        shutil.rmtree(folder, ignore_errors=True)
+        raise
+    return folder, demo
+
+
+@router.post("", response_class=HTMLResponse)
+async def upload(request: Request, account: Account = Depends(signed_in)) -> Response:
+    s = site(request)
+    checked = _uploads(await request.form())
+    files = {field: (name, await upload.read()) for field, (name, upload) in checked.items()}
+    folder, demo = await run_in_threadpool(_ingest, s, files)
+    token = secrets.token_urlsafe(12)
+    s.jobs[("teach", token)] = Pending(token, folder, demo, account.name)
+    return RedirectResponse(f"/teach/{token}", status_code=303)
+
+
+def _pending(request: Request, token: str) -> Pending:
+    pending = site(request).jobs.get(("teach", token))
+    if pending is None:
+        raise UsageError("no such recording waiting (it was accepted, redone or skipped already)")
+    return pending
+
+
+@router.get("/{token}", response_class=HTMLResponse)
+def review(request: Request, token: str) -> HTMLResponse:
+    pending = _pending(request, token)
+    return site(request).page(request, "teach_review.html", pending=pending, demo=pending.demo)
+
+
+@router.get("/{token}/replay.gif")
+def review_replay(request: Request, token: str) -> FileResponse:
+    pending = _pending(request, token)
+    return FileResponse(media.replay(pending.demo, site(request).cache("replay"), f"upload-{token}"),
+                        media_type="image/gif")
+
+
+@router.get("/{token}/speech.wav")
+def review_speech(request: Request, token: str) -> Response:
+    path = media.speech(_pending(request, token).demo, site(request).cache("speech"))
+    return Response(status_code=404) if path is None else FileResponse(path, media_type="audio/wav")
+
+
+@router.post("/{token}/{choice}", response_class=HTMLResponse)
+def decide(request: Request, token: str, choice: str, account: Account = Depends(signed_in)) -> Response:
+    s = site(request)
+    pending = _pending(request, token)
+    if choice not in ("accept", "redo", "skip"):
+        raise UsageError(f"answer accept, redo or skip, not {choice!r}")
+    del s.jobs[("teach", token)]
+    if choice != "accept":
+        shutil.rmtree(pending.folder, ignore_errors=True)
+        record_change(s.repo, account.name, f"teach.{choice}", pending.demo.id, {"behavior": pending.demo.behavior})
+        told = ("upload another recording of this behavior" if choice == "redo" else "skipped")
+        return _teach_page(request, f"{pending.demo.id}: {told}.")
+    try:
+        [labeled], _ = import_labeled(s.repo, [pending.demo], activity=s.activity, source=f"web upload by {account.name}")
+    except BaseException:
+        shutil.rmtree(pending.folder, ignore_errors=True)
+        raise
+    record_change(s.repo, account.name, "teach.accept", labeled.id,
+                  {"behavior": labeled.behavior, "speech": labeled.speech_label and labeled.speech_label.value,
+                   "movement": labeled.movement_label and labeled.movement_label.value})
+    return RedirectResponse(f"/demos/{labeled.id}", status_code=303)

@@ -1,0 +1,93 @@
+"""Teaching by upload over a real repository: ingest, replay, accept (one transaction, audited), redo and
+skip; foreign file names and uploads over the limit are refused with nothing written."""
+
+from __future__ import annotations
+
+import pytest
+from session_support import make_session
+from starlette.testclient import TestClient
+
+from assistlearn.repository import Repository
+from assistlearn.repository.site import audit_log
+from assistlearn.web import create_app
+from web_support import build_repository, config, sign_in
+
+
+@pytest.fixture
+def db(tmp_path):
+    return build_repository(tmp_path / "site")
+
+
+@pytest.fixture
+def session(tmp_path):
+    return make_session(tmp_path / "recorded", id_="kettle-web-1")
+
+
+def _files(folder, **names):
+    names = {"scenario": "scenario.yaml", "skeleton": "skeleton.csv", "transcript": "transcript.txt", **names}
+    real = {"scenario": "scenario.yaml", "skeleton": "skeleton.csv", "transcript": "transcript.txt"}
+    return {field: (name, (folder / real[field]).read_bytes(), "application/octet-stream") for field, name in names.items()}
+
+
+def _written(db) -> list:
+    return sorted(p.name for p in (db.parent / "recordings").glob("*")) if (db.parent / "recordings").exists() else []
+
+
+def test_an_uploaded_session_is_replayed_and_accepted(db, session):
+    with TestClient(create_app(config(db))) as client:
+        csrf = sign_in(client)
+        assert 'id="upload"' in client.get("/teach").text
+        response = client.post("/teach", data={"csrf": csrf}, files=_files(session), follow_redirects=False)
+        assert response.status_code == 303, response.text
+        review = client.get(response.headers["location"]).text
+        assert "kettle-web-1" in review and "Can you fill the kettle?" in review
+        assert client.get(response.headers["location"] + "/replay.gif").content[:6] == b"GIF89a"
+        accepted = client.post(response.headers["location"] + "/accept", data={"csrf": csrf}, follow_redirects=False)
+        assert accepted.headers["location"] == "/demos/kettle-web-1"
+    with Repository(db) as repo:
+        demo = repo.get("kettle-web-1")
+        assert demo.speech_label is not None and demo.movement_label is not None and demo.usable
+        assert [e.action for e in audit_log(repo, target="kettle-web-1")] == ["teach.accept"]
+
+
+def test_redo_and_skip_keep_nothing(db, session):
+    with TestClient(create_app(config(db))) as client:
+        csrf = sign_in(client)
+        for choice in ("redo", "skip"):
+            response = client.post("/teach", data={"csrf": csrf}, files=_files(session), follow_redirects=False)
+            page = client.post(response.headers["location"] + f"/{choice}", data={"csrf": csrf}).text
+            assert "kettle-web-1" in page
+    assert _written(db) == []
+    with Repository(db) as repo:
+        assert not repo.demonstrations(demonstrator="drecorded")
+        assert [e.action for e in audit_log(repo, target="kettle-web-1")] == ["teach.skip", "teach.redo"]
+
+
+def test_a_bad_session_shows_the_ingest_error(db, session):
+    (session / "scenario.yaml").write_text("demonstrator: x\nbehavior: dance\nstep: fill_kettle\n"
+                                           "functioning: focused\nactivity: completed\n")
+    with TestClient(create_app(config(db))) as client:
+        csrf = sign_in(client)
+        response = client.post("/teach", data={"csrf": csrf}, files=_files(session))
+        assert response.status_code == 400 and "scenario.yaml: field &#39;behavior&#39;" in response.text
+    assert _written(db) == []
+
+
+@pytest.mark.parametrize("field, name", [("skeleton", "../../x"), ("scenario", "..\\x.yaml"),
+                                         ("skeleton", "/etc/x.csv"), ("skeleton", "x.exe")])
+def test_a_foreign_file_name_is_refused_and_nothing_written(db, session, field, name):
+    with TestClient(create_app(config(db))) as client:
+        csrf = sign_in(client)
+        response = client.post("/teach", data={"csrf": csrf}, files=_files(session, **{field: name}))
+        assert response.status_code == 400 and ("refused" in response.text or "must end in" in response.text)
+    assert _written(db) == [] and not (db.parent.parent / "x").exists()
+
+
+def test_an_upload_over_the_limit_is_refused_and_nothing_written(db, session):
+    with TestClient(create_app(config(db, upload_limit=20_000))) as client:
+        csrf = sign_in(client)
+        files = _files(session)
+        files["audio"] = ("audio.wav", b"RIFF" + bytes(30_000), "audio/wav")
+        response = client.post("/teach", data={"csrf": csrf}, files=files)
+        assert response.status_code == 413
+    assert _written(db) == []
