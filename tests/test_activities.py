@@ -43,11 +43,6 @@ start: {step: greet, functioning: focused, activity: idle}
 
 
 @pytest.fixture(scope="module")
-def tea():
-    return load_activity("tea-making")
-
-
-@pytest.fixture(scope="module")
 def tea_data() -> dict:
     return yaml.safe_load(activity_path("tea-making").read_text(encoding="utf-8"))
 

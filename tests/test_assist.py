@@ -13,7 +13,6 @@ import numpy as np
 import pytest
 from typer.testing import CliRunner
 
-from assistlearn.activities import load_activity
 from assistlearn.agents.learners import learner_name
 from assistlearn.cli import app
 from assistlearn.agents.stored import load_stored_agent
@@ -22,11 +21,6 @@ from assistlearn.robot.display import SOURCES
 from assistlearn.robot.assist import SimulatedUser, TypedUser, Workspace, run_session
 from assistlearn.robot.backends import make_robot
 from assistlearn.users import load_profile
-
-
-@pytest.fixture(scope="module")
-def tea():
-    return load_activity("tea-making")
 
 
 @pytest.fixture(scope="module")

@@ -7,7 +7,6 @@ import numpy as np
 import pytest
 
 import assistlearn  # noqa: F401  (registers the environments)
-from assistlearn.activities import load_activity
 from assistlearn.agents.batched import UNIFORM_BLOCK, RunSpec, train_batch
 from assistlearn.agents.candidates import CandidateSpec, GroundTruthProposer
 from assistlearn.agents.qlearning import QLearningConfig, QLearningUCB
@@ -27,11 +26,6 @@ COMBOS = [
     ("user2", 0.9, "oracle", 6, 16, 40, 10_000, QLearningConfig(share_labels=True)),
     ("user5", 0.9, "rl_only", 7, 17, 15, 10_000, QLearningConfig(share_labels=True)),
 ]
-
-
-@pytest.fixture(scope="module")
-def tea():
-    return load_activity("tea-making")
 
 
 def _spec(activity, method: str) -> CandidateSpec:

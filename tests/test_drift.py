@@ -13,7 +13,6 @@ import pytest
 import yaml
 
 import assistlearn  # noqa: F401  (registers the environments)
-from assistlearn.activities import load_activity
 from assistlearn.states import FunctioningState, MovementLabel, SpeechLabel
 from assistlearn.users import (
     AssistanceEnv,
@@ -33,11 +32,6 @@ DRIFT = [
     {"from_episode": 3, "preferred": {"speech": "suggestive"}, "compliance": 0.8},
     {"from_episode": 6, "overrides": [{"when": {"step": "ask_milk"}, "preferred": {"movement": "low"}}]},
 ]
-
-
-@pytest.fixture(scope="module")
-def tea():
-    return load_activity("tea-making")
 
 
 def write(folder, data: dict, name: str = "u.yaml"):

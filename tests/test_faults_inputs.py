@@ -15,7 +15,7 @@ from pathlib import Path
 
 import pytest
 
-from test_ingest_session import make_session
+from session_support import make_session
 
 LINE_LIMIT = 400  # characters of the one error line: a bounded excerpt, never the value
 

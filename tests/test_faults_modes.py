@@ -13,7 +13,7 @@ from pathlib import Path
 import pytest
 
 from cli_support import assert_ok, run
-from test_ingest_session import write_skeleton
+from session_support import write_skeleton
 
 
 def mode(path: Path) -> int:

@@ -15,7 +15,7 @@ import pytest
 
 from assistlearn._files import SAFE_NAME, file_stem
 from cli_support import assert_ok, assert_user_error, run, snapshot
-from test_ingest_session import make_session, write_skeleton
+from session_support import make_session, write_skeleton
 
 SECRET = "SECRET-CONTENT:x:0:0:root:/root:/bin/bash"
 

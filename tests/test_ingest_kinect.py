@@ -14,6 +14,7 @@ import re
 
 import numpy as np
 import pytest
+from kinect_support import DOWN, FORWARD, LEFT, POSES, UP
 from typer.testing import CliRunner
 
 from assistlearn.cli import app
@@ -23,10 +24,6 @@ from assistlearn.ingest.skeleton import ingest_skeleton, read_skeleton
 
 PI = math.pi
 RUNNER = CliRunner(env={"ASSISTLEARN_DEBUG": None})
-# Directions in the camera's frame for a demonstrator facing it (their left is the camera's right).
-DOWN, UP = (0.0, 1.0, 0.0), (0.0, -1.0, 0.0)
-FORWARD = (0.0, 0.0, -1.0)  # towards the camera
-LEFT, RIGHT = (1.0, 0.0, 0.0), (-1.0, 0.0, 0.0)  # the demonstrator's left and right
 INDEX = {name: i for i, name in enumerate(AZURE_KINECT_JOINTS)}
 
 
@@ -62,15 +59,6 @@ def write(path, data) -> object:
 
 
 # -- axes and sides ----------------------------------------------------------------------
-POSES = {
-    "arm down": ((DOWN, DOWN), (0, 0, 0)),
-    "arm forward": ((FORWARD, FORWARD), (PI / 2, 0, 0)),
-    "forearm forward": ((DOWN, FORWARD), (0, PI / 2, 0)),
-    "straight up": ((UP, UP), (PI, 0, 0)),
-    "forearm to the demonstrator's left": ((DOWN, LEFT), (0, PI / 2, PI / 2)),
-    "forearm to the demonstrator's right": ((DOWN, RIGHT), (0, PI / 2, -PI / 2)),
-}
-
 
 @pytest.mark.parametrize("arm", ["left", "right"])
 @pytest.mark.parametrize("name", list(POSES))

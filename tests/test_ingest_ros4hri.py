@@ -19,7 +19,7 @@ import pytest
 from rosbags.rosbag2 import StoragePlugin, Writer
 from rosbags.typesys import Stores, get_typestore
 from scipy.spatial.transform import Rotation
-from test_ingest_kinect import POSES as KINECT_POSES
+from kinect_support import POSES as KINECT_POSES
 from typer.testing import CliRunner
 
 from assistlearn.cli import app

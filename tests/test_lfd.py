@@ -15,7 +15,6 @@ from sklearn.linear_model import LogisticRegression
 from sklearn.utils.estimator_checks import check_estimator
 
 import skops.io as sio
-from assistlearn.activities import load_activity
 from assistlearn.demonstrations import Demonstration
 from assistlearn.errors import DemonstrationError, ModelFileError
 from assistlearn.lfd import (
@@ -31,11 +30,6 @@ from assistlearn.lfd import (
     state_features,
 )
 from assistlearn.states import ActivityState, FunctioningState
-
-
-@pytest.fixture(scope="module")
-def tea():
-    return load_activity("tea-making")
 
 
 def synthetic_study(activity, n_demonstrators: int = 15, seed: int = 0):
@@ -55,13 +49,13 @@ def synthetic_study(activity, n_demonstrators: int = 15, seed: int = 0):
 
 
 @pytest.fixture(scope="module")
-def study(tea):
+def training(tea):
     return synthetic_study(tea)
 
 
 @pytest.fixture(scope="module")
-def fitted(tea, study):
-    return CARTPolicy.for_activity(tea).fit(*study)
+def fitted(tea, training):
+    return CARTPolicy.for_activity(tea).fit(*training)
 
 
 def _demo(i: int, step: str, behavior: str, usable: bool = True) -> Demonstration:
@@ -103,8 +97,8 @@ def test_all_states_follow_encode(tea):
 
 
 # -- the policy ------------------------------------------------------------------
-def test_fit_predict_and_fitted_attributes(tea, study, fitted):
-    X, y = study
+def test_fit_predict_and_fitted_attributes(tea, training, fitted):
+    X, y = training
     assert fitted.fit(X, y) is fitted
     assert set(fitted.classes_) == set(y) and fitted.n_features_in_ == 3
     assert "step=ask_sugar" in fitted.feature_names_ and "functioning=distracted" in fitted.feature_names_
@@ -116,11 +110,11 @@ def test_fit_predict_and_fitted_attributes(tea, study, fitted):
     assert ordinal.feature_names_ == ("step", "functioning", "activity")
 
 
-def test_unfitted_and_bad_input(tea, study, fitted):
+def test_unfitted_and_bad_input(tea, training, fitted):
     with pytest.raises(NotFittedError):
         CARTPolicy().predict([[0, 0, 0]])
     with pytest.raises(ValueError, match="encoding"):
-        CARTPolicy(encoding="binary").fit(*study)
+        CARTPolicy(encoding="binary").fit(*training)
     with pytest.raises(ValueError, match="fractional"):
         fitted.predict([[0.5, 0, 0]])
     with pytest.raises(ValueError, match="step code 12 is outside 0..11"):
@@ -133,9 +127,9 @@ def test_unfitted_and_bad_input(tea, study, fitted):
         fitted.predict([[0, 0]])
 
 
-def test_scikit_learn_contract_on_state_codes(tea, study):
+def test_scikit_learn_contract_on_state_codes(tea, training):
     """The parts of check_estimator that its own data cannot reach (see below), on state codes."""
-    X, y = study
+    X, y = training
     policy = CARTPolicy.for_activity(tea, max_depth=5)
     params = policy.get_params()
     a = policy.fit(X, y).predict(all_states(tea))
@@ -166,11 +160,11 @@ def test_behavior_ranking_starts_with_predict(tea, fitted):
     assert not ties.any()
 
 
-def test_explain_reads_like_rules(tea, study, fitted):
+def test_explain_reads_like_rules(tea, training, fitted):
     text = fitted.explain()
     assert "step is ask_sugar" in text and "behavior: ask_sugar" in text
     assert "<=" not in text
-    ordinal = CARTPolicy.for_activity(tea, encoding="ordinal").fit(*study).explain()
+    ordinal = CARTPolicy.for_activity(tea, encoding="ordinal").fit(*training).explain()
     assert "# step order: invite < faucet_on" in ordinal and "step up to " in ordinal
 
 
@@ -201,7 +195,7 @@ def test_save_load_identical_predictions(tmp_path_factory, tea, seed, encoding, 
     assert np.array_equal(loaded.behavior_ranking(Xs), policy.behavior_ranking(Xs))
 
 
-def test_corrupt_or_wrong_files_raise_model_file_error(tmp_path, study, fitted):
+def test_corrupt_or_wrong_files_raise_model_file_error(tmp_path, training, fitted):
     good = fitted.save(tmp_path / "good.skops").read_bytes()
     cases = {
         "missing.skops": None,
@@ -235,21 +229,21 @@ def test_untrusted_types_are_refused(tmp_path):
 
 
 # -- cross-validation -------------------------------------------------------------------
-def test_cv_report_fields_and_rates(tea, study):
-    report = cross_validate_policy(CARTPolicy.for_activity(tea), *study, classes=tea.behavior_ids)
+def test_cv_report_fields_and_rates(tea, training):
+    report = cross_validate_policy(CARTPolicy.for_activity(tea), *training, classes=tea.behavior_ids)
     record = json.loads(json.dumps(report.to_dict()))
     assert set(record) >= {"accuracy", "per_behavior", "confusion", "n_splits"}
     assert record["n_splits"] == 10 and len(report.fold_accuracy) == 10
     assert list(record["per_behavior"]) == list(tea.behavior_ids)
     assert record["confusion"]["labels"] == list(tea.behavior_ids)
     matrix = np.array(record["confusion"]["matrix"])
-    assert matrix.sum() == len(study[1]) and np.trace(matrix) / matrix.sum() == pytest.approx(record["accuracy"])
+    assert matrix.sum() == len(training[1]) and np.trace(matrix) / matrix.sum() == pytest.approx(record["accuracy"])
     for b, r in record["per_behavior"].items():
         assert 0 <= r["tpr"] <= 1 and 0 <= r["fnr"] <= 1 and 0 <= r["fpr"] <= 1
         assert r["tpr"] + r["fnr"] == pytest.approx(1.0)
-        assert r["support"] == int((study[1] == b).sum())
+        assert r["support"] == int((training[1] == b).sum())
     # Same seed, same folds, same record.
-    again = cross_validate_policy(CARTPolicy.for_activity(tea), *study, classes=tea.behavior_ids)
+    again = cross_validate_policy(CARTPolicy.for_activity(tea), *training, classes=tea.behavior_ids)
     assert again.to_dict() == report.to_dict()
 
 
@@ -293,24 +287,24 @@ def _sugar_milk(report):
     return report.per_behavior["ask_sugar"].tpr, report.per_behavior["ask_milk"].tpr
 
 
-def test_default_encoding_reaches_90_percent(tea, study):
+def test_default_encoding_reaches_90_percent(tea, training):
     assert CARTPolicy().encoding == "onehot"
-    report = cross_validate_policy(CARTPolicy.for_activity(tea), *study)
+    report = cross_validate_policy(CARTPolicy.for_activity(tea), *training)
     assert report.accuracy >= 0.90
     assert _sugar_milk(report) == (1.0, 1.0)
 
 
-def test_ordinal_steps_lose_ask_sugar_and_milk_under_a_depth_limit(tea, study):
+def test_ordinal_steps_lose_ask_sugar_and_milk_under_a_depth_limit(tea, training):
     # The paper's failure (Table 3): an ordinal step code can only split off ranges of
     # steps, so a one-step behavior among "instruct" steps needs two splits, and a depth
     # limit takes them away. One-hot isolates the step in one split.
     limited = {"max_depth": 5}
-    onehot = cross_validate_policy(CARTPolicy.for_activity(tea, encoding="onehot", **limited), *study)
-    ordinal = cross_validate_policy(CARTPolicy.for_activity(tea, encoding="ordinal", **limited), *study)
+    onehot = cross_validate_policy(CARTPolicy.for_activity(tea, encoding="onehot", **limited), *training)
+    ordinal = cross_validate_policy(CARTPolicy.for_activity(tea, encoding="ordinal", **limited), *training)
     assert _sugar_milk(onehot) == (1.0, 1.0) and onehot.accuracy >= 0.95
     assert min(_sugar_milk(ordinal)) < 0.8 and ordinal.accuracy < onehot.accuracy - 0.05
     # What each tree does for the "ask sugar" state: ordinal bounds the step from both sides.
-    X, y = study
+    X, y = training
     state = np.array([[tea.step_index("ask_sugar"), 0, 0]])
     for encoding, expected in (("onehot", {"step=ask_sugar"}), ("ordinal", {"step <=", "step >"})):
         policy = CARTPolicy.for_activity(tea, encoding=encoding).fit(X, y)
@@ -335,10 +329,10 @@ def _is_png(path) -> bool:
     return len(data) > 1000 and data[:8] == b"\x89PNG\r\n\x1a\n"
 
 
-def test_figures_are_written(tmp_path, tea, study, fitted):
+def test_figures_are_written(tmp_path, tea, training, fitted):
     tree_png = plot_tree_figure(fitted, tmp_path / "fig" / "tree.png", class_names={b.id: b.name for b in tea.behaviors})
     assert _is_png(tree_png)
-    report = cross_validate_policy(CARTPolicy.for_activity(tea), *study, classes=tea.behavior_ids)
+    report = cross_validate_policy(CARTPolicy.for_activity(tea), *training, classes=tea.behavior_ids)
     assert _is_png(plot_per_behavior_rates(report, tmp_path / "rates.png", paper=PAPER_TABLE_3))
     assert _is_png(plot_per_behavior_rates(report.to_dict(), tmp_path / "rates-record.png"))
 

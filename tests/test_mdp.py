@@ -8,16 +8,10 @@ import math
 import numpy as np
 import pytest
 
-from assistlearn.activities import load_activity
 from assistlearn.users import AssistanceEnv, UserModel, bundled_population, load_profile
 from assistlearn.users.mdp import TabularMDP, optimal_support, solve
 
 GAMMA = 0.8
-
-
-@pytest.fixture(scope="module")
-def tea():
-    return load_activity("tea-making")
 
 
 @pytest.fixture(scope="module")

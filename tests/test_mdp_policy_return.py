@@ -5,18 +5,12 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from assistlearn.activities import load_activity
 from assistlearn.states import FunctioningState
 from assistlearn.users import UserModel, load_profile
 from assistlearn.users.mdp import TabularMDP, policy_return, solve
 
 NEVER_HELPS = ("social_conversation", "other", "low")
 """A labeled behavior that is appropriate nowhere: the user is never helped by it."""
-
-
-@pytest.fixture(scope="module")
-def tea():
-    return load_activity("tea-making")
 
 
 @pytest.fixture(scope="module", params=[1.0, 0.9], ids=["c1.0", "c0.9"])

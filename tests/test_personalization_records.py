@@ -7,7 +7,6 @@ import json
 import numpy as np
 import pytest
 
-from assistlearn.activities import load_activity
 from assistlearn.agents.candidates import GroundTruthProposer
 from assistlearn.agents.learners import learner_config
 from assistlearn.experiments.cases import UserCase, chunks
@@ -38,11 +37,6 @@ OLD_KEYS = {
     "final_return", "truncated_episodes", "n_runs", "n_episodes",
 }
 NEW_KEYS = {"learner", "kind", "greedy_return", "greedy_return_at", "optimal_at", "undesirable_total", "phases"}
-
-
-@pytest.fixture(scope="module")
-def tea():
-    return load_activity("tea-making")
 
 
 @pytest.fixture(scope="module")

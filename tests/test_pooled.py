@@ -10,7 +10,6 @@ import pytest
 import yaml
 
 import assistlearn  # noqa: F401  (registers the environments)
-from assistlearn.activities import load_activity
 from assistlearn.agents import evidence
 from assistlearn.agents.batched import RunSpec, train_batch
 from assistlearn.agents.candidates import CandidateSpec, GroundTruthProposer
@@ -21,11 +20,6 @@ from assistlearn.errors import ModelFileError
 from assistlearn.states import N_LABELS
 from assistlearn.users import build_phases, load_profile, preference_groups
 from assistlearn.users.drift import phase_at
-
-
-@pytest.fixture(scope="module")
-def tea():
-    return load_activity("tea-making")
 
 
 @pytest.fixture(scope="module")

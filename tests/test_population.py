@@ -36,11 +36,6 @@ N = 300
 
 
 @pytest.fixture(scope="module")
-def tea():
-    return load_activity("tea-making")
-
-
-@pytest.fixture(scope="module")
 def drawn(tea, tmp_path_factory):
     """``drawn(kind)``: (the mappings, the loaded profiles) of N users of ``kind``, seed 7."""
     cache = {}

@@ -7,7 +7,6 @@ left untouched, a path without a URL) runs on SQLite alone.
 
 from __future__ import annotations
 
-import zlib
 from pathlib import Path
 
 import numpy as np
@@ -15,6 +14,7 @@ import pytest
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 from hypothesis.extra.numpy import arrays
+from repository_support import make_demo, same_records, sql
 from sqlalchemy import create_engine, delete, event, inspect, text
 
 from assistlearn.demonstrations.record import JOINT_NAMES, Demonstration, Utterance
@@ -24,21 +24,6 @@ from assistlearn.repository.models import Base
 from assistlearn.states import ActivityState, FunctioningState, MovementLabel, SpeechLabel
 
 # -- building records ---------------------------------------------------------------
-
-
-def make_demo(id: str, **fields) -> Demonstration:
-    """A valid demonstration; ``fields`` override any attribute."""
-    rng = np.random.default_rng(zlib.crc32(id.encode()))
-    base = dict(
-        id=id, demonstrator="caregiver-1", activity="tea-making", number=1, behavior="instruct_next_step",
-        step="boil_water", functioning=FunctioningState.FOCUSED, activity_state=ActivityState.COMPLETED,
-        utterances=(Utterance(0.0, 1.2, "fill the kettle"), Utterance(2.5, 3.0, "good", audio="a/1.wav")),
-        joints=rng.uniform(-1.5, 1.5, size=(12, 6)),
-    )
-    base.update(fields)
-    return Demonstration(**base)
-
-
 # No NUL: PostgreSQL cannot store it in text, so the repository refuses it (a test below).
 text_characters = st.characters(codec="utf-8", exclude_characters="\x00")
 names = st.text(text_characters, min_size=1, max_size=12)
@@ -69,22 +54,6 @@ demonstrations = st.builds(
 batches = st.lists(demonstrations, max_size=6, unique_by=lambda d: d.id)
 
 
-def same_records(got: list[Demonstration], want: list[Demonstration]) -> bool:
-    """Equal records, and joint angles equal to the bit (-0.0 normalized: SQLite keeps no sign of zero)."""
-    return got == want and all((g.joints + 0.0).tobytes() == (w.joints + 0.0).tobytes() for g, w in zip(got, want))
-
-
-def sql(url: str, statement: str) -> list[tuple]:
-    """Run one SQL statement on the database at ``url`` outside assistlearn; its rows (if any)."""
-    engine = create_engine(url)
-    try:
-        with engine.begin() as conn:
-            result = conn.execute(text(statement))
-            return [tuple(row) for row in result] if result.returns_rows else []
-    finally:
-        engine.dispose()
-
-
 def emptied(repo: Repository) -> Repository:
     """``repo`` with every row deleted (children first), as new: one database serves many examples."""
     with repo._engine.begin() as conn:
@@ -110,7 +79,7 @@ def pair(new_db):
 
 
 @pytest.fixture
-def study(repo):
+def stored(repo):
     demos = [
         make_demo("a1", demonstrator="ann", behavior="motivate", speech_label=SpeechLabel.ASSERTIVE,
                   movement_label=MovementLabel.HIGH),
@@ -211,17 +180,17 @@ def test_joint_frames_are_rows_queryable_in_sql(new_db):
     ({"labeled": False}, ["c1"]),
     ({"behavior": "nothing-like-it"}, []),
 ])
-def test_each_filter_selects_its_demonstrations(repo, study, filters, ids):
+def test_each_filter_selects_its_demonstrations(repo, stored, filters, ids):
     found = repo.demonstrations(**filters)
     assert [d.id for d in found] == ids
     assert repo.count(**filters) == len(ids)
-    by_id = {d.id: d for d in study}
+    by_id = {d.id: d for d in stored}
     assert all(d == by_id[d.id] for d in found)
 
 
 @pytest.mark.parametrize("filters", [{"speech": "shouty"}, {"functioning": "asleep"}, {"usable": "yes"},
                                      {"behavior": 3}])
-def test_bad_filters_are_value_errors(repo, study, filters):
+def test_bad_filters_are_value_errors(repo, stored, filters):
     with pytest.raises(ValueError):
         repo.demonstrations(**filters)
     with pytest.raises(ValueError):
@@ -244,13 +213,13 @@ def test_a_query_loads_frames_in_one_statement_whatever_the_number_of_demonstrat
     assert sum("joint_frames" in s for s in statements) == 1
 
 
-def test_get_and_missing_id(repo, study):
-    assert repo.get("b1") == study[2]
+def test_get_and_missing_id(repo, stored):
+    assert repo.get("b1") == stored[2]
     with pytest.raises(RepositoryError, match="nope"):
         repo.get("nope")
 
 
-def test_labeled_behaviors_counts_and_demonstrators(repo, study):
+def test_labeled_behaviors_counts_and_demonstrators(repo, stored):
     assert repo.labeled_behaviors() == {
         ("correct", "suggestive", "low"): 1,
         ("motivate", "assertive", "high"): 2,
@@ -260,7 +229,7 @@ def test_labeled_behaviors_counts_and_demonstrators(repo, study):
     assert repo.demonstrators() == ["ann", "bob", "cy"]
 
 
-def test_set_labels_in_one_transaction(repo, study):
+def test_set_labels_in_one_transaction(repo, stored):
     assert repo.set_labels({"c1": ("other", MovementLabel.MEDIUM), "a1": (None, None)}) == 2
     assert (repo.get("c1").speech_label, repo.get("c1").movement_label) == (SpeechLabel.OTHER, MovementLabel.MEDIUM)
     assert repo.get("a1").speech_label is None
@@ -293,7 +262,7 @@ def _nan_joints() -> np.ndarray:
     (make_demo("new", number=True), "new", "number"),
     (make_demo("", behavior="x"), 1, "id"),
 ])
-def test_a_bad_record_rejects_the_whole_batch(repo, study, bad, record, field):
+def test_a_bad_record_rejects_the_whole_batch(repo, stored, bad, record, field):
     before, imports = repo.export(), repo.imports()
     with pytest.raises(DemonstrationError) as info:
         repo.import_demonstrations([make_demo("fine"), bad, make_demo("fine-too")], source="more.jsonl")
@@ -329,7 +298,7 @@ def test_import_is_a_handful_of_statements(repo):
 # -- models and settings --------------------------------------------------------------------
 
 
-def test_models_round_trip(repo, study):
+def test_models_round_trip(repo, stored):
     repo.import_demonstrations([make_demo("later")])
     batches = [b.id for b in repo.imports()]
     cart = repo.add_model("tree", "cart", "out/tree.skops", {"max_depth": None, "criterion": "gini"},

@@ -17,7 +17,7 @@ from assistlearn.repository.migrating import BASELINE, VERSION_TABLE, _config, h
 from assistlearn.repository.models import Base
 from assistlearn.repository.opening import upgrade_repository
 from pg_support import PASSWORD
-from test_repository import make_demo, same_records
+from repository_support import make_demo, same_records
 
 
 def _revision(url: str) -> str | None:

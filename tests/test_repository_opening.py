@@ -15,7 +15,7 @@ from sqlalchemy import create_engine, inspect
 
 from assistlearn.errors import RepositoryError
 from assistlearn.repository import Repository
-from test_repository import sql
+from repository_support import sql
 
 
 # -- opening ----------------------------------------------------------------------------

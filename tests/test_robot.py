@@ -14,9 +14,9 @@ import pytest
 from hypothesis import assume, given, settings
 from hypothesis import strategies as st
 from PIL import Image
+from robot_support import RATE, demo, wave_track
 from rosbags.rosbag2 import Reader
 
-from assistlearn.demonstrations.record import Demonstration, Utterance
 from assistlearn.ingest.retarget import retarget
 from assistlearn.robot import (
     ARM_JOINT_NAMES,
@@ -33,10 +33,8 @@ from assistlearn.robot import (
 from assistlearn.robot.backends import BACKENDS, backend_class
 from assistlearn.robot.backends.sim import HAND_COLORS, SimRobot
 from assistlearn.robot.model import ARM_LOWER, ARM_UPPER, FOREARM_M, NOD_DEPTH_RAD, UPPER_ARM_M, shoulder_points
-from assistlearn.states import ActivityState, FunctioningState, MovementLabel, SpeechLabel
 
 PI = math.pi
-RATE = 30.0
 # Sensor frame of the skeleton tracker (x to the sensor's right, y up, z away), demonstrator
 # facing it: their left +x, front -z. The robot frame is x forward, y left, z up.
 DOWN, UP, FORWARD, LEFT = np.array([0, -1.0, 0]), np.array([0, 1.0, 0]), np.array([0, 0, -1.0]), np.array([1.0, 0, 0])
@@ -55,18 +53,6 @@ def skeleton(left=(DOWN, DOWN), right=(DOWN, DOWN)) -> dict[str, np.ndarray]:
         out |= {f"{arm}_shoulder": shoulder, f"{arm}_elbow": elbow,
                 f"{arm}_hand": elbow + 0.25 * fore / np.linalg.norm(fore)}
     return out
-
-
-def wave_track(n: int = 60, amplitude: float = 1.0, seed: int = 0) -> np.ndarray:
-    """A pointing-like right-arm gesture with tracker noise, within the limits.
-
-    At the defaults (2 s) it stays under the 2 rad/s speed limit: no slowing down.
-    """
-    t = np.linspace(0, 1, n)[:, None]
-    rest = np.array([0.12, 0.35, 0.0] * 2)
-    reach = np.array([0.0, 0.0, 0.0, 1.0, 0.4, -0.6]) * amplitude
-    noise = np.random.default_rng(seed).normal(0, 0.01, (n, 6))
-    return np.clip(rest + reach * np.sin(PI * t) ** 2 + noise, ARM_LOWER, ARM_UPPER)
 
 
 # -- model ---------------------------------------------------------------------------------
@@ -203,17 +189,6 @@ def test_prepare_rejects_bad_arguments(joints, kw, match):
 
 
 # -- backends ---------------------------------------------------------------------------------
-def demo(id: str = "d1", joints: np.ndarray | None = None, **fields) -> Demonstration:
-    base = dict(
-        id=id, demonstrator="caregiver-1", activity="tea-making", number=3, behavior="instruct_next_step",
-        step="fill_kettle", functioning=FunctioningState.FOCUSED, activity_state=ActivityState.IDLE,
-        utterances=(Utterance(0.0, 1.0, "Can you fill the kettle?"), Utterance(0.9, 1.4, "It is right there.")),
-        joints=wave_track() if joints is None else joints,
-        speech_label=SpeechLabel.SUGGESTIVE, movement_label=MovementLabel.MEDIUM,
-    )
-    return Demonstration(**(base | fields))
-
-
 def test_console_log_reads_like_the_session():
     out = io.StringIO()
     robot = make_robot("console", stream=out)

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
-from test_robot import RATE, demo
+from robot_support import RATE, demo
 
 from assistlearn.demonstrations.record import Demonstration, Utterance
 from assistlearn.errors import RepositoryError

@@ -7,7 +7,6 @@ import io
 import numpy as np
 import pytest
 
-from assistlearn.activities import load_activity
 from assistlearn.agents.candidates import CandidateSpec, GroundTruthProposer
 from assistlearn.agents.rules import candidates
 from assistlearn.agents.qlearning import QLearningUCB, shared_labels_config
@@ -16,11 +15,6 @@ from assistlearn.experiments.personalization import PersonalizationConfig, run_p
 from assistlearn.states import N_LABELS
 
 SHARED = shared_labels_config()
-
-
-@pytest.fixture(scope="module")
-def tea():
-    return load_activity("tea-making")
 
 
 def test_helpful_labels_are_those_that_helped_or_all_before_any_did():
@@ -101,8 +95,8 @@ def test_shared_labels_cost_a_90_percent_user_fewer_lapses_and_end_better_than_t
     methods = {"lfd_rl": GroundTruthProposer(), "rl_only": None}
     paper = summarize(run_personalization(tea, methods, config).records)
     ours = summarize(run_personalization(tea, methods, PersonalizationConfig(**{**config.__dict__, "learner": SHARED})).records)
+    assert [p["method"] for p in paper] == [o["method"] for o in ours] == ["lfd_rl", "rl_only"]
     for p, o in zip(paper, ours):
-        assert (p["method"], o["method"]) == (o["method"], p["method"])
         # Lapses: the undesirable user states (distracted, memory lapse, ...) the user went through.
         assert o["undesirable_total"] < p["undesirable_total"], (o["method"], o["undesirable_total"], p["undesirable_total"])
         assert o["final_return"] > p["final_return"]

@@ -22,12 +22,12 @@ TEA = load_activity("tea-making")
 
 
 @pytest.fixture(scope="module")
-def study():
+def simulated():
     return simulate_study_with_truth(TEA, StudyConfig())
 
 
-def test_every_demonstrator_demonstrates_every_entry_once(study) -> None:
-    demos = study.demonstrations
+def test_every_demonstrator_demonstrates_every_entry_once(simulated) -> None:
+    demos = simulated.demonstrations
     assert len(demos) == 15 * len(TEA.demonstrations) == 270
     assert len({d.id for d in demos}) == len(demos)
     per_person = Counter(d.demonstrator for d in demos)
@@ -37,9 +37,9 @@ def test_every_demonstrator_demonstrates_every_entry_once(study) -> None:
         assert numbers == [e.number for e in TEA.demonstrations]
 
 
-def test_scenarios_come_from_the_activity_file(study) -> None:
+def test_scenarios_come_from_the_activity_file(simulated) -> None:
     entries = {e.number: e for e in TEA.demonstrations}
-    for d in study.demonstrations:
+    for d in simulated.demonstrations:
         e = entries[d.number]
         assert d.behavior == e.behavior and d.activity == TEA.name
         assert d.step in e.scenario.steps
@@ -47,8 +47,8 @@ def test_scenarios_come_from_the_activity_file(study) -> None:
         assert d.activity_state in e.scenario.activity
 
 
-def test_unusable_demonstrations(study) -> None:
-    demos = study.demonstrations
+def test_unusable_demonstrations(simulated) -> None:
+    demos = simulated.demonstrations
     reasons = Counter(d.unusable_reason for d in demos if not d.usable)
     assert set(reasons) <= {"tracking lost", "no speech recorded"}
     assert all(d.unusable_reason is None for d in demos if d.usable)
@@ -56,7 +56,7 @@ def test_unusable_demonstrations(study) -> None:
     assert 0.03 < sum(reasons.values()) / len(demos) < 0.16
     for d in demos:
         if d.unusable_reason == "no speech recorded":
-            assert d.utterances == () and study.truth[d.id].speech is None
+            assert d.utterances == () and simulated.truth[d.id].speech is None
         if d.unusable_reason == "tracking lost":
             tail = d.joints[-5:]
             assert np.array_equal(tail, np.repeat(tail[:1], 5, axis=0))  # the track froze
@@ -68,8 +68,8 @@ def test_several_seeds_give_about_the_papers_unusable_rate() -> None:
     assert 0.05 < rate < 0.12
 
 
-def test_utterances_are_plausible(study) -> None:
-    for d in study.demonstrations:
+def test_utterances_are_plausible(simulated) -> None:
+    for d in simulated.demonstrations:
         if not d.usable and not d.utterances:
             continue
         assert 1 <= len(d.utterances) <= 2
@@ -83,8 +83,8 @@ def test_utterances_are_plausible(study) -> None:
             assert b.start - a.end >= 1.0  # the paper splits utterances at 1 s of silence
 
 
-def test_joint_tracks_are_smooth_and_within_limits(study) -> None:
-    for d in study.demonstrations:
+def test_joint_tracks_are_smooth_and_within_limits(simulated) -> None:
+    for d in simulated.demonstrations:
         j = d.joints
         assert j.shape[1] == len(JOINT_NAMES) and j.shape[0] >= 2 and d.rate_hz == 30.0
         assert np.isfinite(j).all()
@@ -93,36 +93,36 @@ def test_joint_tracks_are_smooth_and_within_limits(study) -> None:
         assert 2.0 < d.duration < 20.0
 
 
-def test_gestures_follow_the_behavior_and_the_amplitude(study) -> None:
-    usable = [d for d in study.demonstrations if d.usable]
+def test_gestures_follow_the_behavior_and_the_amplitude(simulated) -> None:
+    usable = [d for d in simulated.demonstrations if d.usable]
     by_gesture: dict[str, list[float]] = {}
     for d in usable:
-        by_gesture.setdefault(study.truth[d.id].gesture, []).append(movement_activity(d.joints))
+        by_gesture.setdefault(simulated.truth[d.id].gesture, []).append(movement_activity(d.joints))
     assert set(by_gesture) == {"point", "beckon", "rest"}
     assert np.median(by_gesture["rest"]) < np.median(by_gesture["point"])
     assert np.median(by_gesture["rest"]) < np.median(by_gesture["beckon"])
     # Instructions point more often than social conversation does.
     share = {
-        kind: np.mean([study.truth[d.id].gesture == "point" for d in usable if phrase_kind(d.behavior) == kind])
+        kind: np.mean([simulated.truth[d.id].gesture == "point" for d in usable if phrase_kind(d.behavior) == kind])
         for kind in ("instruct", "social")
     }
     assert share["instruct"] > share["social"]
     # A demonstrator's amplitude style shows in their pointing.
     points = [
-        (study.truth[d.id].amplitude, movement_activity(d.joints))
+        (simulated.truth[d.id].amplitude, movement_activity(d.joints))
         for d in usable
-        if study.truth[d.id].gesture == "point"
+        if simulated.truth[d.id].gesture == "point"
     ]
     amp, act = np.array(points).T
     rank = lambda x: np.argsort(np.argsort(x))  # noqa: E731
     assert np.corrcoef(rank(amp), rank(act))[0, 1] > 0.5
 
 
-def test_demonstrators_differ_in_style(study) -> None:
-    styles = np.array([p.speech_style for p in study.demonstrators])
+def test_demonstrators_differ_in_style(simulated) -> None:
+    styles = np.array([p.speech_style for p in simulated.demonstrators])
     assert np.allclose(styles.sum(axis=1), 1.0)
     assert styles[:, 0].max() - styles[:, 0].min() > 0.3
-    amps = np.array([p.amplitude for p in study.demonstrators])
+    amps = np.array([p.amplitude for p in simulated.demonstrators])
     assert amps.max() / amps.min() > 1.5
 
 
@@ -164,7 +164,7 @@ def test_bad_config_is_a_value_error(kwargs) -> None:
 
 def test_all_unusable_when_asked() -> None:
     demos = simulate_study(TEA, StudyConfig(n_demonstrators=1, p_tracking_lost=0.0, p_no_speech=1.0))
-    assert all(not d.usable and not d.utterances for d in demos)
+    assert demos and all(not d.usable and not d.utterances for d in demos)
 
 
 @settings(max_examples=30, deadline=None)

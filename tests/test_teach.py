@@ -2,22 +2,15 @@
 
 from __future__ import annotations
 
-import pytest
-from test_ingest_session import make_session
-from test_robot import demo
+from robot_support import demo
+from session_support import make_session
 from typer.testing import CliRunner
 
-from assistlearn.activities import load_activity
 from assistlearn.cli import app
 from assistlearn.repository import Repository
 from assistlearn.robot.teach import demonstration_gaps
 
 INSTRUCTED = ["faucet_on", "fill_kettle", "kettle_on", "add_sugar", "add_milk", "teabag", "pour_water", "stir"]
-
-
-@pytest.fixture(scope="module")
-def tea():
-    return load_activity("tea-making")
 
 
 def test_gaps_are_the_steps_that_may_call_for_a_behavior_without_a_demonstration_there(tea) -> None:

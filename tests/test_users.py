@@ -10,7 +10,6 @@ import yaml
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
-from assistlearn.activities import load_activity
 from assistlearn.errors import ProfileError
 from assistlearn.states import (
     N_LABELS,
@@ -32,11 +31,6 @@ PAPER_PREFERENCES = {  # section "User Personalization"
     "user6": ("suggestive", "low"),
 }
 FOCUSED = FunctioningState.FOCUSED.index
-
-
-@pytest.fixture(scope="module")
-def tea():
-    return load_activity("tea-making")
 
 
 def assert_distributions(model: UserModel) -> None:
