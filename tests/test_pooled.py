@@ -41,8 +41,19 @@ def profiles(tmp_path_factory):
     return paths
 
 
+class _MistakenProposer:
+    """The activity's answer, except in every third state, where it proposes its second choice first."""
+
+    def rank_behaviors(self, activity):
+        ranking = np.array(GroundTruthProposer().rank_behaviors(activity))
+        ranking[::3, [0, 1]] = ranking[::3, [1, 0]]
+        return ranking
+
+
 def _spec(activity, method):
-    return CandidateSpec.all_actions(activity) if method == "rl_only" else CandidateSpec.from_proposer(activity, GroundTruthProposer())
+    if method == "rl_only":
+        return CandidateSpec.all_actions(activity)
+    return CandidateSpec.from_proposer(activity, _MistakenProposer() if method == "mistaken" else GroundTruthProposer())
 
 
 def _groups(activity, profile, compliance):
@@ -84,6 +95,8 @@ COMBOS = [
     ("user6", 0.9, "rl_only", 4, 14, 6, PooledConfig()),
     ("byf", 1.0, "oracle", 5, 15, 20, PooledConfig(levels=("all", "step"), state_level=False, z=0.5)),
     ("drifter", 0.9, "oracle", 6, 16, 18, learner_config("limit")),
+    ("user3", 0.9, "mistaken", 7, 17, 25, PooledConfig()),
+    ("drifter", 1.0, "mistaken", 8, 18, 18, PooledConfig()),
 ]
 
 
@@ -103,6 +116,8 @@ def test_batched_equals_the_plain_pooled_agent(tea, profiles, user, compliance, 
         assert np.array_equal(result.depth[row], agent.depth)
         assert np.array_equal(result.greedy_at[5][row], snaps[5])
         assert np.array_equal(result.greedy_policy()[row], agent.greedy_policy())
+    if method == "mistaken":  # the proposer's mistakes were met and the fallback widened them, alike
+        assert (agent.depth > 1).any()
 
 
 def test_the_paper_learner_meets_a_drifting_user_the_same_way_in_both(tea, profiles):
