@@ -18,6 +18,7 @@ from assistlearn.agents.candidates import GroundTruthProposer
 from assistlearn.demonstrations.jsonl import write_jsonl
 from assistlearn.errors import DemonstrationError
 from assistlearn.experiments import pipeline, report
+from assistlearn.experiments.personalization import curve_key
 from assistlearn.experiments.pipeline import PipelineConfig, run_pipeline
 from assistlearn.lfd import CARTPolicy
 from assistlearn.lfd.proposer import CARTProposer
@@ -114,6 +115,16 @@ def test_lfd_rl_ranks_behaviors_with_the_trained_cart(runs: Runs) -> None:
         assert policy.explain() == saved.explain() == runs.first["lfd"]["rules"]
     curves = json.loads((runs.out["first"] / "curves.json").read_text(encoding="utf-8"))
     assert curves["config"]["methods"] == {"lfd_rl": "cart", "rl_only": None}
+    # Each variant's curves are in curves.json, its records in results.json; the headline is named.
+    variants = ("learner", "learner_all_labels", "all_labels", "ablation_lambda0_all_labels", "shared_labels",
+                "shared_labels_all_labels")
+    assert sorted(curves["variants"]) == sorted(variants)
+    for key in variants:
+        named = {"name"} if key.startswith("learner") else set()
+        assert set(runs.first[key]) == {"personalization", "summary", "speedup"} | named
+        records = runs.first[key]["personalization"]
+        assert sorted(curves["variants"][key]) == sorted({curve_key(r["method"], r["compliance"], r["user"])
+                                                         for r in records})
 
 
 def test_results_json_is_what_run_pipeline_returns(runs: Runs) -> None:
@@ -139,7 +150,8 @@ def test_the_repository_holds_the_study_and_its_models(runs: Runs) -> None:
         carts = repo.models("cart")
         assert [m.uri for m in carts] == [str(out / "models" / "cart.skops")]
         assert carts[0].metrics["cv_accuracy"] == runs.first["lfd"]["cv_accuracy"]
-        assert [m.kind for m in repo.models("q_policy")] == ["q_policy"]
+        curves = repo.models("learning_curves")
+        assert [m.uri for m in curves] == [str(out / "curves.json")] and not repo.models("q_policy")
 
 
 # -- seeds ---------------------------------------------------------------------------

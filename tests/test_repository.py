@@ -319,6 +319,18 @@ def test_models_round_trip(repo, stored):
     assert len(repo.models()) == 2
 
 
+def test_an_older_studys_curves_are_read_as_learning_curves(new_db):
+    # Older studies recorded curves.json as "q_policies" of kind "q_policy"; no policy is in it.
+    url = new_db()
+    with Repository(url) as repo:
+        old = repo.add_model("q_policies", "q_policy", "out/curves.json")
+        mine = repo.add_model("user-1", "q_policy", "out/q.npz")  # a policy of that kind stays one
+        assert [(m.id, m.kind) for m in repo.models()] == [(old, "learning_curves"), (mine, "q_policy")]
+        assert [m.id for m in repo.models("learning_curves")] == [old]
+        assert [m.id for m in repo.models("q_policy")] == [mine]
+    assert sql(url, "SELECT kind FROM models ORDER BY id") == [("q_policy",), ("q_policy",)]  # rows as written
+
+
 def test_settings_round_trip(repo):
     assert repo.get_setting("movement_thresholds") is None
     assert repo.get_setting("movement_thresholds", {"high": 1.0}) == {"high": 1.0}

@@ -35,6 +35,7 @@ from ..lfd import CARTPolicy, cross_validate_policy, generalization_accuracy, st
 from ..lfd.proposer import CARTProposer
 from ..repository import Repository
 from ..states import MovementLabel, SpeechLabel
+from .learned import Learned, VariantRun
 from .paper import PAPER_LABELS, PAPER_LFD, PAPER_PERSONALIZATION
 from .personalization import PAPER_USERS, PersonalizationConfig, run_personalization, speedups, summarize
 
@@ -215,26 +216,30 @@ def _run_into(config: PipelineConfig, activity: Activity, progress: Progress, wo
     out = config.out
     repo, thresholds = _fill_repository(config, activity, progress, work)
     try:
-        results, result, policy, cv, variant_curves = _learn(config, activity, repo, thresholds, progress, work)
+        learned = _learn(config, activity, repo, thresholds, progress, work)
     finally:
         repo.close()
+    results, result = learned.results, learned.main
     results["repository"] = str(out / "behaviors.db") if config.database is None else str(config.database)
 
     progress.stage("figures and report")
-    write_json(work / "curves.json", {"config": result.config, "curves": result.curves, "variants": variant_curves})
+    write_json(work / "curves.json",
+               {"config": result.config, "curves": result.curves, "variants": learned.variant_curves})
     from . import report  # matplotlib only now
 
     learners = {
-        name: {"config": result.config, "records": results[key]["personalization"], "curves": variant_curves[key]}
+        name: {"config": result.config, "records": learned.variants[key].personalization,
+               "curves": learned.variants[key].curves}
         for name, key in ((results["learner"]["name"], "learner"), ("shared labels", "shared_labels"))
     }
-    files = report.write_all(results, result.to_dict(), policy, cv, work, learners)
+    files = report.write_all(results, result.to_dict(), learned.policy, learned.cv, work, learners)
     results["files"] = {k: str(out / Path(v).relative_to(work)) for k, v in files.items()}  # where they will be
     write_json(work / "results.json", results)
     return results
 
 
-def _learn(config: PipelineConfig, activity: Activity, repo: Repository, thresholds, progress: Progress, work: Path):
+def _learn(config: PipelineConfig, activity: Activity, repo: Repository, thresholds, progress: Progress,
+           work: Path) -> Learned:
     out = config.out
     demos = repo.demonstrations(activity=activity.name)
     usable = [d for d in demos if d.usable]
@@ -268,22 +273,23 @@ def _learn(config: PipelineConfig, activity: Activity, repo: Repository, thresho
     summary = summarize(result.records)
     speed = speedups(summary, "lfd_rl")
 
-    def variant(description: str, learner: LearnerConfig, labeled: np.ndarray | None) -> dict:
+    def variant(description: str, learner: LearnerConfig, labeled: np.ndarray | None,
+                name: str | None = None) -> VariantRun:
         progress.stage(description, total)
         run = run_personalization(
             activity, {"lfd_rl": CARTProposer(policy), "rl_only": None}, replace(pconf, learner=learner), labeled,
             progress.advance, optima,
         )
         rows = summarize(run.records)
-        return {"personalization": run.records, "summary": rows,
-                "speedup": {f"{c:g}": v for c, v in speedups(rows, "lfd_rl").items()}, "curves": run.curves}
+        ratios = {f"{c:g}": v for c, v in speedups(rows, "lfd_rl").items()}
+        return VariantRun(run.records, rows, ratios, run.curves, name)
 
     shared = shared_labels_config(config.learner)
     name = learner_name(config.headline)
     variants = {
         # The headline: the product's learner, LfD+RL against RL-only.
-        "learner": {"name": name, **variant(f"{name} learner, repository's labeled behaviors", config.headline, available)},
-        "learner_all_labels": {"name": name, **variant(f"{name} learner, all labeled behaviors", config.headline, None)},
+        "learner": variant(f"{name} learner, repository's labeled behaviors", config.headline, available, name),
+        "learner_all_labels": variant(f"{name} learner, all labeled behaviors", config.headline, None, name),
         # The paper assumes all nine labeled variants of every behavior exist; a
         # repository of 15 demonstrators rarely has them all.
         "all_labels": variant("personalization with all 81 labeled behaviors (the paper's premise)", config.learner, None),
@@ -294,7 +300,6 @@ def _learn(config: PipelineConfig, activity: Activity, repo: Repository, thresho
         "shared_labels": variant("shared labels, repository's labeled behaviors", shared, available),
         "shared_labels_all_labels": variant("shared labels, all labeled behaviors", shared, None),
     }
-    curves = {key: v.pop("curves") for key, v in variants.items()}
     thresholds_dict = thresholds.to_dict() if thresholds is not None else None
     results = {
         "assistlearn_version": __version__,
@@ -322,7 +327,7 @@ def _learn(config: PipelineConfig, activity: Activity, repo: Repository, thresho
         "summary": summary,
         "speedup": {f"{c:g}": v for c, v in speed.items()},
         "missing_preferred": _missing_preferred(activity, available, config.users),
-        **variants,
+        **{key: run.to_dict() for key, run in variants.items()},
         "paper": {
             "lfd": PAPER_LFD,
             "labels": PAPER_LABELS,
@@ -331,9 +336,9 @@ def _learn(config: PipelineConfig, activity: Activity, repo: Repository, thresho
             ],
         },
     }
-    repo.add_model("q_policies", "q_policy", str(out / "curves.json"), asdict(config.learner),
+    repo.add_model("personalization", "learning_curves", str(out / "curves.json"), asdict(config.learner),
                    {f"speedup_{k}": v["ratio"] for k, v in results["speedup"].items()})
-    return results, result, policy, cv, curves
+    return Learned(results, result, policy, cv, variants)
 
 
 def _missing_preferred(activity: Activity, available: np.ndarray, users) -> dict[str, list[str]]:

@@ -42,6 +42,13 @@ class ImportInfo:
     count: int
 
 
+LEGACY_MODEL_KINDS: dict[tuple[str, str], str] = {("q_policies", "q_policy"): "learning_curves"}
+"""``(name, stored kind) -> kind`` of rows that older versions recorded under a wrong kind: the
+study's learning curves (``curves.json``) were ``q_policies`` of kind ``q_policy``, though no
+policy is in that file. :meth:`Repository.models` reads them as the kind they are; the rows
+themselves are left as they were written."""
+
+
 @dataclass(frozen=True)
 class ModelInfo:
     """Metadata of a trained model stored with :meth:`Repository.add_model`."""
@@ -49,7 +56,7 @@ class ModelInfo:
     id: int
     name: str
     kind: str
-    """What the artifact is, e.g. ``"cart"`` or ``"q_policy"``."""
+    """What the artifact is, e.g. ``"cart"`` or ``"learning_curves"`` (see :data:`LEGACY_MODEL_KINDS`)."""
     created: datetime
     uri: str
     """Path or URI of the artifact (JSON, ``.npz`` or skops; never pickle)."""
@@ -295,7 +302,7 @@ class Repository:
         Parameters
         ----------
         name, kind
-            A name and what the model is, e.g. ``"cart"`` or ``"q_policy"``.
+            A name and what the model is, e.g. ``"cart"`` or ``"learning_curves"``.
         uri
             Path or URI of the saved artifact.
         params, metrics
@@ -327,18 +334,17 @@ class Repository:
             return model.id
 
     def models(self, kind: str | None = None) -> list[ModelInfo]:
-        """Stored models (of one ``kind``, if given), oldest first."""
-        query = select(ModelRow).order_by(ModelRow.id)
-        if kind is not None:
-            query = query.where(ModelRow.kind == kind)
+        """Stored models (of one ``kind``, if given), oldest first; an older row of a wrong kind
+        as the kind it is (:data:`LEGACY_MODEL_KINDS`)."""
         with self._transaction("query") as s:
-            models = s.scalars(query).all()
+            models = s.scalars(select(ModelRow).order_by(ModelRow.id)).all()
             trained: dict[int, list[int]] = {}
             for m_id, b_id in s.execute(select(ModelImport.model_id, ModelImport.import_id)
                                         .order_by(ModelImport.model_id, ModelImport.import_id)):
                 trained.setdefault(m_id, []).append(b_id)
-            return [ModelInfo(m.id, m.name, m.kind, _utc(m.created), m.uri, m.params, m.metrics,
-                              tuple(trained.get(m.id, ()))) for m in models]
+            infos = [ModelInfo(m.id, m.name, LEGACY_MODEL_KINDS.get((m.name, m.kind), m.kind), _utc(m.created), m.uri,
+                               m.params, m.metrics, tuple(trained.get(m.id, ()))) for m in models]
+        return [m for m in infos if kind is None or m.kind == kind]
 
     def get_setting(self, key: str, default: Any = None) -> Any:
         """The JSON value stored under ``key``, or ``default``."""
