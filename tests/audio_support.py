@@ -7,6 +7,7 @@ A plain module, not a test file.
 from __future__ import annotations
 
 import struct
+import subprocess
 from pathlib import Path
 
 import numpy as np
@@ -17,6 +18,8 @@ from assistlearn.labeling import DEFAULT_LEXICON
 TEA = load_activity("tea-making")
 LEX = DEFAULT_LEXICON.for_activity(TEA)
 HELDOUT = Path(__file__).parent / "data" / "heldout_utterances.txt"
+RECOGNITION = Path(__file__).parent / "data" / "recognition_utterances.txt"
+"""Utterances for measuring recognition (word error rate, label agreement), written apart from the phrase banks."""
 
 
 def write_wav(path: Path, samples: np.ndarray, rate: int, bits: int = 16, *, float_: bool = False,
@@ -46,9 +49,21 @@ def silence(seconds: float, rate: int) -> np.ndarray:
     return np.zeros(int(round(seconds * rate)))
 
 
-def heldout_lines() -> list[str]:
-    lines = (line.strip() for line in HELDOUT.read_text(encoding="utf-8").splitlines())
+def synthesize(text: str, path: Path, voice: str = "en-us", speed: int = 150) -> Path:
+    """espeak-ng's rendering of ``text`` with ``voice`` at ``speed`` words per minute, as a WAV file."""
+    subprocess.run(["espeak-ng", "-v", voice, "-s", str(speed), "-w", str(path), text], check=True,
+                   capture_output=True)  # fmt: skip
+    return path
+
+
+def data_lines(path: Path) -> list[str]:
+    """The lines of a test data file without blank and ``#`` lines."""
+    lines = (line.strip() for line in path.read_text(encoding="utf-8").splitlines())
     return [line for line in lines if line and not line.startswith("#")]
+
+
+def heldout_lines() -> list[str]:
+    return data_lines(HELDOUT)
 
 
 class Echo:

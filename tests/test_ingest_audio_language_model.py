@@ -57,7 +57,7 @@ def test_the_model_is_a_distribution_over_its_vocabulary(tea_model) -> None:
 
 
 def test_unknown_words_are_dropped_and_compounds_pronounced(tmp_path, tea_model) -> None:
-    files = write_language_model(tmp_path, extra_sentences=["qzxv the teabag"])
+    files = write_language_model(tmp_path, transcripts=["qzxv the teabag"])
     assert "qzxv" in files.dropped and "qzxv" not in files.vocabulary and "qzxv" not in files.lm.read_text()
     assert "teabag" in tea_model.vocabulary and "teabag" in files.vocabulary
     prons = read_dictionary()

@@ -225,14 +225,16 @@ def ingest_session_cmd(
 ) -> None:
     """Turn recording sessions into labeled demonstrations in the repository, in one transaction."""
     from ..activities import load_activity
+    from ..ingest.language_model import transcripts
     from ..ingest.recognize import make_recognizer
     from ..ingest.session import read_sessions
     from ..labeling import import_labeled
     from ..repository import Repository
 
     act = load_activity(activity)
-    demos = read_sessions(folder, act, make_recognizer(recognizer, act))
-    with Repository(db) as repo:
+    with Repository(db) as repo:  # what caregivers said there also trains the recognizer's model
+        said = transcripts(repo.demonstrations(activity=act.name))
+        demos = read_sessions(folder, act, make_recognizer(recognizer, act, transcripts=said))
         labeled, _ = import_labeled(repo, demos, activity=act, source=str(folder))
     for d in labeled:
         status = "usable" if d.usable else f"unusable ({d.unusable_reason})"

@@ -48,6 +48,7 @@ def teach(
 ) -> None:
     """The study's teaching loop: the robot replays each recording; accept, redo with another, or skip."""
     from ..activities import load_activity
+    from ..ingest.language_model import transcripts
     from ..ingest.recognize import make_recognizer
     from ..repository import Repository
     from ..robot.backends import make_robot
@@ -56,7 +57,8 @@ def teach(
     act = load_activity(activity)
     options = robot_output(robot, out / "teach")
     with Repository(db) as repo, make_robot(robot, **options) as casper:
-        result = run_teach(act, sessions, repo, casper, recognizer=make_recognizer(recognizer, act),
+        said = transcripts(repo.demonstrations(activity=act.name))  # trains the recognizer's model too
+        result = run_teach(act, sessions, repo, casper, recognizer=make_recognizer(recognizer, act, transcripts=said),
                            ask=lambda prompt: typer.prompt(prompt.strip(), default="a", show_default=False),
                            tell=lambda text: console.print(text, highlight=False))
     console.print(f"accepted {len(result.accepted)} demonstrations into {db}; redone or skipped: {len(result.rejected)}")

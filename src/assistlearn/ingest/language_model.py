@@ -7,12 +7,15 @@ talk, built in three steps:
 
 1. **Sentences** (:func:`domain_sentences`): slot templates that combine the
    labeling lexicon (suggestive cues, imperative verbs, fillers, names) with the
-   activity's step actions and objects, the study's utterance templates
-   (:mod:`assistlearn.demonstrations.phrases`) filled with every step, and
-   activity-independent talk (greetings, praise, social questions). The model
-   recombines their pieces, so it also recognizes sentences that no template
-   spells out. Each label's sentences get a weight (:func:`label_balance`) so
-   that the model expects commands, proposals and other talk about equally often.
+   activity file's step actions and objects (and each step's verb with each of
+   its objects, "make some tea"), and activity-independent talk (greetings,
+   praise, social questions); to them :func:`write_language_model` adds what
+   caregivers actually said, the ``transcripts`` (:func:`transcripts` of a
+   behavior repository's demonstrations). The model recombines their pieces, so
+   it also recognizes sentences that no template spells out. Nothing comes from
+   the simulator's phrase banks. Each label's sentences get a weight
+   (:func:`label_balance`) so that the model expects commands, proposals and
+   other talk about equally often.
 2. **Vocabulary**: every word needs a pronunciation in the bundled CMU
    dictionary. A missing compound of two dictionary words ("teabag" -> "tea" +
    "bag") gets the joined pronunciation; any other unknown word is dropped, and
@@ -29,7 +32,6 @@ vocabulary (far faster to load than the full dictionary) for pocketsphinx.
 from __future__ import annotations
 
 import math
-import re
 from collections import Counter, defaultdict
 from collections.abc import Iterable, Sequence
 from dataclasses import dataclass
@@ -37,16 +39,17 @@ from functools import lru_cache
 from pathlib import Path
 from typing import TYPE_CHECKING
 
-from ..demonstrations.phrases import FOLLOW_UPS, TEMPLATES, gerund
+from ..activities.wording import gerund
+from ..activities.wording import words as tokenize
 from ..errors import require
 from ..labeling.speech import DEFAULT_LEXICON, SpeechLexicon, label_utterance
 from ..states import SpeechLabel
 
 if TYPE_CHECKING:
     from ..activities import Activity
+    from ..demonstrations.record import Demonstration
 
 BOS, EOS = "<s>", "</s>"
-_TOKEN = re.compile(r"[a-z]+(?:'[a-z]+)?")
 
 _PARTICLES = ("on", "off", "in", "out", "up", "down", "over", "back", "away", "here", "there", "now", "slowly")
 _QUANTIFIERS = ("the", "your", "this", "that", "some", "a little", "a bit of", "more")
@@ -75,11 +78,6 @@ _GENERAL_TALK = (
     "yes please", "no thank you", "i see", "me too",
 )  # fmt: skip
 """Activity-independent caregiver talk; the n-grams of everyday questions and praise."""
-
-
-def tokenize(text: str) -> list[str]:
-    """Lowercase words of a text, apostrophes kept ("Don't" -> "don't")."""
-    return _TOKEN.findall(text.lower().replace("\u2019", "'"))
 
 
 # -- sentences ------------------------------------------------------------------
@@ -134,7 +132,13 @@ def domain_sentences(
             label_utterance(sentence, lexicon), talk
         ).append(sentence)
 
+    # The activity's own verb-object pairs: each step's verb with each of its
+    # objects, with every quantifier ("make some tea", "put the teabag").
+    pairs = [(s.action.split()[0].lower(), o.lower()) for s in steps for o in s.objects]
+    phrases = [f"{verb} {quant} {obj}" for verb, obj in pairs for quant in _QUANTIFIERS]
+
     # Commands: fillers, names and negations before an action or a verb + object.
+    commands += [f"{p} {_PARTICLES[i % len(_PARTICLES)]}" for i, p in enumerate(phrases)]
     for action in actions:
         commands += [action, f"{action} please", f"{action} next", f"{action} first", f"go ahead and {action}",
                      f"remember to {action}", f"when you are ready {action}"]  # fmt: skip
@@ -155,12 +159,16 @@ def domain_sentences(
         commands += [f"{f} {verb} it" for f in lexicon.fillers[i % 5 :: 5]]
 
     # Proposals: every cue before every action, and before a verb + object.
-    for cue in lexicon.suggestive_cues:
-        for action in actions:
+    # Each cue meets each verb with another object and quantifier, so that the
+    # verbs and objects of the actions also meet in new pairs ("make some tea").
+    for c, cue in enumerate(lexicon.suggestive_cues):
+        for action in (*actions, *phrases[c % len(_QUANTIFIERS) :: len(_QUANTIFIERS)]):
             proposals += _cue_forms(cue, action, gerund(action))
         for i, verb in enumerate(verbs):
-            obj = objects[i % len(objects)]
-            proposals += _cue_forms(cue, f"{verb} the {obj}", gerund(f"{verb} the {obj}"))
+            obj = objects[(i + c) % len(objects)]
+            quant = _QUANTIFIERS[(i + c) % len(_QUANTIFIERS)]
+            for phrase in (f"{verb} the {obj}", f"{verb} {quant} {obj}"):
+                proposals += _cue_forms(cue, phrase, gerund(phrase))
 
     # Questions and statements: openers other than a verb or a cue, so that the
     # model does not hear every sentence as a command or a proposal.
@@ -177,19 +185,13 @@ def domain_sentences(
             subject = _SUBJECTS[(i + j) % len(_SUBJECTS)]
             talk += [f"{subject} {verb} the {obj}", f"did you {verb} the {obj}", f"have you got the {obj}"]
 
-    # The simulated study's templates, filled with every step.
     by_label = {SpeechLabel.ASSERTIVE: commands, SpeechLabel.SUGGESTIVE: proposals, SpeechLabel.OTHER: talk}
-    banks = [(label, t) for kinds in TEMPLATES.values() for label, bank in kinds.items() for t in bank]
-    banks += [(label, t) for label, bank in FOLLOW_UPS.items() for t in bank]
-    name = names[0] if names else ""
-    for label, template in banks:
-        for step in steps:
-            for obj in step.objects or (step.action.split()[-1],):
-                text = template.format(action=step.action, acting=gerund(step.action), object=obj, name=name)
-                by_label[label].append(text)
-                if "{object}" not in template:
-                    break
     return {label: [" ".join(w) for w in map(tokenize, texts) if w] for label, texts in by_label.items()}
+
+
+def transcripts(demonstrations: Iterable[Demonstration]) -> list[str]:
+    """What caregivers said in ``demonstrations``: their utterances' texts, each once, in order."""
+    return list(dict.fromkeys(u.text for d in demonstrations for u in d.utterances if u.text.strip()))
 
 
 def label_balance(groups: dict[SpeechLabel, list[str]]) -> dict[SpeechLabel, int]:
@@ -347,7 +349,7 @@ def write_language_model(
     discount: float = 0.5,
     kneser_ney: bool = True,
     balance: bool = True,
-    extra_sentences: Iterable[str] = (),
+    transcripts: Iterable[str] = (),
     dictionary: str | Path | None = None,
 ) -> LanguageModelFiles:
     """Build the domain model of an activity and write it for pocketsphinx.
@@ -367,8 +369,10 @@ def write_language_model(
         otherwise plain counts.
     balance
         Weight the sentences by :func:`label_balance`.
-    extra_sentences
-        More training text, e.g. a clinic's own phrases.
+    transcripts
+        What caregivers said: more training text, each labeled by the speech
+        rule for the balance, e.g. :func:`transcripts` of a repository's
+        demonstrations or a clinic's own phrases.
     dictionary
         A CMU-format dictionary; the one bundled with pocketsphinx by default.
     """
@@ -376,7 +380,7 @@ def write_language_model(
         raise ValueError(f"order must be at least 1, got {order}")
     prons = read_dictionary(dictionary)
     groups = domain_sentences(activity, lexicon)
-    for text in extra_sentences:
+    for text in transcripts:
         groups[label_utterance(text, lexicon)].append(" ".join(tokenize(text)))
     weight = label_balance(groups) if balance else dict.fromkeys(groups, 1)
     texts = [(s, weight[label]) for label, group in groups.items() for s in group]

@@ -19,7 +19,7 @@ from __future__ import annotations
 
 import json
 import tempfile
-from collections.abc import Callable
+from collections.abc import Callable, Iterable
 from pathlib import Path
 from typing import TYPE_CHECKING, Any, Protocol, runtime_checkable
 
@@ -28,7 +28,7 @@ import numpy as np
 from .._files import read_text
 from ..errors import AudioError, UsageError, require
 from ..labeling.speech import DEFAULT_LEXICON, SpeechLexicon, _is_vocative_or_filler, _starts_with
-from .language_model import default_dictionary, write_language_model
+from .language_model import default_dictionary, tokenize, write_language_model
 from .segment import to_pcm16
 
 if TYPE_CHECKING:
@@ -57,6 +57,11 @@ class PocketSphinxRecognizer:
     lexicon
         The labeling word lists the model is built around (cue words,
         imperative verbs, fillers, names); :data:`DEFAULT_LEXICON` if None.
+    transcripts
+        What caregivers said about the activity, e.g. the utterances of a
+        behavior repository's demonstrations
+        (:func:`.language_model.transcripts`); the domain model learns from them
+        too.
     language_model
         ``"domain"`` (default): the activity's n-gram model, see
         :mod:`.language_model`. ``"general"``: pocketsphinx's general English
@@ -65,7 +70,7 @@ class PocketSphinxRecognizer:
     lm_options
         Settings of the domain model: keyword arguments of
         :func:`.language_model.write_language_model` (``order``, ``discount``,
-        ``kneser_ney``, ``balance``, ``extra_sentences``).
+        ``kneser_ney``, ``balance``).
     language_weight
         How much the language model counts against the acoustics (pocketsphinx's ``lw``).
     sentence_pause
@@ -85,6 +90,7 @@ class PocketSphinxRecognizer:
         activity: Activity | None = None,
         lexicon: SpeechLexicon | None = None,
         *,
+        transcripts: Iterable[str] = (),
         language_model: str | Path = "domain",
         lm_options: dict[str, Any] | None = None,
         language_weight: float = 6.5,
@@ -94,6 +100,7 @@ class PocketSphinxRecognizer:
     ) -> None:
         self.activity = activity
         self.lexicon = DEFAULT_LEXICON if lexicon is None else lexicon
+        self.transcripts = tuple(transcripts)
         self.language_model = language_model
         self.lm_options = dict(lm_options or {})
         self.language_weight = language_weight
@@ -114,7 +121,8 @@ class PocketSphinxRecognizer:
             return pocketsphinx.Decoder(lm=str(self.language_model), dict=str(default_dictionary()), **settings)
         # Pocketsphinx reads both files when the decoder is made, so they can go right after.
         with tempfile.TemporaryDirectory(prefix="assistlearn-lm-") as tmp:
-            files = write_language_model(tmp, self.activity, self.lexicon, **self.lm_options)
+            files = write_language_model(tmp, self.activity, self.lexicon, transcripts=self.transcripts,
+                                         **self.lm_options)
             return pocketsphinx.Decoder(lm=str(files.lm), dict=str(files.dictionary), **settings)
 
     def words(self, audio_16k: np.ndarray) -> list[tuple[str, float, float]]:
@@ -171,6 +179,22 @@ def _leads_in(clause: list[str], lexicon: SpeechLexicon) -> bool:
     """Is a clause only fillers or a name, or a leading "when ..." clause, so it goes on after a comma?"""
     # The same tests as the speech rule's own, so punctuation and labeling agree on what leads in.
     return _is_vocative_or_filler(clause, lexicon) or bool(_starts_with(clause, lexicon._subordinators))
+
+
+def word_errors(reference: str, hypothesis: str) -> tuple[int, int]:
+    """``(substitutions + deletions + insertions, words in reference)`` between two texts.
+
+    The word-level edit distance, on lowercase words without punctuation; the
+    word error rate of a set of utterances is the sum of the first numbers over
+    the sum of the second.
+    """
+    ref, hyp = tokenize(reference), tokenize(hypothesis)
+    row = list(range(len(hyp) + 1))
+    for i, r in enumerate(ref, start=1):
+        diagonal, row[0] = row[0], i
+        for j, h in enumerate(hyp, start=1):
+            diagonal, row[j] = row[j], min(row[j] + 1, row[j - 1] + 1, diagonal + (r != h))
+    return row[-1], len(ref)
 
 
 # -- other engines ---------------------------------------------------------------
