@@ -18,8 +18,8 @@ from assistlearn.cli import app
 
 EPISODES = 30
 # The variables that would change what a command prints: a traceback instead of the
-# one-line error, progress bars on stderr.
-RUNNER = CliRunner(env={"ASSISTLEARN_DEBUG": None, "ASSISTLEARN_PROGRESS": None})
+# one-line error, progress bars on stderr, another repository.
+RUNNER = CliRunner(env={"ASSISTLEARN_DEBUG": None, "ASSISTLEARN_PROGRESS": None, "ASSISTLEARN_DB": None})
 
 
 def run(*args: str | Path):

@@ -70,9 +70,11 @@ class PostgresServer:
 
     def start(self) -> None:
         """Start (or start again) the server and wait until it accepts connections."""
-        # fsync off: the tests kill clients and restart the server, never the machine.
+        # fsync off: the tests kill clients and the server, never the machine, and what a commit
+        # wrote is in the system's cache. Commits stay synchronous: a server killed right after
+        # saying "committed" must still have it.
         options = (f"-p {self.port} -c listen_addresses=127.0.0.1 -k {self.folder} -c fsync=off "
-                   "-c synchronous_commit=off -c full_page_writes=off -c max_connections=200")
+                   "-c full_page_writes=off -c max_connections=200")
         self._run("pg_ctl", "start", "-D", str(self.data), "-w", "-t", "60", "-l", str(self.folder / "log"),
                   "-o", options)
 

@@ -1,14 +1,16 @@
 """Records and SQL for the repository tests: a valid demonstration, record equality to the bit,
-and one statement run outside assistlearn."""
+one statement run outside assistlearn, and a repository as it was when schema revisions began."""
 
 from __future__ import annotations
 
 import zlib
 
 import numpy as np
+from alembic import command
 from sqlalchemy import create_engine, text
 
 from assistlearn.demonstrations.record import Demonstration, Utterance
+from assistlearn.repository.migrating import BASELINE, _config
 from assistlearn.states import ActivityState, FunctioningState
 
 
@@ -30,12 +32,24 @@ def same_records(got: list[Demonstration], want: list[Demonstration]) -> bool:
     return got == want and all((g.joints + 0.0).tobytes() == (w.joints + 0.0).tobytes() for g, w in zip(got, want))
 
 
-def sql(url: str, statement: str) -> list[tuple]:
-    """Run one SQL statement on the database at ``url`` outside assistlearn; its rows (if any)."""
+def sql(url: str, statement: str, **params) -> list[tuple]:
+    """Run one SQL statement (with ``:name`` parameters) on the database at ``url`` outside assistlearn;
+    its rows (if any)."""
     engine = create_engine(url)
     try:
         with engine.begin() as conn:
-            result = conn.execute(text(statement))
+            result = conn.execute(text(statement), params)
             return [tuple(row) for row in result] if result.returns_rows else []
+    finally:
+        engine.dispose()
+
+
+def at_baseline(url: str) -> None:
+    """Make the empty database at ``url`` a repository of the baseline revision (the schema when
+    revisions began), by running that revision alone."""
+    engine = create_engine(url)
+    try:
+        with engine.begin() as conn:
+            command.upgrade(_config(conn), BASELINE)
     finally:
         engine.dispose()

@@ -17,7 +17,7 @@ from assistlearn.repository.migrating import BASELINE, VERSION_TABLE, _config, h
 from assistlearn.repository.models import Base
 from assistlearn.repository.opening import upgrade_repository
 from pg_support import PASSWORD
-from repository_support import make_demo, same_records
+from repository_support import at_baseline, make_demo, same_records
 
 
 def _revision(url: str) -> str | None:
@@ -83,19 +83,9 @@ def test_a_revision_newer_than_known_is_refused_untouched(new_db):
     assert _revision(url) == "ffff"
 
 
-def _at_baseline(url: str) -> None:
-    """Make the database at ``url`` a repository as it was when revisions began."""
-    engine = create_engine(url)
-    try:
-        with engine.begin() as conn:
-            command.upgrade(_config(conn), BASELINE)
-    finally:
-        engine.dispose()
-
-
 def test_a_repository_from_before_revisions_is_upgraded_with_its_data(new_db):
     url = new_db()
-    _at_baseline(url)
+    at_baseline(url)
     _execute(url, f"DROP TABLE {VERSION_TABLE}", "DROP TABLE policies")  # as a repository made before both
     with pytest.raises(RepositoryError, match=f"revision {BASELINE}, this assistlearn needs revision {head()}"):
         Repository(url)
@@ -108,7 +98,7 @@ def test_a_repository_from_before_revisions_is_upgraded_with_its_data(new_db):
 
 def test_an_older_repository_is_refused_naming_the_command_then_upgraded_keeping_its_data(new_db):
     url = new_db()
-    _at_baseline(url)
+    at_baseline(url)
     demos = [make_demo("a"), make_demo("b")]
     _execute(url, "INSERT INTO imports (source, created, count) VALUES ('old.jsonl', '2026-01-01', 0)")
     with pytest.raises(RepositoryError) as info:

@@ -92,6 +92,13 @@ class TabularAgent:
         """Choose a labeled behavior to explore or exploit (may widen the state's candidate set)."""
         return int(self._choose(state, self._admit(state)))
 
+    def widen(self, state: int) -> None:
+        """Widen the state's candidate set as :meth:`act` does before it chooses (no choice, no randomness).
+
+        For a copy of the policy that learns a turn another copy chose (two robots of one user).
+        """
+        self._admit(state)
+
     def update(self, state: int, action: int, reward: float, next_state: int, terminated: bool) -> None:
         """Learn from one turn."""
         self._learn(state, action, reward, next_state, terminated)

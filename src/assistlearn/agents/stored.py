@@ -48,9 +48,18 @@ def load_stored_agent(repo: Repository, user: str, activity: str) -> tuple[Tabul
     stored = load_policy(repo, user, activity)
     if stored is None:
         return None
+    return agent_from_bytes(stored.npz, file=repo.location, record=stored.record), stored.info
+
+
+def agent_from_bytes(npz: bytes, *, file: str, record: str) -> TabularAgent:
+    """The agent whose ``.npz`` file is ``npz``, stored in the repository ``file`` as ``record``.
+
+    Raises
+    ------
+    ModelFileError
+        If the bytes are not an assistlearn policy, naming the file, the record and the field.
+    """
     try:
-        agent = load_agent(io.BytesIO(stored.npz), source=repo.location)
+        return load_agent(io.BytesIO(npz), source=file)
     except ModelFileError as exc:
-        raise ModelFileError(f"stored policy is corrupt: {exc.message}", file=repo.location, record=stored.record,
-                             field=FIELD) from None
-    return agent, stored.info
+        raise ModelFileError(f"stored policy is corrupt: {exc.message}", file=file, record=record, field=FIELD) from None

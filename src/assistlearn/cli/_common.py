@@ -86,10 +86,13 @@ DEFAULT_DB = "behaviors.db"
 DB_VARIABLE = "ASSISTLEARN_DB"
 
 
-def db_option(default: str | None = DEFAULT_DB, help: str = "Repository: an SQLite file or a database URL "
-              "(postgresql+psycopg://user@host/db)."):
-    """The ``--db`` option every command takes: ``ASSISTLEARN_DB`` if set, else :data:`DEFAULT_DB`."""
-    return typer.Option(default, "--db", envvar=DB_VARIABLE, show_envvar=True, help=help)
+DB_HELP = "Repository: an SQLite file or a database URL (postgresql+psycopg://user@host/db)."
+
+
+def db_option(default: str | None = DEFAULT_DB, help: str = DB_HELP, *aliases: str):
+    """The ``--db`` option every command takes: ``ASSISTLEARN_DB`` if set, else ``default``
+    (:data:`DEFAULT_DB`; a command with a working folder defaults to the folder's ``behaviors.db``)."""
+    return typer.Option(default, "--db", *aliases, envvar=DB_VARIABLE, show_envvar=True, help=help)
 
 
 def seed_option(help: str):

@@ -8,7 +8,7 @@ from typing import Optional
 import typer
 
 from .._text import plural
-from ._common import _Bars, _bars, _print_table, app, console, err, number_option, seed_option, user_errors
+from ._common import DB_HELP, _Bars, _bars, _print_table, app, console, db_option, err, number_option, seed_option, user_errors
 from ._experiment import LEARNER_HELP, PROPOSER_HELP, learner_option, print_wrapped, proposer_option
 
 
@@ -19,7 +19,7 @@ def study(
     seed: int = seed_option("Root seed of the simulated study and of every learning run."),
     activity: str = typer.Option("tea-making", help="Bundled activity name or activity YAML file."),
     demos: Optional[Path] = typer.Option(None, help="Demonstrations (JSON Lines) instead of the simulated study."),
-    database: Optional[str] = typer.Option(None, help="Repository file or SQLAlchemy URL to use instead of OUT/behaviors.db."),
+    database: Optional[str] = db_option(None, DB_HELP + " Default: OUT/behaviors.db.", "--database"),
     episodes: int = typer.Option(500, min=20, help="Learning episodes per run."),
     runs: int = typer.Option(5, min=1, help="Learning runs per method, user and compliance."),
     alpha_power: float = number_option(0.0, min=0.0, max=1.0, help="Step size alpha * n(s,a)^-p, p in [0, 1]; 0 is the paper's constant 0.3."),

@@ -246,7 +246,7 @@ def _learn(config: PipelineConfig, activity: Activity, repo: Repository, thresho
     if not usable:
         raise DemonstrationError(
             f"no usable demonstration of {activity.name!r} to learn from",
-            file=config.demos if config.demos is not None else (config.database or repo.location),
+            file=config.demos if config.demos is not None else repo.location,  # a URL without its password
         )
 
     progress.stage("CART: 10-fold cross-validation")

@@ -189,6 +189,37 @@ class PolicyRow(Base):
     sessions: Mapped[int] = mapped_column(Integer)
     """Sessions with at least one completed turn."""
     updated: Mapped[datetime] = mapped_column(DateTime(timezone=True))
+    robot: Mapped[str | None] = mapped_column(String(255))
+    """The robot that wrote it last (``assist --robot-id``); ``None`` when none was named."""
+
+
+class TurnRow(Base):
+    """One completed turn of an assistance session, stored in the transaction that updates the policy.
+
+    So the turns stored are the turns the policies have learned from, one for one,
+    whichever robot ran them; ``robot`` and ``session`` say which run it was.
+    """
+
+    __tablename__ = "turns"
+    __table_args__ = (
+        CheckConstraint("number >= 1", name="ck_turn_number"),
+        Index("ix_turns_user_activity", "user", "activity"),
+    )
+
+    id: Mapped[int] = mapped_column(Integer, primary_key=True)
+    user: Mapped[str] = mapped_column(String(255))
+    activity: Mapped[str] = mapped_column(String(255))
+    robot: Mapped[str | None] = mapped_column(String(255))
+    session: Mapped[str] = mapped_column(String(64), index=True)
+    """The session's id, as its log names it."""
+    number: Mapped[int] = mapped_column(Integer)
+    """1 for the session's first turn."""
+    state: Mapped[int] = mapped_column(Integer)
+    action: Mapped[int] = mapped_column(Integer)
+    reward: Mapped[float] = mapped_column(Double)
+    next_state: Mapped[int] = mapped_column(Integer)
+    done: Mapped[bool] = mapped_column(Boolean)
+    created: Mapped[datetime] = mapped_column(DateTime(timezone=True))
 
 
 class Setting(Base):

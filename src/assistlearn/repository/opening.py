@@ -23,13 +23,14 @@ import math
 import os
 import stat
 import sqlite3
+import time
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
 from sqlalchemy import Connection, Engine, create_engine, event, inspect, select
 from sqlalchemy.engine import URL, make_url
-from sqlalchemy.exc import ArgumentError, DBAPIError, SQLAlchemyError
+from sqlalchemy.exc import ArgumentError, DBAPIError, OperationalError, SQLAlchemyError
 from sqlalchemy.pool import StaticPool
 
 from ..errors import RepositoryError, UsageError
@@ -259,15 +260,25 @@ def _inspect(engine: Engine, fail) -> _Found | None:
 
     Refuses any other content, and a revision newer than this assistlearn knows.
     """
-    try:
-        conn = engine.connect()
-    except SQLAlchemyError as exc:
-        raise fail(problem(exc, "cannot open the database")) from None
+    conn = _first_connection(engine, fail)
     try:
         with conn:
             return _examine(conn, fail)
     except SQLAlchemyError as exc:
         raise fail(problem(exc, "cannot read the database")) from None
+
+
+def _first_connection(engine: Engine, fail) -> Connection:
+    """A connection; a database server that does not answer is tried again for ``ASSISTLEARN_DB_TIMEOUT``
+    seconds (a server restarting), as a busy SQLite file is waited for."""
+    deadline = time.monotonic() + (busy_timeout() if engine.dialect.name != "sqlite" else 0)
+    while True:
+        try:
+            return engine.connect()
+        except SQLAlchemyError as exc:
+            if not isinstance(exc, OperationalError) or time.monotonic() >= deadline:
+                raise fail(problem(exc, "cannot open the database")) from None
+            time.sleep(0.2)
 
 
 def _examine(conn: Connection, fail) -> _Found | None:

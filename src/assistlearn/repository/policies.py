@@ -41,6 +41,8 @@ class PolicyInfo:
     """When it was last written (UTC)."""
     size: int
     """Bytes of the stored ``.npz``."""
+    robot: str | None = None
+    """The robot whose turn wrote it last (``assist --robot-id``), if one was named."""
 
 
 @dataclass(frozen=True)
@@ -76,9 +78,7 @@ def save_policy(repo: Repository, user: str, activity: str, npz: bytes, *, turns
     RepositoryError
         If the database refuses the write; the old policy is kept then.
     """
-    for what, name in (("user", user), ("activity", activity)):
-        if not isinstance(name, str) or not 1 <= len(name) <= MAX_NAME:
-            raise ValueError(f"{what} must be a name of 1 to {MAX_NAME} characters, got {name!r}")
+    check_names(user, activity)
     for what, count in (("turns", turns), ("sessions", sessions)):
         if isinstance(count, bool) or not isinstance(count, int) or count < 0:
             raise ValueError(f"{what} must be a non-negative integer, got {count!r}")
@@ -102,5 +102,12 @@ def load_policy(repo: Repository, user: str, activity: str) -> StoredPolicy | No
         return StoredPolicy(row.npz, _info(row), f"{user}/{activity}")
 
 
+def check_names(user: str, activity: str) -> None:
+    """ValueError unless the user's and the activity's names are 1 to 255 characters."""
+    for what, name in (("user", user), ("activity", activity)):
+        if not isinstance(name, str) or not 1 <= len(name) <= MAX_NAME:
+            raise ValueError(f"{what} must be a name of 1 to {MAX_NAME} characters, got {name!r}")
+
+
 def _info(row: PolicyRow) -> PolicyInfo:
-    return PolicyInfo(row.user, row.activity, row.turns, row.sessions, _utc(row.updated), len(row.npz))
+    return PolicyInfo(row.user, row.activity, row.turns, row.sessions, _utc(row.updated), len(row.npz), row.robot)

@@ -7,8 +7,8 @@ imitating demonstrations that carry those labels and fit the step
 (:func:`~assistlearn.robot.display.choose_demonstration`), and the next state
 comes from the simulated user (:class:`~assistlearn.users.AssistanceEnv`) or from
 a person who types it (:class:`TypedUser`). The policy keeps learning; it is
-written to the repository after every completed turn, in one transaction
-(:func:`~assistlearn.agents.stored.save_agent`), so an interrupted session leaves
+written to the repository after every completed turn, in one transaction with the
+turn's own row (:func:`~assistlearn.repository.turns.record_turn`), so an interrupted session leaves
 it as it was after the last completed turn, and the next session resumes
 exactly there.
 
@@ -20,6 +20,8 @@ repository is built from the simulated study and the CART trained on it.
 from __future__ import annotations
 
 import os
+import uuid
+from contextlib import nullcontext
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Callable, Protocol
@@ -31,10 +33,13 @@ from ..activities import Activity
 from ..agents.candidates import CandidateSpec, available_actions
 from ..agents.base import TabularAgent
 from ..agents.learners import DEFAULT_LEARNER, LearnerConfig, learner_config, learner_name, make_agent
-from ..agents.stored import load_stored_agent, save_agent
+from ..agents.stored import agent_bytes, agent_from_bytes, load_stored_agent
+from ..errors import RepositoryError, UsageError
 from ..lfd import CARTPolicy, state_features
 from ..lfd.proposer import CARTProposer
 from ..repository import PolicyInfo, Repository
+from ..repository.queries import MAX_NAME
+from ..repository.turns import Turn, record_turn
 from ..states import ActivityState, FunctioningState
 from ..users import AssistanceEnv, UserModel
 from .display import Choice, DemonstrationChooser, display
@@ -118,6 +123,18 @@ class Workspace:
     """The learner of a user's new policy (a stored policy keeps its own): the pooled learner by
     default, which meets far fewer undesirable user states than the paper's (docs/personalization.md)."""
     notes: list[str] = field(default_factory=list)
+    db: str | None = None
+    """The repository, a file or a database URL (``assist --db``); ``None``: ``behaviors.db`` in the folder,
+    built from the simulated study on first use."""
+    robot_id: str | None = None
+    """The robot running the sessions (``assist --robot-id``), named by each stored turn and by the policy.
+    With one, several robots may assist one user at once (each turn is a locked read-modify-write of
+    the policy, :func:`~assistlearn.repository.turns.record_turn`); without, a second session of a
+    user in the same folder is refused."""
+
+    def __post_init__(self) -> None:
+        if self.robot_id is not None and not (isinstance(self.robot_id, str) and 1 <= len(self.robot_id) <= MAX_NAME):
+            raise UsageError(f"a robot id is a name of 1 to {MAX_NAME} characters, got {self.robot_id!r}")
 
     @property
     def repository(self) -> Path:
@@ -131,7 +148,7 @@ class Workspace:
         with exclusive_lock(self.folder / ".locks" / "prepare.lock", "the working folder is being prepared", wait=True):
             for stale in self.folder.glob("behaviors.db.building*"):  # from a killed first run
                 stale.unlink(missing_ok=True)
-            if not self.repository.exists():
+            if self.db is None and not self.repository.exists():
                 self._build_repository(seed)
             return self._open(seed)
 
@@ -150,7 +167,14 @@ class Workspace:
         self.notes.append(f"built the default behavior repository from the simulated study: {self.repository}")
 
     def _open(self, seed: int) -> tuple[Repository, CARTPolicy]:
-        repo = Repository(self.repository, create=False)
+        repo = Repository(self.repository, create=False) if self.db is None else Repository(self.db)
+        if self.db is not None and repo.count() == 0:  # a new database given by --db: filled in place
+            from ..demonstrations.study import StudyConfig, simulate_study
+            from ..labeling import import_labeled
+
+            import_labeled(repo, simulate_study(self.activity, StudyConfig(seed=seed)), activity=self.activity,
+                           source="simulated study")
+            self.notes.append(f"filled the empty repository {repo.location} from the simulated study")
         cart_path = self.folder / "cart.skops"
         if cart_path.exists():
             cart = CARTPolicy.load(cart_path)
@@ -166,6 +190,8 @@ class Workspace:
         """The lock of ``user``'s sessions of this activity, held for a whole session: a second
         session at the same time is refused (:class:`~assistlearn.errors.InUseError`), so the
         stored policy counts every completed turn of both (never last writer wins)."""
+        if self.robot_id is not None:
+            return nullcontext()  # robots at once: the policy's row lock keeps every turn
         name = f"{file_stem(user)}.{file_stem(self.activity.name)}.lock"
         return exclusive_lock(self.folder / ".locks" / name,
                               f"a session of {user} for {self.activity.name} is running in {self.folder}")
@@ -182,6 +208,39 @@ class Workspace:
         self.notes.append(f"started a new policy for {user} (learner {learner_name(self.learner)})")
         spec = CandidateSpec.from_proposer(self.activity, CARTProposer(cart), available)
         return make_agent(spec, self.learner, seed=seed), None
+
+
+class _Learner:
+    """The session's agent, learning each turn on the user's policy as it is stored now.
+
+    :func:`~assistlearn.repository.turns.record_turn` hands :meth:`turn` the stored
+    bytes under the policy's lock. If they are what this session wrote last, its own
+    agent is the stored policy and learns in place; otherwise (another robot of the user
+    learned since, or a try of this turn failed half-way) the stored bytes are loaded.
+    """
+
+    def __init__(self, agent: TabularAgent, file: str, record: str) -> None:
+        self.agent, self.file, self.record = agent, file, record
+        self.written: bytes | None = None
+        self._pending: tuple[TabularAgent, bytes] | None = None
+
+    def turn(self, npz: bytes | None, state: int, action: int, reward: float, next_state: int, done: bool) -> bytes:
+        """The policy's bytes after learning the turn on ``npz`` (the stored bytes, ``None``: none yet)."""
+        if npz is not None and npz == self.written:
+            current, self.written = self.agent, None  # in place; so a retry after a failure loads the stored bytes
+        else:  # a copy: of the stored policy, or of this new one (which stays as it was for a retry)
+            current = agent_from_bytes(agent_bytes(self.agent) if npz is None else npz, file=self.file,
+                                       record=self.record)
+            if npz is not None:
+                current.widen(state)  # as this robot's act widened its own copy
+        current.update(state, action, reward, next_state, done)
+        current.episodes += int(done)
+        self._pending = (current, agent_bytes(current))
+        return self._pending[1]
+
+    def stored(self) -> None:
+        """The last :meth:`turn`'s policy is stored: it is the session's agent now."""
+        self.agent, self.written = self._pending
 
 
 def run_session(
@@ -221,8 +280,10 @@ def _run_session(workspace: Workspace, user_name: str, user: User, robot: Robot,
         # One session is one episode of the user's: the sessions before it number it.
         state = user.reset(sessions)
         turns, total, done = [], 0.0, False
-        record = {"user": user_name, "activity": activity.name, "seed": seed, "episodes_before": agent.episodes,
-                  "user_episode": sessions, "turns": turns}
+        learner = _Learner(agent, repo.location, f"{user_name}/{activity.name}")
+        session = uuid.uuid4().hex
+        record = {"user": user_name, "activity": activity.name, "session": session, "robot": workspace.robot_id,
+                  "seed": seed, "episodes_before": agent.episodes, "user_episode": sessions, "turns": turns}
         while not done and len(turns) < max_turns:
             action = agent.act(state)
             labeled = activity.action_names(action)
@@ -232,20 +293,24 @@ def _run_session(workspace: Workspace, user_name: str, user: User, robot: Robot,
                 on_choice(choice)
             display(robot, choice)
             nxt, reward, done = user.respond(state, action)
-            agent.update(state, action, reward, nxt, done)
             turn = {
                 "turn": len(turns) + 1, "state": activity.state_names(state), "behavior": labeled,
                 "source": choice.source, "words": choice.words.id, "gesture": choice.gesture.id,
                 "wording": choice.wording, "utterance": choice.text, "response": activity.state_names(nxt), "reward": reward,
             }
+            # After every completed turn, in one transaction: an interruption keeps the last one.
+            try:
+                stored = record_turn(repo, user_name, activity.name, Turn(session, len(turns) + 1, state, action,
+                                                                          reward, nxt, done, workspace.robot_id),
+                                     lambda npz: learner.turn(npz, state, action, reward, nxt, done))
+            except RepositoryError:
+                record["unsaved_turn"] = turn  # completed, but the database did not take it (the log keeps it)
+                raise
+            learner.stored()
+            agent = learner.agent
             turns.append(turn)
             total += reward
-            if done:
-                agent.episodes += 1
-            if len(turns) == 1:
-                sessions += 1
-            # After every completed turn, in one transaction: an interruption keeps the last one.
-            save_agent(repo, user_name, activity.name, agent, turns=turns_before + len(turns), sessions=sessions)
+            sessions = stored.sessions
             if on_turn is not None:
                 on_turn(turn)
             state = nxt
@@ -258,7 +323,8 @@ def _run_session(workspace: Workspace, user_name: str, user: User, robot: Robot,
         if record is not None:
             record.setdefault("interrupted", False)
             record.update({"completed": done, "n_turns": len(turns), "total_reward": total, "notes": list(workspace.notes),
-                           "policy": {"repository": repo.location, "turns": turns_before + len(turns), "sessions": sessions}})
+                           "policy": {"repository": repo.location, "turns": stored.turns if turns else turns_before,
+                                      "sessions": sessions}})
             if log is not None:
                 write_json(log, record, private=True)
     return record

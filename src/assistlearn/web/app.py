@@ -23,7 +23,7 @@ from starlette.middleware.sessions import SessionMiddleware
 
 from .._files import private_folder
 from ..activities import Activity, load_activity
-from ..errors import AssistlearnError
+from ..errors import AssistlearnError, UsageError
 from ..repository import Repository
 from ..repository.site import Account, account_hash
 from . import security
@@ -86,6 +86,17 @@ class Site:
         context = {"account": getattr(request.state, "account", None), "csrf": csrf_token(request),
                    "activity": self.activity, **context}
         return self.templates.TemplateResponse(request, template, context, status_code=status_code)
+
+    def job(self, kind: str, id: str, missing: str) -> Any:
+        """The job of ``kind`` (``"live"``, ``"teach"``, ``"study"``) called ``id``; UsageError(``missing``) if none."""
+        found = self.jobs.get((kind, id))
+        if found is None:
+            raise UsageError(missing)
+        return found
+
+    def jobs_of(self, kind: str) -> list[Any]:
+        """Every job of ``kind``, oldest first."""
+        return [job for (k, _), job in self.jobs.items() if k == kind]
 
     def cache(self, *parts: str) -> Path:
         """A private folder under the work folder for generated media."""

@@ -37,16 +37,14 @@ def _workspace_problem(s: Site) -> str | None:
 
 
 def _session(request: Request, session_id: str) -> LiveSession:
-    live = site(request).jobs.get(("live", session_id))
-    if live is None:
-        raise UsageError("no such live session (a server restart ends them; their completed turns are kept)")
-    return live
+    return site(request).job("live", session_id,
+                             "no such live session (a server restart ends them; their completed turns are kept)")
 
 
 @router.get("", response_class=HTMLResponse)
 def start_page(request: Request) -> HTMLResponse:
     s = site(request)
-    running = [j for k, j in s.jobs.items() if k[0] == "live"]
+    running = s.jobs_of("live")
     return s.page(request, "live_start.html", running=running, robots=list(BACKENDS), learners=LEARNER_NAMES,
                   default_learner=DEFAULT_LEARNER, resident=request.query_params.get("resident", ""),
                   max_turns=MAX_TURNS, problem=_workspace_problem(s))

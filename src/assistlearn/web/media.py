@@ -13,7 +13,6 @@ from __future__ import annotations
 
 import hashlib
 import os
-import shutil
 import tempfile
 import threading
 from pathlib import Path
@@ -75,9 +74,3 @@ def replay(shown: Choice | Demonstration, cache: Path, name: str) -> Path:
                 Path(tmp).unlink(missing_ok=True)
     return path
 
-
-def copy_into(source: Path, folder: Path, name: str) -> Path:
-    """Copy ``source`` to ``folder/name`` (a name we chose), privately."""
-    target = private_folder(folder) / file_stem(name)
-    shutil.copyfile(source, target)
-    return target

@@ -75,14 +75,11 @@ class _Progress:
 
 
 def _jobs(request: Request) -> list[StudyJob]:
-    return [j for k, j in site(request).jobs.items() if k[0] == "study"]
+    return site(request).jobs_of("study")
 
 
 def _job(request: Request, job_id: str) -> StudyJob:
-    job = site(request).jobs.get(("study", job_id))
-    if job is None:
-        raise UsageError("no such study job (a server restart forgets the jobs; their folders stay)")
-    return job
+    return site(request).job("study", job_id, "no such study job (a server restart forgets the jobs; their folders stay)")
 
 
 @router.get("", response_class=HTMLResponse)
@@ -136,7 +133,8 @@ def report(request: Request, job_id: str) -> Response:
         return Response("the report is not written yet\n", status_code=404, media_type="text/plain")
     response = FileResponse(job.report, media_type="text/html")
     # The report is our own file with its own <style>; still no script of any kind.
-    response.headers["Content-Security-Policy"] = "default-src 'self'; style-src 'self' 'unsafe-inline'; script-src 'none'"
+    response.headers["Content-Security-Policy"] = ("default-src 'self'; img-src 'self' data:; style-src 'self' 'unsafe-inline'; "
+                                                   "script-src 'none'")
     return response
 
 

@@ -116,10 +116,7 @@ async def upload(request: Request, account: Account = Depends(signed_in)) -> Res
 
 
 def _pending(request: Request, token: str) -> Pending:
-    pending = site(request).jobs.get(("teach", token))
-    if pending is None:
-        raise UsageError("no such recording waiting (it was accepted, redone or skipped already)")
-    return pending
+    return site(request).job("teach", token, "no such recording waiting (it was accepted, redone or skipped already)")
 
 
 @router.get("/{token}", response_class=HTMLResponse)

@@ -1,0 +1,176 @@
+"""Faults on the site's PostgreSQL: processes killed mid-write, a server down, restarting, or refusing the password.
+
+The commands are real ``assistlearn`` processes against the tests' own server
+(``pg_support``). A child SIGKILLs itself right after the N-th statement that
+starts with a given text (inside its transaction, before the commit); afterwards
+the repository must hold exactly what was committed and take the next command.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import pytest
+
+from assistlearn.activities import load_activity
+from assistlearn.repository import Repository, load_policy
+from assistlearn.repository.turns import stored_turns
+from assistlearn.robot.assist import Workspace
+from cli_support import assert_ok, assert_user_error, run
+from pg_support import PASSWORD, _free_port
+
+KILLER = """
+import os, signal, sys
+from sqlalchemy import event
+from sqlalchemy.engine import Engine
+point, count = sys.argv[1], int(sys.argv[2])
+seen = []
+
+@event.listens_for(Engine, "after_cursor_execute")
+def after(conn, cursor, statement, *_args):
+    if statement.startswith(point):
+        seen.append(statement)
+        if len(seen) == count:
+            os.kill(os.getpid(), signal.SIGKILL)
+
+from assistlearn.cli import app
+app(sys.argv[3:], prog_name="assistlearn")
+"""
+
+
+def killed(point: str, count: int, *args: str | Path, env: dict | None = None) -> subprocess.CompletedProcess:
+    """Run ``assistlearn ARGS`` until it has executed ``count`` statements starting with ``point``: killed there."""
+    child = subprocess.run([sys.executable, "-c", KILLER, point, str(count), *map(str, args)],
+                           capture_output=True, text=True, timeout=300, env={**os.environ, **(env or {})})
+    assert child.returncode == -9, child.stderr
+    return child
+
+
+def hidden(url: str) -> str:
+    return url.replace(PASSWORD, "***")
+
+
+def test_a_kill_during_an_import_leaves_the_last_committed_repository(postgres, demos_file, tmp_path):
+    db = postgres.new_database()
+    assert_ok(run("repo", "import", demos_file, "--db", db))
+    before = run("repo", "export", tmp_path / "before.jsonl", "--db", db)
+    assert_ok(before)
+    more = tmp_path / "more.jsonl"
+    more.write_text(demos_file.read_text(encoding="utf-8").replace('"id": "', '"id": "more-')
+                    .replace('"id":"', '"id":"more-'), encoding="utf-8")
+    killed("INSERT INTO joint_frames", 1, "repo", "import", more, "--db", db)
+    assert_ok(run("repo", "export", tmp_path / "after.jsonl", "--db", db))
+    assert (tmp_path / "after.jsonl").read_bytes() == (tmp_path / "before.jsonl").read_bytes()
+    assert_ok(run("repo", "import", more, "--db", db))  # and the interrupted import, now whole
+    with Repository(db, create=False) as repo:
+        assert [b.source for b in repo.imports()] == [str(demos_file), str(more)]
+
+
+def test_a_kill_during_a_study_leaves_no_partial_import(postgres, demos_file, tmp_path):
+    db = postgres.new_database()
+    killed("INSERT INTO joint_frames", 1, "study", "--out", tmp_path / "study", "--db", db, "--demos", demos_file,
+           "--episodes", 20, "--runs", 1)
+    assert_ok(run("repo", "list", "--db", db))  # the next command works, and finds nothing of the study
+    with Repository(db, create=False) as repo:
+        assert repo.count() == 0 and repo.imports() == []
+    assert not (tmp_path / "study" / "results.json").exists()  # no results of a study that did not finish
+
+
+def _prepared(postgres, tmp_path: Path) -> str:
+    db = postgres.new_database()
+    repo, _ = Workspace(tmp_path, load_activity("tea-making"), db=db).prepare()
+    repo.close()
+    return db
+
+
+def _logged_turns(folder: Path) -> int:
+    logs = [json.loads(p.read_text(encoding="utf-8")) for p in (folder / "sessions").glob("*.json")]
+    return sum(len(log["turns"]) for log in logs)
+
+
+def test_a_kill_during_a_session_keeps_every_completed_turn(postgres, tmp_path):
+    db = _prepared(postgres, tmp_path)
+    # Killed inside the 7th turn's transaction: six turns were committed.
+    killed("INSERT INTO turns", 7, "assist", "--user", "user3", "--db", db, "--robot-id", "r1", "--out", tmp_path,
+           "--sessions", 3, "--max-turns", 3)
+    with Repository(db, create=False) as repo:
+        assert stored_turns(repo, "user3") == load_policy(repo, "user3", "tea-making").info.turns == 6
+    assert_ok(run("assist", "--user", "user3", "--db", db, "--robot-id", "r1", "--out", tmp_path, "--max-turns", 2))
+    with Repository(db, create=False) as repo:
+        assert stored_turns(repo, "user3") == load_policy(repo, "user3", "tea-making").info.turns == 8
+
+
+def test_a_server_restarting_mid_session_keeps_every_completed_turn(postgres, tmp_path):
+    db = _prepared(postgres, tmp_path)
+    argv = [sys.executable, "-m", "assistlearn", "assist", "--user", "user2", "--db", db, "--robot-id", "r1",
+            "--out", str(tmp_path), "--sessions", "6", "--max-turns", "3"]
+    proc = subprocess.Popen(argv, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True)
+    try:
+        with Repository(db, create=False) as repo:
+            while stored_turns(repo) < 3:  # it is mid-way through its sessions
+                assert proc.poll() is None, proc.stderr.read()
+                time.sleep(0.1)
+        postgres.restart()  # as a crash: every connection cut
+        _, stderr = proc.communicate(timeout=300)
+    finally:
+        proc.kill()
+    # The turns' transactions are tried again and a new connection waits for the server, so it
+    # usually goes on to the end; cut in a query of its own it stops with one line.
+    assert "Traceback" not in stderr and PASSWORD not in stderr
+    if proc.returncode != 0:
+        assert proc.returncode == 2 and stderr.strip().splitlines()[-1].startswith(f"error: {hidden(db)}: ")
+    logged = _logged_turns(tmp_path)
+    with Repository(db, create=False) as repo:
+        assert stored_turns(repo) == load_policy(repo, "user2", "tea-making").info.turns == logged
+    assert logged == 18 or proc.returncode == 2
+    assert_ok(run("assist", "--user", "user2", "--db", db, "--robot-id", "r1", "--out", tmp_path, "--max-turns", 1))
+
+
+def test_a_server_that_stays_down_mid_session_is_one_line_and_the_log_says_what_was_not_saved(postgres, tmp_path):
+    db = _prepared(postgres, tmp_path)
+    env = {**os.environ, "ASSISTLEARN_DB_TIMEOUT": "1"}
+    argv = [sys.executable, "-m", "assistlearn", "assist", "--user", "user4", "--db", db, "--robot-id", "r1",
+            "--out", str(tmp_path), "--sessions", "50", "--max-turns", "3"]
+    proc = subprocess.Popen(argv, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True, env=env)
+    try:
+        with Repository(db, create=False) as repo:
+            while stored_turns(repo) < 2:
+                assert proc.poll() is None, proc.stderr.read()
+                time.sleep(0.05)
+        postgres.stop("immediate")
+        _, stderr = proc.communicate(timeout=120)
+    finally:
+        proc.kill()
+        postgres.start()
+    assert proc.returncode == 2, stderr
+    line = stderr.strip().splitlines()[-1]
+    assert line.startswith(f"error: {hidden(db)}: "), line
+    assert "Traceback" not in stderr and PASSWORD not in stderr
+    logs = [json.loads(p.read_text(encoding="utf-8")) for p in (tmp_path / "sessions").glob("*.json")]
+    last = max(logs, key=lambda log: len(log.get("unsaved_turn", ())))
+    if "storing turn" in line:  # cut in a turn's transaction: that turn, completed, is in the log, unsaved
+        assert "(its turns before are stored)" in line
+        assert last["interrupted"] and last["unsaved_turn"]["turn"] == len(last["turns"]) + 1
+    with Repository(db, create=False) as repo:  # every turn in the logs is stored, an unsaved one is not
+        assert stored_turns(repo) == load_policy(repo, "user4", "tea-making").info.turns == _logged_turns(tmp_path)
+
+
+@pytest.mark.parametrize("command", [("repo", "list"), ("repo", "upgrade"), ("assist", "--user", "user1")])
+def test_a_server_that_is_down_is_one_line_naming_the_url_without_the_password(tmp_path, monkeypatch, command):
+    monkeypatch.setenv("ASSISTLEARN_DB_TIMEOUT", "0.5")  # how long a server that does not answer is tried
+    db = f"postgresql+psycopg://assistlearn:{PASSWORD}@127.0.0.1:{_free_port()}/site"
+    line = assert_user_error(run(*command, "--db", db, *(("--out", tmp_path) if command[0] == "assist" else ())),
+                             hidden(db), "connection")
+    assert PASSWORD not in line
+
+
+def test_a_wrong_password_is_one_line_naming_the_url_without_it(postgres):
+    db = postgres.url("postgres", password="not-the-password")
+    line = assert_user_error(run("repo", "list", "--db", db), hidden(postgres.url("postgres")).replace(PASSWORD, "***"),
+                             "password authentication failed")
+    assert "not-the-password" not in line

@@ -1,0 +1,95 @@
+"""Robots at once on one site repository: real ``assistlearn assist`` processes, two robots per resident.
+
+Each process is one robot running many short sessions of one resident
+(``--robot-id``, ``--sessions``), all at the same time against one repository:
+8 processes on the tests' own PostgreSQL, 4 on an SQLite file (its locking: the
+busy timeout and a write lock taken when a turn's transaction begins). Every turn a
+process completed (its session logs say how many) must be stored, once, and counted
+by its resident's policy, whichever of the resident's two robots ran it.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import subprocess
+import sys
+from collections import Counter
+from pathlib import Path
+
+import pytest
+
+from assistlearn.activities import load_activity
+from assistlearn.repository import Repository, load_policy
+from assistlearn.repository.turns import stored_turns, turn_robots
+from assistlearn.robot.assist import Workspace
+
+SESSIONS = 20
+MAX_TURNS = 1
+"""Turns per session: short sessions, so that the test takes seconds; it is the turns' transactions that race."""
+
+
+def prepared(folder: Path, db: str) -> None:
+    """Fill the repository and train the CART once, before the robots start (as a site would)."""
+    repo, _ = Workspace(folder, load_activity("tea-making"), db=db).prepare()
+    repo.close()
+
+
+def robots(residents: int) -> list[tuple[str, str]]:
+    """``(resident, robot id)``: two robots (two rooms) per resident."""
+    return [(f"user{u}", f"user{u}-room{r}") for u in range(1, residents + 1) for r in (1, 2)]
+
+
+def run_robots(folder: Path, db: str, residents: int) -> dict[str, Counter]:
+    """Start every robot at once, wait for all; the turns each completed, by resident and robot."""
+    env = {**os.environ, "ASSISTLEARN_DB": db}
+    procs = [subprocess.Popen([sys.executable, "-m", "assistlearn", "assist", "--user", user, "--robot-id", robot,
+                               "--out", str(folder), "--sessions", str(SESSIONS), "--max-turns", str(MAX_TURNS),
+                               "--seed", str(i)],
+                              stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True, env=env)
+             for i, (user, robot) in enumerate(robots(residents))]
+    for proc in procs:
+        _, stderr = proc.communicate(timeout=300)
+        assert proc.returncode == 0, stderr
+        assert "Traceback" not in stderr
+    completed: dict[str, Counter] = {}
+    logs = [json.loads(p.read_text(encoding="utf-8")) for p in (folder / "sessions").glob("*.json")]
+    assert len(logs) == SESSIONS * len(procs)
+    for log in logs:
+        assert not log["interrupted"] and log["robot"] is not None
+        completed.setdefault(log["user"], Counter())[log["robot"]] += log["n_turns"]
+    return completed
+
+
+def check_every_turn_is_stored(db: str, completed: dict[str, Counter]) -> None:
+    with Repository(db, create=False) as repo:
+        assert stored_turns(repo) == sum(sum(c.values()) for c in completed.values())
+        for user, by_robot in completed.items():
+            assert turn_robots(repo, user, "tea-making") == dict(by_robot)  # each turn once, naming its robot
+            info = load_policy(repo, user, "tea-making").info
+            assert info.turns == sum(by_robot.values()) == stored_turns(repo, user)
+            assert info.sessions == SESSIONS * len(by_robot)
+            assert info.robot in by_robot
+
+
+def test_eight_robots_of_four_residents_on_postgresql_lose_no_turn(postgres, tmp_path):
+    db = postgres.new_database()
+    prepared(tmp_path, db)
+    completed = run_robots(tmp_path, db, residents=4)
+    assert sorted(completed) == ["user1", "user2", "user3", "user4"]
+    check_every_turn_is_stored(db, completed)
+
+
+def test_four_robots_of_two_residents_on_sqlite_lose_no_turn(tmp_path):
+    db = str(tmp_path / "site.db")
+    prepared(tmp_path, db)
+    completed = run_robots(tmp_path, db, residents=2)
+    check_every_turn_is_stored(db, completed)
+
+
+@pytest.mark.parametrize("robot_id", ["", "x" * 256])
+def test_a_robot_id_is_a_name(tmp_path, robot_id):
+    from assistlearn.errors import UsageError
+
+    with pytest.raises(UsageError, match="robot id"):
+        Workspace(tmp_path, load_activity("tea-making"), robot_id=robot_id)
