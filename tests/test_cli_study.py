@@ -75,7 +75,7 @@ def test_results_personalization_records(study) -> None:
 def test_figures_are_png_files(study) -> None:
     out, _, results = study
     figures = sorted((out / "figures").glob("*.png"))
-    assert {Path(p) for k, p in results["files"].items() if k != "report"} == set(figures)
+    assert {out / p for k, p in results["files"].items() if k != "report"} == set(figures)
     assert len(figures) >= 5
     for png in figures:
         data = png.read_bytes()
@@ -88,7 +88,7 @@ def test_figures_are_png_files(study) -> None:
 
 def test_report_references_every_figure(study) -> None:
     out, _, results = study
-    assert results["files"]["report"] == str(out / "report.html")
+    assert results["files"]["report"] == "report.html"  # paths relative to the output folder
     page = (out / "report.html").read_text(encoding="utf-8")
     sources = set(re.findall(r"<img src='([^']+)'", page))
     assert sources == {f"figures/{p.name}" for p in (out / "figures").glob("*.png")}
@@ -97,7 +97,7 @@ def test_report_references_every_figure(study) -> None:
 def test_the_saved_cart_loads_and_explains_itself(study, tea) -> None:
     out, _, results = study
     path = out / "models" / "cart.skops"
-    assert results["lfd"]["model"] == str(path)
+    assert results["lfd"]["model"] == "models/cart.skops"
     policy = CARTPolicy.load(path)
     assert set(map(str, policy.classes_)) <= set(tea.behavior_ids)
     rules = policy.explain()
@@ -112,7 +112,7 @@ def test_the_saved_cart_loads_and_explains_itself(study, tea) -> None:
 def test_the_repository_holds_every_demonstration(study) -> None:
     out, _, results = study
     db = out / "behaviors.db"
-    assert results["repository"] == str(db)
+    assert results["repository"] == "behaviors.db"
     assert not (out / "behaviors.db.building").exists()
     with Repository(db, create=False) as repo:
         assert repo.count() == results["lfd"]["n_demonstrations"]

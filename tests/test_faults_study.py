@@ -21,7 +21,7 @@ import pytest
 
 from cli_support import snapshot
 
-from assistlearn.experiments.pipeline import COMPLETE, recover
+from assistlearn._outputs import COMPLETE, recover
 
 
 def study_process(out: Path, *more: str) -> subprocess.Popen:

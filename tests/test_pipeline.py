@@ -143,7 +143,7 @@ def test_every_stage_with_a_total_reaches_it(runs: Runs) -> None:
 
 def test_the_repository_holds_the_study_and_its_models(runs: Runs) -> None:
     out = runs.out["first"]
-    assert runs.first["repository"] == str(out / "behaviors.db")
+    assert runs.first["repository"] == "behaviors.db"
     assert not (out / "behaviors.db.building").exists()
     with Repository(out / "behaviors.db", create=False) as repo:
         assert repo.count() == runs.first["lfd"]["n_demonstrations"]

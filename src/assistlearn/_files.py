@@ -189,6 +189,25 @@ def file_stem(name: str) -> str:
     return f"{kept}-{hashlib.sha256(name.encode('utf-8', 'surrogatepass')).hexdigest()[:10]}"
 
 
+def recorded_path(path: str | Path, out: str | Path) -> str:
+    """How a results file in the folder ``out`` names ``path``: relative to ``out``, so the folder
+    can move and no absolute path (a home folder, a resident's name in it) is copied into it.
+
+    A file shipped with assistlearn is named within the package (``assistlearn/users/...``);
+    a database URL is kept, its password hidden.
+    """
+    text = str(path)
+    if "://" in text:
+        return re.sub(r"(://[^:/@]*):[^@/]*@", r"\1:***@", text)
+    if isinstance(path, str) and os.sep not in text and not Path(text).suffix:
+        return text  # a bundled name (user1, tea-making), not a path
+    absolute = Path(os.path.abspath(path))
+    package = Path(__file__).resolve().parent
+    if absolute.resolve().is_relative_to(package):
+        return (Path(package.name) / absolute.resolve().relative_to(package)).as_posix()
+    return Path(os.path.relpath(absolute, os.path.abspath(out))).as_posix()
+
+
 NUMBER_LIMIT = 2.0**53
 """The largest magnitude of any number in a user's file (beyond it integers are not exact)."""
 
@@ -264,15 +283,10 @@ def load_yaml(path: str | Path, schema: dict, *, error: type[AssistlearnError]) 
     return data
 
 
-def write_json(path: str | Path, data: Any, *, private: bool = False) -> Path:
-    """Write ``data`` as indented JSON, creating parent folders (``private``: see :func:`write_private`)."""
-    path = Path(path)
-    text = json.dumps(data, indent=2, sort_keys=False) + "\n"
-    if private:
-        return write_private(path, text)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    path.write_text(text, encoding="utf-8")
-    return path
+def write_json(path: str | Path, data: Any) -> Path:
+    """Write ``data`` as indented JSON to a private file (see :func:`write_private`): every JSON
+    file assistlearn writes holds demonstrations, residents' states or what was learned from them."""
+    return write_private(path, json.dumps(data, indent=2, sort_keys=False) + "\n")
 
 
 PRIVATE_FOLDER = 0o700
@@ -291,23 +305,50 @@ def private_folder(path: str | Path) -> Path:
     return Path(missing[0]) if missing else path
 
 
-def write_private(path: str | Path, text: str) -> Path:
-    """Write ``text`` to a file only its owner can read (0600), atomically; its folders as :func:`private_folder`.
+@contextlib.contextmanager
+def open_private(path: str | Path, mode: str = "wb"):
+    """A new file ``path`` only its owner can read (0600), written atomically; its folders as :func:`private_folder`.
 
-    The text goes to a temporary file (which ``mkstemp`` creates 0600) renamed over
-    ``path``, so a crash leaves either the old file or the new one.
+    The block writes to a temporary file beside ``path`` (``mkstemp`` creates it 0600)
+    that replaces ``path`` when the block ends, so a crash leaves either the old file or
+    the new one, never half of one; if the block raises, ``path`` is untouched. For
+    every writer of health data: JSON, models, figures, the robot's replays.
     """
     path = Path(path)
     private_folder(path.parent)
     fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
     try:
-        with os.fdopen(fd, "w", encoding="utf-8", newline="\n") as out:
-            out.write(text)
+        text = {"encoding": "utf-8", "newline": "\n"} if "b" not in mode else {}
+        with os.fdopen(fd, mode, **text) as out:
+            yield out
         os.replace(tmp, path)
     except BaseException:
         Path(tmp).unlink(missing_ok=True)
         raise
+
+
+def make_private(path: str | Path) -> Path:
+    """Close a folder another library wrote (a ROS 2 bag) to all but its owner: 0700, its files 0600."""
+    path = Path(path)
+    for folder, _, files in os.walk(path):
+        os.chmod(folder, PRIVATE_FOLDER)
+        for name in files:
+            os.chmod(Path(folder) / name, 0o600)
     return path
+
+
+def write_private(path: str | Path, text: str) -> Path:
+    """Write ``text`` to ``path`` with :func:`open_private` (0600, atomically); return the path."""
+    with open_private(path, "w") as out:
+        out.write(text)
+    return Path(path)
+
+
+def save_figure(figure, path: str | Path, *, dpi: int) -> Path:
+    """Save a matplotlib ``figure`` as PNG to a private file (:func:`open_private`); return the path."""
+    with open_private(path) as out:
+        figure.savefig(out, dpi=dpi, format="png")
+    return Path(path)
 
 
 def create_unique(folder: str | Path, stem: str, suffix: str, text: str) -> Path:

@@ -16,6 +16,7 @@ from typing import BinaryIO, Callable, ClassVar
 
 import numpy as np
 
+from .._files import open_private
 from ..errors import ModelFileError
 from ..states import N_LABELS
 from . import rules
@@ -162,9 +163,10 @@ class TabularAgent:
 
     def save(self, file: str | Path | BinaryIO) -> str | Path | BinaryIO:
         """Save the learned arrays, candidate spec and parameters as ``.npz`` (a path or a binary file object)."""
-        if isinstance(file, (str, Path)):
-            file = Path(file)
-            file.parent.mkdir(parents=True, exist_ok=True)
+        if isinstance(file, (str, Path)):  # a resident's policy: 0600
+            with open_private(file) as out:
+                self.save(out)
+            return Path(file)
         meta = {"format": self.FORMAT, "config": asdict(self.config), "seed": self.seed, "episodes": self.episodes,
                 "initial_depth": self.spec.initial_depth}
         np.savez_compressed(

@@ -68,17 +68,24 @@ MAX_SEED = 2**32 - 1
 """The largest seed an option takes (seeds are non-negative)."""
 
 
-def _finite(value):
-    # click's FloatRange lets nan and inf through: every comparison with nan is false.
-    for v in value if isinstance(value, (list, tuple)) else (value,):
-        if isinstance(v, float) and not math.isfinite(v):
-            raise typer.BadParameter(f"{v} is not a finite number")
-    return value
+def _number_check(above: float | None):
+    def check(value):
+        # click's FloatRange lets nan and inf through: every comparison with nan is false.
+        for v in value if isinstance(value, (list, tuple)) else (value,):
+            if isinstance(v, float) and not math.isfinite(v):
+                raise typer.BadParameter(f"{v} is not a finite number")
+            if above is not None and v is not None and not v > above:
+                raise typer.BadParameter(f"{v} is not more than {above:g}")
+        return value
+
+    return check
 
 
-def number_option(default, *names: str, min: float | None = None, max: float | None = None, help: str):
-    """A float option (or a repeated one): finite and within ``[min, max]``, checked as it is parsed."""
-    return typer.Option(default, *names, min=min, max=max, callback=_finite, help=help)
+def number_option(default, *names: str, min: float | None = None, max: float | None = None,
+                  above: float | None = None, help: str):
+    """A float option (or a repeated one): finite, within ``[min, max]`` and more than ``above``
+    (a compliance of 0 is no user), checked as it is parsed."""
+    return typer.Option(default, *names, min=min, max=max, callback=_number_check(above), help=help)
 
 
 DEFAULT_DB = "behaviors.db"

@@ -27,7 +27,7 @@ HELP = (
 def compare_learners(
     population: Optional[str] = typer.Option(None, help="Users: a folder of profiles, or comma-separated bundled names, files and folders; default: the bundled population (10 users of each kind)."),
     learners: str = typer.Option("paper,shared,pooled", help="Comma-separated learners to compare, of: " + LEARNER_HELP + ". The limit always runs beside them."),
-    compliance: list[float] = number_option([1.0, 0.9], "--compliance", min=0.0, max=1.0, help="A user compliance to run; repeat the option for several."),
+    compliance: list[float] = number_option([1.0, 0.9], "--compliance", above=0.0, max=1.0, help="A user compliance to run; repeat the option for several."),
     episodes: int = typer.Option(200, min=20, help="Episodes per run."),
     runs: int = typer.Option(5, min=1, help="Runs per learner, user and compliance."),
     seed: int = seed_option("Root seed (the same runs' seeds for every learner)."),
@@ -36,7 +36,7 @@ def compare_learners(
     activity: str = typer.Option("tea-making", help="Bundled activity name or activity YAML file."),
 ) -> None:
     from ..activities import load_activity
-    from ..experiments.compare import CompareConfig, run_compare, total_episodes, write_compare
+    from ..experiments.compare import CompareConfig, compare_learners as run, total_episodes
     from ..experiments.compare_report import COMPARE_LEGEND, compare_table_text
     from ..users import resolve_users
 
@@ -50,8 +50,7 @@ def compare_learners(
     with _bars() as bars:
         task = bars.add_task(f"{', '.join(config.all_learners)} on {plural(len(config.personalization().users), 'user')}",
                              total=total_episodes(config))
-        result = run_compare(act, chosen, method, config, lambda n: bars.advance(task, n))
-    files = write_compare(result, out)
+        result, files = run(act, chosen, method, config, out, lambda n: bars.advance(task, n))
     for c in sorted(set(config.compliances), reverse=True):
         console.print(f"\n{c:.0%} compliance, {method}, {plural(runs, 'run')} x {plural(episodes, 'episode')}")
         console.print(compare_table_text(result.summaries, c), highlight=False, soft_wrap=True)

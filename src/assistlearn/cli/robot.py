@@ -10,6 +10,10 @@ import typer
 from .._text import plural
 from ._common import app, console, err, robot_output, seed_option, user_errors
 
+MAX_TURNS = 10_000
+"""The most turns a session may take: a session is one episode, and an episode of the
+experiments stops there too (``PersonalizationConfig.max_episode_steps``)."""
+
 
 @app.command()
 @user_errors
@@ -81,7 +85,7 @@ def assist(
     interactive: bool = typer.Option(False, help="A person types the user's state each turn instead of the simulated user."),
     seed: int = seed_option("Seed of the simulated user and of the demonstration choice."),
     out: Path = typer.Option(Path("out/assist"), help="Working folder: repository, CART, policies, session logs."),
-    max_turns: int = typer.Option(500, min=1, help="Stop a session after this many turns."),
+    max_turns: int = typer.Option(500, min=1, max=MAX_TURNS, help=f"Stop a session after this many turns (at most {MAX_TURNS:,}: one episode's limit)."),
     learner: str = typer.Option("pooled", help="Learner of a new policy: pooled (the default), shared or paper; a stored policy keeps its own."),
 ) -> None:
     """Run one assistance session; the user's policy keeps learning across sessions."""

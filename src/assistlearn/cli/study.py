@@ -58,7 +58,7 @@ def study(
 @user_errors
 def personalize(
     users: Optional[str] = typer.Option(None, help="Users: comma-separated bundled user names, profile files and folders of profiles; default: the paper's six, user1..user6."),
-    compliance: list[float] = number_option([1.0, 0.9], "--compliance", min=0.0, max=1.0, help="A user compliance to run; repeat the option for several."),
+    compliance: list[float] = number_option([1.0, 0.9], "--compliance", above=0.0, max=1.0, help="A user compliance to run; repeat the option for several."),
     learner: Optional[str] = typer.Option(None, help="The learner: " + LEARNER_HELP + "; or limit, told the user's preference structure (see compare-learners)."),
     proposer: str = typer.Option("oracle", help=PROPOSER_HELP),
     episodes: int = typer.Option(500, min=20, help="Episodes per run."),
@@ -76,13 +76,11 @@ def personalize(
     Writes OUT/results.json (records per method, compliance and user, mean curves,
     summary, speedup, config) and OUT/figures/.
     """
-    from .._files import write_json
     from ..activities import load_activity
     from ..experiments import report
     from ..experiments.compare_report import text_table
-    from ..experiments.figures import plot_cumulative_reward, plot_steps
-    from ..experiments.methods import RL_ONLY
-    from ..experiments.personalization import PAPER_USERS, PersonalizationConfig, run_learners, speedups, summarize
+    from ..experiments.personalization import PAPER_USERS, PersonalizationConfig
+    from ..experiments.personalize import personalize as run
     from ..users import resolve_users
 
     if share_labels:
@@ -96,27 +94,22 @@ def personalize(
     total = len(pconf.users) * len(pconf.compliances) * 2 * runs * episodes
     with _bars() as bars:
         task = bars.add_task(f"{learner} learner: LfD+RL and RL-only", total=total)
-        result = run_learners(act, {method: chosen, RL_ONLY: None}, {learner: config}, pconf, None,
-                              lambda n: bars.advance(task, n))[learner]
-    summary = summarize(result.records)
-    data = {**result.to_dict(), "summary": summary, "speedup": {f"{c:g}": v for c, v in speedups(summary, method).items()}}
-    write_json(out / "results.json", data)
-    plot_cumulative_reward(data, out / "figures" / "figure8_cumulative_reward.png", learner=f"{learner} learner")
-    plot_steps(data, out / "figures" / "figure9_steps.png")
+        data, files = run(act, method, chosen, learner, config, pconf, out, lambda n: bars.advance(task, n))
+    summary = data["summary"]
     console.print(f"Personalization, {learner} learner, {plural(len(pconf.users), 'user')}, {plural(runs, 'run')} x {plural(episodes, 'episode')}")
     console.print(text_table(report.PERSONALIZE_HEADER, report.personalize_rows(summary)), highlight=False,
                   soft_wrap=True)
     print_wrapped(report.PERSONALIZE_LEGEND)
     for line in report.speedup_lines(data["speedup"]):
         console.print(line.replace("LfD+RL", "oracle+RL") if chosen.name == "oracle" else line)
-    console.print(f"results: {out / 'results.json'}\nfigures: {out / 'figures'}")
+    console.print(f"results: {files['results']}\nfigures: {files['figure8'].parent}")
 
 
 @app.command()
 @user_errors
 def optimum(
     user: str = typer.Option("user1", help="Bundled user name or profile YAML file."),
-    compliance: Optional[float] = number_option(None, min=0.0, max=1.0, help="Override the profile's (base) compliance."),
+    compliance: Optional[float] = number_option(None, above=0.0, max=1.0, help="Override the profile's (base) compliance."),
     activity: str = typer.Option("tea-making", help="Bundled activity name or activity YAML file."),
     all_phases: bool = typer.Option(False, "--all-phases", help="A drifting user: the optimal behaviors of every phase, not only the first."),
 ) -> None:

@@ -14,13 +14,11 @@ from __future__ import annotations
 
 import copy
 import json
-import os
-import tempfile
 from collections.abc import Iterable
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
-from .._files import private_folder, read_text, validate
+from .._files import open_private, read_text, validate
 from ..errors import DemonstrationError
 from ..states import ActivityState, FunctioningState, MovementLabel, SpeechLabel
 from .record import JOINT_NAMES, Demonstration
@@ -126,20 +124,13 @@ def write_jsonl(path: str | Path, demos: Iterable[Demonstration]) -> Path:
         If a demonstration holds a non-finite number (JSON has none).
     """
     path = Path(path)
-    private_folder(path.parent)  # demonstrations are health data: the folder and the file (mkstemp) 0700/0600
-    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
-    try:
-        with os.fdopen(fd, "w", encoding="utf-8", newline="\n") as out:
-            for demo in demos:
-                try:
-                    line = json.dumps(demo.to_dict(), separators=(",", ":"), allow_nan=False)
-                except ValueError:
-                    raise ValueError(f"demonstration {demo.id!r} holds a non-finite number") from None
-                out.write(line + "\n")
-        os.replace(tmp, path)
-    except BaseException:
-        Path(tmp).unlink(missing_ok=True)
-        raise
+    with open_private(path, "w") as out:  # demonstrations are health data: 0600, folders 0700
+        for demo in demos:
+            try:
+                line = json.dumps(demo.to_dict(), separators=(",", ":"), allow_nan=False)
+            except ValueError:
+                raise ValueError(f"demonstration {demo.id!r} holds a non-finite number") from None
+            out.write(line + "\n")
     return path
 
 

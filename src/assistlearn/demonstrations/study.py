@@ -28,6 +28,7 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
+from .._budget import check_memory
 from ..states import ActivityState, FunctioningState, SpeechLabel
 from .gestures import REST_POSE, GestureEvent, gesture_keyframes, render_joints
 from .phrases import TEMPLATES, compose_utterance, phrase_kind
@@ -202,11 +203,17 @@ def simulate_study(activity: Activity, config: StudyConfig | None = None) -> lis
     return simulate_study_with_truth(activity, config).demonstrations
 
 
+DEMONSTRATOR_BYTES = 2**20
+"""Memory one simulated demonstrator's demonstrations take, about (15 take 6.7 MB as JSON Lines)."""
+
+
 def simulate_study_with_truth(activity: Activity, config: StudyConfig | None = None) -> SimulatedStudy:
     """:func:`simulate_study`, also returning the demonstrators and the intended labels."""
     config = StudyConfig() if config is None else config
     if not activity.demonstrations:
         raise ValueError(f"activity {activity.name!r} lists no demonstrations to simulate")
+    check_memory(config.n_demonstrators * DEMONSTRATOR_BYTES,
+                 f"simulating {config.n_demonstrators} demonstrators needs about {{need}}", "use fewer --demonstrators")
     seqs = np.random.SeedSequence(config.seed).spawn(config.n_demonstrators)
     demos, people, truth = [], [], {}
     for i, seq in enumerate(seqs):

@@ -16,7 +16,8 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any, Callable
 
-from .._files import write_json
+from .._files import recorded_path, write_json
+from .._outputs import staged_outputs
 from ..activities import Activity
 from ..agents.candidates import BehaviorProposer
 from ..agents.learners import LEARNER_NAMES, learner_config
@@ -110,6 +111,23 @@ def run_compare(activity: Activity, proposer: BehaviorProposer, method: str, con
     records = [r for result in results.values() for r in result.records]
     return CompareResult(records, summarize_kinds(records), {**config.to_dict(), "method": method,
                                                               "proposer": proposer.name})
+
+
+def compare_learners(activity: Activity, proposer: BehaviorProposer, method: str, config: CompareConfig,
+                     out: str | Path, progress: Callable[[int], None] | None = None) -> tuple[CompareResult, dict[str, Path]]:
+    """:func:`run_compare`, then :func:`write_compare` into ``out``: all its files at once or none
+    (:func:`~assistlearn._outputs.staged_outputs`); the paths of ``compare.json`` relative to ``out``.
+
+    A run too big for memory is refused before ``out`` is touched
+    (:meth:`~.personalization.PersonalizationConfig.check_memory`); another run writing ``out`` is refused at once.
+    """
+    out = Path(out)
+    config.personalization().check_memory(len(config.all_learners), "this comparison")
+    with staged_outputs(out, "compare") as work:
+        result = run_compare(activity, proposer, method, config, progress)
+        result.config["users"] = [recorded_path(u, out) for u in result.config["users"]]
+        files = write_compare(result, work)
+    return result, {name: out / path.relative_to(work) for name, path in files.items()}
 
 
 def write_compare(result: CompareResult, out: str | Path) -> dict[str, Path]:

@@ -42,6 +42,8 @@ from matplotlib.figure import Figure
 from matplotlib.lines import Line2D
 from matplotlib.patches import Patch
 
+from .._files import save_figure, write_private
+
 NO_KIND = "none"
 """The kind of a user whose record has ``kind: None``."""
 
@@ -214,11 +216,8 @@ def plot_compare(summaries: list[KindSummary], path: str | Path) -> Path:
     handles += [Patch(color="0.2", alpha=float(a), label=f"after {e} episodes") for a, e in zip(shades, episodes)]
     handles.append(Line2D([], [], color="0.3", ls=":", lw=1, label=f"{WITHIN:g}: as good as the optimum"))
     fig.legend(handles=handles, fontsize=8, loc="outside right upper")
-    path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
     FigureCanvasAgg(fig)
-    fig.savefig(path, dpi=100)
-    return path
+    return save_figure(fig, path, dpi=100)
 
 
 # -- the tables and the page --------------------------------------------------------------
@@ -306,7 +305,4 @@ def render_compare_html(summaries: list[KindSummary], figure_path: str | Path, o
         parts.append(f"<h2>{html.escape(f'{c:.0%}')} compliance</h2>")
         parts.append(_html_table(compare_table_header(summaries, c), compare_table_rows(summaries, c)))
     parts += [f"<p class='legend'>{html.escape(COMPARE_LEGEND)}</p>", "</body></html>"]
-    out_path = Path(out_path)
-    out_path.parent.mkdir(parents=True, exist_ok=True)
-    out_path.write_text("\n".join(parts), encoding="utf-8")
-    return out_path
+    return write_private(out_path, "\n".join(parts))

@@ -14,17 +14,15 @@ import numpy as np
 from matplotlib.backends.backend_agg import FigureCanvasAgg
 from matplotlib.figure import Figure
 
+from .._files import save_figure
 from .personalization import curve_key
 
 METHOD_TITLES = {"lfd_rl": "LfD + RL", "rl_only": "RL only", "oracle_rl": "oracle + RL"}
 
 
 def _save(fig: Figure, path: str | Path, dpi: int = 130) -> Path:
-    path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
     FigureCanvasAgg(fig)
-    fig.savefig(path, dpi=dpi)
-    return path
+    return save_figure(fig, path, dpi=dpi)
 
 
 def _panels(result: Mapping, metric: str, ylabel: str, path, log_y: bool, methods: Sequence[str] | None = None,

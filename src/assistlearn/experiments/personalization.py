@@ -19,6 +19,7 @@ from typing import Callable, Mapping
 
 import numpy as np
 
+from .._budget import check_memory
 from ..activities import Activity
 from ..agents.batched import train_batch
 from ..agents.candidates import BehaviorProposer, CandidateSpec
@@ -70,6 +71,15 @@ class PersonalizationConfig:
         for c in self.compliances:
             if not 0 < c <= 1:
                 raise ValueError(f"compliance must be in (0, 1], got {c}")
+
+    def check_memory(self, series: int, what: str) -> None:
+        """Refuse ``what`` ("this study") of ``series`` learners-and-methods over these users,
+        compliances, runs and episodes if its per-episode records (about four float64 per
+        episode of every run) cannot fit in memory (:func:`~assistlearn._budget.check_memory`)."""
+        runs = series * len(self.users) * len(self.compliances) * self.n_runs
+        check_memory(runs * self.n_episodes * 4 * 8,
+                     f"{what} needs about {{need}} for its per-episode records ({self.n_runs} runs x "
+                     f"{self.n_episodes} episodes)", "use fewer --episodes or --runs")
 
 
 @dataclass

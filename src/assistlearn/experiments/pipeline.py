@@ -12,9 +12,6 @@ ground truth is never read by the learners.
 
 from __future__ import annotations
 
-import os
-import shutil
-import tempfile
 from dataclasses import asdict, dataclass, field, replace
 from pathlib import Path
 from typing import Protocol
@@ -22,14 +19,15 @@ from typing import Protocol
 import numpy as np
 
 from .. import __version__
-from .._files import exclusive_lock, write_json
+from .._files import recorded_path, write_json
+from .._outputs import staged_outputs
 from ..activities import Activity, load_activity
 from ..agents.candidates import available_actions
 from ..agents.learners import DEFAULT_LEARNER, LearnerConfig, learner_config, learner_name
 from ..agents.qlearning import QLearningConfig, shared_labels_config
 from ..demonstrations.jsonl import read_jsonl
 from ..demonstrations.study import StudyConfig, simulate_study
-from ..errors import DemonstrationError, TooLargeError
+from ..errors import DemonstrationError
 from ..labeling import THRESHOLDS_SETTING, MovementThresholds, import_labeled
 from ..lfd import CARTPolicy, cross_validate_policy, generalization_accuracy, state_features
 from ..lfd.proposer import CARTProposer
@@ -87,6 +85,11 @@ class PipelineConfig:
     cart_encoding: str = "onehot"
     """State encoding of the CART (see docs/lfd.md)."""
 
+    def personalization(self) -> PersonalizationConfig:
+        """The settings of the study's personalization runs (the paper's learner)."""
+        return PersonalizationConfig(users=self.users, compliances=self.compliances, n_runs=self.runs,
+                                     n_episodes=self.episodes, seed=self.seed, learner=self.learner)
+
 
 def _label_counts(demos) -> dict[str, dict[str, int]]:
     usable = [d for d in demos if d.usable]
@@ -130,86 +133,25 @@ def _fill_repository(config: PipelineConfig, activity: Activity, progress: Progr
     return repo, thresholds
 
 
-N_VARIANTS = 7
-"""Personalization runs of a study: the main one and the six variants of :func:`_learn`."""
-PER_EPISODE_BYTES = 4 * 8
-"""What a run keeps per episode (about four float64 arrays: rewards, steps, undesirable states, ...)."""
-
-
-def memory_needed(config: PipelineConfig) -> int:
-    """Bytes a study's per-episode records take: runs x episodes x ~4 arrays x 8 bytes, over
-    every (method, user, compliance) and the :data:`N_VARIANTS` personalization runs."""
-    runs = len(config.users) * len(config.compliances) * 2 * config.runs
-    return runs * config.episodes * PER_EPISODE_BYTES * N_VARIANTS
-
-
-def check_memory(config: PipelineConfig) -> None:
-    """Refuse a study that cannot fit in this machine's memory, before anything is written."""
-    need = memory_needed(config)
-    try:
-        have = os.sysconf("SC_PHYS_PAGES") * os.sysconf("SC_PAGE_SIZE")
-    except (ValueError, OSError):
-        return  # unknown: let the run try
-    if need > have // 2:
-        raise TooLargeError(
-            f"this study needs about {need / 2**30:,.1f} GB for its per-episode records ({config.runs} runs x "
-            f"{config.episodes} episodes), more than half this machine's {have / 2**30:.1f} GB of memory: "
-            "use fewer --episodes or --runs")
-
-
-WORK_PREFIX, WORK_SUFFIX = ".study-", ".tmp"
-COMPLETE = ".complete"
+N_SERIES = 7 * 2
+"""Learning runs per (user, compliance, run) of a study: the main one and the six variants of
+:func:`_learn`, each LfD+RL and RL-only (for :meth:`~.personalization.PersonalizationConfig.check_memory`)."""
 
 
 def run_pipeline(config: PipelineConfig, progress: Progress | None = None) -> dict:
     """Run the whole study; returns the results dict also written to ``out/results.json``.
 
-    A run's outputs appear together or not at all: they are built in a private folder
-    inside ``out`` (``.study-*.tmp``, 0700) and moved into ``out`` only when all are
-    written, so a run that fails or is killed leaves the old outputs intact; the next
-    run removes its leftovers. One study writes to ``out`` at a time: a second is
-    refused (:class:`~assistlearn.errors.InUseError`). A study that cannot fit in
-    memory is refused before ``out`` is touched (:func:`check_memory`).
+    A run's outputs appear together or not at all, and one run writes to ``out`` at a
+    time (:func:`~assistlearn._outputs.staged_outputs`). A study that cannot fit in
+    memory is refused before ``out`` is touched (:meth:`~.personalization.PersonalizationConfig.check_memory`).
+    Paths in the results are relative to ``out`` (:func:`~assistlearn._files.recorded_path`).
     """
     progress = progress or _Silent()
     activity = load_activity(config.activity)
-    check_memory(config)
-    out = Path(config.out)
-    out.mkdir(parents=True, exist_ok=True)
-    config = replace(config, out=out)
-    with exclusive_lock(out, f"another study is writing {out}"):
-        recover(out)
-        work = Path(tempfile.mkdtemp(prefix=WORK_PREFIX, suffix=WORK_SUFFIX, dir=out))
-        try:
-            results = _run_into(config, activity, progress, work)
-            _swap_in(work, out)
-        finally:
-            shutil.rmtree(work, ignore_errors=True)
-    return results
-
-
-def recover(out: Path) -> None:
-    """Remove what killed runs left in ``out``; finish moving in the outputs of one that was
-    complete. Only called with ``out`` locked, so no live run owns these folders."""
-    for stale in Path(out).glob(f"{WORK_PREFIX}*{WORK_SUFFIX}"):
-        if (stale / COMPLETE).exists():
-            _swap_in(stale, out)  # it was moving its complete outputs in: finish that
-        shutil.rmtree(stale, ignore_errors=True)
-
-
-def _swap_in(work: Path, out: Path) -> None:
-    """Move every output of ``work`` into ``out`` (``results.json`` last), replacing the old.
-
-    ``work/.complete`` marks the point after which a killed run is rolled forward by
-    the next one: from there the moves are repeated until all are done.
-    """
-    (work / COMPLETE).touch()
-    names = sorted((p.name for p in work.iterdir() if not p.name.startswith(".")), key=lambda n: (n == "results.json", n))
-    for name in names:
-        target = out / name
-        if (work / name).is_dir() and target.is_dir():  # a folder cannot be renamed over a full one
-            os.replace(target, work / f".old-{name}")
-        os.replace(work / name, target)
+    config = replace(config, out=Path(config.out))
+    config.personalization().check_memory(N_SERIES, "this study")
+    with staged_outputs(config.out, "study") as work:
+        return _run_into(config, activity, progress, work)
 
 
 def _run_into(config: PipelineConfig, activity: Activity, progress: Progress, work: Path) -> dict:
@@ -220,7 +162,7 @@ def _run_into(config: PipelineConfig, activity: Activity, progress: Progress, wo
     finally:
         repo.close()
     results, result = learned.results, learned.main
-    results["repository"] = str(out / "behaviors.db") if config.database is None else str(config.database)
+    results["repository"] = "behaviors.db" if config.database is None else recorded_path(config.database, out)
 
     progress.stage("figures and report")
     write_json(work / "curves.json",
@@ -233,7 +175,7 @@ def _run_into(config: PipelineConfig, activity: Activity, progress: Progress, wo
         for name, key in ((results["learner"]["name"], "learner"), ("shared labels", "shared_labels"))
     }
     files = report.write_all(results, result.to_dict(), learned.policy, learned.cv, work, learners)
-    results["files"] = {k: str(out / Path(v).relative_to(work)) for k, v in files.items()}  # where they will be
+    results["files"] = {k: Path(v).relative_to(work).as_posix() for k, v in files.items()}  # within out
     write_json(work / "results.json", results)
     return results
 
@@ -254,16 +196,12 @@ def _learn(config: PipelineConfig, activity: Activity, repo: Repository, thresho
     cart = CARTPolicy.for_activity(activity, encoding=config.cart_encoding, random_state=config.seed)
     cv = cross_validate_policy(cart, X, y, n_splits=10, seed=config.seed, classes=list(activity.behavior_ids))
     policy = CARTPolicy.for_activity(activity, encoding=config.cart_encoding, random_state=config.seed).fit(X, y)
-    (work / "models").mkdir(exist_ok=True)
     policy.save(work / "models" / "cart.skops")
     cart_path = out / "models" / "cart.skops"  # where it will be once the run is complete
     repo.add_model("cart", "cart", str(cart_path), {"encoding": config.cart_encoding}, {"cv_accuracy": cv.accuracy})
 
     available = available_actions(activity, repo.labeled_behaviors(activity=activity.name))
-    pconf = PersonalizationConfig(
-        users=config.users, compliances=config.compliances, n_runs=config.runs,
-        n_episodes=config.episodes, seed=config.seed, learner=config.learner,
-    )
+    pconf = config.personalization()
     total = len(config.users) * len(config.compliances) * 2 * config.runs * config.episodes
     progress.stage("personalization: Q-learning with UCB", total)
     optima: dict = {}
@@ -319,7 +257,7 @@ def _learn(config: PipelineConfig, activity: Activity, repo: Repository, thresho
             "tree_leaves": int(policy.estimator_.get_n_leaves()),
             "generalization_accuracy": generalization_accuracy(policy, activity),
             "rules": policy.explain(),
-            "model": str(cart_path),
+            "model": "models/cart.skops",
         },
         "labels": {**_label_counts(demos), "movement_thresholds": thresholds_dict},
         "available_labeled_behaviors": int(available.sum()),
@@ -367,7 +305,9 @@ def _reasons(demos) -> dict[str, int]:
 
 def _config_dict(config: PipelineConfig) -> dict:
     d = asdict(config)
-    d["out"] = str(config.out)
-    d["demos"] = None if config.demos is None else str(config.demos)
+    d["out"] = "."  # the results are in it; every path below is relative to it
+    d["demos"] = None if config.demos is None else recorded_path(config.demos, config.out)
+    d["database"] = None if config.database is None else recorded_path(config.database, config.out)
+    d["users"] = [recorded_path(u, config.out) for u in config.users]
     d["study"] = None if config.study is None else asdict(config.study)
     return d

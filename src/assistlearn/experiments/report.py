@@ -9,6 +9,7 @@ import html
 from pathlib import Path
 from typing import Any
 
+from .._files import write_private
 from ..lfd import PAPER_TABLE_3, plot_per_behavior_rates, plot_tree_figure
 from .figures import METHOD_TITLES, plot_cumulative_reward, plot_shortfall, plot_label_distribution, plot_steps
 from .paper import PAPER_LABELS, PAPER_LFD, PAPER_PERSONALIZATION
@@ -245,5 +246,4 @@ def write_html(results: dict, files: dict[str, Path], path: Path) -> Path:
         ),
         "</body></html>",
     ]
-    path.write_text("\n".join(parts), encoding="utf-8")
-    return path
+    return write_private(path, "\n".join(parts))

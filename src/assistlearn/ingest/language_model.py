@@ -39,6 +39,7 @@ from functools import lru_cache
 from pathlib import Path
 from typing import TYPE_CHECKING
 
+from .._files import write_private
 from ..activities.wording import gerund
 from ..activities.wording import words as tokenize
 from ..errors import require
@@ -389,12 +390,11 @@ def write_language_model(
     kept = [[w if known[w] else None for w in s] for s in sentences]
     vocabulary = tuple(sorted(w for w, p in known.items() if p))
     directory = Path(directory)
-    directory.mkdir(parents=True, exist_ok=True)
     lm, dict_path = directory / "domain.lm", directory / "domain.dict"
     counts = ngram_counts(kept, order, [w for _, w in texts])
     if kneser_ney:
         counts = continuation_counts(counts)
-    lm.write_text(arpa_text(counts, vocabulary, discount=discount), encoding="utf-8")
+    write_private(lm, arpa_text(counts, vocabulary, discount=discount))  # words of the demonstrations: 0600
     entries = [f"{w if i == 0 else f'{w}({i + 1})'} {p}" for w in vocabulary for i, p in enumerate(known[w])]
-    dict_path.write_text("\n".join(entries) + "\n", encoding="utf-8")
+    write_private(dict_path, "\n".join(entries) + "\n")
     return LanguageModelFiles(lm, dict_path, vocabulary, tuple(sorted(w for w, p in known.items() if not p)))

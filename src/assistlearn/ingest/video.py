@@ -84,6 +84,7 @@ from typing import Any
 
 import numpy as np
 
+from .._files import open_private
 from ..errors import AssistlearnError, MissingExtraError, require
 from .video_report import ARM_JOINTS, SHOULDERS, FramePose, JointStatus, Position, VideoPoses
 
@@ -282,7 +283,7 @@ def write_skeleton_csv(
     path = Path(csv_path)
     visibility = poses.visibility if isinstance(poses, VideoPoses) else None
     n = 0
-    with path.open("w", newline="", encoding="utf-8") as out:
+    with open_private(path, "w") as out:  # a person's movements: 0600
         writer = csv.writer(out, lineterminator="\n")
         writer.writerow(["frame", "joint", "x", "y", "z", "time", "visibility"])
         for frame, pose in enumerate(poses.poses if isinstance(poses, VideoPoses) else poses):

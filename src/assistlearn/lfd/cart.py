@@ -31,7 +31,7 @@ from sklearn.tree import DecisionTreeClassifier, export_text
 from sklearn.utils.multiclass import check_classification_targets
 from sklearn.utils.validation import check_is_fitted, validate_data
 
-from .._files import check_archive_expansion, read_bytes
+from .._files import check_archive_expansion, open_private, read_bytes
 from ..errors import ModelFileError
 from ..states import ActivityState, FunctioningState
 from .features import FEATURES
@@ -242,12 +242,12 @@ class CARTPolicy(ClassifierMixin, BaseEstimator):
 
     # -- files ---------------------------------------------------------------
     def save(self, path: str | Path) -> Path:
-        """Write the fitted policy to a skops file (no pickle) and return its path."""
+        """Write the fitted policy to a skops file (no pickle, 0600: it is learned from
+        demonstrations) and return its path."""
         check_is_fitted(self)
-        path = Path(path)
-        path.parent.mkdir(parents=True, exist_ok=True)
-        sio.dump(self, path)
-        return path
+        with open_private(path) as out:
+            sio.dump(self, out)
+        return Path(path)
 
     @classmethod
     def load(cls, path: str | Path) -> CARTPolicy:

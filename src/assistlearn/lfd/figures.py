@@ -17,6 +17,7 @@ from matplotlib.figure import Figure
 from sklearn.tree import plot_tree
 from sklearn.utils.validation import check_is_fitted
 
+from .._files import save_figure
 from .cart import CARTPolicy
 from .evaluation import CVReport
 
@@ -77,7 +78,7 @@ def plot_tree_figure(
         0.01, 0.005, "value = demonstrations per behavior: " + ", ".join(names), fontsize=fontsize, va="bottom"
     )
     fig.tight_layout(rect=(0, 0.03, 1, 1))
-    return _save(fig, path, dpi)
+    return save_figure(fig, path, dpi=dpi)
 
 
 def plot_per_behavior_rates(
@@ -130,14 +131,7 @@ def plot_per_behavior_rates(
     axes[1].set_xticks(x, labels, rotation=35, ha="right", fontsize=8)
     fig.suptitle(f"Per-behavior rates, {record.get('n_splits', '?')}-fold cross-validation", fontsize=11)
     fig.tight_layout()
-    return _save(fig, path, dpi)
-
-
-def _save(fig: Figure, path: str | Path, dpi: int) -> Path:
-    path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fig.savefig(path, dpi=dpi, format="png")
-    return path
+    return save_figure(fig, path, dpi=dpi)
 
 
 def _nan(values: list[float | None]) -> np.ndarray:

@@ -326,5 +326,5 @@ def _run_session(workspace: Workspace, user_name: str, user: User, robot: Robot,
                            "policy": {"repository": repo.location, "turns": stored.turns if turns else turns_before,
                                       "sessions": sessions}})
             if log is not None:
-                write_json(log, record, private=True)
+                write_json(log, record)
     return record

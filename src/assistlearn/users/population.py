@@ -57,6 +57,8 @@ from typing import Any
 import numpy as np
 import yaml
 
+from .._budget import check_disk
+from .._files import write_private
 from ..activities import Activity
 from ..errors import UsageError
 from ..states import N_LABELS, FunctioningState, label_pair
@@ -269,14 +271,12 @@ def profile_yaml(profile: dict[str, Any]) -> str:
     return yaml.dump(profile, Dumper=_Dumper, sort_keys=False, default_flow_style=None, width=120, allow_unicode=True)
 
 
+PROFILE_BYTES = 4096
+"""Disk one profile file takes (a block; the files are 1-2 KB)."""
+
+
 def write_population(out: str | Path, activity: Activity, kind: str, n: int, seed: int) -> list[Path]:
     """Write :func:`generate_profiles`'s users to ``out/<name>.yaml``; return the paths."""
+    check_disk(n * PROFILE_BYTES, out, f"{n} profiles need about {{need}}", "use a smaller --n")
     profiles = generate_profiles(activity, kind, n, seed)
-    out = Path(out)
-    out.mkdir(parents=True, exist_ok=True)
-    paths = []
-    for profile in profiles:
-        path = out / f"{profile['name']}.yaml"
-        path.write_text(profile_yaml(profile), encoding="utf-8")
-        paths.append(path)
-    return paths
+    return [write_private(Path(out) / f"{profile['name']}.yaml", profile_yaml(profile)) for profile in profiles]

@@ -13,6 +13,7 @@ import subprocess
 import warnings
 from pathlib import Path
 
+from ..._files import open_private, private_folder
 from ..interface import Robot, RobotError, Trajectory
 from ..model import Expression
 
@@ -51,8 +52,7 @@ class AudioRobot(Robot):
         if program is None:
             raise RobotError(f"{espeak} is not installed (Debian: apt-get install espeak-ng)")
         self.espeak = program
-        self.out_dir = Path(out_dir)
-        self.out_dir.mkdir(parents=True, exist_ok=True)
+        self.out_dir = private_folder(out_dir)  # what the robot said to a resident: 0700, files 0600
         self.voice = voice
         self.play_audio = play
         self.paths: list[Path] = []
@@ -65,6 +65,8 @@ class AudioRobot(Robot):
         command = [self.espeak, "--stdin", "-w", str(path), "-s", str(round(self.words_per_minute))]
         if self.voice:
             command += ["-v", self.voice]
+        with open_private(path):  # an empty file only its owner can read; espeak-ng fills it (mode kept)
+            pass
         # Text on standard input: an utterance starting with "-" is not an option.
         done = subprocess.run(command, input=text.encode("utf-8"), capture_output=True)
         if done.returncode != 0 or not path.exists() or path.stat().st_size <= 44:

@@ -36,6 +36,7 @@ from rosbags.rosbag2 import StoragePlugin, Writer
 from rosbags.rosbag2.errors import WriterError
 from rosbags.typesys import Stores, get_typestore
 
+from ..._files import make_private, private_folder
 from ..interface import Robot, RobotError, Trajectory
 from ..model import Expression
 
@@ -84,11 +85,13 @@ class RosbagRobot(Robot):
         self.start_time_ns = time.time_ns() if start_time_ns is None else int(start_time_ns)
         self.typestore = get_typestore(DISTROS[distro])
         self._types = self.typestore.types
+        private_folder(self.path.parent)
         try:
             self._writer = Writer(self.path, version=8, storage_plugin=STORAGES[storage])
             self._writer.open()
         except WriterError as exc:
             raise RobotError(str(exc), file=self.path) from None
+        make_private(self.path)  # a resident's session: closed to others before a message is written
         self.topics = {what: f"{self.namespace}/{topic}" for what, (topic, _) in TOPICS.items()}
         self._connections = {
             what: self._writer.add_connection(self.topics[what], msgtype, typestore=self.typestore)
@@ -132,3 +135,4 @@ class RosbagRobot(Robot):
 
     def _close(self) -> None:
         self._writer.close()
+        make_private(self.path)

@@ -37,6 +37,7 @@ from matplotlib.figure import Figure
 from matplotlib.patches import Circle, Rectangle
 from PIL import Image
 
+from ..._files import open_private
 from ..interface import Robot, Trajectory
 from ..model import (
     ARM_JOINT_NAMES,
@@ -186,8 +187,8 @@ class SimRobot(Robot):
             t = start + traj.duration
         hold(max(self.clock, self.speech_until) + self.linger, at_least=0 if images else 1)
 
-        self.path.parent.mkdir(parents=True, exist_ok=True)
-        images[0].save(self.path, save_all=True, append_images=images[1:], duration=durations, loop=0)
+        with open_private(self.path) as out:  # a resident's session: 0600
+            images[0].save(out, format="GIF", save_all=True, append_images=images[1:], duration=durations, loop=0)
         return self.path
 
     def _state_at(self, time: float) -> tuple[Expression, str, str]:
