@@ -134,10 +134,11 @@ def test_typed_states_reject_unknown_names_and_ask_again(tea) -> None:
     told: list[str] = []
     user = TypedUser(tea, ask=lambda prompt: next(answers), tell=told.append)
     state = user.reset()
+    assert told == ["after each behavior of the robot, type the user's state: " + TypedUser.valid_states()]
     nxt, reward, done = user.respond(state, 0)
     assert tea.state_names(nxt) == {"step": "faucet_on", "functioning": "focused", "activity": "completed"}
     assert reward == 0.0 and not done
-    assert len(told) == 2 and "focussed" in told[0]
+    assert len(told) == 3 and "focussed" in told[1] and "two names" in told[2]
 
 
 def test_cli_assist_prints_each_turn(prepared, tmp_path) -> None:

@@ -34,7 +34,7 @@ def learner_config(name: str) -> LearnerConfig:
         "paper": QLearningConfig,
         "shared": shared_labels_config,
         "pooled": PooledConfig,
-        "limit": lambda: PooledConfig(levels=("given",), state_level=False, forget_on_change=True),
+        "limit": lambda: PooledConfig(levels=("given",), forget_on_change=True),
     }
     if name not in configs:
         raise ValueError(f"unknown learner {name!r} (choose from {', '.join(configs)})")

@@ -9,7 +9,8 @@ import typer
 
 from .._text import plural
 from ..errors import UsageError
-from ._common import _print_table, console, demos_app, err, ingest_app, number_option, repo_app, seed_option, user_errors
+from ._common import console, demos_app, err, ingest_app, number_option, repo_app, seed_option, user_errors
+from ._tables import demonstration_tables, format_option, print_tables, say
 
 
 @demos_app.command("simulate")
@@ -103,6 +104,7 @@ def repo_list(
     speech: Optional[str] = typer.Option(None, help="Only this speech label."),
     movement: Optional[str] = typer.Option(None, help="Only this movement label."),
     demonstrator: Optional[str] = typer.Option(None, help="Only this demonstrator."),
+    format: str = format_option(),
 ) -> None:
     """List demonstrations, filtered by behavior, label or demonstrator."""
     from ..repository import Repository
@@ -113,10 +115,8 @@ def repo_list(
         for option, value, held in (("behavior", behavior, repo.behaviors), ("demonstrator", demonstrator, repo.demonstrators)):
             if value is not None and not demos and value not in (names := held()):
                 raise UsageError(f"unknown {option} {value!r} in {db} (choose from {', '.join(names) or 'none: it is empty'})")
-    rows = [(d.id, d.demonstrator, d.behavior, f"{d.step}/{d.functioning.value}/{d.activity_state.value}",
-             d.speech_label.value if d.speech_label else "-", d.movement_label.value if d.movement_label else "-",
-             "yes" if d.usable else f"no ({d.unusable_reason})", d.text[:60]) for d in demos]
-    _print_table(plural(len(rows), "demonstration"), ("id", "demonstrator", "behavior", "scenario", "speech", "movement", "usable", "text"), rows)
+    say(format).print(plural(len(demos), "demonstration"), highlight=False)
+    print_tables(demonstration_tables(demos, by_behavior=format == "table"), format)
 
 
 @ingest_app.command("skeleton")
@@ -200,17 +200,21 @@ def ingest_video_cmd(
                                          "shoulders less visible are lost."),
     keep_estimated: bool = typer.Option(True, "--keep-estimated/--drop-estimated", help="Elbows and wrists MediaPipe cannot see keep its estimate "
                                         "(reported as estimated); --drop-estimated: they are lost."),
+    format: str = format_option(),
 ) -> None:
     r"""Pose from video with MediaPipe (the \[video] extra), written as a skeleton CSV for `ingest skeleton`."""
     # (\[ : the help is rich markup, where a bare [video] is a style tag and vanishes.)
+    from .._tables import Column, Table
     from ..ingest.video import video_to_skeleton_csv
 
     target = out or file.with_suffix(".csv")
     poses = video_to_skeleton_csv(file, target, mirrored=mirrored, min_visibility=min_visibility,
                                   keep_estimated=keep_estimated)
     report = poses.report()
-    rows = [(joint, *(f"{s[k]:.0%}" for k in ("seen", "estimated", "lost"))) for joint, s in report["joints"].items()]
-    _print_table(f"{plural(poses.n_frames, 'frame')} -> {target}", ("joint", "seen", "estimated", "lost"), rows)
+    rows = tuple((joint, *(s[k] for k in ("seen", "estimated", "lost"))) for joint, s in report["joints"].items())
+    columns = (Column("joint", "joint", left=True),
+               *(Column(k, k, f"share of frames {k}" if k == "seen" else "", fmt="{:.0%}") for k in ("seen", "estimated", "lost")))
+    print_tables([Table(f"{plural(poses.n_frames, 'frame')} -> {target}", columns, rows)], format)
     for advice in report["advice"]:
         err.print(f"note: {advice}")
 

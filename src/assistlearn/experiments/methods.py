@@ -19,7 +19,8 @@ LIMIT = "limit"
 LIMIT_METHOD = (
     "The information limit ('limit') runs beside the chosen learners: what a learner that knows the user's "
     "preference structure but not the labels needs. It is the pooled learner told, from the simulator, which "
-    "states share preferred labels (the user's preference groups, in each phase) and the episodes at which a "
+    "states share preferred labels (the user's preference groups, in each phase: its one grouping, with each "
+    "state's own evidence on top as in the pooled learner) and the episodes at which a "
     "drifting user changes (it then forgets what it learned), but not which labels the user prefers: it "
     "still has to find them by trying. A learner without that knowledge cannot be expected to do better."
 )

@@ -27,6 +27,7 @@ import numbers
 from abc import ABC, abstractmethod
 from collections.abc import Sequence
 from dataclasses import dataclass, field
+from pathlib import Path
 from typing import Any
 
 import numpy as np
@@ -232,6 +233,12 @@ class Robot(ABC):
         """When the queued speech ends (estimated with :func:`speaking_time`)."""
         self.expression = Expression.NEUTRAL
         self.closed = False
+
+    @property
+    def output(self) -> Path | None:
+        """Where the backend writes what the robot did (a GIF, a bag, a folder of WAV files), or
+        ``None`` (it writes nothing: the console)."""
+        return None
 
     # -- commands -------------------------------------------------------------------
     def say(self, text: str) -> Any:

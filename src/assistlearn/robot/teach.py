@@ -67,6 +67,16 @@ def demonstration_gaps(activity: Activity, repo: Repository) -> dict[str, list[s
     return {b: steps for b, steps in gaps.items() if steps}
 
 
+def _replay(robot: Robot | Callable[[Demonstration], Robot], demo: Demonstration, tell: Callable[[str], None]) -> None:
+    if isinstance(robot, Robot):
+        display(robot, demo)
+        return
+    with robot(demo) as casper:
+        display(casper, demo)
+    if casper.output is not None:
+        tell(f"   the replay is in {casper.output}")
+
+
 def _ask_choice(ask: Callable[[str], str], tell: Callable[[str], None], prompt: str) -> str:
     while True:
         answer = ask(prompt).strip().lower()[:1]
@@ -79,13 +89,18 @@ def teach(
     activity: Activity,
     sessions: str | Path,
     repo: Repository,
-    robot: Robot,
+    robot: Robot | Callable[[Demonstration], Robot],
     *,
     recognizer: Recognizer | None = None,
     ask: Callable[[str], str] = input,
     tell: Callable[[str], None] = print,
 ) -> TeachingResult:
-    """Walk through the activity's demonstrated behaviors with the recorded sessions in ``sessions``."""
+    """Walk through the activity's demonstrated behaviors with the recorded sessions in ``sessions``.
+
+    ``robot`` replays every recording; or, given as a function of the recording that makes a
+    new robot, each replay is on a robot of its own, closed (a GIF, a bag, WAV files written:
+    :attr:`~.interface.Robot.output`) before the caregiver is asked to judge it.
+    """
     recorded = read_sessions(sessions, activity, recognizer)  # every file is checked before the robot moves
     result = TeachingResult()
     for entry in activity.demonstrations:
@@ -98,7 +113,7 @@ def teach(
         taken = None
         for demo in offers:
             tell(f"   replaying {demo.id} by {demo.demonstrator}: {demo.text or '(no speech)'}")
-            display(robot, demo)
+            _replay(robot, demo, tell)
             choice = _ask_choice(ask, tell, "   accept, redo or skip? [a/r/s] ")
             if choice == "accept":
                 taken = demo

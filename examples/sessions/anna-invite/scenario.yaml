@@ -1,0 +1,5 @@
+demonstrator: anna
+behavior: invite
+step: invite
+functioning: focused
+activity: idle

@@ -1,0 +1,5 @@
+demonstrator: ben
+behavior: instruct_next_step
+step: fill_kettle
+functioning: focused
+activity: completed

@@ -1,0 +1,208 @@
+"""The experiments' tables (ours beside the paper's): one :class:`~assistlearn._tables.Table` per question.
+
+The same tables are printed by the commands (``study``, ``personalize``) and shown in
+``report.html``; each title names the learner and the set of labeled behaviors it shows.
+They read the results dict of :func:`~assistlearn.experiments.pipeline.run_pipeline` or
+the summary rows of :func:`~assistlearn.experiments.personalization.summarize`.
+"""
+
+from __future__ import annotations
+
+from .._tables import Column, Shown, Table
+from ..lfd import PAPER_TABLE_3
+from .paper import PAPER_LABELS, PAPER_LFD, PAPER_PERSONALIZATION
+
+PCT = "{:.1%}"
+
+# -- the columns the tables share ---------------------------------------------------------
+
+METHOD = Column("method", "method", left=True)
+COMPLIANCE = Column("compliance", "compl.", "the user's compliance", fmt="{:.0%}")
+CONVERGED = Column("convergence_mean", "conv.", "episode of convergence, mean over users ('>=': some "
+                   "never converged and count as the episodes run)")
+RANGE = Column("convergence_range", "range", "fastest-slowest user", left=True)
+USERS = Column("converged_users", "users", "users converged / all", left=True)
+STEPS = Column("first_episode_steps", "steps", "turns of the first episode", fmt="{:.0f}")
+UNDESIRABLE = Column("undesirable_before_convergence", "undes.", "undesirable user states until converged "
+                     "(mean per run)", fmt="{:.0f}")
+OPTIMUM = Column("optimal_return", "optimum", "the user's exact optimal return", fmt="{:.2f}")
+
+
+def _convergence(s: dict) -> Shown:
+    bound = "" if s["converged_users"] == s["users"] else ">="
+    return Shown(s["convergence_mean"], f"{bound}{s['convergence_mean']:.0f}")
+
+
+SHORT_METHODS = {"lfd_rl": "LfD+RL", "rl_only": "RL-only", "oracle_rl": "oracle+RL"}
+
+
+def _common(s: dict) -> tuple:
+    """method, compliance, convergence and its range (the users converged are the headline's)."""
+    return (SHORT_METHODS.get(s["method"], s["method"]), s["compliance"], _convergence(s),
+            f"{s['convergence_min']}-{s['convergence_max']}")
+
+
+# -- learning from demonstration ----------------------------------------------------------
+
+
+def _share(counts: dict[str, int], key: str) -> Shown:
+    total = sum(counts.values())
+    n = counts.get(key, 0)
+    return Shown(n, f"{n} ({n / total:.1%})" if total else "0")
+
+
+def lfd_table(results: dict) -> Table:
+    """Demonstrations, CV accuracy and label counts, ours and the paper's."""
+    lfd = results["lfd"]
+    rows = [
+        ("demonstrations", lfd["n_demonstrations"], PAPER_LFD["n_demonstrations"]),
+        ("usable demonstrations", lfd["n_usable"], PAPER_LFD["n_usable"]),
+        ("demonstrators", lfd["n_demonstrators"], PAPER_LFD["n_demonstrators"]),
+        (f"CART {lfd.get('folds', 10)}-fold CV accuracy", Shown(lfd["cv_accuracy"], PCT.format(lfd["cv_accuracy"])),
+         Shown(PAPER_LFD["cv_accuracy"], PCT.format(PAPER_LFD["cv_accuracy"]))),
+    ]
+    for kind in ("speech", "movement"):
+        for name in results["labels"][kind]:
+            rows.append((f"{kind}: {name}", _share(results["labels"][kind], name), _share(PAPER_LABELS[kind], name)))
+    columns = (Column("quantity", "quantity", left=True), Column("ours", "ours"), Column("paper", "paper", "the paper's Tables 1, 2 and 4"))
+    return Table("Learning from demonstration: ours and the paper's", columns, tuple(rows),
+                 note="Label counts are of the usable demonstrations.")
+
+
+def behavior_table(results: dict) -> Table:
+    """Per-behavior true and false positive rates of the CART in 10-fold CV, ours and the paper's (Table 3)."""
+    columns = (Column("behavior", "behavior", left=True), Column("tpr", "TPR", "true positive rate", fmt=PCT),
+               Column("fpr", "FPR", "false positive rate", fmt=PCT), Column("paper_tpr", "paper TPR", "the paper's Table 3", fmt=PCT),
+               Column("paper_fpr", "paper FPR", fmt=PCT))
+    rows = tuple((b, r["tpr"], r["fpr"], PAPER_TABLE_3.get(b, {}).get("tpr"), PAPER_TABLE_3.get(b, {}).get("fpr"))
+                 for b, r in results["lfd"]["per_behavior"].items())
+    return Table(f"CART per behavior, {results['lfd'].get('folds', 10)}-fold cross-validation (Table 3)", columns, rows)
+
+
+# -- personalization ----------------------------------------------------------------------
+
+LABELS_NOTE = "repo: the repository's labeled behaviors; all: all 81 (the paper's premise)"
+
+RUNS = (
+    ("learner", None, "repo"),
+    ("learner_all_labels", None, "all"),
+    (None, "paper", "repo"),
+    ("all_labels", "paper", "all"),
+    ("ablation_lambda0_all_labels", "paper λ=0", "all"),
+    ("shared_labels", "shared", "repo"),
+    ("shared_labels_all_labels", "shared", "all"),
+)
+"""The study's learning runs: ``results`` key (``None``: its top level), learner (``None``: the
+headline's, named in the results) and the set of labeled behaviors."""
+
+
+def study_runs(results: dict) -> list[tuple[str, str, dict]]:
+    """``(learner, labels, run)`` of every learning run in the study's results, the headline first."""
+    runs = []
+    for key, learner, labels in RUNS:
+        if key is None:
+            runs.append((learner, labels, results))
+        elif key in results:
+            runs.append((learner or results[key]["name"], labels, results[key]))
+    return runs
+
+
+def _ratio(v: dict | None) -> Shown:
+    if not v or v.get("ratio") is None or (v["lower_bound"] and v["upper_bound"]):
+        return Shown(None, "n/a")
+    mark = ">=" if v["lower_bound"] else ("<=" if v["upper_bound"] else "")
+    return Shown(v["ratio"], f"{mark}{v['ratio']:.1f}x")
+
+
+def headline_table(results: dict) -> Table:
+    """Episodes to converge, LfD+RL against RL-only, for every learner and set of labels, beside the paper's."""
+    rows = []
+    for learner, labels, run in study_runs(results):
+        by = {(s["method"], s["compliance"]): s for s in run["summary"]}
+        for c in sorted({s["compliance"] for s in run["summary"]}, reverse=True):
+            fast, slow = by.get(("lfd_rl", c)), by.get(("rl_only", c))
+            if fast is None or slow is None:
+                continue
+            p_fast, p_slow = PAPER_PERSONALIZATION.get(("lfd_rl", c)), PAPER_PERSONALIZATION.get(("rl_only", c))
+            paper = Shown(None, "-") if not (p_fast and p_slow) else Shown(
+                [p_fast["convergence_episode"], p_slow["convergence_episode"]],
+                f"{p_fast['convergence_episode']} vs {p_slow['convergence_episode']}")
+            rows.append((learner, labels, c, _convergence(fast), _convergence(slow), _ratio(run["speedup"].get(f"{c:g}")),
+                         f"{fast['converged_users']}/{fast['users']}, {slow['converged_users']}/{slow['users']}", paper))
+    columns = (
+        Column("learner", "learner", "pooled: the product's default; paper: the paper's Q-learning with UCB "
+               "(λ=0: no exploration bonus); shared: session 2's shared labels", left=True),
+        Column("labels", "labels", LABELS_NOTE, left=True), COMPLIANCE,
+        Column("lfd_rl", "LfD+RL", "episode of convergence, mean over users ('>=': some never converged)"),
+        Column("rl_only", "RL-only"), Column("ratio", "ratio", "how many times faster LfD+RL converges"),
+        Column("converged_users", "users", "users converged, LfD+RL, RL-only", left=True),
+        Column("paper", "paper", "the paper's LfD+RL vs RL-only (its learner, all labels)", left=True),
+    )
+    return Table("Headline: episodes until LfD+RL and RL-only converge, ours and the paper's", columns, tuple(rows))
+
+
+def cost_table(learner: str, labels: str, summary: list[dict], legend: bool = True) -> Table:
+    """What learning costs one learner with one set of labeled behaviors: convergence, first episode, lapses, returns."""
+    rows = []
+    for s in summary:
+        paper = PAPER_PERSONALIZATION.get((s["method"], s["compliance"]), {})
+        greedy = s["policy_convergence_mean"]
+        rows.append((*_common(s), s["first_episode_steps"], paper.get("first_episode_steps"), s["undesirable_before_convergence"],
+                     s["final_return"], s["optimal_return"],
+                     Shown(greedy, f"{'' if s['policy_converged_users'] == s['users'] else '>='}{greedy:.0f}")))
+    columns = (METHOD, COMPLIANCE, CONVERGED, RANGE, STEPS,
+               Column("paper_first_episode_steps", "paper", "the paper's first-episode steps"), UNDESIRABLE,
+               Column("final_return", "last-20", "mean return of the last 20 episodes", fmt="{:.2f}"), OPTIMUM,
+               Column("policy_convergence_mean", "greedy", "episode from which the greedy policy is optimal"))
+    name = {"all": "all 81 labeled behaviors", "repo": "the repository's labeled behaviors"}[labels]
+    return Table(f"The {learner} learner, {name}: what learning costs", columns, tuple(rows), quiet=not legend)
+
+
+def study_tables(results: dict) -> list[Table]:
+    """Every table of ``assistlearn study``, the headline first."""
+    return [headline_table(results), lfd_table(results), behavior_table(results),
+            *(cost_table(learner, labels, run["summary"], legend=i == 0) for i, (learner, labels, run) in enumerate(study_runs(results)))]
+
+
+def personalize_table(summary: list[dict], title: str) -> Table:
+    """The table of ``assistlearn personalize``: convergence, lapses and the final greedy policy's return."""
+    columns = (METHOD, COMPLIANCE, CONVERGED, RANGE, USERS, STEPS, UNDESIRABLE,
+               Column("undesirable_total", "total", "undesirable user states in the whole run", fmt="{:.0f}"),
+               Column("greedy_return", "greedy", "exact return of the final greedy policy, mean over users", fmt="{:.2f}"),
+               Column("last_phase_optimal_return", "optimum", "the optimum (of the last phase, for a drifting user)",
+                      fmt="{:.2f}"))
+    rows = tuple((*_common(s), f"{s['converged_users']}/{s['users']}", s["first_episode_steps"], s["undesirable_before_convergence"], s["undesirable_total"],
+                  s["greedy_return"], s["last_phase_optimal_return"]) for s in summary)
+    return Table(title, columns, rows)
+
+
+def speedup_lines(speedup: dict) -> list[str]:
+    """One sentence per compliance; bounds where a method did not converge for every user."""
+    lines = []
+    for c, v in speedup.items():
+        where = f"at {float(c):.0%} compliance"
+        if v["lower_bound"] and v["upper_bound"]:
+            fast, slow = v.get("converged_users", ["?", "?"])
+            lines.append(
+                f"{where}: neither method converged for every user within the episodes run "
+                f"(LfD+RL {fast}/{v.get('users', '?')}, RL-only {slow}/{v.get('users', '?')}); no ratio"
+            )
+            continue
+        mark = ">= " if v["lower_bound"] else ("<= " if v["upper_bound"] else "")
+        lines.append(f"LfD+RL converges {mark}{v['ratio']:.1f}x faster than RL-only {where}")
+    return lines
+
+
+def optimal_behavior_table(activity, solution, title: str) -> Table:
+    """The optimal labeled behavior in every state an optimal policy reaches (``assistlearn optimum``)."""
+    rows = []
+    for s in range(activity.n_states):
+        if solution.reach[s]:
+            names = activity.state_names(s)
+            action = activity.action_names(int(solution.policy[s]))
+            rows.append((names["step"], names["functioning"], names["activity"], *action.values()))
+    keys = tuple(activity.action_names(0))
+    columns = (Column("step", "step", left=True), Column("functioning", "functioning", left=True),
+               Column("activity", "activity", left=True),
+               *(Column(k, k if k != "behavior" else "optimal behavior", left=True) for k in keys))
+    return Table(title, columns, tuple(rows))

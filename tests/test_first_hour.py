@@ -1,0 +1,131 @@
+"""A new user's first hour, through the real command in a subprocess: ``teach --robot sim`` writes
+each replay before asking about it, ``assist --interactive`` helps, quits and ends on Ctrl-D, and
+the README's commands run on the files in ``examples/``."""
+
+from __future__ import annotations
+
+import json
+import os
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+
+EXAMPLES = Path(__file__).resolve().parents[1] / "examples"
+ENV = {**{k: v for k, v in os.environ.items() if k not in ("ASSISTLEARN_DEBUG", "ASSISTLEARN_PROGRESS")},
+       "PYTHONUNBUFFERED": "1", "COLUMNS": "80"}
+
+
+def assistlearn(*args, input: str | None = None, cwd: Path | None = None) -> subprocess.CompletedProcess:
+    return subprocess.run([sys.executable, "-m", "assistlearn", *map(str, args)], input=input, capture_output=True,
+                          text=True, env=ENV, cwd=cwd, timeout=300)
+
+
+def _read_until(proc: subprocess.Popen, marker: str) -> str:
+    seen = ""
+    while marker not in seen:
+        ch = proc.stdout.read(1)
+        if not ch:
+            raise AssertionError(f"the command ended before {marker!r}:\n{seen}\n{proc.stderr.read()}")
+        seen += ch
+    return seen
+
+
+def test_teach_on_the_sim_robot_writes_each_gif_before_its_question(tmp_path) -> None:
+    out = tmp_path / "teach"
+    proc = subprocess.Popen(
+        [sys.executable, "-m", "assistlearn", "teach", "--from", str(EXAMPLES / "sessions"), "--db", str(tmp_path / "b.db"),
+         "--robot", "sim", "--out", str(out)],
+        stdin=subprocess.PIPE, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, env=ENV)
+    judged = []
+    try:
+        for answer in ("a", "r", "a"):  # invite: accept; fill the kettle: redo anna's, accept ben's
+            said = _read_until(proc, "accept, redo or skip?")
+            where = [line.split("the replay is in ", 1)[1].strip() for line in said.splitlines() if "the replay is in" in line]
+            assert len(where) == 1, said
+            gif = Path(where[0])
+            assert gif.parent == out and gif.read_bytes()[:6] in (b"GIF87a", b"GIF89a"), said  # there, before the answer
+            judged.append(gif.stem)
+            proc.stdin.write(answer + "\n")
+            proc.stdin.flush()
+        rest, errors = proc.communicate(timeout=120)
+    finally:
+        proc.kill()
+    assert proc.returncode == 0, errors
+    assert judged == ["anna-invite", "anna-fill-kettle", "ben-fill-kettle"]
+    assert "accepted 2 demonstrations" in rest
+
+
+@pytest.fixture
+def assist_folder(tmp_path) -> Path:
+    return tmp_path / "assist"
+
+
+def test_assist_interactive_helps_and_quits(assist_folder) -> None:
+    done = assistlearn("assist", "--user", "user4", "--interactive", "--out", assist_folder,
+                       input="?\nfocused\nfocused nosuch\nfocused completed\nquit\n")
+    assert done.returncode == 0, done.stderr
+    text = " ".join(done.stdout.split())
+    building = text.index("building the behavior repository and the CART")
+    assert building < text.index("user state (")  # said before the first question
+    states = "functioning: focused, distracted, memory_lapse, misjudgment, apathetic"
+    assert text.count(states) >= 3  # at the start, on '?', on a single name
+    assert "unknown activity state 'nosuch'" in text
+    assert "user4: ended at the keyboard (quit) in 1 turn," in text
+    log = json.loads(next((assist_folder / "sessions").glob("*.json")).read_text())
+    assert log["n_turns"] == 1 and not log["interrupted"] and log["ended"] == "quit"
+
+
+def test_assist_interactive_ends_cleanly_on_end_of_input(assist_folder) -> None:
+    first = assistlearn("assist", "--user", "user4", "--interactive", "--out", assist_folder,
+                        input="focused completed\nfocused completed\n")
+    assert first.returncode == 0, first.stderr
+    assert "Traceback" not in first.stderr
+    assert "ended at the keyboard (end of input) in 2 turns" in " ".join(first.stdout.split())
+    assert "2 turns over 1 session" in " ".join(first.stdout.split())  # the completed turns were stored
+    again = assistlearn("assist", "--user", "user4", "--interactive", "--out", assist_folder, input="q\n")
+    assert again.returncode == 0 and "building the behavior repository" not in again.stdout
+    assert "in 0 turns" in " ".join(again.stdout.split())
+
+
+def test_study_with_too_few_demonstrations_for_ten_folds_says_so_and_offers_folds(tmp_path) -> None:
+    from cli_support import assert_user_error, run
+
+    demos = tmp_path / "all.jsonl"
+    assert run("demos", "simulate", demos, "--demonstrators", 1).exit_code == 0
+    few = tmp_path / "few.jsonl"
+    few.write_text("".join(demos.read_text().splitlines(keepends=True)[:8]))
+    line = assert_user_error(run("study", "--demos", few, "--out", tmp_path / "out", "--episodes", 20, "--runs", 1), few)
+    assert "too few for 10-fold cross-validation" in line and "--folds (2 to " in line
+    assert run("study", "--demos", few, "--folds", 1).exit_code == 2  # refused as it is parsed
+
+
+def test_replaying_an_unusable_demonstration_warns(tmp_path) -> None:
+    from cli_support import assert_ok, run
+
+    demos = tmp_path / "d.jsonl"
+    assert_ok(run("demos", "simulate", demos, "--demonstrators", 1))
+    db = tmp_path / "b.db"
+    assert_ok(run("repo", "import", demos, "--db", db))
+    rows = json.loads(run("repo", "list", "--db", db, "--format", "json").stdout)[0]["rows"]
+    bad = next(r for r in rows if not r["usable"])
+    good = next(r for r in rows if r["usable"])
+    shown = run("replay", bad["id"], "--db", db)
+    assert_ok(shown)
+    assert f"warning: {bad['id']} is unusable ({bad['unusable_reason']})" in shown.stderr
+    assert "warning" not in run("replay", good["id"], "--db", db).stderr
+
+
+@pytest.mark.parametrize("args", [
+    ("ingest", "skeleton", "track.csv"), ("ingest", "skeleton", "body.json"), ("ingest", "skeleton", "recording"),
+    ("ingest", "audio", "talk.wav", "--transcript", "talk.txt"),
+])
+def test_the_readme_commands_run_on_the_examples(tmp_path, args) -> None:
+    import shutil
+
+    shutil.copytree(EXAMPLES, tmp_path / "examples")
+    done = assistlearn(*(f"examples/{a}" if i >= 2 and not a.startswith("-") else a for i, a in enumerate(args)),
+                       cwd=tmp_path)
+    assert done.returncode == 0, done.stderr
+    assert "usable ->" in done.stdout or "2 utterances ->" in done.stdout, done.stdout

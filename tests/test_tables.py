@@ -1,0 +1,98 @@
+"""Tables (``assistlearn._tables``) and their printing by the commands: 80 columns, ids whole,
+``--format table|json|csv``, and progress bars that keep their count and time at 80 columns."""
+
+from __future__ import annotations
+
+import csv
+import io
+import json
+import os
+import subprocess
+import sys
+
+import pytest
+from rich.console import Console
+
+from assistlearn._tables import Column, Shown, Table, tables_csv
+from assistlearn.cli._common import _Bars, _bars
+from cli_support import assert_ok, run
+
+LONG_ID = "session-2026-12-15-caregiver-anna-kitchen-7"
+
+
+def _table(text: str = "Can you remember the next step? It is to pour the boiling water into the cup.") -> Table:
+    columns = (Column("id", "id", "what replay takes", left=True), Column("n", "n", fmt="{:.1f}"),
+               Column("text", "text", left=True, wrap=True))
+    return Table("a question", columns, ((LONG_ID, 1.25, text), ("b", None, Shown("raw", "shown"))), note="A note.")
+
+
+def test_two_columns_with_one_header_are_refused() -> None:
+    with pytest.raises(ValueError, match="same header"):
+        Table("t", (Column("a", "paper"), Column("b", "paper")), ())
+
+
+def test_text_fits_the_width_and_keeps_ids_whole() -> None:
+    text = _table().to_text(70)
+    lines = text.splitlines()
+    assert max(map(len, lines)) <= 70, text
+    assert LONG_ID in text
+    assert lines[0] == "a question" and lines[1].split() == ["id", "n", "text"]
+    assert "1.2" in lines[2] and lines[-2].split() == ["b", "-", "shown"]
+    assert "id: what replay takes." in " ".join(lines) and text.rstrip().endswith("A note.")
+    # the wrapped text is all there, in order
+    assert "pour the boiling water" in " ".join(" ".join(line.split()) for line in lines)
+
+
+def test_json_and_csv_hold_the_raw_values() -> None:
+    data = _table().to_dict()
+    assert data["rows"][0] == {"id": LONG_ID, "n": 1.25, "text": _table().rows[0][2]}
+    assert data["rows"][1]["text"] == "raw" and data["rows"][1]["n"] is None
+    rows = list(csv.DictReader(io.StringIO(tables_csv([_table()]))))
+    assert rows[0]["id"] == LONG_ID and rows[0]["n"] == "1.25" and rows[1]["n"] == "-"
+    two = list(csv.DictReader(io.StringIO(tables_csv([_table(), Table("other", (Column("x", "x"),), ((1,),))]))))
+    assert [r["table"] for r in two] == ["a question", "a question", "other"] and two[2]["x"] == "1"
+
+
+def test_optimum_prints_json_and_csv_on_stdout_alone() -> None:
+    result = run("optimum", "--user", "user1", "--format", "json")
+    assert_ok(result)
+    tables = json.loads(result.stdout)
+    assert tables[0]["rows"][0].keys() >= {"step", "functioning", "activity", "behavior", "speech", "movement"}
+    assert "expected cumulative reward" in result.stderr
+    rows = list(csv.DictReader(io.StringIO(run("optimum", "--user", "user1", "--format", "csv").stdout)))
+    assert rows and rows[0]["step"] == "invite"
+    bad = run("optimum", "--format", "yaml")
+    assert bad.exit_code == 2 and "yaml" in bad.output
+
+
+def test_repo_list_shows_whole_ids_in_80_columns(demos_file, tmp_path) -> None:
+    db = tmp_path / "r.db"
+    assert_ok(run("repo", "import", demos_file, "--db", db))
+    env = {**os.environ, "COLUMNS": "80"}
+    out = subprocess.run([sys.executable, "-m", "assistlearn", "repo", "list", "--db", str(db)], env=env,
+                         capture_output=True, text=True, timeout=60)
+    assert out.returncode == 0, out.stderr
+    lines = out.stdout.splitlines()
+    assert max(map(len, lines)) <= 80, out.stdout
+    listed = json.loads(run("repo", "list", "--db", db, "--format", "json").stdout)[0]["rows"]
+    assert listed and all(r["id"] in out.stdout for r in listed)
+    # every id is a whole word of some line (never cut to "tea-ma…")
+    words = {w for line in lines for w in line.split()}
+    assert {r["id"] for r in listed} <= words
+    assert "…" not in out.stdout
+
+
+def test_progress_keeps_its_count_and_time_at_80_columns() -> None:
+    buffer = io.StringIO()
+    progress = _bars(Console(file=buffer, width=80, force_terminal=True, color_system=None))
+    with progress:
+        bars = _Bars(progress)
+        bars.stage("personalization with all 81 labeled behaviors (the paper's premise)", 60000)
+        bars.advance(1234)
+        progress.refresh()
+        shown = buffer.getvalue()
+        bars.close()
+    last = [line for line in shown.replace("\r", "\n").splitlines() if "1234" in line][-1]
+    assert "1234/60000" in last and "0:00:0" in last, last
+    assert "…" in last  # the description is what gives way
+    assert "done in" in buffer.getvalue()
