@@ -21,7 +21,7 @@ from __future__ import annotations
 import queue
 import secrets
 import threading
-from dataclasses import dataclass, field
+from dataclasses import asdict, dataclass, field
 from datetime import datetime, timezone
 from pathlib import Path
 from typing import Any, Callable
@@ -43,6 +43,27 @@ WHY = {
     "other_step": "a demonstration with both labels given at another step (no demonstration at this one)",
 }
 """Why the demonstration was chosen, for each level of :func:`~assistlearn.robot.display.choose_demonstration`."""
+
+
+@dataclass(frozen=True)
+class Proposal:
+    """What the robot would show this turn, and why, as the caregiver sees it before it is shown."""
+
+    turn: int
+    state: dict[str, str]
+    """The resident's state: ``Activity.state_names``."""
+    behavior: str
+    speech: str
+    movement: str
+    words: str
+    source: str
+    """The level of the choice (``this_step``, ``composed``, ``other_step``)."""
+    why: str
+    demonstrations: tuple[str, ...]
+    """The ids of the demonstrations whose words and gesture are shown."""
+
+    def to_dict(self) -> dict[str, Any]:
+        return {**asdict(self), "demonstrations": list(self.demonstrations)}
 
 
 class SessionStopped(Exception):
@@ -92,7 +113,7 @@ class LiveSession:
     started: datetime = field(default_factory=lambda: datetime.now(timezone.utc))
     phase: str = "starting"
     """``starting``, ``proposed`` (show or veto?), ``shown`` (which state?), ``finished`` or ``failed``."""
-    proposal: dict[str, Any] | None = None
+    proposal: Proposal | None = None
     choice: Choice | None = None
     turns: list[dict] = field(default_factory=list)
     error: str | None = None
@@ -123,11 +144,9 @@ class LiveSession:
         self.choice = choice
         state = self.turns[-1]["response"] if self.turns else self.activity.state_names(
             self.activity.encode(*self.activity.start))
-        self.proposal = {
-            "turn": len(self.turns) + 1, "state": state, "behavior": choice.words.behavior, "speech": choice.words.speech_label.value,
-            "movement": choice.gesture.movement_label.value, "words": choice.text, "source": choice.source,
-            "why": WHY[choice.source], "demonstrations": list(choice.ids),
-        }
+        self.proposal = Proposal(len(self.turns) + 1, state, choice.words.behavior, choice.words.speech_label.value,
+                                 choice.gesture.movement_label.value, choice.text, choice.source, WHY[choice.source],
+                                 choice.ids)
         self._set("proposed")
 
     def _turned(self, turn: dict) -> None:
@@ -179,7 +198,7 @@ class LiveSession:
 
     def _waiting_for(self) -> tuple[str, int]:
         """What the session waits for now: its phase, and the turn it is at."""
-        return self.phase, 0 if self.proposal is None else self.proposal["turn"]
+        return self.phase, 0 if self.proposal is None else self.proposal.turn
 
     def wait_started(self, timeout: float = 120.0) -> None:
         with self._changed:
