@@ -8,6 +8,7 @@ second studies, which must fail and change nothing, run in-process (``cli_suppor
 
 from __future__ import annotations
 
+import base64
 import json
 import re
 import shutil
@@ -32,6 +33,18 @@ def test_study_prints_where_its_files_are(study) -> None:
     text = " ".join(stdout.split())
     assert f"results: {out / 'results.json'}" in text
     assert f"report: {out / 'report.html'}" in text
+
+
+def test_study_tables_fit_80_columns_headline_first(study) -> None:
+    _, stdout, _ = study
+    lines = stdout.splitlines()
+    assert max(map(len, lines)) <= 80, stdout
+    assert lines[0].startswith("Headline: episodes until LfD+RL and RL-only converge")
+    header = lines[1].split()
+    assert header[:3] == ["learner", "labels", "compl."] and len(set(header)) == len(header)
+    assert lines[2].split()[:2] == ["pooled", "repo"]  # the product's learner first
+    titles = [line for line in lines if line.startswith("The ") and "what learning costs" in line]
+    assert len(titles) == 7 and all("labeled behaviors" in t for t in titles)
 
 
 def test_results_lfd(study, tea) -> None:
@@ -90,8 +103,22 @@ def test_report_references_every_figure(study) -> None:
     out, _, results = study
     assert results["files"]["report"] == "report.html"  # paths relative to the output folder
     page = (out / "report.html").read_text(encoding="utf-8")
-    sources = set(re.findall(r"<img src='([^']+)'", page))
-    assert sources == {f"figures/{p.name}" for p in (out / "figures").glob("*.png")}
+    # One self-contained file: every figure embedded, once (the tree's zoom is CSS on the same image).
+    sources = re.findall(r"<img src='([^']+)'", page)
+    assert all(src.startswith("data:image/png;base64,") for src in sources)
+    pngs = sorted((out / "figures").glob("*.png"))
+    assert sorted(set(sources)) == sorted({"data:image/png;base64," + base64.b64encode(p.read_bytes()).decode() for p in pngs})
+    # Every link works: a section of the page, or a file the study wrote beside it.
+    links = re.findall(r"href='([^']+)'", page)
+    assert links and "src='figures/" not in page
+    for link in links:
+        assert (f"id='{link[1:]}'" in page) if link.startswith("#") else (out / link).exists(), link
+    # The headline first; every table and figure names its learner and its labeled behaviors.
+    assert page.index("Headline: episodes until LfD+RL") < page.index("<h2 id='lfd'>")
+    for caption in re.findall(r"<caption>(.*?)</caption>", page)[3:]:  # after the headline and the two LfD tables
+        assert "labeled behaviors" in caption and ("learner" in caption or caption.startswith("Preferred")), caption
+    for caption in re.findall(r"<figcaption>(.*?)</figcaption>", page):
+        assert "learner" in caption or "repository's usable demonstrations" in caption, caption
 
 
 def test_the_saved_cart_loads_and_explains_itself(study, tea) -> None:

@@ -12,8 +12,9 @@ from pathlib import Path
 import typer
 from rich.console import Console
 from rich.markup import escape
-from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeElapsedColumn
-from rich.table import Table
+from rich.progress import BarColumn, Progress, ProgressColumn, TextColumn, TimeElapsedColumn
+from rich.table import Column
+from rich.text import Text
 
 from .._text import printable
 from ..errors import AssistlearnError
@@ -146,16 +147,24 @@ def user_errors(func):
 
 
 class _Bars:
-    """The pipeline's progress as rich progress bars."""
+    """The pipeline's progress as one live bar: each stage replaces the last, which is kept as a
+    line saying how long it took (so the bar never shrinks to make room for earlier stages)."""
 
     def __init__(self, progress: Progress) -> None:
         self.progress = progress
         self.task = None
 
-    def stage(self, description: str, total: int | None = None) -> None:
+    def _finish(self) -> None:
         if self.task is not None:
             t = self.progress.tasks[self.task]
-            self.progress.update(self.task, completed=t.total or 1, total=t.total or 1)
+            self.progress.update(self.task, visible=False)
+            if not self.progress.disable:
+                self.progress.console.print(f"{t.description}: done in {t.elapsed or 0:.0f} s", highlight=False,
+                                            soft_wrap=True)
+            self.task = None
+
+    def stage(self, description: str, total: int | None = None) -> None:
+        self._finish()
         self.task = self.progress.add_task(description, total=total)
 
     def advance(self, n: int = 1) -> None:
@@ -163,14 +172,25 @@ class _Bars:
             self.progress.advance(self.task, n)
 
     def close(self) -> None:
-        self.stage("done", 1)
-        self.advance(1)
+        self._finish()
 
 
-def _bars() -> Progress:
+class _Count(ProgressColumn):
+    """``done/total``, or nothing for a stage of unknown length (its bar pulses, its time runs)."""
+
+    def render(self, task) -> Text:
+        return Text(f"{task.completed:.0f}/{task.total:.0f}" if task.total is not None else "", style="progress.download")
+
+
+def _bars(console: Console | None = None) -> Progress:
+    """Progress bars on stderr (or ``console``) that fit 80 columns: the description is cut (with an
+    ellipsis) before the bar, the count or the time is."""
     return Progress(
-        TextColumn("{task.description}"), BarColumn(), MofNCompleteColumn(), TimeElapsedColumn(),
-        console=err, transient=False, disable=not err.is_terminal and not os.environ.get("ASSISTLEARN_PROGRESS"),
+        TextColumn("{task.description}", table_column=Column(no_wrap=True, overflow="ellipsis", max_width=38)),
+        BarColumn(bar_width=16), _Count(table_column=Column(no_wrap=True, min_width=11, justify="right")),
+        TimeElapsedColumn(table_column=Column(no_wrap=True, min_width=7)),
+        console=console or err, transient=False,
+        disable=not (console or err).is_terminal and not os.environ.get("ASSISTLEARN_PROGRESS"),
     )
 
 
@@ -182,14 +202,3 @@ def robot_output(robot: str, stem: Path, out: Path | None = None) -> dict:
         return {}
     key, suffix = outputs[robot]
     return {key: out or stem.with_name(stem.name + suffix)}
-
-
-def _print_table(title: str, header, rows) -> None:
-    table = Table(title=title, title_justify="left")
-    for h in header:
-        table.add_column(h)
-    for row in rows:
-        table.add_row(*[printable(str(c)) for c in row])
-    console.print(table)
-
-

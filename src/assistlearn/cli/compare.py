@@ -9,8 +9,9 @@ import typer
 
 from .._text import plural
 from ..experiments.methods import LIMIT_METHOD
-from ._common import _bars, app, console, number_option, seed_option, user_errors
-from ._experiment import LEARNER_HELP, PROPOSER_HELP, print_wrapped, proposer_option
+from ._common import _Bars, _bars, app, number_option, seed_option, user_errors
+from ._experiment import LEARNER_HELP, PROPOSER_HELP, proposer_option
+from ._tables import format_option, print_tables, say
 
 HELP = (
     "Compare learners over a population of users, per kind of user (LfD+RL only).\n\n"
@@ -34,10 +35,13 @@ def compare_learners(
     proposer: str = typer.Option("oracle", help=PROPOSER_HELP),
     out: Path = typer.Option(Path("out/compare"), help="Folder for compare.json, compare.png and compare.html."),
     activity: str = typer.Option("tea-making", help="Bundled activity name or activity YAML file."),
+    format: str = format_option(),
 ) -> None:
     from ..activities import load_activity
     from ..experiments.compare import CompareConfig, compare_learners as run, total_episodes
-    from ..experiments.compare_report import COMPARE_LEGEND, compare_table_text
+    from .._tables import Column, Table
+    from ..experiments.compare_report import COMPARE_LEGEND, compare_table_header, compare_table_rows
+    from ..experiments.warmup import COMPILING, compile_learners
     from ..users import resolve_users
 
     config = CompareConfig(
@@ -48,13 +52,18 @@ def compare_learners(
     act = load_activity(activity)
     method, chosen = proposer_option(proposer)
     with _bars() as bars:
-        task = bars.add_task(f"{', '.join(config.all_learners)} on {plural(len(config.personalization().users), 'user')}",
-                             total=total_episodes(config))
-        result, files = run(act, chosen, method, config, out, lambda n: bars.advance(task, n))
-    for c in sorted(set(config.compliances), reverse=True):
-        console.print(f"\n{c:.0%} compliance, {method}, {plural(runs, 'run')} x {plural(episodes, 'episode')}")
-        console.print(compare_table_text(result.summaries, c), highlight=False, soft_wrap=True)
-    console.print()
-    print_wrapped(COMPARE_LEGEND)
+        progress = _Bars(bars)
+        progress.stage(COMPILING)
+        compile_learners(act)
+        progress.stage(f"{', '.join(config.all_learners)} on {plural(len(config.personalization().users), 'user')}",
+                       total_episodes(config))
+        result, files = run(act, chosen, method, config, out, progress.advance)
+        progress.close()
+    compliances = sorted(set(config.compliances), reverse=True)
+    tables = [Table(f"{c:.0%} compliance, {method}, {plural(runs, 'run')} x {plural(episodes, 'episode')}",
+                    tuple(Column(h, h, left=i < 2) for i, h in enumerate(compare_table_header(result.summaries, c))),
+                    tuple(compare_table_rows(result.summaries, c)), note=COMPARE_LEGEND if c == compliances[-1] else "")
+              for c in compliances]
+    print_tables(tables, format)
     for name, path in files.items():
-        console.print(f"{name}: {path}")
+        say(format).print(f"{name}: {path}", highlight=False)

@@ -31,6 +31,9 @@ def replay(
 
     with Repository(db, create=False) as repo:
         demo = repo.get(demo_id)
+    if not demo.usable:  # shown all the same: a caregiver may want to see why
+        err.print(f"warning: {demo_id} is unusable ({demo.unusable_reason}); the robot never imitates it, "
+                  "this replay shows what was recorded", highlight=False, soft_wrap=True)
     options = robot_output(robot, Path(file_stem(demo_id)), out)
     with make_robot(robot, **options) as casper:
         display(casper, demo)
@@ -47,10 +50,12 @@ def teach(
     activity: str = typer.Option("tea-making", help="Bundled activity name or activity YAML file."),
     db: str = typer.Option("behaviors.db", help="Repository file or SQLAlchemy URL for the accepted demonstrations."),
     robot: str = typer.Option("console", help="Robot backend that replays each recording: console, audio, sim or rosbag."),
-    out: Path = typer.Option(Path("out/teach"), help="Folder for the sim backend's GIF."),
+    out: Path = typer.Option(Path("out/teach"), help="Folder for the replays: OUT/<demonstration id>.gif (sim), "
+                             "-bag (rosbag) or -audio (audio), each written before its question."),
     recognizer: str = typer.Option("pocketsphinx", help="Speech recognizer for sessions without a transcript."),
 ) -> None:
     """The study's teaching loop: the robot replays each recording; accept, redo with another, or skip."""
+    from .._files import file_stem
     from ..activities import load_activity
     from ..ingest.language_model import transcripts
     from ..ingest.recognize import make_recognizer
@@ -59,13 +64,16 @@ def teach(
     from ..robot.teach import teach as run_teach
 
     act = load_activity(activity)
-    options = robot_output(robot, out / "teach")
-    with Repository(db) as repo, make_robot(robot, **options) as casper:
+
+    def replay_on(demo):  # a robot per replay, closed before its question: the caregiver judges a GIF that exists
+        return make_robot(robot, **robot_output(robot, out / file_stem(demo.id)))
+
+    with Repository(db) as repo:
         said = transcripts(repo.demonstrations(activity=act.name))  # trains the recognizer's model too
-        result = run_teach(act, sessions, repo, casper, recognizer=make_recognizer(recognizer, act, transcripts=said),
+        result = run_teach(act, sessions, repo, replay_on, recognizer=make_recognizer(recognizer, act, transcripts=said),
                            ask=lambda prompt: typer.prompt(prompt.strip(), default="a", show_default=False),
-                           tell=lambda text: console.print(text, highlight=False))
-    console.print(f"accepted {len(result.accepted)} demonstrations into {db}; redone or skipped: {len(result.rejected)}")
+                           tell=lambda text: console.print(text, highlight=False, soft_wrap=True))
+    console.print(f"accepted {plural(len(result.accepted), 'demonstration')} into {db}; redone or skipped: {len(result.rejected)}")
     if result.missing:
         console.print("still without a demonstration:")
         for title in result.missing:
@@ -125,11 +133,19 @@ def _assist(workspace, profile, act, robot: str, interactive: bool, seed: int, m
             f"{r['functioning']}/{r['activity']} ({turn['reward']:+.1f})", highlight=False, soft_wrap=True,
         )  # one line per turn, however wide the terminal
 
+    if not workspace.ready:  # said before the first question: the first session waits for it
+        console.print(f"building the behavior repository and the CART in {workspace.folder} (the first session only) ...",
+                      highlight=False)
     with make_robot(robot, **options) as casper:
         record = run_session(workspace, profile.name, person, casper, seed=seed, max_turns=max_turns, log=log, on_turn=show)
     for note in record["notes"]:
         err.print(note)
-    status = "completed the activity" if record["completed"] else f"stopped after {plural(max_turns, 'turn')}"
+    if record["completed"]:
+        status = "completed the activity"
+    elif "ended" in record:
+        status = f"ended at the keyboard ({record['ended']})"
+    else:
+        status = f"stopped after {plural(max_turns, 'turn')}"
     policy = record["policy"]
     console.print(f"{profile.name}: {status} in {plural(record['n_turns'], 'turn')}, reward {record['total_reward']:+.1f}; "
                   f"policy in {policy['repository']} ({plural(policy['turns'], 'turn')} over {plural(policy['sessions'], 'session')}); "

@@ -8,8 +8,9 @@ from typing import Optional
 import typer
 
 from .._text import plural
-from ._common import DB_HELP, _Bars, _bars, _print_table, app, console, db_option, err, number_option, seed_option, user_errors
-from ._experiment import LEARNER_HELP, PROPOSER_HELP, learner_option, print_wrapped, proposer_option
+from ._common import DB_HELP, _Bars, _bars, app, console, db_option, err, number_option, seed_option, user_errors
+from ._tables import format_option, print_tables, say
+from ._experiment import LEARNER_HELP, PROPOSER_HELP, learner_option, proposer_option
 
 
 @app.command()
@@ -25,33 +26,29 @@ def study(
     alpha_power: float = number_option(0.0, min=0.0, max=1.0, help="Step size alpha * n(s,a)^-p, p in [0, 1]; 0 is the paper's constant 0.3."),
     lam: float = number_option(0.1, min=0.0, max=100.0, help="UCB exploration weight lambda, in [0, 100]."),
     learner: str = typer.Option("pooled", help="The headline's learner: pooled (the default), shared or paper; the paper's learner always runs beside it."),
+    folds: int = typer.Option(10, min=2, help="Folds of the CART's cross-validation (the paper's 10); at most the usable demonstrations."),
+    format: str = format_option(),
 ) -> None:
     """Run the whole study: demonstrations, repository, labels, CART, personalization, report."""
     from ..agents.learners import LEARNER_NAMES, learner_config
     from ..agents.qlearning import QLearningConfig
     from ..errors import UsageError
-    from ..experiments import report
     from ..experiments.pipeline import PipelineConfig, run_pipeline
+    from ..experiments.tables import study_tables
 
     if learner not in LEARNER_NAMES:
         raise UsageError(f"unknown learner {learner!r} (choose from {', '.join(LEARNER_NAMES)})")
     config = PipelineConfig(
         out=out, seed=seed, activity=activity, demos=demos, database=database, episodes=episodes, runs=runs,
-        learner=QLearningConfig(alpha_power=alpha_power, lam=lam), headline=learner_config(learner),
+        learner=QLearningConfig(alpha_power=alpha_power, lam=lam), headline=learner_config(learner), folds=folds,
     )
     with _bars() as bars:
         progress = _Bars(bars)
         results = run_pipeline(config, progress)
         progress.close()
-    _print_table("Learning from demonstration (ours vs the paper)", ("quantity", "ours", "paper"), report.lfd_rows(results))
-    _print_table("Per-behavior rates, 10-fold CV", ("behavior", "TPR", "FPR", "paper TPR", "paper FPR"), report.behavior_rows(results))
-    for title, summary, speedup in report.variant_blocks(results):
-        _print_table(title, report.PERSONALIZATION_HEADER, report.personalization_rows(summary, episodes))
-        for line in report.speedup_lines(speedup):
-            console.print(line)
-    console.print(f"results: {out / 'results.json'}")
-    console.print(f"figures: {out / 'figures'}")
-    console.print(f"report:  {out / 'report.html'}")
+    print_tables(study_tables(results), format)
+    say(format).print(f"results: {out / 'results.json'}\nfigures: {out / 'figures'}\nreport:  {out / 'report.html'}",
+                      highlight=False)
 
 
 @app.command()
@@ -70,6 +67,7 @@ def personalize(
     lam: float = number_option(0.1, min=0.0, max=100.0, help="Q-learning learners (paper, shared) only: UCB exploration weight lambda, in [0, 100]."),
     share_labels: bool = typer.Option(False, "--share-labels", hidden=True, help="Deprecated: --learner shared."),
     tree: Optional[Path] = typer.Option(None, hidden=True, help="Deprecated: --proposer FILE."),
+    format: str = format_option(),
 ) -> None:
     """The personalization experiment alone (Figures 8 and 9): LfD+RL against RL-only, every labeled behavior available.
 
@@ -77,10 +75,10 @@ def personalize(
     summary, speedup, config) and OUT/figures/.
     """
     from ..activities import load_activity
-    from ..experiments import report
-    from ..experiments.compare_report import text_table
     from ..experiments.personalization import PAPER_USERS, PersonalizationConfig
     from ..experiments.personalize import personalize as run
+    from ..experiments.tables import personalize_table, speedup_lines
+    from ..experiments.warmup import COMPILING, compile_learners
     from ..users import resolve_users
 
     if share_labels:
@@ -93,16 +91,18 @@ def personalize(
                                   n_episodes=episodes, seed=seed, learner=config)
     total = len(pconf.users) * len(pconf.compliances) * 2 * runs * episodes
     with _bars() as bars:
-        task = bars.add_task(f"{learner} learner: LfD+RL and RL-only", total=total)
-        data, files = run(act, method, chosen, learner, config, pconf, out, lambda n: bars.advance(task, n))
+        progress = _Bars(bars)
+        progress.stage(COMPILING)
+        compile_learners(act)
+        progress.stage(f"{learner} learner: LfD+RL and RL-only", total)
+        data, files = run(act, method, chosen, learner, config, pconf, out, progress.advance)
+        progress.close()
     summary = data["summary"]
-    console.print(f"Personalization, {learner} learner, {plural(len(pconf.users), 'user')}, {plural(runs, 'run')} x {plural(episodes, 'episode')}")
-    console.print(text_table(report.PERSONALIZE_HEADER, report.personalize_rows(summary)), highlight=False,
-                  soft_wrap=True)
-    print_wrapped(report.PERSONALIZE_LEGEND)
-    for line in report.speedup_lines(data["speedup"]):
-        console.print(line.replace("LfD+RL", "oracle+RL") if chosen.name == "oracle" else line)
-    console.print(f"results: {files['results']}\nfigures: {files['figure8'].parent}")
+    print_tables([personalize_table(summary, f"The {learner} learner, all labeled behaviors, {plural(len(pconf.users), 'user')}, "
+                                             f"{plural(runs, 'run')} x {plural(episodes, 'episode')}")], format)
+    for line in speedup_lines(data["speedup"]):
+        say(format).print(line.replace("LfD+RL", "oracle+RL") if chosen.name == "oracle" else line)
+    say(format).print(f"results: {files['results']}\nfigures: {files['figure8'].parent}", highlight=False)
 
 
 @app.command()
@@ -112,29 +112,30 @@ def optimum(
     compliance: Optional[float] = number_option(None, above=0.0, max=1.0, help="Override the profile's (base) compliance."),
     activity: str = typer.Option("tea-making", help="Bundled activity name or activity YAML file."),
     all_phases: bool = typer.Option(False, "--all-phases", help="A drifting user: the optimal behaviors of every phase, not only the first."),
+    format: str = format_option(),
 ) -> None:
     """The exact optimum of a user model (policy iteration): return, spread, and the optimal path.
 
     A drifting user has one optimum per phase (from the phase's first episode on).
     """
     from ..activities import load_activity
+    from ..experiments.tables import optimal_behavior_table
     from ..users import build_phases, load_profile
     from ..users.mdp import solve
 
     act = load_activity(activity)
     phases = build_phases(act, load_profile(user), compliance)
+    tables = []
     for i, phase in enumerate(phases):
         sol = solve(phase.model)
         where = f"from episode {phase.from_episode}: " if len(phases) > 1 else ""
-        console.print(f"{where}expected cumulative reward {sol.expected_return:.4f} (std {sol.return_std:.4f}); "
-                      f"discounted value {sol.discounted_value:.4f}")
+        say(format).print(f"{where}expected cumulative reward {sol.expected_return:.4f} (std {sol.return_std:.4f}); "
+                          f"discounted value {sol.discounted_value:.4f}")
         if i > 0 and not all_phases:
             continue
-        rows = [(act.state_names(s)["step"], act.state_names(s)["functioning"], act.state_names(s)["activity"],
-                 " / ".join(act.action_names(int(sol.policy[s])).values())) for s in range(act.n_states) if sol.reach[s]]
         title = "Optimal behavior in the states an optimal policy reaches"
-        _print_table(title + (f", from episode {phase.from_episode}" if len(phases) > 1 else ""),
-                     ("step", "functioning", "activity", "labeled behavior"), rows)
+        tables.append(optimal_behavior_table(act, sol, title + (f", from episode {phase.from_episode}" if len(phases) > 1 else "")))
+    print_tables(tables, format)
 
 
 @app.command("list")

@@ -7,6 +7,7 @@ line per user (mean over runs), the optimum dashed. Table 4 as a bar chart.
 
 from __future__ import annotations
 
+import textwrap
 from pathlib import Path
 from typing import Mapping, Sequence
 
@@ -17,12 +18,20 @@ from matplotlib.figure import Figure
 from .._files import save_figure
 from .personalization import curve_key
 
+SHORTFALL_FLOOR = -3.0
+"""The lowest shortfall shown (the figure says so when a curve goes below it)."""
+
 METHOD_TITLES = {"lfd_rl": "LfD + RL", "rl_only": "RL only", "oracle_rl": "oracle + RL"}
 
 
 def _save(fig: Figure, path: str | Path, dpi: int = 130) -> Path:
     FigureCanvasAgg(fig)
     return save_figure(fig, path, dpi=dpi)
+
+
+def _title(fig: Figure, text: str) -> None:
+    """A title wrapped to the figure's width (a long one would run off both sides)."""
+    fig.suptitle(textwrap.fill(text, int(11 * fig.get_figwidth())), fontsize=11)
 
 
 def _panels(result: Mapping, metric: str, ylabel: str, path, log_y: bool, methods: Sequence[str] | None = None,
@@ -33,17 +42,21 @@ def _panels(result: Mapping, metric: str, ylabel: str, path, log_y: bool, method
     compliances = sorted({r["compliance"] for r in records}, reverse=True)
     users = list(dict.fromkeys(r["user"] for r in records))
     fig = Figure(figsize=(5.2 * len(methods), 3.6 * len(compliances)), layout="constrained")
-    axes = fig.subplots(len(compliances), len(methods), squeeze=False, sharey="row")
+    # Each panel its own scale: RL-only's first episodes (hundreds of turns) would flatten LfD+RL's.
+    axes = fig.subplots(len(compliances), len(methods), squeeze=False)
     letters = iter("abcdefghijklmnop")
     for i, c in enumerate(compliances):
         for j, m in enumerate(methods):
             ax = axes[i, j]
+            rec = [r for r in records if r["method"] == m and r["compliance"] == c]
+            optima = {r["user"]: r["optimal_return"] for r in rec}
             for u in users:
                 y = np.asarray(curves[curve_key(m, c, u)][metric])
-                ax.plot(np.arange(1, len(y) + 1), y, lw=1.0, label=u)
-            rec = [r for r in records if r["method"] == m and r["compliance"] == c]
-            if metric == "returns" and rec:
-                ax.axhline(rec[0]["optimal_return"], color="k", ls="--", lw=1, label="optimum")
+                line, = ax.plot(np.arange(1, len(y) + 1), y, lw=1.0, label=u)
+                if metric == "returns" and len(set(optima.values())) > 1 and u in optima:  # each user's own optimum
+                    ax.axhline(optima[u], color=line.get_color(), ls="--", lw=0.8)
+            if metric == "returns" and len(set(optima.values())) == 1:
+                ax.axhline(next(iter(optima.values())), color="k", ls="--", lw=1, label="optimum")
             for r in rec:
                 if r["convergence_episode"] is not None:
                     ax.axvline(r["convergence_episode"] + 1, color="0.6", lw=0.6, ls=":")
@@ -57,7 +70,8 @@ def _panels(result: Mapping, metric: str, ylabel: str, path, log_y: bool, method
             ax.grid(alpha=0.3)
     axes[0, -1].legend(fontsize=7, loc="lower right" if metric == "returns" else "upper right")
     who = f"{learner}: " if learner else ""
-    fig.suptitle(f"{who}{ylabel} per episode (mean over {records[0]['n_runs']} runs; dotted: convergence)", fontsize=11)
+    optimum = "; dashed: the optimum" if metric == "returns" else ""
+    _title(fig, f"{who}{ylabel} per episode (mean over {records[0]['n_runs']} runs; dotted: convergence{optimum})")
     return _save(fig, path)
 
 
@@ -67,7 +81,8 @@ def plot_cumulative_reward(result: Mapping, path: str | Path, methods: Sequence[
     return _panels(result, "returns", "cumulative reward", path, log_y=False, methods=methods, learner=learner)
 
 
-def plot_shortfall(result: Mapping, path: str | Path, window: int = 20, methods: Sequence[str] | None = None) -> Path:
+def plot_shortfall(result: Mapping, path: str | Path, window: int = 20, methods: Sequence[str] | None = None,
+                   learner: str | None = None) -> Path:
     """Figure 8 seen near the optimum: cumulative reward minus the user's optimum, smoothed.
 
     At Figure 8's full scale a learner that still causes a lapse or two per
@@ -90,7 +105,7 @@ def plot_shortfall(result: Mapping, path: str | Path, window: int = 20, methods:
                 ax.plot(np.arange(1, len(y) + 1), y - r["optimal_return"], lw=1.0, label=r["user"])
             ax.axhline(0.0, color="k", ls="--", lw=1)
             ax.axhline(-0.4, color="0.5", ls=":", lw=1)
-            ax.set_ylim(-3.0, 0.5)
+            ax.set_ylim(SHORTFALL_FLOOR, 0.5)
             ax.set_xscale("log")
             ax.set_title(f"{METHOD_TITLES.get(m, m)}, {c:.0%} compliance", fontsize=10)
             ax.set_xlabel(f"first episode of a {window}-episode window")
@@ -98,13 +113,17 @@ def plot_shortfall(result: Mapping, path: str | Path, window: int = 20, methods:
                 ax.set_ylabel("reward minus optimum")
             ax.grid(alpha=0.3)
     axes[0, -1].legend(fontsize=7, loc="lower right")
-    fig.suptitle("Shortfall from the optimal policy (dotted: one undesirable state per episode)", fontsize=11)
+    lowest = min((float(np.min(line.get_ydata())) for ax in axes.flat for line in ax.get_lines() if len(line.get_ydata())),
+                 default=0.0)
+    clipped = f"; y clipped at {SHORTFALL_FLOOR:g}, lower values off the plot" if lowest < SHORTFALL_FLOOR else ""
+    who = f"{learner}: " if learner else ""
+    _title(fig, f"{who}shortfall from the optimal policy (dotted: one undesirable state per episode{clipped})")
     return _save(fig, path)
 
 
-def plot_steps(result: Mapping, path: str | Path, methods: Sequence[str] | None = None) -> Path:
-    """The paper's Figure 9 from a personalization result dict."""
-    return _panels(result, "steps", "steps to complete the activity", path, log_y=True, methods=methods)
+def plot_steps(result: Mapping, path: str | Path, methods: Sequence[str] | None = None, learner: str | None = None) -> Path:
+    """The paper's Figure 9 from a personalization result dict (``learner`` names it in the title)."""
+    return _panels(result, "steps", "steps to complete the activity", path, log_y=True, methods=methods, learner=learner)
 
 
 def plot_label_distribution(labels: Mapping[str, Mapping[str, int]], path: str | Path, paper: Mapping | None = None) -> Path:

@@ -36,6 +36,7 @@ from ..states import MovementLabel, SpeechLabel
 from .learned import Learned, VariantRun
 from .paper import PAPER_LABELS, PAPER_LFD, PAPER_PERSONALIZATION
 from .personalization import PAPER_USERS, PersonalizationConfig, run_personalization, speedups, summarize
+from .warmup import COMPILING, compile_learners
 
 
 class Progress(Protocol):
@@ -84,6 +85,8 @@ class PipelineConfig:
     """Simulated-study parameters; ``None`` is the default study with ``seed``."""
     cart_encoding: str = "onehot"
     """State encoding of the CART (see docs/lfd.md)."""
+    folds: int = 10
+    """Folds of the CART's cross-validation (the paper's 10); at most the usable demonstrations."""
 
     def personalization(self) -> PersonalizationConfig:
         """The settings of the study's personalization runs (the paper's learner)."""
@@ -190,11 +193,18 @@ def _learn(config: PipelineConfig, activity: Activity, repo: Repository, thresho
             f"no usable demonstration of {activity.name!r} to learn from",
             file=config.demos if config.demos is not None else repo.location,  # a URL without its password
         )
+    if len(usable) < config.folds:
+        fewer = f", or fewer folds with --folds (2 to {len(usable)})" if len(usable) >= 2 else " (at least 2)"
+        raise DemonstrationError(
+            f"{len(usable)} usable demonstration{'s are' if len(usable) != 1 else ' is'} too few for "
+            f"{config.folds}-fold cross-validation: give more demonstrations{fewer}",
+            file=config.demos if config.demos is not None else repo.location,
+        )
 
-    progress.stage("CART: 10-fold cross-validation")
+    progress.stage(f"CART: {config.folds}-fold cross-validation")
     X, y = state_features(activity, usable)
     cart = CARTPolicy.for_activity(activity, encoding=config.cart_encoding, random_state=config.seed)
-    cv = cross_validate_policy(cart, X, y, n_splits=10, seed=config.seed, classes=list(activity.behavior_ids))
+    cv = cross_validate_policy(cart, X, y, n_splits=config.folds, seed=config.seed, classes=list(activity.behavior_ids))
     policy = CARTPolicy.for_activity(activity, encoding=config.cart_encoding, random_state=config.seed).fit(X, y)
     policy.save(work / "models" / "cart.skops")
     cart_path = out / "models" / "cart.skops"  # where it will be once the run is complete
@@ -203,6 +213,8 @@ def _learn(config: PipelineConfig, activity: Activity, repo: Repository, thresho
     available = available_actions(activity, repo.labeled_behaviors(activity=activity.name))
     pconf = config.personalization()
     total = len(config.users) * len(config.compliances) * 2 * config.runs * config.episodes
+    progress.stage(COMPILING)
+    compile_learners(activity)
     progress.stage("personalization: Q-learning with UCB", total)
     optima: dict = {}
     result = run_personalization(
@@ -249,6 +261,7 @@ def _learn(config: PipelineConfig, activity: Activity, repo: Repository, thresho
             "n_demonstrators": len({d.demonstrator for d in demos}),
             "unusable_reasons": _reasons(demos),
             "cv_accuracy": cv.accuracy,
+            "folds": config.folds,
             "per_behavior": cv.to_dict()["per_behavior"],
             "confusion": cv.to_dict()["confusion"],
             "cv_notes": cv.to_dict().get("notes", []),

@@ -76,13 +76,25 @@ class SimulatedUser:
         return nxt, reward, terminated
 
 
+class SessionEnded(Exception):
+    """The person at the keyboard ended the session (``q``, ``quit``, or the end of input, Ctrl-D)
+    before answering this turn: the session stops there, its completed turns kept."""
+
+
+QUIT_WORDS = ("q", "quit", "exit")
+HELP_WORDS = ("?", "help")
+
+
 class TypedUser:
     """A person at the keyboard types the user's new functioning and activity state.
 
-    ``ask(prompt) -> str`` reads a line (``input`` by default). An unknown name
-    gets a clear message and the question again. The step advances as the
-    activity says: when the user is focused and completed the step.
+    ``ask(prompt) -> str`` reads a line (``input`` by default). ``?`` or an entry not
+    understood lists the valid states and asks again; ``q``, ``quit`` or the end of input
+    (Ctrl-D: ``ask`` raises ``EOFError``) ends the session (:class:`SessionEnded`). The step
+    advances as the activity says: when the user is focused and completed the step.
     """
+
+    PROMPT = "user state (functioning activity, e.g. 'focused completed'; ? lists them, q ends): "
 
     def __init__(self, activity: Activity, ask: Callable[[str], str] = input, tell: Callable[[str], None] = print) -> None:
         self.activity = activity
@@ -90,18 +102,34 @@ class TypedUser:
         self.tell = tell
         self.reward = UserModel.reward_table(activity.n_steps)
 
+    @staticmethod
+    def valid_states() -> str:
+        """The names a person may type, and how to end the session."""
+        return (f"functioning: {', '.join(f.value for f in FunctioningState)}; "
+                f"activity: {', '.join(a.value for a in ActivityState)}; q or quit (or Ctrl-D) ends the session")
+
     def reset(self, episode: int = 0) -> int:
+        self.tell("after each behavior of the robot, type the user's state: " + self.valid_states())
         return self.activity.encode(*self.activity.start)
 
     def _read(self) -> tuple[FunctioningState, ActivityState]:
         while True:
-            text = self.ask("user state (functioning activity, e.g. 'focused completed'): ").strip().lower()
-            parts = text.replace(",", " ").split()
             try:
-                if len(parts) != 2:
-                    raise ValueError("type two names: a functioning state and an activity state")
+                text = self.ask(self.PROMPT).strip().lower()
+            except EOFError:
+                raise SessionEnded("end of input") from None
+            if text in QUIT_WORDS:
+                raise SessionEnded(text)
+            if text in HELP_WORDS:
+                self.tell(self.valid_states())
+                continue
+            parts = text.replace(",", " ").split()
+            if len(parts) != 2:
+                self.tell("not understood: type two names, a functioning state and an activity state; " + self.valid_states())
+                continue
+            try:
                 return FunctioningState.parse(parts[0]), ActivityState.parse(parts[1])
-            except ValueError as exc:
+            except ValueError as exc:  # names the choices
                 self.tell(f"not understood: {exc}")
 
     def respond(self, state: int, action: int) -> tuple[int, float, bool]:
@@ -139,6 +167,11 @@ class Workspace:
     @property
     def repository(self) -> Path:
         return self.folder / "behaviors.db"
+
+    @property
+    def ready(self) -> bool:
+        """Whether the repository and the CART are there (else :meth:`prepare` builds them first)."""
+        return (self.db is not None or self.repository.exists()) and (self.folder / "cart.skops").exists()
 
     def prepare(self, seed: int = 0) -> tuple[Repository, CARTPolicy]:
         """Open the repository and the CART, building both on first use (and saying so)."""
@@ -292,7 +325,11 @@ def _run_session(workspace: Workspace, user_name: str, user: User, robot: Robot,
             if on_choice is not None:
                 on_choice(choice)
             display(robot, choice)
-            nxt, reward, done = user.respond(state, action)
+            try:
+                nxt, reward, done = user.respond(state, action)
+            except SessionEnded as end:
+                record["ended"] = str(end)  # by the person at the keyboard, before answering this turn
+                break
             turn = {
                 "turn": len(turns) + 1, "state": activity.state_names(state), "behavior": labeled,
                 "source": choice.source, "words": choice.words.id, "gesture": choice.gesture.id,

@@ -59,6 +59,11 @@ class AudioRobot(Robot):
         self._player: str | None = None
         self._warned = False
 
+    @property
+    def output(self) -> Path:
+        """The folder of WAV files this robot writes."""
+        return self.out_dir
+
     def _say(self, text: str, when: float, start: float) -> Path:
         slug = "-".join(re.findall(r"[a-z0-9]+", text.lower())[:5])[:40] or "utterance"
         path = self.out_dir / f"{len(self.paths):03d}-{slug}.wav"

@@ -118,6 +118,11 @@ class RosbagRobot(Robot):
         header = t["std_msgs/msg/Header"](stamp=t["builtin_interfaces/msg/Time"](sec=0, nanosec=0), frame_id="")
         return t[TRAJECTORY](header=header, joint_names=list(trajectory.names), points=points)
 
+    @property
+    def output(self) -> Path:
+        """The bag folder this robot writes."""
+        return self.path
+
     def _say(self, text: str, when: float, start: float) -> None:
         self._write("speech", self._string(text), when)
 

@@ -134,6 +134,11 @@ class SimRobot(Robot):
         row = cls.HEIGHT - (cls.BOTTOM + p[..., 2] * cls.SCALE)
         return np.stack([column, row], axis=-1)
 
+    @property
+    def output(self) -> Path:
+        """The GIF this robot writes."""
+        return self.path
+
     # -- hooks: keep the timeline ---------------------------------------------------------
     def _say(self, text: str, when: float, start: float) -> None:
         self._speech.append((start, self.speech_until, text))
