@@ -9,7 +9,7 @@ import typer
 
 from .._text import plural
 from ..errors import UsageError
-from ._common import console, demos_app, err, ingest_app, number_option, repo_app, seed_option, user_errors
+from ._common import console, db_option, demos_app, err, ingest_app, number_option, repo_app, seed_option, user_errors
 from ._tables import demonstration_tables, format_option, print_tables, say
 
 
@@ -59,7 +59,7 @@ def demos_check(
 @user_errors
 def repo_import(
     file: Path = typer.Argument(..., help="JSON Lines file of demonstrations."),
-    db: str = typer.Option("behaviors.db", help="Repository file or SQLAlchemy URL."),
+    db: str = db_option(),
     activity: str = typer.Option("tea-making", help="Bundled activity name or activity YAML file."),
     label: bool = typer.Option(True, help="Label speech and movement before importing."),
 ) -> None:
@@ -84,7 +84,7 @@ def repo_import(
 @user_errors
 def repo_export(
     out: Path = typer.Argument(..., help="JSON Lines file to write."),
-    db: str = typer.Option("behaviors.db", help="Repository file or SQLAlchemy URL."),
+    db: str = db_option(),
 ) -> None:
     """Export every demonstration as JSON Lines, in import order."""
     from ..demonstrations.jsonl import write_jsonl
@@ -96,10 +96,25 @@ def repo_export(
     console.print(f"{plural(len(demos), 'demonstration')} -> {out}")
 
 
+@repo_app.command("upgrade")
+@user_errors
+def repo_upgrade(db: str = db_option()) -> None:
+    """Bring a repository to this assistlearn's schema in one transaction (creating it if new)."""
+    from ..repository.opening import upgrade_repository
+
+    info = upgrade_repository(db)
+    if info.before is None:
+        console.print(f"created the repository {info.location} at schema revision {info.after}", highlight=False)
+    elif info.before == info.after:
+        console.print(f"{info.location} is at schema revision {info.after}: nothing to upgrade", highlight=False)
+    else:
+        console.print(f"upgraded {info.location} from schema revision {info.before} to {info.after}", highlight=False)
+
+
 @repo_app.command("list")
 @user_errors
 def repo_list(
-    db: str = typer.Option("behaviors.db", help="Repository file or SQLAlchemy URL."),
+    db: str = db_option(),
     behavior: Optional[str] = typer.Option(None, help="Only this behavior."),
     speech: Optional[str] = typer.Option(None, help="Only this speech label."),
     movement: Optional[str] = typer.Option(None, help="Only this movement label."),

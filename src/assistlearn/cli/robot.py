@@ -8,7 +8,7 @@ from typing import Optional
 import typer
 
 from .._text import plural
-from ._common import app, console, err, robot_output, seed_option, user_errors
+from ._common import DB_HELP, app, console, db_option, err, robot_output, seed_option, user_errors
 
 MAX_TURNS = 10_000
 """The most turns a session may take: a session is one episode, and an episode of the
@@ -19,7 +19,7 @@ experiments stops there too (``PersonalizationConfig.max_episode_steps``)."""
 @user_errors
 def replay(
     demo_id: str = typer.Argument(..., help="Id of a demonstration in the repository."),
-    db: str = typer.Option("out/study/behaviors.db", help="Repository file or SQLAlchemy URL."),
+    db: str = db_option(),
     robot: str = typer.Option("console", help="Robot backend: console, audio, sim or rosbag."),
     out: Optional[Path] = typer.Option(None, help="Output: the GIF (sim), the bag folder (rosbag) or the WAV folder (audio)."),
 ) -> None:
@@ -48,7 +48,7 @@ def replay(
 def teach(
     sessions: Path = typer.Option(..., "--from", help="A folder of recorded session folders (see `ingest session`)."),
     activity: str = typer.Option("tea-making", help="Bundled activity name or activity YAML file."),
-    db: str = typer.Option("behaviors.db", help="Repository file or SQLAlchemy URL for the accepted demonstrations."),
+    db: str = db_option(help=DB_HELP + " The accepted demonstrations go there."),
     robot: str = typer.Option("console", help="Robot backend that replays each recording: console, audio, sim or rosbag."),
     out: Path = typer.Option(Path("out/teach"), help="Folder for the replays: OUT/<demonstration id>.gif (sim), "
                              "-bag (rosbag) or -audio (audio), each written before its question."),
@@ -95,6 +95,10 @@ def assist(
     out: Path = typer.Option(Path("out/assist"), help="Working folder: repository, CART, policies, session logs."),
     max_turns: int = typer.Option(500, min=1, max=MAX_TURNS, help=f"Stop a session after this many turns (at most {MAX_TURNS:,}: one episode's limit)."),
     learner: str = typer.Option("pooled", help="Learner of a new policy: pooled (the default), shared or paper; a stored policy keeps its own."),
+    db: Optional[str] = db_option(None, DB_HELP + " Default: OUT/behaviors.db, built from the simulated study on first use."),
+    robot_id: Optional[str] = typer.Option(None, "--robot-id", help="This robot's name, stored with each turn and the "
+                                           "policy; with one, several robots may assist one user at once."),
+    sessions: int = typer.Option(1, min=1, max=10_000, help="Run this many sessions one after the other."),
 ) -> None:
     """Run one assistance session; the user's policy keeps learning across sessions."""
     from .._files import create_unique, file_stem
@@ -109,12 +113,13 @@ def assist(
         raise UsageError(f"unknown learner {learner!r} (choose from {', '.join(LEARNER_NAMES)})")
     act = load_activity(activity)
     profile = load_profile(user)
-    workspace = Workspace(out, act, learner_config(learner))
-    with workspace.session_lock(profile.name):  # a second session of this user now is refused
-        # A new name, created exclusively: never an earlier session's (a name from a file is never a path).
-        log = create_unique(out / "sessions", file_stem(profile.name), ".json",
-                            '{"interrupted": true, "turns": []}\n')
-        _assist(workspace, profile, act, robot, interactive, seed, max_turns, out, log)
+    workspace = Workspace(out, act, learner_config(learner), db=db, robot_id=robot_id)
+    with workspace.session_lock(profile.name):  # a second session of this user now is refused (without --robot-id)
+        for _ in range(sessions):
+            # A new name, created exclusively: never an earlier session's (a name from a file is never a path).
+            log = create_unique(out / "sessions", file_stem(profile.name), ".json",
+                                '{"interrupted": true, "turns": []}\n')
+            _assist(workspace, profile, act, robot, interactive, seed, max_turns, out, log)
 
 
 def _assist(workspace, profile, act, robot: str, interactive: bool, seed: int, max_turns: int, out: Path, log: Path) -> None:
@@ -140,6 +145,7 @@ def _assist(workspace, profile, act, robot: str, interactive: bool, seed: int, m
         record = run_session(workspace, profile.name, person, casper, seed=seed, max_turns=max_turns, log=log, on_turn=show)
     for note in record["notes"]:
         err.print(note)
+    workspace.notes.clear()  # said once, not again after the next session
     if record["completed"]:
         status = "completed the activity"
     elif "ended" in record:
@@ -147,7 +153,8 @@ def _assist(workspace, profile, act, robot: str, interactive: bool, seed: int, m
     else:
         status = f"stopped after {plural(max_turns, 'turn')}"
     policy = record["policy"]
-    console.print(f"{profile.name}: {status} in {plural(record['n_turns'], 'turn')}, reward {record['total_reward']:+.1f}; "
+    who = profile.name if record["robot"] is None else f"{profile.name} (robot {record['robot']})"
+    console.print(f"{who}: {status} in {plural(record['n_turns'], 'turn')}, reward {record['total_reward']:+.1f}; "
                   f"policy in {policy['repository']} ({plural(policy['turns'], 'turn')} over {plural(policy['sessions'], 'session')}); "
                   f"log {log}", highlight=False)
 
