@@ -1,0 +1,173 @@
+"""``personalize`` and ``compare-learners`` killed part-way, run twice at once, asked for too much.
+
+Like ``study`` (``test_faults_study.py``), each writes its outputs into a private
+``.<kind>-*.tmp`` folder inside ``--out`` and moves them in whole. A real command
+runs in a subprocess over a folder holding a complete earlier run and is SIGKILLed
+at several points: the folder then holds the earlier outputs byte for byte, or (a
+kill after every output was written) the next run moves the new ones in whole. A
+second run on the folder is refused with one line; a run too big for memory, or
+counts too big for the disk, are refused before anything is written. The outputs
+name no absolute path, and every file is the owner's only.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import shutil
+import signal
+import stat
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import pytest
+
+from cli_support import snapshot
+
+from assistlearn._outputs import COMPLETE, recover
+
+SMALL = ("--compliance", "1", "--episodes", "20", "--runs", "1")
+COMMANDS = {
+    # Long enough to be killed while it learns; the earlier run is a small one.
+    "personalize": ("personalize", "--users", "user1,user4"),
+    "compare": ("compare-learners", "--population", "user1,user4", "--learners", "paper"),
+}
+LONG = ("--episodes", "400", "--runs", "4")
+ENDLESS = ("--episodes", "20000", "--runs", "5")  # killed long before it could end
+
+
+def command(kind: str, out: Path, *more: str) -> subprocess.Popen:
+    argv = [sys.executable, "-m", "assistlearn", *COMMANDS[kind], "--out", str(out), *more]
+    env = {k: v for k, v in os.environ.items() if k not in ("ASSISTLEARN_DEBUG", "ASSISTLEARN_PROGRESS")}
+    return subprocess.Popen(argv, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True, env=env)
+
+
+def finish(proc: subprocess.Popen, timeout: float = 120) -> str:
+    _, stderr = proc.communicate(timeout=timeout)
+    return stderr
+
+
+def outputs(out: Path) -> dict[str, str]:
+    return {k: v for k, v in snapshot(out).items() if not k.startswith(".")}
+
+
+def work_folders(out: Path, kind: str) -> list[Path]:
+    return list(out.glob(f".{kind}-*.tmp"))
+
+
+def wait_until(ready, proc: subprocess.Popen, timeout: float = 60) -> None:
+    deadline = time.monotonic() + timeout
+    while not ready():
+        assert proc.poll() is None and time.monotonic() < deadline, proc.stderr.read() if proc.stderr else ""
+        time.sleep(0.01)
+
+
+@pytest.fixture(scope="module")
+def earlier(tmp_path_factory) -> dict[str, Path]:
+    """A complete small run of each command, written under the most permissive umask."""
+    old = os.umask(0o000)
+    try:
+        outs = {kind: tmp_path_factory.mktemp(kind) / "out" for kind in COMMANDS}
+        procs = {kind: command(kind, out, *SMALL, "--seed", "7") for kind, out in outs.items()}
+        for proc in procs.values():
+            assert proc.wait(timeout=300) == 0, proc.stderr.read()
+    finally:
+        os.umask(old)
+    return outs
+
+
+@pytest.fixture
+def folder(earlier, request, tmp_path) -> Path:
+    out = tmp_path / "out"
+    shutil.copytree(earlier[request.param], out)
+    return out
+
+
+@pytest.mark.parametrize(("folder", "at"), [("personalize", "start"), ("personalize", "writing"),
+                                            ("compare", "learning"), ("compare", "writing")], indirect=["folder"])
+def test_a_killed_run_leaves_the_earlier_outputs_or_the_new_ones_whole(folder, request, at) -> None:
+    kind = request.node.callspec.params["folder"]
+    before = outputs(folder)
+    stale = folder / f".{kind}-stale.tmp"
+    stale.mkdir()
+    (stale / "results.json").write_text("{}")  # a killed run's leftovers: the next run removes them
+    proc = command(kind, folder, *LONG)
+    wait_until(lambda: [p.name for p in work_folders(folder, kind)] not in ([], [stale.name]), proc)
+    if at == "learning":
+        time.sleep(1.5)
+    elif at == "writing":  # the first output inside the run's own folder: figures are being written
+        wait_until(lambda: any(any(w.iterdir()) for w in work_folders(folder, kind)), proc, timeout=120)
+    ended = proc.poll() is not None  # it finished first: its outputs are all in
+    os.kill(proc.pid, signal.SIGKILL)
+    proc.wait(timeout=10)
+    assert not stale.exists()
+    complete = ended or any((w / COMPLETE).exists() for w in work_folders(folder, kind))
+    if not complete:
+        assert outputs(folder) == before
+    recover(folder)  # what the next run does first
+    assert not work_folders(folder, kind)
+    after = outputs(folder)
+    assert after == before or (complete and sorted(after) == sorted(before) and after != before)
+
+
+@pytest.mark.parametrize("folder", list(COMMANDS), indirect=True)
+def test_a_second_run_on_the_folder_is_refused(folder, request) -> None:
+    kind = request.node.callspec.params["folder"]
+    before = outputs(folder)
+    first = command(kind, folder, *ENDLESS)
+    try:
+        wait_until(lambda: bool(work_folders(folder, kind)), first)
+        for other in COMMANDS:  # the same command, or the other one on the same folder
+            stderr = finish(command(other, folder, *SMALL))
+            (line,) = stderr.strip().splitlines()
+            assert line.startswith("error: in use by another process") and str(folder) in line, line
+    finally:
+        first.kill()
+        first.wait(timeout=10)
+    assert outputs(folder) == before
+
+
+def test_runs_too_big_are_refused_before_anything_is_written(tmp_path) -> None:
+    cases = [
+        ((*COMMANDS["personalize"], "--episodes", "1000000000"), "--episodes"),
+        ((*COMMANDS["compare"], "--runs", str(10**12)), "--runs"),
+        (("demos", "simulate", str(tmp_path / "d" / "d.jsonl"), "--demonstrators", str(10**9)), "--demonstrators"),
+        (("users", "generate", "--kind", "global", "--n", str(10**15)), "--n"),
+    ]
+    for argv, option in cases:
+        out = ("--out", str(tmp_path / "out")) if argv[0] != "demos" else ()
+        done = subprocess.run([sys.executable, "-m", "assistlearn", *argv, *out], capture_output=True, text=True,
+                              timeout=120)
+        assert done.returncode == 2, done.stderr
+        (line,) = done.stderr.strip().splitlines()
+        assert line.startswith("error: ") and "GB" in line and option in line, line
+    assert list(tmp_path.iterdir()) == []
+
+
+@pytest.mark.parametrize("kind", list(COMMANDS))
+def test_outputs_name_paths_within_the_folder_and_are_private(earlier, kind) -> None:
+    out = earlier[kind]
+    for path in out.rglob("*"):
+        assert stat.S_IMODE(path.stat().st_mode) == (0o700 if path.is_dir() else 0o600), path
+        if path.suffix in (".json", ".html"):
+            assert str(out.parent) not in path.read_text(encoding="utf-8"), path  # no absolute path
+    results = json.loads((out / ("results.json" if kind == "personalize" else "compare.json")).read_text())
+    assert results["config"]["users"] == ["user1", "user4"]
+
+
+def test_study_outputs_and_sim_replays_are_private(study, tmp_path) -> None:
+    """The study's models, figures and report, and the sim robot's GIF of a session: 0600, folders 0700."""
+    out = study[0]
+    assert (out / "models" / "cart.skops").exists()
+    for path in [out, *out.rglob("*")]:
+        assert stat.S_IMODE(path.stat().st_mode) == (0o700 if path.is_dir() else 0o600), path
+    work = tmp_path / "assist"
+    done = subprocess.run([sys.executable, "-m", "assistlearn", "assist", "--user", "user4", "--robot", "sim",
+                           "--max-turns", "2", "--out", str(work)], capture_output=True, text=True, timeout=300,
+                          preexec_fn=lambda: os.umask(0o000))
+    assert done.returncode == 0, done.stderr
+    gifs = list(work.rglob("*.gif"))
+    assert gifs and all(stat.S_IMODE(g.stat().st_mode) == 0o600 for g in gifs), gifs
+    assert all(stat.S_IMODE(d.stat().st_mode) == 0o700 for d in [work, *work.rglob("*")] if d.is_dir())
