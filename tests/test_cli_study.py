@@ -9,6 +9,7 @@ second studies, which must fail and change nothing, run in-process (``cli_suppor
 from __future__ import annotations
 
 import base64
+import html
 import json
 import re
 import shutil
@@ -115,9 +116,9 @@ def test_report_references_every_figure(study) -> None:
         assert (f"id='{link[1:]}'" in page) if link.startswith("#") else (out / link).exists(), link
     # The headline first; every table and figure names its learner and its labeled behaviors.
     assert page.index("Headline: episodes until LfD+RL") < page.index("<h2 id='lfd'>")
-    for caption in re.findall(r"<caption>(.*?)</caption>", page)[3:]:  # after the headline and the two LfD tables
+    for caption in map(html.unescape, re.findall(r"<caption>(.*?)</caption>", page)[3:]):  # after the headline, the LfD tables
         assert "labeled behaviors" in caption and ("learner" in caption or caption.startswith("Preferred")), caption
-    for caption in re.findall(r"<figcaption>(.*?)</figcaption>", page):
+    for caption in map(html.unescape, re.findall(r"<figcaption>(.*?)</figcaption>", page)):
         assert "learner" in caption or "repository's usable demonstrations" in caption, caption
 
 
