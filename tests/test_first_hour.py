@@ -129,3 +129,11 @@ def test_the_readme_commands_run_on_the_examples(tmp_path, args) -> None:
                        cwd=tmp_path)
     assert done.returncode == 0, done.stderr
     assert "usable ->" in done.stdout or "2 utterances ->" in done.stdout, done.stdout
+
+
+def test_teach_refuses_sessions_already_in_the_repository_before_asking(tmp_path) -> None:
+    db = tmp_path / "b.db"
+    assert assistlearn("ingest", "session", EXAMPLES / "sessions", "--db", db).returncode == 0
+    again = assistlearn("teach", "--from", EXAMPLES / "sessions", "--db", db, input="")
+    assert again.returncode == 2 and "id is already in the repository" in again.stderr
+    assert "accept, redo or skip" not in again.stdout  # nobody was asked to judge a replay first

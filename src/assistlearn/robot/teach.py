@@ -20,6 +20,7 @@ from typing import Callable
 
 from ..activities import Activity
 from ..demonstrations.record import Demonstration
+from ..errors import DemonstrationError
 from ..ingest.recognize import Recognizer
 from ..ingest.session import read_sessions
 from ..labeling import import_labeled
@@ -102,6 +103,10 @@ def teach(
     :attr:`~.interface.Robot.output`) before the caregiver is asked to judge it.
     """
     recorded = read_sessions(sessions, activity, recognizer)  # every file is checked before the robot moves
+    held = {d.id for d in repo.demonstrations()}  # and every id, before the caregiver judges anything
+    for demo in recorded:
+        if demo.id in held:
+            raise DemonstrationError("id is already in the repository", file=sessions, record=demo.id, field="id")
     result = TeachingResult()
     for entry in activity.demonstrations:
         title = f"{entry.number}. {entry.text}"
