@@ -94,7 +94,7 @@ class TypedUser:
     advances as the activity says: when the user is focused and completed the step.
     """
 
-    PROMPT = "user state (functioning activity, e.g. 'focused completed'; ? lists them, q ends): "
+    PROMPT = "user state (e.g. 'focused completed'; ? lists them, q ends): "
 
     def __init__(self, activity: Activity, ask: Callable[[str], str] = input, tell: Callable[[str], None] = print) -> None:
         self.activity = activity
