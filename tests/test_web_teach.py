@@ -4,6 +4,7 @@ skip; foreign file names and uploads over the limit are refused with nothing wri
 from __future__ import annotations
 
 import pytest
+from audio_support import synthesize
 from session_support import make_session
 from starlette.testclient import TestClient
 
@@ -48,6 +49,22 @@ def test_an_uploaded_session_is_replayed_and_accepted(db, session):
         demo = repo.get("kettle-web-1")
         assert demo.speech_label is not None and demo.movement_label is not None and demo.usable
         assert [e.action for e in audit_log(repo, target="kettle-web-1")] == ["teach.accept"]
+
+
+def test_an_uploaded_recording_is_recognized_kept_and_played(db, tmp_path):
+    folder = make_session(tmp_path / "spoken", id_="kettle-spoken", text=None)
+    synthesize("Now turn the kettle on.", folder / "talk.wav")
+    files = {"scenario": ("scenario.yaml", (folder / "scenario.yaml").read_bytes(), "text/yaml"),
+             "skeleton": ("track.csv", (folder / "skeleton.csv").read_bytes(), "text/csv"),
+             "audio": ("talk.wav", (folder / "talk.wav").read_bytes(), "audio/wav")}
+    with TestClient(create_app(config(db))) as client:
+        csrf = sign_in(client)
+        response = client.post("/teach", data={"csrf": csrf}, files=files, follow_redirects=False)
+        assert response.status_code == 303, response.text
+        client.post(response.headers["location"] + "/accept", data={"csrf": csrf})
+        page = client.get("/demos/kettle-spoken").text
+        assert "kettle" in page.lower() and "The recording" in page
+        assert client.get("/demos/kettle-spoken/speech.wav").content == (folder / "talk.wav").read_bytes()
 
 
 def test_redo_and_skip_keep_nothing(db, session):

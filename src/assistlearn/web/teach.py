@@ -25,6 +25,7 @@ from starlette.datastructures import UploadFile
 from .._files import SAFE_NAME, private_folder
 from ..demonstrations.record import Demonstration
 from ..errors import UsageError
+from ..ingest.language_model import transcripts
 from ..ingest.recognize import make_recognizer
 from ..ingest.session import read_sessions
 from ..labeling import import_labeled
@@ -96,7 +97,10 @@ def _ingest(s: Site, files: dict[str, tuple[str, bytes]]) -> tuple[Path, Demonst
         folder.mkdir(mode=0o700)
         for name, data in files.values():
             (folder / name).write_bytes(data)
-        recognizer = make_recognizer("pocketsphinx", s.activity) if "audio" in files and "transcript" not in files else None
+        recognizer = None
+        if "audio" in files and "transcript" not in files:  # as `ingest session`: caregivers' words train its model
+            said = transcripts(s.repo.demonstrations(activity=s.activity.name))
+            recognizer = make_recognizer("pocketsphinx", s.activity, transcripts=said)
         [demo] = read_sessions(folder, s.activity, recognizer)
     except BaseException:
         shutil.rmtree(folder, ignore_errors=True)
