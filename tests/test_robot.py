@@ -214,7 +214,7 @@ def test_console_says_when_a_gesture_is_slowed_and_timestamps():
     fast[:, 3] = np.linspace(0.0, 1.5, 7)
     robot.play(fast, RATE, speech=[(0.1, "Look.")])
     first, second = out.getvalue().splitlines()
-    assert first.startswith("  0.00 s [arms] 24 frames over 0.8 s, peak right shoulder 1.5 rad, slowed from 0.2 s")
+    assert first.startswith("  0.00 s [arms] 24 frames over 0.8 s, peak right shoulder 1.5 rad (was 0.2 s: slowed to")
     assert second == "  0.38 s [say] Look."  # with the pose of 0.1 s: all steps slowed alike, x23/6
 
 

@@ -96,3 +96,10 @@ def test_progress_keeps_its_count_and_time_at_80_columns() -> None:
     assert "1234/60000" in last and "0:00:0" in last, last
     assert "…" in last  # the description is what gives way
     assert "done in" in buffer.getvalue()
+
+
+def test_columns_close_up_to_one_space_before_going_past_the_width() -> None:
+    columns = tuple(Column(f"k{i}", f"header{i}") for i in range(10))  # 10 x 7 characters
+    table = Table("t", columns, (tuple(range(10)),))
+    assert max(map(len, table.to_text(80).splitlines())) <= 80  # 88 with two spaces, 79 with one
+    assert "header0  header1" in table.to_text(100)

@@ -95,10 +95,12 @@ class Table:
         return " ".join(x for x in ("; ".join(entries) + ("." if entries else ""), self.note) if x)
 
     def to_text(self, width: int = 80) -> str:
-        """The title, aligned columns within ``width`` (narrowing only ``cut`` and ``wrap`` columns), the legend."""
+        """The title, aligned columns within ``width`` (two spaces apart, one if that is too wide;
+        narrowing only ``cut`` and ``wrap`` columns), the legend."""
         cells = self.texts()
         widths = [max([len(c.header), *(len(r[i]) for r in cells)]) for i, c in enumerate(self.columns)]
-        over = sum(widths) + 2 * (len(widths) - 1) - width
+        gap = 2 if sum(widths) + 2 * (len(widths) - 1) <= width or any(c.cut or c.wrap for c in self.columns) else 1
+        over = sum(widths) + gap * (len(widths) - 1) - width
         for i, c in enumerate(self.columns):
             if over > 0 and (c.cut or c.wrap):
                 shrink = max(0, min(over, widths[i] - max(len(c.header), 16)))
@@ -111,7 +113,7 @@ class Table:
             for k in range(max(map(len, parts))):
                 out = [(p[k] if k < len(p) else "").ljust(w) if c.left else (p[k] if k < len(p) else "").rjust(w)
                        for c, w, p in zip(self.columns, widths, parts)]
-                lines.append("  ".join(out).rstrip())
+                lines.append((" " * gap).join(out).rstrip())
         legend = self.legend()
         if legend:
             lines.append(textwrap.fill(legend, width))

@@ -75,6 +75,5 @@ def describe_motion(trajectory: Trajectory, max_velocity: float) -> str:
     else:
         text += f", peak {trajectory.names[joint].replace('_', ' ')} {q[frame, joint]:.1f} rad"
     if trajectory.slowed:
-        text += (f", slowed from {trajectory.requested_frames / trajectory.rate_hz:.1f} s"
-                 f" to stay under {max_velocity:g} rad/s")
+        text += f" (was {trajectory.requested_frames / trajectory.rate_hz:.1f} s: slowed to {max_velocity:g} rad/s)"
     return text
