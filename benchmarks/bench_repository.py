@@ -13,7 +13,9 @@ cost, not the learner's.
 PostgreSQL is a server of the benchmark's own, started like the tests' (initdb and
 pg_ctl in a temporary folder, as the ``postgres`` account when run as root; see
 ``tests/pg_support.py``), unless ``--postgres URL`` names one. Every figure is measured
-in this run and printed as a ratio against one session measured in the same run.
+in this run and printed as a ratio against one session measured in the same run;
+"stopped" counts the sessions whose turn the database refused after waiting
+``ASSISTLEARN_DB_TIMEOUT`` seconds (SQLite's one writer at a time, with many writers).
 
 Run ``python benchmarks/bench_repository.py --help`` for the options.
 """
@@ -51,19 +53,27 @@ def policy_bytes() -> bytes:
 
 
 def session(url: str, resident: str, robot: str, turns: int, npz: bytes, start, done) -> None:
+    from assistlearn.errors import RepositoryError
     from assistlearn.repository import Repository
     from assistlearn.repository.turns import Turn, record_turn
 
+    stored = refused = 0
     with Repository(url, create=False) as repo:
         start.wait()
         for number in range(1, turns + 1):
-            record_turn(repo, resident, "tea-making", Turn(robot, number, 0, 1, -0.4, 2, False, robot),
-                        lambda stored: npz if stored is None else stored[:-1] + bytes([number % 256]))
-    done.put(turns)
+            try:
+                record_turn(repo, resident, "tea-making", Turn(robot, number, 0, 1, -0.4, 2, False, robot),
+                            lambda old: npz if old is None else old[:-1] + bytes([number % 256]))
+                stored += 1
+            except RepositoryError:  # still busy after ASSISTLEARN_DB_TIMEOUT: the session would stop here
+                refused += 1
+                break
+    done.put((stored, refused))
 
 
-def measure(url: str, n: int, turns: int, npz: bytes) -> float:
-    """Turns stored per second by ``n`` concurrent sessions, from the moment all are connected."""
+def measure(url: str, n: int, turns: int, npz: bytes) -> tuple[float, int]:
+    """Turns stored per second by ``n`` concurrent sessions, from the moment all are connected, and
+    how many sessions stopped at a turn the database refused (busy past the timeout)."""
     ctx = multiprocessing.get_context("fork")
     start, done = ctx.Barrier(n + 1), ctx.Queue()
     procs = [ctx.Process(target=session, args=(url, f"resident{i // 2}", f"robot{i}", turns, npz, start, done))
@@ -72,13 +82,13 @@ def measure(url: str, n: int, turns: int, npz: bytes) -> float:
         proc.start()
     start.wait()
     began = time.perf_counter()
-    stored = sum(done.get(timeout=600) for _ in procs)
+    results = [done.get(timeout=600) for _ in procs]
     elapsed = time.perf_counter() - began
     for proc in procs:
         proc.join()
         if proc.exitcode != 0:
             raise SystemExit(f"a session failed (exit {proc.exitcode})")
-    return stored / elapsed
+    return sum(s for s, _ in results) / elapsed, sum(r for _, r in results)
 
 
 def fresh_database(backend: str, folder: Path, server, args, k: int) -> str:
@@ -111,7 +121,7 @@ def main(argv=None) -> int:
         server = PostgresServer()
     print(f"turns stored per second, {args.turns} turns per session, two sessions per resident, "
           f"policy of {len(npz) // 1024} KB")
-    print(f"{'back end':<12}{'sessions':>9}{'turns/s':>10}{'vs 1':>8}")
+    print(f"{'back end':<12}{'sessions':>9}{'turns/s':>10}{'vs 1':>8}{'stopped':>9}")
     try:
         with tempfile.TemporaryDirectory() as tmp:
             k = 0
@@ -119,9 +129,9 @@ def main(argv=None) -> int:
                 base = None
                 for n in args.sessions:
                     k += 1
-                    rate = measure(fresh_database(backend, Path(tmp), server, args, k), n, args.turns, npz)
+                    rate, stopped = measure(fresh_database(backend, Path(tmp), server, args, k), n, args.turns, npz)
                     base = rate if base is None else base
-                    print(f"{backend:<12}{n:>9}{rate:>10.1f}{rate / base:>7.2f}x")
+                    print(f"{backend:<12}{n:>9}{rate:>10.1f}{rate / base:>7.2f}x{stopped:>9}", flush=True)
     finally:
         if server is not None:
             server.close()

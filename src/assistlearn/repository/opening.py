@@ -347,7 +347,11 @@ def _sqlite_connection(dbapi_connection: Any, _record: Any) -> None:
 
 def _sqlite_begin(conn: Connection) -> None:
     # On the driver's connection, as the driver would begin it: not a statement of ours.
-    conn.connection.dbapi_connection.execute("BEGIN IMMEDIATE" if conn.get_execution_options().get(IMMEDIATE) else "BEGIN")
+    begin = "BEGIN IMMEDIATE" if conn.get_execution_options().get(IMMEDIATE) else "BEGIN"
+    try:
+        conn.connection.dbapi_connection.execute(begin)
+    except sqlite3.Error as exc:  # busy past the timeout: as SQLAlchemy reports any other statement's error
+        raise OperationalError(begin, None, exc) from None
 
 
 def _change_schema(engine: Engine, fail) -> str | None:
