@@ -186,7 +186,7 @@ def _bars(console: Console | None = None) -> Progress:
     """Progress bars on stderr (or ``console``) that fit 80 columns: the description is cut (with an
     ellipsis) before the bar, the count or the time is."""
     return Progress(
-        TextColumn("{task.description}", table_column=Column(no_wrap=True, overflow="ellipsis", max_width=38)),
+        TextColumn("{task.description}", table_column=Column(no_wrap=True, overflow="ellipsis", max_width=40)),
         BarColumn(bar_width=16), _Count(table_column=Column(no_wrap=True, min_width=11, justify="right")),
         TimeElapsedColumn(table_column=Column(no_wrap=True, min_width=7)),
         console=console or err, transient=False,

@@ -14,7 +14,7 @@ from ..activities import Activity
 from ..agents.learners import learner_config
 from .personalization import PAPER_USERS, PersonalizationConfig, run_learners
 
-COMPILING = "compiling the learners (only the first run is slow)"
+COMPILING = "compiling the learners (first run only)"
 """What a progress bar says while :func:`compile_learners` runs."""
 
 WARM_UP = PersonalizationConfig(users=PAPER_USERS[:1], compliances=(1.0,), n_runs=1, n_episodes=20)
