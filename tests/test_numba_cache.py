@@ -19,3 +19,10 @@ def test_a_changed_source_drops_every_compiled_modules_cache():
     _numba_cache.drop_stale()  # unchanged sources: the cache stays
     assert dummy.exists() and stamp.read_text() == current
     dummy.unlink()
+
+
+def test_every_module_with_cached_compiled_code_is_watched():
+    # A module whose cached code others inline, left out, would keep a stale copy in them.
+    cached = {str(path.relative_to(_numba_cache._ROOT)) for path in _numba_cache._ROOT.rglob("*.py")
+              if "cache=True" in path.read_text(encoding="utf-8") and path.name != "_numba_cache.py"}
+    assert cached == set(_numba_cache.COMPILED)

@@ -10,14 +10,14 @@ import pytest
 import yaml
 
 import assistlearn  # noqa: F401  (registers the environments)
-from assistlearn.agents import evidence
+from assistlearn.agents import blocks, evidence
 from assistlearn.agents.batched import RunSpec, train_batch
 from assistlearn.agents.candidates import CandidateSpec, GroundTruthProposer
 from assistlearn.agents.learners import learner_config, load_agent, make_agent
-from assistlearn.agents.pooled import PooledConfig, PooledLearner, level_cells, n_scores
+from assistlearn.agents.pooled import PooledConfig, PooledLearner, block_layout, level_cells, n_scores
 from assistlearn.agents.qlearning import QLearningUCB
 from assistlearn.errors import ModelFileError
-from assistlearn.states import N_LABELS
+from assistlearn.states import N_FUNCTIONING, N_LABELS
 from assistlearn.users import build_phases, load_profile, preference_groups
 from assistlearn.users.drift import phase_at
 
@@ -110,7 +110,7 @@ def test_batched_equals_the_plain_pooled_agent(tea, profiles, user, compliance, 
         assert result.steps[row].tolist() == [h.steps for h in history]
         assert result.returns[row].tolist() == [h.total_reward for h in history]
         assert result.undesirable[row].tolist() == [h.undesirable for h in history]
-        for name in ("succ", "fail", "cusum", "score"):
+        for name in ("succ", "fail", "cusum", "score", "remap"):
             np.testing.assert_allclose(getattr(result, name)[row][: getattr(agent, name).size], getattr(agent, name), rtol=0, atol=1e-9)
         assert np.array_equal(result.counts[row], agent.counts)
         assert np.array_equal(result.depth[row], agent.depth)
@@ -140,13 +140,13 @@ def test_a_drifting_user_changes_at_the_episode_the_profile_says(tea, profiles):
 
 def test_level_cells_are_numbered_apart_and_group_as_named(tea):
     cells = level_cells(PooledConfig(), tea.n_steps, tea.n_behaviors)
-    assert cells.shape == (6, tea.n_states, tea.n_actions)
+    assert cells.shape == (7, tea.n_states, tea.n_actions)
     s1, s2 = tea.encode("invite", "focused", "idle"), tea.encode("teabag", "focused", "completed")
     s3 = tea.encode("invite", "distracted", "idle")
     assert cells[0, s1, 3] == cells[0, s2, 3 + N_LABELS] != cells[0, s1, 4]  # all states: by label only
     assert cells[1, s1, 3] == cells[1, s2, 3] != cells[1, s3, 3]  # functioning
     assert cells[2, s1, 3] == cells[2, s3, 3] != cells[2, s2, 3]  # step
-    assert len(np.unique(cells[5])) == tea.n_states * tea.n_actions  # the state's own
+    assert len(np.unique(cells[6])) == tea.n_states * tea.n_actions  # the state's own
     levels = [set(np.unique(c)) for c in cells]
     assert all(a.isdisjoint(b) for i, a in enumerate(levels) for b in levels[i + 1 :])
 
@@ -154,43 +154,45 @@ def test_level_cells_are_numbered_apart_and_group_as_named(tea):
 def _tiny(config=None):
     config = config or PooledConfig()
     cells = level_cells(config, 1, 1)
-    return cells, np.zeros(cells.max() + 1), np.zeros(cells.max() + 1), np.zeros(cells.max() + 1), np.zeros(n_scores(config))
+    remap = blocks.initial_remap(cells.max() + 1, block_layout(config, cells)[1], N_FUNCTIONING)
+    zeros = [np.zeros(cells.max() + 1) for _ in range(3)]
+    return cells, remap, *zeros, np.zeros(n_scores(config))
 
 
 def test_evidence_pools_a_label_that_helped_into_an_unseen_state():
     config = PooledConfig()
-    cells, succ, fail, cusum, score = _tiny(config)
+    cells, remap, succ, fail, cusum, score = _tiny(config)
     for _ in range(3):
-        evidence.update(cells, succ, fail, cusum, score, 0, 4, True, True, config.kappa_state, config.state_level, config.rho, config.threshold)
-    seen = evidence.predict(cells, succ, fail, score, 0, 4, config.kappa_state, True)[0]
-    unseen = evidence.predict(cells, succ, fail, score, 7, 4, config.kappa_state, True)[0]
-    other = evidence.predict(cells, succ, fail, score, 7, 5, config.kappa_state, True)[0]
+        evidence.update(cells, remap, succ, fail, cusum, score, 0, 4, True, True, config.kappa_state, config.state_level, config.rho, config.threshold)
+    seen = evidence.predict(cells, remap, succ, fail, score, 0, 4, config.kappa_state, True)[0]
+    unseen = evidence.predict(cells, remap, succ, fail, score, 7, 4, config.kappa_state, True)[0]
+    other = evidence.predict(cells, remap, succ, fail, score, 7, 5, config.kappa_state, True)[0]
     assert seen > unseen > other == pytest.approx(0.5)
     cand = np.ones(N_LABELS, bool)
-    assert evidence.choose(cells, succ, fail, score, 7, cand, np.zeros(N_LABELS), 2.0, True, config.z, True) == 4
+    assert evidence.choose(cells, remap, succ, fail, score, 7, cand, np.zeros(N_LABELS), 2.0, True, config.z, True) == 4
 
 
 def test_a_run_of_failures_after_success_forgets_the_group():
     config = PooledConfig()
-    cells, succ, fail, cusum, score = _tiny(config)
+    cells, remap, succ, fail, cusum, score = _tiny(config)
     for _ in range(40):
-        evidence.update(cells, succ, fail, cusum, score, 0, 4, True, True, config.kappa_state, config.state_level, config.rho, config.threshold)
+        evidence.update(cells, remap, succ, fail, cusum, score, 0, 4, True, True, config.kappa_state, config.state_level, config.rho, config.threshold)
     c = cells[0, 0, 4]
     assert succ[c] == 40
-    evidence.update(cells, succ, fail, cusum, score, 0, 4, False, True, config.kappa_state, config.state_level, config.rho, config.threshold)
+    evidence.update(cells, remap, succ, fail, cusum, score, 0, 4, False, True, config.kappa_state, config.state_level, config.rho, config.threshold)
     assert succ[c] == 40  # one failure of a user who always complied is not yet a change
     for _ in range(3):
-        evidence.update(cells, succ, fail, cusum, score, 0, 4, False, True, config.kappa_state, config.state_level, config.rho, config.threshold)
+        evidence.update(cells, remap, succ, fail, cusum, score, 0, 4, False, True, config.kappa_state, config.state_level, config.rho, config.threshold)
     assert succ[c] == 0 and fail[c] >= 1  # the user changed: the old evidence is gone
 
 
 def test_a_usual_failure_rate_never_forgets():
     # 90% compliance: failures are part of the user; a long run keeps its evidence.
     config = PooledConfig()
-    cells, succ, fail, cusum, score = _tiny(config)
+    cells, remap, succ, fail, cusum, score = _tiny(config)
     rng = np.random.default_rng(0)
     for _ in range(300):
-        evidence.update(cells, succ, fail, cusum, score, 0, 4, bool(rng.random() < 0.95), True, config.kappa_state, config.state_level, config.rho, config.threshold)
+        evidence.update(cells, remap, succ, fail, cusum, score, 0, 4, bool(rng.random() < 0.95), True, config.kappa_state, config.state_level, config.rho, config.threshold)
     assert succ[cells[0, 0, 4]] + fail[cells[0, 0, 4]] > 100
 
 

@@ -13,7 +13,9 @@ import hashlib
 from pathlib import Path
 
 _ROOT = Path(__file__).parent
-COMPILED = ("users/step.py", "agents/ucb.py", "agents/rules.py", "agents/evidence.py", "agents/_kernel.py")
+COMPILED = (
+    "users/step.py", "agents/ucb.py", "agents/rules.py", "agents/blocks.py", "agents/evidence.py", "agents/_kernel.py",
+)
 """The modules with cached ``@njit`` functions, in the order they call down."""
 
 

@@ -20,7 +20,7 @@ import numpy as np
 from numba import njit, prange
 
 from ..users.step import user_step
-from . import evidence, rules
+from . import blocks, evidence, rules
 
 Q_LEARNING = 0
 POOLED = 1
@@ -30,7 +30,7 @@ World = namedtuple("World", "cdf_fnc cdf_ac cdf_step reward start phase_start ph
 number), ``phase_model[r, p]`` and ``phase_optimal[r, p]`` (index into ``Outputs.optimal``)."""
 Cands = namedtuple("Cands", "rank_pos available initial_depth spec_of")
 Learned = namedtuple(
-    "Learned", "q counts helped visits depth keys label_helped open_lab succ fail cusum score cells cells_of"
+    "Learned", "q counts helped visits depth keys label_helped open_lab succ fail cusum score remap cells cells_of"
 )
 """Per-run arrays; ``cells`` is stacked and ``cells_of[r, p]`` picks a run's (per phase)."""
 Outputs = namedtuple("Outputs", "steps returns bad term greedy_ok optimal reach")
@@ -49,7 +49,8 @@ def _phase(world, r, e):
 def _greedy(kind, lr, r, cells, s, cand, ks, state_level):
     if kind == Q_LEARNING:
         return rules.argmax_keys(lr.q[r, s], cand, lr.keys[r, s])
-    return evidence.choose(cells, lr.succ[r], lr.fail[r], lr.score[r], s, cand, lr.keys[r, s], ks, state_level, 0.0, True)
+    return evidence.choose(cells, lr.remap[r], lr.succ[r], lr.fail[r], lr.score[r], s, cand, lr.keys[r, s], ks, state_level,
+                           0.0, True)
 
 
 @njit(cache=True)
@@ -82,7 +83,7 @@ def run_kernel(target, max_steps, kind, qp, pp, world, cands, lr, stream, out): 
 @njit(cache=True)
 def _run(r, target, max_steps, kind, qp, pp, world, cands, lr, stream, out):  # pragma: no cover - compiled
     gamma, alpha, alpha_power, lam, fallback_after, narrow = qp
-    ks, rho, z, threshold, state_level, forget_on_change = pp
+    ks, rho, z, threshold, state_level, forget_on_change, sf_offset, blocks_offset, n_steps = pp
     A = lr.counts.shape[2]
     track = out.optimal.shape[0] > 0
     c = cands.spec_of[r]
@@ -98,7 +99,7 @@ def _run(r, target, max_steps, kind, qp, pp, world, cands, lr, stream, out):  # 
         if kind == Q_LEARNING:
             act = rules.ucb_choose(lr.q[r, s], lr.counts[r, s], lr.visits[r, s], lam, cand, lr.keys[r, s])
         else:
-            act = evidence.choose(cells, lr.succ[r], lr.fail[r], lr.score[r], s, cand, lr.keys[r, s],
+            act = evidence.choose(cells, lr.remap[r], lr.succ[r], lr.fail[r], lr.score[r], s, cand, lr.keys[r, s],
                                   ks, state_level, z, False)
         u = stream.upos[r]
         s2, rew, term = user_step(world.cdf_fnc[mo], world.cdf_ac[mo], world.cdf_step[mo], world.reward, s, act,
@@ -112,8 +113,10 @@ def _run(r, target, max_steps, kind, qp, pp, world, cands, lr, stream, out):  # 
         else:
             rules.record(lr.counts[r], lr.helped[r], lr.visits[r], lr.label_helped[r], s, act, rew)
             prop = rules.proposed(cands.rank_pos[c, s], cands.initial_depth[c], act)
-            evidence.update(cells, lr.succ[r], lr.fail[r], lr.cusum[r], lr.score[r], s, act, rew >= 0,
+            evidence.update(cells, lr.remap[r], lr.succ[r], lr.fail[r], lr.cusum[r], lr.score[r], s, act, rew >= 0,
                             prop, ks, state_level, rho, threshold)
+            if term:
+                blocks.relearn(lr.remap[r], lr.succ[r], lr.fail[r], lr.cusum[r], sf_offset, blocks_offset, n_steps)
         stream.t_in[r] += 1
         stream.ep_ret[r] += rew
         if rew < 0:

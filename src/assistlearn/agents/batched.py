@@ -21,13 +21,13 @@ from typing import Callable, Sequence
 
 import numpy as np
 
-from ..states import N_LABELS
+from ..states import N_FUNCTIONING, N_LABELS
 from ..users.env import cumulative, step_cdf
 from ..users.model import UserModel
-from . import _kernel, evidence, rules
+from . import _kernel, blocks, evidence, rules
 from .candidates import CandidateSpec
 from .learners import LearnerConfig
-from .pooled import PooledConfig, level_cells, n_cells, n_scores
+from .pooled import PooledConfig, block_layout, level_cells, n_cells, n_scores
 from .qlearning import QLearningConfig
 
 UNIFORM_BLOCK = 1 << 14
@@ -97,6 +97,7 @@ class BatchResult:
     succ = property(lambda self: self.learned.succ)
     fail = property(lambda self: self.learned.fail)
     cusum = property(lambda self: self.learned.cusum)
+    remap = property(lambda self: self.learned.remap)
     score = property(lambda self: self.learned.score)
 
     def greedy_policy(self, specs: Sequence[RunSpec] | None = None) -> np.ndarray:
@@ -114,10 +115,10 @@ def _params(config: LearnerConfig) -> tuple[int, tuple, tuple]:
     if isinstance(config, PooledConfig):
         c = config
         return _kernel.POOLED, (0.0, 1.0, 0.0, 0.0, c.fallback_after, False), (
-            c.kappa_state, c.rho, c.z, c.threshold, c.state_level, c.forget_on_change)
+            c.kappa_state, c.rho, c.z, c.threshold, c.state_level, c.forget_on_change)  # + the blocks layout
     c = config
     return _kernel.Q_LEARNING, (c.gamma, c.alpha, c.alpha_power, c.lam, c.fallback_after, c.share_labels), (
-        1.0, 1.0, 0.0, 1.0, False, False)
+        1.0, 1.0, 0.0, 1.0, False, False, -1, -1, 0)
 
 
 def _world(runs: Sequence[RunSpec]) -> tuple[_kernel.World, list, int]:
@@ -197,6 +198,9 @@ def train_batch(
     cells, cells_of = _cells(runs, config, P, activity.n_steps, activity.n_behaviors)
     pooled = kind == _kernel.POOLED
     C = n_cells(cells) if pooled else 1
+    layout = block_layout(config, cells[0]) if pooled else (-1, -1)
+    if pooled:
+        pp = (*pp, *layout, activity.n_steps)
     L = n_scores(config) if pooled else 1
     lr = _kernel.Learned(
         q=np.full((R, S, A) if not pooled else (R, 1, 1), 0.0 if pooled else config.q_init),
@@ -205,7 +209,8 @@ def train_batch(
         keys=np.stack([np.random.default_rng(r.agent_seed).random((S, A)) for r in runs]),
         label_helped=np.zeros((R, N_LABELS), dtype=np.int64), open_lab=np.zeros((R, S), dtype=np.bool_),
         succ=np.zeros((R, C)), fail=np.zeros((R, C)), cusum=np.zeros((R, C)), score=np.zeros((R, L)),
-        cells=cells, cells_of=cells_of,
+        remap=np.stack([blocks.initial_remap(C, layout[1], activity.n_steps * N_FUNCTIONING)] * R), cells=cells,
+        cells_of=cells_of,
     )
     rngs = [np.random.default_rng(r.env_seed) for r in runs]
     stream = _kernel.Stream(
@@ -261,7 +266,7 @@ def _greedy_policies(kind, qp, pp, world, cands, lr, stream) -> np.ndarray:
             # The cells of the phase the run's next episode is in.
             p = _kernel._phase(world, r, stream.episode[r])
             cells = lr.cells[lr.cells_of[r, p]]
-            policy[r] = evidence.greedy_table(cells, lr.succ[r], lr.fail[r], lr.score[r], table, lr.keys[r], ks, state_level)
+            policy[r] = evidence.greedy_table(cells, lr.remap[r], lr.succ[r], lr.fail[r], lr.score[r], table, lr.keys[r], ks, state_level)
         else:
             policy[r] = rules.greedy_table(lr.q[r], table, lr.keys[r])
     return policy

@@ -50,9 +50,9 @@ def _log_lik(p, helped):
 
 
 @njit(cache=True)
-def _level_mean(cells, succ, fail, level, s, a):
+def _level_mean(cells, remap, succ, fail, level, s, a):
     # A group level's own estimate: the Beta(1, 1) posterior mean of its cell.
-    c = cells[level, s, a]
+    c = remap[cells[level, s, a]]
     return (succ[c] + 1.0) / (succ[c] + fail[c] + 2.0)
 
 
@@ -79,25 +79,25 @@ def weights(cells, score, state_level):
 
 
 @njit(cache=True)
-def _pooled_mean(cells, succ, fail, w_group, s, a):
+def _pooled_mean(cells, remap, succ, fail, w_group, s, a):
     # (mean, evidence): the weighted group estimates and how many tries (plus the prior's 2) back them.
     mean = 0.0
     n = 0.0
     for g in range(w_group.shape[0]):
-        c = cells[g, s, a]
-        mean += w_group[g] * _level_mean(cells, succ, fail, g, s, a)
+        c = remap[cells[g, s, a]]
+        mean += w_group[g] * _level_mean(cells, remap, succ, fail, g, s, a)
         n += w_group[g] * (succ[c] + fail[c] + 2.0)
     return mean, n
 
 
 @njit(cache=True)
-def _predict(cells, succ, fail, w_group, w_trust, s, a, kappa_state):
+def _predict(cells, remap, succ, fail, w_group, w_trust, s, a, kappa_state):
     # The prior's weight counts as evidence only as far as the pool has tries behind it:
     # a label nobody has tried stays uncertain however much the pool is trusted.
-    mean, n_pool = _pooled_mean(cells, succ, fail, w_group, s, a)
+    mean, n_pool = _pooled_mean(cells, remap, succ, fail, w_group, s, a)
     if w_trust.shape[0] == 0:
         return mean, n_pool
-    c = cells[w_group.shape[0], s, a]
+    c = remap[cells[w_group.shape[0], s, a]]
     n = succ[c] + fail[c]
     p = 0.0
     weight = 0.0
@@ -110,7 +110,7 @@ def _predict(cells, succ, fail, w_group, w_trust, s, a, kappa_state):
 
 
 @njit(cache=True)
-def predict(cells, succ, fail, score, s, a, kappa_state, state_level):
+def predict(cells, remap, succ, fail, score, s, a, kappa_state, state_level):
     """``(P(helped), evidence)`` of action ``a`` in state ``s``.
 
     The group levels' estimates averaged by their scores; then, with
@@ -119,23 +119,23 @@ def predict(cells, succ, fail, score, s, a, kappa_state, state_level):
     how far to trust a state's own few tries is learned per user.
     """
     w_group, w_trust = weights(cells, score, state_level)
-    return _predict(cells, succ, fail, w_group, w_trust, s, a, kappa_state)
+    return _predict(cells, remap, succ, fail, w_group, w_trust, s, a, kappa_state)
 
 
 @njit(cache=True)
-def choose(cells, succ, fail, score, s, cand, keys_s, kappa_state, state_level, z, greedy):
+def choose(cells, remap, succ, fail, score, s, cand, keys_s, kappa_state, state_level, z, greedy):
     """The candidate with the largest optimistic index (``greedy``: the largest mean); -1 if none."""
     w_group, w_trust = weights(cells, score, state_level)
     index = np.empty(cand.shape[0])
     for a in range(cand.shape[0]):
         if cand[a]:
-            p, n = _predict(cells, succ, fail, w_group, w_trust, s, a, kappa_state)
+            p, n = _predict(cells, remap, succ, fail, w_group, w_trust, s, a, kappa_state)
             index[a] = p if greedy else p + z * math.sqrt(p * (1.0 - p) / (n + 1.0))
     return argmax_keys(index, cand, keys_s)
 
 
 @njit(cache=True)
-def update(cells, succ, fail, cusum, score, s, a, helped, proposed, kappa_state, state_level, rho, threshold):
+def update(cells, remap, succ, fail, cusum, score, s, a, helped, proposed, kappa_state, state_level, rho, threshold):
     """Learn from one try: the levels' scores (before the outcome is counted), then the cells' evidence.
 
     A try of a behavior the proposer did not propose for ``s`` (``proposed`` false:
@@ -147,32 +147,32 @@ def update(cells, succ, fail, cusum, score, s, a, helped, proposed, kappa_state,
     n_group = cells.shape[0] - 1 if state_level else cells.shape[0]
     if not proposed:
         if state_level:
-            _count(cells, succ, fail, cusum, n_group, s, a, helped, threshold)
+            _count(cells, remap, succ, fail, cusum, n_group, s, a, helped, threshold)
         return
     for g in range(n_group):
-        score[g] = rho * score[g] + _log_lik(_level_mean(cells, succ, fail, g, s, a), helped)
+        score[g] = rho * score[g] + _log_lik(_level_mean(cells, remap, succ, fail, g, s, a), helped)
     if state_level:
-        mean = _pooled_mean(cells, succ, fail, weights(cells, score, state_level)[0], s, a)[0]
-        c = cells[n_group, s, a]
+        mean = _pooled_mean(cells, remap, succ, fail, weights(cells, score, state_level)[0], s, a)[0]
+        c = remap[cells[n_group, s, a]]
         kappa = kappa_state
         for j in range(N_TRUST):
             p = (succ[c] + kappa * mean) / (succ[c] + fail[c] + kappa)
             score[n_group + j] = rho * score[n_group + j] + _log_lik(p, helped)
             kappa *= 4.0
     for level in range(cells.shape[0]):
-        _count(cells, succ, fail, cusum, level, s, a, helped, threshold)
+        _count(cells, remap, succ, fail, cusum, level, s, a, helped, threshold)
 
 
 @njit(cache=True)
-def _count(cells, succ, fail, cusum, level, s, a, helped, threshold):
+def _count(cells, remap, succ, fail, cusum, level, s, a, helped, threshold):
     # The cell's change test (forgetting its group on a change), then the outcome.
-    c = cells[level, s, a]
+    c = remap[cells[level, s, a]]
     own = (succ[c] + 1.0) / (succ[c] + fail[c] + 2.0)
     cusum[c] = max(0.0, cusum[c] + math.log(0.5 / (own if helped else 1.0 - own)))
     if cusum[c] > threshold:
         first = a - a % _LAB
         for b in range(first, first + _LAB):
-            g = cells[level, s, b]
+            g = remap[cells[level, s, b]]
             succ[g] = 0.0
             fail[g] = 0.0
             cusum[g] = 0.0
@@ -192,10 +192,10 @@ def forget(succ, fail, cusum, score):
 
 
 @njit(cache=True)
-def greedy_table(cells, succ, fail, score, cand_table, keys, kappa_state, state_level):
+def greedy_table(cells, remap, succ, fail, score, cand_table, keys, kappa_state, state_level):
     """``(n_states,)`` greedy action of every state among its candidates."""
     S = cand_table.shape[0]
     out = np.empty(S, dtype=np.int64)
     for s in range(S):
-        out[s] = choose(cells, succ, fail, score, s, cand_table[s], keys[s], kappa_state, state_level, 0.0, True)
+        out[s] = choose(cells, remap, succ, fail, score, s, cand_table[s], keys[s], kappa_state, state_level, 0.0, True)
     return out

@@ -4,9 +4,11 @@ People differ in *how* a behavior helps them (which speech and movement labels),
 and the difference may follow their functioning state, the step of the
 activity, the behavior, all of these, or none; and it changes as the disease
 progresses. The learner does not assume one of these: it keeps evidence of
-P(helped | state, labeled behavior) at every grouping at once, weighs each
-grouping by how well it has predicted this user (Bayesian model averaging with
-forgetting), lets a state's own evidence take over as it accumulates, and
+P(helped | state, labeled behavior) at every grouping at once (including one
+learned for this user: a product of step and functioning-state blocks,
+:mod:`.blocks`), weighs each grouping by how well it has predicted this user
+(Bayesian model averaging with forgetting), lets a state's own evidence take
+over as it accumulates, and
 forgets a group's evidence when a change test says the user changed there
 (the rules are :mod:`.evidence`). It keeps the LfD machinery unchanged: the
 proposer's ranking, the candidate sets and their fallback (:mod:`.candidates`).
@@ -26,12 +28,13 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..states import N_ACTIVITY, N_FUNCTIONING, N_LABELS
-from . import evidence, rules
+from . import blocks, evidence, rules
 from .base import TabularAgent
 from .candidates import CandidateSpec
 
-LEVELS = ("all", "functioning", "step", "behavior", "step_functioning")
-"""The groupings of states whose evidence about a label is pooled (plus the state's own)."""
+LEVELS = ("all", "functioning", "step", "behavior", "step_functioning", "blocks")
+"""The groupings of states whose evidence about a label is pooled (plus the state's own);
+``blocks`` is learned per user (:mod:`.blocks`)."""
 
 
 @dataclass(frozen=True)
@@ -61,6 +64,8 @@ class PooledConfig:
         unknown = set(self.levels) - set(LEVELS) - {"given"}
         if not self.levels or unknown or self.levels[0] not in ("all", "given"):
             raise ValueError(f"levels must start with 'all' or 'given' and be among {LEVELS}, got {self.levels}")
+        if "blocks" in self.levels and ("step_functioning" not in self.levels or "given" in self.levels):
+            raise ValueError(f"level 'blocks' is learned from 'step_functioning' and excludes 'given', got {self.levels}")
         for name in ("kappa_state", "z", "threshold"):
             value = getattr(self, name)
             if not (math.isfinite(value) and value > 0):
@@ -90,6 +95,7 @@ def level_cells(config: PooledConfig, n_steps: int, n_behaviors: int, groups: np
         "step": (k, n_steps),
         "behavior": (behavior, n_behaviors),
         "step_functioning": (k * N_FUNCTIONING + f, n_steps * N_FUNCTIONING),
+        "blocks": (k * N_FUNCTIONING + f, n_steps * N_FUNCTIONING),  # pointed at its blocks by remap
     }
     if groups is not None:
         groups = np.asarray(groups, dtype=np.int64)
@@ -102,6 +108,13 @@ def level_cells(config: PooledConfig, n_steps: int, n_behaviors: int, groups: np
     if config.state_level:
         tables.append(offset + s * A + a)
     return np.ascontiguousarray(np.stack(tables), dtype=np.int64)
+
+
+def block_layout(config: PooledConfig, cells: np.ndarray) -> tuple[int, int]:
+    """First cells of the ``step_functioning`` and ``blocks`` levels (-1, -1 without ``blocks``)."""
+    if "blocks" not in config.levels:
+        return -1, -1
+    return (int(cells[config.levels.index("step_functioning")].min()), int(cells[config.levels.index("blocks")].min()))
 
 
 def n_scores(config: PooledConfig) -> int:
@@ -122,7 +135,7 @@ class PooledLearner(TabularAgent):
 
     FORMAT = "assistlearn.pooled_policy/1"
     CONFIG = PooledConfig
-    LEARNED = ("succ", "fail", "cusum", "score", "cells")
+    LEARNED = ("succ", "fail", "cusum", "score", "remap", "cells")
 
     def __init__(
         self, candidates: CandidateSpec, config: PooledConfig | None = None, seed: int | None = None,
@@ -136,29 +149,34 @@ class PooledLearner(TabularAgent):
         self.fail = np.zeros(C)
         self.cusum = np.zeros(C)
         self.score = np.zeros(n_scores(self.config))
+        self._layout = block_layout(self.config, self.cells)
+        self._n_steps = n_steps
+        self.remap = blocks.initial_remap(C, self._layout[1], n_steps * N_FUNCTIONING)
 
     def _choose(self, state: int, cand: np.ndarray) -> int:
         c = self.config
-        return evidence.choose(self.cells, self.succ, self.fail, self.score, state, cand, self.keys[state],
+        return evidence.choose(self.cells, self.remap, self.succ, self.fail, self.score, state, cand, self.keys[state],
                                c.kappa_state, c.state_level, c.z, False)
 
     def _learn(self, state: int, action: int, reward: float, next_state: int, terminated: bool) -> None:
         c = self.config
         rules.record(self.counts, self.helped, self.visits, self.label_helped, state, action, reward)
         proposed = rules.proposed(self.spec.rank_position[state], self.spec.initial_depth, action)
-        evidence.update(self.cells, self.succ, self.fail, self.cusum, self.score, state, action, reward >= 0,
+        evidence.update(self.cells, self.remap, self.succ, self.fail, self.cusum, self.score, state, action, reward >= 0,
                         proposed, c.kappa_state, c.state_level, c.rho, c.threshold)
+        if terminated:  # the end of an activity: learn the groupings again (:mod:`.blocks`)
+            blocks.relearn(self.remap, self.succ, self.fail, self.cusum, *self._layout, self._n_steps)
 
     def helped_probability(self, state: int, action: int) -> float:
         """The learner's estimate that ``action`` keeps the user out of an undesirable state in ``state``."""
         c = self.config
-        return float(evidence.predict(self.cells, self.succ, self.fail, self.score, state, action,
+        return float(evidence.predict(self.cells, self.remap, self.succ, self.fail, self.score, state, action,
                                       c.kappa_state, c.state_level)[0])
 
     def greedy_policy(self) -> np.ndarray:
         c = self.config
         cand = self.candidate_mask(np.arange(self.n_states))
-        return evidence.greedy_table(self.cells, self.succ, self.fail, self.score, cand, self.keys,
+        return evidence.greedy_table(self.cells, self.remap, self.succ, self.fail, self.score, cand, self.keys,
                                      c.kappa_state, c.state_level)
 
     def forget(self) -> None:
@@ -185,5 +203,13 @@ class PooledLearner(TabularAgent):
             if arrays[name].shape != shape or not np.isfinite(arrays[name]).all():
                 raise ValueError(name)
             setattr(agent, name, arrays[name].astype(np.float64))
+        agent._n_steps = agent.n_states // (N_FUNCTIONING * N_ACTIVITY)
+        agent._layout = block_layout(config, cells)
+        agent.remap = blocks.initial_remap(n_cells(cells), agent._layout[1], agent._n_steps * N_FUNCTIONING)
+        if "remap" in arrays:  # a policy saved before the blocks level has none: the identity
+            remap = arrays["remap"]
+            if remap.shape != agent.remap.shape or remap.min() < 0 or remap.max() >= n_cells(cells):
+                raise ValueError("remap")
+            agent.remap = remap.astype(np.int64)
         agent.episodes = int(meta["episodes"])
         return agent

@@ -1,0 +1,86 @@
+"""The learned groupings of the pooled learner (agents/blocks.py): known answers and a rare state borrowing."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from assistlearn.agents import blocks
+from assistlearn.agents.candidates import CandidateSpec, GroundTruthProposer
+from assistlearn.agents.pooled import PooledConfig, PooledLearner, block_layout, level_cells
+from assistlearn.states import N_FUNCTIONING, N_LABELS
+
+
+def test_no_evidence_is_one_group_and_opposite_evidence_splits():
+    empty = np.zeros((6, 4))
+    assert blocks.cluster(empty, empty).tolist() == [0] * 6
+    succ = np.zeros((6, 4))
+    fail = np.zeros((6, 4))
+    succ[:3, 0], fail[:3, 1] = 20, 20  # items 0-2: entry 0 helps, entry 1 fails
+    succ[3:, 1], fail[3:, 0] = 20, 20  # items 3-5: the other way round
+    assert blocks.cluster(succ, fail).tolist() == [0, 0, 0, 1, 1, 1]
+
+
+def _product_counts(n_steps, step_block, fnc_block, n=6):
+    # step_functioning counts of a user whose label depends on (step block, functioning block):
+    # the good label helped n times, every other label failed twice.
+    succ = np.zeros((n_steps, N_FUNCTIONING, N_LABELS))
+    fail = np.full_like(succ, 2.0)
+    for k in range(n_steps):
+        for f in range(N_FUNCTIONING):
+            good = (2 * step_block[k] + fnc_block[f]) % N_LABELS
+            succ[k, f, good], fail[k, f, good] = n, 0.0
+    return succ, fail
+
+
+@pytest.mark.parametrize("step_block, fnc_block", [
+    ([0] * 6 + [1] * 6, [0, 1, 1, 0, 1]),
+    ([0, 1, 2, 0, 1, 2, 0, 1, 2, 0, 1, 2], [0, 0, 0, 0, 0]),  # not contiguous: any partition
+])
+def test_relearn_finds_a_product_partition_and_sums_its_cells(step_block, fnc_block):
+    K = len(step_block)
+    config = PooledConfig()
+    cells = level_cells(config, K, 1)
+    sf, blk = block_layout(config, cells)
+    C = int(cells.max()) + 1
+    succ, fail, cusum = np.zeros(C), np.zeros(C), np.zeros(C)
+    s, f = _product_counts(K, step_block, fnc_block)
+    succ[sf: sf + s.size], fail[sf: sf + f.size] = s.ravel(), f.ravel()
+    remap = blocks.initial_remap(C, blk, K * N_FUNCTIONING)
+    blocks.relearn(remap, succ, fail, cusum, sf, blk, K)
+    group = (remap[blk + np.arange(K * N_FUNCTIONING) * N_LABELS] - blk) // N_LABELS
+    pairs = np.array([[step_block[k], fnc_block[f]] for k in range(K) for f in range(N_FUNCTIONING)])
+    # Same block pair <=> same learned group.
+    same_truth = (pairs[:, None, :] == pairs[None, :, :]).all(-1)
+    assert np.array_equal(same_truth, group[:, None] == group[None, :])
+    for g in np.unique(group):  # the block's counts are its members' sums
+        members = np.flatnonzero(group == g)
+        assert succ[blk + g * N_LABELS: blk + (g + 1) * N_LABELS].tolist() == s.reshape(-1, N_LABELS)[members].sum(0).tolist()
+
+
+@pytest.mark.parametrize("learned", [True, False])
+def test_a_state_never_met_borrows_from_its_learned_blocks(tea, learned):
+    # A user who prefers label 2 in the activity's second half when distracted or apathetic,
+    # label 7 elsewhere; the pair (last step, distracted) is never met. The fixed groupings
+    # disagree about it (its step says 7, its functioning state says half 2, half 7); the
+    # learned blocks (second half) x (distracted, apathetic) say 2.
+    levels = PooledConfig().levels if learned else tuple(v for v in PooledConfig().levels if v != "blocks")
+    spec = CandidateSpec.from_proposer(tea, GroundTruthProposer())
+    agent = PooledLearner(spec, PooledConfig(levels=levels), seed=0)
+    half = tea.n_steps // 2
+    target = tea.encode(tea.step_ids[-1], "distracted", "idle")
+
+    def first(s, label):
+        return int(np.argmin(spec.rank_position[s])) * N_LABELS + label
+
+    for _ in range(4):
+        agent.update(0, first(0, 7), 0.0, 0, True)  # an activity ends: the groupings are learned
+        for s in range(tea.n_states):
+            k, f, _ = tea.decode(s)
+            if tea.decode(target)[:2] == (k, f):
+                continue
+            good = 2 if (k >= half and f.name in ("DISTRACTED", "APATHETIC")) else 7
+            for label in (2, 7):
+                agent.update(s, first(s, label), 0.0 if label == good else -0.4, s, False)
+    p2, p7 = (agent.helped_probability(target, first(target, label)) for label in (2, 7))
+    assert (p2 > 0.9 > 0.1 > p7) if learned else abs(p2 - p7) < 0.2
