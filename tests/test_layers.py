@@ -32,13 +32,10 @@ KNOWN_UPWARD = {
     ("assistlearn.ingest.audio", "assistlearn.labeling."),
     ("assistlearn.ingest.language_model", "assistlearn.labeling."),
     ("assistlearn.ingest.recognize", "assistlearn.labeling."),
-    # The web app (issue 13, in progress) uses the CLI's helpers; they belong below both.
-    ("assistlearn.web.", "assistlearn.cli."),
 }
 """``(importer, imported)`` prefixes of upward imports that are known and not yet mended."""
-KNOWN_CYCLES = ("assistlearn.web.",)
-"""Packages whose modules import each other in a ring, known (issue 13, in progress: the app and its
-pages import each other)."""
+KNOWN_CYCLES: tuple[str, ...] = ()
+"""Packages whose modules import each other in a ring, known and not yet mended."""
 
 
 def module_name(path: Path) -> str:

@@ -195,10 +195,7 @@ def _bars(console: Console | None = None) -> Progress:
 
 
 def robot_output(robot: str, stem: Path, out: Path | None = None) -> dict:
-    """A robot backend's output option: ``out`` if given, else ``STEM.gif`` (sim),
-    ``STEM-bag`` (rosbag) or ``STEM-audio`` (audio); none for the console."""
-    outputs = {"sim": ("path", ".gif"), "rosbag": ("path", "-bag"), "audio": ("out_dir", "-audio")}
-    if robot not in outputs:
-        return {}
-    key, suffix = outputs[robot]
-    return {key: out or stem.with_name(stem.name + suffix)}
+    """A robot backend's output option (:func:`~assistlearn.robot.backends.output_options`)."""
+    from ..robot.backends import output_options  # imported when a command needs it: a fast --help
+
+    return output_options(robot, stem, out)

@@ -6,6 +6,7 @@ repository's queries, ``ingest session``'s reading and ``teach``'s import, ``ass
 session loop, the study's pipeline. See docs/web.md.
 """
 
-from .app import WebConfig, create_app, serve
+from .app import create_app, serve
+from .config import WebConfig
 
 __all__ = ["WebConfig", "create_app", "serve"]

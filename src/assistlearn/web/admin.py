@@ -6,7 +6,7 @@ from fastapi import Depends, Request
 from fastapi.responses import HTMLResponse, RedirectResponse
 
 from ..repository.site import ROLES, Account, accounts, audit_log
-from .app import admin, protected, site
+from .pages import admin, protected, site
 from .security import create_account
 
 router = protected("/admin", admin_only=True)

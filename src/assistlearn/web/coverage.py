@@ -8,7 +8,7 @@ from fastapi.responses import HTMLResponse
 
 from ..agents.stored import load_stored_agent
 from ..repository.review import coverage, residents
-from .app import protected, site
+from .pages import protected, site
 from .residents import policy_in_words
 
 router = protected("/coverage")

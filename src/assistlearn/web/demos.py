@@ -12,7 +12,7 @@ from ..repository.review import correct_labels, delete_demonstration, demonstrat
 from ..repository.site import Account
 from ..states import ActivityState, FunctioningState, MovementLabel, SpeechLabel
 from . import media
-from .app import admin, protected, signed_in, site
+from .pages import admin, protected, signed_in, site
 
 router = protected("/demos")
 

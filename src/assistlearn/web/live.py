@@ -12,14 +12,13 @@ from starlette.concurrency import run_in_threadpool
 
 from .._files import create_unique, file_stem
 from ..agents.learners import DEFAULT_LEARNER, LEARNER_NAMES, learner_config
-from ..cli._common import robot_output
 from ..errors import UsageError
 from ..repository.site import Account, check_name, record_change
 from ..robot.assist import Workspace
-from ..robot.backends import BACKENDS, make_robot
+from ..robot.backends import BACKENDS, make_robot, output_options
 from ..states import ActivityState, FunctioningState
 from . import media
-from .app import Site, protected, signed_in, site
+from .pages import Site, protected, signed_in, site
 from .session import LiveSession
 
 router = protected("/live")
@@ -75,7 +74,7 @@ async def start(request: Request, account: Account = Depends(signed_in)) -> Resp
         s.repo, account.name, "session.veto" if turn.get("vetoed") else "session.turn", resident,
         {"session": live.id, "turn": turn["turn"], "state": turn["state"], "behavior": turn["behavior"],
          "response": turn["response"], "reward": turn["reward"]})
-    device = make_robot(robot, **robot_output(robot, s.work / "live" / log.stem))
+    device = make_robot(robot, **output_options(robot, s.work / "live" / log.stem))
     workspace = Workspace(s.work, s.activity, learner_config(learner))
     record_change(s.repo, account.name, "session.start", resident,
                   {"session": live.id, "robot": robot, "learner": learner, "log": log.name})

@@ -22,7 +22,7 @@ from ..agents.base import TabularAgent
 from ..agents.stored import load_stored_agent
 from ..repository.review import residents as policy_residents
 from ..states import UNDESIRABLE_ACTIVITY, ActivityState, FunctioningState
-from .app import protected, site
+from .pages import protected, site
 from .plots import history_png
 
 router = protected("/residents")

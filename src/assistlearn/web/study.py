@@ -25,7 +25,7 @@ from ..experiments.personalization import PAPER_USERS
 from ..experiments.pipeline import PipelineConfig, run_pipeline
 from ..repository.site import Account, record_change
 from ..users import resolve_users
-from .app import protected, signed_in, site
+from .pages import protected, signed_in, site
 
 router = protected("/study")
 

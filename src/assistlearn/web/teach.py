@@ -32,7 +32,7 @@ from ..labeling import import_labeled
 from ..repository.site import Account, record_change
 from ..robot.teach import demonstration_gaps
 from . import media
-from .app import Site, protected, signed_in, site
+from .pages import Site, protected, signed_in, site
 
 router = protected("/teach")
 FILES = {

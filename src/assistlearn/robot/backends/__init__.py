@@ -8,6 +8,7 @@ Each backend is imported only when it is asked for, so that the ``rosbag`` one's
 from __future__ import annotations
 
 from importlib import import_module
+from pathlib import Path
 from typing import Any
 
 from ...errors import MissingExtraError, UsageError
@@ -20,6 +21,19 @@ BACKENDS = {
     "rosbag": ("rosbag", "RosbagRobot"),
 }
 """Backend name -> (module, class)."""
+
+
+OUTPUTS = {"sim": ("path", ".gif"), "rosbag": ("path", "-bag"), "audio": ("out_dir", "-audio")}
+"""Backend name -> (the option naming its output, the suffix of its default output); the console has none."""
+
+
+def output_options(robot: str, stem: Path, out: Path | None = None) -> dict[str, Path]:
+    """The output option of backend ``robot``: ``out`` if given, else ``STEM.gif`` (sim),
+    ``STEM-bag`` (rosbag) or ``STEM-audio`` (audio); none for the console."""
+    if robot not in OUTPUTS:
+        return {}
+    key, suffix = OUTPUTS[robot]
+    return {key: out or stem.with_name(stem.name + suffix)}
 
 
 def backend_class(name: str) -> type[Robot]:
@@ -60,4 +74,4 @@ def __getattr__(attr: str) -> Any:
     raise AttributeError(f"module {__name__!r} has no attribute {attr!r}")
 
 
-__all__ = ["BACKENDS", "backend_class", "make_robot"]
+__all__ = ["BACKENDS", "OUTPUTS", "backend_class", "make_robot", "output_options"]
