@@ -244,6 +244,7 @@ def ingest_session_cmd(
 ) -> None:
     """Turn recording sessions into labeled demonstrations in the repository, in one transaction."""
     from ..activities import load_activity
+    from ..errors import RepositoryError
     from ..ingest.language_model import transcripts
     from ..ingest.recognize import make_recognizer
     from ..ingest.session import read_sessions
@@ -251,9 +252,13 @@ def ingest_session_cmd(
     from ..repository import Repository
 
     act = load_activity(activity)
-    with Repository(db) as repo:  # what caregivers said there also trains the recognizer's model
-        said = transcripts(repo.demonstrations(activity=act.name))
-        demos = read_sessions(folder, act, make_recognizer(recognizer, act, transcripts=said))
+    try:  # what caregivers said in the repository also trains the recognizer's model
+        with Repository(db, create=False) as repo:
+            said = transcripts(repo.demonstrations(activity=act.name))
+    except RepositoryError:  # none yet (or unreadable: said below, before anything is written)
+        said = []
+    demos = read_sessions(folder, act, make_recognizer(recognizer, act, transcripts=said))
+    with Repository(db) as repo:
         labeled, _ = import_labeled(repo, demos, activity=act, source=str(folder))
     for d in labeled:
         status = "usable" if d.usable else f"unusable ({d.unusable_reason})"
