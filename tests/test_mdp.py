@@ -169,8 +169,10 @@ def test_a_mask_restricts_the_optimum(tiny_activity, tiny_model):
     V, Q = mdp.value_iteration(GAMMA, mask)
     np.testing.assert_allclose(V, -0.4 / (1 - GAMMA), atol=1e-9)
     assert np.isneginf(Q[~mask]).all()
-    # Its best policy never finishes, so it has no expected cumulative reward.
-    with pytest.raises(ValueError, match="does not terminate"):
+    # Its best policy never finishes, so it has no expected cumulative reward: a named error.
+    from assistlearn.errors import UnfinishableError
+
+    with pytest.raises(UnfinishableError, match="can never get past step"):
         solve(tiny_model(1.0), mask=mask)
 
 
@@ -202,3 +204,24 @@ def test_policy_iteration_agrees_with_value_iteration(tea, user, compliance, mas
     np.testing.assert_array_equal(sol.policy[unique], Q_vi.argmax(axis=1)[unique])
     np.testing.assert_array_equal(sol.optimal_actions, want_optimal)
     np.testing.assert_array_equal(sol.reach, want_reach)
+
+
+def test_behaviors_that_cannot_get_a_user_through_a_step_are_a_named_error(tea):
+    from assistlearn.errors import UnfinishableError
+    from assistlearn.users import load_profile
+    from assistlearn.users.model import UserModel
+
+    model = UserModel.build(tea, load_profile("user1"), 1.0)
+    mask = np.ones((tea.n_states, tea.n_actions), bool)
+    mask[:, :] = False
+    for k in range(tea.n_steps):  # everything a user could be helped by, except at one step
+        for b in range(tea.n_behaviors):
+            if tea.behavior_ids[b] != "ask_sugar":
+                mask[:, b * 9:(b + 1) * 9] = True
+    mask[:, tea.behavior_ids.index("reengage") * 9:(tea.behavior_ids.index("reengage") + 1) * 9] = False
+    mask[:, tea.behavior_ids.index("remind") * 9:(tea.behavior_ids.index("remind") + 1) * 9] = False
+    mask[:, tea.behavior_ids.index("correct") * 9:(tea.behavior_ids.index("correct") + 1) * 9] = False
+    mask[:, tea.behavior_ids.index("motivate") * 9:(tea.behavior_ids.index("motivate") + 1) * 9] = False
+    with pytest.raises(UnfinishableError, match="past step 'ask_sugar'.*'ask_sugar'"):
+        solve(model, mask=mask)
+    assert solve(model).expected_return == pytest.approx(1.0)  # everything allowed: finishable

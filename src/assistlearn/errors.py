@@ -54,6 +54,10 @@ class DemonstrationError(AssistlearnError):
     """A demonstration record is malformed."""
 
 
+class UnfinishableError(AssistlearnError):
+    """With the labeled behaviors a robot can show, a user can never finish the activity."""
+
+
 class RepositoryError(AssistlearnError):
     """The behavior repository cannot be opened or is corrupt."""
 

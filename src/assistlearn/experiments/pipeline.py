@@ -27,7 +27,7 @@ from ..agents.learners import DEFAULT_LEARNER, LearnerConfig, learner_config, le
 from ..agents.qlearning import QLearningConfig, shared_labels_config
 from ..demonstrations.jsonl import read_jsonl
 from ..demonstrations.study import StudyConfig, simulate_study
-from ..errors import DemonstrationError
+from ..errors import DemonstrationError, UnfinishableError
 from ..labeling import THRESHOLDS_SETTING, MovementThresholds, import_labeled
 from ..lfd import CARTPolicy, cross_validate_policy, generalization_accuracy, state_features
 from ..lfd.proposer import CARTProposer
@@ -162,6 +162,8 @@ def _run_into(config: PipelineConfig, activity: Activity, progress: Progress, wo
     repo, thresholds = _fill_repository(config, activity, progress, work)
     try:
         learned = _learn(config, activity, repo, thresholds, progress, work)
+    except UnfinishableError as exc:  # the demonstrations lack what a user needs: say where they are
+        raise UnfinishableError(exc.message, file=config.demos if config.demos is not None else repo.location) from None
     finally:
         repo.close()
     results, result = learned.results, learned.main

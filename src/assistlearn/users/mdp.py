@@ -16,7 +16,8 @@ from functools import cached_property
 import numpy as np
 from threadpoolctl import ThreadpoolController
 
-from ..states import N_ACTIVITY, N_FUNCTIONING
+from ..errors import UnfinishableError
+from ..states import N_ACTIVITY, N_FUNCTIONING, FunctioningState
 from .model import COMPLETED, FOCUSED, UserModel
 
 
@@ -329,8 +330,39 @@ def solve(
     building them twice); by default they are built here.
     """
     mdp = TabularMDP.from_model(model) if mdp is None else mdp
+    _check_finishable(model, mdp, mask)
     V, Q = mdp.policy_iteration(gamma, mask)
     policy = mdp.greedy_policy(Q)
     mean, std = mdp.evaluate(policy, gamma=1.0)
     optimal, reach = optimal_support(mdp, Q)
     return OptimalSolution(float(V[mdp.start]), float(mean[mdp.start]), float(std[mdp.start]), policy, Q, optimal, reach)
+
+
+def _check_finishable(model: UserModel, mdp: TabularMDP, mask: np.ndarray | None) -> None:
+    """:class:`UnfinishableError` naming the first step no allowed behavior gets the user through.
+
+    The activity can be finished when the episode's end is reachable from the start
+    through allowed actions; a repository that lacks every variant that helps at
+    some step (the user's labels of the step's own behavior) cannot.
+    """
+    allowed = np.ones(mdp.P_exit.shape, bool) if mask is None else np.asarray(mask, bool)
+    step = np.arange(mdp.n_states) // (N_FUNCTIONING * N_ACTIVITY)
+    seen = np.zeros(mdp.n_states, bool)
+    seen[mdp.start] = True
+    frontier = [mdp.start]
+    while frontier:
+        s = frontier.pop()
+        if (mdp.P_exit[s, allowed[s]] > 0).any():
+            return
+        for s2 in np.flatnonzero((mdp.P[s, allowed[s]] > 0).any(axis=0) & ~seen):
+            seen[s2] = True
+            frontier.append(int(s2))
+    act, k = model.activity, int(step[seen].max())
+    behavior = act.appropriate_behavior(k, "focused")
+    speech, movement = model.profile.preferred_for(act.step_ids[k], FunctioningState.FOCUSED)
+    raise UnfinishableError(
+        f"with the labeled behaviors available, {model.profile.name} can never get past step "
+        f"{act.step_ids[k]!r}: no demonstration of {behavior!r} with the labels that help there "
+        f"({speech.value}, {movement.value}); demonstrate it, or use more demonstrations",
+        file=model.profile.source,
+    )
