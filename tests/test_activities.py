@@ -290,3 +290,14 @@ def test_off_focus_the_appropriate_behavior_does_not_depend_on_the_step(tea):
     assert np.array_equal(focused_col == instruct, [s.behavior == "instruct_next_step" for s in tea.steps])
     # Off focus the answer does not depend on the step at all.
     assert (tea.appropriate[:, 1:] == tea.appropriate[:1, 1:]).all()
+
+
+@pytest.mark.parametrize("command", [["assist", "--user", "user1"], ["study", "--episodes", "20", "--runs", "1"]])
+def test_an_activity_without_demonstrations_to_simulate_is_a_user_error(tmp_path, command):
+    from cli_support import assert_user_error, run
+
+    text = (Path(assistlearn.__file__).parent / "activities" / "data" / "tea-making.yaml").read_text(encoding="utf-8")
+    bare = tmp_path / "bare.yaml"
+    bare.write_text(text[: text.index("\ndemonstrations:")] + "\n", encoding="utf-8")
+    line = assert_user_error(run(*command, "--activity", bare, "--out", tmp_path / "out"), bare)
+    assert "demonstrations" in line

@@ -29,6 +29,7 @@ from typing import TYPE_CHECKING
 import numpy as np
 
 from .._budget import check_memory
+from ..errors import ActivityError
 from ..states import ActivityState, FunctioningState, SpeechLabel
 from .gestures import REST_POSE, GestureEvent, gesture_keyframes, render_joints
 from .phrases import TEMPLATES, compose_utterance, phrase_kind
@@ -211,7 +212,8 @@ def simulate_study_with_truth(activity: Activity, config: StudyConfig | None = N
     """:func:`simulate_study`, also returning the demonstrators and the intended labels."""
     config = StudyConfig() if config is None else config
     if not activity.demonstrations:
-        raise ValueError(f"activity {activity.name!r} lists no demonstrations to simulate")
+        raise ActivityError(f"activity {activity.name!r} lists no demonstrations to simulate: add them, or give "
+                            "recorded demonstrations", file=activity.source, field="demonstrations")
     check_memory(config.n_demonstrators * DEMONSTRATOR_BYTES,
                  f"simulating {config.n_demonstrators} demonstrators needs about {{need}}", "use fewer --demonstrators")
     seqs = np.random.SeedSequence(config.seed).spawn(config.n_demonstrators)
