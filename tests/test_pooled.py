@@ -232,7 +232,8 @@ def test_a_tampered_pooled_policy_is_a_clear_error(tea, tmp_path):
     path = agent.save(tmp_path / "p.npz")
     with np.load(path) as data:
         arrays = {k: data[k] for k in data.files}
-    for name, bad in (("succ", np.zeros(3)), ("cells", -np.ones_like(arrays["cells"])), ("score", np.full(arrays["score"].shape, np.nan))):
+    assert "keys" not in arrays and "cells" not in arrays  # rebuilt from the seed and the config on load
+    for name, bad in (("succ", np.zeros(3)), ("cells", -np.ones_like(agent.cells)), ("score", np.full(arrays["score"].shape, np.nan))):
         np.savez(tmp_path / "bad.npz", **{**arrays, name: bad})
         with pytest.raises(ModelFileError, match=name):
             load_agent(tmp_path / "bad.npz")

@@ -169,11 +169,18 @@ class TabularAgent:
             return Path(file)
         meta = {"format": self.FORMAT, "config": asdict(self.config), "seed": self.seed, "episodes": self.episodes,
                 "initial_depth": self.spec.initial_depth}
+        derived = self._derived()
+        names = [n for n in self.LEARNED + self._COMMON if n not in derived]
         np.savez_compressed(
             file, meta=np.array(json.dumps(meta)), rank_position=self.spec.rank_position, available=self.spec.available,
-            **{name: getattr(self, name) for name in self.LEARNED + self._COMMON},
+            **{name: getattr(self, name) for name in names},
         )
         return file
+
+    def _derived(self) -> set[str]:
+        """Arrays :meth:`save` leaves out because loading rebuilds them: the tie-break keys, drawn
+        from the seed (most of a policy file's compressed bytes; assist writes it every turn)."""
+        return {"keys"} if self.seed is not None else set()
 
     @classmethod
     def load(cls, file: str | Path | BinaryIO, source: str | Path | None = None) -> TabularAgent:
@@ -194,7 +201,7 @@ class TabularAgent:
         spec = CandidateSpec(arrays["rank_position"], arrays["available"].astype(bool), int(meta["initial_depth"]))
         agent = cls(spec, cls.CONFIG(**meta["config"]), meta["seed"])
         for name in cls.LEARNED + cls._COMMON:
-            if name not in arrays and name in cls.ADDED:
+            if name not in arrays and (name in cls.ADDED or (name == "keys" and agent.seed is not None)):
                 continue
             if arrays[name].shape != getattr(agent, name).shape:
                 raise ValueError(name)

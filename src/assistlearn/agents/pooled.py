@@ -153,6 +153,10 @@ class PooledLearner(TabularAgent):
         self._n_steps = n_steps
         self.remap = blocks.initial_remap(C, self._layout[1], n_steps * N_FUNCTIONING)
 
+    def _derived(self) -> set[str]:
+        # The cells follow from the config, unless they hold a given partition of the states.
+        return super()._derived() | ({"cells"} if "given" not in self.config.levels else set())
+
     def _choose(self, state: int, cand: np.ndarray) -> int:
         c = self.config
         return evidence.choose(self.cells, self.remap, self.succ, self.fail, self.score, state, cand, self.keys[state],
@@ -190,10 +194,13 @@ class PooledLearner(TabularAgent):
         agent = cls.__new__(cls)
         TabularAgent.__init__(agent, spec, config, meta["seed"])  # the partition of 'given' is in the file's cells
         for name in cls._COMMON:
+            if name == "keys" and name not in arrays and agent.seed is not None:
+                continue  # drawn from the seed (TabularAgent.save)
             if arrays[name].shape != getattr(agent, name).shape:
                 raise ValueError(name)
             setattr(agent, name, arrays[name].astype(getattr(agent, name).dtype))
-        cells = arrays["cells"].astype(np.int64)
+        n_steps = agent.n_states // (N_FUNCTIONING * N_ACTIVITY)
+        cells = (arrays["cells"] if "cells" in arrays else level_cells(config, n_steps, spec.n_behaviors)).astype(np.int64)
         levels = len(config.levels) + config.state_level
         if cells.ndim != 3 or cells.shape != (levels, *agent.counts.shape) or cells.min() < 0:
             raise ValueError("cells")
