@@ -35,7 +35,7 @@ COMMANDS = {
     "compare": ("compare-learners", "--population", "user1,user4", "--learners", "paper"),
 }
 LONG = ("--episodes", "400", "--runs", "4")
-ENDLESS = ("--episodes", "20000", "--runs", "5")  # killed long before it could end
+ENDLESS = ("--episodes", "20000", "--runs", "50")  # killed long before it could end (5 runs end in a minute)
 
 
 def command(kind: str, out: Path, *more: str) -> subprocess.Popen:
@@ -99,9 +99,12 @@ def test_a_killed_run_leaves_the_earlier_outputs_or_the_new_ones_whole(folder, r
         time.sleep(1.5)
     elif at == "writing":  # the first output inside the run's own folder: figures are being written
         wait_until(lambda: any(any(w.iterdir()) for w in work_folders(folder, kind)), proc, timeout=120)
-    ended = proc.poll() is not None  # it finished first: its outputs are all in
-    os.kill(proc.pid, signal.SIGKILL)
+    try:
+        os.kill(proc.pid, signal.SIGKILL)
+    except ProcessLookupError:
+        pass
     proc.wait(timeout=10)
+    ended = proc.returncode == 0  # it finished before the kill: its outputs are all in
     assert not stale.exists()
     complete = ended or any((w / COMPLETE).exists() for w in work_folders(folder, kind))
     if not complete:
