@@ -108,3 +108,16 @@ def test_marking_unusable_takes_it_out_of_the_next_cart_training(client, db):
     # An admin deletes it, with its words and frames.
     client.post(f"/demos/{demo.id}/delete", data={"csrf": csrf})
     assert client.get(f"/demos/{demo.id}").status_code == 400
+
+
+def test_a_recording_outside_the_apps_folder_is_never_served(tmp_path):
+    # An imported demonstration may name any .wav on the server as its recording.
+    secret = tmp_path / "elsewhere.wav"
+    secret.write_bytes(b"RIFF" + b"not for the browser" * 100)
+    db = build_repository(tmp_path / "work", n_demonstrators=1, audio=secret)
+    with Repository(db) as repo:
+        demo = next(d for d in repo.demonstrations() if d.utterances and d.utterances[0].audio == str(secret))
+    with TestClient(create_app(config(db))) as client:
+        sign_in(client)
+        wav = client.get(f"/demos/{demo.id}/speech.wav")
+    assert wav.status_code == 200 and b"not for the browser" not in wav.content  # synthesized instead

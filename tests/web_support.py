@@ -23,14 +23,16 @@ CAREGIVER = ("cara", "caregiver", "cara-password-1")
 SCRIPT = "<script>alert('x')</script> Fill the kettle"
 
 
-def build_repository(folder: Path, n_demonstrators: int = 3) -> Path:
+def build_repository(folder: Path, n_demonstrators: int = 3, audio: Path | None = None) -> Path:
     """``folder/behaviors.db``: the simulated study of ``n_demonstrators`` caregivers, labeled, with
-    an admin and a caregiver account; one utterance holds a ``<script>`` tag."""
+    an admin and a caregiver account; one utterance holds a ``<script>`` tag (and ``audio``, if
+    given, as its recording)."""
     tea = load_activity("tea-making")
     demos = simulate_study(tea, StudyConfig(n_demonstrators=n_demonstrators, seed=0))
     i = next(i for i, d in enumerate(demos) if d.utterances and d.usable)
     u = demos[i].utterances[0]
-    demos[i] = replace(demos[i], utterances=(replace(u, text=SCRIPT), *demos[i].utterances[1:]))
+    u = replace(u, text=SCRIPT, audio=None if audio is None else str(audio))
+    demos[i] = replace(demos[i], utterances=(u, *demos[i].utterances[1:]))
     folder.mkdir(parents=True, exist_ok=True)
     path = folder / "behaviors.db"
     with Repository(path) as repo:

@@ -55,7 +55,7 @@ def demonstration(request: Request, demo_id: str) -> HTMLResponse:
     demo = s.repo.get(demo_id)
     corrections, marks = history(s.repo, demo_id)
     return s.page(request, "demo.html", demo=demo, corrections=corrections, marks=marks,
-                  recording=media.kept_recording(demo) is not None,
+                  recording=media.kept_recording(demo, s.work / "recordings") is not None,
                   speech_labels=SpeechLabel.names(), movement_labels=MovementLabel.names(),
                   states=(FunctioningState.names(), ActivityState.names()))
 
@@ -63,7 +63,7 @@ def demonstration(request: Request, demo_id: str) -> HTMLResponse:
 @router.get("/{demo_id}/speech.wav")
 def speech(request: Request, demo_id: str) -> Response:
     s = site(request)
-    path = media.speech(s.repo.get(demo_id), s.cache("speech"))
+    path = media.speech(s.repo.get(demo_id), s.cache("speech"), s.work / "recordings")
     if path is None:
         return Response("this demonstration has no speech\n", status_code=404, media_type="text/plain")
     return FileResponse(path, media_type="audio/wav")

@@ -30,19 +30,25 @@ def _key(*parts: str) -> str:
     return hashlib.sha256("\x00".join(parts).encode("utf-8", "surrogatepass")).hexdigest()[:12]
 
 
-def kept_recording(demo: Demonstration) -> Path | None:
-    """The recording of the demonstration's speech, if its file is still there."""
+def kept_recording(demo: Demonstration, recordings: Path) -> Path | None:
+    """The recording of the demonstration's speech, if its file is still there inside ``recordings``.
+
+    Only the app's own recordings folder is served: a demonstration imported from a
+    file could name any path on the server.
+    """
+    root = recordings.resolve()
     for u in demo.utterances:
         if u.audio is not None and u.audio.lower().endswith(".wav"):
-            path = Path(u.audio)
-            if path.is_file():
+            path = Path(u.audio).resolve()
+            if path.is_relative_to(root) and path.is_file():
                 return path
     return None
 
 
-def speech(demo: Demonstration, cache: Path) -> Path | None:
-    """The demonstration's speech as a WAV file: its recording, else synthesized; ``None`` if it says nothing."""
-    recording = kept_recording(demo)
+def speech(demo: Demonstration, cache: Path, recordings: Path) -> Path | None:
+    """The demonstration's speech as a WAV file: its kept recording (:func:`kept_recording`), else
+    synthesized; ``None`` if it says nothing."""
+    recording = kept_recording(demo, recordings)
     if recording is not None:
         return recording
     if not demo.text:

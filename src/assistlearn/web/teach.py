@@ -138,7 +138,7 @@ def review_replay(request: Request, token: str) -> FileResponse:
 
 @router.get("/{token}/speech.wav")
 def review_speech(request: Request, token: str) -> Response:
-    path = media.speech(_pending(request, token).demo, site(request).cache("speech"))
+    path = media.speech(_pending(request, token).demo, site(request).cache("speech"), site(request).work / "recordings")
     return Response(status_code=404) if path is None else FileResponse(path, media_type="audio/wav")
 
 
