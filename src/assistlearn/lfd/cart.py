@@ -25,7 +25,6 @@ from pathlib import Path
 from typing import TYPE_CHECKING
 
 import numpy as np
-import skops.io as sio
 from sklearn.base import BaseEstimator, ClassifierMixin
 from sklearn.tree import DecisionTreeClassifier, export_text
 from sklearn.utils.multiclass import check_classification_targets
@@ -246,7 +245,7 @@ class CARTPolicy(ClassifierMixin, BaseEstimator):
         demonstrations) and return its path."""
         check_is_fitted(self)
         with open_private(path) as out:
-            sio.dump(self, out)
+            _skops().dump(self, out)
         return Path(path)
 
     @classmethod
@@ -266,14 +265,14 @@ class CARTPolicy(ClassifierMixin, BaseEstimator):
         data = read_bytes(path, error=ModelFileError)
         check_archive_expansion(data, file=path, error=ModelFileError)
         try:
-            untrusted = sio.get_untrusted_types(data=data)
+            untrusted = _skops().get_untrusted_types(data=data)
         except Exception as exc:  # noqa: BLE001 -- any failure to parse means "not a skops file"
             raise ModelFileError(f"not a skops model file ({type(exc).__name__}: {exc})", file=path) from None
         refused = sorted(set(untrusted) - set(TRUSTED_TYPES))
         if refused:
             raise ModelFileError(f"refusing to load untrusted types: {', '.join(refused)}", file=path)
         try:
-            policy = sio.loads(data, trusted=list(untrusted))
+            policy = _skops().loads(data, trusted=list(untrusted))
         except Exception as exc:  # noqa: BLE001 -- a corrupt archive can fail anywhere inside skops
             raise ModelFileError(f"corrupt model file ({type(exc).__name__}: {exc})", file=path) from None
         if not isinstance(policy, cls):
@@ -337,3 +336,11 @@ def _feature_names(encoding: str, step_names: Sequence[str]) -> tuple[str, ...]:
     if encoding == "ordinal":
         return FEATURES
     return tuple(f"{name}={value}" for name in FEATURES for value in _category_names(name, step_names))
+
+
+def _skops():
+    # skops.io enumerates scikit-learn's types on import (2.4 s, most of a command's start-up,
+    # with torch installed); only saving and loading a tree need it.
+    import skops.io
+
+    return skops.io
