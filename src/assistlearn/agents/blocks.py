@@ -62,12 +62,19 @@ def _log_ml(succ, fail):
 
 
 @njit(cache=True)
+def _merge_score(gs, gf, ml, i, j):
+    # log Bayes factor of merging groups i and j.
+    return _log_ml(gs[i] + gs[j], gf[i] + gf[j]) - ml[i] - ml[j]
+
+
+@njit(cache=True)
 def cluster(succ, fail):
     """``(n,)`` group of each of ``n`` items with counts ``succ[i], fail[i]`` (``(n, d)``).
 
     Greedy agglomerative: merge the pair with the largest log Bayes factor while it
-    is at least ``-log(MERGE_ODDS)``; ties to the first pair in order. Groups are numbered from 0 by their
-    first member.
+    is at least ``-log(MERGE_ODDS)``; ties to the first pair in order. Groups are
+    numbered from 0 by their first member. The pairs' factors are kept, and only
+    the merged group's are computed again after a merge.
     """
     n, d = succ.shape
     group = np.arange(n)
@@ -77,16 +84,18 @@ def cluster(succ, fail):
     ml = np.empty(n)
     for i in range(n):
         ml[i] = _log_ml(gs[i], gf[i])
+    score = np.full((n, n), -np.inf)
+    for i in range(n):
+        for j in range(i + 1, n):
+            score[i, j] = _merge_score(gs, gf, ml, i, j)
     while True:
         best, bi, bj = -np.inf, -1, -1
         for i in range(n):
             if not alive[i]:
                 continue
             for j in range(i + 1, n):
-                if alive[j]:
-                    bf = _log_ml(gs[i] + gs[j], gf[i] + gf[j]) - ml[i] - ml[j]
-                    if bf > best:
-                        best, bi, bj = bf, i, j
+                if alive[j] and score[i, j] > best:
+                    best, bi, bj = score[i, j], i, j
         if bi < 0 or best < -_LOG_MERGE:
             break
         gs[bi] += gs[bj]
@@ -96,6 +105,9 @@ def cluster(succ, fail):
         for m in range(n):
             if group[m] == bj:
                 group[m] = bi
+            if alive[m] and m != bi:
+                lo, hi = min(m, bi), max(m, bi)
+                score[lo, hi] = _merge_score(gs, gf, ml, lo, hi)
     out = np.empty(n, dtype=np.int64)
     ids = np.full(n, -1)
     k = 0
