@@ -182,6 +182,17 @@ class TabularAgent:
         from the seed (most of a policy file's compressed bytes; assist writes it every turn)."""
         return {"keys"} if self.seed is not None else set()
 
+    def _take(self, arrays: dict, names: tuple[str, ...]) -> None:
+        """Set each of ``names`` from a loaded file's ``arrays``, of the same shape; one added to
+        the format since (``ADDED``) or rebuilt on load (:meth:`_derived`) may be missing."""
+        optional = set(self.ADDED) | self._derived()
+        for name in names:
+            if name not in arrays and name in optional:
+                continue
+            if arrays[name].shape != getattr(self, name).shape:
+                raise ValueError(name)
+            setattr(self, name, arrays[name].astype(getattr(self, name).dtype))
+
     @classmethod
     def load(cls, file: str | Path | BinaryIO, source: str | Path | None = None) -> TabularAgent:
         """Load an agent saved by :meth:`save`; ``ModelFileError`` (naming ``source``, or the path) if it is not one."""
@@ -200,12 +211,7 @@ class TabularAgent:
     def _from_arrays(cls, arrays: dict, meta: dict) -> TabularAgent:
         spec = CandidateSpec(arrays["rank_position"], arrays["available"].astype(bool), int(meta["initial_depth"]))
         agent = cls(spec, cls.CONFIG(**meta["config"]), meta["seed"])
-        for name in cls.LEARNED + cls._COMMON:
-            if name not in arrays and (name in cls.ADDED or (name == "keys" and agent.seed is not None)):
-                continue
-            if arrays[name].shape != getattr(agent, name).shape:
-                raise ValueError(name)
-            setattr(agent, name, arrays[name].astype(getattr(agent, name).dtype))
+        agent._take(arrays, cls.LEARNED + cls._COMMON)
         agent.episodes = int(meta["episodes"])
         return agent
 

@@ -142,16 +142,22 @@ class PooledLearner(TabularAgent):
         groups: np.ndarray | None = None,
     ) -> None:
         super().__init__(candidates, config, seed)
-        n_steps = self.n_states // (N_FUNCTIONING * N_ACTIVITY)
-        self.cells = level_cells(self.config, n_steps, candidates.n_behaviors, groups)
+        self._use_cells(level_cells(self.config, self._n_steps, candidates.n_behaviors, groups))
         C = n_cells(self.cells)
         self.succ = np.zeros(C)
         self.fail = np.zeros(C)
         self.cusum = np.zeros(C)
         self.score = np.zeros(n_scores(self.config))
-        self._layout = block_layout(self.config, self.cells)
-        self._n_steps = n_steps
-        self.remap = blocks.initial_remap(C, self._layout[1], n_steps * N_FUNCTIONING)
+
+    @property
+    def _n_steps(self) -> int:
+        return self.n_states // (N_FUNCTIONING * N_ACTIVITY)
+
+    def _use_cells(self, cells: np.ndarray) -> None:
+        # The cells, where the blocks level lies in them, and its initial remap (one block).
+        self.cells = cells
+        self._layout = block_layout(self.config, cells)
+        self.remap = blocks.initial_remap(n_cells(cells), self._layout[1], self._n_steps * N_FUNCTIONING)
 
     def _derived(self) -> set[str]:
         # The cells follow from the config, unless they hold a given partition of the states.
@@ -193,26 +199,18 @@ class PooledLearner(TabularAgent):
         spec = CandidateSpec(arrays["rank_position"], arrays["available"].astype(bool), int(meta["initial_depth"]))
         agent = cls.__new__(cls)
         TabularAgent.__init__(agent, spec, config, meta["seed"])  # the partition of 'given' is in the file's cells
-        for name in cls._COMMON:
-            if name == "keys" and name not in arrays and agent.seed is not None:
-                continue  # drawn from the seed (TabularAgent.save)
-            if arrays[name].shape != getattr(agent, name).shape:
-                raise ValueError(name)
-            setattr(agent, name, arrays[name].astype(getattr(agent, name).dtype))
-        n_steps = agent.n_states // (N_FUNCTIONING * N_ACTIVITY)
-        cells = (arrays["cells"] if "cells" in arrays else level_cells(config, n_steps, spec.n_behaviors)).astype(np.int64)
+        agent._take(arrays, cls._COMMON)
+        cells = arrays["cells"] if "cells" in arrays else level_cells(config, agent._n_steps, spec.n_behaviors)
+        cells = cells.astype(np.int64)
         levels = len(config.levels) + config.state_level
         if cells.ndim != 3 or cells.shape != (levels, *agent.counts.shape) or cells.min() < 0:
             raise ValueError("cells")
-        agent.cells = cells
+        agent._use_cells(cells)
         for name, shape in (("succ", (n_cells(cells),)), ("fail", (n_cells(cells),)), ("cusum", (n_cells(cells),)),
                             ("score", (n_scores(config),))):
             if arrays[name].shape != shape or not np.isfinite(arrays[name]).all():
                 raise ValueError(name)
             setattr(agent, name, arrays[name].astype(np.float64))
-        agent._n_steps = agent.n_states // (N_FUNCTIONING * N_ACTIVITY)
-        agent._layout = block_layout(config, cells)
-        agent.remap = blocks.initial_remap(n_cells(cells), agent._layout[1], agent._n_steps * N_FUNCTIONING)
         if "remap" in arrays:  # a policy saved before the blocks level has none: the identity
             remap = arrays["remap"]
             if remap.shape != agent.remap.shape or remap.min() < 0 or remap.max() >= n_cells(cells):
