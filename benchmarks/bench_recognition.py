@@ -58,7 +58,7 @@ def measure(recognizer, texts, voice, speed, activity, lexicon, show, tmp: Path)
     errors = words = agree = 0
     for i, text in enumerate(texts):
         wav = synthesize(text, tmp / f"{voice}-{speed}-{i:03d}.wav", voice, speed)
-        heard = " ".join(r["text"] for r in ingest_audio(wav, activity=activity, recognizer=recognizer))
+        heard = " ".join(r.text for r in ingest_audio(wav, activity=activity, recognizer=recognizer))
         e, n = word_errors(text, heard)
         errors, words = errors + e, words + n
         same = label_utterance(heard, lexicon) is label_utterance(text, lexicon)
@@ -71,22 +71,21 @@ def measure(recognizer, texts, voice, speed, activity, lexicon, show, tmp: Path)
 def main(argv=None) -> int:
     args = parse_args(argv)
     from assistlearn.activities import load_activity
-    from assistlearn.ingest.language_model import transcripts
     from assistlearn.ingest.recognize import PocketSphinxRecognizer
-    from assistlearn.labeling import DEFAULT_LEXICON
+    from assistlearn.labeling import DEFAULT_LEXICON, transcripts_by_label
     from assistlearn.repository import Repository
 
     activity = load_activity("tea-making")
     lexicon = DEFAULT_LEXICON.for_activity(activity)
-    said: list[str] = []
+    said = {}
     if args.db:
         with Repository(args.db, create=False) as repo:
-            said = transcripts(repo.demonstrations(activity=activity.name))
+            said = transcripts_by_label(repo.demonstrations(activity=activity.name))
     model = "general" if args.general else "domain"
     recognizer = PocketSphinxRecognizer(activity, lexicon, language_model=model, transcripts=said)
     texts = read_lines(args.utterances)
     print(f"{len(texts)} utterances from {args.utterances.name}; {model} language model"
-          f"{f' with {len(said)} transcripts of {args.db}' if args.db else ' from the activity file'}")  # fmt: skip
+          f"{f' with {sum(map(len, said.values()))} transcripts of {args.db}' if args.db else ' from the activity file'}")  # fmt: skip
     print(f"{'voice':<12} {'wpm':>4} {'WER':>7} {'labels':>7}")
     results, t0 = [], time.perf_counter()
     with tempfile.TemporaryDirectory() as tmp:

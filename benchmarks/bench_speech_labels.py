@@ -60,7 +60,7 @@ def evaluate(name, recognizer, files, texts, truths, lexicon, activity, show) ->
     agree, confusion, t0 = 0, Counter(), time.perf_counter()
     for wav, text, truth in zip(files, texts, truths):
         records = audio.ingest_audio(wav, activity=activity, recognizer=recognizer)
-        heard = " ".join(r["text"] for r in records)
+        heard = " ".join(r.text for r in records)
         label = label_utterance(heard, lexicon).value
         agree += label == truth
         confusion[truth, label] += 1

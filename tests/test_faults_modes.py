@@ -54,7 +54,8 @@ def test_ingested_joint_tracks_and_utterances(tmp_path) -> None:
     write_skeleton(track, wave=0.5)
     assert_ok(run("ingest", "skeleton", track, "--out", tmp_path / "o" / "track.json"))
     assert mode(tmp_path / "o" / "track.json") == 0o600 and mode(tmp_path / "o") == 0o700
-    from assistlearn.ingest.audio import write_utterances  # what `ingest audio` writes with
+    from assistlearn.labeling import LabeledUtterance, write_utterances  # what `ingest audio` writes with
+    from assistlearn.states import SpeechLabel
 
-    write_utterances([{"start": 0.2, "end": 1.8, "text": "hi", "speech_label": "other"}], tmp_path / "u" / "u.json")
+    write_utterances([LabeledUtterance(0.2, 1.8, "hi", SpeechLabel.OTHER)], tmp_path / "u" / "u.json")
     assert mode(tmp_path / "u" / "u.json") == 0o600 and mode(tmp_path / "u") == 0o700

@@ -14,7 +14,7 @@ from typer.main import get_command
 
 from assistlearn.cli import app
 from assistlearn.errors import AssistlearnError
-from assistlearn.labeling.speech import SpeechLexicon
+from assistlearn.activities.lexicon import SpeechLexicon
 from cli_support import assert_user_error, run
 
 PROFILE = "name: u\npreferred: {speech: suggestive, movement: high}\n"

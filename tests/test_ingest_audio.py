@@ -17,7 +17,8 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from assistlearn.ingest.audio import ingest_audio, read_audio, read_wav, resample, write_utterances
+from assistlearn.demonstrations import Utterance
+from assistlearn.ingest.audio import ingest_audio, read_audio, read_wav, resample
 from assistlearn.ingest.recognize import (
     PocketSphinxRecognizer,
     Recognizer,
@@ -26,7 +27,7 @@ from assistlearn.ingest.recognize import (
     read_transcript,
 )
 from assistlearn.ingest.segment import segment_speech
-from assistlearn.labeling import label_utterance
+from assistlearn.labeling import label_utterance, label_utterances, write_utterances
 from audio_support import LEX, TEA, Echo, heldout_lines, silence, write_wav
 
 VOICE = ("-v", "en-us", "-s", "150")
@@ -141,7 +142,8 @@ def test_any_object_with_transcribe_is_a_recognizer(conversation) -> None:
     assert isinstance(echo, Recognizer) and isinstance(PocketSphinxRecognizer(TEA), Recognizer)
     records = ingest_audio(conversation["path"], activity=TEA, recognizer=echo)
     assert echo.calls == len(records) == len(CONVERSATION)
-    assert {r["speech_label"] for r in records} == {"suggestive"}
+    assert all(isinstance(r, Utterance) and r.audio == str(conversation["path"]) for r in records)  # unlabeled
+    assert {r.speech_label.value for r in label_utterances(records, LEX)} == {"suggestive"}
     assert ingest_audio(conversation["path"], recognizer=Echo("")) == []  # nothing heard, nothing kept
 
 
@@ -171,30 +173,28 @@ def test_punctuation_at_pauses() -> None:
 
 
 def test_conversation_is_ingested_with_its_labels(conversation, recognizer, tmp_path) -> None:
-    records = ingest_audio(conversation["path"], activity=TEA, recognizer=recognizer)
-    assert [r["speech_label"] for r in records] == [
-        label_utterance(text, LEX).value for _, _, text in conversation["truth"]
-    ]
-    assert [r["speech_label"] for r in records] == ["assertive", "assertive", "suggestive", "other", "suggestive"]
+    records = label_utterances(ingest_audio(conversation["path"], activity=TEA, recognizer=recognizer), LEX)
+    assert [r.speech_label for r in records] == [label_utterance(text, LEX) for _, _, text in conversation["truth"]]
+    assert [r.speech_label.value for r in records] == ["assertive", "assertive", "suggestive", "other", "suggestive"]
     for r, (start, end, _) in zip(records, conversation["truth"]):
-        assert r["start"] < start + 0.05 < end - 0.05 < r["end"]
-        assert set(r) == {"start", "end", "text", "speech_label"} and r["text"]
+        assert r.start < start + 0.05 < end - 0.05 < r.end
+        assert set(r.to_dict()) == {"start", "end", "text", "speech_label"} and r.text
     out = write_utterances(records, tmp_path / "out" / "speech.json")
-    assert json.loads(out.read_text()) == records
-    assert [u["text"] for u in read_transcript(out)] == [r["text"] for r in records]
+    assert json.loads(out.read_text()) == [r.to_dict() for r in records]
+    assert [u.text for u in read_transcript(out)] == [r.text for r in records]
 
 
 def test_stereo_44k_recording_gives_the_same_labels(conversation, recognizer, tmp_path) -> None:
     x = resample(conversation["samples"], conversation["rate"], 44100)
     path = write_wav(tmp_path / "stereo.wav", np.stack([x, x], axis=1), 44100, 24, extensible=True)
-    labels = [r["speech_label"] for r in ingest_audio(path, activity=TEA, recognizer=recognizer)]
+    labels = [r.speech_label.value for r in label_utterances(ingest_audio(path, activity=TEA, recognizer=recognizer), LEX)]
     assert labels == ["assertive", "assertive", "suggestive", "other", "suggestive"]
 
 
 def test_heldout_labels_from_audio_match_labels_from_text(heldout, recognizer) -> None:
     agree, confusion = 0, defaultdict(int)
     for text, path in heldout:
-        heard = " ".join(r["text"] for r in ingest_audio(path, activity=TEA, recognizer=recognizer))
+        heard = " ".join(r.text for r in ingest_audio(path, activity=TEA, recognizer=recognizer))
         truth, got = label_utterance(text, LEX).value, label_utterance(heard, LEX).value
         agree += truth == got
         confusion[truth, got] += 1

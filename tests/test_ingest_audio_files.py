@@ -13,10 +13,13 @@ from pathlib import Path
 import numpy as np
 import pytest
 
+from assistlearn.demonstrations import Utterance
 from assistlearn.errors import AudioError
-from assistlearn.ingest.audio import ingest_audio, ingest_transcript, read_wav, resample
+from assistlearn.ingest.audio import ingest_audio, read_wav, resample
 from assistlearn.ingest.recognize import read_transcript
-from audio_support import TEA, Echo, silence, write_wav
+from assistlearn.labeling import LabeledUtterance, label_utterances
+from assistlearn.states import SpeechLabel
+from audio_support import LEX, TEA, Echo, silence, write_wav
 
 
 # -- reading WAV files ---------------------------------------------------------------
@@ -102,9 +105,12 @@ def test_text_transcript_is_labeled_without_audio(tmp_path) -> None:
     path = tmp_path / "t.txt"
     path.write_text("# start end text\n0.0 1.5 Fill the kettle.\n\n2.5\t4.0\tMaybe add some milk?\n"
                     "5 6.2 How are you today?\n")  # fmt: skip
-    records = ingest_transcript(path, activity=TEA)
-    assert [r["speech_label"] for r in records] == ["assertive", "suggestive", "other"]
-    assert records[1] == {"start": 2.5, "end": 4.0, "text": "Maybe add some milk?", "speech_label": "suggestive"}
+    said = read_transcript(path)
+    assert said[1] == Utterance(2.5, 4.0, "Maybe add some milk?")
+    records = label_utterances(said, LEX)
+    assert [r.speech_label.value for r in records] == ["assertive", "suggestive", "other"]
+    assert records[1] == LabeledUtterance(2.5, 4.0, "Maybe add some milk?", SpeechLabel.SUGGESTIVE)
+    assert records[1].to_dict() == {"start": 2.5, "end": 4.0, "text": "Maybe add some milk?", "speech_label": "suggestive"}
 
 
 @pytest.mark.parametrize("content, where", [

@@ -9,7 +9,11 @@ from pathlib import Path
 
 import pytest
 
+from assistlearn.activities.lexicon import DEFAULT_LEXICON
 from assistlearn.ingest.language_model import (
+    _GENERAL_COMMANDS,
+    _GENERAL_PROPOSALS,
+    _GENERAL_TALK,
     EOS,
     domain_sentences,
     ngram_counts,
@@ -18,6 +22,8 @@ from assistlearn.ingest.language_model import (
     tokenize,
     write_language_model,
 )
+from assistlearn.labeling import label_utterance
+from assistlearn.states import SpeechLabel
 from audio_support import LEX, TEA, heldout_lines
 
 
@@ -57,13 +63,27 @@ def test_the_model_is_a_distribution_over_its_vocabulary(tea_model) -> None:
 
 
 def test_unknown_words_are_dropped_and_compounds_pronounced(tmp_path, tea_model) -> None:
-    files = write_language_model(tmp_path, transcripts=["qzxv the teabag"])
+    files = write_language_model(tmp_path, transcripts={SpeechLabel.OTHER: ["qzxv the teabag"]})
     assert "qzxv" in files.dropped and "qzxv" not in files.vocabulary and "qzxv" not in files.lm.read_text()
     assert "teabag" in tea_model.vocabulary and "teabag" in files.vocabulary
     prons = read_dictionary()
     assert pronounce("teabag", prons) == (f"{prons['tea'][0]} {prons['bag'][0]}",)
     dict_words = {line.split()[0].split("(")[0] for line in files.dictionary.read_text().splitlines()}
     assert dict_words == set(files.vocabulary)
+
+
+def test_transcripts_are_given_by_label() -> None:
+    with pytest.raises(ValueError, match="transcripts must map speech labels"):
+        write_language_model("unused", transcripts=["Fill the kettle."])
+
+
+@pytest.mark.parametrize("lexicon", [DEFAULT_LEXICON, LEX], ids=["default", "tea-making"])
+def test_the_general_talk_carries_the_label_it_is_written_to_carry(lexicon) -> None:
+    # The language model does not run the speech rule (it is a layer below it): its general
+    # talk is written by label, and the rule agrees with how it is written.
+    for label, lines in ((SpeechLabel.ASSERTIVE, _GENERAL_COMMANDS), (SpeechLabel.SUGGESTIVE, _GENERAL_PROPOSALS),
+                         (SpeechLabel.OTHER, _GENERAL_TALK)):
+        assert [s for s in lines if label_utterance(s, lexicon) is not label] == []
 
 
 def test_dropped_words_break_the_ngrams() -> None:

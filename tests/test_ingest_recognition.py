@@ -18,9 +18,10 @@ import pytest
 
 from assistlearn.demonstrations.study import StudyConfig, simulate_study
 from assistlearn.ingest.audio import ingest_audio
-from assistlearn.ingest.language_model import domain_sentences, tokenize, transcripts, write_language_model
+from assistlearn.ingest.language_model import domain_sentences, tokenize, write_language_model
 from assistlearn.ingest.recognize import PocketSphinxRecognizer, word_errors
-from assistlearn.labeling import label_utterance
+from assistlearn.labeling import label_utterance, transcripts_by_label
+from assistlearn.states import SpeechLabel
 from audio_support import LEX, RECOGNITION, TEA, data_lines, synthesize
 
 HANDFUL = ("Would you like to make some tea?", "Could you turn on the tap for me?", "Turn the tap on.",
@@ -37,10 +38,13 @@ def test_the_model_does_not_import_the_simulator() -> None:
 
 def test_transcripts_teach_the_model_their_words(tmp_path) -> None:
     demos = simulate_study(TEA, StudyConfig(n_demonstrators=1, seed=0))
-    said = transcripts(demos)
-    assert said and len(said) == len(set(said)) and set(said) <= {u.text for d in demos for u in d.utterances}
+    said = transcripts_by_label(demos, LEX)
+    texts = [t for group in said.values() for t in group]
+    assert texts and len(texts) == len(set(texts)) and set(texts) <= {u.text for d in demos for u in d.utterances}
+    assert all(label_utterance(t, LEX) is label for label, group in said.items() for t in group)
     plain = write_language_model(tmp_path / "plain", TEA, LEX)
-    taught = write_language_model(tmp_path / "taught", TEA, LEX, transcripts=["Tell me about your grandchildren."])
+    taught = write_language_model(tmp_path / "taught", TEA, LEX,
+                                  transcripts={SpeechLabel.OTHER: ["Tell me about your grandchildren."]})
     assert "grandchildren" not in plain.vocabulary and "grandchildren" in taught.vocabulary
 
 
@@ -66,7 +70,7 @@ def heard(tmp_path_factory) -> dict[tuple[str, int], list[tuple[str, str]]]:
     out = {}
     for voice, speed in VOICES:
         wavs = [synthesize(t, tmp / f"{voice}-{i}.wav", voice, speed) for i, t in enumerate(HANDFUL)]
-        out[voice, speed] = [(t, " ".join(r["text"] for r in ingest_audio(w, activity=TEA, recognizer=recognizer)))
+        out[voice, speed] = [(t, " ".join(r.text for r in ingest_audio(w, activity=TEA, recognizer=recognizer)))
                              for t, w in zip(HANDFUL, wavs)]  # fmt: skip
     return out
 

@@ -24,15 +24,7 @@ BOTTOM, TOP = -1, len(LAYERS)
 
 # Known exceptions, each with its way out: remove an entry once it is mended. Anything not
 # listed here fails.
-KNOWN_UPWARD = {
-    # The recognizer's language model and punctuation use the speech rule's word lists, and
-    # ingest_audio labels each utterance. Way out: ingest returns unlabeled utterances and
-    # takes its vocabulary as data; the labeling layer (or higher) labels them. Left while
-    # issue 11 point 6 rewrites ingest/recognize.py and ingest/language_model.py.
-    ("assistlearn.ingest.audio", "assistlearn.labeling."),
-    ("assistlearn.ingest.language_model", "assistlearn.labeling."),
-    ("assistlearn.ingest.recognize", "assistlearn.labeling."),
-}
+KNOWN_UPWARD: set[tuple[str, str]] = set()
 """``(importer, imported)`` prefixes of upward imports that are known and not yet mended."""
 KNOWN_CYCLES: tuple[str, ...] = ()
 """Packages whose modules import each other in a ring, known and not yet mended."""

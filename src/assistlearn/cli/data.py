@@ -187,21 +187,24 @@ def ingest_audio_cmd(
 ) -> None:
     """Split a recording into utterances at silences, recognize them offline and label their speech."""
     from ..activities import load_activity
+    from ..activities.lexicon import DEFAULT_LEXICON
     from ..errors import AudioError
-    from ..ingest.audio import ingest_audio, ingest_transcript, write_utterances
-    from ..ingest.recognize import make_recognizer
+    from ..ingest.audio import ingest_audio
+    from ..ingest.recognize import make_recognizer, read_transcript
+    from ..labeling import label_utterances, write_utterances
 
     act = load_activity(activity)
     if transcript is not None:
-        records = ingest_transcript(transcript, activity=act)
+        heard = read_transcript(transcript)
     else:
-        records = ingest_audio(file, activity=act, recognizer=make_recognizer(recognizer, act), min_silence=min_silence)
-    if not records:
+        heard = ingest_audio(file, activity=act, recognizer=make_recognizer(recognizer, act), min_silence=min_silence)
+    if not heard:
         raise AudioError("no utterance was recognized", file=file)
+    records = label_utterances(heard, DEFAULT_LEXICON.for_activity(act))
     target = out or file.with_suffix(".json")
     write_utterances(records, target)
     for r in records:
-        console.print(f"{r['start']:7.2f}-{r['end']:7.2f}  {r['speech_label']:<10}  {r['text']}", highlight=False)
+        console.print(f"{r.start:7.2f}-{r.end:7.2f}  {r.speech_label.value:<10}  {r.text}", highlight=False)
     console.print(f"{plural(len(records), 'utterance')} -> {target}")
 
 
@@ -245,18 +248,17 @@ def ingest_session_cmd(
     """Turn recording sessions into labeled demonstrations in the repository, in one transaction."""
     from ..activities import load_activity
     from ..errors import RepositoryError
-    from ..ingest.language_model import transcripts
     from ..ingest.recognize import make_recognizer
     from ..ingest.session import read_sessions
-    from ..labeling import import_labeled
+    from ..labeling import import_labeled, transcripts_by_label
     from ..repository import Repository
 
     act = load_activity(activity)
     try:  # what caregivers said in the repository also trains the recognizer's model
         with Repository(db, create=False) as repo:
-            said = transcripts(repo.demonstrations(activity=act.name))
+            said = transcripts_by_label(repo.demonstrations(activity=act.name))
     except RepositoryError:  # none yet (or unreadable: said below, before anything is written)
-        said = []
+        said = None
     demos = read_sessions(folder, act, make_recognizer(recognizer, act, transcripts=said))
     with Repository(db) as repo:
         labeled, _ = import_labeled(repo, demos, activity=act, source=str(folder))

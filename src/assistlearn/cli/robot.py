@@ -57,8 +57,8 @@ def teach(
     """The study's teaching loop: the robot replays each recording; accept, redo with another, or skip."""
     from .._files import file_stem
     from ..activities import load_activity
-    from ..ingest.language_model import transcripts
     from ..ingest.recognize import make_recognizer
+    from ..labeling import transcripts_by_label
     from ..repository import Repository
     from ..robot.backends import make_robot
     from ..robot.teach import teach as run_teach
@@ -69,7 +69,7 @@ def teach(
         return make_robot(robot, **robot_output(robot, out / file_stem(demo.id)))
 
     with Repository(db) as repo:
-        said = transcripts(repo.demonstrations(activity=act.name))  # trains the recognizer's model too
+        said = transcripts_by_label(repo.demonstrations(activity=act.name))  # trains the recognizer's model too
         result = run_teach(act, sessions, repo, replay_on, recognizer=make_recognizer(recognizer, act, transcripts=said),
                            ask=lambda prompt: typer.prompt(prompt.strip(), default="a", show_default=False),
                            tell=lambda text: console.print(text, highlight=False, soft_wrap=True))

@@ -1,11 +1,11 @@
-"""Audio recordings to labeled utterances (paper, "Speech" and "Speech Labeling").
+"""Audio recordings to utterances (paper, "Speech").
 
 :func:`ingest_audio` reads a WAV file, splits it into utterances at silences
-(:mod:`.segment`), transcribes each (:mod:`.recognize`, pocketsphinx with a
-domain language model by default) and labels each transcript suggestive,
-assertive or other with :func:`~assistlearn.labeling.label_utterance`.
-:func:`ingest_transcript` does the same for a transcript the user already has,
-without any recognition.
+(:mod:`.segment`) and transcribes each (:mod:`.recognize`, pocketsphinx with a
+domain language model by default). A transcript the user already has needs no
+recognition (:func:`~.recognize.read_transcript`). The utterances come out
+unlabeled: the labeling layer labels them suggestive, assertive or other
+(:func:`~assistlearn.labeling.label_utterances`).
 
 Reading accepts any sample rate, 8/16/24/32-bit integer PCM and 32/64-bit float
 WAV files, mono or with any number of channels (averaged to mono).
@@ -13,19 +13,19 @@ WAV files, mono or with any number of channels (averaged to mono).
 
 from __future__ import annotations
 
-import json
 import struct
 from dataclasses import dataclass
 from math import gcd
 from pathlib import Path
-from typing import TYPE_CHECKING, Any
+from typing import TYPE_CHECKING
 
 import numpy as np
 
-from .._files import read_bytes, write_private
+from .._files import read_bytes
+from ..activities.lexicon import DEFAULT_LEXICON, SpeechLexicon
+from ..demonstrations.record import Utterance
 from ..errors import AudioError
-from ..labeling.speech import DEFAULT_LEXICON, SpeechLexicon, label_utterance
-from .recognize import PocketSphinxRecognizer, Recognizer, read_transcript
+from .recognize import PocketSphinxRecognizer, Recognizer
 from .segment import longest_voiced, segment_speech, voiced_frames
 
 if TYPE_CHECKING:
@@ -140,11 +140,6 @@ def read_audio(path: str | Path, rate: int = RECOGNIZER_RATE) -> Audio:
     return Audio(resample(audio.samples, audio.rate, rate), rate)
 
 
-def _lexicon(activity: Activity | None, lexicon: SpeechLexicon | None) -> SpeechLexicon:
-    lexicon = DEFAULT_LEXICON if lexicon is None else lexicon
-    return lexicon if activity is None else lexicon.for_activity(activity)
-
-
 def ingest_audio(
     path: str | Path,
     *,
@@ -155,8 +150,8 @@ def ingest_audio(
     aggressiveness: int = 2,
     padding: float = 0.2,
     min_duration: float = 0.2,
-) -> list[dict[str, Any]]:
-    """Segment, transcribe and label the speech of a WAV recording.
+) -> list[Utterance]:
+    """Segment and transcribe the speech of a WAV recording.
 
     Parameters
     ----------
@@ -164,13 +159,14 @@ def ingest_audio(
         The WAV file.
     activity
         The activity spoken about: its steps shape the default recognizer's
-        language model and add their verbs to the labeling lexicon.
+        language model, and their verbs join the lexicon.
     recognizer
         Anything with ``transcribe(audio_16k) -> str``; by default a
         :class:`~assistlearn.ingest.recognize.PocketSphinxRecognizer` for the
         activity and lexicon.
     lexicon
-        The labeling word lists; :data:`~assistlearn.labeling.speech.DEFAULT_LEXICON` if None.
+        The default recognizer's word lists;
+        :data:`~assistlearn.activities.lexicon.DEFAULT_LEXICON` if None.
     min_silence
         Seconds of silence between utterances (the paper's 1 s).
     aggressiveness, padding, min_duration
@@ -178,9 +174,9 @@ def ingest_audio(
 
     Returns
     -------
-    list of dict
-        ``{"start": s, "end": s, "text": str, "speech_label": label}`` per
-        utterance, in time order. A segment in which nothing was recognized is left out.
+    list of Utterance
+        In time order, each naming ``path`` as its audio. A segment in which
+        nothing was recognized is left out.
 
     Raises
     ------
@@ -195,34 +191,12 @@ def ingest_audio(
     )  # fmt: skip
     if not segments:
         raise AudioError(f"no speech found (longest voiced stretch {longest_voiced(voiced):.1f} s)", file=path)
-    lexicon = _lexicon(activity, lexicon)
     if recognizer is None:
-        recognizer = PocketSphinxRecognizer(activity, lexicon)
+        lexicon = DEFAULT_LEXICON if lexicon is None else lexicon
+        recognizer = PocketSphinxRecognizer(activity, lexicon if activity is None else lexicon.for_activity(activity))
     out = []
     for seg in segments:
         text = recognizer.transcribe(audio.samples[int(seg.start * audio.rate) : int(seg.end * audio.rate)])
         if text.strip():
-            out.append(_record(seg.start, seg.end, text, lexicon))
+            out.append(Utterance(seg.start, seg.end, text, str(path)))
     return out
-
-
-def ingest_transcript(
-    path: str | Path, *, activity: Activity | None = None, lexicon: SpeechLexicon | None = None
-) -> list[dict[str, Any]]:
-    """Label the utterances of an existing transcript; no audio is read.
-
-    ``path`` is a text file of ``start end text`` lines or a JSON file (see
-    :func:`~assistlearn.ingest.recognize.read_transcript`). Returns the records of
-    :func:`ingest_audio`.
-    """
-    lexicon = _lexicon(activity, lexicon)
-    return [_record(u["start"], u["end"], u["text"], lexicon) for u in read_transcript(path)]
-
-
-def _record(start: float, end: float, text: str, lexicon: SpeechLexicon) -> dict[str, Any]:
-    return {"start": start, "end": end, "text": text, "speech_label": label_utterance(text, lexicon).value}
-
-
-def write_utterances(utterances: list[dict[str, Any]], path: str | Path) -> Path:
-    """Write :func:`ingest_audio` records to a JSON file (a list, readable by ``read_transcript``)."""
-    return write_private(Path(path), json.dumps(list(utterances), indent=2, ensure_ascii=False) + "\n")

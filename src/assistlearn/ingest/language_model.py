@@ -10,12 +10,15 @@ talk, built in three steps:
    activity file's step actions and objects (and each step's verb with each of
    its objects, "make some tea"), and activity-independent talk (greetings,
    praise, social questions); to them :func:`write_language_model` adds what
-   caregivers actually said, the ``transcripts`` (:func:`transcripts` of a
-   behavior repository's demonstrations). The model recombines their pieces, so
-   it also recognizes sentences that no template spells out. Nothing comes from
-   the simulator's phrase banks. Each label's sentences get a weight
-   (:func:`label_balance`) so that the model expects commands, proposals and
-   other talk about equally often.
+   caregivers actually said, the ``transcripts`` by speech label
+   (:func:`~assistlearn.labeling.transcripts_by_label` of a behavior repository's
+   demonstrations). The model recombines their pieces, so it also recognizes
+   sentences that no template spells out. Nothing comes from the simulator's
+   phrase banks. Each label's sentences get a weight (:func:`label_balance`) so
+   that the model expects commands, proposals and other talk about equally often.
+   Every template, and every line of the general talk, is written to carry one
+   label; the model needs no more than that, so this layer does not run the
+   speech rule (the labeling layer above labels the transcripts).
 2. **Vocabulary**: every word needs a pronunciation in the bundled CMU
    dictionary. A missing compound of two dictionary words ("teabag" -> "tea" +
    "bag") gets the joined pronunciation; any other unknown word is dropped, and
@@ -33,22 +36,21 @@ from __future__ import annotations
 
 import math
 from collections import Counter, defaultdict
-from collections.abc import Iterable, Sequence
+from collections.abc import Iterable, Mapping, Sequence
 from dataclasses import dataclass
 from functools import lru_cache
 from pathlib import Path
 from typing import TYPE_CHECKING
 
 from .._files import write_private
+from ..activities.lexicon import DEFAULT_LEXICON, SpeechLexicon
 from ..activities.wording import gerund
 from ..activities.wording import words as tokenize
 from ..errors import require
-from ..labeling.speech import DEFAULT_LEXICON, SpeechLexicon, label_utterance
 from ..states import SpeechLabel
 
 if TYPE_CHECKING:
     from ..activities import Activity
-    from ..demonstrations.record import Demonstration
 
 BOS, EOS = "<s>", "</s>"
 
@@ -60,25 +62,26 @@ _STATES = (
 )  # fmt: skip
 _PRONOUNS = ("it is", "that is", "this is", "it's", "that's", "it looks", "you are", "we are", "everything is")
 _SUBJECTS = ("you", "we", "i", "i will", "we can", "you can", "we will", "i can", "you just", "we need to")
+_GENERAL_COMMANDS = ("take your time", "be careful it is hot", "look over here")
+_GENERAL_PROPOSALS = ("what would you like to do",)
 _GENERAL_TALK = (
     "hello", "good morning", "good afternoon", "how are you", "how are you feeling", "how did you sleep",
-    "how is your family", "how was your weekend", "what did you do today", "what would you like to do",
-    "what do you think", "what comes next", "what do we do now", "what is next", "where did you put it",
-    "do you remember", "do you need help", "are you okay", "are you tired", "are you comfortable",
-    "is it too hot", "is that enough", "is that okay", "is everything alright", "you are doing well",
-    "you are doing great", "you did it", "that was good", "that looks good", "that is right",
-    "that is not right", "that is too much", "that is perfect", "it is hot", "it is ready", "it is almost ready",
-    "it smells nice", "it is a nice day", "the weather is nice today", "it is raining outside",
-    "i am here to help", "i can help you", "i will wait", "i will show you", "we are almost done",
-    "we are nearly finished", "we did it together", "one more step", "only one more step",
-    "there is no rush", "no need to hurry", "take your time", "be careful it is hot", "careful it is hot",
-    "thank you very much", "you are welcome", "see you later", "i think you forgot something",
-    "you already did that", "that goes over there",
-    "that does not go there", "not that one", "the other one", "this one", "over here", "right here",
-    "look over here", "with me", "for me", "for you", "together", "a little more", "a little less",
-    "yes please", "no thank you", "i see", "me too",
+    "how is your family", "how was your weekend", "what did you do today", "what do you think",
+    "what comes next", "what do we do now", "what is next", "where did you put it", "do you remember",
+    "do you need help", "are you okay", "are you tired", "are you comfortable", "is it too hot",
+    "is that enough", "is that okay", "is everything alright", "you are doing well", "you are doing great",
+    "you did it", "that was good", "that looks good", "that is right", "that is not right",
+    "that is too much", "that is perfect", "it is hot", "it is ready", "it is almost ready", "it smells nice",
+    "it is a nice day", "the weather is nice today", "it is raining outside", "i am here to help",
+    "i can help you", "i will wait", "i will show you", "we are almost done", "we are nearly finished",
+    "we did it together", "one more step", "only one more step", "there is no rush", "no need to hurry",
+    "careful it is hot", "thank you very much", "you are welcome", "see you later",
+    "i think you forgot something", "you already did that", "that goes over there", "that does not go there",
+    "not that one", "the other one", "this one", "over here", "right here", "with me", "for me", "for you",
+    "together", "a little more", "a little less", "yes please", "no thank you", "i see", "me too",
 )  # fmt: skip
-"""Activity-independent caregiver talk; the n-grams of everyday questions and praise."""
+"""Activity-independent caregiver talk, by the label each is written to carry (commands, proposals, other):
+the n-grams of everyday questions and praise."""
 
 
 # -- sentences ------------------------------------------------------------------
@@ -115,8 +118,7 @@ def domain_sentences(
     dict
         Lowercase sentences without punctuation, in a fixed order, by the label
         their template is written to carry (the weighting of
-        :func:`label_balance` needs no more than that; the transcript's label
-        always comes from :func:`~assistlearn.labeling.label_utterance`).
+        :func:`label_balance` needs no more than that).
     """
     steps = [] if activity is None else list(activity.steps)
     actions = [s.action.lower() for s in steps]
@@ -125,13 +127,7 @@ def domain_sentences(
     verbs = list(lexicon.imperative_verbs)
     negations = lexicon.negations or ("don't",)
     names = [*lexicon.names, *(f"{t} {n}" for t in lexicon.titles for n in lexicon.names)]
-    commands: list[str] = []
-    proposals: list[str] = []
-    talk: list[str] = []
-    for sentence in _GENERAL_TALK:
-        {SpeechLabel.ASSERTIVE: commands, SpeechLabel.SUGGESTIVE: proposals}.get(
-            label_utterance(sentence, lexicon), talk
-        ).append(sentence)
+    commands, proposals, talk = list(_GENERAL_COMMANDS), list(_GENERAL_PROPOSALS), list(_GENERAL_TALK)
 
     # The activity's own verb-object pairs: each step's verb with each of its
     # objects, with every quantifier ("make some tea", "put the teabag").
@@ -188,11 +184,6 @@ def domain_sentences(
 
     by_label = {SpeechLabel.ASSERTIVE: commands, SpeechLabel.SUGGESTIVE: proposals, SpeechLabel.OTHER: talk}
     return {label: [" ".join(w) for w in map(tokenize, texts) if w] for label, texts in by_label.items()}
-
-
-def transcripts(demonstrations: Iterable[Demonstration]) -> list[str]:
-    """What caregivers said in ``demonstrations``: their utterances' texts, each once, in order."""
-    return list(dict.fromkeys(u.text for d in demonstrations for u in d.utterances if u.text.strip()))
 
 
 def label_balance(groups: dict[SpeechLabel, list[str]]) -> dict[SpeechLabel, int]:
@@ -350,7 +341,7 @@ def write_language_model(
     discount: float = 0.5,
     kneser_ney: bool = True,
     balance: bool = True,
-    transcripts: Iterable[str] = (),
+    transcripts: Mapping[SpeechLabel, Iterable[str]] | None = None,
     dictionary: str | Path | None = None,
 ) -> LanguageModelFiles:
     """Build the domain model of an activity and write it for pocketsphinx.
@@ -371,18 +362,21 @@ def write_language_model(
     balance
         Weight the sentences by :func:`label_balance`.
     transcripts
-        What caregivers said: more training text, each labeled by the speech
-        rule for the balance, e.g. :func:`transcripts` of a repository's
-        demonstrations or a clinic's own phrases.
+        What caregivers said, by speech label: more training text, weighted
+        with the templates of its label, e.g.
+        :func:`~assistlearn.labeling.transcripts_by_label` of a repository's
+        demonstrations or of a clinic's own phrases.
     dictionary
         A CMU-format dictionary; the one bundled with pocketsphinx by default.
     """
     if order < 1:
         raise ValueError(f"order must be at least 1, got {order}")
     prons = read_dictionary(dictionary)
+    if transcripts is not None and not isinstance(transcripts, Mapping):
+        raise ValueError(f"transcripts must map speech labels to texts (transcripts_by_label), got {transcripts!r:.60}")
     groups = domain_sentences(activity, lexicon)
-    for text in transcripts:
-        groups[label_utterance(text, lexicon)].append(" ".join(tokenize(text)))
+    for label, texts in (transcripts or {}).items():
+        groups[SpeechLabel(label)] += [" ".join(tokenize(text)) for text in texts]
     weight = label_balance(groups) if balance else dict.fromkeys(groups, 1)
     texts = [(s, weight[label]) for label, group in groups.items() for s in group]
     sentences = [s.split() for s, _ in texts]

@@ -19,20 +19,22 @@ from __future__ import annotations
 
 import json
 import tempfile
-from collections.abc import Callable, Iterable
+from collections.abc import Callable, Iterable, Mapping
 from pathlib import Path
 from typing import TYPE_CHECKING, Any, Protocol, runtime_checkable
 
 import numpy as np
 
 from .._files import read_text
+from ..activities.lexicon import DEFAULT_LEXICON, SpeechLexicon
+from ..demonstrations.record import Utterance
 from ..errors import AudioError, UsageError, require
-from ..labeling.speech import DEFAULT_LEXICON, SpeechLexicon, _is_vocative_or_filler, _starts_with
 from .language_model import default_dictionary, tokenize, write_language_model
 from .segment import to_pcm16
 
 if TYPE_CHECKING:
     from ..activities import Activity
+    from ..states import SpeechLabel
 
 FRAME_S = 0.01
 """Seconds per pocketsphinx frame (its default 100 frames per second)."""
@@ -58,10 +60,10 @@ class PocketSphinxRecognizer:
         The labeling word lists the model is built around (cue words,
         imperative verbs, fillers, names); :data:`DEFAULT_LEXICON` if None.
     transcripts
-        What caregivers said about the activity, e.g. the utterances of a
-        behavior repository's demonstrations
-        (:func:`.language_model.transcripts`); the domain model learns from them
-        too.
+        What caregivers said about the activity, by speech label, e.g. the
+        utterances of a behavior repository's demonstrations
+        (:func:`~assistlearn.labeling.transcripts_by_label`); the domain model
+        learns from them too.
     language_model
         ``"domain"`` (default): the activity's n-gram model, see
         :mod:`.language_model`. ``"general"``: pocketsphinx's general English
@@ -90,7 +92,7 @@ class PocketSphinxRecognizer:
         activity: Activity | None = None,
         lexicon: SpeechLexicon | None = None,
         *,
-        transcripts: Iterable[str] = (),
+        transcripts: Mapping[SpeechLabel, Iterable[str]] | None = None,
         language_model: str | Path = "domain",
         lm_options: dict[str, Any] | None = None,
         language_weight: float = 6.5,
@@ -100,7 +102,7 @@ class PocketSphinxRecognizer:
     ) -> None:
         self.activity = activity
         self.lexicon = DEFAULT_LEXICON if lexicon is None else lexicon
-        self.transcripts = tuple(transcripts)
+        self.transcripts = {label: tuple(texts) for label, texts in (transcripts or {}).items()}
         self.language_model = language_model
         self.lm_options = dict(lm_options or {})
         self.language_weight = language_weight
@@ -169,16 +171,11 @@ def punctuate(
     text = ""
     for i, clause in enumerate(clauses):
         if i:
-            ends = not _leads_in(clauses[i - 1], lexicon) and len(clause) > 1
+            # The speech rule's own test of what leads in, so punctuation and labeling agree.
+            ends = not lexicon.leads_in(clauses[i - 1]) and len(clause) > 1
             text += ". " if ends else ", "
         text += " ".join(clause)
     return ". ".join(s[:1].upper() + s[1:] for s in text.split(". ")) + ("." if text else "")
-
-
-def _leads_in(clause: list[str], lexicon: SpeechLexicon) -> bool:
-    """Is a clause only fillers or a name, or a leading "when ..." clause, so it goes on after a comma?"""
-    # The same tests as the speech rule's own, so punctuation and labeling agree on what leads in.
-    return _is_vocative_or_filler(clause, lexicon) or bool(_starts_with(clause, lexicon._subordinators))
 
 
 def word_errors(reference: str, hypothesis: str) -> tuple[int, int]:
@@ -219,8 +216,8 @@ def make_recognizer(
 
 
 # -- transcripts -----------------------------------------------------------------
-def read_transcript(path: str | Path) -> list[dict[str, Any]]:
-    """Read a transcript: ``[{"start": s, "end": s, "text": str}, ...]``.
+def read_transcript(path: str | Path) -> list[Utterance]:
+    """Read a transcript: its utterances, in the file's order.
 
     Two formats:
 
@@ -257,11 +254,11 @@ def read_transcript(path: str | Path) -> list[dict[str, Any]]:
         except ValueError:
             raise fail("start and end must be seconds") from None
         _check_times(start, end, fail)
-        out.append({"start": start, "end": end, "text": parts[2]})
+        out.append(Utterance(start, end, parts[2]))
     return out
 
 
-def _json_transcript(path: Path, content: str) -> list[dict[str, Any]]:
+def _json_transcript(path: Path, content: str) -> list[Utterance]:
     try:
         data = json.loads(content)
     except json.JSONDecodeError as e:
@@ -280,7 +277,7 @@ def _json_transcript(path: Path, content: str) -> list[dict[str, Any]]:
                 raise AudioError(f"must be {what}, got {item.get(key)!r}", file=path, record=i, field=key)
         start, end = float(item["start"]), float(item["end"])
         _check_times(start, end, lambda p, i=i: AudioError(p, file=path, record=i, field="end"))
-        out.append({"start": start, "end": end, "text": item["text"]})
+        out.append(Utterance(start, end, item["text"]))
     return out
 
 

@@ -25,11 +25,11 @@ import re
 from .._files import SAFE_NAME, load_yaml
 from ..activities import Activity
 from ..demonstrations.jsonl import check_activity
-from ..demonstrations.record import Demonstration, Utterance
+from ..demonstrations.record import Demonstration
 from ..errors import DemonstrationError
 from ..states import ActivityState, FunctioningState
-from .audio import ingest_audio, ingest_transcript
-from .recognize import Recognizer
+from .audio import ingest_audio
+from .recognize import Recognizer, read_transcript
 from .skeleton import ingest_skeleton
 
 SCENARIO_FILE = "scenario.yaml"
@@ -126,13 +126,11 @@ def read_session(
     transcript = next((_own_file(folder, folder / t) for t in TRANSCRIPTS if (folder / t).exists()), None)
     wavs = [_own_file(folder, w) for w in sorted(folder.glob("*.wav"))]
     if transcript is not None:
-        records = ingest_transcript(transcript, activity=activity)
+        utterances = tuple(read_transcript(transcript))
     elif wavs:
-        records = ingest_audio(wavs[0], activity=activity, recognizer=recognizer, min_silence=min_silence)
+        utterances = tuple(ingest_audio(wavs[0], activity=activity, recognizer=recognizer, min_silence=min_silence))
     else:
-        records = []
-    utterances = tuple(Utterance(r["start"], r["end"], r["text"], str(wavs[0]) if wavs and transcript is None else None)
-                       for r in records)
+        utterances = ()
 
     skeletons = [folder / name for name in SKELETONS if (folder / name).exists()]
     if len(skeletons) != 1:

@@ -5,8 +5,9 @@ from __future__ import annotations
 from collections.abc import Iterable
 from typing import TYPE_CHECKING
 
+from ..activities.lexicon import DEFAULT_LEXICON, SpeechLexicon
 from .movement import MovementThresholds, label_movement, movement_activity
-from .speech import DEFAULT_LEXICON, SpeechLexicon, label_speech
+from .speech import label_speech
 
 if TYPE_CHECKING:
     from ..activities import Activity

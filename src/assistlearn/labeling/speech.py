@@ -5,7 +5,7 @@ The rule, applied to the sentences of an utterance (split at ``.``, ``!``, ``?``
 
 1. **suggestive** if any sentence contains a suggestive cue: propositional
    wording such as "can you", "if you want", "try", "maybe" (whole words; the
-   list is :attr:`SpeechLexicon.suggestive_cues`);
+   list is :attr:`~assistlearn.activities.lexicon.SpeechLexicon.suggestive_cues`);
 2. otherwise **assertive** if every sentence that carries content is imperative
    ("exclusively imperative wording");
 3. otherwise **other**: questions, statements, social talk.
@@ -25,6 +25,11 @@ other. This equals combining the per-utterance labels (any suggestive ->
 suggestive; all assertive -> assertive; else other), except that an utterance
 made only of interjections does not turn an imperative demonstration into "other".
 
+The word lists are :class:`~assistlearn.activities.lexicon.SpeechLexicon`'s,
+which the recognizer shares. :func:`label_utterances` labels what
+:mod:`assistlearn.ingest.audio` heard, and :func:`transcripts_by_label` groups
+what caregivers said for the recognizer's language model.
+
 Two readings differ from a looser everyday sense and are kept because the paper
 says "exclusively imperative": "You need to fill the kettle." is *other*, not
 assertive. "Let's ..." and "let us ..." are suggestive cues (a proposal), not
@@ -33,198 +38,26 @@ imperatives. Both are lexicon entries a user can change.
 
 from __future__ import annotations
 
+import json
 import re
 from collections.abc import Iterable, Sequence
-from dataclasses import asdict, dataclass, fields, replace
-from functools import cached_property
+from dataclasses import dataclass
 from pathlib import Path
-from typing import TYPE_CHECKING, Any
+from typing import TYPE_CHECKING
 
-from .._files import load_yaml
-from ..errors import AssistlearnError
+from .._files import write_private
+from ..activities.lexicon import DEFAULT_LEXICON, SpeechLexicon, starts_with
+from ..activities.wording import words
 from ..states import SpeechLabel
 
 if TYPE_CHECKING:
-    from ..activities import Activity
-    from ..demonstrations import Utterance
-
-_SUGGESTIVE_CUES = (
-    "can you", "could you", "can we", "could we", "shall we", "would you mind", "would you like to",
-    "would you want to", "do you want to", "do you wanna", "if you want", "if you like", "if you'd like",
-    "if you would like", "if you wish", "if you prefer", "try", "maybe", "perhaps", "how about",
-    "what about", "why don't you", "why don't we", "why not", "you could", "you might", "you may",
-    "might want to", "feel free", "let's", "let us",
-)  # fmt: skip
-_IMPERATIVE_VERBS = (
-    "add", "ask", "be", "begin", "boil", "breathe", "bring", "carry", "chat", "check", "choose", "clean",
-    "close", "come", "continue", "cover", "decide", "dip", "do", "drink", "drop", "dry", "empty", "enjoy",
-    "fetch", "fill", "find", "finish", "focus", "follow", "forget", "get", "give", "go", "grab", "hand",
-    "hang", "have", "heat", "help", "hold", "join", "keep", "lay", "leave", "let", "lift", "listen", "look",
-    "lower", "make", "measure", "mind", "mix", "move", "open", "pass", "pick", "place", "plug", "point",
-    "pour", "press", "pull", "push", "put", "raise", "reach", "relax", "remember", "remove", "repeat",
-    "rest", "return", "rinse", "say", "scoop", "serve", "set", "shake", "show", "sip", "sit", "slow",
-    "smell", "sprinkle", "squeeze", "stand", "start", "stay", "steep", "stir", "stop", "switch", "take",
-    "talk", "taste", "tell", "think", "throw", "tip", "touch", "turn", "twist", "unplug", "unscrew", "use", "wait", "walk", "wash",
-    "watch", "wipe",
-)  # fmt: skip
-_FILLERS = (
-    "now", "please", "okay", "ok", "alright", "all right", "right", "next", "then", "and then", "and",
-    "so", "first", "just", "after that", "oh", "oops", "well", "um", "uh", "hey", "hi", "hello", "yes",
-    "yeah", "no", "sure", "great", "good", "perfect", "nice", "excellent", "wonderful", "lovely",
-    "very good", "good job", "great job", "well done", "that's it", "there you go", "thank you", "thanks",
-)  # fmt: skip
-_TITLES = ("mr", "mrs", "ms", "miss", "dr")
-_SUBJECT_PRONOUNS = ("you", "we", "they", "i", "he", "she")
-_SUBORDINATORS = ("when", "once", "after", "before", "while", "if", "as soon as", "since", "until")
-_NEGATIONS = ("don't", "dont", "do not", "never")
+    from ..demonstrations import Demonstration, Utterance
 
 _SENTENCE_END = re.compile(r"[.!?;]+|\n+")
 _SEGMENT = re.compile(r"[,:]|\s[-\u2013\u2014]\s")
-_WORD = re.compile(r"[a-z]+(?:'[a-z]+)?")
-
-
-def _phrases(values: Iterable[str]) -> tuple[tuple[str, ...], ...]:
-    # Longest first, so that "and then" is stripped as one filler before "and".
-    return tuple(sorted({tuple(_WORD.findall(v.lower())) for v in values} - {()}, key=len, reverse=True))
-
-
-@dataclass(frozen=True)
-class SpeechLexicon:
-    """The word lists of the speech rule (see the module docstring).
-
-    Every list holds lowercase words or phrases; matching is on whole words.
-    Build your own with :meth:`from_yaml`, :func:`dataclasses.replace`, or
-    :meth:`extended`.
-    """
-
-    suggestive_cues: tuple[str, ...] = _SUGGESTIVE_CUES
-    """Propositional wording: any of these anywhere makes an utterance suggestive."""
-    imperative_verbs: tuple[str, ...] = _IMPERATIVE_VERBS
-    """Verbs in base form that open an imperative sentence."""
-    fillers: tuple[str, ...] = _FILLERS
-    """Words and phrases allowed before the verb; a sentence of only these is ignored."""
-    titles: tuple[str, ...] = _TITLES
-    """Titles of a vocative ("Ms. Potts, ..."): their period does not end a sentence."""
-    names: tuple[str, ...] = ()
-    """Names of the person assisted, allowed before the verb and in ignored sentences."""
-    subject_pronouns: tuple[str, ...] = _SUBJECT_PRONOUNS
-    """A verb followed by one of these is a question ("do you ..."), not an imperative."""
-    subordinators: tuple[str, ...] = _SUBORDINATORS
-    """Openers of a leading clause that is skipped before the verb ("When it boils, pour it.")."""
-    negations: tuple[str, ...] = _NEGATIONS
-    """Openers of a negative imperative ("Don't put the teabag in the kettle.")."""
-
-    def __post_init__(self) -> None:
-        for f in fields(self):
-            value = getattr(self, f.name)
-            if isinstance(value, str) or not all(isinstance(v, str) for v in value):
-                raise ValueError(f"SpeechLexicon.{f.name} must be a list of strings, got {value!r}")
-            # Lists from YAML arrive as lists; the lexicon stays hashable and immutable.
-            object.__setattr__(self, f.name, tuple(v.strip().lower() for v in value))
-
-    # -- building ------------------------------------------------------------
-    def extended(self, **lists: Iterable[str]) -> SpeechLexicon:
-        """A copy with words added to the named lists, e.g. ``extended(names=["ms potts"])``."""
-        unknown = set(lists) - {f.name for f in fields(self)}
-        if unknown:
-            raise ValueError(f"unknown SpeechLexicon lists {sorted(unknown)}")
-        merged = {
-            k: tuple(dict.fromkeys((*getattr(self, k), *(v.lower() for v in words)))) for k, words in lists.items()
-        }
-        return replace(self, **merged)
-
-    def for_activity(self, activity: Activity) -> SpeechLexicon:
-        """A copy that also knows the first word of every step's ``action`` as a verb.
-
-        An activity file then needs no code change: "chat while the water boils"
-        makes "Chat with me." imperative.
-        """
-        verbs = [w[0] for w in (_WORD.findall(s.action.lower()) for s in activity.steps) if w]
-        return self.extended(imperative_verbs=verbs)
-
-    def to_dict(self) -> dict[str, list[str]]:
-        """The lists as a YAML/JSON-ready dict (the format of :meth:`from_yaml`)."""
-        return {k: list(v) for k, v in asdict(self).items()}
-
-    @classmethod
-    def from_dict(cls, data: dict[str, Any]) -> SpeechLexicon:
-        """Build from :meth:`to_dict` output; missing lists keep their defaults.
-
-        With ``extend: true`` the given lists are added to the defaults instead
-        of replacing them.
-        """
-        data = dict(data)
-        extend = bool(data.pop("extend", False))
-        return cls().extended(**data) if extend else cls(**data)
-
-    @classmethod
-    def from_yaml(cls, path: str | Path) -> SpeechLexicon:
-        """Load a lexicon from a YAML mapping of list names to lists of words.
-
-        Raises
-        ------
-        AssistlearnError
-            Naming the file and the field if it is not such a mapping.
-        """
-        return cls.from_dict(load_yaml(path, LEXICON_SCHEMA, error=AssistlearnError))
-
-    # -- matching (derived once per lexicon) -----------------------------------
-    @cached_property
-    def _cues(self) -> tuple[tuple[str, ...], ...]:
-        return _phrases(self.suggestive_cues)
-
-    @cached_property
-    def _fillers(self) -> tuple[tuple[str, ...], ...]:
-        return _phrases((*self.fillers, *self.names))
-
-    @cached_property
-    def _subordinators(self) -> tuple[tuple[str, ...], ...]:
-        return _phrases(self.subordinators)
-
-    @cached_property
-    def _negations(self) -> tuple[tuple[str, ...], ...]:
-        return _phrases(self.negations)
-
-    @cached_property
-    def _verbs(self) -> frozenset[str]:
-        return frozenset(self.imperative_verbs)
-
-    @cached_property
-    def _title_pattern(self) -> re.Pattern[str]:
-        titles = "|".join(re.escape(t) for t in sorted(self.titles, key=len, reverse=True)) or "(?!)"
-        return re.compile(rf"\b({titles})\.", re.IGNORECASE)
-
-
-LEXICON_SCHEMA: dict = {
-    "type": "object",
-    "additionalProperties": False,
-    "properties": {
-        "extend": {"type": "boolean"},
-        **{f.name: {"type": "array", "items": {"type": "string"}} for f in fields(SpeechLexicon)},
-    },
-}
-"""JSON schema of a lexicon YAML file."""
-
-DEFAULT_LEXICON = SpeechLexicon()
-"""The built-in lists."""
 
 
 # -- the rule -----------------------------------------------------------------
-def _starts_with(tokens: Sequence[str], phrases: Iterable[tuple[str, ...]]) -> int:
-    """Length of the first phrase that ``tokens`` starts with, 0 if none."""
-    for p in phrases:
-        if tuple(tokens[: len(p)]) == p:
-            return len(p)
-    return 0
-
-
-def _strip(tokens: list[str], phrases: Iterable[tuple[str, ...]]) -> list[str]:
-    phrases = tuple(phrases)
-    while tokens and (n := _starts_with(tokens, phrases)):
-        tokens = tokens[n:]
-    return tokens
-
-
 def _contains(tokens: Sequence[str], phrase: tuple[str, ...]) -> bool:
     n = len(phrase)
     return any(tuple(tokens[i : i + n]) == phrase for i in range(len(tokens) - n + 1))
@@ -232,20 +65,15 @@ def _contains(tokens: Sequence[str], phrase: tuple[str, ...]) -> bool:
 
 def _sentences(text: str, lexicon: SpeechLexicon) -> list[list[list[str]]]:
     """Sentences as lists of comma segments as lists of lowercase words."""
-    text = text.replace("\u2019", "'").replace("\u2018", "'")
-    text = lexicon._title_pattern.sub(r"\1", text)
+    text = text.replace("\u2018", "'")  # (words() reads the closing quote as an apostrophe)
+    text = lexicon.title_pattern.sub(r"\1", text)
     out = []
     for sentence in _SENTENCE_END.split(text):
-        segments = [_WORD.findall(seg.lower()) for seg in _SEGMENT.split(sentence)]
+        segments = [words(seg) for seg in _SEGMENT.split(sentence)]
         segments = [s for s in segments if s]
         if segments:
             out.append(segments)
     return out
-
-
-def _is_vocative_or_filler(segment: list[str], lexicon: SpeechLexicon) -> bool:
-    rest = _strip(segment, lexicon._fillers)
-    return not rest or rest[0] in lexicon.titles
 
 
 def _is_imperative(segments: list[list[str]], lexicon: SpeechLexicon) -> bool:
@@ -253,28 +81,28 @@ def _is_imperative(segments: list[list[str]], lexicon: SpeechLexicon) -> bool:
     # a vocative ("Ms. Potts", "John"), or a leading clause ("When it boils").
     while len(segments) > 1:
         head = segments[0]
-        if _is_vocative_or_filler(head, lexicon) or _starts_with(head, lexicon._subordinators):
+        if lexicon.leads_in(head):
             segments = segments[1:]
-        elif len(head) <= 3 and not (set(head) & lexicon._verbs):
+        elif len(head) <= 3 and not (set(head) & lexicon.verb_set):
             segments = segments[1:]
         else:
             break
-    words = _strip(list(segments[0]), lexicon._fillers)
-    if n := _starts_with(words, lexicon._negations):
-        words = _strip(words[n:], lexicon._fillers)
-    if not words or words[0] not in lexicon._verbs:
+    head = lexicon.strip_fillers(segments[0])
+    if n := starts_with(head, lexicon.negation_phrases):
+        head = lexicon.strip_fillers(head[n:])
+    if not head or head[0] not in lexicon.verb_set:
         return False
-    return len(words) == 1 or words[1] not in lexicon.subject_pronouns
+    return len(head) == 1 or head[1] not in lexicon.subject_pronouns
 
 
 def _analyse(text: str, lexicon: SpeechLexicon) -> tuple[bool, int, int]:
     """``(has a suggestive cue, imperative sentences, content sentences)``."""
     cue, imperative, content = False, 0, 0
     for segments in _sentences(text, lexicon):
-        words = [w for seg in segments for w in seg]
-        if any(_contains(words, c) for c in lexicon._cues):
+        tokens = [w for seg in segments for w in seg]
+        if any(_contains(tokens, c) for c in lexicon.cue_phrases):
             cue = True
-        if all(_is_vocative_or_filler(seg, lexicon) for seg in segments):
+        if all(lexicon.is_vocative_or_filler(seg) for seg in segments):
             continue  # "Great!", "Well done, Ms. Potts."
         content += 1
         imperative += _is_imperative(segments, lexicon)
@@ -328,3 +156,44 @@ def label_speech(utterances: Iterable[Utterance | str], lexicon: SpeechLexicon =
     if n == 0:
         raise ValueError("no utterances to label")
     return _label(cue, imperative, content)
+
+
+# -- what was heard, and what was said -------------------------------------------
+@dataclass(frozen=True)
+class LabeledUtterance:
+    """An utterance with its speech label: what ``ingest audio`` writes, one per utterance."""
+
+    start: float
+    end: float
+    text: str
+    speech_label: SpeechLabel
+
+    def to_dict(self) -> dict[str, float | str]:
+        """The JSON record of ``ingest audio``'s output (readable by :func:`~assistlearn.ingest.recognize.read_transcript`)."""
+        return {"start": self.start, "end": self.end, "text": self.text, "speech_label": self.speech_label.value}
+
+
+def label_utterances(utterances: Iterable[Utterance], lexicon: SpeechLexicon = DEFAULT_LEXICON) -> list[LabeledUtterance]:
+    """Each utterance labeled on its own (:func:`label_utterance`), in order."""
+    return [LabeledUtterance(u.start, u.end, u.text, label_utterance(u.text, lexicon)) for u in utterances]
+
+
+def write_utterances(utterances: Iterable[LabeledUtterance], path: str | Path) -> Path:
+    """Write labeled utterances to a JSON file: a list of :meth:`LabeledUtterance.to_dict` records."""
+    records = [u.to_dict() for u in utterances]
+    return write_private(Path(path), json.dumps(records, indent=2, ensure_ascii=False) + "\n")
+
+
+def transcripts_by_label(
+    demonstrations: Iterable[Demonstration], lexicon: SpeechLexicon = DEFAULT_LEXICON
+) -> dict[SpeechLabel, list[str]]:
+    """What caregivers said in ``demonstrations``, each text once in order, by its own label.
+
+    The recognizer's language model learns from them, weighted by label
+    (``transcripts`` of :func:`~assistlearn.ingest.language_model.write_language_model`).
+    """
+    said = dict.fromkeys(u.text for d in demonstrations for u in d.utterances if u.text.strip())
+    out: dict[SpeechLabel, list[str]] = {label: [] for label in SpeechLabel}
+    for text in said:
+        out[label_utterance(text, lexicon)].append(text)
+    return out

@@ -5,9 +5,9 @@ from __future__ import annotations
 from collections.abc import Iterable
 from typing import TYPE_CHECKING
 
+from ..activities.lexicon import SpeechLexicon
 from .label import label_demonstrations
 from .movement import MovementThresholds
-from .speech import SpeechLexicon
 
 if TYPE_CHECKING:
     from ..activities import Activity

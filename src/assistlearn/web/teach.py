@@ -25,10 +25,9 @@ from starlette.datastructures import UploadFile
 from .._files import SAFE_NAME, private_folder
 from ..demonstrations.record import Demonstration
 from ..errors import UsageError
-from ..ingest.language_model import transcripts
 from ..ingest.recognize import make_recognizer
 from ..ingest.session import read_sessions
-from ..labeling import import_labeled
+from ..labeling import import_labeled, transcripts_by_label
 from ..repository.site import Account, record_change
 from ..robot.teach import demonstration_gaps
 from . import media
@@ -99,7 +98,7 @@ def _ingest(s: Site, files: dict[str, tuple[str, bytes]]) -> tuple[Path, Demonst
             (folder / name).write_bytes(data)
         recognizer = None
         if "audio" in files and "transcript" not in files:  # as `ingest session`: caregivers' words train its model
-            said = transcripts(s.repo.demonstrations(activity=s.activity.name))
+            said = transcripts_by_label(s.repo.demonstrations(activity=s.activity.name))
             recognizer = make_recognizer("pocketsphinx", s.activity, transcripts=said)
         [demo] = read_sessions(folder, s.activity, recognizer)
     except BaseException:
