@@ -15,7 +15,7 @@ from assistlearn.repository import Repository
 from assistlearn.repository.site import audit_log
 from assistlearn.web import create_app
 from assistlearn.web.session import VETO_REWARD
-from web_support import build_repository, config, sign_in
+from web_support import build_repository, config, fill_repository, sign_in
 
 HX = {"HX-Request": "true"}
 
@@ -88,3 +88,15 @@ def test_the_resident_page_after_two_sessions(db):
         log = re.search(r'href="(/residents/log\?[^"]+)"', page).group(1).replace("&amp;", "&")
         assert client.get(log).json()["user"] == "rose"
         assert client.get("/residents/log?name=rose&file=../behaviors.db").status_code == 404
+
+
+def test_a_live_session_runs_on_the_repository_serve_was_given(new_db, tmp_path):
+    # Any repository, as `assist --db` takes it: a file elsewhere than the work folder, or PostgreSQL.
+    db, work = fill_repository(new_db()), tmp_path / "work"
+    tea = load_activity("tea-making")
+    with TestClient(create_app(config(db, work=work))) as client:
+        _run(client, sign_in(client), "rose", veto_first=False)
+    with Repository(db) as repo:
+        _, info = load_stored_agent(repo, "rose", tea.name)
+        assert (info.turns, info.sessions) == (tea.n_steps, 1)
+    assert not (work / "behaviors.db").exists() and len(list((work / "sessions").glob("rose-*.json"))) == 1

@@ -24,22 +24,26 @@ SCRIPT = "<script>alert('x')</script> Fill the kettle"
 
 
 def build_repository(folder: Path, n_demonstrators: int = 3, audio: Path | None = None) -> Path:
-    """``folder/behaviors.db``: the simulated study of ``n_demonstrators`` caregivers, labeled, with
-    an admin and a caregiver account; one utterance holds a ``<script>`` tag (and ``audio``, if
-    given, as its recording)."""
+    """``folder/behaviors.db`` filled by :func:`fill_repository`."""
+    folder.mkdir(parents=True, exist_ok=True)
+    return fill_repository(folder / "behaviors.db", n_demonstrators, audio)
+
+
+def fill_repository(db, n_demonstrators: int = 3, audio: Path | None = None):
+    """The repository ``db`` (a file or a URL) with the simulated study of ``n_demonstrators``
+    caregivers, labeled, and an admin and a caregiver account; one utterance holds a ``<script>``
+    tag (and ``audio``, if given, as its recording). Returns ``db``."""
     tea = load_activity("tea-making")
     demos = simulate_study(tea, StudyConfig(n_demonstrators=n_demonstrators, seed=0))
     i = next(i for i, d in enumerate(demos) if d.utterances and d.usable)
     u = demos[i].utterances[0]
     u = replace(u, text=SCRIPT, audio=None if audio is None else str(audio))
     demos[i] = replace(demos[i], utterances=(u, *demos[i].utterances[1:]))
-    folder.mkdir(parents=True, exist_ok=True)
-    path = folder / "behaviors.db"
-    with Repository(path) as repo:
+    with Repository(db) as repo:
         import_labeled(repo, demos, activity=tea, source="simulated study")
         for name, role, password in (ADMIN, CAREGIVER):
             create_account(repo, name, role, password, who="test")
-    return path
+    return db
 
 
 def config(db: Path, **options) -> WebConfig:

@@ -19,8 +19,8 @@ class WebConfig:
     db: str = "out/study/behaviors.db"
     """The behavior repository: a file or an SQLAlchemy URL."""
     work: Path | None = None
-    """Folder for live sessions (its ``behaviors.db`` must be ``db``), study jobs and the media
-    cache; ``None``: the folder of ``db`` when it is a file."""
+    """Folder for the live sessions' CART and logs, study jobs, uploads and the media cache (the
+    repository is ``db``, wherever it is); ``None``: the folder of ``db`` when it is a file."""
     activity: str = "tea-making"
     """The activity taught and assisted: a bundled name or an activity YAML file."""
     host: str = "127.0.0.1"

@@ -4,7 +4,6 @@ the resident's state (the loop itself is :mod:`.session`)."""
 from __future__ import annotations
 
 import threading
-from pathlib import Path
 
 from fastapi import Depends, Request
 from fastapi.responses import FileResponse, HTMLResponse, RedirectResponse, Response
@@ -26,15 +25,6 @@ MAX_TURNS = 200
 """The default turn limit of a live session (``assist``'s is 500, for a simulated user)."""
 
 
-def _workspace_problem(s: Site) -> str | None:
-    """Why live sessions cannot run over this repository, or ``None``: ``assist``'s workspace
-    keeps its repository at ``WORK/behaviors.db``."""
-    if "://" in s.config.db or Path(s.config.db).resolve() != (s.work / "behaviors.db").resolve():
-        return (f"live sessions run on the workspace's repository {s.work / 'behaviors.db'}: "
-                f"serve with --db {s.work / 'behaviors.db'} (or --work the folder of {s.config.db})")
-    return None
-
-
 def _session(request: Request, session_id: str) -> LiveSession:
     return site(request).job("live", session_id,
                              "no such live session (a server restart ends them; their completed turns are kept)")
@@ -46,16 +36,13 @@ def start_page(request: Request) -> HTMLResponse:
     running = s.jobs_of("live")
     return s.page(request, "live_start.html", running=running, robots=list(BACKENDS), learners=LEARNER_NAMES,
                   default_learner=DEFAULT_LEARNER, resident=request.query_params.get("resident", ""),
-                  max_turns=MAX_TURNS, problem=_workspace_problem(s))
+                  max_turns=MAX_TURNS)
 
 
 @router.post("")
 async def start(request: Request, account: Account = Depends(signed_in)) -> Response:
     s = site(request)
     form = await request.form()
-    problem = _workspace_problem(s)
-    if problem:
-        raise UsageError(problem)
     resident = check_name(str(form.get("resident", "")).strip(), "resident's name")
     robot, learner = str(form.get("robot", "console")), str(form.get("learner", DEFAULT_LEARNER))
     if robot not in BACKENDS or learner not in LEARNER_NAMES:
@@ -75,7 +62,8 @@ async def start(request: Request, account: Account = Depends(signed_in)) -> Resp
         {"session": live.id, "turn": turn["turn"], "state": turn["state"], "behavior": turn["behavior"],
          "response": turn["response"], "reward": turn["reward"]})
     device = make_robot(robot, **output_options(robot, s.work / "live" / log.stem))
-    workspace = Workspace(s.work, s.activity, learner_config(learner))
+    # The served repository, as `assist --db` takes it; the work folder holds the CART and the logs.
+    workspace = Workspace(s.work, s.activity, learner_config(learner), db=s.config.db)
     record_change(s.repo, account.name, "session.start", resident,
                   {"session": live.id, "robot": robot, "learner": learner, "log": log.name})
     s.jobs[("live", live.id)] = live
