@@ -5,6 +5,7 @@ The Q-learning agent that uses them, and its saved files, are in ``test_agents_q
 
 from __future__ import annotations
 
+import io
 import math
 
 import numpy as np
@@ -14,9 +15,11 @@ from hypothesis import strategies as st
 from hypothesis.extra import numpy as hnp
 
 from assistlearn.agents.candidates import CandidateSpec, GroundTruthProposer
+from assistlearn.agents.learners import LEARNER_NAMES, learner_config, make_agent
 from assistlearn.agents.rules import admit, argmax_keys, exhausted, ucb_choose
 from assistlearn.agents.ucb import ucb_score
 from assistlearn.states import N_LABELS
+from assistlearn.users.env import AssistanceEnv
 
 
 # -- the UCB score ---------------------------------------------------------------------
@@ -170,3 +173,32 @@ def test_admit_widens_an_exhausted_state_until_a_behavior_is_left():
     n = admit(rank_pos[0], available, depth, open_labels, 0, False, np.zeros(N_LABELS, np.int64), counts,
               np.zeros_like(counts), 2, out)
     assert depth[0] == 2 and n == 2 * N_LABELS and out[: 2 * N_LABELS].all() and not out[2 * N_LABELS :].any()
+
+
+# -- the Stable-Baselines3 contract, for every learner ----------------------------
+@pytest.mark.parametrize("name", LEARNER_NAMES)  # every learner a user may choose ("limit" needs the truth)
+def test_learn_returns_self_and_predict_has_no_side_effects(tiny_activity, tiny_model, name):
+
+    def twin():
+        return make_agent(CandidateSpec.all_actions(tiny_activity), learner_config(name), seed=3)
+
+    def saved(agent) -> bytes:
+        buffer = io.BytesIO()
+        agent.save(buffer)
+        return buffer.getvalue()
+
+    def env():
+        return AssistanceEnv(tiny_activity, tiny_model(0.9).profile)
+
+    agent, untouched = twin(), twin()
+    assert agent.learn(env(), 4, env_seed=1) is agent  # learn -> self, its history on an attribute
+    assert untouched.learn(env(), 4, env_seed=1).history_ == agent.history_ and len(agent.history_) == 4
+    before = saved(agent)
+    for state in range(tiny_activity.n_states):
+        for deterministic in (True, False):
+            action, hidden = agent.predict(state, deterministic=deterministic)
+            assert 0 <= action < tiny_activity.n_actions and hidden is None
+    assert saved(agent) == before  # predict changed nothing the policy holds ...
+    # ... nor anything it learns from next: the same turns as an agent that never predicted.
+    assert agent.learn(env(), 3, env_seed=2).history_ == untouched.learn(env(), 3, env_seed=2).history_
+    assert saved(agent) == saved(untouched)
