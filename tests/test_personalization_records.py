@@ -66,7 +66,7 @@ def test_records_keep_todays_keys_and_add_the_new_ones(results):
             assert set(r) == OLD_KEYS | NEW_KEYS
             assert r["learner"] == learner and r["method"] == "oracle_rl"
             assert json.loads(json.dumps(r)) == r  # plain JSON, episode keys as strings
-        assert set(result.curves) == {f"oracle_rl/1/{u}" for u in ("global-01", "user1", "drifter")}
+        assert {str(k) for k in result.curves} == {f"oracle_rl/1/{u}" for u in ("global-01", "user1", "drifter")}
         assert result.config["learner_name"] == learner
     kinds = {u: r["kind"] for u, r in by_user(results, "paper").items()}
     assert kinds == {"global-01": "global", "user1": None, "drifter": "drifting"}

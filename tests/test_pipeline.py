@@ -18,7 +18,7 @@ from assistlearn.agents.candidates import GroundTruthProposer
 from assistlearn.demonstrations.jsonl import write_jsonl
 from assistlearn.errors import DemonstrationError
 from assistlearn.experiments import pipeline, report
-from assistlearn.experiments.personalization import curve_key
+from assistlearn.experiments.records import CurveKey
 from assistlearn.experiments.pipeline import PipelineConfig, run_pipeline
 from assistlearn.lfd import CARTPolicy
 from assistlearn.lfd.proposer import CARTProposer
@@ -123,7 +123,7 @@ def test_lfd_rl_ranks_behaviors_with_the_trained_cart(runs: Runs) -> None:
         named = {"name"} if key.startswith("learner") else set()
         assert set(runs.first[key]) == {"personalization", "summary", "speedup"} | named
         records = runs.first[key]["personalization"]
-        assert sorted(curves["variants"][key]) == sorted({curve_key(r["method"], r["compliance"], r["user"])
+        assert sorted(curves["variants"][key]) == sorted({str(CurveKey(r["method"], r["compliance"], r["user"]))
                                                          for r in records})
 
 

@@ -7,7 +7,7 @@ import numpy as np
 import pytest
 
 from assistlearn.experiments import figures
-from assistlearn.experiments.personalization import curve_key
+from assistlearn.experiments.records import CurveKey
 
 
 def _result(rl_first: float = -500.0, lfd_first: float = -2.0) -> dict:
@@ -17,7 +17,7 @@ def _result(rl_first: float = -500.0, lfd_first: float = -2.0) -> dict:
         for user, optimum in (("u1", 1.0), ("u2", 0.5)):
             y = np.full(40, optimum)
             y[0], y[1] = first, first / 2
-            curves[curve_key(method, 1.0, user)] = {"returns": y.tolist(), "steps": (10 - y).tolist()}
+            curves[str(CurveKey(method, 1.0, user))] = {"returns": y.tolist(), "steps": (10 - y).tolist()}
             records.append({"method": method, "compliance": 1.0, "user": user, "optimal_return": optimum,
                             "convergence_episode": 2, "n_runs": 3})
     return {"records": records, "curves": curves}

@@ -95,11 +95,11 @@ def test_shared_labels_cost_a_90_percent_user_fewer_lapses_and_end_better_than_t
     methods = {"lfd_rl": GroundTruthProposer(), "rl_only": None}
     paper = summarize(run_personalization(tea, methods, config).records)
     ours = summarize(run_personalization(tea, methods, PersonalizationConfig(**{**config.__dict__, "learner": SHARED})).records)
-    assert [p["method"] for p in paper] == [o["method"] for o in ours] == ["lfd_rl", "rl_only"]
+    assert [p.method for p in paper] == [o.method for o in ours] == ["lfd_rl", "rl_only"]
     for p, o in zip(paper, ours):
         # Lapses: the undesirable user states (distracted, memory lapse, ...) the user went through.
-        assert o["undesirable_total"] < p["undesirable_total"], (o["method"], o["undesirable_total"], p["undesirable_total"])
-        assert o["final_return"] > p["final_return"]
-    lfd = next(r for r in ours if r["method"] == "lfd_rl")
-    rl = next(r for r in ours if r["method"] == "rl_only")
-    assert lfd["converged_users"] == 2 and lfd["convergence_mean"] * 5 <= rl["convergence_mean"]
+        assert o.undesirable_total < p.undesirable_total, (o.method, o.undesirable_total, p.undesirable_total)
+        assert o.final_return > p.final_return
+    lfd = next(r for r in ours if r.method == "lfd_rl")
+    rl = next(r for r in ours if r.method == "rl_only")
+    assert lfd.converged_users == 2 and lfd.convergence_mean * 5 <= rl.convergence_mean

@@ -77,6 +77,7 @@ def personalize(
     from ..activities import load_activity
     from ..experiments.personalization import PAPER_USERS, PersonalizationConfig
     from ..experiments.personalize import personalize as run
+    from ..experiments.summary import speedups_from_dict, summary_rows
     from ..experiments.tables import personalize_table, speedup_lines
     from ..experiments.warmup import COMPILING, compile_learners
     from ..users import resolve_users
@@ -97,10 +98,10 @@ def personalize(
         progress.stage(f"{learner} learner: LfD+RL and RL-only", total)
         data, files = run(act, method, chosen, learner, config, pconf, out, progress.advance)
         progress.close()
-    summary = data["summary"]
+    summary = summary_rows(data["summary"])
     print_tables([personalize_table(summary, f"The {learner} learner, all labeled behaviors, {plural(len(pconf.users), 'user')}, "
                                              f"{plural(runs, 'run')} x {plural(episodes, 'episode')}")], format)
-    for line in speedup_lines(data["speedup"]):
+    for line in speedup_lines(speedups_from_dict(data["speedup"])):
         say(format).print(line.replace("LfD+RL", "oracle+RL") if chosen.name == "oracle" else line)
     say(format).print(f"results: {files['results']}\nfigures: {files['figure8'].parent}", highlight=False)
 

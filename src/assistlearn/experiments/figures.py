@@ -16,7 +16,7 @@ from matplotlib.backends.backend_agg import FigureCanvasAgg
 from matplotlib.figure import Figure
 
 from .._files import save_figure
-from .personalization import curve_key
+from .records import CurveKey, read_curves
 
 SHORTFALL_FLOOR = -3.0
 """The lowest shortfall shown (the figure says so when a curve goes below it)."""
@@ -37,7 +37,7 @@ def _title(fig: Figure, text: str) -> None:
 def _panels(result: Mapping, metric: str, ylabel: str, path, log_y: bool, methods: Sequence[str] | None = None,
             learner: str | None = None) -> Path:
     records = result["records"]
-    curves = result["curves"]
+    curves = read_curves(result["curves"])
     methods = list(methods or dict.fromkeys(r["method"] for r in records))
     compliances = sorted({r["compliance"] for r in records}, reverse=True)
     users = list(dict.fromkeys(r["user"] for r in records))
@@ -51,7 +51,7 @@ def _panels(result: Mapping, metric: str, ylabel: str, path, log_y: bool, method
             rec = [r for r in records if r["method"] == m and r["compliance"] == c]
             optima = {r["user"]: r["optimal_return"] for r in rec}
             for u in users:
-                y = np.asarray(curves[curve_key(m, c, u)][metric])
+                y = np.asarray(getattr(curves[CurveKey(m, c, u)], metric))
                 line, = ax.plot(np.arange(1, len(y) + 1), y, lw=1.0, label=u)
                 if metric == "returns" and len(set(optima.values())) > 1 and u in optima:  # each user's own optimum
                     ax.axhline(optima[u], color=line.get_color(), ls="--", lw=0.8)
@@ -91,7 +91,7 @@ def plot_shortfall(result: Mapping, path: str | Path, window: int = 20, methods:
     optimal policy) shows the tail that decides convergence.
     """
     records = result["records"]
-    curves = result["curves"]
+    curves = read_curves(result["curves"])
     methods = list(methods or dict.fromkeys(r["method"] for r in records))
     compliances = sorted({r["compliance"] for r in records}, reverse=True)
     fig = Figure(figsize=(5.2 * len(methods), 3.4 * len(compliances)), layout="constrained")
@@ -101,7 +101,7 @@ def plot_shortfall(result: Mapping, path: str | Path, window: int = 20, methods:
         for j, m in enumerate(methods):
             ax = axes[i, j]
             for r in (r for r in records if r["method"] == m and r["compliance"] == c):
-                y = np.convolve(np.asarray(curves[curve_key(m, c, r["user"])]["returns"]), kernel, mode="valid")
+                y = np.convolve(np.asarray(curves[CurveKey(m, c, r["user"])].returns), kernel, mode="valid")
                 ax.plot(np.arange(1, len(y) + 1), y - r["optimal_return"], lw=1.0, label=r["user"])
             ax.axhline(0.0, color="k", ls="--", lw=1)
             ax.axhline(-0.4, color="0.5", ls=":", lw=1)

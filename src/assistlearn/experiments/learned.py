@@ -9,6 +9,8 @@ from typing import Any
 from ..lfd import CARTPolicy
 from ..lfd.evaluation import CVReport
 from .personalization import PersonalizationResult
+from .records import Curve, CurveKey, curves_to_dict
+from .summary import Speedup, SummaryRow, speedups_to_dict
 
 
 @dataclass(frozen=True)
@@ -17,11 +19,11 @@ class VariantRun:
 
     personalization: list[dict]
     """Its records, one per (method, user, compliance) (:class:`~.records.PersonalizationRecord`)."""
-    summary: list[dict]
-    """One row per (method, compliance) (:func:`~.personalization.summarize`)."""
-    speedup: dict[str, dict]
-    """RL-only's convergence over LfD+RL's per compliance (:func:`~.personalization.speedups`)."""
-    curves: dict[str, dict[str, list[float]]]
+    summary: list[SummaryRow]
+    """One row per (method, compliance) (:func:`~.summary.summarize`)."""
+    speedup: dict[float, Speedup]
+    """RL-only's convergence over LfD+RL's per compliance (:func:`~.summary.speedups`)."""
+    curves: dict[CurveKey, Curve]
     """Mean returns and steps per episode (written to ``curves.json``, not ``results.json``)."""
     name: str | None = None
     """The learner's name where the variant is named by its learner (the headline)."""
@@ -29,7 +31,8 @@ class VariantRun:
     def to_dict(self) -> dict[str, Any]:
         """Its entry of ``results.json``: everything but the curves."""
         named = {} if self.name is None else {"name": self.name}
-        return {**named, "personalization": self.personalization, "summary": self.summary, "speedup": self.speedup}
+        return {**named, "personalization": self.personalization, "summary": [s.to_dict() for s in self.summary],
+                "speedup": speedups_to_dict(self.speedup)}
 
 
 @dataclass(frozen=True)
@@ -49,5 +52,5 @@ class Learned:
 
     @property
     def variant_curves(self) -> dict[str, dict]:
-        """Each variant's curves, by its key (``curves.json``'s ``variants``)."""
-        return {key: run.curves for key, run in self.variants.items()}
+        """Each variant's curves, by its key, as ``curves.json``'s ``variants`` holds them."""
+        return {key: curves_to_dict(run.curves) for key, run in self.variants.items()}

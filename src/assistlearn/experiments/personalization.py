@@ -29,10 +29,11 @@ from ..agents.qlearning import QLearningConfig
 from ..users import load_profile
 from .cases import SolvedCase, TablePool, build_cases, chunks, solve_case
 from .convergence import ConvergenceCriterion
-from .records import GREEDY_EPISODES, PersonalizationRecord, measure, policy_convergence
+from .records import GREEDY_EPISODES, Curve, CurveKey, PersonalizationRecord, curves_to_dict, measure, policy_convergence
+from .summary import speedups, summarize
 
 __all__ = [
-    "PAPER_USERS", "PersonalizationConfig", "PersonalizationResult", "curve_key", "policy_convergence",
+    "PAPER_USERS", "PersonalizationConfig", "PersonalizationResult", "policy_convergence",
     "run_learners", "run_personalization", "run_seeds", "speedups", "summarize",
 ]
 
@@ -87,16 +88,13 @@ class PersonalizationResult:
     """Records (one per method, compliance, user) and mean curves per episode."""
 
     records: list[dict]
-    curves: dict[str, dict[str, list[float]]]
-    """``curves[key]["returns" | "steps"]``, key ``"method/compliance/user"``."""
+    """:meth:`~.records.PersonalizationRecord.to_dict` of each, as ``results.json`` holds them."""
+    curves: dict[CurveKey, Curve]
     config: dict
 
     def to_dict(self) -> dict:
-        return {"config": self.config, "records": self.records, "curves": self.curves}
-
-
-def curve_key(method: str, compliance: float, user: str) -> str:
-    return f"{method}/{compliance:g}/{user}"
+        """As ``results.json`` holds it (the curves by :func:`~.records.curves_to_dict`)."""
+        return {"config": self.config, "records": self.records, "curves": curves_to_dict(self.curves)}
 
 
 def run_seeds(seed: int, user_index: int, compliance_index: int, run: int) -> tuple[int, int]:
@@ -159,7 +157,7 @@ def run_learners(
     with_groups = any(isinstance(c, PooledConfig) and "given" in c.levels for c in learners.values())
     cases = build_cases(activity, [load_profile(u) for u in config.users], config.compliances, config.n_episodes)
     found: dict[str, dict[_Cell, PersonalizationRecord]] = {name: {} for name in learners}
-    curves: dict[str, dict[_Cell, dict[str, list[float]]]] = {name: {} for name in learners}
+    curves: dict[str, dict[_Cell, Curve]] = {name: {} for name in learners}
     pool = TablePool()
     for chunk in chunks(cases):
         solved = [solve_case(case, config.gamma, mask, optima_cache, with_groups, pool) for case in chunk]
@@ -175,7 +173,7 @@ def run_learners(
         cfg["methods"] = {m: (None if p is None else p.name) for m, p in methods.items()}
         out[name] = PersonalizationResult(
             [found[name][c].to_dict() for c in cells],
-            {curve_key(c.method, config.compliances[c.compliance], found[name][c].user): curves[name][c] for c in cells},
+            {CurveKey(c.method, config.compliances[c.compliance], found[name][c].user): curves[name][c] for c in cells},
             cfg,
         )
     return out
@@ -205,63 +203,5 @@ def _train(solved: list[SolvedCase], specs: Mapping[str, CandidateSpec], name: s
     for cell, index in rows.items():
         index = np.array(index)
         records[cell] = measure(cell.method, name, of[cell], batch, index, config.criterion, config.max_episode_steps)
-        curves[cell] = {
-            "returns": batch.returns[index].mean(axis=0).round(6).tolist(),
-            "steps": batch.steps[index].mean(axis=0).round(3).tolist(),
-        }
-
-
-def summarize(records: list[dict]) -> list[dict]:
-    """One row per (method, compliance): convergence mean/min/max over users, and more.
-
-    A user whose runs did not converge counts as ``n_episodes`` in the mean, which
-    is then a lower bound (``converged_users < users``).
-    """
-    rows = []
-    keys = sorted({(r["method"], r["compliance"]) for r in records}, key=lambda k: (k[0], -k[1]))
-    for method, compliance in keys:
-        group = [r for r in records if r["method"] == method and r["compliance"] == compliance]
-        conv = [r["convergence_episode"] if r["converged"] else r["n_episodes"] for r in group]
-        rows.append(
-            {
-                "method": method,
-                "compliance": compliance,
-                "users": len(group),
-                "converged_users": sum(r["converged"] for r in group),
-                "convergence_mean": float(np.mean(conv)),
-                "convergence_min": int(np.min(conv)),
-                "convergence_max": int(np.max(conv)),
-                "first_episode_steps": float(np.mean([r["first_episode_steps"] for r in group])),
-                "policy_converged_users": sum(r["policy_convergence_episode"] is not None for r in group),
-                "policy_convergence_mean": float(np.mean([
-                    r["n_episodes"] if r["policy_convergence_episode"] is None else r["policy_convergence_episode"] for r in group
-                ])),
-                "undesirable_before_convergence": float(np.mean([r["undesirable_before_convergence"] for r in group])),
-                "undesirable_total": float(np.mean([r["undesirable_total"] for r in group])),
-                "final_return": float(np.mean([r["final_return"] for r in group])),
-                "greedy_return": float(np.mean([r["greedy_return"] for r in group])),
-                "last_phase_optimal_return": float(np.mean([r["phases"][-1]["optimal_return"] for r in group])),
-                "optimal_return": float(np.mean([r["optimal_return"] for r in group])),
-            }
-        )
-    return rows
-
-
-def speedups(summary: list[dict], fast: str, slow: str = "rl_only") -> dict[float, dict]:
-    """Convergence ratio slow/fast per compliance; ``lower_bound`` when ``slow`` did not always converge."""
-    out = {}
-    for row in summary:
-        if row["method"] != fast:
-            continue
-        other = next((r for r in summary if r["method"] == slow and r["compliance"] == row["compliance"]), None)
-        if other is None:
-            continue
-        ratio = other["convergence_mean"] / max(row["convergence_mean"], 1.0)
-        out[row["compliance"]] = {
-            "ratio": ratio,
-            "lower_bound": other["converged_users"] < other["users"],
-            "upper_bound": row["converged_users"] < row["users"],
-            "converged_users": [row["converged_users"], other["converged_users"]],
-            "users": row["users"],
-        }
-    return out
+        curves[cell] = Curve(batch.returns[index].mean(axis=0).round(6).tolist(),
+                             batch.steps[index].mean(axis=0).round(3).tolist())

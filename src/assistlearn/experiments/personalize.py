@@ -18,7 +18,8 @@ from ..activities import Activity
 from ..agents.candidates import BehaviorProposer
 from ..agents.learners import LearnerConfig
 from .methods import RL_ONLY
-from .personalization import PersonalizationConfig, run_learners, speedups, summarize
+from .personalization import PersonalizationConfig, run_learners
+from .summary import speedups, speedups_to_dict, summarize
 
 RESULTS = "results.json"
 FIGURES = {"figure8": "figures/figure8_cumulative_reward.png", "figure9": "figures/figure9_steps.png"}
@@ -42,8 +43,8 @@ def personalize(activity: Activity, method: str, proposer: BehaviorProposer, nam
     with staged_outputs(out, "personalize") as work:
         result = run_learners(activity, {method: proposer, RL_ONLY: None}, {name: learner}, config, None, progress)[name]
         summary = summarize(result.records)
-        data = {**result.to_dict(), "summary": summary,
-                "speedup": {f"{c:g}": v for c, v in speedups(summary, method).items()}}
+        data = {**result.to_dict(), "summary": [s.to_dict() for s in summary],
+                "speedup": speedups_to_dict(speedups(summary, method))}
         data["config"]["users"] = [recorded_path(u, out) for u in config.users]
         plot_cumulative_reward(data, work / FIGURES["figure8"], learner=f"{name} learner")
         plot_steps(data, work / FIGURES["figure9"])

@@ -35,7 +35,9 @@ from ..repository import Repository
 from ..states import MovementLabel, SpeechLabel
 from .learned import Learned, VariantRun
 from .paper import PAPER_LABELS, PAPER_LFD, PAPER_PERSONALIZATION
-from .personalization import PAPER_USERS, PersonalizationConfig, run_personalization, speedups, summarize
+from .personalization import PAPER_USERS, PersonalizationConfig, run_personalization
+from .records import curves_to_dict
+from .summary import speedups, speedups_to_dict, summarize
 from .warmup import COMPILING, compile_learners
 
 
@@ -171,12 +173,12 @@ def _run_into(config: PipelineConfig, activity: Activity, progress: Progress, wo
 
     progress.stage("figures and report")
     write_json(work / "curves.json",
-               {"config": result.config, "curves": result.curves, "variants": learned.variant_curves})
+               {"config": result.config, "curves": curves_to_dict(result.curves), "variants": learned.variant_curves})
     from . import report  # matplotlib only now
 
     learners = {
         name: {"config": result.config, "records": learned.variants[key].personalization,
-               "curves": learned.variants[key].curves}
+               "curves": curves_to_dict(learned.variants[key].curves)}
         for name, key in ((results["learner"]["name"], "learner"), ("shared labels", "shared_labels"))
     }
     files = report.write_all(results, result.to_dict(), learned.policy, learned.cv, work, learners)
@@ -233,8 +235,7 @@ def _learn(config: PipelineConfig, activity: Activity, repo: Repository, thresho
             progress.advance, optima,
         )
         rows = summarize(run.records)
-        ratios = {f"{c:g}": v for c, v in speedups(rows, "lfd_rl").items()}
-        return VariantRun(run.records, rows, ratios, run.curves, name)
+        return VariantRun(run.records, rows, speedups(rows, "lfd_rl"), run.curves, name)
 
     shared = shared_labels_config(config.learner)
     name = learner_name(config.headline)
@@ -277,8 +278,8 @@ def _learn(config: PipelineConfig, activity: Activity, repo: Repository, thresho
         "labels": {**_label_counts(demos), "movement_thresholds": thresholds_dict},
         "available_labeled_behaviors": int(available.sum()),
         "personalization": result.records,
-        "summary": summary,
-        "speedup": {f"{c:g}": v for c, v in speed.items()},
+        "summary": [s.to_dict() for s in summary],
+        "speedup": speedups_to_dict(speed),
         "missing_preferred": _missing_preferred(activity, available, config.users),
         **{key: run.to_dict() for key, run in variants.items()},
         "paper": {
@@ -290,7 +291,7 @@ def _learn(config: PipelineConfig, activity: Activity, repo: Repository, thresho
         },
     }
     repo.add_model("personalization", "learning_curves", str(out / "curves.json"), asdict(config.learner),
-                   {f"speedup_{k}": v["ratio"] for k, v in results["speedup"].items()})
+                   {f"speedup_{c:g}": s.ratio for c, s in speed.items()})  # the metrics' names
     return Learned(results, result, policy, cv, variants)
 
 

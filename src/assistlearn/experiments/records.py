@@ -12,10 +12,15 @@ criterion on the episodes of that phase against its optimum. ``phases`` gives th
 optimum of every phase and how long the learner took to recover after each
 change (:meth:`~.convergence.ConvergenceCriterion.recovery`); for a user who does
 not drift it holds the one phase, whose recovery is the convergence.
+
+The mean learning curves of a cell are a :class:`Curve`, found by its
+:class:`CurveKey`; ``curves.json`` and ``results.json`` write the key as
+``method/compliance/user`` (:func:`curves_to_dict`, read back by :func:`read_curves`).
 """
 
 from __future__ import annotations
 
+from collections.abc import Mapping
 from dataclasses import asdict, dataclass, fields
 from typing import Any
 
@@ -96,6 +101,53 @@ class PersonalizationRecord:
         out["optimal_at"] = {str(e): v for e, v in self.optimal_at.items()}
         out["phases"] = [p.to_dict() for p in self.phases]
         return out
+
+
+@dataclass(frozen=True)
+class CurveKey:
+    """Whose learning curves: one method on one user at one compliance."""
+
+    method: str
+    compliance: float
+    """As ``results.json`` writes it (``:g``, six significant digits), so a key read back is equal."""
+    user: str
+
+    def __post_init__(self) -> None:
+        object.__setattr__(self, "compliance", float(f"{self.compliance:g}"))
+
+    def __str__(self) -> str:
+        """The key in ``curves.json``: ``method/compliance/user`` (a user's name may hold ``/``)."""
+        return f"{self.method}/{self.compliance:g}/{self.user}"
+
+    @classmethod
+    def parse(cls, text: str) -> CurveKey:
+        method, compliance, user = text.split("/", 2)
+        return cls(method, float(compliance), user)
+
+
+@dataclass(frozen=True)
+class Curve:
+    """Mean over runs, per episode, of one cell's cumulative reward and steps."""
+
+    returns: list[float]
+    steps: list[float]
+
+    def to_dict(self) -> dict[str, list[float]]:
+        return {"returns": self.returns, "steps": self.steps}
+
+    @classmethod
+    def from_dict(cls, data: Mapping[str, Any]) -> Curve:
+        return cls(list(data["returns"]), list(data["steps"]))
+
+
+def curves_to_dict(curves: Mapping[CurveKey, Curve]) -> dict[str, dict[str, list[float]]]:
+    """The curves as ``curves.json`` and a result's dict hold them: ``{"method/compliance/user": {...}}``."""
+    return {str(k): c.to_dict() for k, c in curves.items()}
+
+
+def read_curves(data: Mapping[str, Mapping[str, Any]]) -> dict[CurveKey, Curve]:
+    """:func:`curves_to_dict`'s form read back."""
+    return {CurveKey.parse(k): Curve.from_dict(v) for k, v in data.items()}
 
 
 def policy_convergence(greedy_optimal: np.ndarray) -> int | None:

@@ -18,6 +18,7 @@ from .._tables import Column, Table
 from ..lfd import PAPER_TABLE_3, plot_per_behavior_rates, plot_tree_figure
 from .figures import plot_cumulative_reward, plot_label_distribution, plot_shortfall, plot_steps
 from .paper import PAPER_LABELS
+from .summary import speedups_from_dict, summary_rows
 from .tables import SHORT_METHODS, behavior_table, cost_table, headline_table, lfd_table, speedup_lines, study_runs
 
 
@@ -124,8 +125,9 @@ def write_html(results: dict, files: dict[str, Path], path: Path) -> Path:
         "A '>=' mean counts a user who never converged as the number of episodes run.</p>",
     ]
     for learner, labels, run in study_runs(results):
-        parts.append(cost_table(learner, labels, run["summary"]).to_html())
-        parts.append("<ul>" + "".join(f"<li>{html.escape(x)}</li>" for x in speedup_lines(run["speedup"])) + "</ul>")
+        parts.append(cost_table(learner, labels, summary_rows(run["summary"])).to_html())
+        lines = speedup_lines(speedups_from_dict(run["speedup"]))
+        parts.append("<ul>" + "".join(f"<li>{html.escape(x)}</li>" for x in lines) + "</ul>")
     parts += [
         "<p>Preferred labeled behaviors the repository lacks, per user (the robot cannot show them; "
         "the optimum then goes through a lapse and its repair):</p>",

@@ -2,8 +2,9 @@
 
 The same tables are printed by the commands (``study``, ``personalize``) and shown in
 ``report.html``; each title names the learner and the set of labeled behaviors it shows.
-They read the results dict of :func:`~assistlearn.experiments.pipeline.run_pipeline` or
-the summary rows of :func:`~assistlearn.experiments.personalization.summarize`.
+They read the results dict of :func:`~assistlearn.experiments.pipeline.run_pipeline` (its
+``summary`` and ``speedup`` read back as :class:`~.summary.SummaryRow` and
+:class:`~.summary.Speedup`) or the rows of :func:`~assistlearn.experiments.summary.summarize`.
 """
 
 from __future__ import annotations
@@ -11,6 +12,7 @@ from __future__ import annotations
 from .._tables import Column, Shown, Table
 from ..lfd import PAPER_TABLE_3
 from .paper import PAPER_LABELS, PAPER_LFD, PAPER_PERSONALIZATION
+from .summary import Speedup, SummaryRow, speedups_from_dict, summary_rows
 
 PCT = "{:.1%}"
 
@@ -28,18 +30,16 @@ UNDESIRABLE = Column("undesirable_before_convergence", "undes.", "undesirable us
 OPTIMUM = Column("optimal_return", "optimum", "the user's exact optimal return", fmt="{:.2f}")
 
 
-def _convergence(s: dict) -> Shown:
-    bound = "" if s["converged_users"] == s["users"] else ">="
-    return Shown(s["convergence_mean"], f"{bound}{s['convergence_mean']:.0f}")
+def _convergence(s: SummaryRow) -> Shown:
+    return Shown(s.convergence_mean, f"{'' if s.all_converged else '>='}{s.convergence_mean:.0f}")
 
 
 SHORT_METHODS = {"lfd_rl": "LfD+RL", "rl_only": "RL-only", "oracle_rl": "oracle+RL"}
 
 
-def _common(s: dict) -> tuple:
+def _common(s: SummaryRow) -> tuple:
     """method, compliance, convergence and its range (the users converged are the headline's)."""
-    return (SHORT_METHODS.get(s["method"], s["method"]), s["compliance"], _convergence(s),
-            f"{s['convergence_min']}-{s['convergence_max']}")
+    return (SHORT_METHODS.get(s.method, s.method), s.compliance, _convergence(s), f"{s.convergence_min}-{s.convergence_max}")
 
 
 # -- learning from demonstration ----------------------------------------------------------
@@ -107,19 +107,23 @@ def study_runs(results: dict) -> list[tuple[str, str, dict]]:
     return runs
 
 
-def _ratio(v: dict | None) -> Shown:
-    if not v or v.get("ratio") is None or (v["lower_bound"] and v["upper_bound"]):
+def _bound(v: Speedup) -> str:
+    return ">=" if v.lower_bound else ("<=" if v.upper_bound else "")
+
+
+def _ratio(v: Speedup | None) -> Shown:
+    if v is None or not v.known:
         return Shown(None, "n/a")
-    mark = ">=" if v["lower_bound"] else ("<=" if v["upper_bound"] else "")
-    return Shown(v["ratio"], f"{mark}{v['ratio']:.1f}x")
+    return Shown(v.ratio, f"{_bound(v)}{v.ratio:.1f}x")
 
 
 def headline_table(results: dict) -> Table:
     """Episodes to converge, LfD+RL against RL-only, for every learner and set of labels, beside the paper's."""
     rows = []
     for learner, labels, run in study_runs(results):
-        by = {(s["method"], s["compliance"]): s for s in run["summary"]}
-        for c in sorted({s["compliance"] for s in run["summary"]}, reverse=True):
+        summary, speedup = summary_rows(run["summary"]), speedups_from_dict(run["speedup"])
+        by = {(s.method, s.compliance): s for s in summary}
+        for c in sorted({s.compliance for s in summary}, reverse=True):
             fast, slow = by.get(("lfd_rl", c)), by.get(("rl_only", c))
             if fast is None or slow is None:
                 continue
@@ -127,8 +131,8 @@ def headline_table(results: dict) -> Table:
             paper = Shown(None, "-") if not (p_fast and p_slow) else Shown(
                 [p_fast["convergence_episode"], p_slow["convergence_episode"]],
                 f"{p_fast['convergence_episode']} vs {p_slow['convergence_episode']}")
-            rows.append((learner, labels, c, _convergence(fast), _convergence(slow), _ratio(run["speedup"].get(f"{c:g}")),
-                         f"{fast['converged_users']}/{fast['users']}, {slow['converged_users']}/{slow['users']}", paper))
+            rows.append((learner, labels, c, _convergence(fast), _convergence(slow), _ratio(speedup.get(c)),
+                         f"{fast.converged_users}/{fast.users}, {slow.converged_users}/{slow.users}", paper))
     columns = (
         Column("learner", "learner", "pooled: the product's default; paper: the paper's Q-learning with UCB "
                "(λ=0: no exploration bonus); shared: session 2's shared labels", left=True),
@@ -141,15 +145,15 @@ def headline_table(results: dict) -> Table:
     return Table("Headline: episodes until LfD+RL and RL-only converge, ours and the paper's", columns, tuple(rows))
 
 
-def cost_table(learner: str, labels: str, summary: list[dict], legend: bool = True) -> Table:
+def cost_table(learner: str, labels: str, summary: list[SummaryRow], legend: bool = True) -> Table:
     """What learning costs one learner with one set of labeled behaviors: convergence, first episode, lapses, returns."""
     rows = []
     for s in summary:
-        paper = PAPER_PERSONALIZATION.get((s["method"], s["compliance"]), {})
-        greedy = s["policy_convergence_mean"]
-        rows.append((*_common(s), s["first_episode_steps"], paper.get("first_episode_steps"), s["undesirable_before_convergence"],
-                     s["final_return"], s["optimal_return"],
-                     Shown(greedy, f"{'' if s['policy_converged_users'] == s['users'] else '>='}{greedy:.0f}")))
+        paper = PAPER_PERSONALIZATION.get((s.method, s.compliance), {})
+        greedy = s.policy_convergence_mean
+        rows.append((*_common(s), s.first_episode_steps, paper.get("first_episode_steps"), s.undesirable_before_convergence,
+                     s.final_return, s.optimal_return,
+                     Shown(greedy, f"{'' if s.policy_converged_users == s.users else '>='}{greedy:.0f}")))
     columns = (METHOD, COMPLIANCE, CONVERGED, RANGE, STEPS,
                Column("paper_first_episode_steps", "paper", "the paper's first-episode steps"), UNDESIRABLE,
                Column("final_return", "last-20", "mean return of the last 20 episodes", fmt="{:.2f}"), OPTIMUM,
@@ -161,35 +165,34 @@ def cost_table(learner: str, labels: str, summary: list[dict], legend: bool = Tr
 def study_tables(results: dict) -> list[Table]:
     """Every table of ``assistlearn study``, the headline first."""
     return [headline_table(results), lfd_table(results), behavior_table(results),
-            *(cost_table(learner, labels, run["summary"], legend=i == 0) for i, (learner, labels, run) in enumerate(study_runs(results)))]
+            *(cost_table(learner, labels, summary_rows(run["summary"]), legend=i == 0)
+              for i, (learner, labels, run) in enumerate(study_runs(results)))]
 
 
-def personalize_table(summary: list[dict], title: str) -> Table:
+def personalize_table(summary: list[SummaryRow], title: str) -> Table:
     """The table of ``assistlearn personalize``: convergence, lapses and the final greedy policy's return."""
     columns = (METHOD, COMPLIANCE, CONVERGED, RANGE, USERS, STEPS, UNDESIRABLE,
                Column("undesirable_total", "total", "undesirable user states in the whole run", fmt="{:.0f}"),
                Column("greedy_return", "greedy", "exact return of the final greedy policy, mean over users", fmt="{:.2f}"),
                Column("last_phase_optimal_return", "optimum", "the optimum (of the last phase, for a drifting user)",
                       fmt="{:.2f}"))
-    rows = tuple((*_common(s), f"{s['converged_users']}/{s['users']}", s["first_episode_steps"], s["undesirable_before_convergence"], s["undesirable_total"],
-                  s["greedy_return"], s["last_phase_optimal_return"]) for s in summary)
+    rows = tuple((*_common(s), f"{s.converged_users}/{s.users}", s.first_episode_steps, s.undesirable_before_convergence,
+                  s.undesirable_total, s.greedy_return, s.last_phase_optimal_return) for s in summary)
     return Table(title, columns, rows)
 
 
-def speedup_lines(speedup: dict) -> list[str]:
+def speedup_lines(speedup: dict[float, Speedup]) -> list[str]:
     """One sentence per compliance; bounds where a method did not converge for every user."""
     lines = []
     for c, v in speedup.items():
-        where = f"at {float(c):.0%} compliance"
-        if v["lower_bound"] and v["upper_bound"]:
-            fast, slow = v.get("converged_users", ["?", "?"])
-            lines.append(
-                f"{where}: neither method converged for every user within the episodes run "
-                f"(LfD+RL {fast}/{v.get('users', '?')}, RL-only {slow}/{v.get('users', '?')}); no ratio"
-            )
-            continue
-        mark = ">= " if v["lower_bound"] else ("<= " if v["upper_bound"] else "")
-        lines.append(f"LfD+RL converges {mark}{v['ratio']:.1f}x faster than RL-only {where}")
+        where = f"at {c:.0%} compliance"
+        if not v.known:
+            fast, slow = v.converged_users
+            lines.append(f"{where}: neither method converged for every user within the episodes run "
+                         f"(LfD+RL {fast}/{v.users}, RL-only {slow}/{v.users}); no ratio")
+        else:
+            mark = _bound(v)
+            lines.append(f"LfD+RL converges {mark}{' ' if mark else ''}{v.ratio:.1f}x faster than RL-only {where}")
     return lines
 
 

@@ -1,0 +1,78 @@
+"""The summary of a personalization run and its speedups, and the curves' keys: typed records whose
+dicts are ``results.json``'s and ``curves.json``'s, read back equal."""
+
+from __future__ import annotations
+
+import json
+
+import pytest
+
+from assistlearn.experiments.records import Curve, CurveKey, curves_to_dict, read_curves
+from assistlearn.experiments.summary import (
+    Speedup,
+    SummaryRow,
+    speedups,
+    speedups_from_dict,
+    speedups_to_dict,
+    summarize,
+    summary_rows,
+)
+
+
+def _record(method: str, user: str, compliance: float, converged_at: int | None, n_episodes: int = 100) -> dict:
+    """The keys of a :class:`~assistlearn.experiments.records.PersonalizationRecord` dict that a summary reads."""
+    return {"method": method, "user": user, "compliance": compliance, "converged": converged_at is not None,
+            "convergence_episode": converged_at, "n_episodes": n_episodes, "first_episode_steps": 10.0,
+            "policy_convergence_episode": converged_at, "undesirable_before_convergence": 2.0,
+            "undesirable_total": 3.0, "final_return": 0.5, "greedy_return": 0.4, "optimal_return": 0.6,
+            "phases": [{"optimal_return": 0.6}]}
+
+
+RECORDS = [_record("lfd_rl", "u1", 1.0, 2), _record("lfd_rl", "u2", 1.0, 4), _record("rl_only", "u1", 1.0, 30),
+           _record("rl_only", "u2", 1.0, None), _record("lfd_rl", "u1", 0.9, None), _record("rl_only", "u1", 0.9, None)]
+
+
+def test_summary_known_answers():
+    rows = summarize(RECORDS)
+    assert [(r.method, r.compliance) for r in rows] == [("lfd_rl", 1.0), ("lfd_rl", 0.9), ("rl_only", 1.0),
+                                                        ("rl_only", 0.9)]
+    lfd, rl = rows[0], rows[2]
+    assert (lfd.convergence_mean, lfd.convergence_min, lfd.convergence_max, lfd.all_converged) == (3.0, 2, 4, True)
+    assert (rl.convergence_mean, rl.converged_users, rl.all_converged) == (65.0, 1, False)  # never: the 100 run
+    assert rl.policy_converged_users == 1 and rl.policy_convergence_mean == 65.0
+
+
+def test_speedups_known_answers():
+    by = speedups(summarize(RECORDS), "lfd_rl")
+    assert by[1.0] == Speedup(1.0, 65.0 / 3.0, lower_bound=True, upper_bound=False, converged_users=(2, 1), users=2)
+    assert by[1.0].known and not by[0.9].known  # neither converged at 90%: no ratio to tell
+
+
+def test_summary_and_speedups_read_back_as_results_json_holds_them():
+    rows = summarize(RECORDS)
+    written = json.loads(json.dumps([r.to_dict() for r in rows]))
+    assert summary_rows(written) == rows
+    assert set(written[0]) == {
+        "method", "compliance", "users", "converged_users", "convergence_mean", "convergence_min", "convergence_max",
+        "first_episode_steps", "policy_converged_users", "policy_convergence_mean", "undesirable_before_convergence",
+        "undesirable_total", "final_return", "greedy_return", "last_phase_optimal_return", "optimal_return"}
+    speed = speedups(rows, "lfd_rl")
+    written = json.loads(json.dumps(speedups_to_dict(speed)))
+    assert set(written) == {"1", "0.9"}  # by compliance, as results.json had them before the records were typed
+    assert written["1"] == {"ratio": 65.0 / 3.0, "lower_bound": True, "upper_bound": False, "converged_users": [2, 1],
+                            "users": 2}
+    assert speedups_from_dict(written) == speed
+    assert SummaryRow.from_dict({**rows[0].to_dict(), "added_later": 1}) == rows[0]  # newer keys do not break it
+
+
+@pytest.mark.parametrize("key, text", [
+    (CurveKey("lfd_rl", 1.0, "user1"), "lfd_rl/1/user1"),
+    (CurveKey("rl_only", 0.9, "profiles/odd.yaml"), "rl_only/0.9/profiles/odd.yaml"),  # a user's name may hold '/'
+    (CurveKey("lfd_rl", 0.123456789, "u"), "lfd_rl/0.123457/u"),
+])  # fmt: skip
+def test_a_curve_key_is_written_as_before_and_read_back_equal(key, text):
+    assert str(key) == text and CurveKey.parse(text) == key
+    curves = {key: Curve([0.5, 1.0], [10.0, 8.0])}
+    written = json.loads(json.dumps(curves_to_dict(curves)))
+    assert written == {text: {"returns": [0.5, 1.0], "steps": [10.0, 8.0]}}
+    assert read_curves(written) == curves
