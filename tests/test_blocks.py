@@ -58,23 +58,6 @@ def test_relearn_finds_a_product_partition_and_sums_its_cells(step_block, fnc_bl
         assert succ[blk + g * N_LABELS: blk + (g + 1) * N_LABELS].tolist() == s.reshape(-1, N_LABELS)[members].sum(0).tolist()
 
 
-def test_partitions_tell_apart_functioning_states_met_at_different_steps():
-    # Functioning state 0 was helped by label 0 at step 0; state 1 was not, at step 1, and was
-    # helped by label 1 at step 2. Compared entry by entry (step, label) their evidence never
-    # meets, so merging them looks neutral; compared within the steps' blocks (here one: the
-    # steps do not disagree), label 0 helped one and failed the other: they are apart.
-    K = 4
-    succ = np.zeros((K, N_FUNCTIONING, N_LABELS))
-    fail = np.zeros_like(succ)
-    succ[0, 0, 0] = fail[1, 1, 0] = succ[2, 1, 1] = 3
-    by_fnc = (succ.transpose(1, 0, 2).reshape(N_FUNCTIONING, -1), fail.transpose(1, 0, 2).reshape(N_FUNCTIONING, -1))
-    entrywise = blocks.cluster(*by_fnc)
-    assert entrywise[0] == entrywise[1]
-    step_block, fnc_block = blocks.partitions(succ.ravel(), fail.ravel(), 0, K)
-    assert step_block.tolist() == [0] * K
-    assert fnc_block[0] != fnc_block[1]
-
-
 @pytest.mark.parametrize("learned", [True, False])
 def test_a_state_never_met_borrows_from_its_learned_blocks(tea, learned):
     # A user who prefers label 2 in the activity's second half when distracted or apathetic,

@@ -128,58 +128,26 @@ def initial_remap(n_cells: int, blocks_offset: int, n_pairs: int) -> np.ndarray:
     return remap
 
 
-MAX_ROUNDS = 8
-"""Rounds of alternating the two partitions at most (they are usually stable after two or three)."""
-
-
-@njit(cache=True)
-def _cluster_given(succ, fail, sf_offset, n_steps, other, by_step):
-    # Cluster the steps (by_step) or the functioning states, their entries the labels in each
-    # block of the other partition: evidence of a (step, functioning state) pair is pooled
-    # with its block's, so a sparse pair does not make every merge look neutral.
-    n = n_steps if by_step else _F
-    d = (other.max() + 1) * _L
-    s = np.zeros((n, d))
-    f = np.zeros((n, d))
-    for k in range(n_steps):
-        for fn in range(_F):
-            item, col = (k, other[fn]) if by_step else (fn, other[k])
-            for lab in range(_L):
-                c = sf_offset + (k * _F + fn) * _L + lab
-                s[item, col * _L + lab] += succ[c]
-                f[item, col * _L + lab] += fail[c]
-    return cluster(s, f)
-
-
-@njit(cache=True)
-def partitions(succ, fail, sf_offset, n_steps):
-    """``(step_block, fnc_block)`` learned from the ``step_functioning`` counts.
-
-    Alternating: the functioning states are clustered given the steps' blocks (at
-    first one block: the steps pooled), then the steps given the functioning
-    states' blocks, and so on until neither changes (at most :data:`MAX_ROUNDS`).
-    Clustering each given the other's blocks, rather than each over the other's
-    every member, is what tells two functioning states apart when each has met a
-    label at a few different steps only.
-    """
-    step_block = np.zeros(n_steps, dtype=np.int64)
-    fnc_block = _cluster_given(succ, fail, sf_offset, n_steps, step_block, False)
-    for _ in range(MAX_ROUNDS):
-        new_step = _cluster_given(succ, fail, sf_offset, n_steps, fnc_block, True)
-        new_fnc = _cluster_given(succ, fail, sf_offset, n_steps, new_step, False)
-        if (new_step == step_block).all() and (new_fnc == fnc_block).all():
-            break
-        step_block, fnc_block = new_step, new_fnc
-    return step_block, fnc_block
-
-
 @njit(cache=True)
 def relearn(remap, succ, fail, cusum, sf_offset, blocks_offset, n_steps):
     """Learn the partitions from the ``step_functioning`` counts; point and refill the ``blocks`` level."""
     if blocks_offset < 0:
         return
     K = n_steps
-    step_block, fnc_block = partitions(succ, fail, sf_offset, K)
+    by_step_s = np.empty((K, _F * _L))
+    by_step_f = np.empty((K, _F * _L))
+    by_fnc_s = np.empty((_F, K * _L))
+    by_fnc_f = np.empty((_F, K * _L))
+    for k in range(K):
+        for f in range(_F):
+            for lab in range(_L):
+                c = sf_offset + (k * _F + f) * _L + lab
+                by_step_s[k, f * _L + lab] = succ[c]
+                by_step_f[k, f * _L + lab] = fail[c]
+                by_fnc_s[f, k * _L + lab] = succ[c]
+                by_fnc_f[f, k * _L + lab] = fail[c]
+    step_block = cluster(by_step_s, by_step_f)
+    fnc_block = cluster(by_fnc_s, by_fnc_f)
     end = blocks_offset + K * _F * _L
     succ[blocks_offset:end] = 0.0
     fail[blocks_offset:end] = 0.0
