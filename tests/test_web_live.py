@@ -5,6 +5,7 @@ from __future__ import annotations
 
 import json
 import re
+import time
 
 import pytest
 from starlette.testclient import TestClient
@@ -25,8 +26,8 @@ def db(tmp_path):
     return build_repository(tmp_path)
 
 
-def _run(client, csrf: str, resident: str, *, veto_first: bool) -> str:
-    """Start a session and click it to the end of the activity; return its page."""
+def _run(client, csrf: str, resident: str, *, veto_first: bool) -> tuple[str, str]:
+    """Start a session and click it to the end of the activity; return its address and last panel."""
     started = client.post("/live", data={"resident": resident, "robot": "console", "learner": "pooled",
                                          "max_turns": "60", "csrf": csrf}, follow_redirects=False)
     assert started.status_code == 303, started.text
@@ -46,15 +47,24 @@ def _run(client, csrf: str, resident: str, *, veto_first: bool) -> str:
         assert 'data-phase="shown"' in page and 'data-state="focused completed"' in page
         page = client.post(f"{url}/state", data={"state": "focused completed"}, headers=headers).text
     assert 'id="finished"' in page and "the activity was completed" in page, page
-    return page
+    return url, page
 
 
 def test_a_live_session_by_clicks_with_a_veto_saves_every_turn(db, tmp_path):
     tea = load_activity("tea-making")
     with TestClient(create_app(config(db))) as client:
         csrf = sign_in(client)
-        page = _run(client, csrf, "Mrs <b>Rose</b>", veto_first=True)
+        url, page = _run(client, csrf, "Mrs <b>Rose</b>", veto_first=True)
         assert "vetoed" in page and "&lt;b&gt;Rose" in client.get("/residents").text
+        # Ended, the session is out of the server's memory; its page is read back from its log.
+        jobs = client.app.state.site.jobs
+        deadline = time.monotonic() + 10
+        while jobs and time.monotonic() < deadline:
+            time.sleep(0.05)
+        assert not jobs
+        again = client.get(url).text
+        assert 'id="finished"' in again and "vetoed" in again and "&lt;b&gt;Rose" in again
+        assert "has ended" in client.post(f"{url}/show", headers={**HX, "X-CSRF-Token": csrf}).text
     # One turn per step, and the veto before them; the policy counts every completed turn.
     with Repository(db) as repo:
         agent, info = load_stored_agent(repo, "Mrs <b>Rose</b>", tea.name)
@@ -100,3 +110,15 @@ def test_a_live_session_runs_on_the_repository_serve_was_given(new_db, tmp_path)
         _, info = load_stored_agent(repo, "rose", tea.name)
         assert (info.turns, info.sessions) == (tea.n_steps, 1)
     assert not (work / "behaviors.db").exists() and len(list((work / "sessions").glob("rose-*.json"))) == 1
+
+
+def test_a_second_session_of_a_resident_is_refused_and_leaves_no_log(db, tmp_path):
+    with TestClient(create_app(config(db))) as client:
+        csrf = sign_in(client)
+        form = {"resident": "ivy", "robot": "console", "learner": "pooled", "csrf": csrf}
+        first = client.post("/live", data=form, follow_redirects=False).headers["location"]
+        refused = client.post("/live", data=form)
+        assert refused.status_code == 400 and "could not start" in refused.text and "in use" in refused.text
+        assert len(list((tmp_path / "sessions").glob("ivy-*.json"))) == 1
+        client.post(f"{first}/stop", data={"csrf": csrf})
+        assert 'id="finished"' in client.get(first).text

@@ -13,6 +13,7 @@ import re
 import secrets
 import stat
 import tempfile
+import threading
 import time
 import zipfile
 from importlib import resources
@@ -119,7 +120,8 @@ def excerpt(value: Any, width: int = 40) -> str:
     return shown if len(shown) <= width else shown[: width - 3] + "..."
 
 
-_HELD: set[str] = set()
+_HELD = threading.local()
+"""The locks each thread holds (``keys``): a thread of a server is refused a lock another thread holds."""
 
 
 @contextlib.contextmanager
@@ -129,13 +131,16 @@ def exclusive_lock(path: str | Path, what: str, *, wait: bool = False):
 
     ``fcntl.flock`` locks die with their process, so a killed run never leaves a
     stale lock; the file itself stays (removing it would race with the next holder).
-    A lock this process already holds is held again at once (the command and the
-    library function it calls may both take it).
+    A lock this thread already holds is held again at once (the command and the
+    library function it calls may both take it); another thread of the process is
+    refused it, or waits, as another process is (a ``flock`` belongs to each open file):
+    a web server runs each live session in a thread of its own.
     """
     path = Path(path)
     private_folder(path.parent)
     key = str(path.resolve())
-    if key in _HELD:
+    held = _HELD.__dict__.setdefault("keys", set())
+    if key in held:
         yield path
         return
     fd = os.open(path, os.O_RDONLY) if path.is_dir() else os.open(path, os.O_RDWR | os.O_CREAT, 0o600)
@@ -144,11 +149,11 @@ def exclusive_lock(path: str | Path, what: str, *, wait: bool = False):
             fcntl.flock(fd, fcntl.LOCK_EX | (0 if wait else fcntl.LOCK_NB))
         except BlockingIOError:
             raise InUseError(f"in use by another process: {what}; wait for it to end") from None
-        _HELD.add(key)
+        held.add(key)
         try:
             yield path
         finally:
-            _HELD.discard(key)
+            held.discard(key)
     finally:
         os.close(fd)
 

@@ -3,13 +3,15 @@ the resident's state (the loop itself is :mod:`.session`)."""
 
 from __future__ import annotations
 
+import re
 import threading
+from pathlib import Path
 
 from fastapi import Depends, Request
 from fastapi.responses import FileResponse, HTMLResponse, RedirectResponse, Response
 from starlette.concurrency import run_in_threadpool
 
-from .._files import create_unique, file_stem
+from .._files import SAFE_NAME, create_unique, file_stem
 from ..agents.learners import DEFAULT_LEARNER, LEARNER_NAMES, learner_config
 from ..errors import UsageError
 from ..repository.site import Account, check_name, record_change
@@ -18,16 +20,45 @@ from ..robot.backends import BACKENDS, make_robot, output_options
 from ..states import ActivityState, FunctioningState
 from . import media
 from .pages import Site, protected, signed_in, site
-from .session import LiveSession
+from .residents import read_log, sessions_folder
+from .session import LOG_PLACEHOLDER, LiveSession
 
 router = protected("/live")
 MAX_TURNS = 200
 """The default turn limit of a live session (``assist``'s is 500, for a simulated user)."""
 
 
+def _log(s: Site, session_id: str) -> Path | None:
+    """The log of the session ``session_id`` (its id is the log's name), if there is one."""
+    path = sessions_folder(s.work) / f"{session_id}.json"
+    return path if re.fullmatch(SAFE_NAME, session_id) and path.is_file() else None
+
+
 def _session(request: Request, session_id: str) -> LiveSession:
-    return site(request).job("live", session_id,
-                             "no such live session (a server restart ends them; their completed turns are kept)")
+    """The running session ``session_id``; UsageError if it is not running in this server."""
+    s = site(request)
+    ended = "it has ended: its turns are on the resident's page" if _log(s, session_id) else "no such live session"
+    return s.job("live", session_id, f"the session is not running ({ended})")
+
+
+def _running_or_ended(request: Request, session_id: str) -> LiveSession:
+    """The running session ``session_id``, or one that has ended, read back from its log."""
+    s = site(request)
+    if ("live", session_id) not in s.jobs and (log := _log(s, session_id)) is not None:
+        record = read_log(log)
+        if record is not None and isinstance(record.get("user"), str):
+            return LiveSession.ended(log, record, s.activity)
+    return _session(request, session_id)
+
+
+def _run(s: Site, live: LiveSession, workspace: Workspace, device, **options) -> None:
+    """The session's thread: run it, then forget it (its log and the repository keep what it did)."""
+    try:
+        live.run(workspace, device, **options)
+    finally:
+        s.jobs.pop(("live", live.id), None)
+        if not live.turns and live.log.read_text(encoding="utf-8") == LOG_PLACEHOLDER:
+            live.log.unlink()  # it never started (refused, or failed before its first turn): nothing to keep
 
 
 @router.get("", response_class=HTMLResponse)
@@ -55,8 +86,8 @@ async def start(request: Request, account: Account = Depends(signed_in)) -> Resp
     if not 1 <= max_turns <= 500 or not 0 <= seed < 2**32:
         raise UsageError("the turn limit is 1 to 500 and the seed 0 to 2**32 - 1")
     # A new log, created exclusively, as `assist` makes it: never an earlier session's.
-    log = create_unique(s.work / "sessions", file_stem(resident), ".json", '{"interrupted": true, "turns": []}\n')
-    live = LiveSession(resident, account.name, s.activity, robot, log)
+    log = create_unique(sessions_folder(s.work), file_stem(resident), ".json", LOG_PLACEHOLDER)
+    live = LiveSession(resident, account.name, s.activity, robot, log, id=log.stem)
     live.on_turn = lambda turn: record_change(
         s.repo, account.name, "session.veto" if turn.get("vetoed") else "session.turn", resident,
         {"session": live.id, "turn": turn["turn"], "state": turn["state"], "behavior": turn["behavior"],
@@ -67,9 +98,11 @@ async def start(request: Request, account: Account = Depends(signed_in)) -> Resp
     record_change(s.repo, account.name, "session.start", resident,
                   {"session": live.id, "robot": robot, "learner": learner, "log": log.name})
     s.jobs[("live", live.id)] = live
-    threading.Thread(target=live.run, args=(workspace, device), kwargs={"seed": seed, "max_turns": max_turns},
+    threading.Thread(target=_run, args=(s, live, workspace, device), kwargs={"seed": seed, "max_turns": max_turns},
                      name=f"live-{live.id}", daemon=True).start()
     await run_in_threadpool(live.wait_started)
+    if live.phase == "failed" and not live.turns:
+        raise UsageError(f"the session of {resident} could not start: {live.error}")
     return RedirectResponse(f"/live/{live.id}", status_code=303)
 
 
@@ -80,7 +113,7 @@ def _panel(request: Request, live: LiveSession, full: bool) -> HTMLResponse:
 
 @router.get("/{session_id}", response_class=HTMLResponse)
 def session_page(request: Request, session_id: str) -> HTMLResponse:
-    return _panel(request, _session(request, session_id), "hx-request" not in request.headers)
+    return _panel(request, _running_or_ended(request, session_id), "hx-request" not in request.headers)
 
 
 @router.post("/{session_id}/{kind}", response_class=HTMLResponse)

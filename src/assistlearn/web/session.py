@@ -34,6 +34,8 @@ from ..users import UserModel
 
 VETO_REWARD = float(UserModel.reward_table(1).min())
 """What a vetoed turn teaches the learner: the reward of entering an undesirable state (Table 5)."""
+LOG_PLACEHOLDER = '{"interrupted": true, "turns": []}\n'
+"""A session's log until ``run_session`` writes it: what a server killed before that leaves."""
 IDLE_HOURS = 4
 """A session nobody clicks in for this long is stopped (its completed turns are kept)."""
 WHY = {
@@ -123,6 +125,14 @@ class LiveSession:
     _clicks: queue.Queue = field(default_factory=queue.Queue)
     _changed: threading.Condition = field(default_factory=threading.Condition)
     _vetoed: bool = False
+
+    @classmethod
+    def ended(cls, log: Path, record: dict, activity: Activity) -> LiveSession:
+        """A session that has ended, as the log ``run_session`` wrote at its end tells it (completed,
+        or stopped before: by the caregiver, or an error); a server holds only running sessions."""
+        turns = [t for t in record["turns"] if isinstance(t, dict)]
+        return cls(record["user"], "", activity, str(record.get("robot") or ""), log, id=log.stem,
+                   phase="finished", turns=turns, record=record)
 
     # -- the loop's side (its thread) ---------------------------------------------------------
     def run(self, workspace: Workspace, robot: Any, *, seed: int, max_turns: int) -> None:
