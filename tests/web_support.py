@@ -3,9 +3,12 @@
 from __future__ import annotations
 
 import contextlib
+import os
 import re
 import shutil
 import socket
+import subprocess
+import sys
 import threading
 import time
 from dataclasses import replace
@@ -66,6 +69,41 @@ def sign_in(client, account=CAREGIVER) -> str:
     return token(client.get("/demos").text)
 
 
+def _free_port() -> int:
+    with socket.socket() as probe:
+        probe.bind(("127.0.0.1", 0))
+        return probe.getsockname()[1]
+
+
+@contextlib.contextmanager
+def serve_process(db: Path, *options: str):
+    """``assistlearn serve --db DB`` as a real process on a free loopback port; yields (its base URL,
+    the process) once it answers. The test may kill it; it is stopped at the end if it still runs."""
+    import httpx
+
+    port = _free_port()
+    command = [str(Path(sys.executable).with_name("assistlearn")), "serve", "--db", str(db), "--port", str(port),
+               *options]
+    env = {k: v for k, v in os.environ.items() if not k.startswith("ASSISTLEARN_")}
+    server = subprocess.Popen(command, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL, env=env)
+    url = f"http://127.0.0.1:{port}"
+    try:
+        deadline = time.monotonic() + 60
+        while True:
+            try:
+                httpx.get(f"{url}/login", timeout=2)
+                break
+            except httpx.TransportError:
+                if time.monotonic() > deadline or server.poll() is not None:
+                    raise RuntimeError("the web app's server did not start") from None
+                time.sleep(0.1)
+        yield url, server
+    finally:
+        if server.poll() is None:
+            server.terminate()
+            server.wait(timeout=30)
+
+
 @contextlib.contextmanager
 def running_server(web_config: WebConfig):
     """The app served by a real uvicorn on a free loopback port, in a thread; yields its base URL."""
@@ -73,9 +111,7 @@ def running_server(web_config: WebConfig):
 
     from assistlearn.web import create_app
 
-    with socket.socket() as probe:
-        probe.bind(("127.0.0.1", 0))
-        port = probe.getsockname()[1]
+    port = _free_port()
     server = uvicorn.Server(uvicorn.Config(create_app(web_config), host="127.0.0.1", port=port, log_level="warning"))
     thread = threading.Thread(target=server.run, daemon=True)
     thread.start()

@@ -26,6 +26,7 @@ from . import admin as admin_pages, coverage, demos, live, residents, security, 
 from .config import WebConfig
 from .pages import Site, protected, site
 from .security import SAFE_METHODS, BodyLimit, Forbidden, NotSignedIn, check_csrf
+from .study_jobs import JobStore
 
 HERE = Path(__file__).parent
 SESSION_HOURS = 8
@@ -92,7 +93,7 @@ def create_app(config: WebConfig) -> FastAPI:
         repo.close()
 
     app = FastAPI(title="assistlearn", docs_url=None, redoc_url=None, openapi_url=None, lifespan=lifespan)
-    app.state.site = Site(config, repo, load_activity(config.activity), work, templates)
+    app.state.site = Site(config, repo, load_activity(config.activity), work, templates, JobStore(work / "studies"))
     app.add_middleware(SessionMiddleware, secret_key=config.secret, session_cookie="assistlearn_session",
                        max_age=SESSION_HOURS * 3600, same_site="strict", https_only=config.secure_cookies)
     app.add_middleware(BodyLimit, limit=config.upload_limit)

@@ -18,19 +18,23 @@ from ..repository import Repository
 from ..repository.site import Account, account_hash
 from .config import WebConfig
 from .security import Forbidden, NotSignedIn, check_csrf, csrf_token
+from .study_jobs import JobStore
 
 
 @dataclass
 class Site:
-    """What every page shares: the settings, the open repository, the activity, the templates."""
+    """What every page shares: the settings, the open repository, the activity, the templates, the jobs."""
 
     config: WebConfig
     repo: Repository
     activity: Activity
     work: Path
     templates: Jinja2Templates
-    jobs: dict[str, Any] = field(default_factory=dict)
-    """Running and finished background jobs (live sessions, studies) by id."""
+    studies: JobStore
+    """The study jobs, kept in the work folder's ``studies``."""
+    jobs: dict[tuple[str, str], Any] = field(default_factory=dict)
+    """What waits for a caregiver's clicks in this server's memory, by kind and id: running live
+    sessions, uploaded recordings not yet accepted, redone or skipped."""
 
     def page(self, request: Request, template: str, status_code: int = 200, **context: Any) -> HTMLResponse:
         """Render ``template`` with the signed-in account and the CSRF token."""
@@ -39,7 +43,7 @@ class Site:
         return self.templates.TemplateResponse(request, template, context, status_code=status_code)
 
     def job(self, kind: str, id: str, missing: str) -> Any:
-        """The job of ``kind`` (``"live"``, ``"teach"``, ``"study"``) called ``id``; UsageError(``missing``) if none."""
+        """The job of ``kind`` (``"live"``, ``"teach"``) called ``id``; UsageError(``missing``) if none."""
         found = self.jobs.get((kind, id))
         if found is None:
             raise UsageError(missing)
