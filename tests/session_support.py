@@ -1,10 +1,13 @@
 """Recording sessions built on disk for the tests: a skeleton track (CSV or Azure Kinect JSON),
-a transcript and a scenario, as ``assistlearn ingest session`` reads them."""
+a transcript and a scenario, as ``assistlearn ingest session`` reads them; and sessions whose skeleton
+is the example ROS 2 bag (``examples/recording/``, ROS4HRI TF frames), as its folder or zipped."""
 
 from __future__ import annotations
 
 import csv
 import json
+import shutil
+import zipfile
 from pathlib import Path
 
 import numpy as np
@@ -51,3 +54,27 @@ def make_session(folder: Path, *, id_: str | None = None, behavior: str = "instr
         (folder / "transcript.txt").write_text(f"0.2 1.8 {text}\n")
     write_skeleton(folder / "skeleton.csv", wave=wave)
     return folder
+
+
+EXAMPLE_BAG = Path(__file__).parents[1] / "examples" / "recording"
+"""A rosbag2 folder (sqlite3 storage) of ROS4HRI TF frames: a demonstrator's right forearm swinging."""
+
+
+def make_bag_session(folder: Path, *, as_file: bool = False, **options) -> Path:
+    """:func:`make_session` with the example bag as its skeleton: the folder ``skeleton/``, or
+    (``as_file``) its storage file alone, ``skeleton.db3``."""
+    make_session(folder, **options)
+    (folder / "skeleton.csv").unlink()
+    if as_file:
+        shutil.copy(EXAMPLE_BAG / "recording.db3", folder / "skeleton.db3")
+    else:
+        shutil.copytree(EXAMPLE_BAG, folder / "skeleton")
+    return folder
+
+
+def zip_bag(path: Path, top: str = "recording") -> Path:
+    """The example bag's folder zipped as a file manager does: its files in a folder ``top``."""
+    with zipfile.ZipFile(path, "w", zipfile.ZIP_DEFLATED) as archive:
+        for file in sorted(EXAMPLE_BAG.iterdir()):
+            archive.write(file, f"{top}/{file.name}")
+    return path

@@ -6,7 +6,7 @@ import subprocess
 
 import numpy as np
 import pytest
-from session_support import make_session, write_kinect_skeleton, write_skeleton
+from session_support import make_bag_session, make_session, write_kinect_skeleton, write_skeleton
 from typer.testing import CliRunner
 
 from assistlearn.cli import app
@@ -38,8 +38,38 @@ def test_a_session_with_an_azure_kinect_skeleton(tea, tmp_path) -> None:
         read_session(folder, tea)
     for name in ("skeleton.csv", "skeleton.json"):
         (folder / name).unlink()
-    with pytest.raises(DemonstrationError, match="found no skeleton.csv or skeleton.json"):
+    with pytest.raises(DemonstrationError, match="found no skeleton.csv, skeleton.json, .* or skeleton/"):
         read_session(folder, tea)
+
+
+def test_a_session_with_a_ros2_bag_folder_or_storage_file(tea, tmp_path) -> None:
+    folder = make_bag_session(tmp_path / "s1")
+    demo = read_session(folder, tea)
+    assert demo.usable and demo.joints.shape[1] == 6 and len(demo.joints) > 30 and np.isfinite(demo.joints).all()
+    one_file = read_session(make_bag_session(tmp_path / "s2", as_file=True), tea)
+    np.testing.assert_array_equal(one_file.joints, demo.joints)
+    outside = tmp_path / "elsewhere.db3"
+    (folder / "skeleton" / "recording.db3").rename(outside)
+    (folder / "skeleton" / "recording.db3").symlink_to(outside)
+    with pytest.raises(DemonstrationError, match="links outside its session folder"):
+        read_session(folder, tea)
+    write_skeleton(folder / "skeleton.csv")
+    with pytest.raises(DemonstrationError, match="found both skeleton.csv and skeleton/"):
+        read_session(folder, tea)
+
+
+def test_cli_imports_a_session_with_a_ros2_bag(tmp_path) -> None:
+    make_bag_session(tmp_path / "bagged", id_="bagged-1")
+    db = tmp_path / "behaviors.db"
+    result = RUNNER.invoke(app, ["ingest", "session", str(tmp_path / "bagged"), "--db", str(db)])
+    assert result.exit_code == 0, result.output
+    with Repository(db) as repo:
+        demo = repo.get("bagged-1")
+    assert demo.usable and demo.movement_label is not None and len(demo.joints) > 30
+    (tmp_path / "bagged" / "skeleton" / "metadata.yaml").write_text("rosbag2_bagfile_information: [\n")
+    bad = RUNNER.invoke(app, ["ingest", "session", str(tmp_path / "bagged"), "--db", str(db)])
+    assert bad.exit_code == 2 and "Traceback" not in bad.output and "skeleton" in bad.output
+    assert len(bad.output.strip().splitlines()) == 1, bad.output
 
 
 def test_a_session_without_speech_is_kept_but_unusable(tea, tmp_path) -> None:

@@ -1,5 +1,5 @@
 """The web app in a real Chromium (Playwright) against a real server and a real SQLite repository:
-sign in, filter and play, correct a label, upload and accept, a live session by clicks with a veto,
+sign in, filter and play, correct a label, upload a session with a ROS 2 bag and accept it, a live session by clicks with a veto,
 the resident's plots after two sessions, a study job and its report."""
 
 from __future__ import annotations
@@ -7,7 +7,7 @@ from __future__ import annotations
 import time
 
 import pytest
-from session_support import make_session
+from session_support import make_session, zip_bag
 
 from assistlearn.activities import load_activity
 from assistlearn.agents.candidates import available_actions
@@ -89,20 +89,21 @@ def test_correct_a_label_and_the_next_training_uses_it(site):
     assert spec[tea.encode_action(tea.behavior_ids.index(demo.behavior), "suggestive", demo.movement_label)]
 
 
-def test_upload_a_session_and_accept_it(site):
+def test_upload_a_session_with_a_zipped_ros2_bag_and_accept_it(site):
     page, db, folder = site
     _sign_in(page)
     session = make_session(folder / "recorded", id_="browser-kettle")
     page.goto("/teach")
     page.set_input_files("input[name=scenario]", str(session / "scenario.yaml"))
-    page.set_input_files("input[name=skeleton]", str(session / "skeleton.csv"))
+    page.set_input_files("input[name=skeleton]", str(zip_bag(folder / "recording.zip")))  # the bag's folder, zipped
     page.set_input_files("input[name=transcript]", str(session / "transcript.txt"))
     page.click("text=Upload and replay")
     _loaded(page, "#replay")
     page.click("#accept")
     page.wait_for_url("**/demos/browser-kettle")
     with Repository(db) as repo:
-        assert repo.get("browser-kettle").speech_label is not None
+        demo = repo.get("browser-kettle")
+    assert demo.speech_label is not None and demo.usable and len(demo.joints) > 30
 
 
 def _first_gesture_only(route) -> None:

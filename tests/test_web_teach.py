@@ -3,11 +3,14 @@ skip; foreign file names and uploads over the limit are refused with nothing wri
 
 from __future__ import annotations
 
+import zipfile
+
 import pytest
 from audio_support import synthesize
-from session_support import make_session
+from session_support import EXAMPLE_BAG, make_bag_session, make_session
 from starlette.testclient import TestClient
 
+from assistlearn.ingest.session import read_session
 from assistlearn.repository import Repository
 from assistlearn.repository.site import audit_log
 from assistlearn.web import create_app
@@ -108,3 +111,54 @@ def test_an_upload_over_the_limit_is_refused_and_nothing_written(db, session):
         response = client.post("/teach", data={"csrf": csrf}, files=files)
         assert response.status_code == 413
     assert _written(db) == []
+
+
+def test_a_session_with_a_ros2_bag_file_is_accepted(db, session, tmp_path, tea):
+    files = {**_files(session), "skeleton": ("rec_2024.db3", (EXAMPLE_BAG / "recording.db3").read_bytes(), "x/y")}
+    with TestClient(create_app(config(db))) as client:
+        csrf = sign_in(client)
+        response = client.post("/teach", data={"csrf": csrf}, files=files, follow_redirects=False)
+        assert response.status_code == 303, response.text
+        client.post(response.headers["location"] + "/accept", data={"csrf": csrf})
+    expected = read_session(make_bag_session(tmp_path / "bagged", as_file=True), tea)
+    with Repository(db) as repo:
+        demo = repo.get("kettle-web-1")
+    assert demo.usable and (demo.joints == expected.joints).all()
+
+
+def _archive(path, members) -> bytes:
+    """A zip of ``(name, bytes, unix mode or None)`` members."""
+    with zipfile.ZipFile(path, "w", zipfile.ZIP_DEFLATED) as archive:
+        for name, data, mode in members:
+            info = zipfile.ZipInfo(name)
+            info.compress_type = zipfile.ZIP_DEFLATED
+            if mode is not None:
+                info.external_attr = mode << 16
+            archive.writestr(info, data)
+    return path.read_bytes()
+
+
+METADATA = (EXAMPLE_BAG / "metadata.yaml").read_text()
+STORAGE = (EXAMPLE_BAG / "recording.db3").read_bytes()
+HOSTILE = {
+    "traversal": ([("../../x.db3", STORAGE, None), ("metadata.yaml", METADATA, None)], "not a plain file name"),
+    "absolute": ([("/tmp/x.db3", STORAGE, None)], "not a plain file name"),
+    "link": ([("bag/metadata.yaml", METADATA, None), ("bag/recording.db3", "/etc/passwd", 0o120777)], "is a link"),
+    "unlisted": ([("bag/metadata.yaml", METADATA, None), ("bag/recording.db3", STORAGE, None),
+                  ("bag/run.sh", "rm -rf /", None)], "does not list it"),
+    "bomb": ([("metadata.yaml", METADATA, None), ("recording.db3", bytes(3 << 20), None)], "unpacks to more than"),
+    "not a zip": (None, "not a zip archive"),
+}
+
+
+@pytest.mark.parametrize("kind", HOSTILE)
+def test_a_hostile_bag_archive_is_refused_and_nothing_written(db, session, tmp_path, monkeypatch, kind):
+    members, message = HOSTILE[kind]
+    monkeypatch.setenv("ASSISTLEARN_MAX_FILE_MB", "1")  # the bomb's 3 MB of zeros zip to 3 kB
+    data = b"PK\x03\x04 not really" if members is None else _archive(tmp_path / "bag.zip", members)
+    files = {**_files(session), "skeleton": ("recording.zip", data, "application/zip")}
+    with TestClient(create_app(config(db))) as client:
+        csrf = sign_in(client)
+        response = client.post("/teach", data={"csrf": csrf}, files=files)
+        assert response.status_code == 400 and message in response.text, response.text
+    assert _written(db) == [] and not (db.parent.parent / "x.db3").exists() and not (tmp_path / "x.db3").exists()

@@ -240,7 +240,7 @@ def ingest_video_cmd(
 @ingest_app.command("session")
 @user_errors
 def ingest_session_cmd(
-    folder: Path = typer.Argument(..., help="A session folder (scenario.yaml, audio.wav or transcript, skeleton.csv or .json) or a folder of them."),
+    folder: Path = typer.Argument(..., help="A session folder (scenario.yaml, audio.wav or transcript, skeleton.csv, .json, .mcap, .db3 or a bag folder skeleton/) or a folder of them."),
     db: str = db_option(),
     activity: str = typer.Option("tea-making", help="Bundled activity name or activity YAML file."),
     recognizer: str = typer.Option("pocketsphinx", help="Speech recognizer for sessions without a transcript."),

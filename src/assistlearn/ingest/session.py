@@ -6,12 +6,14 @@ A session is a folder holding one demonstration::
       scenario.yaml     demonstrator, behavior (or Table 1 number), step, functioning, activity
       audio.wav         the caregiver's speech (or transcript.txt / transcript.json instead)
       skeleton.csv      the caregiver's skeleton track (see assistlearn.ingest.skeleton),
-                        or skeleton.json from the Azure Kinect Body Tracking SDK (assistlearn.ingest.kinect)
+                        or skeleton.json from the Azure Kinect Body Tracking SDK (assistlearn.ingest.kinect),
+                        or a ROS 2 bag of ROS4HRI body frames (assistlearn.ingest.ros4hri): its storage
+                        file skeleton.mcap or skeleton.db3, or its rosbag2 folder named skeleton/
 
 ``scenario.yaml`` may also give ``id``; otherwise the folder name is the id
 (either a safe name, :data:`~assistlearn._files.SAFE_NAME`: it may name files). A
 folder of such folders is many sessions. Every file read is a regular file inside
-its session folder: a link that leads out of it is refused. :func:`read_sessions` turns them into
+its session folder (a bag folder's too): a link that leads out of it is refused. :func:`read_sessions` turns them into
 :class:`~assistlearn.demonstrations.Demonstration` records (unlabeled); the CLI
 labels them and imports them into the repository in one transaction.
 """
@@ -34,8 +36,10 @@ from .skeleton import ingest_skeleton
 
 SCENARIO_FILE = "scenario.yaml"
 TRANSCRIPTS = ("transcript.txt", "transcript.json")
-SKELETONS = ("skeleton.csv", "skeleton.json")
-"""A session's skeleton track: exactly one of these."""
+BAG_FOLDER = "skeleton"
+"""A session's skeleton as a rosbag2 folder (``metadata.yaml`` beside its storage files)."""
+SKELETONS = ("skeleton.csv", "skeleton.json", "skeleton.mcap", "skeleton.db3", BAG_FOLDER)
+"""A session's skeleton track: exactly one of these (read by :func:`.skeleton.read_skeleton`'s ``auto``)."""
 
 SCENARIO_SCHEMA: dict = {
     "type": "object",
@@ -91,6 +95,18 @@ def _own_file(folder: Path, path: Path) -> Path:
     return path
 
 
+def _own_skeleton(folder: Path, path: Path) -> Path:
+    """``path``, a skeleton file, or the bag folder whose every entry is a regular file inside ``folder``."""
+    if path.name != BAG_FOLDER:
+        return _own_file(folder, path)
+    if path.is_symlink() or not path.is_dir():
+        raise DemonstrationError("must be a ROS 2 bag's folder (rosbag2: metadata.yaml beside its storage "
+                                 "files), not a link or a file", file=path)
+    for entry in sorted(path.iterdir()):
+        _own_file(folder, entry)
+    return path
+
+
 def read_session(
     folder: str | Path, activity: Activity, recognizer: Recognizer | None = None, *, min_silence: float = 1.0
 ) -> Demonstration:
@@ -132,11 +148,13 @@ def read_session(
     else:
         utterances = ()
 
-    skeletons = [folder / name for name in SKELETONS if (folder / name).exists()]
+    skeletons = [folder / name for name in SKELETONS if (folder / name).exists() or (folder / name).is_symlink()]
     if len(skeletons) != 1:
-        found = "both " + " and ".join(SKELETONS) if skeletons else "no " + " or ".join(SKELETONS)
+        names = [f"{BAG_FOLDER}/" if p.name == BAG_FOLDER else p.name for p in skeletons]
+        found = (("both " if len(names) == 2 else "") + " and ".join(names) if names
+                 else f"no {', '.join(SKELETONS[:-1])} or {BAG_FOLDER}/")
         raise DemonstrationError(f"a session holds one skeleton track, found {found}", file=folder)
-    track = ingest_skeleton(_own_file(folder, skeletons[0]))
+    track = ingest_skeleton(_own_skeleton(folder, skeletons[0]))
     reasons = []
     if not track.usable:
         reasons.append(track.unusable_reason)

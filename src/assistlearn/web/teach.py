@@ -1,8 +1,9 @@
 """The teach pages: upload a recorded session, see and hear the robot's replay, accept, redo or skip.
 
 The files go into a new private folder under names chosen here (``scenario.yaml``,
-``skeleton.csv`` ...: the uploaded names are checked, never used as paths), which is
-then a session folder as ``ingest session`` reads it: :func:`~assistlearn.ingest.session.read_sessions`
+``skeleton.csv``, a zipped ROS 2 bag unpacked as ``skeleton/`` ...: :mod:`.uploads`; the
+uploaded names are checked, never used as paths), which is then a session folder as
+``ingest session`` reads it: :func:`~assistlearn.ingest.session.read_sessions`
 reads it, with the same checks and error messages. Accepting imports it with
 :func:`~assistlearn.labeling.import_labeled` in one transaction, as ``teach`` does, and
 the page says what the activity still lacks (:func:`~assistlearn.robot.teach.demonstration_gaps`).
@@ -11,7 +12,6 @@ A redone or skipped recording's folder is deleted.
 
 from __future__ import annotations
 
-import re
 import secrets
 import shutil
 from dataclasses import dataclass
@@ -20,9 +20,8 @@ from pathlib import Path
 from fastapi import Depends, Request
 from fastapi.responses import FileResponse, HTMLResponse, RedirectResponse, Response
 from starlette.concurrency import run_in_threadpool
-from starlette.datastructures import UploadFile
 
-from .._files import SAFE_NAME, private_folder
+from .._files import private_folder
 from ..demonstrations.record import Demonstration
 from ..errors import UsageError
 from ..ingest.recognize import make_recognizer
@@ -32,16 +31,9 @@ from ..repository.site import Account, record_change
 from ..robot.teach import demonstration_gaps
 from . import media
 from .pages import Site, protected, signed_in, site
+from .uploads import checked_uploads, write_session
 
 router = protected("/teach")
-FILES = {
-    "scenario": {".yaml": "scenario.yaml", ".yml": "scenario.yaml"},
-    "skeleton": {".csv": "skeleton.csv", ".json": "skeleton.json"},
-    "audio": {".wav": "audio.wav"},
-    "transcript": {".txt": "transcript.txt", ".json": "transcript.json"},
-}
-"""Form field -> allowed extension -> the name the file gets in the session folder."""
-REQUIRED = ("scenario", "skeleton")
 
 
 @dataclass
@@ -52,29 +44,6 @@ class Pending:
     folder: Path
     demo: Demonstration
     account: str
-
-
-def _target(field: str, upload: UploadFile) -> str:
-    """The session folder's name for an uploaded file; UsageError for a name that is not a plain file name."""
-    name = upload.filename or ""
-    if not re.fullmatch(SAFE_NAME, name) or ".." in name:
-        raise UsageError(f"the {field} file's name {name!r} is not a plain file name (letters, digits, _.-): refused")
-    suffix = Path(name).suffix.lower()
-    if suffix not in FILES[field]:
-        raise UsageError(f"the {field} file must end in {' or '.join(FILES[field])}, got {name!r}")
-    return FILES[field][suffix]
-
-
-def _uploads(form) -> dict[str, tuple[str, UploadFile]]:
-    """The form's files by field, each with its name in the session folder; checked before anything is written."""
-    found = {}
-    for field in FILES:
-        upload = form.get(field)
-        if isinstance(upload, UploadFile) and (upload.filename or upload.size):
-            found[field] = (_target(field, upload), upload)
-        elif field in REQUIRED:
-            raise UsageError(f"a recorded session needs its {field} file")
-    return found
 
 
 def _teach_page(request: Request, message: str | None = None, status_code: int = 200) -> HTMLResponse:
@@ -94,8 +63,7 @@ def _ingest(s: Site, files: dict[str, tuple[str, bytes]]) -> tuple[Path, Demonst
     folder = private_folder(s.work / "recordings") / f"web-{secrets.token_hex(6)}"
     try:
         folder.mkdir(mode=0o700)
-        for name, data in files.values():
-            (folder / name).write_bytes(data)
+        write_session(folder, files)
         recognizer = None
         if "audio" in files and "transcript" not in files:  # as `ingest session`: caregivers' words train its model
             said = transcripts_by_label(s.repo.demonstrations(activity=s.activity.name))
@@ -110,7 +78,7 @@ def _ingest(s: Site, files: dict[str, tuple[str, bytes]]) -> tuple[Path, Demonst
 @router.post("", response_class=HTMLResponse)
 async def upload(request: Request, account: Account = Depends(signed_in)) -> Response:
     s = site(request)
-    checked = _uploads(await request.form())
+    checked = checked_uploads(await request.form())
     files = {field: (name, await upload.read()) for field, (name, upload) in checked.items()}
     folder, demo = await run_in_threadpool(_ingest, s, files)
     token = secrets.token_urlsafe(12)
