@@ -167,10 +167,10 @@ def ingest_skeleton_cmd(
     write_joint_track_json(result, target)
     status = "usable" if result.usable else f"unusable: {result.unusable_reason}"
     activity = f"{movement_activity(result.joints):.4f} rad/frame" if len(result.joints) >= 2 else "none (one frame)"
-    console.print(
-        f"{plural(len(result.joints), 'frame')} at {result.rate_hz:g} Hz, {result.filled_frames} filled, "
-        f"movement activity {activity}, {status} -> {target}"
-    )
+    # Two lines: at 80 columns one line would break inside the path it ends with.
+    console.print(f"{plural(len(result.joints), 'frame')} at {result.rate_hz:g} Hz, {result.filled_frames} filled, "
+                  f"movement activity {activity}")
+    console.print(f"{status} -> {target}", highlight=False)
     for warning in result.warnings:
         err.print(f"warning: {warning}")
 
