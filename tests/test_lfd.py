@@ -3,6 +3,8 @@
 from __future__ import annotations
 
 import json
+import subprocess
+import sys
 import warnings
 
 import numpy as np
@@ -176,6 +178,16 @@ def test_save_load_round_trip(tmp_path, tea, fitted):
     assert np.array_equal(loaded.predict(X), fitted.predict(X))
     assert np.array_equal(loaded.predict_proba(X), fitted.predict_proba(X))
     assert loaded.get_params() == fitted.get_params() and loaded.explain() == fitted.explain()
+
+
+def test_loading_a_tree_imports_no_array_library(tmp_path, fitted):
+    """skops lists scikit-learn's types on import, skipping the adapters to array libraries: a
+    command that loads a tree does not import torch (1.3 s of its start-up)."""
+    path = fitted.save(tmp_path / "cart.skops")
+    code = ("import sys; from assistlearn.lfd import CARTPolicy; CARTPolicy.load(sys.argv[1]); "
+            "print('torch' in sys.modules, 'sklearn.externals.array_api_compat.torch' in sys.modules)")
+    done = subprocess.run([sys.executable, "-c", code, str(path)], capture_output=True, text=True, timeout=120)
+    assert done.stdout.split() == ["False", "False"], done.stderr
 
 
 @settings(max_examples=25, deadline=None, suppress_health_check=[HealthCheck.function_scoped_fixture])

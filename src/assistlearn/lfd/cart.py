@@ -20,6 +20,7 @@ from __future__ import annotations
 
 import io
 import re
+import sys
 from collections.abc import Sequence
 from pathlib import Path
 from typing import TYPE_CHECKING
@@ -338,9 +339,24 @@ def _feature_names(encoding: str, step_names: Sequence[str]) -> tuple[str, ...]:
     return tuple(f"{name}={value}" for name in FEATURES for value in _category_names(name, step_names))
 
 
+_ARRAY_ADAPTERS = tuple(f"sklearn.externals.array_api_compat.{lib}" for lib in ("torch", "cupy", "dask"))
+
+
 def _skops():
     # skops.io enumerates scikit-learn's types on import (2.4 s, most of a command's start-up,
-    # with torch installed); only saving and loading a tree need it.
+    # with torch installed); only saving and loading a tree need it. The enumeration walks every
+    # package of scikit-learn, its adapters to array libraries too, and torch's adapter imports
+    # torch (1.3 s of the 2.4): the adapters hold no estimator (the walk skips externals), so
+    # while skops.io is imported those not yet imported are marked missing, then unmarked.
+    if "skops.io" not in sys.modules:
+        skipped = [name for name in _ARRAY_ADAPTERS if name not in sys.modules]
+        sys.modules.update(dict.fromkeys(skipped))
+        try:
+            import skops.io
+        finally:
+            for name in skipped:
+                if sys.modules.get(name, ...) is None:
+                    del sys.modules[name]
     import skops.io
 
     return skops.io
