@@ -147,8 +147,12 @@ def test_cli_assist_prints_each_turn(prepared, tmp_path) -> None:
     assert result.exit_code == 0, result.output
     assert "turn   1  invite/focused/idle -> invite" in result.output
     assert "completed the activity" in result.output and "policy in " in result.output
-    for line in (x for x in result.output.splitlines() if x.startswith("turn ")):
-        assert re.search(r'" \[(this_step|composed|other_step): (\S+|words \S+, gesture \S+)\] -> ', line), line
+    turns = re.split(r"\n(?=turn )", result.output[result.output.index("turn   1"):])
+    for entry in turns:  # a turn wraps under its number within 80 columns, its ids whole
+        own = [x for x in entry.splitlines() if not x.startswith("[")]  # not the console robot's lines
+        assert all(len(x) <= 80 for x in own), entry
+        line = " ".join(x.strip() for x in own)
+        assert re.search(r'" \[(this_step|composed|other_step): (\S+|words \S+, gesture \S+)\] -> ', line), entry
     bad = CliRunner().invoke(app, ["assist", "--user", "nobody", "--out", str(folder)])
     assert bad.exit_code == 2 and "nobody" in bad.output
 

@@ -135,11 +135,13 @@ def _assist(workspace, profile, act, robot: str, interactive: bool, seed: int, m
     def show(turn: dict) -> None:
         s, b, r = turn["state"], turn["behavior"], turn["response"]
         shown = turn["words"] if turn["words"] == turn["gesture"] else f"words {turn['words']}, gesture {turn['gesture']}"
-        console.print(
-            f"turn {turn['turn']:3d}  {s['step']}/{s['functioning']}/{s['activity']} -> "
-            f"{b['behavior']} ({b['speech']}, {b['movement']}): \"{turn['utterance']}\" [{turn['source']}: {shown}] -> "
-            f"{r['functioning']}/{r['activity']} ({turn['reward']:+.1f})", highlight=False, soft_wrap=True,
-        )  # one line per turn, however wide the terminal
+        text = (f"turn {turn['turn']:3d}  {s['step']}/{s['functioning']}/{s['activity']} -> "
+                f"{b['behavior']} ({b['speech']}, {b['movement']}): \"{turn['utterance']}\" [{turn['source']}: {shown}] -> "
+                f"{r['functioning']}/{r['activity']} ({turn['reward']:+.1f})")
+        # Wrapped under the turn's number at the terminal's width, ids and states never split;
+        # the session log has every turn as one JSON record.
+        console.print(textwrap.fill(text, console.width, subsequent_indent=" " * 10, break_long_words=False,
+                                    break_on_hyphens=False), highlight=False, soft_wrap=True)
 
     if not workspace.ready:  # said before the first question: the first session waits for it
         console.print(f"building the behavior repository and the CART in {workspace.folder} (the first session only) ...",
@@ -154,7 +156,7 @@ def _assist(workspace, profile, act, robot: str, interactive: bool, seed: int, m
     elif "ended" in record:
         status = f"ended at the keyboard ({record['ended']})"
     else:
-        status = f"stopped after {plural(max_turns, 'turn')}"
+        status = "stopped at --max-turns"  # ("stopped after 4 turns in 4 turns" said it twice)
     policy = record["policy"]
     who = profile.name if record["robot"] is None else f"{profile.name} (robot {record['robot']})"
     console.print(f"{who}: {status} in {plural(record['n_turns'], 'turn')}, reward {record['total_reward']:+.1f}; "
