@@ -2,23 +2,38 @@
 
 from __future__ import annotations
 
+import shutil
+from pathlib import Path
+
 from assistlearn import _numba_cache
 
 
-def test_a_changed_source_drops_every_compiled_modules_cache():
-    cache = _numba_cache._ROOT / "agents" / "__pycache__"
-    cache.mkdir(exist_ok=True)
+def test_a_changed_source_drops_every_compiled_modules_cache(tmp_path, monkeypatch):
+    # On a copy of the compiled modules: the real cache stays for the processes the suite starts
+    # (dropping it made each recompile the trainer, 20 s).
+    for name in _numba_cache.COMPILED:
+        (tmp_path / name).parent.mkdir(parents=True, exist_ok=True)
+        shutil.copyfile(_numba_cache._ROOT / name, tmp_path / name)
+    monkeypatch.setattr(_numba_cache, "_ROOT", tmp_path)
+    cache = tmp_path / "agents" / "__pycache__"
+    cache.mkdir()
     stamp = cache / "numba-sources.sha256"
-    dummy = cache / "_kernel.dummy-0.py311.nbi"
-    dummy.write_bytes(b"stale")
-    stamp.write_text("an older version of the sources")
-    _numba_cache.drop_stale()
-    assert not dummy.exists()
+    dummies = [(tmp_path / name).parent / "__pycache__" / f"{Path(name).stem}.dummy-0.py311.nbi"
+               for name in _numba_cache.COMPILED]
+    for dummy in dummies:
+        dummy.parent.mkdir(exist_ok=True)
+        dummy.write_bytes(b"stale")
+    _numba_cache.drop_stale()  # no stamp yet: a first run after an install
+    assert not any(d.exists() for d in dummies)
     current = stamp.read_text()
-    dummy.write_bytes(b"fresh")
+    for dummy in dummies:
+        dummy.write_bytes(b"fresh")
     _numba_cache.drop_stale()  # unchanged sources: the cache stays
-    assert dummy.exists() and stamp.read_text() == current
-    dummy.unlink()
+    assert all(d.exists() for d in dummies) and stamp.read_text() == current
+    with open(tmp_path / "agents" / "ucb.py", "a", encoding="utf-8") as source:
+        source.write("# an edit\n")
+    _numba_cache.drop_stale()  # one source changed: every module's cache goes
+    assert not any(d.exists() for d in dummies) and stamp.read_text() != current
 
 
 def test_every_module_with_cached_compiled_code_is_watched():
