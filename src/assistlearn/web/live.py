@@ -98,10 +98,12 @@ async def start(request: Request, account: Account = Depends(signed_in)) -> Resp
     record_change(s.repo, account.name, "session.start", resident,
                   {"session": live.id, "robot": robot, "learner": learner, "log": log.name})
     s.jobs[("live", live.id)] = live
-    threading.Thread(target=_run, args=(s, live, workspace, device), kwargs={"seed": seed, "max_turns": max_turns},
-                     name=f"live-{live.id}", daemon=True).start()
+    thread = threading.Thread(target=_run, args=(s, live, workspace, device),
+                              kwargs={"seed": seed, "max_turns": max_turns}, name=f"live-{live.id}", daemon=True)
+    thread.start()
     await run_in_threadpool(live.wait_started)
     if live.phase == "failed" and not live.turns:
+        await run_in_threadpool(thread.join, 30)  # it has forgotten the session and its empty log
         raise UsageError(f"the session of {resident} could not start: {live.error}")
     return RedirectResponse(f"/live/{live.id}", status_code=303)
 
