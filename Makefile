@@ -38,8 +38,9 @@ setup-test: system-deps $(VENV)/.installed-test
 demo: setup
 	$(VENV)/bin/assistlearn study --out $(OUT)
 
+# On every core: each module's tests in one worker (tests/conftest.py says why).
 test: setup-test
-	$(PY) -m pytest
+	$(PY) -m pytest -n auto --dist loadgroup
 
 bench: setup
 	$(PY) benchmarks/bench_trainer.py

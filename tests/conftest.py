@@ -2,6 +2,10 @@
 
 And what the tests of the ``assistlearn`` command (``test_cli.py``, ``test_cli_study.py``)
 share: the study run in the background, simulated demonstrations, a corrupt database.
+
+``make test`` runs the suite on every core (pytest-xdist, ``--dist loadgroup``): the tests of
+one module run in one worker, so a module's fixtures are built once, and so do every test of
+the study and ``test_cli.py``, which starts it (one study per run).
 """
 
 from __future__ import annotations
@@ -18,6 +22,31 @@ import pytest
 from assistlearn.activities import Activity, load_activity
 from assistlearn.states import MovementLabel, SpeechLabel
 from assistlearn.users import Profile, UserModel
+
+
+def pytest_sessionstart(session) -> None:
+    """Run in parallel, compile the trainer before the workers start if Numba's cache is cold (a
+    fresh clone): otherwise each worker, and each command they start meanwhile, compiles it (20 s)."""
+    if hasattr(session.config, "workerinput") or not session.config.getoption("numprocesses", None):
+        return
+    from assistlearn import _numba_cache
+
+    _numba_cache.drop_stale()
+    if not any((_numba_cache._ROOT / "agents" / "__pycache__").glob("_kernel.*.nbi")):
+        from assistlearn.experiments.warmup import compile_learners
+
+        compile_learners(load_activity("tea-making"))
+
+
+STUDY_GROUP = "study"
+"""The xdist group of the tests that read the background study, and of ``test_cli.py`` (which starts it)."""
+
+
+def pytest_collection_modifyitems(items) -> None:
+    for item in items:
+        study = "study_process" in item.fixturenames or item.path.name == "test_cli.py"
+        item.add_marker(pytest.mark.xdist_group(STUDY_GROUP if study else item.path.name))
+
 
 TINY_ACTIVITY = """\
 name: tiny
