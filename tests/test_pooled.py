@@ -263,3 +263,21 @@ def test_a_policy_archive_that_unpacks_too_large_is_refused(tea, tmp_path, monke
         load_agent(tmp_path / "bomb.npz")
     with pytest.raises(ModelFileError, match="too large unpacked"):
         load_agent(io.BytesIO((tmp_path / "bomb.npz").read_bytes()))
+
+
+def test_the_upper_confidence_bound_stays_a_probability_and_tightens_with_tries():
+    for p in (0.0, 0.3, 0.9, 1.0):
+        assert evidence.upper_bound(p, 5.0, 0.0) == pytest.approx(p)
+        bounds = [evidence.upper_bound(p, n, 2.0) for n in (1.0, 4.0, 16.0, 64.0)]
+        assert all(p - 1e-12 <= b <= 1.0 + 1e-12 for b in bounds)
+        assert bounds == sorted(bounds, reverse=True)
+        assert evidence.upper_bound(p, 4.0, 1.0) <= evidence.upper_bound(p, 4.0, 3.0) + 1e-12
+    # A behavior that always helped stays above a rival tried twice, whatever the optimism.
+    assert evidence.upper_bound(20 / 21, 21.0, 3.0) > evidence.upper_bound(0.5, 3.0, 3.0)
+
+
+def test_optimism_grows_with_the_log_of_a_states_visits():
+    assert evidence.optimism(1.0, 0) == 0.0
+    assert evidence.optimism(1.0, np.e - 1.0) == pytest.approx(np.sqrt(2.0))
+    values = [evidence.optimism(1.0, v) for v in (1, 10, 100, 1000)]
+    assert values == sorted(values) and values[-1] < 4.0

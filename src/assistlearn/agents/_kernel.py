@@ -100,7 +100,7 @@ def _run(r, target, max_steps, kind, qp, pp, world, cands, lr, stream, out):  # 
             act = rules.ucb_choose(lr.q[r, s], lr.counts[r, s], lr.visits[r, s], lam, cand, lr.keys[r, s])
         else:
             act = evidence.choose(cells, lr.remap[r], lr.succ[r], lr.fail[r], lr.score[r], s, cand, lr.keys[r, s],
-                                  ks, state_level, z, False)
+                                  ks, state_level, evidence.optimism(z, lr.visits[r, s]), False)
         u = stream.upos[r]
         s2, rew, term = user_step(world.cdf_fnc[mo], world.cdf_ac[mo], world.cdf_step[mo], world.reward, s, act,
                                         stream.ubuf[r, u], stream.ubuf[r, u + 1], stream.ubuf[r, u + 2])

@@ -17,8 +17,9 @@ functioning state; :mod:`.pooled` builds them); the last level, when
   the prior keeps (``kappa_state * 4**j``, j < 3) is averaged the same way, so a
   user whose states differ learns to trust a state's own few tries, and a user
   whose states agree learns to trust the pool.
-* **Choice.** An optimistic index, the pooled mean plus ``z`` posterior standard
-  deviations, among the state's candidates; ties go to the agent's keys.
+* **Choice.** An optimistic index, the upper confidence bound of the estimate
+  (Wilson's, :func:`upper_bound`) at ``z sqrt(2 ln(1 + visits))`` deviations
+  (:func:`optimism`), among the state's candidates; ties go to the agent's keys.
 * **Change.** Each cell runs a CUSUM test of its recent outcomes against its own
   Beta posterior (``log(0.5 / P(outcome))`` accumulated, floored at 0); past
   ``threshold`` the user has changed there, and the cell's group (the nine
@@ -123,6 +124,30 @@ def predict(cells, remap, succ, fail, score, s, a, kappa_state, state_level):
 
 
 @njit(cache=True)
+def upper_bound(p, n, z):
+    """Wilson's upper confidence bound of a probability estimated ``p`` from ``n`` tries, ``z`` deviations.
+
+    Unlike ``p + z sd`` it stays in [0, 1]: a behavior that has always helped is
+    not outbid by a rival's unbounded bonus, and the bonus can grow with a
+    state's visits (:func:`optimism`) without forcing re-tries at full compliance.
+    """
+    z2 = z * z
+    return (p + z2 / (2.0 * n) + z * math.sqrt(p * (1.0 - p) / n + z2 / (4.0 * n * n))) / (1.0 + z2 / n)
+
+
+@njit(cache=True)
+def optimism(z, visits_s):
+    """Deviations of optimism in a state met ``visits_s`` times: ``z sqrt(2 ln(1 + visits_s))``.
+
+    UCB's rate: a fixed number of deviations can lock a state onto a behavior
+    that helps half the time once the right one failed its first tries by
+    chance; a bonus growing with the log of the visits re-tries it, more and more
+    rarely. A state met for the first time (no visits) takes the pool's best.
+    """
+    return z * math.sqrt(2.0 * math.log(1.0 + visits_s))
+
+
+@njit(cache=True)
 def choose(cells, remap, succ, fail, score, s, cand, keys_s, kappa_state, state_level, z, greedy):
     """The candidate with the largest optimistic index (``greedy``: the largest mean); -1 if none."""
     w_group, w_trust = weights(cells, score, state_level)
@@ -130,7 +155,7 @@ def choose(cells, remap, succ, fail, score, s, cand, keys_s, kappa_state, state_
     for a in range(cand.shape[0]):
         if cand[a]:
             p, n = _predict(cells, remap, succ, fail, w_group, w_trust, s, a, kappa_state)
-            index[a] = p if greedy else p + z * math.sqrt(p * (1.0 - p) / (n + 1.0))
+            index[a] = p if greedy else upper_bound(p, n + 1.0, z)
     return argmax_keys(index, cand, keys_s)
 
 

@@ -52,7 +52,8 @@ class PooledConfig:
     episodes), long enough to tell groupings apart at 90% compliance; changes of the user are
     the CUSUM's job, not this one's."""
     z: float = 1.0
-    """Optimism: standard deviations added to a candidate's estimate when choosing."""
+    """Optimism: a candidate's index is its estimate's upper confidence bound at ``z sqrt(2 ln(1 + visits))``
+    deviations (:func:`.evidence.optimism`; UCB's rate of exploration for ``z = 1``)."""
     threshold: float = math.log(1000.0)
     """CUSUM threshold: a run of outcomes 1000 times likelier under a fresh start than under the cell's estimate."""
     fallback_after: int = 2
@@ -166,7 +167,7 @@ class PooledLearner(TabularAgent):
     def _choose(self, state: int, cand: np.ndarray) -> int:
         c = self.config
         return evidence.choose(self.cells, self.remap, self.succ, self.fail, self.score, state, cand, self.keys[state],
-                               c.kappa_state, c.state_level, c.z, False)
+                               c.kappa_state, c.state_level, evidence.optimism(c.z, self.visits[state]), False)
 
     def _learn(self, state: int, action: int, reward: float, next_state: int, terminated: bool) -> None:
         c = self.config
