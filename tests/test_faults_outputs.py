@@ -93,7 +93,9 @@ def test_a_killed_run_leaves_the_earlier_outputs_or_the_new_ones_whole(folder, r
     stale = folder / f".{kind}-stale.tmp"
     stale.mkdir()
     (stale / "results.json").write_text("{}")  # a killed run's leftovers: the next run removes them
-    proc = command(kind, folder, *LONG)
+    # Killed while learning: a run that cannot end first (a long one could, on a fast machine, and be
+    # killed after moving its outputs in, its work folder gone: neither the old outputs nor complete).
+    proc = command(kind, folder, *(ENDLESS if at == "learning" else LONG))
     wait_until(lambda: [p.name for p in work_folders(folder, kind)] not in ([], [stale.name]), proc)
     if at == "learning":
         time.sleep(1.5)
