@@ -3,8 +3,10 @@
 from __future__ import annotations
 
 import json
+from dataclasses import replace
 
 import pytest
+from records_support import make_record, phase
 
 from assistlearn.experiments.compare_report import (
     COMPARE_LEGEND,
@@ -21,36 +23,23 @@ from assistlearn.experiments.compare_report import (
 
 def record(learner, user, kind, greedy, *, compliance=1.0, conv=None, optimum=1.0, bad=(0.0, 0.0), phases=None,
            n_episodes=200):
-    return {
-        "learner": learner,
-        "compliance": compliance,
-        "user": user,
-        "kind": kind,
-        "converged": conv is not None,
-        "convergence_episode": conv,
-        "n_episodes": n_episodes,
-        "greedy_return_at": greedy,
-        "optimal_return": optimum,
-        "undesirable_before_convergence": bad[0],
-        "undesirable_total": bad[1],
-        "phases": phases or [{"from_episode": 0, "optimal_return": optimum, "recovery_episodes": conv}],
-    }
+    return make_record(learner=learner, compliance=compliance, user=user, kind=kind, convergence_episode=conv,
+                       n_episodes=n_episodes, greedy_return_at=greedy, optimal_return=optimum,
+                       undesirable_before_convergence=bad[0], undesirable_total=bad[1],
+                       phases=phases or (phase(0, optimum, conv),))
 
 
 def drifting_phases(recovery):
     """A first phase (optimum 1.0) and a change at episode 100 (optimum 0.5) recovered after ``recovery``."""
-    return [
-        {"from_episode": 0, "optimal_return": 1.0, "recovery_episodes": 999},  # ignored: not a change
-        {"from_episode": 100, "optimal_return": 0.5, "recovery_episodes": recovery},
-    ]
+    return (phase(0, 1.0, 999), phase(100, 0.5, recovery))  # the first is ignored: not a change
 
 
 @pytest.fixture
 def records():
     return [
         # global: one user converges at 12, the other never (counts as 200).
-        record("paper", "global-01", "global", {"10": 0.5, "30": 0.95, "100": 1.0}, conv=12, bad=(4.0, 10.0)),
-        record("paper", "global-02", "global", {"10": -4000.0, "30": 0.85, "100": 0.92}, bad=(30.0, 50.0)),
+        record("paper", "global-01", "global", {10: 0.5, 30: 0.95, 100: 1.0}, conv=12, bad=(4.0, 10.0)),
+        record("paper", "global-02", "global", {10: -4000.0, 30: 0.85, 100: 0.92}, bad=(30.0, 50.0)),
         record("shared", "global-01", "global", {10: 1.0, 30: 1.0, 100: 1.0}, conv=1, bad=(1.0, 2.0)),
         record("shared", "global-02", "global", {10: 0.95, 30: 1.0, 100: 1.0}, conv=3, bad=(3.0, 4.0)),
         # drifting: the greedy return after 100 episodes is judged against the new optimum 0.5.
@@ -102,7 +91,7 @@ def test_drifting_users_are_judged_against_the_phase_in_effect(records):
 def test_episodes_missing_for_some_users_are_left_out_and_the_record_serializes(records):
     n = by(summarize_kinds(records), "paper", NO_KIND)
     assert n.users == 1 and n.kind == NO_KIND
-    both = summarize_kinds([records[0], {**records[1], "greedy_return_at": {"10": 0.0, "30": 0.0}}])
+    both = summarize_kinds([records[0], replace(records[1], greedy_return_at={10: 0.0, 30: 0.0})])
     assert set(both[0].greedy_return) == {10, 30}
     d = both[0].to_dict()
     assert set(d) >= set(KindSummary.__dataclass_fields__) and d["greedy_return"][10] == 0.25

@@ -56,36 +56,37 @@ def results(tea, drifter):
 
 
 def by_user(results, learner):
-    return {r["user"]: r for r in results[learner].records}
+    return {r.user: r for r in results[learner].records}
 
 
 def test_records_keep_todays_keys_and_add_the_new_ones(results):
     for learner, result in results.items():
-        assert [r["user"] for r in result.records] == ["global-01", "user1", "drifter"]
+        assert [r.user for r in result.records] == ["global-01", "user1", "drifter"]
         for r in result.records:
-            assert set(r) == OLD_KEYS | NEW_KEYS
-            assert r["learner"] == learner and r["method"] == "oracle_rl"
-            assert json.loads(json.dumps(r)) == r  # plain JSON, episode keys as strings
+            d = r.to_dict()
+            assert set(d) == OLD_KEYS | NEW_KEYS
+            assert r.learner == learner and r.method == "oracle_rl"
+            assert json.loads(json.dumps(d)) == d  # plain JSON, episode keys as strings
         assert {str(k) for k in result.curves} == {f"oracle_rl/1/{u}" for u in ("global-01", "user1", "drifter")}
         assert result.config["learner_name"] == learner
-    kinds = {u: r["kind"] for u, r in by_user(results, "paper").items()}
+    kinds = {u: r.kind for u, r in by_user(results, "paper").items()}
     assert kinds == {"global-01": "global", "user1": None, "drifter": "drifting"}
 
 
 def test_greedy_returns_never_beat_the_optimum(results):
     for result in results.values():
         for r in result.records:
-            assert set(r["greedy_return_at"]) == set(r["optimal_at"]) == {str(e) for e in GREEDY_EPISODES if e < EPISODES}
-            for e, value in r["greedy_return_at"].items():
-                assert value <= r["optimal_at"][e] + 1e-9, (r["learner"], r["user"], e)
-            assert r["greedy_return"] <= r["phases"][-1]["optimal_return"] + 1e-9
-            assert r["undesirable_total"] >= r["undesirable_before_convergence"] >= 0
+            assert set(r.greedy_return_at) == set(r.optimal_at) == {e for e in GREEDY_EPISODES if e < EPISODES}
+            for e, value in r.greedy_return_at.items():
+                assert value <= r.optimal_at[e] + 1e-9, (r.learner, r.user, e)
+            assert r.greedy_return <= r.phases[-1].optimal_return + 1e-9
+            assert r.undesirable_total >= r.undesirable_before_convergence >= 0
 
 
 def test_the_limit_learns_a_global_user_within_30_episodes(results):
     limit, paper = by_user(results, "limit"), by_user(results, "paper")
-    assert limit["global-01"]["greedy_return_at"]["30"] >= 0.3
-    assert limit["global-01"]["undesirable_total"] < paper["global-01"]["undesirable_total"]
+    assert limit["global-01"].greedy_return_at[30] >= 0.3
+    assert limit["global-01"].undesirable_total < paper["global-01"].undesirable_total
 
 
 def test_a_drifting_user_has_each_phase_with_its_optimum_and_recovery(results, tea, drifter):
@@ -93,19 +94,19 @@ def test_a_drifting_user_has_each_phase_with_its_optimum_and_recovery(results, t
     optima = [solve(p.model) for p in phases[:2]]  # the third starts after the runs end
     for learner in results:
         r = by_user(results, learner)["drifter"]
-        assert [p["from_episode"] for p in r["phases"]] == [0, 25]
-        for got, want in zip(r["phases"], optima):
-            assert got["optimal_return"] == pytest.approx(want.expected_return, abs=1e-12)
-            assert got["optimal_return_std"] == pytest.approx(want.return_std, abs=1e-12)
-            assert got["recovery_episodes"] is None or 0 <= got["recovery_episodes"] < 25
+        assert [p.from_episode for p in r.phases] == [0, 25]
+        for got, want in zip(r.phases, optima):
+            assert got.optimal_return == pytest.approx(want.expected_return, abs=1e-12)
+            assert got.optimal_return_std == pytest.approx(want.return_std, abs=1e-12)
+            assert got.recovery_episodes is None or 0 <= got.recovery_episodes < 25
         # The first phase is the convergence; the optimum after 30 episodes is the second phase's.
-        assert r["phases"][0]["recovery_episodes"] == r["convergence_episode"]
-        assert r["optimal_return"] == pytest.approx(1.0) and r["optimal_at"] == {"10": 1.0, "30": optima[1].expected_return}
+        assert r.phases[0].recovery_episodes == r.convergence_episode
+        assert r.optimal_return == pytest.approx(1.0) and r.optimal_at == {10: 1.0, 30: optima[1].expected_return}
         assert optima[1].expected_return < 0.9
     # The limit is told the change: it recovers.
-    assert by_user(results, "limit")["drifter"]["phases"][1]["recovery_episodes"] is not None
+    assert by_user(results, "limit")["drifter"].phases[1].recovery_episodes is not None
     plain = by_user(results, "paper")["user1"]
-    assert len(plain["phases"]) == 1 and plain["phases"][0]["recovery_episodes"] == plain["convergence_episode"]
+    assert len(plain.phases) == 1 and plain.phases[0].recovery_episodes == plain.convergence_episode
 
 
 def test_the_same_runs_for_every_learner_and_in_chunks(tea, drifter, results, monkeypatch):
@@ -148,3 +149,13 @@ def test_record_to_dict_writes_episode_keys_as_strings():
     d = record.to_dict()
     assert d["greedy_return_at"] == {"10": 0.5} and d["optimal_at"] == {"10": 1.0} and d["phases"] == []
     assert set(d) == OLD_KEYS | NEW_KEYS
+    assert PersonalizationRecord.from_dict(d) == record
+
+
+def test_records_read_back_equal_from_their_json(results):
+    """``from_dict`` is ``to_dict``'s inverse, also through JSON (episode keys as strings there)."""
+    records = [r for result in results.values() for r in result.records]
+    assert any(len(r.phases) > 1 for r in records) and any(r.kind is None for r in records)
+    for r in records:
+        assert PersonalizationRecord.from_dict(r.to_dict()) == r
+        assert PersonalizationRecord.from_dict(json.loads(json.dumps(r.to_dict()))) == r

@@ -6,8 +6,9 @@ from __future__ import annotations
 import json
 
 import pytest
+from records_support import make_record, phase
 
-from assistlearn.experiments.records import Curve, CurveKey, curves_to_dict, read_curves
+from assistlearn.experiments.records import Curve, CurveKey, PersonalizationRecord, curves_to_dict, read_curves
 from assistlearn.experiments.summary import (
     Speedup,
     SummaryRow,
@@ -19,13 +20,10 @@ from assistlearn.experiments.summary import (
 )
 
 
-def _record(method: str, user: str, compliance: float, converged_at: int | None, n_episodes: int = 100) -> dict:
-    """The keys of a :class:`~assistlearn.experiments.records.PersonalizationRecord` dict that a summary reads."""
-    return {"method": method, "user": user, "compliance": compliance, "converged": converged_at is not None,
-            "convergence_episode": converged_at, "n_episodes": n_episodes, "first_episode_steps": 10.0,
-            "policy_convergence_episode": converged_at, "undesirable_before_convergence": 2.0,
-            "undesirable_total": 3.0, "final_return": 0.5, "greedy_return": 0.4, "optimal_return": 0.6,
-            "phases": [{"optimal_return": 0.6}]}
+def _record(method: str, user: str, compliance: float, converged_at: int | None) -> PersonalizationRecord:
+    return make_record(method=method, user=user, compliance=compliance, convergence_episode=converged_at,
+                       policy_convergence_episode=converged_at, undesirable_before_convergence=2.0,
+                       undesirable_total=3.0, optimal_return=0.6, phases=(phase(0, 0.6, converged_at),))
 
 
 RECORDS = [_record("lfd_rl", "u1", 1.0, 2), _record("lfd_rl", "u2", 1.0, 4), _record("rl_only", "u1", 1.0, 30),

@@ -27,7 +27,7 @@ from .compare_report import KindSummary, summarize_kinds
 from .convergence import ConvergenceCriterion
 from .methods import LIMIT, LIMIT_METHOD
 from .personalization import PersonalizationConfig, run_learners
-from .records import GREEDY_EPISODES
+from .records import GREEDY_EPISODES, PersonalizationRecord
 
 @dataclass(frozen=True)
 class CompareConfig:
@@ -82,13 +82,14 @@ class CompareConfig:
 class CompareResult:
     """One record per (learner, compliance, user), and their summaries per kind of user."""
 
-    records: list[dict]
+    records: list[PersonalizationRecord]
     summaries: list[KindSummary]
     config: dict[str, Any]
 
     def to_dict(self) -> dict[str, Any]:
+        """As ``compare.json`` holds it."""
         return {"limit_method": LIMIT_METHOD, "config": self.config,
-                "summaries": [s.to_dict() for s in self.summaries], "records": self.records}
+                "summaries": [s.to_dict() for s in self.summaries], "records": [r.to_dict() for r in self.records]}
 
 
 def total_episodes(config: CompareConfig) -> int:

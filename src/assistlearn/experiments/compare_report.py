@@ -6,7 +6,7 @@ kind (how their preferences are structured: ``global``, ``by-step``, ``drifting`
 records become one :class:`KindSummary` per (learner, compliance, kind); the
 figure, the HTML page and the terminal table read only the summaries.
 
-A record (:class:`~.records.PersonalizationRecord` as a dict) has, among others, the keys
+A record (:class:`~.records.PersonalizationRecord`) is read for
 
 ``learner, compliance, user, kind``
     ``kind`` may be ``None`` (a user outside the population); it is summarized
@@ -14,18 +14,16 @@ A record (:class:`~.records.PersonalizationRecord` as a dict) has, among others,
 ``converged, convergence_episode, n_episodes``
     The convergence criterion's verdict (:mod:`.convergence`) and the episodes run.
 ``greedy_return_at``
-    Episodes learned (``int`` or its string, as JSON has it) -> the exact
-    expected return of the greedy policy after them
+    Episodes learned -> the exact expected return of the greedy policy after them
     (:func:`assistlearn.users.mdp.policy_return`).
 ``optimal_return``
     The user's optimal expected return.
 ``undesirable_before_convergence, undesirable_total``
     Undesirable user states until convergence and over the whole run (mean over runs).
 ``phases``
-    ``[{"from_episode", "optimal_return", "recovery_episodes"}, ...]``: the user's
-    phases (one for a user who does not drift). The first phase's recovery is
-    ignored (it is not a change); a greedy return after ``e`` episodes is judged
-    against the optimum of the phase in effect at episode ``e``.
+    The user's phases (one for a user who does not drift). The first phase's
+    recovery is ignored (it is not a change); a greedy return after ``e`` episodes
+    is judged against the optimum of the phase in effect at episode ``e``.
 """
 
 from __future__ import annotations
@@ -43,6 +41,7 @@ from matplotlib.lines import Line2D
 from matplotlib.patches import Patch
 
 from .._files import save_figure, write_private
+from .records import PersonalizationRecord
 
 NO_KIND = "none"
 """The kind of a user whose record has ``kind: None``."""
@@ -100,49 +99,49 @@ class KindSummary:
         return self.optimal_at.get(episodes, self.optimal_return) - self.greedy_return[episodes]
 
 
-def _optimum_at(record: dict, episodes: int) -> float:
+def _optimum_at(record: PersonalizationRecord, episodes: int) -> float:
     """The optimum of the phase in effect at episode ``episodes`` (the record's without phases)."""
-    best = record["optimal_return"]
-    for phase in sorted(record.get("phases") or [], key=lambda p: p["from_episode"]):
-        if phase["from_episode"] <= episodes:
-            best = phase["optimal_return"]
+    best = record.optimal_return
+    for phase in sorted(record.phases, key=lambda p: p.from_episode):
+        if phase.from_episode <= episodes:
+            best = phase.optimal_return
     return float(best)
 
 
-def _changes(record: dict) -> list[tuple[int | None, int]]:
+def _changes(record: PersonalizationRecord) -> list[tuple[int | None, int]]:
     """``(recovery_episodes, phase length)`` of each phase after the first."""
-    phases = sorted(record.get("phases") or [], key=lambda p: p["from_episode"])
-    ends = [p["from_episode"] for p in phases[1:]] + [record["n_episodes"]]
-    return [(p["recovery_episodes"], end - p["from_episode"]) for p, end in zip(phases, ends)][1:]
+    phases = sorted(record.phases, key=lambda p: p.from_episode)
+    ends = [p.from_episode for p in phases[1:]] + [record.n_episodes]
+    return [(p.recovery_episodes, end - p.from_episode) for p, end in zip(phases, ends)][1:]
 
 
-def summarize_kinds(records: list[dict]) -> list[KindSummary]:
+def summarize_kinds(records: list[PersonalizationRecord]) -> list[KindSummary]:
     """One :class:`KindSummary` per (learner, compliance, kind) of ``records`` (module docstring).
 
     Ordered by compliance (highest first), then kinds and learners as they first
     appear in ``records`` (users without a kind last).
     """
-    def kind_of(r: dict) -> str:
-        return NO_KIND if r["kind"] is None else str(r["kind"])
+    def kind_of(r: PersonalizationRecord) -> str:
+        return NO_KIND if r.kind is None else str(r.kind)
 
-    learners = list(dict.fromkeys(r["learner"] for r in records))
-    kinds = list(dict.fromkeys([kind_of(r) for r in records if r["kind"] is not None] + [kind_of(r) for r in records]))
-    compliances = sorted({float(r["compliance"]) for r in records}, reverse=True)
+    learners = list(dict.fromkeys(r.learner for r in records))
+    kinds = list(dict.fromkeys([kind_of(r) for r in records if r.kind is not None] + [kind_of(r) for r in records]))
+    compliances = sorted({float(r.compliance) for r in records}, reverse=True)
     out = []
     for c in compliances:
         for kind in kinds:
             for learner in learners:
-                group = [r for r in records if r["learner"] == learner and float(r["compliance"]) == c and kind_of(r) == kind]
+                group = [r for r in records if r.learner == learner and float(r.compliance) == c and kind_of(r) == kind]
                 if group:
                     out.append(_summary(learner, c, kind, group))
     return out
 
 
-def _summary(learner: str, compliance: float, kind: str, group: list[dict]) -> KindSummary:
-    greedy = [{int(e): float(v) for e, v in r["greedy_return_at"].items()} for r in group]
+def _summary(learner: str, compliance: float, kind: str, group: list[PersonalizationRecord]) -> KindSummary:
+    greedy = [{e: float(v) for e, v in r.greedy_return_at.items()} for r in group]
     episodes = sorted(set.intersection(*(set(g) for g in greedy)))
     optimum = {e: [_optimum_at(r, e) for r in group] for e in episodes}
-    conv = [r["convergence_episode"] if r["converged"] else r["n_episodes"] for r in group]
+    conv = [r.convergence_episode if r.converged else r.n_episodes for r in group]
     changes = [c for r in group for c in _changes(r)]
     recovery = [length if rec is None else rec for rec, length in changes]
     return KindSummary(
@@ -150,13 +149,13 @@ def _summary(learner: str, compliance: float, kind: str, group: list[dict]) -> K
         compliance=compliance,
         kind=kind,
         users=len(group),
-        converged_users=sum(bool(r["converged"]) for r in group),
+        converged_users=sum(bool(r.converged) for r in group),
         convergence_mean=float(np.mean(conv)),
         greedy_return={e: float(np.mean([g[e] for g in greedy])) for e in episodes},
-        optimal_return=float(np.mean([r["optimal_return"] for r in group])),
+        optimal_return=float(np.mean([r.optimal_return for r in group])),
         within_01={e: sum(abs(g[e] - o) <= WITHIN + 1e-12 for g, o in zip(greedy, optimum[e])) for e in episodes},
-        undesirable_until_convergence=float(np.mean([r["undesirable_before_convergence"] for r in group])),
-        undesirable_total=float(np.mean([r["undesirable_total"] for r in group])),
+        undesirable_until_convergence=float(np.mean([r.undesirable_before_convergence for r in group])),
+        undesirable_total=float(np.mean([r.undesirable_total for r in group])),
         recovery_mean=float(np.mean(recovery)) if recovery else None,
         recovery_max=int(max(recovery)) if recovery else None,
         recovered_phases=sum(rec is not None for rec, _ in changes),

@@ -16,7 +16,7 @@ from matplotlib.backends.backend_agg import FigureCanvasAgg
 from matplotlib.figure import Figure
 
 from .._files import save_figure
-from .records import CurveKey, read_curves
+from .records import Curve, CurveKey, PersonalizationRecord
 
 SHORTFALL_FLOOR = -3.0
 """The lowest shortfall shown (the figure says so when a curve goes below it)."""
@@ -34,13 +34,14 @@ def _title(fig: Figure, text: str) -> None:
     fig.suptitle(textwrap.fill(text, int(11 * fig.get_figwidth())), fontsize=11)
 
 
-def _panels(result: Mapping, metric: str, ylabel: str, path, log_y: bool, methods: Sequence[str] | None = None,
-            learner: str | None = None) -> Path:
-    records = result["records"]
-    curves = read_curves(result["curves"])
-    methods = list(methods or dict.fromkeys(r["method"] for r in records))
-    compliances = sorted({r["compliance"] for r in records}, reverse=True)
-    users = list(dict.fromkeys(r["user"] for r in records))
+Curves = Mapping[CurveKey, Curve]
+
+
+def _panels(records: Sequence[PersonalizationRecord], curves: Curves, metric: str, ylabel: str, path, log_y: bool,
+            methods: Sequence[str] | None = None, learner: str | None = None) -> Path:
+    methods = list(methods or dict.fromkeys(r.method for r in records))
+    compliances = sorted({r.compliance for r in records}, reverse=True)
+    users = list(dict.fromkeys(r.user for r in records))
     fig = Figure(figsize=(5.2 * len(methods), 3.6 * len(compliances)), layout="constrained")
     # Each panel its own scale: RL-only's first episodes (hundreds of turns) would flatten LfD+RL's.
     axes = fig.subplots(len(compliances), len(methods), squeeze=False)
@@ -48,8 +49,8 @@ def _panels(result: Mapping, metric: str, ylabel: str, path, log_y: bool, method
     for i, c in enumerate(compliances):
         for j, m in enumerate(methods):
             ax = axes[i, j]
-            rec = [r for r in records if r["method"] == m and r["compliance"] == c]
-            optima = {r["user"]: r["optimal_return"] for r in rec}
+            rec = [r for r in records if r.method == m and r.compliance == c]
+            optima = {r.user: r.optimal_return for r in rec}
             for u in users:
                 y = np.asarray(getattr(curves[CurveKey(m, c, u)], metric))
                 line, = ax.plot(np.arange(1, len(y) + 1), y, lw=1.0, label=u)
@@ -58,8 +59,8 @@ def _panels(result: Mapping, metric: str, ylabel: str, path, log_y: bool, method
             if metric == "returns" and len(set(optima.values())) == 1:
                 ax.axhline(next(iter(optima.values())), color="k", ls="--", lw=1, label="optimum")
             for r in rec:
-                if r["convergence_episode"] is not None:
-                    ax.axvline(r["convergence_episode"] + 1, color="0.6", lw=0.6, ls=":")
+                if r.convergence_episode is not None:
+                    ax.axvline(r.convergence_episode + 1, color="0.6", lw=0.6, ls=":")
             ax.set_xscale("log")
             if log_y:
                 ax.set_yscale("log")
@@ -71,18 +72,18 @@ def _panels(result: Mapping, metric: str, ylabel: str, path, log_y: bool, method
     axes[0, -1].legend(fontsize=7, loc="lower right" if metric == "returns" else "upper right")
     who = f"{learner}: " if learner else ""
     optimum = "; dashed: the optimum" if metric == "returns" else ""
-    _title(fig, f"{who}{ylabel} per episode (mean over {records[0]['n_runs']} runs; dotted: convergence{optimum})")
+    _title(fig, f"{who}{ylabel} per episode (mean over {records[0].n_runs} runs; dotted: convergence{optimum})")
     return _save(fig, path)
 
 
-def plot_cumulative_reward(result: Mapping, path: str | Path, methods: Sequence[str] | None = None,
-                           learner: str | None = None) -> Path:
-    """The paper's Figure 8 from a personalization result dict (``learner`` names it in the title)."""
-    return _panels(result, "returns", "cumulative reward", path, log_y=False, methods=methods, learner=learner)
+def plot_cumulative_reward(records: Sequence[PersonalizationRecord], curves: Curves, path: str | Path,
+                           methods: Sequence[str] | None = None, learner: str | None = None) -> Path:
+    """The paper's Figure 8 from a personalization run's records and curves (``learner`` names it in the title)."""
+    return _panels(records, curves, "returns", "cumulative reward", path, log_y=False, methods=methods, learner=learner)
 
 
-def plot_shortfall(result: Mapping, path: str | Path, window: int = 20, methods: Sequence[str] | None = None,
-                   learner: str | None = None) -> Path:
+def plot_shortfall(records: Sequence[PersonalizationRecord], curves: Curves, path: str | Path, window: int = 20,
+                   methods: Sequence[str] | None = None, learner: str | None = None) -> Path:
     """Figure 8 seen near the optimum: cumulative reward minus the user's optimum, smoothed.
 
     At Figure 8's full scale a learner that still causes a lapse or two per
@@ -90,19 +91,17 @@ def plot_shortfall(result: Mapping, path: str | Path, window: int = 20, methods:
     view (moving average over ``window`` episodes, one line per user, 0 is the
     optimal policy) shows the tail that decides convergence.
     """
-    records = result["records"]
-    curves = read_curves(result["curves"])
-    methods = list(methods or dict.fromkeys(r["method"] for r in records))
-    compliances = sorted({r["compliance"] for r in records}, reverse=True)
+    methods = list(methods or dict.fromkeys(r.method for r in records))
+    compliances = sorted({r.compliance for r in records}, reverse=True)
     fig = Figure(figsize=(5.2 * len(methods), 3.4 * len(compliances)), layout="constrained")
     axes = fig.subplots(len(compliances), len(methods), squeeze=False, sharey="all")
     kernel = np.ones(window) / window
     for i, c in enumerate(compliances):
         for j, m in enumerate(methods):
             ax = axes[i, j]
-            for r in (r for r in records if r["method"] == m and r["compliance"] == c):
-                y = np.convolve(np.asarray(curves[CurveKey(m, c, r["user"])].returns), kernel, mode="valid")
-                ax.plot(np.arange(1, len(y) + 1), y - r["optimal_return"], lw=1.0, label=r["user"])
+            for r in (r for r in records if r.method == m and r.compliance == c):
+                y = np.convolve(np.asarray(curves[CurveKey(m, c, r.user)].returns), kernel, mode="valid")
+                ax.plot(np.arange(1, len(y) + 1), y - r.optimal_return, lw=1.0, label=r.user)
             ax.axhline(0.0, color="k", ls="--", lw=1)
             ax.axhline(-0.4, color="0.5", ls=":", lw=1)
             ax.set_ylim(SHORTFALL_FLOOR, 0.5)
@@ -121,9 +120,11 @@ def plot_shortfall(result: Mapping, path: str | Path, window: int = 20, methods:
     return _save(fig, path)
 
 
-def plot_steps(result: Mapping, path: str | Path, methods: Sequence[str] | None = None, learner: str | None = None) -> Path:
-    """The paper's Figure 9 from a personalization result dict (``learner`` names it in the title)."""
-    return _panels(result, "steps", "steps to complete the activity", path, log_y=True, methods=methods, learner=learner)
+def plot_steps(records: Sequence[PersonalizationRecord], curves: Curves, path: str | Path,
+               methods: Sequence[str] | None = None, learner: str | None = None) -> Path:
+    """The paper's Figure 9 from a personalization run's records and curves (``learner`` names it in the title)."""
+    return _panels(records, curves, "steps", "steps to complete the activity", path, log_y=True, methods=methods,
+                   learner=learner)
 
 
 def plot_label_distribution(labels: Mapping[str, Mapping[str, int]], path: str | Path, paper: Mapping | None = None) -> Path:

@@ -9,7 +9,7 @@ from typing import Any
 from ..lfd import CARTPolicy
 from ..lfd.evaluation import CVReport
 from .personalization import PersonalizationResult
-from .records import Curve, CurveKey, curves_to_dict
+from .records import Curve, CurveKey, PersonalizationRecord, curves_to_dict
 from .summary import Speedup, SummaryRow, speedups_to_dict
 
 
@@ -17,8 +17,8 @@ from .summary import Speedup, SummaryRow, speedups_to_dict
 class VariantRun:
     """One personalization run of a study beside the main one (LfD+RL and RL-only)."""
 
-    personalization: list[dict]
-    """Its records, one per (method, user, compliance) (:class:`~.records.PersonalizationRecord`)."""
+    personalization: list[PersonalizationRecord]
+    """Its records, one per (method, user, compliance)."""
     summary: list[SummaryRow]
     """One row per (method, compliance) (:func:`~.summary.summarize`)."""
     speedup: dict[float, Speedup]
@@ -31,8 +31,8 @@ class VariantRun:
     def to_dict(self) -> dict[str, Any]:
         """Its entry of ``results.json``: everything but the curves."""
         named = {} if self.name is None else {"name": self.name}
-        return {**named, "personalization": self.personalization, "summary": [s.to_dict() for s in self.summary],
-                "speedup": speedups_to_dict(self.speedup)}
+        return {**named, "personalization": [r.to_dict() for r in self.personalization],
+                "summary": [s.to_dict() for s in self.summary], "speedup": speedups_to_dict(self.speedup)}
 
 
 @dataclass(frozen=True)

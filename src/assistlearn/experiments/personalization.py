@@ -87,14 +87,15 @@ class PersonalizationConfig:
 class PersonalizationResult:
     """Records (one per method, compliance, user) and mean curves per episode."""
 
-    records: list[dict]
-    """:meth:`~.records.PersonalizationRecord.to_dict` of each, as ``results.json`` holds them."""
+    records: list[PersonalizationRecord]
     curves: dict[CurveKey, Curve]
     config: dict
 
     def to_dict(self) -> dict:
-        """As ``results.json`` holds it (the curves by :func:`~.records.curves_to_dict`)."""
-        return {"config": self.config, "records": self.records, "curves": curves_to_dict(self.curves)}
+        """As ``results.json`` holds it (the records by their ``to_dict``, the curves by
+        :func:`~.records.curves_to_dict`)."""
+        return {"config": self.config, "records": [r.to_dict() for r in self.records],
+                "curves": curves_to_dict(self.curves)}
 
 
 def run_seeds(seed: int, user_index: int, compliance_index: int, run: int) -> tuple[int, int]:
@@ -172,7 +173,7 @@ def run_learners(
         cfg["learner_name"] = name
         cfg["methods"] = {m: (None if p is None else p.name) for m, p in methods.items()}
         out[name] = PersonalizationResult(
-            [found[name][c].to_dict() for c in cells],
+            [found[name][c] for c in cells],
             {CurveKey(c.method, config.compliances[c.compliance], found[name][c].user): curves[name][c] for c in cells},
             cfg,
         )

@@ -46,7 +46,7 @@ def personalize(activity: Activity, method: str, proposer: BehaviorProposer, nam
         data = {**result.to_dict(), "summary": [s.to_dict() for s in summary],
                 "speedup": speedups_to_dict(speedups(summary, method))}
         data["config"]["users"] = [recorded_path(u, out) for u in config.users]
-        plot_cumulative_reward(data, work / FIGURES["figure8"], learner=f"{name} learner")
-        plot_steps(data, work / FIGURES["figure9"])
+        plot_cumulative_reward(result.records, result.curves, work / FIGURES["figure8"], learner=f"{name} learner")
+        plot_steps(result.records, result.curves, work / FIGURES["figure9"])
         write_json(work / RESULTS, data)
     return data, {"results": out / RESULTS, **{k: out / v for k, v in FIGURES.items()}}

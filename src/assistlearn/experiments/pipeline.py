@@ -176,12 +176,9 @@ def _run_into(config: PipelineConfig, activity: Activity, progress: Progress, wo
                {"config": result.config, "curves": curves_to_dict(result.curves), "variants": learned.variant_curves})
     from . import report  # matplotlib only now
 
-    learners = {
-        name: {"config": result.config, "records": learned.variants[key].personalization,
-               "curves": curves_to_dict(learned.variants[key].curves)}
-        for name, key in ((results["learner"]["name"], "learner"), ("shared labels", "shared_labels"))
-    }
-    files = report.write_all(results, result.to_dict(), learned.policy, learned.cv, work, learners)
+    learners = {name: learned.variants[key]
+                for name, key in ((results["learner"]["name"], "learner"), ("shared labels", "shared_labels"))}
+    files = report.write_all(results, result, learned.policy, learned.cv, work, learners)
     results["files"] = {k: Path(v).relative_to(work).as_posix() for k, v in files.items()}  # within out
     write_json(work / "results.json", results)
     return results
@@ -277,7 +274,7 @@ def _learn(config: PipelineConfig, activity: Activity, repo: Repository, thresho
         },
         "labels": {**_label_counts(demos), "movement_thresholds": thresholds_dict},
         "available_labeled_behaviors": int(available.sum()),
-        "personalization": result.records,
+        "personalization": [r.to_dict() for r in result.records],
         "summary": [s.to_dict() for s in summary],
         "speedup": speedups_to_dict(speed),
         "missing_preferred": _missing_preferred(activity, available, config.users),

@@ -3,8 +3,9 @@
 :func:`measure` turns the learning runs of one cell (a learner with one method's
 candidates, for one user at one compliance) into a :class:`PersonalizationRecord`;
 its :meth:`~PersonalizationRecord.to_dict` is the record of ``results.json`` and
-``compare.json``, whose keys are an interface (figures, reports, and other
-programs read them).
+``compare.json``, whose keys are an interface (other programs read them), and
+:meth:`~PersonalizationRecord.from_dict` reads one back. Within assistlearn the
+records are handed around typed; only the files hold dicts.
 
 For a user who drifts, the convergence criterion's fields (``convergence_episode``,
 ``optimal_return`` and the rest) are those of the user's first phase: the
@@ -47,6 +48,10 @@ class PhaseRecord:
 
     def to_dict(self) -> dict[str, Any]:
         return asdict(self)
+
+    @classmethod
+    def from_dict(cls, data: Mapping[str, Any]) -> PhaseRecord:
+        return cls(**{f.name: data[f.name] for f in fields(cls)})
 
 
 @dataclass(frozen=True)
@@ -101,6 +106,16 @@ class PersonalizationRecord:
         out["optimal_at"] = {str(e): v for e, v in self.optimal_at.items()}
         out["phases"] = [p.to_dict() for p in self.phases]
         return out
+
+    @classmethod
+    def from_dict(cls, data: Mapping[str, Any]) -> PersonalizationRecord:
+        """:meth:`to_dict`'s record read back (episode keys as numbers again)."""
+        out = {f.name: data[f.name] for f in fields(cls)}
+        out["policy_convergence_per_run"] = list(data["policy_convergence_per_run"])
+        out["greedy_return_at"] = {int(e): v for e, v in data["greedy_return_at"].items()}
+        out["optimal_at"] = {int(e): v for e, v in data["optimal_at"].items()}
+        out["phases"] = tuple(PhaseRecord.from_dict(p) for p in data["phases"])
+        return cls(**out)
 
 
 @dataclass(frozen=True)

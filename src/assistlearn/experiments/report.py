@@ -17,7 +17,10 @@ from .._files import write_private
 from .._tables import Column, Table
 from ..lfd import PAPER_TABLE_3, plot_per_behavior_rates, plot_tree_figure
 from .figures import plot_cumulative_reward, plot_label_distribution, plot_shortfall, plot_steps
+from .learned import VariantRun
 from .paper import PAPER_LABELS
+from .personalization import PersonalizationResult
+from .records import PersonalizationRecord
 from .summary import speedups_from_dict, summary_rows
 from .tables import SHORT_METHODS, behavior_table, cost_table, headline_table, lfd_table, speedup_lines, study_runs
 
@@ -26,26 +29,29 @@ def _repo_labels(results: dict) -> str:
     return f"the repository's {results['available_labeled_behaviors']} labeled behaviors"
 
 
-def write_all(results: dict, personalization: dict, policy, cv, out: Path, learners: dict[str, dict] | None = None) -> dict[str, str]:
+def write_all(results: dict, personalization: PersonalizationResult, policy, cv, out: Path,
+              learners: dict[str, VariantRun] | None = None) -> dict[str, str]:
     """Write every figure and ``report.html``; returns their paths by name.
 
     ``personalization`` is the paper's learner on the repository's labeled behaviors;
-    ``learners`` (a learner's name -> its records and curves, the repository's labeled
-    behaviors) adds a Figure 8 of each (``figure8_<name>``).
+    ``learners`` (a learner's name -> its run on the repository's labeled behaviors)
+    adds a Figure 8 of each (``figure8_<name>``).
     """
     fig = Path(out) / "figures"
     paper = f"paper learner, {_repo_labels(results)}"
+    main = (personalization.records, personalization.curves)
     files = {
         "figure7_tree": plot_tree_figure(policy, fig / "figure7_tree.png"),
         "table3_rates": plot_per_behavior_rates(cv, fig / "table3_rates.png", paper=PAPER_TABLE_3),
-        "figure8_cumulative_reward": plot_cumulative_reward(personalization, fig / "figure8_cumulative_reward.png", learner=paper),
-        "figure8_shortfall": plot_shortfall(personalization, fig / "figure8_shortfall.png", learner=paper),
-        "figure9_steps": plot_steps(personalization, fig / "figure9_steps.png", learner=paper),
+        "figure8_cumulative_reward": plot_cumulative_reward(*main, fig / "figure8_cumulative_reward.png", learner=paper),
+        "figure8_shortfall": plot_shortfall(*main, fig / "figure8_shortfall.png", learner=paper),
+        "figure9_steps": plot_steps(*main, fig / "figure9_steps.png", learner=paper),
         "table4_labels": plot_label_distribution(results["labels"], fig / "table4_labels.png", PAPER_LABELS),
     }
-    for name, data in (learners or {}).items():
+    for name, run in (learners or {}).items():
         key = "figure8_" + name.replace(" ", "_")
-        files[key] = plot_cumulative_reward(data, fig / f"{key}.png", learner=f"{name} learner, {_repo_labels(results)}")
+        files[key] = plot_cumulative_reward(run.personalization, run.curves, fig / f"{key}.png",
+                                            learner=f"{name} learner, {_repo_labels(results)}")
     files["report"] = write_html(results, files, Path(out) / "report.html")
     return {k: str(v) for k, v in files.items()}
 
@@ -79,7 +85,7 @@ SECTIONS = (("headline", "Headline"), ("lfd", "Learning from demonstration"), ("
 def write_html(results: dict, files: dict[str, Path], path: Path) -> Path:
     """One self-contained page (figures embedded) with ours beside the paper's, the headline first."""
     conf = results["config"]
-    crit = results["personalization"][0]
+    crit = PersonalizationRecord.from_dict(results["personalization"][0])
     repo = _repo_labels(results)
     headline = results.get("learner", {}).get("name", "paper")
     fig = partial(_figure, files)
@@ -121,7 +127,7 @@ def write_html(results: dict, files: dict[str, Path], path: Path) -> Path:
         f"{20} episodes of the mean-over-runs cumulative reward stays within the tolerance of the optimal "
         "policy's expected cumulative reward (computed exactly from the user model); tolerance = "
         "max(0.05, 4 sigma / sqrt(runs x window)), sigma the optimal policy's own spread "
-        f"(here {crit['tolerance']:.3f} at {crit['compliance']:.0%} compliance). "
+        f"(here {crit.tolerance:.3f} at {crit.compliance:.0%} compliance). "
         "A '>=' mean counts a user who never converged as the number of episodes run.</p>",
     ]
     for learner, labels, run in study_runs(results):
@@ -167,6 +173,8 @@ def _per_user(results: dict, repo: str) -> Table:
                Column("first_episode_steps", "steps", "turns of the first episode", fmt="{:.0f}"),
                Column("optimal_return", "optimum", fmt="{:.3f}"), Column("final_return", "last-20", fmt="{:.3f}"),
                Column("undesirable_before_convergence", "undes.", "undesirable user states until converged", fmt="{:.0f}"))
-    rows = tuple((SHORT_METHODS.get(r["method"], r["method"]), r["compliance"], r["user"], r["convergence_episode"], r["first_episode_steps"],
-                  r["optimal_return"], r["final_return"], r["undesirable_before_convergence"]) for r in results["personalization"])
+    records = [PersonalizationRecord.from_dict(r) for r in results["personalization"]]
+    rows = tuple((SHORT_METHODS.get(r.method, r.method), r.compliance, r.user, r.convergence_episode,
+                  r.first_episode_steps, r.optimal_return, r.final_return, r.undesirable_before_convergence)
+                 for r in records)
     return Table(f"The paper's learner, {repo}, per user ('-': not converged within the run)", columns, rows)

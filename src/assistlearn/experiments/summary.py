@@ -1,9 +1,8 @@
 """What a personalization run comes to per method and compliance, and how much faster one method converges.
 
-:func:`summarize` turns a run's records (:class:`~.records.PersonalizationRecord`
-as ``results.json`` holds them) into one :class:`SummaryRow` per (method,
-compliance); :func:`speedups` compares two methods' rows, one :class:`Speedup` per
-compliance. Their ``to_dict`` are ``results.json``'s ``summary`` rows and
+:func:`summarize` turns a run's records (:class:`~.records.PersonalizationRecord`)
+into one :class:`SummaryRow` per (method, compliance); :func:`speedups` compares two
+methods' rows, one :class:`Speedup` per compliance. Their ``to_dict`` are ``results.json``'s ``summary`` rows and
 ``speedup`` entries (:func:`speedups_to_dict`), whose keys are an interface; the
 tables read them back with ``from_dict`` (:func:`summary_rows`, :func:`speedups_from_dict`).
 """
@@ -15,6 +14,8 @@ from dataclasses import asdict, dataclass, fields
 from typing import Any
 
 import numpy as np
+
+from .records import PersonalizationRecord
 
 
 @dataclass(frozen=True)
@@ -59,36 +60,35 @@ class SummaryRow:
         return cls(**{f.name: data[f.name] for f in fields(cls)})
 
 
-def summarize(records: Iterable[Mapping[str, Any]]) -> list[SummaryRow]:
-    """One row per (method, compliance) of the records (:meth:`~.records.PersonalizationRecord.to_dict`),
-    methods in name order, compliances from the highest."""
+def summarize(records: Iterable[PersonalizationRecord]) -> list[SummaryRow]:
+    """One row per (method, compliance) of the records, methods in name order, compliances from the highest."""
     records = list(records)
     rows = []
-    for method, compliance in sorted({(r["method"], r["compliance"]) for r in records}, key=lambda k: (k[0], -k[1])):
-        group = [r for r in records if r["method"] == method and r["compliance"] == compliance]
-        conv = [r["convergence_episode"] if r["converged"] else r["n_episodes"] for r in group]
+    for method, compliance in sorted({(r.method, r.compliance) for r in records}, key=lambda k: (k[0], -k[1])):
+        group = [r for r in records if r.method == method and r.compliance == compliance]
+        conv = [r.convergence_episode if r.converged else r.n_episodes for r in group]
 
         def mean(key: str) -> float:
-            return float(np.mean([r[key] for r in group]))
+            return float(np.mean([getattr(r, key) for r in group]))
 
         rows.append(SummaryRow(
             method=method,
             compliance=compliance,
             users=len(group),
-            converged_users=sum(r["converged"] for r in group),
+            converged_users=sum(r.converged for r in group),
             convergence_mean=float(np.mean(conv)),
             convergence_min=int(np.min(conv)),
             convergence_max=int(np.max(conv)),
             first_episode_steps=mean("first_episode_steps"),
-            policy_converged_users=sum(r["policy_convergence_episode"] is not None for r in group),
+            policy_converged_users=sum(r.policy_convergence_episode is not None for r in group),
             policy_convergence_mean=float(np.mean([
-                r["n_episodes"] if r["policy_convergence_episode"] is None else r["policy_convergence_episode"] for r in group
+                r.n_episodes if r.policy_convergence_episode is None else r.policy_convergence_episode for r in group
             ])),
             undesirable_before_convergence=mean("undesirable_before_convergence"),
             undesirable_total=mean("undesirable_total"),
             final_return=mean("final_return"),
             greedy_return=mean("greedy_return"),
-            last_phase_optimal_return=float(np.mean([r["phases"][-1]["optimal_return"] for r in group])),
+            last_phase_optimal_return=float(np.mean([r.phases[-1].optimal_return for r in group])),
             optimal_return=mean("optimal_return"),
         ))  # fmt: skip
     return rows
