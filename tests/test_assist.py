@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 import io
-import json
 import re
 import shutil
 import sqlite3
@@ -20,6 +19,7 @@ from assistlearn.repository import Repository
 from assistlearn.robot.display import SOURCES
 from assistlearn.robot.assist import SimulatedUser, TypedUser, Workspace, run_session
 from assistlearn.robot.backends import make_robot
+from assistlearn.robot.session_log import read_log
 from assistlearn.users import load_profile
 
 
@@ -59,8 +59,9 @@ def stored_blob(folder: Path, user: str) -> bytes:
 
 def test_a_session_completes_the_activity_and_logs_every_turn(prepared, tea, tmp_path) -> None:
     folder = fresh(prepared, tmp_path / "w")
-    log = tmp_path / "log.json"
+    log = tmp_path / "log.jsonl"
     record = session(folder, tea, "user4", 0, log=log)
+    assert read_log(log) == record  # the log, line by line, is the session's record
     assert record["completed"] and record["n_turns"] == len(record["turns"]) >= 12
     turn = record["turns"][0]
     assert turn["state"] == {"step": "invite", "functioning": "focused", "activity": "idle"}
@@ -75,9 +76,9 @@ def test_a_session_completes_the_activity_and_logs_every_turn(prepared, tea, tmp
 
 def test_the_log_says_where_the_words_and_the_gesture_came_from(prepared, tea, tmp_path) -> None:
     folder = fresh(prepared, tmp_path / "w")
-    log = tmp_path / "log.json"
+    log = tmp_path / "log.jsonl"
     session(folder, tea, "user1", 2, log=log)
-    turns = json.loads(log.read_text())["turns"]
+    turns = read_log(log)["turns"]
     with Repository(folder / "behaviors.db", create=False) as repo:
         for turn in turns:
             assert turn["source"] in SOURCES
@@ -120,12 +121,12 @@ def test_an_interrupted_session_keeps_the_policy_of_the_last_completed_turn(prep
 
     snapshot: list[bytes] = []
     with pytest.raises(KeyboardInterrupt):
-        session(folder, tea, "user1", 0, on_turn=stop_at_five, log=tmp_path / "log.json")
+        session(folder, tea, "user1", 0, on_turn=stop_at_five, log=tmp_path / "log.jsonl")
     stored, info = stored_policy(folder, "user1")
     assert int(stored.counts.sum()) == 5 and (info.turns, info.sessions) == (5, 1)
     assert stored_blob(folder, "user1") == snapshot[0]
     # The log keeps the completed turns and says the session was interrupted.
-    log = json.loads((tmp_path / "log.json").read_text())
+    log = read_log(tmp_path / "log.jsonl")
     assert log["interrupted"] and not log["completed"] and log["turns"] == seen and log["n_turns"] == 5
 
 

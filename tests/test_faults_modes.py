@@ -45,7 +45,7 @@ def test_assist_working_folder_repository_and_session_logs(tmp_path) -> None:
     assert_ok(run("assist", "--user", "user4", "--out", out, "--max-turns", 2))
     assert mode(tmp_path / "work") == mode(out) == mode(out / "sessions") == 0o700
     assert mode(out / "behaviors.db") == 0o600
-    logs = list((out / "sessions").glob("*.json"))
+    logs = list((out / "sessions").glob("*.jsonl"))
     assert logs and all(mode(log) == 0o600 for log in logs)
 
 

@@ -8,7 +8,6 @@ the repository must hold exactly what was committed and take the next command.
 
 from __future__ import annotations
 
-import json
 import os
 import subprocess
 import sys
@@ -21,6 +20,7 @@ from assistlearn.activities import load_activity
 from assistlearn.repository import Repository, load_policy
 from assistlearn.repository.turns import stored_turns
 from assistlearn.robot.assist import Workspace
+from assistlearn.robot.session_log import read_log
 from cli_support import assert_ok, assert_user_error, run
 from pg_support import PASSWORD, _free_port
 
@@ -88,9 +88,13 @@ def _prepared(postgres, tmp_path: Path) -> str:
     return db
 
 
+def _logs(folder: Path) -> list[dict]:
+    """The session logs in ``folder`` (an empty one is of a session that stopped before its start)."""
+    return [log for p in (folder / "sessions").glob("*.jsonl") if (log := read_log(p)) is not None]
+
+
 def _logged_turns(folder: Path) -> int:
-    logs = [json.loads(p.read_text(encoding="utf-8")) for p in (folder / "sessions").glob("*.json")]
-    return sum(len(log["turns"]) for log in logs)
+    return sum(len(log["turns"]) for log in _logs(folder))
 
 
 def test_a_kill_during_a_session_keeps_every_completed_turn(postgres, tmp_path):
@@ -100,6 +104,7 @@ def test_a_kill_during_a_session_keeps_every_completed_turn(postgres, tmp_path):
            "--sessions", 3, "--max-turns", 3)
     with Repository(db, create=False) as repo:
         assert stored_turns(repo, "user3") == load_policy(repo, "user3", "tea-making").info.turns == 6
+    assert _logged_turns(tmp_path) == 6  # the killed session's log has its turns so far
     assert_ok(run("assist", "--user", "user3", "--db", db, "--robot-id", "r1", "--out", tmp_path, "--max-turns", 2))
     with Repository(db, create=False) as repo:
         assert stored_turns(repo, "user3") == load_policy(repo, "user3", "tea-making").info.turns == 8
@@ -151,7 +156,7 @@ def test_a_server_that_stays_down_mid_session_is_one_line_and_the_log_says_what_
     line = stderr.strip().splitlines()[-1]
     assert line.startswith(f"error: {hidden(db)}: "), line
     assert "Traceback" not in stderr and PASSWORD not in stderr
-    logs = [json.loads(p.read_text(encoding="utf-8")) for p in (tmp_path / "sessions").glob("*.json")]
+    logs = _logs(tmp_path)
     last = max(logs, key=lambda log: len(log.get("unsaved_turn", ())))
     if "storing turn" in line:  # cut in a turn's transaction: that turn, completed, is in the log, unsaved
         assert "(its turns before are stored)" in line

@@ -17,6 +17,8 @@ from pathlib import Path
 
 import pytest
 
+from assistlearn.robot.session_log import read_log
+
 
 def assist(out: Path, *more: str) -> subprocess.Popen:
     argv = [sys.executable, "-m", "assistlearn", "assist", "--user", "user4", "--out", str(out), "--max-turns", "40", *more]
@@ -47,7 +49,7 @@ def stored_turns(out: Path) -> int:
 
 
 def logs(out: Path) -> list[Path]:
-    return sorted((out / "sessions").glob("*.json"))
+    return sorted((out / "sessions").glob("*.json*"))
 
 
 def test_two_sessions_at_once_both_count_or_one_is_refused(workspace) -> None:
@@ -58,7 +60,7 @@ def test_two_sessions_at_once_both_count_or_one_is_refused(workspace) -> None:
             (line,) = stderr.strip().splitlines()  # one clear line, no traceback
             assert line.startswith("error: ") and "in use by another process" in line and "user4" in line
     assert any(code == 0 for code, _, _ in results)
-    finished = [json.loads(p.read_text()) for p in logs(workspace)]
+    finished = [read_log(p) for p in logs(workspace)]
     assert len(finished) == sum(code == 0 for code, _, _ in results)  # one log per session, none shared
     assert all(log["turns"] for log in finished)
     assert stored_turns(workspace) == sum(log["n_turns"] for log in finished)
@@ -78,5 +80,5 @@ def test_session_logs_never_overwrite_after_a_deletion(workspace) -> None:
     after = logs(workspace)
     assert all(p.read_bytes() == data for p, data in before.items())  # none overwritten
     (new,) = set(after) - set(before)
-    assert json.loads(new.read_text())["n_turns"] == stored_turns(workspace)
+    assert read_log(new)["n_turns"] == stored_turns(workspace)
     assert not list(workspace.glob("*.building*"))  # the stale temporary is gone

@@ -12,6 +12,8 @@ from pathlib import Path
 
 import pytest
 
+from assistlearn.robot.session_log import read_log
+
 EXAMPLES = Path(__file__).resolve().parents[1] / "examples"
 ENV = {**{k: v for k, v in os.environ.items() if k not in ("ASSISTLEARN_DEBUG", "ASSISTLEARN_PROGRESS")},
        "PYTHONUNBUFFERED": "1", "COLUMNS": "80"}
@@ -73,7 +75,7 @@ def test_assist_interactive_helps_and_quits(assist_folder) -> None:
     assert text.count(states) >= 3  # at the start, on '?', on a single name
     assert "unknown activity state 'nosuch'" in text
     assert "user4: ended at the keyboard (quit) in 1 turn," in text
-    log = json.loads(next((assist_folder / "sessions").glob("*.json")).read_text())
+    log = read_log(next((assist_folder / "sessions").glob("*.jsonl")))
     assert log["n_turns"] == 1 and not log["interrupted"] and log["ended"] == "quit"
 
 

@@ -10,7 +10,6 @@ by its resident's policy, whichever of the resident's two robots ran it.
 
 from __future__ import annotations
 
-import json
 import os
 import subprocess
 import sys
@@ -23,6 +22,7 @@ from assistlearn.activities import load_activity
 from assistlearn.repository import Repository, load_policy
 from assistlearn.repository.turns import stored_turns, turn_robots
 from assistlearn.robot.assist import Workspace
+from assistlearn.robot.session_log import read_log
 
 SESSIONS = 20
 MAX_TURNS = 1
@@ -53,7 +53,7 @@ def run_robots(folder: Path, db: str, residents: int) -> dict[str, Counter]:
         assert proc.returncode == 0, stderr
         assert "Traceback" not in stderr
     completed: dict[str, Counter] = {}
-    logs = [json.loads(p.read_text(encoding="utf-8")) for p in (folder / "sessions").glob("*.json")]
+    logs = [read_log(p) for p in (folder / "sessions").glob("*.jsonl")]
     assert len(logs) == SESSIONS * len(procs)
     for log in logs:
         assert not log["interrupted"] and log["robot"] is not None

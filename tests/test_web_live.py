@@ -3,7 +3,6 @@ the policy saved after every turn, and the resident's page with its plots after 
 
 from __future__ import annotations
 
-import json
 import re
 import time
 
@@ -14,6 +13,7 @@ from assistlearn.activities import load_activity
 from assistlearn.agents.stored import load_stored_agent
 from assistlearn.repository import Repository
 from assistlearn.repository.site import audit_log
+from assistlearn.robot.session_log import read_log
 from assistlearn.web import create_app
 from assistlearn.web.session import VETO_REWARD
 from web_support import build_repository, config, fill_repository, sign_in
@@ -72,8 +72,8 @@ def test_a_live_session_by_clicks_with_a_veto_saves_every_turn(db, tmp_path):
         assert sum(e.action == "session.turn" for e in audit_log(repo)) == tea.n_steps
         veto = next(e for e in audit_log(repo) if e.action == "session.veto")
     assert veto.detail["reward"] == VETO_REWARD and veto.detail["state"] == veto.detail["response"]
-    logs = list((tmp_path / "sessions").glob("*.json"))
-    record = json.loads(logs[0].read_text())
+    logs = list((tmp_path / "sessions").glob("*.jsonl"))
+    record = read_log(logs[0])
     assert record["completed"] and record["turns"][0]["vetoed"] and not record["turns"][1].get("vetoed")
     assert record["turns"][0]["reward"] == VETO_REWARD
     # The vetoed try counts as a failed one for the learner, in the state it was proposed in.
@@ -109,7 +109,7 @@ def test_a_live_session_runs_on_the_repository_serve_was_given(new_db, tmp_path)
     with Repository(db) as repo:
         _, info = load_stored_agent(repo, "rose", tea.name)
         assert (info.turns, info.sessions) == (tea.n_steps, 1)
-    assert not (work / "behaviors.db").exists() and len(list((work / "sessions").glob("rose-*.json"))) == 1
+    assert not (work / "behaviors.db").exists() and len(list((work / "sessions").glob("rose-*.jsonl"))) == 1
 
 
 def test_a_second_session_of_a_resident_is_refused_and_leaves_no_log(db, tmp_path):
@@ -119,6 +119,6 @@ def test_a_second_session_of_a_resident_is_refused_and_leaves_no_log(db, tmp_pat
         first = client.post("/live", data=form, follow_redirects=False).headers["location"]
         refused = client.post("/live", data=form)
         assert refused.status_code == 400 and "could not start" in refused.text and "in use" in refused.text
-        assert len(list((tmp_path / "sessions").glob("ivy-*.json"))) == 1
+        assert len(list((tmp_path / "sessions").glob("ivy-*.jsonl"))) == 1
         client.post(f"{first}/stop", data={"csrf": csrf})
         assert 'id="finished"' in client.get(first).text

@@ -107,6 +107,7 @@ def assist(
     from .._files import create_unique, file_stem
     from ..activities import load_activity
     from ..robot.assist import Workspace
+    from ..robot.session_log import LOG_SUFFIX
     from ..users import load_profile
 
     from ..agents.learners import LEARNER_NAMES, learner_config
@@ -120,8 +121,7 @@ def assist(
     with workspace.session_lock(profile.name):  # a second session of this user now is refused (without --robot-id)
         for _ in range(sessions):
             # A new name, created exclusively: never an earlier session's (a name from a file is never a path).
-            log = create_unique(out / "sessions", file_stem(profile.name), ".json",
-                                '{"interrupted": true, "turns": []}\n')
+            log = create_unique(out / "sessions", file_stem(profile.name), LOG_SUFFIX, "")
             _assist(workspace, profile, act, robot, interactive, seed, max_turns, out, log)
 
 
@@ -139,7 +139,7 @@ def _assist(workspace, profile, act, robot: str, interactive: bool, seed: int, m
                 f"{b['behavior']} ({b['speech']}, {b['movement']}): \"{turn['utterance']}\" [{turn['source']}: {shown}] -> "
                 f"{r['functioning']}/{r['activity']} ({turn['reward']:+.1f})")
         # Wrapped under the turn's number at the terminal's width, ids and states never split;
-        # the session log has every turn as one JSON record.
+        # the session log has every turn as one JSON line.
         console.print(textwrap.fill(text, console.width, subsequent_indent=" " * 10, break_long_words=False,
                                     break_on_hyphens=False), highlight=False, soft_wrap=True)
 

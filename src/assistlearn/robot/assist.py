@@ -28,7 +28,7 @@ from typing import Callable, Protocol
 
 import numpy as np
 
-from .._files import exclusive_lock, file_stem, private_folder, write_json
+from .._files import exclusive_lock, file_stem, private_folder
 from ..activities import Activity
 from ..agents.candidates import CandidateSpec, available_actions
 from ..agents.base import TabularAgent
@@ -44,6 +44,11 @@ from ..states import ActivityState, FunctioningState
 from ..users import AssistanceEnv, UserModel
 from .display import Choice, DemonstrationChooser, display
 from .interface import Robot
+from .session_log import SessionLog
+
+
+END_FIELDS = ("interrupted", "completed", "n_turns", "total_reward", "notes", "policy", "ended", "unsaved_turn")
+"""The session record's fields known only at its end: its log's last line."""
 
 
 class User(Protocol):
@@ -287,25 +292,29 @@ def run_session(
     log: Path | None = None,
     on_turn: Callable[[dict], None] | None = None,
     on_choice: Callable[[Choice], None] | None = None,
+    on_response: Callable[[dict], None] | None = None,
 ) -> dict:
-    """Run one session; returns (and writes to ``log``) the session record with every turn.
+    """Run one session; returns the session record with every turn, and writes it to ``log`` as it goes.
 
-    ``on_choice`` is told each turn's choice before the robot shows it (the web app's live
-    session shows it to the caregiver, who may veto it). An interrupted session (Ctrl-C,
-    or any error) still writes the turns it completed, with ``"interrupted": true``,
-    before the exception goes on.
+    The log (:mod:`~assistlearn.robot.session_log`) gets each completed turn as soon as the
+    repository has it, so a killed process leaves in the log the turns it left in the
+    repository. ``on_choice`` is told each turn's choice before the robot shows it (the web
+    app's live session shows it to the caregiver, who may veto it); ``on_response`` each turn's
+    record before it is stored, to mark it (the web app's ``"vetoed"``); ``on_turn`` each turn
+    once stored. An interrupted session (Ctrl-C, or any error) ends its log with
+    ``"interrupted": true`` before the exception goes on.
     """
     with workspace.session_lock(user_name):
         return _run_session(workspace, user_name, user, robot, seed=seed, max_turns=max_turns, log=log, on_turn=on_turn,
-                            on_choice=on_choice)
+                            on_choice=on_choice, on_response=on_response)
 
 
 def _run_session(workspace: Workspace, user_name: str, user: User, robot: Robot, *, seed: int, max_turns: int,
                  log: Path | None, on_turn: Callable[[dict], None] | None,
-                 on_choice: Callable[[Choice], None] | None = None) -> dict:
+                 on_choice: Callable[[Choice], None] | None, on_response: Callable[[dict], None] | None) -> dict:
     repo, cart = workspace.prepare(seed)
     activity = workspace.activity
-    record = None
+    record, written = None, None
     try:
         agent, info = workspace.agent(user_name, repo, cart, seed)
         turns_before, sessions = (0, 0) if info is None else (info.turns, info.sessions)
@@ -316,7 +325,11 @@ def _run_session(workspace: Workspace, user_name: str, user: User, robot: Robot,
         learner = _Learner(agent, repo.location, f"{user_name}/{activity.name}")
         session = uuid.uuid4().hex
         record = {"user": user_name, "activity": activity.name, "session": session, "robot": workspace.robot_id,
-                  "seed": seed, "episodes_before": agent.episodes, "user_episode": sessions, "turns": turns}
+                  "seed": seed, "episodes_before": agent.episodes, "user_episode": sessions}
+        if log is not None:
+            written = SessionLog(log)
+            written.write("start", record)
+        record["turns"] = turns
         while not done and len(turns) < max_turns:
             action = agent.act(state)
             labeled = activity.action_names(action)
@@ -335,6 +348,8 @@ def _run_session(workspace: Workspace, user_name: str, user: User, robot: Robot,
                 "source": choice.source, "words": choice.words.id, "gesture": choice.gesture.id,
                 "wording": choice.wording, "utterance": choice.text, "response": activity.state_names(nxt), "reward": reward,
             }
+            if on_response is not None:
+                on_response(turn)
             # After every completed turn, in one transaction: an interruption keeps the last one.
             try:
                 stored = record_turn(repo, user_name, activity.name, Turn(session, len(turns) + 1, state, action,
@@ -343,6 +358,8 @@ def _run_session(workspace: Workspace, user_name: str, user: User, robot: Robot,
             except RepositoryError:
                 record["unsaved_turn"] = turn  # completed, but the database did not take it (the log keeps it)
                 raise
+            if written is not None:  # at once: a kill after the repository's commit finds the turn here too
+                written.write("turn", turn)
             learner.stored()
             agent = learner.agent
             turns.append(turn)
@@ -362,6 +379,7 @@ def _run_session(workspace: Workspace, user_name: str, user: User, robot: Robot,
             record.update({"completed": done, "n_turns": len(turns), "total_reward": total, "notes": list(workspace.notes),
                            "policy": {"repository": repo.location, "turns": stored.turns if turns else turns_before,
                                       "sessions": sessions}})
-            if log is not None:
-                write_json(log, record)
+            if written is not None:
+                with written:
+                    written.write("end", {k: v for k, v in record.items() if k in END_FIELDS})
     return record

@@ -17,11 +17,12 @@ from ..errors import UsageError
 from ..repository.site import Account, check_name, record_change
 from ..robot.assist import Workspace
 from ..robot.backends import BACKENDS, make_robot, output_options
+from ..robot.session_log import LOG_SUFFIX, OLD_LOG_SUFFIX
 from ..states import ActivityState, FunctioningState
 from . import media
 from .pages import Site, protected, signed_in, site
 from .residents import read_log, sessions_folder
-from .session import LOG_PLACEHOLDER, LiveSession
+from .session import LiveSession
 
 router = protected("/live")
 MAX_TURNS = 200
@@ -30,8 +31,10 @@ MAX_TURNS = 200
 
 def _log(s: Site, session_id: str) -> Path | None:
     """The log of the session ``session_id`` (its id is the log's name), if there is one."""
-    path = sessions_folder(s.work) / f"{session_id}.json"
-    return path if re.fullmatch(SAFE_NAME, session_id) and path.is_file() else None
+    if not re.fullmatch(SAFE_NAME, session_id):
+        return None
+    paths = [sessions_folder(s.work) / f"{session_id}{suffix}" for suffix in (LOG_SUFFIX, OLD_LOG_SUFFIX)]
+    return next((path for path in paths if path.is_file()), None)
 
 
 def _session(request: Request, session_id: str) -> LiveSession:
@@ -57,7 +60,7 @@ def _run(s: Site, live: LiveSession, workspace: Workspace, device, **options) ->
         live.run(workspace, device, **options)
     finally:
         s.jobs.pop(("live", live.id), None)
-        if not live.turns and live.log.read_text(encoding="utf-8") == LOG_PLACEHOLDER:
+        if not live.turns and live.log.stat().st_size == 0:
             live.log.unlink()  # it never started (refused, or failed before its first turn): nothing to keep
 
 
@@ -86,7 +89,7 @@ async def start(request: Request, account: Account = Depends(signed_in)) -> Resp
     if not 1 <= max_turns <= 500 or not 0 <= seed < 2**32:
         raise UsageError("the turn limit is 1 to 500 and the seed 0 to 2**32 - 1")
     # A new log, created exclusively, as `assist` makes it: never an earlier session's.
-    log = create_unique(sessions_folder(s.work), file_stem(resident), ".json", LOG_PLACEHOLDER)
+    log = create_unique(sessions_folder(s.work), file_stem(resident), LOG_SUFFIX, "")
     live = LiveSession(resident, account.name, s.activity, robot, log, id=log.stem)
     live.on_turn = lambda turn: record_change(
         s.repo, account.name, "session.veto" if turn.get("vetoed") else "session.turn", resident,

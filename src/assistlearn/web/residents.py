@@ -2,13 +2,13 @@
 the history of their sessions with plots, and the session logs.
 
 The sessions are the logs that ``assist`` and the live session page write (``run_session``'s
-record, one JSON file per session in the work folder's ``sessions``); the policy is the one
+record, one file per session in the work folder's ``sessions``, :mod:`~assistlearn.robot.session_log`);
+the policy is the one
 stored in the repository (:func:`~assistlearn.repository.load_policy`).
 """
 
 from __future__ import annotations
 
-import json
 from collections import Counter
 from dataclasses import asdict, dataclass
 from pathlib import Path
@@ -21,13 +21,12 @@ from ..activities import Activity
 from ..agents.base import TabularAgent
 from ..agents.stored import load_stored_agent
 from ..repository.review import residents as policy_residents
+from ..robot.session_log import is_log, read_log
 from ..states import UNDESIRABLE_ACTIVITY, ActivityState, FunctioningState
 from .pages import protected, site
 from .plots import history_png
 
 router = protected("/residents")
-MAX_LOG_BYTES = 20_000_000
-"""A session log larger than this is not read (a session of 500 turns is about 200 kB)."""
 UNDESIRABLE_ACTIVITY_NAMES = frozenset(a.value for a in UNDESIRABLE_ACTIVITY)
 
 
@@ -54,22 +53,11 @@ def sessions_folder(work: Path) -> Path:
     return work / "sessions"
 
 
-def read_log(path: Path) -> dict | None:
-    """A session log, or ``None`` if it is not one (too large, not JSON, not a session record)."""
-    try:
-        if path.stat().st_size > MAX_LOG_BYTES:
-            return None
-        record = json.loads(path.read_text(encoding="utf-8"))
-    except (OSError, ValueError):
-        return None
-    return record if isinstance(record, dict) and isinstance(record.get("turns"), list) else None
-
-
 def session_logs(work: Path, activity: str) -> dict[str, list[tuple[Path, dict]]]:
     """Resident -> their session logs of ``activity``, oldest first (the file names sort by time)."""
     found: dict[str, list[tuple[Path, dict]]] = {}
     folder = sessions_folder(work)
-    for path in sorted(folder.glob("*.json")) if folder.is_dir() else []:
+    for path in sorted(p for p in folder.iterdir() if is_log(p)) if folder.is_dir() else []:
         record = read_log(path)
         if record is not None and isinstance(record.get("user"), str) and record.get("activity") == activity:
             found.setdefault(record["user"], []).append((path, record))

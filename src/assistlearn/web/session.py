@@ -34,8 +34,6 @@ from ..users import UserModel
 
 VETO_REWARD = float(UserModel.reward_table(1).min())
 """What a vetoed turn teaches the learner: the reward of entering an undesirable state (Table 5)."""
-LOG_PLACEHOLDER = '{"interrupted": true, "turns": []}\n'
-"""A session's log until ``run_session`` writes it: what a server killed before that leaves."""
 IDLE_HOURS = 4
 """A session nobody clicks in for this long is stopped (its completed turns are kept)."""
 WHY = {
@@ -142,7 +140,8 @@ class LiveSession:
         try:
             with robot:
                 self.record = run_session(workspace, self.resident, user, held, seed=seed, max_turns=max_turns,
-                                          log=self.log, on_turn=self._turned, on_choice=self._proposed)
+                                          log=self.log, on_turn=self._turned, on_choice=self._proposed,
+                                          on_response=self._mark)
             self._set("finished")
         except SessionStopped:
             self._set("finished")
@@ -159,9 +158,11 @@ class LiveSession:
                                  choice.ids)
         self._set("proposed")
 
-    def _turned(self, turn: dict) -> None:
+    def _mark(self, turn: dict) -> None:
         if self._vetoed:
-            turn["vetoed"] = True  # the log's record of this turn (run_session writes it)
+            turn["vetoed"] = True  # in the log's record of this turn
+
+    def _turned(self, turn: dict) -> None:
         with self._changed:
             self.turns.append(turn)
             self._changed.notify_all()
