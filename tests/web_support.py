@@ -49,6 +49,15 @@ def fill_repository(db, n_demonstrators: int = 3, audio: Path | None = None):
     return db
 
 
+SESSION_FILES = (("scenario", "scenario.yaml"), ("skeleton", "skeleton.csv"), ("transcript", "transcript.txt"))
+"""The Teach form's fields and the files of a session folder (``session_support.make_session``) they send."""
+
+
+def upload_files(folder: Path) -> dict[str, tuple[str, bytes]]:
+    """The session ``folder``'s files as the Teach page's form sends them, by field."""
+    return {field: (name, (folder / name).read_bytes()) for field, name in SESSION_FILES}
+
+
 def config(db: Path, **options) -> WebConfig:
     """Settings for a test: sign-in waits short enough to test, long enough to see."""
     options.setdefault("throttle", Throttle(free=2, base=60.0))

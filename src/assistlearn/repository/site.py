@@ -24,7 +24,7 @@ from sqlalchemy import Boolean, CheckConstraint, DateTime, ForeignKey, Integer, 
 from sqlalchemy.orm import Mapped, Session, mapped_column
 
 from ..errors import UsageError
-from .models import Base
+from .models import Base, UtteranceRow
 from .queries import MAX_NAME
 from .store import Repository, _now, _utc
 
@@ -151,13 +151,23 @@ def record_change(repo: Repository, who: str, action: str, target: str, detail: 
         pass
 
 
-def audit_log(repo: Repository, *, limit: int = 200, target: str | None = None) -> list[AuditEntry]:
-    """The newest ``limit`` audit entries (of one ``target``, if given), newest first."""
+def audit_log(repo: Repository, *, limit: int | None = 200, target: str | None = None,
+              action: str | None = None) -> list[AuditEntry]:
+    """The newest ``limit`` audit entries (all with ``None``; of one ``target`` and one ``action``, if
+    given), newest first."""
     query = select(AuditRow).order_by(AuditRow.id.desc()).limit(limit)
     if target is not None:
         query = query.where(AuditRow.target == target)
+    if action is not None:
+        query = query.where(AuditRow.action == action)
     with repo._transaction("query") as s:
         return [AuditEntry(r.id, _utc(r.at), r.who, r.action, r.target, json.loads(r.detail)) for r in s.scalars(query)]
+
+
+def recording_files(repo: Repository) -> set[str]:
+    """The recordings the repository's utterances name (``Utterance.audio``): files someone keeps."""
+    with repo._transaction("query") as s:
+        return set(s.scalars(select(UtteranceRow.audio).where(UtteranceRow.audio.is_not(None))))
 
 
 def add_account(repo: Repository, name: str, role: str, password_hash: str, *, who: str) -> Account:

@@ -25,6 +25,7 @@ from ..repository import Repository
 from . import admin as admin_pages, coverage, demos, live, residents, security, study, teach
 from .config import WebConfig
 from .pages import Site, protected, site
+from .pending import PendingUploads, orphans
 from .security import SAFE_METHODS, BodyLimit, Forbidden, NotSignedIn, check_csrf
 from .study_jobs import JobStore
 
@@ -93,7 +94,10 @@ def create_app(config: WebConfig) -> FastAPI:
         repo.close()
 
     app = FastAPI(title="assistlearn", docs_url=None, redoc_url=None, openapi_url=None, lifespan=lifespan)
-    app.state.site = Site(config, repo, load_activity(config.activity), work, templates, JobStore(work / "studies"))
+    uploads = PendingUploads(work / "uploads", work / "recordings")
+    uploads.orphans = orphans(uploads, repo)
+    app.state.site = Site(config, repo, load_activity(config.activity), work, templates, JobStore(work / "studies"),
+                          uploads)
     app.add_middleware(SessionMiddleware, secret_key=config.secret, session_cookie="assistlearn_session",
                        max_age=SESSION_HOURS * 3600, same_site="strict", https_only=config.secure_cookies)
     app.add_middleware(BodyLimit, limit=config.upload_limit)

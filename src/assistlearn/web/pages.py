@@ -17,6 +17,7 @@ from ..errors import UsageError
 from ..repository import Repository
 from ..repository.site import Account, account_hash
 from .config import WebConfig
+from .pending import PendingUploads
 from .security import Forbidden, NotSignedIn, check_csrf, csrf_token
 from .study_jobs import JobStore
 
@@ -32,9 +33,11 @@ class Site:
     templates: Jinja2Templates
     studies: JobStore
     """The study jobs, kept in the work folder's ``studies``."""
+    uploads: PendingUploads
+    """The uploaded recordings waiting for accept, redo or skip, kept in the work folder's ``uploads``."""
     jobs: dict[tuple[str, str], Any] = field(default_factory=dict)
     """What waits for a caregiver's clicks in this server's memory, by kind and id: running live
-    sessions, uploaded recordings not yet accepted, redone or skipped."""
+    sessions."""
 
     def page(self, request: Request, template: str, status_code: int = 200, **context: Any) -> HTMLResponse:
         """Render ``template`` with the signed-in account and the CSRF token."""
@@ -43,7 +46,7 @@ class Site:
         return self.templates.TemplateResponse(request, template, context, status_code=status_code)
 
     def job(self, kind: str, id: str, missing: str) -> Any:
-        """The job of ``kind`` (``"live"``, ``"teach"``) called ``id``; UsageError(``missing``) if none."""
+        """The job of ``kind`` (``"live"``) called ``id``; UsageError(``missing``) if none."""
         found = self.jobs.get((kind, id))
         if found is None:
             raise UsageError(missing)

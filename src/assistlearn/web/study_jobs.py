@@ -15,7 +15,6 @@ running; finished ones are read back from their records.
 
 from __future__ import annotations
 
-import json
 import re
 import secrets
 import time
@@ -28,6 +27,7 @@ from .._files import exclusive_lock, private_folder, write_json
 from ..demonstrations.study import StudyConfig
 from ..errors import InUseError
 from ..experiments.pipeline import PipelineConfig, run_pipeline
+from .records import read_record, scan
 
 STATUSES = ("running", "finished", "failed", "interrupted")
 """A job's status: ``interrupted`` is a job whose server stopped while it ran."""
@@ -35,7 +35,6 @@ JOB_ID = r"[0-9a-f]{12}"
 """A job's id: what names its record, lock and output folder (never a name from a request)."""
 SAVE_EVERY = 2.0
 """Seconds between two writes of a running job's progress."""
-MAX_RECORD_BYTES = 1_000_000
 
 
 def _now() -> str:
@@ -121,12 +120,7 @@ class JobStore:
         write_json(self._record(job.id), job.to_dict())
 
     def _read(self, path: Path) -> StudyJob | None:
-        try:
-            if path.stat().st_size > MAX_RECORD_BYTES:
-                return None
-            return StudyJob.from_dict(json.loads(path.read_text(encoding="utf-8")))
-        except (OSError, ValueError, TypeError):
-            return None
+        return read_record(path, StudyJob.from_dict)
 
     def get(self, job_id: str) -> StudyJob | None:
         """The job ``job_id`` (running here, or from its record), or ``None``; a job whose server died
@@ -150,13 +144,7 @@ class JobStore:
 
     def jobs(self) -> tuple[list[StudyJob], list[str]]:
         """Every job, newest first, and the names of the records that cannot be read."""
-        found, unreadable = [], []
-        for path in sorted(self.folder.glob("*.json")):
-            job = self.get(path.stem) if re.fullmatch(JOB_ID, path.stem) else None
-            if job is None:
-                unreadable.append(path.name)
-            else:
-                found.append(job)
+        found, unreadable = scan(self.folder, JOB_ID, self.get)
         found += [j for j in self.running.values() if j not in found and not self._record(j.id).exists()]
         return sorted(found, key=lambda j: j.started, reverse=True), unreadable
 

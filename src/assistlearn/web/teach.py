@@ -7,22 +7,18 @@ uploaded names are checked, never used as paths), which is then a session folder
 reads it, with the same checks and error messages. Accepting imports it with
 :func:`~assistlearn.labeling.import_labeled` in one transaction, as ``teach`` does, and
 the page says what the activity still lacks (:func:`~assistlearn.robot.teach.demonstration_gaps`).
-A redone or skipped recording's folder is deleted.
+A redone or skipped recording's folder is deleted. What waits for accept, redo or skip is a
+record in the work folder (:mod:`.pending`): a restarted server lists it again.
 """
 
 from __future__ import annotations
 
-import secrets
 import shutil
-from dataclasses import dataclass
-from pathlib import Path
 
 from fastapi import Depends, Request
 from fastapi.responses import FileResponse, HTMLResponse, RedirectResponse, Response
 from starlette.concurrency import run_in_threadpool
 
-from .._files import private_folder
-from ..demonstrations.record import Demonstration
 from ..errors import UsageError
 from ..ingest.recognize import make_recognizer
 from ..ingest.session import read_sessions
@@ -31,27 +27,20 @@ from ..repository.site import Account, record_change
 from ..robot.teach import demonstration_gaps
 from . import media
 from .pages import Site, protected, signed_in, site
+from .pending import ACCEPTED, PendingUpload
 from .uploads import checked_uploads, write_session
 
 router = protected("/teach")
-
-
-@dataclass
-class Pending:
-    """An uploaded recording waiting for the caregiver's accept, redo or skip."""
-
-    token: str
-    folder: Path
-    demo: Demonstration
-    account: str
 
 
 def _teach_page(request: Request, message: str | None = None, status_code: int = 200) -> HTMLResponse:
     s = site(request)
     missing = [f"{d.number}. {d.text}" for d in s.activity.demonstrations
                if not s.repo.count(activity=s.activity.name, behavior=d.behavior, usable=True, labeled=True)]
+    waiting, unreadable = s.uploads.all()
     return s.page(request, "teach.html", status_code, message=message, missing=missing,
-                  gaps=demonstration_gaps(s.activity, s.repo))
+                  gaps=demonstration_gaps(s.activity, s.repo), waiting=waiting, unreadable=unreadable,
+                  orphans=s.uploads.left_over())
 
 
 @router.get("", response_class=HTMLResponse)
@@ -59,8 +48,10 @@ def teach_page(request: Request) -> HTMLResponse:
     return _teach_page(request)
 
 
-def _ingest(s: Site, files: dict[str, tuple[str, bytes]]) -> tuple[Path, Demonstration]:
-    folder = private_folder(s.work / "recordings") / f"web-{secrets.token_hex(6)}"
+def _ingest(s: Site, files: dict[str, tuple[str, bytes]], account: str) -> PendingUpload:
+    """Ingest the uploaded files into a new folder and keep the upload's record; nothing is left
+    (no folder, no record) if any of it fails."""
+    folder = s.uploads.new_folder()
     try:
         folder.mkdir(mode=0o700)
         write_session(folder, files)
@@ -69,10 +60,12 @@ def _ingest(s: Site, files: dict[str, tuple[str, bytes]]) -> tuple[Path, Demonst
             said = transcripts_by_label(s.repo.demonstrations(activity=s.activity.name))
             recognizer = make_recognizer("pocketsphinx", s.activity, transcripts=said)
         [demo] = read_sessions(folder, s.activity, recognizer)
+        pending = PendingUpload.new(folder, demo, account)
+        s.uploads.save(pending)
     except BaseException:
         shutil.rmtree(folder, ignore_errors=True)
         raise
-    return folder, demo
+    return pending
 
 
 @router.post("", response_class=HTMLResponse)
@@ -80,14 +73,12 @@ async def upload(request: Request, account: Account = Depends(signed_in)) -> Res
     s = site(request)
     checked = checked_uploads(await request.form())
     files = {field: (name, await upload.read()) for field, (name, upload) in checked.items()}
-    folder, demo = await run_in_threadpool(_ingest, s, files)
-    token = secrets.token_urlsafe(12)
-    s.jobs[("teach", token)] = Pending(token, folder, demo, account.name)
-    return RedirectResponse(f"/teach/{token}", status_code=303)
+    pending = await run_in_threadpool(_ingest, s, files, account.name)
+    return RedirectResponse(f"/teach/{pending.token}", status_code=303)
 
 
-def _pending(request: Request, token: str) -> Pending:
-    return site(request).job("teach", token, "no such recording waiting (it was accepted, redone or skipped already)")
+def _pending(request: Request, token: str) -> PendingUpload:
+    return site(request).uploads.waiting(token)
 
 
 @router.get("/{token}", response_class=HTMLResponse)
@@ -105,17 +96,16 @@ def review_replay(request: Request, token: str) -> FileResponse:
 
 @router.get("/{token}/speech.wav")
 def review_speech(request: Request, token: str) -> Response:
-    path = media.speech(_pending(request, token).demo, site(request).cache("speech"), site(request).work / "recordings")
+    path = media.speech(_pending(request, token).demo, site(request).cache("speech"), site(request).uploads.recordings)
     return Response(status_code=404) if path is None else FileResponse(path, media_type="audio/wav")
 
 
 @router.post("/{token}/{choice}", response_class=HTMLResponse)
 def decide(request: Request, token: str, choice: str, account: Account = Depends(signed_in)) -> Response:
     s = site(request)
-    pending = _pending(request, token)
     if choice not in ("accept", "redo", "skip"):
         raise UsageError(f"answer accept, redo or skip, not {choice!r}")
-    del s.jobs[("teach", token)]
+    pending = s.uploads.take(token)  # of two answers at once, the second finds nothing waiting
     if choice != "accept":
         shutil.rmtree(pending.folder, ignore_errors=True)
         record_change(s.repo, account.name, f"teach.{choice}", pending.demo.id, {"behavior": pending.demo.behavior})
@@ -126,7 +116,8 @@ def decide(request: Request, token: str, choice: str, account: Account = Depends
     except BaseException:
         shutil.rmtree(pending.folder, ignore_errors=True)
         raise
-    record_change(s.repo, account.name, "teach.accept", labeled.id,
-                  {"behavior": labeled.behavior, "speech": labeled.speech_label and labeled.speech_label.value,
+    record_change(s.repo, account.name, ACCEPTED, labeled.id,
+                  {"recording": pending.folder.name, "behavior": labeled.behavior,
+                   "speech": labeled.speech_label and labeled.speech_label.value,
                    "movement": labeled.movement_label and labeled.movement_label.value})
     return RedirectResponse(f"/demos/{labeled.id}", status_code=303)

@@ -1,0 +1,179 @@
+"""Uploaded recordings waiting for a caregiver's accept, redo or skip, kept as records so that a
+server restart loses none.
+
+An upload is ingested into ``WORK/recordings/web-<hex>/`` (:mod:`.teach`); then its record,
+``WORK/uploads/<token>.json`` (0600, written atomically: :mod:`.records`), says which
+folder it is, who uploaded it and when, and holds the demonstration as it was ingested
+(what the caregiver saw and heard is what accepting imports, even if re-reading the folder
+would recognize its speech differently now). The first of accept, redo or skip to remove the
+record decides (:meth:`PendingUploads.take`); a second one finds no upload waiting.
+
+A record is data, never a path: its folder is only a name (:data:`FOLDER`) under
+``WORK/recordings``, its token must be its file's name, and a recording its
+demonstration names must lie in that folder; any other record is listed as unreadable
+and left as it is.
+
+A ``recordings/web-*`` folder that no record names, no utterance of the repository keeps a
+recording in and no ``teach.accept`` audit entry names is left by a server that stopped
+after ingesting it and before writing its record (or after taking the record and before
+deleting a redone or skipped folder): :func:`orphans` finds them when the server starts,
+and the teach page lists them (docs/web.md, "Teach": they are never removed automatically).
+"""
+
+from __future__ import annotations
+
+import re
+import secrets
+from dataclasses import dataclass, field
+from datetime import datetime, timezone
+from pathlib import Path
+from typing import Any
+
+from .._files import max_file_bytes, private_folder, write_json
+from ..demonstrations.record import Demonstration
+from ..errors import DemonstrationError, UsageError
+from ..repository import Repository
+from ..repository.site import audit_log, recording_files
+from .records import RecordError, read_record, scan
+
+TOKEN = r"[A-Za-z0-9_-]{16}"
+"""An upload's token (``secrets.token_urlsafe(12)``): what names its record and its page."""
+FOLDER = r"web-[0-9a-f]{12}"
+"""An upload's folder under ``WORK/recordings`` (never a path from a record: only this name)."""
+FIELDS = ("token", "folder", "account", "uploaded", "demonstration")
+"""A record's fields, all of them, and no other."""
+ACCEPTED = "teach.accept"
+"""The audit action of an accepted upload; its ``recording`` detail names the folder kept."""
+MISSING = "no such recording waiting (it was accepted, redone or skipped already)"
+
+
+def _now() -> str:
+    return datetime.now(timezone.utc).isoformat(timespec="seconds")
+
+
+@dataclass(frozen=True)
+class PendingUpload:
+    """An uploaded recording waiting for the caregiver's accept, redo or skip (its record's fields)."""
+
+    token: str
+    """What names its record and its page (:data:`TOKEN`)."""
+    folder: Path
+    """The session folder it was ingested into (``WORK/recordings/web-<hex>``)."""
+    demo: Demonstration
+    """The demonstration as ingested, unlabeled: what accepting imports."""
+    account: str
+    """Who uploaded it."""
+    uploaded: str = field(default_factory=_now)
+    """When, UTC, ISO 8601."""
+
+    @classmethod
+    def new(cls, folder: Path, demo: Demonstration, account: str) -> PendingUpload:
+        """A new upload of ``demo``, ingested into ``folder``, with a new token."""
+        return cls(secrets.token_urlsafe(12), folder, demo, account)
+
+    def to_dict(self) -> dict[str, Any]:
+        return {"token": self.token, "folder": self.folder.name, "account": self.account,
+                "uploaded": self.uploaded, "demonstration": self.demo.to_dict()}
+
+    @classmethod
+    def from_dict(cls, data: Any, recordings: Path, *, file: Path | None = None) -> PendingUpload:
+        """The upload of a record (:meth:`to_dict`), its folder in ``recordings``; RecordError naming
+        ``file`` and the field if it is not one."""
+
+        def fail(message: str, where: str | None = None) -> RecordError:
+            return RecordError(message, file=file, field=where)
+
+        if not isinstance(data, dict) or set(data) != set(FIELDS):
+            raise fail(f"expected an object with the fields {', '.join(FIELDS)}")
+        for key, pattern in (("token", TOKEN), ("folder", FOLDER)):
+            if not isinstance(data[key], str) or not re.fullmatch(pattern, data[key]):
+                raise fail(f"expected a name like {pattern}, got {str(data[key])[:40]!r}", key)
+        if not isinstance(data["account"], str) or not data["account"]:
+            raise fail("expected an account name", "account")
+        try:
+            if datetime.fromisoformat(data["uploaded"]).tzinfo is None:
+                raise ValueError
+        except (TypeError, ValueError):
+            raise fail(f"expected a UTC time in ISO 8601, got {str(data['uploaded'])[:40]!r}", "uploaded") from None
+        try:
+            demo = Demonstration.from_dict(data["demonstration"])
+        except DemonstrationError as exc:
+            raise fail(exc.message, f"demonstration.{exc.field}" if exc.field else "demonstration") from None
+        folder = recordings / data["folder"]
+        for i, u in enumerate(demo.utterances):
+            if u.audio is not None and not Path(u.audio).resolve().is_relative_to(folder.resolve()):
+                raise fail("names a recording outside its upload's folder", f"demonstration.utterances.{i}.audio")
+        return cls(data["token"], folder, demo, data["account"], data["uploaded"])
+
+
+class PendingUploads:
+    """The pending uploads of a work folder: their records in ``uploads``, their folders in ``recordings``."""
+
+    def __init__(self, uploads: Path, recordings: Path) -> None:
+        self.folder = private_folder(uploads)
+        self.recordings = Path(recordings).absolute()
+        """Absolute, so that the recordings the repository keeps are named wherever the server runs."""
+        self.orphans: list[str] = []
+        """The folders :func:`orphans` found when the server started (:meth:`left_over`)."""
+
+    def _record(self, token: str) -> Path:
+        return self.folder / f"{token}.json"
+
+    def new_folder(self) -> Path:
+        """A new upload folder's path under :attr:`recordings` (not yet made)."""
+        return private_folder(self.recordings) / f"web-{secrets.token_hex(6)}"
+
+    def save(self, upload: PendingUpload) -> None:
+        write_json(self._record(upload.token), upload.to_dict())
+
+    def get(self, token: str) -> PendingUpload | None:
+        """The upload ``token``, or ``None`` (no such record, or one that cannot be read)."""
+        if not re.fullmatch(TOKEN, token):
+            return None
+        path = self._record(token)
+        # A record holds the demonstration's frames: as large as the session it was read from.
+        found = read_record(path, lambda d: PendingUpload.from_dict(d, self.recordings, file=path), max_file_bytes())
+        return found if found is not None and found.token == token else None
+
+    def waiting(self, token: str) -> PendingUpload:
+        """The upload ``token``; UsageError if none waits."""
+        found = self.get(token)
+        if found is None:
+            raise UsageError(MISSING)
+        return found
+
+    def take(self, token: str) -> PendingUpload:
+        """The upload ``token``, its record removed: the caller decides it. UsageError if none waits,
+        or another request took it first (of two, only one removes the file)."""
+        upload = self.waiting(token)
+        try:
+            self._record(token).unlink()
+        except FileNotFoundError:
+            raise UsageError(MISSING) from None
+        return upload
+
+    def all(self) -> tuple[list[PendingUpload], list[str]]:
+        """Every pending upload, oldest first, and the names of the records that cannot be read."""
+        found, unreadable = scan(self.folder, TOKEN, self.get)
+        return sorted(found, key=lambda u: u.uploaded), unreadable
+
+    def left_over(self) -> list[str]:
+        """The :attr:`orphans` whose folders are still there (an admin may have removed some)."""
+        return [name for name in self.orphans if (self.recordings / name).is_dir()]
+
+
+def orphans(store: PendingUploads, repo: Repository) -> list[str]:
+    """The names of the upload folders in ``store.recordings`` that no record names, that hold no
+    recording an utterance of ``repo`` keeps and that no accepted upload's audit entry names: a
+    server stopped between ingesting them and writing their record (module docstring)."""
+    if not store.recordings.is_dir():
+        return []
+    root = store.recordings.resolve()
+    named = {u.folder.name for u in store.all()[0]}
+    named |= {str(e.detail.get("recording")) for e in audit_log(repo, limit=None, action=ACCEPTED)}
+    for kept in map(Path, recording_files(repo)):
+        path = kept.resolve()
+        if path.is_relative_to(root) and path != root:
+            named.add(path.relative_to(root).parts[0])
+    return sorted(p.name for p in store.recordings.iterdir()
+                  if re.fullmatch(FOLDER, p.name) and p.is_dir() and p.name not in named)
