@@ -19,7 +19,7 @@ from typer.main import get_command
 from assistlearn.cli import app
 from assistlearn.demonstrations.jsonl import read_jsonl
 from assistlearn.experiments.personalization import PAPER_USERS
-from cli_support import BAD_RECORDS, EPISODES, assert_ok, assert_user_error, bad_file, edit_line, run, snapshot
+from cli_support import BAD_RECORDS, EPISODES, RUNNER, assert_ok, assert_user_error, bad_file, edit_line, run, snapshot
 
 # -- fixtures --------------------------------------------------------------------------
 
@@ -102,6 +102,17 @@ def test_help(path: tuple[str, ...], command) -> None:
                 assert opt in result.stdout, opt
     for name in getattr(command, "commands", {}):
         assert name in result.stdout
+
+
+@pytest.mark.parametrize("path", [p for p, _ in COMMANDS], ids=[" ".join(p) or "assistlearn" for p, _ in COMMANDS])
+def test_help_fits_80_columns_with_no_word_cut(path: tuple[str, ...]) -> None:
+    # At 80 columns rich cuts a word wider than its column with an ellipsis ("postgresql+psyco…"):
+    # every word of every help text fits the narrowest column (assist's options, 19 characters).
+    result = RUNNER.invoke(app, [*path, "--help"], prog_name="assistlearn", env={"COLUMNS": "80"})
+    assert_ok(result)
+    lines = result.stdout.splitlines()
+    assert max(map(len, lines)) <= 80
+    assert [line for line in lines if "\u2026" in line] == []
 
 
 # -- 5. bad input: one line naming the file, status 2, the repository unchanged ----------

@@ -94,7 +94,9 @@ DEFAULT_DB = "behaviors.db"
 DB_VARIABLE = "ASSISTLEARN_DB"
 
 
-DB_HELP = "Repository: an SQLite file or a database URL (postgresql+psycopg://user@host/db)."
+DB_HELP = "Repository: an SQLite file or a SQLAlchemy database URL (a postgresql+psycopg URL for PostgreSQL)."
+"""No word of it may be wider than the narrowest help column at 80 columns (``assist``'s, 19
+characters): rich cuts a longer word with an ellipsis (a whole URL example did)."""
 
 
 def db_option(default: str | None = DEFAULT_DB, help: str = DB_HELP, *aliases: str):

@@ -15,7 +15,7 @@ LEARNER_HELP = "pooled (pooled Bayesian evidence; the default learner), shared (
 
 PROPOSER_HELP = (
     "Candidates of LfD+RL: 'oracle' (the activity's ground truth; method oracle_rl) or a saved CART "
-    "(.skops, e.g. out/study/models/cart.skops; method lfd_rl)."
+    "(.skops, e.g. the study's models/cart.skops; method lfd_rl)."
 )
 
 
