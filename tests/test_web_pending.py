@@ -1,6 +1,7 @@
 """Uploads waiting for accept, redo or skip (web/pending.py): a record's exact round trip, records that
 are not one (garbage, hostile, too large, another upload's token) listed as unreadable and never used
-as a path, the first answer winning, and the orphan folders a stopped server leaves."""
+as a path, the first answer winning (and one that raises leaving the upload waiting), the records of
+uploads accepted by a server killed before removing them, and the orphan folders a stopped server leaves."""
 
 from __future__ import annotations
 
@@ -16,10 +17,11 @@ from starlette.testclient import TestClient
 
 from assistlearn.errors import UsageError
 from assistlearn.ingest.session import read_sessions
+from assistlearn.labeling import import_labeled
 from assistlearn.repository import Repository
 from assistlearn.repository.site import record_change
 from assistlearn.web import create_app
-from assistlearn.web.pending import ACCEPTED, PendingUpload, PendingUploads, orphans
+from assistlearn.web.pending import ACCEPTED, NotWaiting, PendingUpload, PendingUploads, orphans
 from web_support import build_repository, config, sign_in, upload_files
 
 TOKEN = "AbCdEfGhIjKlMn_-"
@@ -57,12 +59,38 @@ def test_a_record_reads_back_exactly_what_was_ingested(store, tea, spoken):
     assert store.all() == ([back], [])
 
 
+def _take(store, token):
+    with store.take(token) as upload:
+        return upload
+
+
 def test_take_removes_the_record_and_a_second_take_finds_nothing(store, tea):
     upload = _upload(store, tea)
-    assert store.take(TOKEN) == upload and not (store.folder / f"{TOKEN}.json").exists()
-    with pytest.raises(UsageError, match="no such recording waiting"):
-        store.take(TOKEN)
-    assert store.all() == ([], [])
+    assert _take(store, TOKEN) == upload and not (store.folder / f"{TOKEN}.json").exists()
+    with pytest.raises(NotWaiting, match="no such recording waiting"):
+        _take(store, TOKEN)
+    assert store.all() == ([], []) and not any((store.folder / ".locks").iterdir())
+
+
+def test_an_answer_that_raises_leaves_the_upload_waiting_and_one_meanwhile_is_refused(store, tea):
+    upload = _upload(store, tea)
+    record = (store.folder / f"{TOKEN}.json").read_bytes()
+    meanwhile = []
+
+    def another_request() -> None:
+        try:
+            meanwhile.append(_take(store, TOKEN))
+        except NotWaiting as exc:
+            meanwhile.append(str(exc))
+
+    with pytest.raises(RuntimeError, match="a bug of ours"), store.take(TOKEN):
+        thread = threading.Thread(target=another_request)
+        thread.start()
+        thread.join()
+        raise RuntimeError("a bug of ours")
+    assert len(meanwhile) == 1 and "being answered already" in meanwhile[0]
+    assert (store.folder / f"{TOKEN}.json").read_bytes() == record and store.all() == ([upload], [])
+    assert _take(store, TOKEN) == upload
 
 
 def test_of_answers_at_once_exactly_one_takes_the_upload(store, tea):
@@ -72,7 +100,7 @@ def test_of_answers_at_once_exactly_one_takes_the_upload(store, tea):
     def answer() -> None:
         start.wait()
         try:
-            outcomes.append(store.take(TOKEN).token)
+            outcomes.append(_take(store, TOKEN).token)
         except UsageError:
             outcomes.append("refused")
 
@@ -132,7 +160,7 @@ def _assert_unreadable(store, record):
     assert store.all() == ([], [record.name])
     assert store.get(record.stem) is None
     with pytest.raises(UsageError):
-        store.take(record.stem)
+        _take(store, record.stem)
     assert os.path.lexists(record)
     if before is not None:
         assert record.read_bytes() == before
@@ -168,7 +196,7 @@ def test_a_record_name_that_is_no_token_is_unreadable_and_never_a_path(store, te
     for token in ("not-a-token", "../uploads/" + TOKEN, ""):
         assert store.get(token) is None
         with pytest.raises(UsageError):
-            store.take(token)
+            _take(store, token)
 
 
 def test_the_app_never_deletes_a_folder_a_record_names_as_a_path(tmp_path, tea):
@@ -256,3 +284,18 @@ def test_an_upload_whose_record_cannot_be_written_leaves_nothing(tmp_path, monke
     recordings = tmp_path / "site" / "recordings"
     assert not recordings.exists() or not any(recordings.iterdir())
     assert not any((tmp_path / "site" / "uploads").iterdir())
+
+
+def test_a_record_of_an_upload_the_audit_log_says_was_accepted_is_removed_at_start(tmp_path, tea):
+    db = build_repository(tmp_path / "site")
+    store = PendingUploads(tmp_path / "site" / "uploads", tmp_path / "site" / "recordings")
+    accepted = _upload(store, tea, "web-000000000001")
+    waiting = _upload(store, tea, "web-000000000002", token=OTHER)
+    with Repository(db) as repo:  # a server killed after the accept's commit, before removing its record
+        import_labeled(repo, [accepted.demo], activity=tea)
+        record_change(repo, "cara", ACCEPTED, accepted.demo.id, {"recording": accepted.folder.name})
+    with TestClient(create_app(config(db))) as client:
+        sign_in(client)
+        page = client.get("/teach").text
+        assert f'href="/teach/{OTHER}"' in page and f'href="/teach/{TOKEN}"' not in page and 'id="orphans"' not in page
+    assert store.all() == ([waiting], []) and accepted.folder.is_dir()

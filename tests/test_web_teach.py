@@ -1,9 +1,12 @@
-"""Teaching by upload over a real repository: ingest, replay, accept (one transaction, audited), redo and
-skip; foreign file names and uploads over the limit are refused with nothing written."""
+"""Teaching by upload over a real repository: ingest, replay, accept (one transaction with its audit entry),
+redo and skip; an answer the repository refuses or cannot take (busy), or a bug, leaves the upload waiting;
+foreign file names and uploads over the limit are refused with nothing written."""
 
 from __future__ import annotations
 
+import sqlite3
 import zipfile
+from pathlib import Path
 
 import pytest
 from audio_support import synthesize
@@ -11,9 +14,12 @@ from session_support import EXAMPLE_BAG, make_bag_session, make_session
 from starlette.testclient import TestClient
 
 from assistlearn.ingest.session import read_session
+from assistlearn.labeling import import_labeled
 from assistlearn.repository import Repository
+from assistlearn.repository import site as site_tables
+from assistlearn.repository.review import delete_demonstration
 from assistlearn.repository.site import audit_log
-from assistlearn.web import create_app
+from assistlearn.web import create_app, teach
 from web_support import build_repository, config, sign_in
 
 
@@ -81,6 +87,108 @@ def test_redo_and_skip_keep_nothing(db, session):
     with Repository(db) as repo:
         assert not repo.demonstrations(demonstrator="drecorded")
         assert [e.action for e in audit_log(repo, target="kettle-web-1")] == ["teach.skip", "teach.redo"]
+
+
+def _waiting(client, csrf, session) -> tuple[str, Path, Path]:
+    """Upload ``session``: its review page's address, its record and its folder."""
+    uploaded = client.post("/teach", data={"csrf": csrf}, files=_files(session), follow_redirects=False)
+    review = uploaded.headers["location"]
+    token, uploads = review.rsplit("/", 1)[1], client.app.state.site.uploads
+    return review, uploads.folder / f"{token}.json", uploads.get(token).folder
+
+
+def _still_waiting(client, review, record, folder):
+    """The upload is still listed, its replay still shown, its record and folder as they were."""
+    assert record.is_file() and folder.is_dir()
+    assert f'<a href="{review}">kettle-web-1</a>' in client.get("/teach").text
+    assert "kettle-web-1" in client.get(review).text
+
+
+def _one_line(response) -> str:
+    return " ".join(response.text.split())
+
+
+def test_an_accept_the_repository_refuses_keeps_the_upload_waiting_to_accept_again(db, session, tea):
+    with Repository(db) as repo:
+        import_labeled(repo, [read_session(session, tea)], activity=tea, source="imported before")
+    with TestClient(create_app(config(db))) as client:
+        csrf = sign_in(client)
+        review, record, folder = _waiting(client, csrf, session)
+        refused = client.post(f"{review}/accept", data={"csrf": csrf})
+        assert refused.status_code == 400 and "kettle-web-1 was not accepted and still waits" in _one_line(refused)
+        assert "id is already in the repository" in refused.text and f'href="{review}"' in refused.text
+        _still_waiting(client, review, record, folder)
+        with Repository(db) as repo:
+            delete_demonstration(repo, "kettle-web-1", who="ada")  # the cause removed
+        accepted = client.post(f"{review}/accept", data={"csrf": csrf}, follow_redirects=False)
+        assert accepted.headers["location"] == "/demos/kettle-web-1"
+    assert not record.exists() and folder.is_dir()
+    with Repository(db) as repo:
+        entry = audit_log(repo, target="kettle-web-1")[0]
+        assert repo.count(demonstrator="drecorded") == 1
+    assert entry.action == "teach.accept" and entry.detail["recording"] == folder.name
+
+
+@pytest.mark.parametrize("choice", ["accept", "skip"])
+def test_an_answer_while_the_repository_is_busy_keeps_the_upload_waiting(db, session, monkeypatch, choice):
+    monkeypatch.setenv("ASSISTLEARN_DB_TIMEOUT", "0.2")
+    with TestClient(create_app(config(db))) as client:
+        csrf = sign_in(client)
+        review, record, folder = _waiting(client, csrf, session)
+        other = sqlite3.connect(db, isolation_level=None)
+        other.execute("BEGIN IMMEDIATE")  # another process writing: the repository is locked
+        try:
+            refused = client.post(f"{review}/{choice}", data={"csrf": csrf})
+            assert refused.status_code == 400 and "in use by another process" in refused.text
+            assert f"kettle-web-1 was not {teach.ANSWERS[choice]} and still waits" in _one_line(refused)
+            _still_waiting(client, review, record, folder)
+        finally:
+            other.rollback()
+            other.close()
+        assert client.post(f"{review}/{choice}", data={"csrf": csrf}, follow_redirects=False).status_code in (200, 303)
+    assert not record.exists() and folder.is_dir() == (choice == "accept")
+    with Repository(db) as repo:
+        assert [e.action for e in audit_log(repo, target="kettle-web-1")] == [f"teach.{choice}"]
+
+
+def test_a_bug_in_accepting_leaves_the_upload_waiting(db, session, monkeypatch):
+    with TestClient(create_app(config(db)), raise_server_exceptions=False) as client:
+        csrf = sign_in(client)
+        review, record, folder = _waiting(client, csrf, session)
+        with monkeypatch.context() as patched:
+            patched.setattr(teach, "import_labeled", lambda *a, **k: 1 / 0)
+            assert client.post(f"{review}/accept", data={"csrf": csrf}).status_code == 500
+        _still_waiting(client, review, record, folder)
+        assert client.post(f"{review}/accept", data={"csrf": csrf}, follow_redirects=False).status_code == 303
+
+
+def test_an_accept_and_its_audit_entry_are_one_transaction(db, session, monkeypatch):
+    def no_entry(**_):
+        raise RuntimeError("the audit entry cannot be written")
+
+    with TestClient(create_app(config(db)), raise_server_exceptions=False) as client:
+        csrf = sign_in(client)
+        review, record, folder = _waiting(client, csrf, session)
+        with monkeypatch.context() as patched:
+            patched.setattr(site_tables, "AuditRow", no_entry)
+            assert client.post(f"{review}/accept", data={"csrf": csrf}).status_code == 500
+        with Repository(db) as repo:
+            assert not repo.count(demonstrator="drecorded")  # the import was rolled back with the entry
+        _still_waiting(client, review, record, folder)
+        assert client.post(f"{review}/accept", data={"csrf": csrf}, follow_redirects=False).status_code == 303
+
+
+def test_repository_calls_inside_an_audited_block_are_its_transaction(db, session, tea):
+    demo = read_session(session, tea)
+    with Repository(db) as repo:
+        with pytest.raises(RuntimeError), site_tables.audited(repo, "cara", "x.test", demo.id, {}):
+            import_labeled(repo, [demo], activity=tea)
+            assert repo.count(demonstrator="drecorded") == 1  # seen inside the transaction
+            raise RuntimeError("after the import")
+        assert not repo.count(demonstrator="drecorded") and not audit_log(repo, target=demo.id)
+        with site_tables.audited(repo, "cara", "x.test", demo.id, {}):
+            import_labeled(repo, [demo], activity=tea)
+        assert repo.count(demonstrator="drecorded") == 1 and [e.action for e in audit_log(repo, target=demo.id)] == ["x.test"]
 
 
 def test_a_bad_session_shows_the_ingest_error(db, session):

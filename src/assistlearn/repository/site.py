@@ -138,7 +138,8 @@ def audited(repo: Repository, who: str, action: str, target: str, detail: dict[s
     """One transaction of ``repo`` that also writes the audit entry of the change it makes.
 
     The block may add to ``detail`` (old values it reads); the entry is written last,
-    so a change that fails leaves no entry.
+    so a change that fails leaves no entry. Calls of ``repo`` in the block (an import) are
+    part of the transaction (:mod:`.transactions`): committed with the entry, or not at all.
     """
     with repo._transaction(action) as s:
         yield s

@@ -25,6 +25,7 @@ from ..states import MovementLabel, SpeechLabel
 from .models import DemonstrationRow, ImportBatch, JointFrame, ModelImport, ModelRow, Setting, UtteranceRow
 from .opening import open_engine, problem
 from .queries import chunked, demonstration_filters, load_demonstrations, record_rows, vocabulary_value
+from .transactions import session_in_transaction
 
 Filter = str | Iterable[str] | None
 """A query filter: one value, any of several, or ``None`` for no filtering."""
@@ -102,11 +103,12 @@ class Repository:
 
     @contextmanager
     def _transaction(self, action: str) -> Iterator[Session]:
-        """One transaction; database errors become a RepositoryError, anything raised rolls back."""
+        """One transaction; database errors become a RepositoryError, anything raised rolls back. Begun
+        inside another of this repository, it is part of that one (:mod:`.transactions`)."""
         if self._engine is None:
             raise self._fail("the repository is closed")
         try:
-            with Session(self._engine) as session, session.begin():
+            with session_in_transaction(self, self._engine) as session:
                 yield session
         except SQLAlchemyError as exc:
             raise self._fail(problem(exc, f"{action} failed")) from None

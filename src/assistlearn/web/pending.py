@@ -5,8 +5,16 @@ An upload is ingested into ``WORK/recordings/web-<hex>/`` (:mod:`.teach`); then 
 ``WORK/uploads/<token>.json`` (0600, written atomically: :mod:`.records`), says which
 folder it is, who uploaded it and when, and holds the demonstration as it was ingested
 (what the caregiver saw and heard is what accepting imports, even if re-reading the folder
-would recognize its speech differently now). The first of accept, redo or skip to remove the
-record decides (:meth:`PendingUploads.take`); a second one finds no upload waiting.
+would recognize its speech differently now). The first of accept, redo or skip to take the
+upload decides (:meth:`PendingUploads.take`): it holds the upload's lock
+(``WORK/uploads/.locks/<token>.lock``, a ``flock``, which dies with its process) while it
+imports or audits, and removes the record only once that has committed; a second answer
+meanwhile is refused, one after it finds no upload waiting. An answer that fails (the
+repository refuses the import, is busy or read-only), or a server killed in the middle,
+leaves the record as it was: the upload still waits. An accept is one transaction of the
+repository with its ``teach.accept`` audit entry, which names the folder; a server killed
+after that commit and before removing the record leaves a record the audit log says was
+accepted, which :func:`settle` removes when the server starts.
 
 A record is data, never a path: its folder is only a name (:data:`FOLDER`) under
 ``WORK/recordings``, its token must be its file's name, and a recording its
@@ -15,23 +23,26 @@ and left as it is.
 
 A ``recordings/web-*`` folder that no record names, no utterance of the repository keeps a
 recording in and no ``teach.accept`` audit entry names is left by a server that stopped
-after ingesting it and before writing its record (or after taking the record and before
-deleting a redone or skipped folder): :func:`orphans` finds them when the server starts,
+after ingesting it and before writing its record (or after removing the record of a redone or
+skipped upload and before deleting its folder): :func:`orphans` finds them when the server starts,
 and the teach page lists them (docs/web.md, "Teach": they are never removed automatically).
 """
 
 from __future__ import annotations
 
+import os
 import re
 import secrets
+from collections.abc import Iterator
+from contextlib import ExitStack, contextmanager
 from dataclasses import dataclass, field
 from datetime import datetime, timezone
 from pathlib import Path
 from typing import Any
 
-from .._files import max_file_bytes, private_folder, write_json
+from .._files import exclusive_lock, max_file_bytes, private_folder, write_json
 from ..demonstrations.record import Demonstration
-from ..errors import DemonstrationError, UsageError
+from ..errors import DemonstrationError, InUseError, UsageError
 from ..repository import Repository
 from ..repository.site import audit_log, recording_files
 from .records import RecordError, read_record, scan
@@ -45,6 +56,12 @@ FIELDS = ("token", "folder", "account", "uploaded", "demonstration")
 ACCEPTED = "teach.accept"
 """The audit action of an accepted upload; its ``recording`` detail names the folder kept."""
 MISSING = "no such recording waiting (it was accepted, redone or skipped already)"
+BUSY = "this recording is being answered already (another accept, redo or skip of it has not finished)"
+
+
+class NotWaiting(UsageError):
+    """No upload of this token waits for an answer: none was uploaded, it was answered already, or
+    another answer to it is under way."""
 
 
 def _now() -> str:
@@ -136,21 +153,35 @@ class PendingUploads:
         return found if found is not None and found.token == token else None
 
     def waiting(self, token: str) -> PendingUpload:
-        """The upload ``token``; UsageError if none waits."""
+        """The upload ``token``; NotWaiting if none waits."""
         found = self.get(token)
         if found is None:
-            raise UsageError(MISSING)
+            raise NotWaiting(MISSING)
         return found
 
-    def take(self, token: str) -> PendingUpload:
-        """The upload ``token``, its record removed: the caller decides it. UsageError if none waits,
-        or another request took it first (of two, only one removes the file)."""
-        upload = self.waiting(token)
-        try:
-            self._record(token).unlink()
-        except FileNotFoundError:
-            raise UsageError(MISSING) from None
-        return upload
+    @contextmanager
+    def take(self, token: str) -> Iterator[PendingUpload]:
+        """The upload ``token`` for the block to answer, holding its lock: when the block ends its
+        record is removed, and if the block raises it is left as it was (the upload still waits).
+
+        NotWaiting if none waits, or another answer holds it (of answers at once, one decides).
+        The lock file is removed with the record (one who opens it afterwards finds no record)."""
+        record, lock = self._record(token), self.folder / ".locks" / f"{token}.lock"
+        if not re.fullmatch(TOKEN, token) or not record.is_file():
+            raise NotWaiting(MISSING)
+        with ExitStack() as held:
+            try:
+                held.enter_context(exclusive_lock(lock, f"upload {token}"))
+            except InUseError:
+                raise NotWaiting(BUSY) from None
+            upload = self.get(token)  # read again under the lock: an answer before it may have decided
+            if upload is None:
+                if not os.path.lexists(record):
+                    lock.unlink(missing_ok=True)
+                raise NotWaiting(MISSING)
+            yield upload
+            record.unlink(missing_ok=True)
+            lock.unlink(missing_ok=True)
 
     def all(self) -> tuple[list[PendingUpload], list[str]]:
         """Every pending upload, oldest first, and the names of the records that cannot be read."""
@@ -162,15 +193,40 @@ class PendingUploads:
         return [name for name in self.orphans if (self.recordings / name).is_dir()]
 
 
+def accepted_folders(repo: Repository) -> set[str]:
+    """The folders the ``teach.accept`` audit entries of ``repo`` name: the accepted uploads'."""
+    return {str(e.detail.get("recording")) for e in audit_log(repo, limit=None, action=ACCEPTED)}
+
+
+def settle(store: PendingUploads, repo: Repository, accepted: set[str] | None = None) -> list[str]:
+    """Remove the records of the uploads whose folder an accepted upload's audit entry of ``repo``
+    names (``accepted``, if the caller read them: :func:`accepted_folders`): a server stopped after
+    the accept committed and before it removed the record. Their tokens; one that another answer
+    holds is left to it."""
+    accepted = accepted_folders(repo) if accepted is None else accepted
+    settled = []
+    for upload in store.all()[0]:
+        if upload.folder.name in accepted:
+            try:
+                with store.take(upload.token):
+                    settled.append(upload.token)
+            except NotWaiting:
+                pass
+    return settled
+
+
 def orphans(store: PendingUploads, repo: Repository) -> list[str]:
     """The names of the upload folders in ``store.recordings`` that no record names, that hold no
     recording an utterance of ``repo`` keeps and that no accepted upload's audit entry names: a
-    server stopped between ingesting them and writing their record (module docstring)."""
+    server stopped between ingesting them and writing their record (module docstring).
+
+    Called when the server starts, it first removes the records of accepted uploads (:func:`settle`)."""
+    accepted = accepted_folders(repo)
+    settle(store, repo, accepted)
     if not store.recordings.is_dir():
         return []
     root = store.recordings.resolve()
-    named = {u.folder.name for u in store.all()[0]}
-    named |= {str(e.detail.get("recording")) for e in audit_log(repo, limit=None, action=ACCEPTED)}
+    named = {u.folder.name for u in store.all()[0]} | accepted
     for kept in map(Path, recording_files(repo)):
         path = kept.resolve()
         if path.is_relative_to(root) and path != root:

@@ -5,10 +5,12 @@ The files go into a new private folder under names chosen here (``scenario.yaml`
 uploaded names are checked, never used as paths), which is then a session folder as
 ``ingest session`` reads it: :func:`~assistlearn.ingest.session.read_sessions`
 reads it, with the same checks and error messages. Accepting imports it with
-:func:`~assistlearn.labeling.import_labeled` in one transaction, as ``teach`` does, and
-the page says what the activity still lacks (:func:`~assistlearn.robot.teach.demonstration_gaps`).
-A redone or skipped recording's folder is deleted. What waits for accept, redo or skip is a
-record in the work folder (:mod:`.pending`): a restarted server lists it again.
+:func:`~assistlearn.labeling.import_labeled`, as ``teach`` does, in one transaction with its
+audit entry, and the page says what the activity still lacks
+(:func:`~assistlearn.robot.teach.demonstration_gaps`). A redone or skipped recording's folder
+is deleted. What waits for accept, redo or skip is a record in the work folder
+(:mod:`.pending`): a restarted server lists it again, and an answer that fails leaves it
+waiting (the page says why in one line).
 """
 
 from __future__ import annotations
@@ -19,18 +21,21 @@ from fastapi import Depends, Request
 from fastapi.responses import FileResponse, HTMLResponse, RedirectResponse, Response
 from starlette.concurrency import run_in_threadpool
 
-from ..errors import UsageError
+from ..demonstrations.record import Demonstration
+from ..errors import AssistlearnError, UsageError
 from ..ingest.recognize import make_recognizer
 from ..ingest.session import read_sessions
 from ..labeling import import_labeled, transcripts_by_label
-from ..repository.site import Account, record_change
+from ..repository.site import Account, audited, record_change
 from ..robot.teach import demonstration_gaps
 from . import media
 from .pages import Site, protected, signed_in, site
-from .pending import ACCEPTED, PendingUpload
+from .pending import ACCEPTED, NotWaiting, PendingUpload
 from .uploads import checked_uploads, write_session
 
 router = protected("/teach")
+ANSWERS = {"accept": "accepted", "redo": "redone", "skip": "skipped"}
+"""A caregiver's answers to an upload, and what each makes of it."""
 
 
 def _teach_page(request: Request, message: str | None = None, status_code: int = 200) -> HTMLResponse:
@@ -100,24 +105,39 @@ def review_speech(request: Request, token: str) -> Response:
     return Response(status_code=404) if path is None else FileResponse(path, media_type="audio/wav")
 
 
+def _accept(s: Site, pending: PendingUpload, who: str) -> Demonstration:
+    """Import the upload's demonstration, labeled, and write its audit entry (naming its folder, which
+    is kept) in one transaction of the repository: both are committed, or neither is."""
+    detail = {"recording": pending.folder.name, "behavior": pending.demo.behavior}
+    with audited(s.repo, who, ACCEPTED, pending.demo.id, detail):
+        [labeled], _ = import_labeled(s.repo, [pending.demo], activity=s.activity, source=f"web upload by {who}")
+        detail.update(speech=labeled.speech_label and labeled.speech_label.value,
+                      movement=labeled.movement_label and labeled.movement_label.value)
+    return labeled
+
+
 @router.post("/{token}/{choice}", response_class=HTMLResponse)
 def decide(request: Request, token: str, choice: str, account: Account = Depends(signed_in)) -> Response:
     s = site(request)
-    if choice not in ("accept", "redo", "skip"):
+    if choice not in ANSWERS:
         raise UsageError(f"answer accept, redo or skip, not {choice!r}")
-    pending = s.uploads.take(token)  # of two answers at once, the second finds nothing waiting
-    if choice != "accept":
-        shutil.rmtree(pending.folder, ignore_errors=True)
-        record_change(s.repo, account.name, f"teach.{choice}", pending.demo.id, {"behavior": pending.demo.behavior})
-        told = ("upload another recording of this behavior" if choice == "redo" else "skipped")
-        return _teach_page(request, f"{pending.demo.id}: {told}.")
     try:
-        [labeled], _ = import_labeled(s.repo, [pending.demo], activity=s.activity, source=f"web upload by {account.name}")
-    except BaseException:
-        shutil.rmtree(pending.folder, ignore_errors=True)
+        # The first answer decides: one at the same time is refused, one after it finds nothing waiting.
+        # The record is removed only when the block has committed; if it raises, the upload still waits.
+        with s.uploads.take(token) as pending:
+            if choice == "accept":
+                labeled = _accept(s, pending, account.name)
+            else:
+                record_change(s.repo, account.name, f"teach.{choice}", pending.demo.id,
+                              {"recording": pending.folder.name, "behavior": pending.demo.behavior})
+    except NotWaiting:
         raise
-    record_change(s.repo, account.name, ACCEPTED, labeled.id,
-                  {"recording": pending.folder.name, "behavior": labeled.behavior,
-                   "speech": labeled.speech_label and labeled.speech_label.value,
-                   "movement": labeled.movement_label and labeled.movement_label.value})
-    return RedirectResponse(f"/demos/{labeled.id}", status_code=303)
+    except AssistlearnError as exc:  # the repository refused it (the id is taken, it is busy or read-only)
+        error = " ".join(str(exc).split())
+        return _teach_page(request, f"{pending.demo.id} was not {ANSWERS[choice]} and still waits "
+                                    f"(answer again, or redo or skip it): {error}", 400)
+    if choice == "accept":
+        return RedirectResponse(f"/demos/{labeled.id}", status_code=303)
+    shutil.rmtree(pending.folder, ignore_errors=True)
+    told = ("upload another recording of this behavior" if choice == "redo" else "skipped")
+    return _teach_page(request, f"{pending.demo.id}: {told}.")
