@@ -128,7 +128,7 @@ def test_the_console_robot_never_prints_control_characters():
     from assistlearn.robot.backends import make_robot
 
     stream = io.StringIO()
-    make_robot("console", stream=stream)._line(0.0, "[say] Fill \x1b[2Jthe kettle\r\x07 \ud800 thé")
+    make_robot("console", stream=stream)._line(0.0, "say", "Fill \x1b[2Jthe kettle\r\x07 \ud800 thé")
     out = stream.getvalue()
     assert out == "[say] Fill \\x1b[2Jthe kettle\\r\\x07 \\ud800 thé\n"
     assert not any(ord(c) < 32 for c in out[:-1])

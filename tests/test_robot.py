@@ -213,9 +213,38 @@ def test_console_says_when_a_gesture_is_slowed_and_timestamps():
     fast = np.zeros((7, 6))
     fast[:, 3] = np.linspace(0.0, 1.5, 7)
     robot.play(fast, RATE, speech=[(0.1, "Look.")])
-    first, second = out.getvalue().splitlines()
-    assert first.startswith("  0.00 s [arms] 24 frames over 0.8 s, peak right shoulder 1.5 rad (was 0.2 s: slowed to")
+    first, wrapped, second = out.getvalue().splitlines()
+    # 90 characters on one line: wrapped at 80 (a StringIO is no terminal), under the text after [arms].
+    assert first == "  0.00 s [arms] 24 frames over 0.8 s, peak right shoulder 1.5 rad (was 0.2 s:"
+    assert wrapped == " " * 16 + "slowed to 2 rad/s)"
     assert second == "  0.38 s [say] Look."  # with the pose of 0.1 s: all steps slowed alike, x23/6
+
+
+def test_console_wraps_at_the_width_under_the_tag_words_whole(monkeypatch):
+    said = "Can you fill the kettle now? It is on the counter, next to the sink, under-the-window side."
+    out = io.StringIO()
+    robot = make_robot("console", stream=out, width=40)
+    robot.say(said)
+    robot.show("x" * 50)  # longer than a line: overflows it whole, never cut
+    lines = out.getvalue().splitlines()
+    say = lines[:-1]
+    assert say[0].startswith("[say] Can you")
+    assert all(line.startswith(" " * 6) and line[6] != " " for line in say[1:])  # under the words, not the tag
+    assert all(len(line) <= 40 for line in say) and len(say) == 3
+    assert " ".join(line.strip() for line in say) == "[say] " + said  # the same words, none split
+    assert lines[-1] == "[tablet] " + "x" * 50
+    out = io.StringIO()
+    make_robot("console", stream=out, width=20).say("Pour in 250 ml.")  # "250" fits line 1, not "250 ml."
+    assert out.getvalue().splitlines() == ["[say] Pour in", "      250 ml."]  # a number keeps its unit
+    # Without a width: COLUMNS when set (as in a terminal), else 80 for a stream that is no terminal.
+    monkeypatch.setenv("COLUMNS", "30")
+    out = io.StringIO()
+    make_robot("console", stream=out).say(said)
+    assert max(map(len, out.getvalue().splitlines())) <= 30
+    monkeypatch.delenv("COLUMNS")
+    out = io.StringIO()
+    make_robot("console", stream=out).say(said)
+    assert out.getvalue().splitlines()[0] == "[say] " + said[:said.index(" under")]
 
 
 def test_audio_robot_writes_a_wav_per_utterance(tmp_path):

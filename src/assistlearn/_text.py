@@ -2,6 +2,9 @@
 
 from __future__ import annotations
 
+import re
+import textwrap
+
 
 def plural(n: int, word: str, many: str | None = None) -> str:
     """``"1 utterance"``, ``"2 utterances"``: ``n`` and ``word``, plural unless ``n`` is 1.
@@ -19,3 +22,18 @@ def printable(text: str, keep: str = "") -> str:
         ch if ch.isprintable() or ch in keep else ch.encode("unicode_escape", "backslashreplace").decode("ascii")
         for ch in text
     )
+
+
+class _Wrapper(textwrap.TextWrapper):
+    # Breaks at whitespace, except between a number and the word after it: "2 rad/s",
+    # "5.3 s", "162 frames" stay on one line.
+    wordsep_simple_re = re.compile(r"((?<!\d)\s+|\s+(?![\sA-Za-z]))")
+
+
+def hanging(text: str, width: int, indent: int, first: str = "") -> str:
+    """``first + text`` wrapped at ``width`` columns, the lines after the first indented
+    ``indent`` spaces (under a number, or under the text after a tag ``first``, which never
+    stands alone on its line). A word is never split (an id or a path longer than a line
+    overflows it whole), nor a number from its unit."""
+    return _Wrapper(width, initial_indent=first, subsequent_indent=" " * indent, break_long_words=False,
+                    break_on_hyphens=False).fill(text)

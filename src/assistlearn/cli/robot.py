@@ -8,7 +8,7 @@ from typing import Optional
 
 import typer
 
-from .._text import plural
+from .._text import hanging, plural
 from ._common import DB_HELP, app, console, db_option, err, robot_output, seed_option, user_errors
 
 MAX_TURNS = 10_000
@@ -140,8 +140,7 @@ def _assist(workspace, profile, act, robot: str, interactive: bool, seed: int, m
                 f"{r['functioning']}/{r['activity']} ({turn['reward']:+.1f})")
         # Wrapped under the turn's number at the terminal's width, ids and states never split;
         # the session log has every turn as one JSON line.
-        console.print(textwrap.fill(text, console.width, subsequent_indent=" " * 10, break_long_words=False,
-                                    break_on_hyphens=False), highlight=False, soft_wrap=True)
+        console.print(hanging(text, console.width, 10), highlight=False, soft_wrap=True)
 
     if not workspace.ready:  # said before the first question: the first session waits for it
         console.print(f"building the behavior repository and the CART in {workspace.folder} (the first session only) ...",

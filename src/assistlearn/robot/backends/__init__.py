@@ -53,7 +53,7 @@ def backend_class(name: str) -> type[Robot]:
 def make_robot(name: str, **options: Any) -> Robot:
     """A robot of backend ``name``, built with ``options``.
 
-    ``"console"``: ``stream``, ``timestamps``; ``"audio"``: ``out_dir``, ``voice``,
+    ``"console"``: ``stream``, ``timestamps``, ``width``; ``"audio"``: ``out_dir``, ``voice``,
     ``play``; ``"sim"``: ``path``, ``rate_hz``, ``linger``; ``"rosbag"``: ``path``,
     ``distro``, ``storage``, ``namespace``, ``start_time_ns``. All take
     ``max_velocity``, ``smooth_window`` and ``words_per_minute``.
