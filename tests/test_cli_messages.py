@@ -34,12 +34,20 @@ def test_a_missing_extra_is_one_line_with_the_install_command(module, tmp_path) 
     assert result.returncode == 2, result.stderr
     lines = result.stderr.strip().splitlines()
     assert len(lines) == 1, result.stderr
-    assert lines[0].startswith("error: ") and "[video]" in lines[0]  # mediapipe imports cv2: either names the extra
-    assert ".venv/bin/pip install -e '.[video]'" in lines[0]
+    assert lines[0].startswith("error: ") and "[video] extra" in lines[0]  # mediapipe imports cv2: either names it
+    assert lines[0].endswith(": .venv/bin/pip install -e '.[video]'")
+    assert len(lines[0]) <= 80, lines[0]  # read in an 80-column terminal
+
+
+@pytest.mark.parametrize("module", ["cv2", "mediapipe"])
+def test_a_missing_video_is_said_before_a_missing_extra(module, tmp_path) -> None:
+    result = _run_without(module, "ingest", "video", "clip.mp4", cwd=tmp_path)  # no such file, no extra
+    assert result.returncode == 2, result.stderr
+    assert result.stderr.strip() == "error: clip.mp4: no such file"
 
 
 def test_a_missing_core_dependency_names_the_reinstall(tmp_path) -> None:
-    with pytest.raises(MissingExtraError, match=r"install -e \. ") as info:
+    with pytest.raises(MissingExtraError, match=r"^testing needs assistlearn_no_such_module: \.venv/bin/pip install -e \.$") as info:
         require("assistlearn_no_such_module", None, "testing")
     assert isinstance(info.value, AssistlearnError) and isinstance(info.value, ImportError)
 

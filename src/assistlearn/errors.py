@@ -120,19 +120,21 @@ class UsageError(AssistlearnError, ValueError):
 
 class MissingExtraError(AssistlearnError, ImportError):
     """An optional dependency is not installed: one of an extra's (``video``), or one of the
-    dependencies imported only when a command needs it (``extra=None``: a broken install)."""
+    dependencies imported only when a command needs it (``extra=None``: a broken install).
+
+    The message fits an 80-column line with a short ``purpose`` (``"video pose"``):
+    ``video pose needs the [video] extra: .venv/bin/pip install -e '.[video]'``, the
+    command of a checkout (installed from a package index: ``pip install 'assistlearn[video]'``).
+    """
 
     def __init__(self, module: str, extra: str | None, purpose: str) -> None:
         self.module = module
         self.extra = extra
         if extra is None:
-            what, spec, package = "", ".", "assistlearn"
+            message = f"{purpose} needs {module}: .venv/bin/pip install -e ."
         else:
-            what, spec, package = f", from the optional extra [{extra}]", f"'.[{extra}]'", f"'assistlearn[{extra}]'"
-        super().__init__(
-            f"{purpose} needs {module}{what}: install it with .venv/bin/pip install -e {spec} "
-            f"in a checkout (pip install {package} otherwise)"
-        )
+            message = f"{purpose} needs the [{extra}] extra: .venv/bin/pip install -e '.[{extra}]'"
+        super().__init__(message)
 
 
 def require(module: str, extra: str | None, purpose: str) -> ModuleType:

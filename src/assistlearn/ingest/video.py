@@ -123,15 +123,22 @@ class VideoError(AssistlearnError):
 
 
 def _mediapipe() -> Any:
-    mp = require("mediapipe", "video", "pose from video")
+    mp = require("mediapipe", "video", "video pose")
     if not hasattr(mp, "solutions") or not hasattr(mp.solutions, "pose"):  # pragma: no cover
         version = getattr(mp, "__version__", "?")
-        raise MissingExtraError("mediapipe", "video", f"pose from video (this MediaPipe {version} has no mp.solutions.pose)")
+        raise MissingExtraError("mediapipe", "video", f"video pose (MediaPipe {version} has no mp.solutions.pose)")
     return mp
 
 
 def _cv2() -> Any:
-    return require("cv2", "video", "reading video files")
+    return require("cv2", "video", "video input")
+
+
+def _video_file(video_path: str | Path) -> Path:
+    path = Path(video_path)
+    if not path.is_file():
+        raise VideoError("no such file", file=path)
+    return path
 
 
 def _check_frame(frame: Any, index: int) -> np.ndarray:
@@ -312,10 +319,8 @@ def frames_to_skeleton_csv(
 
 def video_rate_hz(video_path: str | Path) -> float | None:
     """The frame rate a video file declares, or None if it declares none."""
+    path = _video_file(video_path)
     cv2 = _cv2()
-    path = Path(video_path)
-    if not path.is_file():
-        raise VideoError("no such file", file=path)
     capture = cv2.VideoCapture(str(path))
     try:
         if not capture.isOpened():
@@ -328,10 +333,8 @@ def video_rate_hz(video_path: str | Path) -> float | None:
 
 def read_video_frames(video_path: str | Path) -> Iterator[np.ndarray]:
     """The frames of a video file as RGB ``uint8`` arrays, decoded one at a time with OpenCV."""
+    path = _video_file(video_path)
     cv2 = _cv2()
-    path = Path(video_path)
-    if not path.is_file():
-        raise VideoError("no such file", file=path)
     capture = cv2.VideoCapture(str(path))
     if not capture.isOpened():
         capture.release()
@@ -362,7 +365,10 @@ def video_to_skeleton_csv(
     ``options`` go to :func:`pose_from_frames`. A video with no decodable frame
     is a :class:`VideoError`.
     """
-    _mediapipe()  # both extras' modules before the video is opened: a missing one is said first
+    # A missing file first (the cheapest mistake to fix), then both extras' modules before
+    # the video is opened.
+    _video_file(video_path)
+    _mediapipe()
     rate = rate_hz if rate_hz is not None else (video_rate_hz(video_path) or _DEFAULT_RATE_HZ)
     poses = frames_to_skeleton_csv(read_video_frames(video_path), csv_path, rate, **options)
     if poses.n_frames == 0:
