@@ -137,6 +137,17 @@ def test_the_readme_commands_run_on_the_examples(tmp_path, args) -> None:
     assert "usable ->" in done.stdout or "2 utterances ->" in done.stdout, done.stdout
 
 
+def test_every_file_a_readme_ingest_command_names_ships_in_examples() -> None:
+    import re
+
+    readme = (EXAMPLES.parent / "README.md").read_text(encoding="utf-8")
+    named = re.findall(r"^assistlearn ingest \w+ (\S+)", readme, re.MULTILINE)
+    assert len(named) >= 6, named
+    for name in named:  # a file of the user's own is a name in capitals (MY_CLIP.mp4)
+        own = re.fullmatch(r"[A-Z][A-Z0-9_]*(\.\w+)?/?", name)
+        assert own or (name.startswith("examples/") and (EXAMPLES.parent / name).exists()), name
+
+
 def test_teach_refuses_sessions_already_in_the_repository_before_asking(tmp_path) -> None:
     db = tmp_path / "b.db"
     assert assistlearn("ingest", "session", EXAMPLES / "sessions", "--db", db).returncode == 0
