@@ -8,24 +8,23 @@ changes nothing.
 from __future__ import annotations
 
 import json
-from collections.abc import Iterable, Iterator, Mapping
-from contextlib import contextmanager
+from collections.abc import Iterable, Mapping
+from contextlib import AbstractContextManager
 from dataclasses import dataclass
 from datetime import datetime, timezone
 from pathlib import Path
 from typing import Any
 
 from sqlalchemy import Engine, bindparam, func, insert, select, update
-from sqlalchemy.exc import SQLAlchemyError
 from sqlalchemy.orm import Session
 
 from ..demonstrations.record import JOINT_NAMES, Demonstration
 from ..errors import DemonstrationError, RepositoryError, UsageError
 from ..states import MovementLabel, SpeechLabel
 from .models import DemonstrationRow, ImportBatch, JointFrame, ModelImport, ModelRow, Setting, UtteranceRow
-from .opening import open_engine, problem
+from .opening import open_engine
 from .queries import chunked, demonstration_filters, load_demonstrations, record_rows, vocabulary_value
-from .transactions import session_in_transaction
+from .transactions import repository_transaction
 
 Filter = str | Iterable[str] | None
 """A query filter: one value, any of several, or ``None`` for no filtering."""
@@ -101,17 +100,10 @@ class Repository:
     def _fail(self, message: str) -> RepositoryError:
         return RepositoryError(message, file=self.location)
 
-    @contextmanager
-    def _transaction(self, action: str) -> Iterator[Session]:
+    def _transaction(self, action: str) -> AbstractContextManager[Session]:
         """One transaction; database errors become a RepositoryError, anything raised rolls back. Begun
         inside another of this repository, it is part of that one (:mod:`.transactions`)."""
-        if self._engine is None:
-            raise self._fail("the repository is closed")
-        try:
-            with session_in_transaction(self, self._engine) as session:
-                yield session
-        except SQLAlchemyError as exc:
-            raise self._fail(problem(exc, f"{action} failed")) from None
+        return repository_transaction(self, self._engine, self.location, action)
 
     # -- demonstrations -----------------------------------------------------------
     def import_demonstrations(
