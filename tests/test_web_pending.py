@@ -1,7 +1,8 @@
 """Uploads waiting for accept, redo or skip (web/pending.py): a record's exact round trip, records that
 are not one (garbage, hostile, too large, another upload's token) listed as unreadable and never used
 as a path, the first answer winning (and one that raises leaving the upload waiting), the records of
-uploads accepted by a server killed before removing them, and the orphan folders a stopped server leaves."""
+uploads accepted, redone or skipped by a server killed before removing them (settle), and the orphan
+folders a stopped server leaves (orphans, which only finds them)."""
 
 from __future__ import annotations
 
@@ -21,7 +22,7 @@ from assistlearn.labeling import import_labeled
 from assistlearn.repository import Repository
 from assistlearn.repository.site import record_change
 from assistlearn.web import create_app
-from assistlearn.web.pending import ACCEPTED, NotWaiting, PendingUpload, PendingUploads, orphans
+from assistlearn.web.pending import ACCEPTED, DISCARDED, NotWaiting, PendingUpload, PendingUploads, orphans, settle
 from web_support import build_repository, config, sign_in, upload_files
 
 TOKEN = "AbCdEfGhIjKlMn_-"
@@ -299,3 +300,47 @@ def test_a_record_of_an_upload_the_audit_log_says_was_accepted_is_removed_at_sta
         page = client.get("/teach").text
         assert f'href="/teach/{OTHER}"' in page and f'href="/teach/{TOKEN}"' not in page and 'id="orphans"' not in page
     assert store.all() == ([waiting], []) and accepted.folder.is_dir()
+
+
+THIRD = "Qq0123456789-_Zz"
+
+
+@pytest.mark.parametrize("choice", ["redo", "skip"])
+def test_a_record_of_an_upload_the_audit_log_says_was_redone_or_skipped_is_removed_at_start(tmp_path, tea, choice):
+    db = build_repository(tmp_path / "site")
+    store = PendingUploads(tmp_path / "site" / "uploads", tmp_path / "site" / "recordings")
+    answered = _upload(store, tea, "web-000000000001")
+    waiting = _upload(store, tea, "web-000000000002", token=OTHER)
+    with Repository(db) as repo:  # a server killed after the redo's or skip's audit entry, before removing its record
+        record_change(repo, "cara", DISCARDED[choice], answered.demo.id,
+                      {"recording": answered.folder.name, "behavior": answered.demo.behavior})
+    with TestClient(create_app(config(db))) as client:
+        sign_in(client)
+        page = client.get("/teach").text
+        assert f'href="/teach/{OTHER}"' in page and f'href="/teach/{TOKEN}"' not in page and 'id="orphans"' not in page
+        assert client.get(f"/teach/{TOKEN}").status_code == 400
+    # its folder deleted, as the redo or skip would have; the upload still waiting is left as it was
+    assert store.all() == ([waiting], []) and not answered.folder.exists() and waiting.folder.is_dir()
+    with Repository(db) as repo:
+        assert answered.demo.id not in {d.id for d in repo.demonstrations()}  # nothing imported
+
+
+def test_settle_removes_only_answered_records_and_orphans_only_finds(tmp_path, tea):
+    db = build_repository(tmp_path / "site")
+    store = PendingUploads(tmp_path / "site" / "uploads", tmp_path / "site" / "recordings")
+    accepted = _upload(store, tea, "web-000000000001")
+    skipped = _upload(store, tea, "web-000000000002", token=OTHER)
+    waiting = _upload(store, tea, "web-000000000003", token=THIRD)
+    (store.recordings / "web-000000000004").mkdir()  # an orphan
+    with Repository(db) as repo:
+        import_labeled(repo, [accepted.demo], activity=tea)
+        record_change(repo, "cara", ACCEPTED, accepted.demo.id, {"recording": accepted.folder.name})
+        record_change(repo, "cara", DISCARDED["skip"], skipped.demo.id, {"recording": skipped.folder.name})
+        before = sorted(p.name for p in store.folder.iterdir())
+        assert orphans(store, repo) == ["web-000000000004"]
+        assert sorted(p.name for p in store.folder.iterdir()) == before  # orphans() removed nothing
+        assert len(store.all()[0]) == 3
+        assert sorted(settle(store, repo)) == sorted([TOKEN, OTHER])
+        assert store.all() == ([waiting], []) and accepted.folder.is_dir() and not skipped.folder.exists()
+        assert settle(store, repo) == []  # nothing left to settle
+        assert orphans(store, repo) == ["web-000000000004"]

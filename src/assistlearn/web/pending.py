@@ -12,9 +12,11 @@ imports or audits, and removes the record only once that has committed; a second
 meanwhile is refused, one after it finds no upload waiting. An answer that fails (the
 repository refuses the import, is busy or read-only), or a server killed in the middle,
 leaves the record as it was: the upload still waits. An accept is one transaction of the
-repository with its ``teach.accept`` audit entry, which names the folder; a server killed
-after that commit and before removing the record leaves a record the audit log says was
-accepted, which :func:`settle` removes when the server starts.
+repository with its ``teach.accept`` audit entry, which names the folder; a redo or skip writes
+its ``teach.redo`` or ``teach.skip`` entry, also naming the folder, then removes the record and
+deletes the folder. A server killed after that entry and before removing the record leaves a
+record the audit log says was answered: :func:`settle`, run when the server starts, removes it
+(and deletes the folder of a redone or skipped upload, as the answer would have).
 
 A record is data, never a path: its folder is only a name (:data:`FOLDER`) under
 ``WORK/recordings``, its token must be its file's name, and a recording its
@@ -24,8 +26,8 @@ and left as it is.
 A ``recordings/web-*`` folder that no record names, no utterance of the repository keeps a
 recording in and no ``teach.accept`` audit entry names is left by a server that stopped
 after ingesting it and before writing its record (or after removing the record of a redone or
-skipped upload and before deleting its folder): :func:`orphans` finds them when the server starts,
-and the teach page lists them (docs/web.md, "Teach": they are never removed automatically).
+skipped upload and before deleting its folder): :func:`orphans` finds them when the server starts
+(after :func:`settle`), and the teach page lists them (docs/web.md, "Teach": they are never removed automatically).
 """
 
 from __future__ import annotations
@@ -33,7 +35,8 @@ from __future__ import annotations
 import os
 import re
 import secrets
-from collections.abc import Iterator
+import shutil
+from collections.abc import Iterable, Iterator
 from contextlib import ExitStack, contextmanager
 from dataclasses import dataclass, field
 from datetime import datetime, timezone
@@ -55,6 +58,9 @@ FIELDS = ("token", "folder", "account", "uploaded", "demonstration")
 """A record's fields, all of them, and no other."""
 ACCEPTED = "teach.accept"
 """The audit action of an accepted upload; its ``recording`` detail names the folder kept."""
+DISCARDED = {"redo": "teach.redo", "skip": "teach.skip"}
+"""The audit actions of a redone and of a skipped upload; their ``recording`` detail names the folder,
+which is deleted."""
 MISSING = "no such recording waiting (it was accepted, redone or skipped already)"
 BUSY = "this recording is being answered already (another accept, redo or skip of it has not finished)"
 
@@ -193,36 +199,45 @@ class PendingUploads:
         return [name for name in self.orphans if (self.recordings / name).is_dir()]
 
 
+def _folders(repo: Repository, actions: Iterable[str]) -> set[str]:
+    """The folders the audit entries of ``repo`` with these actions name (their ``recording`` detail)."""
+    return {str(e.detail.get("recording")) for action in actions for e in audit_log(repo, limit=None, action=action)}
+
+
 def accepted_folders(repo: Repository) -> set[str]:
     """The folders the ``teach.accept`` audit entries of ``repo`` name: the accepted uploads'."""
-    return {str(e.detail.get("recording")) for e in audit_log(repo, limit=None, action=ACCEPTED)}
+    return _folders(repo, [ACCEPTED])
 
 
-def settle(store: PendingUploads, repo: Repository, accepted: set[str] | None = None) -> list[str]:
-    """Remove the records of the uploads whose folder an accepted upload's audit entry of ``repo``
-    names (``accepted``, if the caller read them: :func:`accepted_folders`): a server stopped after
-    the accept committed and before it removed the record. Their tokens; one that another answer
-    holds is left to it."""
-    accepted = accepted_folders(repo) if accepted is None else accepted
+def settle(store: PendingUploads, repo: Repository) -> list[str]:
+    """Finish the answers a stopped server left half done: remove the records of the uploads whose
+    folder an audit entry of ``repo`` says was accepted, redone or skipped (a server stopped after the
+    answer's entry was committed and before it removed the record), and delete the folders of the
+    redone and skipped ones, as the answer does (an accepted upload's folder is kept). Their tokens;
+    one that another answer holds is left to it. Called when the server starts, before :func:`orphans`."""
+    accepted, discarded = accepted_folders(repo), _folders(repo, DISCARDED.values())
     settled = []
     for upload in store.all()[0]:
-        if upload.folder.name in accepted:
-            try:
-                with store.take(upload.token):
-                    settled.append(upload.token)
-            except NotWaiting:
+        name = upload.folder.name
+        if name not in accepted and name not in discarded:
+            continue
+        try:
+            with store.take(upload.token):
                 pass
+        except NotWaiting:
+            continue
+        if name not in accepted:  # a folder is only a name under store.recordings (FOLDER), never a path
+            shutil.rmtree(upload.folder, ignore_errors=True)
+        settled.append(upload.token)
     return settled
 
 
 def orphans(store: PendingUploads, repo: Repository) -> list[str]:
     """The names of the upload folders in ``store.recordings`` that no record names, that hold no
     recording an utterance of ``repo`` keeps and that no accepted upload's audit entry names: a
-    server stopped between ingesting them and writing their record (module docstring).
-
-    Called when the server starts, it first removes the records of accepted uploads (:func:`settle`)."""
+    server stopped between ingesting them and writing their record (module docstring). Only finds
+    them: it removes nothing (the server calls :func:`settle` before it)."""
     accepted = accepted_folders(repo)
-    settle(store, repo, accepted)
     if not store.recordings.is_dir():
         return []
     root = store.recordings.resolve()

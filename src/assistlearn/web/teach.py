@@ -30,7 +30,7 @@ from ..repository.site import Account, audited, record_change
 from ..robot.teach import demonstration_gaps
 from . import media
 from .pages import Site, protected, signed_in, site
-from .pending import ACCEPTED, NotWaiting, PendingUpload
+from .pending import ACCEPTED, DISCARDED, NotWaiting, PendingUpload
 from .uploads import checked_uploads, write_session
 
 router = protected("/teach")
@@ -128,7 +128,7 @@ def decide(request: Request, token: str, choice: str, account: Account = Depends
             if choice == "accept":
                 labeled = _accept(s, pending, account.name)
             else:
-                record_change(s.repo, account.name, f"teach.{choice}", pending.demo.id,
+                record_change(s.repo, account.name, DISCARDED[choice], pending.demo.id,
                               {"recording": pending.folder.name, "behavior": pending.demo.behavior})
     except NotWaiting:
         raise
