@@ -1,16 +1,20 @@
 """The web app in a real Chromium (Playwright) against a real server and a real SQLite repository:
-sign in, filter and play, correct a label, upload a session with a ROS 2 bag and accept it, a live session by clicks with a veto,
+sign in, filter and play, correct a label, upload a session with a ROS 2 bag and accept it, an accept the
+repository refuses shown by the buttons to answer again, a live session by clicks with a veto,
 the resident's plots after two sessions, a study job and its report."""
 
 from __future__ import annotations
 
 import time
+from urllib.parse import urlsplit
 
 import pytest
 from session_support import make_session, zip_bag
 
 from assistlearn.activities import load_activity
 from assistlearn.agents.candidates import available_actions
+from assistlearn.ingest.session import read_session
+from assistlearn.labeling import import_labeled
 from assistlearn.repository import Repository
 from web_support import CAREGIVER, build_repository, chromium, config, running_server
 
@@ -104,6 +108,31 @@ def test_upload_a_session_with_a_zipped_ros2_bag_and_accept_it(site):
     with Repository(db) as repo:
         demo = repo.get("browser-kettle")
     assert demo.speech_label is not None and demo.usable and len(demo.joints) > 30
+
+
+def test_a_refused_accept_is_shown_by_the_buttons_and_the_upload_can_be_skipped(site):
+    page, db, folder = site
+    _sign_in(page)
+    session = make_session(folder / "taken", id_="browser-taken")
+    with Repository(db) as repo:  # a demonstration of that id is in the repository already
+        tea = load_activity("tea-making")
+        import_labeled(repo, [read_session(session, tea)], activity=tea)
+    page.goto("/teach")
+    for field, name in (("scenario", "scenario.yaml"), ("skeleton", "skeleton.csv"), ("transcript", "transcript.txt")):
+        page.set_input_files(f"input[name={field}]", str(session / name))
+    page.click("text=Upload and replay")
+    page.wait_for_selector("#accept")
+    review = urlsplit(page.url).path
+    page.click("#accept")
+    error = page.wait_for_selector("#answer-error")
+    assert "browser-taken was not accepted and still waits" in error.inner_text()
+    assert "id is already in the repository" in error.inner_text()
+    assert urlsplit(page.url).path == f"{review}/accept" and page.is_visible("#redo") and page.is_visible("#skip")
+    below, buttons = error.bounding_box(), page.query_selector(".buttons").bounding_box()
+    assert 0 <= buttons["y"] - (below["y"] + below["height"]) < 50  # just above the buttons
+    page.click("#skip")
+    page.wait_for_selector("text=browser-taken: skipped.")
+    assert f'href="{review}"' not in page.content()  # no longer waiting
 
 
 def _first_gesture_only(route) -> None:

@@ -1,6 +1,6 @@
 """Teaching by upload over a real repository: ingest, replay, accept (one transaction with its audit entry),
-redo and skip; an answer the repository refuses or cannot take (busy), or a bug, leaves the upload waiting;
-foreign file names and uploads over the limit are refused with nothing written."""
+redo and skip; an answer the repository refuses or cannot take (busy), or a bug, leaves the upload waiting
+(a refused one says why on the upload's review page, by its buttons); foreign file names and uploads over the limit are refused with nothing written."""
 
 from __future__ import annotations
 
@@ -108,6 +108,21 @@ def _one_line(response) -> str:
     return " ".join(response.text.split())
 
 
+def _refused_on_its_review_page(refused, review, choice) -> str:
+    """``refused`` is the upload's review page (400), its error just before the accept, redo and skip
+    buttons, which answer the same upload again; not the Teach page. The error's text."""
+    assert refused.status_code == 400
+    page = _one_line(refused)
+    assert 'id="upload"' not in page and 'role="status"' not in page  # not the Teach page's status line
+    error = page.index('<p class="error" role="alert" id="answer-error">')
+    buttons = page.index('<div class="buttons">')
+    assert error < buttons and page.index("</p>", error) < buttons
+    for answer in ("accept", "redo", "skip"):
+        assert f'action="{review}/{answer}"' in page[buttons:]
+    assert f"kettle-web-1 was not {teach.ANSWERS[choice]} and still waits" in page[error:buttons]
+    return page[error:buttons]
+
+
 def test_an_accept_the_repository_refuses_keeps_the_upload_waiting_to_accept_again(db, session, tea):
     with Repository(db) as repo:
         import_labeled(repo, [read_session(session, tea)], activity=tea, source="imported before")
@@ -115,8 +130,7 @@ def test_an_accept_the_repository_refuses_keeps_the_upload_waiting_to_accept_aga
         csrf = sign_in(client)
         review, record, folder = _waiting(client, csrf, session)
         refused = client.post(f"{review}/accept", data={"csrf": csrf})
-        assert refused.status_code == 400 and "kettle-web-1 was not accepted and still waits" in _one_line(refused)
-        assert "id is already in the repository" in refused.text and f'href="{review}"' in refused.text
+        assert "id is already in the repository" in _refused_on_its_review_page(refused, review, "accept")
         _still_waiting(client, review, record, folder)
         with Repository(db) as repo:
             delete_demonstration(repo, "kettle-web-1", who="ada")  # the cause removed
@@ -139,8 +153,7 @@ def test_an_answer_while_the_repository_is_busy_keeps_the_upload_waiting(db, ses
         other.execute("BEGIN IMMEDIATE")  # another process writing: the repository is locked
         try:
             refused = client.post(f"{review}/{choice}", data={"csrf": csrf})
-            assert refused.status_code == 400 and "in use by another process" in refused.text
-            assert f"kettle-web-1 was not {teach.ANSWERS[choice]} and still waits" in _one_line(refused)
+            assert "in use by another process" in _refused_on_its_review_page(refused, review, choice)
             _still_waiting(client, review, record, folder)
         finally:
             other.rollback()

@@ -10,7 +10,7 @@ audit entry, and the page says what the activity still lacks
 (:func:`~assistlearn.robot.teach.demonstration_gaps`). A redone or skipped recording's folder
 is deleted. What waits for accept, redo or skip is a record in the work folder
 (:mod:`.pending`): a restarted server lists it again, and an answer that fails leaves it
-waiting (the page says why in one line).
+waiting (its review page says why in one line, next to the accept, redo and skip buttons).
 """
 
 from __future__ import annotations
@@ -86,10 +86,16 @@ def _pending(request: Request, token: str) -> PendingUpload:
     return site(request).uploads.waiting(token)
 
 
+def _review_page(request: Request, pending: PendingUpload, error: str | None = None,
+                 status_code: int = 200) -> HTMLResponse:
+    """The upload's replay with its accept, redo and skip buttons, and next to them why an answer failed."""
+    return site(request).page(request, "teach_review.html", status_code, pending=pending, demo=pending.demo,
+                              error=error)
+
+
 @router.get("/{token}", response_class=HTMLResponse)
 def review(request: Request, token: str) -> HTMLResponse:
-    pending = _pending(request, token)
-    return site(request).page(request, "teach_review.html", pending=pending, demo=pending.demo)
+    return _review_page(request, _pending(request, token))
 
 
 @router.get("/{token}/replay.gif")
@@ -133,9 +139,9 @@ def decide(request: Request, token: str, choice: str, account: Account = Depends
     except NotWaiting:
         raise
     except AssistlearnError as exc:  # the repository refused it (the id is taken, it is busy or read-only)
-        error = " ".join(str(exc).split())
-        return _teach_page(request, f"{pending.demo.id} was not {ANSWERS[choice]} and still waits "
-                                    f"(answer again, or redo or skip it): {error}", 400)
+        error = " ".join(str(exc).split())  # shown on the review page, by the buttons to answer again
+        return _review_page(request, pending, f"{pending.demo.id} was not {ANSWERS[choice]} and still waits "
+                                              f"(answer again, or redo or skip it): {error}", 400)
     if choice == "accept":
         return RedirectResponse(f"/demos/{labeled.id}", status_code=303)
     shutil.rmtree(pending.folder, ignore_errors=True)
