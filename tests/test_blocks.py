@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
+from scipy.special import betaln
 
 from assistlearn.agents import blocks
 from assistlearn.agents.candidates import CandidateSpec, GroundTruthProposer
@@ -19,6 +20,52 @@ def test_no_evidence_is_one_group_and_opposite_evidence_splits():
     succ[:3, 0], fail[:3, 1] = 20, 20  # items 0-2: entry 0 helps, entry 1 fails
     succ[3:, 1], fail[3:, 0] = 20, 20  # items 3-5: the other way round
     assert blocks.cluster(succ, fail).tolist() == [0, 0, 0, 1, 1, 1]
+
+
+def test_shared_failures_do_not_merge_groups_that_a_helping_label_tells_apart():
+    # Two steps alike in the wrong labels every user fails with (entries 0-7 failed twice
+    # in each); label 8 helped the first step three times and failed the second three
+    # times. Under a uniform prior per entry the sixteen shared failures outvote it (log
+    # Bayes factor of the merge +2.5) and the steps merge; with the prior that expects
+    # most labels not to help, shared failures say little (-2.0: apart).
+    succ = np.zeros((2, 9))
+    fail = np.zeros((2, 9))
+    fail[:, :8] = 2
+    succ[0, 8], fail[1, 8] = 3, 3
+    assert blocks.cluster(succ, fail).tolist() == [0, 1]
+
+
+def _objective(succ, fail, group):
+    # The partition's log posterior, written independently: sum over groups and entries of
+    # log B(s + a, f + b) - log B(a, b) (non-empty entries), log(MERGE_ODDS) per merge.
+    a, b = blocks.PRIOR_HELP, blocks.PRIOR_FAIL
+    total = (len(group) - len(set(group))) * np.log(blocks.MERGE_ODDS)
+    for g in set(group):
+        s, f = succ[group == g].sum(0), fail[group == g].sum(0)
+        seen = s + f > 0
+        total += (betaln(s[seen] + a, f[seen] + b) - betaln(a, b)).sum()
+    return total
+
+
+@pytest.mark.parametrize("seed", range(30))
+def test_no_single_move_raises_the_posterior_of_the_learned_partition(seed):
+    # Greedy merging alone leaves partitions that moving one item improves (for several of
+    # these seeds); the refinement ends only where no move of one item to another group,
+    # or to a group of its own, raises the posterior.
+    rng = np.random.default_rng(seed)
+    n, d = 8, 12
+    truth = rng.integers(0, 3, n)
+    p = rng.uniform(0, 1, (3, d)) ** 3
+    tries = rng.integers(0, 6, (n, d)).astype(float)
+    succ = rng.binomial(tries.astype(int), p[truth]).astype(float)
+    fail = tries - succ
+    group = blocks.cluster(succ, fail)
+    best = _objective(succ, fail, group)
+    for i in range(n):
+        for target in [*set(group.tolist()), n]:  # n: a group of its own
+            moved = group.copy()
+            moved[i] = target
+            assert _objective(succ, fail, moved) <= best + 1e-9, (i, target)
 
 
 def _product_counts(n_steps, step_block, fnc_block, n=6):

@@ -12,11 +12,14 @@ functioning states, and it is the person's own. The ``blocks`` level learns it.
 * **The partitions.** Steps are grouped by how alike that evidence is across
   functioning states and labels; functioning states by how alike it is across
   steps and labels. Both by greedy Bayesian agglomerative merging (:func:`cluster`):
-  two groups merge while one Beta(1, 1) per entry for both explains their counts
+  two groups merge while one Beta prior per entry for both explains their counts
   as well as one for each: the Bayes factor of the merge times the prior odds
-  :data:`MERGE_ODDS` is at least 1. With no evidence every merge is neutral, so a
-  new user starts with one block: the ``all`` grouping; blocks split off as the
-  evidence disagrees.
+  :data:`MERGE_ODDS` is at least 1; then single items move between groups while
+  that raises the same posterior (:func:`_refine`). The prior expects most labels
+  not to help (:data:`PRIOR_HELP`): failures shared by two groups are what every
+  user shows, not a sign that the groups are one. With no evidence every merge is
+  neutral, so a new user starts with one block: the ``all`` grouping; blocks split
+  off as the evidence disagrees.
 * **The level.** Cells keyed by (step block, functioning block, label): a rare
   state (say, memory lapse at the last step, never met) borrows from the states of
   its step's block in its functioning state's block, which may be common. The
@@ -50,14 +53,33 @@ until convergence at 100% against 53.)"""
 _LOG_MERGE = math.log(MERGE_ODDS)
 
 
+PRIOR_HELP = 1.0 / 8.0
+PRIOR_FAIL = 1.0
+"""The Beta prior of a label's P(helped) in a group when clustering: mean 1/9, one of the nine
+labeled variants helps. A label that fails in two groups then says little about whether they
+are one (most labels fail everywhere); one that helps in both, or helps in one and fails in
+the other, says much. With Beta(1, 1) (sessions 4-5) the many shared failures of wrong labels
+outweighed the one label that told two step segments apart: the step partition after 30
+episodes at 90% compliance was right in 8 of 30 runs of six mixed users, 11 of 30 with this
+prior (and the functioning partition 15 and 20 of 30)."""
+_LOG_B0 = math.lgamma(PRIOR_HELP) + math.lgamma(PRIOR_FAIL) - math.lgamma(PRIOR_HELP + PRIOR_FAIL)
+
+
+@njit(cache=True)
+def _entry(s, f):
+    # log marginal likelihood of one entry's counts under the Beta(PRIOR_HELP, PRIOR_FAIL) prior.
+    a, b = s + PRIOR_HELP, f + PRIOR_FAIL
+    return math.lgamma(a) + math.lgamma(b) - math.lgamma(a + b) - _LOG_B0
+
+
 @njit(cache=True)
 def _log_ml(succ, fail):
-    # log marginal likelihood of Bernoulli counts, one Beta(1, 1) per entry (empty entries add 0).
+    # log marginal likelihood of Bernoulli counts, one Beta prior per entry (empty entries add 0).
     total = 0.0
     for i in range(succ.shape[0]):
         s, f = succ[i], fail[i]
         if s + f > 0.0:
-            total += math.lgamma(s + 1.0) + math.lgamma(f + 1.0) - math.lgamma(s + f + 2.0)
+            total += _entry(s, f)
     return total
 
 
@@ -108,6 +130,7 @@ def cluster(succ, fail):
             if alive[m] and m != bi:
                 lo, hi = min(m, bi), max(m, bi)
                 score[lo, hi] = _merge_score(gs, gf, ml, lo, hi)
+    _refine(succ, fail, group)
     out = np.empty(n, dtype=np.int64)
     ids = np.full(n, -1)
     k = 0
@@ -117,6 +140,68 @@ def cluster(succ, fail):
             k += 1
         out[m] = ids[group[m]]
     return out
+
+
+@njit(cache=True)
+def _join_gain(gs, gf, b, succ, fail, i):
+    # log ML gained by adding item i's counts to group b's (only i's non-empty entries change).
+    total = 0.0
+    for e in range(succ.shape[1]):
+        s, f = succ[i, e], fail[i, e]
+        if s + f > 0.0:
+            a, c = gs[b, e], gf[b, e]
+            total += _entry(a + s, c + f) - _entry(a, c)
+    return total
+
+
+@njit(cache=True)
+def _refine(succ, fail, group):
+    """Move single items between groups while that raises the partition's posterior.
+
+    Greedy merging cannot undo a merge made on little evidence (two steps alike in
+    their common states, merged before their rare states disagreed); moving one
+    item at a time to the group (or a group of its own) that explains its counts
+    best, until none moves, can. Each move raises the same objective the merges
+    do (the sum of the groups' log marginal likelihoods, ``log(MERGE_ODDS)`` per
+    merge), so it ends.
+    """
+    n = succ.shape[0]
+    gs = np.zeros_like(succ)
+    gf = np.zeros_like(fail)
+    size = np.zeros(n, dtype=np.int64)
+    for m in range(n):
+        gs[group[m]] += succ[m]
+        gf[group[m]] += fail[m]
+        size[group[m]] += 1
+    for _ in range(n):
+        moved = False
+        for i in range(n):
+            b0 = group[i]
+            gs[b0] -= succ[i]
+            gf[b0] -= fail[i]
+            size[b0] -= 1
+            best_b = b0
+            best = _join_gain(gs, gf, b0, succ, fail, i) + (_LOG_MERGE if size[b0] > 0 else 0.0)
+            empty_seen = size[b0] == 0
+            for b in range(n):
+                if b == b0:
+                    continue
+                if size[b] > 0:
+                    g = _join_gain(gs, gf, b, succ, fail, i) + _LOG_MERGE
+                elif not empty_seen:
+                    empty_seen = True
+                    g = _join_gain(gs, gf, b, succ, fail, i)
+                else:
+                    continue
+                if g > best + 1e-9:
+                    best, best_b = g, b
+            group[i] = best_b
+            gs[best_b] += succ[i]
+            gf[best_b] += fail[i]
+            size[best_b] += 1
+            moved = moved or best_b != b0
+        if not moved:
+            break
 
 
 def initial_remap(n_cells: int, blocks_offset: int, n_pairs: int) -> np.ndarray:
