@@ -35,7 +35,8 @@ def write_all(results: dict, personalization: PersonalizationResult, policy, cv,
 
     ``personalization`` is the paper's learner on the repository's labeled behaviors;
     ``learners`` (a learner's name -> its run on the repository's labeled behaviors)
-    adds a Figure 8 of each (``figure8_<name>``).
+    adds a Figure 8 of each (``figure8_<name>``), and of the headline learner (``results["learner"]``)
+    a Figure 9 too (``figure9_<name>``).
     """
     fig = Path(out) / "figures"
     paper = f"paper learner, {_repo_labels(results)}"
@@ -48,10 +49,15 @@ def write_all(results: dict, personalization: PersonalizationResult, policy, cv,
         "figure9_steps": plot_steps(*main, fig / "figure9_steps.png", learner=paper),
         "table4_labels": plot_label_distribution(results["labels"], fig / "table4_labels.png", PAPER_LABELS),
     }
+    headline = results.get("learner", {}).get("name")
     for name, run in (learners or {}).items():
         key = "figure8_" + name.replace(" ", "_")
         files[key] = plot_cumulative_reward(run.personalization, run.curves, fig / f"{key}.png",
                                             learner=f"{name} learner, {_repo_labels(results)}")
+        if name == headline:
+            key = "figure9_" + name.replace(" ", "_")
+            files[key] = plot_steps(run.personalization, run.curves, fig / f"{key}.png",
+                                    learner=f"{name} learner, {_repo_labels(results)}")
     files["report"] = write_html(results, files, Path(out) / "report.html")
     return {k: str(v) for k, v in files.items()}
 
@@ -89,6 +95,9 @@ def write_html(results: dict, files: dict[str, Path], path: Path) -> Path:
     repo = _repo_labels(results)
     headline = results.get("learner", {}).get("name", "paper")
     fig = partial(_figure, files)
+    # The headline learner's records first (a reader expects the learner the headline names), then the paper's.
+    per_user = [(headline, results["learner"]["personalization"])] if "personalization" in results.get("learner", {}) else []
+    per_user.append(("paper's", results["personalization"]))
     parts = [
         "<!doctype html><html><head><meta charset='utf-8'><title>assistlearn study report</title>",
         f"<style>{STYLE}</style></head><body>",
@@ -150,9 +159,11 @@ def write_html(results: dict, files: dict[str, Path], path: Path) -> Path:
         "of several hundred turns, so an eye reading Figure 8 sees convergence much earlier than the criterion does.</p>",
         fig("figure8_shortfall", f"The paper's learner, {repo}: shortfall from the optimum (the y axis stops at -3; "
             "the title says when a curve goes below)."),
+        *[fig(k, f"Figure 9, the {k[len('figure9_'):].replace('_', ' ')} learner, {repo}: steps per episode "
+                 "(log scale).") for k in files if k.startswith("figure9_") and k != "figure9_steps"],
         fig("figure9_steps", f"Figure 9, the paper's learner, {repo}: steps per episode (log scale)."),
         "<h2 id='per-user'>Per user</h2>",
-        _per_user(results, repo).to_html(),
+        *[_per_user(records, f"The {name} learner", repo).to_html() for name, records in per_user],
         "<h2 id='files'>Files</h2>",
         "<p>Written beside this page by the same run (the links work where the study's folder is):</p><ul>",
         *[f"<li><a href='{name}'>{name}</a>: {what}</li>" for name, what in (
@@ -167,14 +178,15 @@ def write_html(results: dict, files: dict[str, Path], path: Path) -> Path:
     return write_private(path, "\n".join(parts))
 
 
-def _per_user(results: dict, repo: str) -> Table:
+def _per_user(records: list[dict], learner: str, repo: str) -> Table:
+    """One learner's records (``results.json``'s dicts) per method, compliance and user; ``learner`` opens the title."""
     columns = (Column("method", "method", left=True), Column("compliance", "compl.", fmt="{:.0%}"),
                Column("user", "user", left=True), Column("convergence_episode", "conv."),
                Column("first_episode_steps", "steps", "turns of the first episode", fmt="{:.0f}"),
                Column("optimal_return", "optimum", fmt="{:.3f}"), Column("final_return", "last-20", fmt="{:.3f}"),
                Column("undesirable_before_convergence", "undes.", "undesirable user states until converged", fmt="{:.0f}"))
-    records = [PersonalizationRecord.from_dict(r) for r in results["personalization"]]
+    records = [PersonalizationRecord.from_dict(r) for r in records]
     rows = tuple((SHORT_METHODS.get(r.method, r.method), r.compliance, r.user, r.convergence_episode,
                   r.first_episode_steps, r.optimal_return, r.final_return, r.undesirable_before_convergence)
                  for r in records)
-    return Table(f"The paper's learner, {repo}, per user ('-': not converged within the run)", columns, rows)
+    return Table(f"{learner}, {repo}, per user ('-': not converged within the run)", columns, rows)
