@@ -2,10 +2,10 @@
 
 from __future__ import annotations
 
-import textwrap
 from dataclasses import replace
 from pathlib import Path
 
+from .._text import hanging
 from ..errors import UsageError
 from ._common import console
 
@@ -52,5 +52,5 @@ def learner_option(name: str | None, alpha_power: float | None = None, lam: floa
 
 
 def print_wrapped(text: str, width: int = 80) -> None:
-    """A paragraph wrapped for an 80-column terminal."""
-    console.print(textwrap.fill(text, width), highlight=False, soft_wrap=True)
+    """A paragraph wrapped for an 80-column terminal (:func:`~assistlearn._text.hanging`: words whole)."""
+    console.print(hanging(text, width, 0), highlight=False, soft_wrap=True)

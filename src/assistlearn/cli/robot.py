@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import textwrap
 from pathlib import Path
 from typing import Optional
 
@@ -78,13 +77,12 @@ def teach(
     if result.missing:
         console.print("still without a demonstration:")
         for title in result.missing:
-            console.print(textwrap.fill(title, console.width, initial_indent="  ", subsequent_indent="      "),
-                          highlight=False, soft_wrap=True)
+            console.print(hanging(title, console.width, 6, "  "), highlight=False, soft_wrap=True)
     if result.gaps:
         console.print("never demonstrated at these steps (the robot borrows another step's):")
         for behavior, steps in result.gaps.items():  # the steps wrap under the first, whole names on each line
-            console.print(textwrap.fill(f"{behavior}: {', '.join(steps)}", console.width, initial_indent="  ",
-                                        subsequent_indent="    ", break_on_hyphens=False), highlight=False, soft_wrap=True)
+            console.print(hanging(f"{behavior}: {', '.join(steps)}", console.width, 4, "  "), highlight=False,
+                          soft_wrap=True)
 
 
 @app.command()
