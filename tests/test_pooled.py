@@ -181,7 +181,10 @@ def test_a_run_of_failures_after_success_forgets_the_group():
     assert succ[c] == 40
     evidence.update(cells, remap, succ, fail, cusum, score, 0, 4, False, True, config.kappa_state, config.state_level, config.rho, config.threshold)
     assert succ[c] == 40  # one failure of a user who always complied is not yet a change
-    for _ in range(3):
+    for _ in range(4):
+        evidence.update(cells, remap, succ, fail, cusum, score, 0, 4, False, True, config.kappa_state, config.state_level, config.rho, config.threshold)
+    assert succ[c] == 40  # five are not either: 10^4.6 times likelier under a fresh start, not 10^5
+    for _ in range(1):
         evidence.update(cells, remap, succ, fail, cusum, score, 0, 4, False, True, config.kappa_state, config.state_level, config.rho, config.threshold)
     assert succ[c] == 0 and fail[c] >= 1  # the user changed: the old evidence is gone
 

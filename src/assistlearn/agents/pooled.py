@@ -54,8 +54,15 @@ class PooledConfig:
     z: float = 1.0
     """Optimism: a candidate's index is its estimate's upper confidence bound at ``z sqrt(2 ln(1 + visits))``
     deviations (:func:`.evidence.optimism`; UCB's rate of exploration for ``z = 1``)."""
-    threshold: float = math.log(1000.0)
-    """CUSUM threshold: a run of outcomes 1000 times likelier under a fresh start than under the cell's estimate."""
+    threshold: float = math.log(1e5)
+    """CUSUM threshold: a run of outcomes 10^5 times likelier under a fresh start than under the cell's estimate.
+
+    A false alarm (forgetting a user who did not change) comes at most once in ``e**threshold``
+    tries of a cell (Lorden's bound on the CUSUM's run length); the busiest cell, a label over all
+    states, is tried about 25 times an episode, so 10^5 is one false alarm in some 4000 episodes.
+    (Session 6's 1000, one in 40 episodes, made a 90% compliant user lose what it had learned,
+    at random, several times a study.) A real change still shows within a few tries: a label
+    that helped 20 times running and now fails adds ``log(11)`` a failure."""
     fallback_after: int = 2
     """Admit the next proposed behavior once the candidates were tried this often each (on average) and none helped."""
     forget_on_change: bool = False
