@@ -1,6 +1,8 @@
-"""The learned groupings of the pooled learner (agents/blocks.py): known answers and a rare state borrowing."""
+"""The learned groupings of the pooled learner (agents/blocks.py): known answers, the stages prior, a rare state borrowing."""
 
 from __future__ import annotations
+
+import math
 
 import numpy as np
 import pytest
@@ -14,12 +16,12 @@ from assistlearn.states import N_FUNCTIONING, N_LABELS
 
 def test_no_evidence_is_one_group_and_opposite_evidence_splits():
     empty = np.zeros((6, 4))
-    assert blocks.cluster(empty, empty).tolist() == [0] * 6
+    assert blocks.cluster(empty, empty, True).tolist() == [0] * 6
     succ = np.zeros((6, 4))
     fail = np.zeros((6, 4))
     succ[:3, 0], fail[:3, 1] = 20, 20  # items 0-2: entry 0 helps, entry 1 fails
     succ[3:, 1], fail[3:, 0] = 20, 20  # items 3-5: the other way round
-    assert blocks.cluster(succ, fail).tolist() == [0, 0, 0, 1, 1, 1]
+    assert blocks.cluster(succ, fail, True).tolist() == [0, 0, 0, 1, 1, 1]
 
 
 def test_shared_failures_do_not_merge_groups_that_a_helping_label_tells_apart():
@@ -32,14 +34,58 @@ def test_shared_failures_do_not_merge_groups_that_a_helping_label_tells_apart():
     fail = np.zeros((2, 9))
     fail[:, :8] = 2
     succ[0, 8], fail[1, 8] = 3, 3
-    assert blocks.cluster(succ, fail).tolist() == [0, 1]
+    assert blocks.cluster(succ, fail, False).tolist() == [0, 1]
 
 
-def _objective(succ, fail, group):
+def _bell(n):
+    # Bell numbers exactly, by the recurrence B(m + 1) = sum_k C(m, k) B(k).
+    bell = [1]
+    for m in range(n):
+        bell.append(sum(math.comb(m, k) * bell[k] for k in range(m + 1)))
+    return bell[n]
+
+
+def _runs(group):
+    # Whether each group is one run of consecutive items, written independently.
+    return all(np.ptp(np.flatnonzero(group == g)) + 1 == (group == g).sum() for g in set(group.tolist()))
+
+
+@pytest.mark.parametrize("n", [1, 2, 3, 5, 12, 20])
+def test_the_stages_prior_is_the_mixture_it_says(n):
+    # P(partition) = q [in runs] / 2**(n-1) + (1 - q) / Bell(n): its log odds, runs against not.
+    q = blocks.STAGES_PRIOR
+    runs, other = q / 2 ** (n - 1) + (1 - q) / _bell(n), (1 - q) / _bell(n)
+    assert blocks.stage_penalty(n) == pytest.approx(math.log(runs / other), rel=1e-12)
+
+
+def test_in_runs():
+    assert blocks.in_runs(np.array([0, 0, 1, 1, 2]))
+    assert not blocks.in_runs(np.array([0, 1, 0]))
+    assert not blocks.in_runs(np.array([0, 0, 1, 2, 2, 1]))
+
+
+def test_the_stages_prior_keeps_far_steps_apart_on_thin_evidence():
+    # Twelve steps: the ten in the middle helped by entry 1 (well known); the first and the
+    # last step helped once each by entry 0. Unordered items with that little evidence in
+    # common merge; steps do not: a merge of the first with the last would split a group
+    # across the activity. (Enough evidence still does: test_relearn_finds_a_product_partition.)
+    succ = np.zeros((12, 2))
+    fail = np.zeros((12, 2))
+    succ[1:11, 1], fail[1:11, 0] = 5, 2
+    succ[[0, 11], 0], fail[[0, 11], 1] = 1, 1
+    assert blocks.cluster(succ, fail, False).tolist() == [0] + [1] * 10 + [0]
+    assert blocks.cluster(succ, fail, True).tolist() == [0] + [1] * 10 + [2]
+
+
+def _objective(succ, fail, group, ordered):
     # The partition's log posterior, written independently: sum over groups and entries of
-    # log B(s + a, f + b) - log B(a, b) (non-empty entries), log(MERGE_ODDS) per merge.
+    # log B(s + a, f + b) - log B(a, b) (non-empty entries), log(MERGE_ODDS) per merge, and for
+    # ordered items the stages prior (a partition not in runs pays its log odds).
     a, b = blocks.PRIOR_HELP, blocks.PRIOR_FAIL
     total = (len(group) - len(set(group))) * np.log(blocks.MERGE_ODDS)
+    if ordered and not _runs(group):
+        n, q = len(group), blocks.STAGES_PRIOR
+        total -= math.log1p(q / (1 - q) * _bell(n) / 2 ** (n - 1))
     for g in set(group):
         s, f = succ[group == g].sum(0), fail[group == g].sum(0)
         seen = s + f > 0
@@ -47,8 +93,9 @@ def _objective(succ, fail, group):
     return total
 
 
+@pytest.mark.parametrize("ordered", [False, True])
 @pytest.mark.parametrize("seed", range(30))
-def test_no_single_move_raises_the_posterior_of_the_learned_partition(seed):
+def test_no_single_move_raises_the_posterior_of_the_learned_partition(seed, ordered):
     # Greedy merging alone leaves partitions that moving one item improves (for several of
     # these seeds); the refinement ends only where no move of one item to another group,
     # or to a group of its own, raises the posterior.
@@ -59,13 +106,13 @@ def test_no_single_move_raises_the_posterior_of_the_learned_partition(seed):
     tries = rng.integers(0, 6, (n, d)).astype(float)
     succ = rng.binomial(tries.astype(int), p[truth]).astype(float)
     fail = tries - succ
-    group = blocks.cluster(succ, fail)
-    best = _objective(succ, fail, group)
+    group = blocks.cluster(succ, fail, ordered)
+    best = _objective(succ, fail, group, ordered)
     for i in range(n):
         for target in [*set(group.tolist()), n]:  # n: a group of its own
             moved = group.copy()
             moved[i] = target
-            assert _objective(succ, fail, moved) <= best + 1e-9, (i, target)
+            assert _objective(succ, fail, moved, ordered) <= best + 1e-9, (i, target)
 
 
 def _product_counts(n_steps, step_block, fnc_block, n=6):

@@ -17,7 +17,9 @@ functioning states, and it is the person's own. The ``blocks`` level learns it.
   :data:`MERGE_ODDS` is at least 1; then single items move between groups while
   that raises the same posterior (:func:`_refine`). The prior expects most labels
   not to help (:data:`PRIOR_HELP`): failures shared by two groups are what every
-  user shows, not a sign that the groups are one. With no evidence every merge is
+  user shows, not a sign that the groups are one. The steps are in order, and the
+  prior over their partitions gives half its weight to stages, runs of consecutive
+  steps (:data:`STAGES_PRIOR`): two far steps alike on thin evidence stay apart. With no evidence every merge is
   neutral, so a new user starts with one block: the ``all`` grouping; blocks split
   off as the evidence disagrees.
 * **The level.** Cells keyed by (step block, functioning block, label): a rare
@@ -65,6 +67,53 @@ prior (and the functioning partition 15 and 20 of 30)."""
 _LOG_B0 = math.lgamma(PRIOR_HELP) + math.lgamma(PRIOR_FAIL) - math.lgamma(PRIOR_HELP + PRIOR_FAIL)
 
 
+STAGES_PRIOR = 0.5
+"""Prior probability that the user's step groups are stages: runs of consecutive steps.
+
+The activity is a sequence, and what a person needs often follows its stages (setting out,
+the kettle, serving); but a person may need the same firm help at two steps far apart (both
+with hot water). So the prior over partitions of the steps is a mixture: with this
+probability a partition into runs, uniform among the ``2 ** (K - 1)`` of them; otherwise any
+partition, uniform among all ``Bell(K)``. No partition is ruled out; one into runs is
+:func:`stage_penalty` likelier (in log) than one that splits a group across the activity."""
+
+
+@njit(cache=True)
+def stage_penalty(n):
+    """Log prior odds of a partition of ``n`` ordered items into runs against one that is not.
+
+    ``log(1 + q / (1 - q) * Bell(n) / 2 ** (n - 1))`` for ``q =`` :data:`STAGES_PRIOR`
+    (see there); 7.6 for the 12 steps of the tea-making activity. Bell numbers by the Bell
+    triangle in floating point (exact to ``n`` of 20; infinite past 200: runs only).
+    """
+    row = np.zeros(n + 1)
+    row[0] = 1.0
+    size = 1
+    for _ in range(n - 1):
+        nxt = np.zeros(n + 1)
+        nxt[0] = row[size - 1]
+        for j in range(size):
+            nxt[j + 1] = nxt[j] + row[j]
+        row = nxt
+        size += 1
+    bell = row[size - 1]
+    return math.log1p(STAGES_PRIOR / (1.0 - STAGES_PRIOR) * bell / 2.0 ** (n - 1))
+
+
+@njit(cache=True)
+def in_runs(group):
+    """Whether every group of ``group`` (items in order) is one run of consecutive items."""
+    n = group.shape[0]
+    seen = np.zeros(n, dtype=np.bool_)
+    for m in range(n):
+        if m > 0 and group[m] == group[m - 1]:
+            continue
+        if seen[group[m]]:
+            return False
+        seen[group[m]] = True
+    return True
+
+
 @njit(cache=True)
 def _entry(s, f):
     # log marginal likelihood of one entry's counts under the Beta(PRIOR_HELP, PRIOR_FAIL) prior.
@@ -90,13 +139,30 @@ def _merge_score(gs, gf, ml, i, j):
 
 
 @njit(cache=True)
-def cluster(succ, fail):
+def _stage_term(group, penalty):
+    # The partition's prior term: 0 in runs, -penalty otherwise (0 for unordered items).
+    return 0.0 if penalty == 0.0 or in_runs(group) else -penalty
+
+
+@njit(cache=True)
+def _merged(group, i, j):
+    out = group.copy()
+    for m in range(out.shape[0]):
+        if out[m] == j:
+            out[m] = i
+    return out
+
+
+@njit(cache=True)
+def cluster(succ, fail, ordered):
     """``(n,)`` group of each of ``n`` items with counts ``succ[i], fail[i]`` (``(n, d)``).
 
-    Greedy agglomerative: merge the pair with the largest log Bayes factor while it
-    is at least ``-log(MERGE_ODDS)``; ties to the first pair in order. Groups are
-    numbered from 0 by their first member. The pairs' factors are kept, and only
-    the merged group's are computed again after a merge.
+    Greedy agglomerative: merge the pair with the largest log posterior gain (the
+    Bayes factor, times :data:`MERGE_ODDS`, and for ``ordered`` items the stages
+    prior's :func:`stage_penalty` when a merge breaks or restores runs) while it
+    is at least 0; ties to the first pair in order. Groups are numbered from 0 by
+    their first member. The pairs' factors are kept, and only the merged group's
+    are computed again after a merge.
     """
     n, d = succ.shape
     group = np.arange(n)
@@ -110,14 +176,18 @@ def cluster(succ, fail):
     for i in range(n):
         for j in range(i + 1, n):
             score[i, j] = _merge_score(gs, gf, ml, i, j)
+    penalty = stage_penalty(n) if ordered else 0.0
     while True:
         best, bi, bj = -np.inf, -1, -1
+        now = _stage_term(group, penalty)
         for i in range(n):
             if not alive[i]:
                 continue
             for j in range(i + 1, n):
-                if alive[j] and score[i, j] > best:
-                    best, bi, bj = score[i, j], i, j
+                if alive[j]:
+                    gain = score[i, j] + (_stage_term(_merged(group, i, j), penalty) - now if ordered else 0.0)
+                    if gain > best:
+                        best, bi, bj = gain, i, j
         if bi < 0 or best < -_LOG_MERGE:
             break
         gs[bi] += gs[bj]
@@ -130,7 +200,7 @@ def cluster(succ, fail):
             if alive[m] and m != bi:
                 lo, hi = min(m, bi), max(m, bi)
                 score[lo, hi] = _merge_score(gs, gf, ml, lo, hi)
-    _refine(succ, fail, group)
+    _refine(succ, fail, group, penalty)
     out = np.empty(n, dtype=np.int64)
     ids = np.full(n, -1)
     k = 0
@@ -155,7 +225,7 @@ def _join_gain(gs, gf, b, succ, fail, i):
 
 
 @njit(cache=True)
-def _refine(succ, fail, group):
+def _refine(succ, fail, group, penalty):
     """Move single items between groups while that raises the partition's posterior.
 
     Greedy merging cannot undo a merge made on little evidence (two steps alike in
@@ -182,6 +252,7 @@ def _refine(succ, fail, group):
             size[b0] -= 1
             best_b = b0
             best = _join_gain(gs, gf, b0, succ, fail, i) + (_LOG_MERGE if size[b0] > 0 else 0.0)
+            best += _stage_term(group, penalty)
             empty_seen = size[b0] == 0
             for b in range(n):
                 if b == b0:
@@ -193,6 +264,9 @@ def _refine(succ, fail, group):
                     g = _join_gain(gs, gf, b, succ, fail, i)
                 else:
                     continue
+                group[i] = b
+                g += _stage_term(group, penalty)
+                group[i] = b0
                 if g > best + 1e-9:
                     best, best_b = g, b
             group[i] = best_b
@@ -231,8 +305,8 @@ def relearn(remap, succ, fail, cusum, sf_offset, blocks_offset, n_steps):
                 by_step_f[k, f * _L + lab] = fail[c]
                 by_fnc_s[f, k * _L + lab] = succ[c]
                 by_fnc_f[f, k * _L + lab] = fail[c]
-    step_block = cluster(by_step_s, by_step_f)
-    fnc_block = cluster(by_fnc_s, by_fnc_f)
+    step_block = cluster(by_step_s, by_step_f, True)
+    fnc_block = cluster(by_fnc_s, by_fnc_f, False)
     end = blocks_offset + K * _F * _L
     succ[blocks_offset:end] = 0.0
     fail[blocks_offset:end] = 0.0
