@@ -189,6 +189,24 @@ def test_a_run_of_failures_after_success_forgets_the_group():
     assert succ[c] == 0 and fail[c] >= 1  # the user changed: the old evidence is gone
 
 
+def test_a_change_seen_by_a_group_forgets_the_states_own_evidence_there():
+    # Label 4 helped 40 times in state 0 and 5 times in state 1 (focused, both); then it fails
+    # in state 0 until the change test fires. State 1's own five helps are of the user before
+    # the change too: forgotten with the group's, not kept until state 1 fails five times itself.
+    config = PooledConfig()
+    cells, remap, succ, fail, cusum, score = _tiny(config)
+    args = (config.kappa_state, config.state_level, config.rho, config.threshold)
+    for s, n in ((0, 40), (1, 5)):
+        for _ in range(n):
+            evidence.update(cells, remap, succ, fail, cusum, score, s, 4, True, True, *args)
+    own_1 = cells[-1, 1, 4]
+    assert succ[own_1] == 5
+    for _ in range(8):
+        evidence.update(cells, remap, succ, fail, cusum, score, 0, 4, False, True, *args)
+    assert succ[cells[0, 0, 4]] == 0  # the change was seen
+    assert succ[own_1] == 0 and fail[own_1] == 0
+
+
 def test_a_usual_failure_rate_never_forgets():
     # 90% compliance: failures are part of the user; a long run keeps its evidence.
     config = PooledConfig()

@@ -24,6 +24,10 @@ functioning state; :mod:`.pooled` builds them); the last level, when
   Beta posterior (``log(0.5 / P(outcome))`` accumulated, floored at 0); past
   ``threshold`` the user has changed there, and the cell's group (the nine
   labeled variants of that behavior in that group of states) forgets its evidence.
+  A group level's change forgets the states' own evidence of it too (every state
+  of the group, every action counted in those nine cells): a state met a few
+  times would take as many failures of its own to notice the change as a busy
+  group takes, and meanwhile trusts what the user no longer wants.
 """
 
 from __future__ import annotations
@@ -172,7 +176,7 @@ def update(cells, remap, succ, fail, cusum, score, s, a, helped, proposed, kappa
     n_group = cells.shape[0] - 1 if state_level else cells.shape[0]
     if not proposed:
         if state_level:
-            _count(cells, remap, succ, fail, cusum, n_group, s, a, helped, threshold)
+            _count(cells, remap, succ, fail, cusum, n_group, s, a, helped, threshold, state_level)
         return
     for g in range(n_group):
         score[g] = rho * score[g] + _log_lik(_level_mean(cells, remap, succ, fail, g, s, a), helped)
@@ -185,17 +189,19 @@ def update(cells, remap, succ, fail, cusum, score, s, a, helped, proposed, kappa
             score[n_group + j] = rho * score[n_group + j] + _log_lik(p, helped)
             kappa *= 4.0
     for level in range(cells.shape[0]):
-        _count(cells, remap, succ, fail, cusum, level, s, a, helped, threshold)
+        _count(cells, remap, succ, fail, cusum, level, s, a, helped, threshold, state_level)
 
 
 @njit(cache=True)
-def _count(cells, remap, succ, fail, cusum, level, s, a, helped, threshold):
+def _count(cells, remap, succ, fail, cusum, level, s, a, helped, threshold, state_level):
     # The cell's change test (forgetting its group on a change), then the outcome.
     c = remap[cells[level, s, a]]
     own = (succ[c] + 1.0) / (succ[c] + fail[c] + 2.0)
     cusum[c] = max(0.0, cusum[c] + math.log(0.5 / (own if helped else 1.0 - own)))
     if cusum[c] > threshold:
         first = a - a % _LAB
+        if state_level and level < cells.shape[0] - 1:
+            _forget_states(cells, remap, succ, fail, cusum, level, s, first)
         for b in range(first, first + _LAB):
             g = remap[cells[level, s, b]]
             succ[g] = 0.0
@@ -205,6 +211,23 @@ def _count(cells, remap, succ, fail, cusum, level, s, a, helped, threshold):
         succ[c] += 1.0
     else:
         fail[c] += 1.0
+
+
+@njit(cache=True)
+def _forget_states(cells, remap, succ, fail, cusum, level, s, first):
+    # A group level saw a change: every state's own evidence of what that group just forgot
+    # (the (state, action) whose cell at this level is one of the nine) is as stale.
+    top = cells.shape[0] - 1
+    for s2 in range(cells.shape[1]):
+        for b in range(cells.shape[2]):
+            c = remap[cells[level, s2, b]]
+            for v in range(first, first + _LAB):
+                if c == remap[cells[level, s, v]]:
+                    g = remap[cells[top, s2, b]]
+                    succ[g] = 0.0
+                    fail[g] = 0.0
+                    cusum[g] = 0.0
+                    break
 
 
 @njit(cache=True)
