@@ -158,9 +158,12 @@ def test_a_state_never_met_borrows_from_its_learned_blocks(tea, learned):
     # label 7 elsewhere; the pair (last step, distracted) is never met. The fixed groupings
     # disagree about it (its step says 7, its functioning state says half 2, half 7); the
     # learned blocks (second half) x (distracted, apathetic) say 2.
+    # Every state is fed in order, both labels each time: runs of a label's failures over
+    # the second half that a coarse level's change test would read as a change (no robot
+    # tries a label so), so the test is off here; borrowing is what is tested.
     levels = PooledConfig().levels if learned else tuple(v for v in PooledConfig().levels if v != "blocks")
     spec = CandidateSpec.from_proposer(tea, GroundTruthProposer())
-    agent = PooledLearner(spec, PooledConfig(levels=levels), seed=0)
+    agent = PooledLearner(spec, PooledConfig(levels=levels, threshold=1e9), seed=0)
     half = tea.n_steps // 2
     target = tea.encode(tea.step_ids[-1], "distracted", "idle")
 

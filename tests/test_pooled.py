@@ -207,6 +207,26 @@ def test_a_change_seen_by_a_group_forgets_the_states_own_evidence_there():
     assert succ[own_1] == 0 and fail[own_1] == 0
 
 
+def test_a_change_in_a_group_forgets_the_finer_levels_inside_it_and_nothing_else():
+    # Label 4 helped in states 0 and 1 (focused) and 7 (distracted). A change seen by the
+    # focused states' cell forgets what lies inside it (the focused states' own cells, their
+    # step-and-functioning cell) and keeps the distracted state's and the coarser all-states cell.
+    config = PooledConfig()
+    cells, remap, succ, fail, cusum, score = _tiny(config)
+    args = (config.kappa_state, config.state_level, config.rho, config.threshold)
+    for s in (0, 1, 7):
+        for _ in range(5):
+            evidence.update(cells, remap, succ, fail, cusum, score, s, 4, True, True, *args)
+    level = config.levels.index("functioning")
+    cusum[cells[level, 0, 4]] = config.threshold  # the next failure there is past the threshold
+    evidence._count(cells, remap, succ, fail, cusum, level, 0, 4, False, config.threshold, True)
+    sf = config.levels.index("step_functioning")
+    forgotten = [cells[-1, 0, 4], cells[-1, 1, 4], cells[sf, 0, 4]]
+    kept = [cells[-1, 7, 4], cells[sf, 7, 4], cells[0, 0, 4]]
+    assert [succ[c] for c in forgotten] == [0, 0, 0]
+    assert [succ[c] for c in kept] == [5, 5, 15]
+
+
 def test_a_usual_failure_rate_never_forgets():
     # 90% compliance: failures are part of the user; a long run keeps its evidence.
     config = PooledConfig()

@@ -24,10 +24,11 @@ functioning state; :mod:`.pooled` builds them); the last level, when
   Beta posterior (``log(0.5 / P(outcome))`` accumulated, floored at 0); past
   ``threshold`` the user has changed there, and the cell's group (the nine
   labeled variants of that behavior in that group of states) forgets its evidence.
-  A group level's change forgets the states' own evidence of it too (every state
-  of the group, every action counted in those nine cells): a state met a few
-  times would take as many failures of its own to notice the change as a busy
-  group takes, and meanwhile trusts what the user no longer wants.
+  A group's change forgets the finer levels' evidence inside the group too (a
+  state's own cells, the same step and functioning state's, a learned block's
+  that lies within it; coarser levels test themselves): a rare state or a small
+  group would take as many failures of its own to notice the change as the busy
+  group took, and meanwhile trusts what the user no longer wants.
 """
 
 from __future__ import annotations
@@ -200,8 +201,8 @@ def _count(cells, remap, succ, fail, cusum, level, s, a, helped, threshold, stat
     cusum[c] = max(0.0, cusum[c] + math.log(0.5 / (own if helped else 1.0 - own)))
     if cusum[c] > threshold:
         first = a - a % _LAB
-        if state_level and level < cells.shape[0] - 1:
-            _forget_states(cells, remap, succ, fail, cusum, level, s, first)
+        if not (state_level and level == cells.shape[0] - 1):  # a state's own cell has nothing finer
+            _forget_within(cells, remap, succ, fail, cusum, level, s, first)
         for b in range(first, first + _LAB):
             g = remap[cells[level, s, b]]
             succ[g] = 0.0
@@ -214,19 +215,36 @@ def _count(cells, remap, succ, fail, cusum, level, s, a, helped, threshold, stat
 
 
 @njit(cache=True)
-def _forget_states(cells, remap, succ, fail, cusum, level, s, first):
-    # A group level saw a change: every state's own evidence of what that group just forgot
-    # (the (state, action) whose cell at this level is one of the nine) is as stale.
-    top = cells.shape[0] - 1
+def _within(cells, remap, level, s, a, inner):
+    # Whether the cell of (s, a) at level `inner` lies within its cell at `level`.
+    own = remap[cells[inner, s, a]]
+    outer = remap[cells[level, s, a]]
+    for s2 in range(cells.shape[1]):
+        for b in range(cells.shape[2]):
+            if remap[cells[inner, s2, b]] == own and remap[cells[level, s2, b]] != outer:
+                return False
+    return True
+
+
+@njit(cache=True)
+def _forget_within(cells, remap, succ, fail, cusum, level, s, first):
+    # A level saw a change in a group of states: the finer levels' evidence inside that group
+    # (the states' own, the same step and functioning state's, ...) is of the user before it too.
+    L = cells.shape[0]
+    finer = np.zeros(L, dtype=np.bool_)
+    for inner in range(L):
+        finer[inner] = inner != level and _within(cells, remap, level, s, first, inner)
     for s2 in range(cells.shape[1]):
         for b in range(cells.shape[2]):
             c = remap[cells[level, s2, b]]
             for v in range(first, first + _LAB):
                 if c == remap[cells[level, s, v]]:
-                    g = remap[cells[top, s2, b]]
-                    succ[g] = 0.0
-                    fail[g] = 0.0
-                    cusum[g] = 0.0
+                    for inner in range(L):
+                        if finer[inner]:
+                            g = remap[cells[inner, s2, b]]
+                            succ[g] = 0.0
+                            fail[g] = 0.0
+                            cusum[g] = 0.0
                     break
 
 
