@@ -219,12 +219,29 @@ def test_a_change_in_a_group_forgets_the_finer_levels_inside_it_and_nothing_else
             evidence.update(cells, remap, succ, fail, cusum, score, s, 4, True, True, *args)
     level = config.levels.index("functioning")
     cusum[cells[level, 0, 4]] = config.threshold  # the next failure there is past the threshold
-    evidence._count(cells, remap, succ, fail, cusum, level, 0, 4, False, config.threshold, True)
+    evidence._count(cells, remap, succ, fail, cusum, level, 0, 4, False, 0.9, config.threshold, True)
     sf = config.levels.index("step_functioning")
     forgotten = [cells[-1, 0, 4], cells[-1, 1, 4], cells[sf, 0, 4]]
     kept = [cells[-1, 7, 4], cells[sf, 7, 4], cells[0, 0, 4]]
     assert [succ[c] for c in forgotten] == [0, 0, 0]
     assert [succ[c] for c in kept] == [5, 5, 15]
+
+
+def test_states_that_differ_are_not_a_change():
+    # Label 4 helped 20 times in each of states 0-3 and fails in state 7, tried 30 times
+    # running (a robot searching there). The all-states cell's own rate (80 of 80) would
+    # read the run as a change; each try is judged by its state's own evidence instead, and
+    # state 7 has shown that label 4 fails there: nothing is forgotten.
+    config = PooledConfig()
+    cells, remap, succ, fail, cusum, score = _tiny(config)
+    args = (config.kappa_state, config.state_level, config.rho, config.threshold)
+    for s in range(4):
+        for _ in range(20):
+            evidence.update(cells, remap, succ, fail, cusum, score, s, 4, True, True, *args)
+    for _ in range(30):
+        evidence.update(cells, remap, succ, fail, cusum, score, 7, 4, False, True, *args)
+    assert succ[cells[0, 0, 4]] == 80 and fail[cells[0, 0, 4]] == 30
+    assert succ[cells[-1, 0, 4]] == 20
 
 
 def test_a_usual_failure_rate_never_forgets():

@@ -20,8 +20,11 @@ functioning state; :mod:`.pooled` builds them); the last level, when
 * **Choice.** An optimistic index, the upper confidence bound of the estimate
   (Wilson's, :func:`upper_bound`) at ``z sqrt(2 ln(1 + visits))`` deviations
   (:func:`optimism`), among the state's candidates; ties go to the agent's keys.
-* **Change.** Each cell runs a CUSUM test of its recent outcomes against its own
-  Beta posterior (``log(0.5 / P(outcome))`` accumulated, floored at 0); past
+* **Change.** Each cell runs a CUSUM test of its recent outcomes
+  (``log(0.5 / P(outcome))`` accumulated, floored at 0), each outcome judged by
+  what its own state has shown of that action (the Beta(1, 1) posterior of the
+  state's cell; without ``state_level``, the cell's own): a group whose states
+  differ is not a change when the tries move between its states. Past
   ``threshold`` the user has changed there, and the cell's group (the nine
   labeled variants of that behavior in that group of states) forgets its evidence.
   A group's change forgets the finer levels' evidence inside the group too (a
@@ -175,9 +178,13 @@ def update(cells, remap, succ, fail, cusum, score, s, a, helped, proposed, kappa
     """
     y = 1.0 if helped else 0.0
     n_group = cells.shape[0] - 1 if state_level else cells.shape[0]
+    expected = -1.0  # what every level's change test judges the outcome by (-1: each cell's own rate)
+    if state_level:  # the state's own evidence of the action
+        own = remap[cells[n_group, s, a]]
+        expected = (succ[own] + 1.0) / (succ[own] + fail[own] + 2.0)
     if not proposed:
         if state_level:
-            _count(cells, remap, succ, fail, cusum, n_group, s, a, helped, threshold, state_level)
+            _count(cells, remap, succ, fail, cusum, n_group, s, a, helped, expected, threshold, state_level)
         return
     for g in range(n_group):
         score[g] = rho * score[g] + _log_lik(_level_mean(cells, remap, succ, fail, g, s, a), helped)
@@ -190,15 +197,16 @@ def update(cells, remap, succ, fail, cusum, score, s, a, helped, proposed, kappa
             score[n_group + j] = rho * score[n_group + j] + _log_lik(p, helped)
             kappa *= 4.0
     for level in range(cells.shape[0]):
-        _count(cells, remap, succ, fail, cusum, level, s, a, helped, threshold, state_level)
+        _count(cells, remap, succ, fail, cusum, level, s, a, helped, expected, threshold, state_level)
 
 
 @njit(cache=True)
-def _count(cells, remap, succ, fail, cusum, level, s, a, helped, threshold, state_level):
-    # The cell's change test (forgetting its group on a change), then the outcome.
+def _count(cells, remap, succ, fail, cusum, level, s, a, helped, expected, threshold, state_level):
+    # The cell's change test of the outcome against `expected` (forgetting its group, and the
+    # finer levels inside it, on a change), then the outcome.
     c = remap[cells[level, s, a]]
-    own = (succ[c] + 1.0) / (succ[c] + fail[c] + 2.0)
-    cusum[c] = max(0.0, cusum[c] + math.log(0.5 / (own if helped else 1.0 - own)))
+    p = expected if expected >= 0.0 else (succ[c] + 1.0) / (succ[c] + fail[c] + 2.0)
+    cusum[c] = max(0.0, cusum[c] + math.log(0.5 / (p if helped else 1.0 - p)))
     if cusum[c] > threshold:
         first = a - a % _LAB
         if not (state_level and level == cells.shape[0] - 1):  # a state's own cell has nothing finer
