@@ -118,6 +118,9 @@ def test_batched_equals_the_plain_pooled_agent(tea, profiles, user, compliance, 
         assert np.array_equal(result.greedy_policy()[row], agent.greedy_policy())
     if method == "mistaken":  # the proposer's mistakes were met and the fallback widened them, alike
         assert (agent.depth > 1).any()
+    if "drifter" in str(user) and compliance == 1.0:  # the change test fired and forgot, alike in both
+        own = agent.cells[-1].ravel()
+        assert agent.succ[own].sum() + agent.fail[own].sum() < agent.visits.sum()
 
 
 def test_the_paper_learner_meets_a_drifting_user_the_same_way_in_both(tea, profiles):
