@@ -222,7 +222,7 @@ def test_a_change_in_a_group_forgets_the_finer_levels_inside_it_and_nothing_else
             evidence.update(cells, remap, succ, fail, cusum, score, s, 4, True, True, *args)
     level = config.levels.index("functioning")
     cusum[cells[level, 0, 4]] = config.threshold  # the next failure there is past the threshold
-    evidence._count(cells, remap, succ, fail, cusum, level, 0, 4, False, 0.9, config.threshold, True)
+    evidence._count(cells, remap, succ, fail, cusum, level, 0, 4, False, 0.9, config.threshold)
     sf = config.levels.index("step_functioning")
     forgotten = [cells[-1, 0, 4], cells[-1, 1, 4], cells[sf, 0, 4]]
     kept = [cells[-1, 7, 4], cells[sf, 7, 4], cells[0, 0, 4]]

@@ -19,9 +19,9 @@ functioning states, and it is the person's own. The ``blocks`` level learns it.
   not to help (:data:`PRIOR_HELP`): failures shared by two groups are what every
   user shows, not a sign that the groups are one. The steps are in order, and the
   prior over their partitions gives half its weight to stages, runs of consecutive
-  steps (:data:`STAGES_PRIOR`): two far steps alike on thin evidence stay apart. With no evidence every merge is
-  neutral, so a new user starts with one block: the ``all`` grouping; blocks split
-  off as the evidence disagrees.
+  steps (:data:`STAGES_PRIOR`): two far steps alike on thin evidence stay apart.
+  With no evidence every merge is neutral, so a new user starts with one block: the
+  ``all`` grouping; blocks split off as the evidence disagrees.
 * **The level.** Cells keyed by (step block, functioning block, label): a rare
   state (say, memory lapse at the last step, never met) borrows from the states of
   its step's block in its functioning state's block, which may be common. The
@@ -233,7 +233,8 @@ def _refine(succ, fail, group, penalty):
     item at a time to the group (or a group of its own) that explains its counts
     best, until none moves, can. Each move raises the same objective the merges
     do (the sum of the groups' log marginal likelihoods, ``log(MERGE_ODDS)`` per
-    merge), so it ends.
+    merge, and ``-penalty`` for a partition of ordered items not in runs, see
+    :func:`stage_penalty`), so it ends.
     """
     n = succ.shape[0]
     gs = np.zeros_like(succ)

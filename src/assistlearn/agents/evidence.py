@@ -184,7 +184,7 @@ def update(cells, remap, succ, fail, cusum, score, s, a, helped, proposed, kappa
         expected = (succ[own] + 1.0) / (succ[own] + fail[own] + 2.0)
     if not proposed:
         if state_level:
-            _count(cells, remap, succ, fail, cusum, n_group, s, a, helped, expected, threshold, state_level)
+            _count(cells, remap, succ, fail, cusum, n_group, s, a, helped, expected, threshold)
         return
     for g in range(n_group):
         score[g] = rho * score[g] + _log_lik(_level_mean(cells, remap, succ, fail, g, s, a), helped)
@@ -197,11 +197,11 @@ def update(cells, remap, succ, fail, cusum, score, s, a, helped, proposed, kappa
             score[n_group + j] = rho * score[n_group + j] + _log_lik(p, helped)
             kappa *= 4.0
     for level in range(cells.shape[0]):
-        _count(cells, remap, succ, fail, cusum, level, s, a, helped, expected, threshold, state_level)
+        _count(cells, remap, succ, fail, cusum, level, s, a, helped, expected, threshold)
 
 
 @njit(cache=True)
-def _count(cells, remap, succ, fail, cusum, level, s, a, helped, expected, threshold, state_level):
+def _count(cells, remap, succ, fail, cusum, level, s, a, helped, expected, threshold):
     # The cell's change test of the outcome against `expected` (forgetting its group, and the
     # finer levels inside it, on a change), then the outcome.
     c = remap[cells[level, s, a]]
@@ -209,8 +209,7 @@ def _count(cells, remap, succ, fail, cusum, level, s, a, helped, expected, thres
     cusum[c] = max(0.0, cusum[c] + math.log(0.5 / (p if helped else 1.0 - p)))
     if cusum[c] > threshold:
         first = a - a % _LAB
-        if not (state_level and level == cells.shape[0] - 1):  # a state's own cell has nothing finer
-            _forget_within(cells, remap, succ, fail, cusum, level, s, first)
+        _forget_within(cells, remap, succ, fail, cusum, level, s, first)
         for b in range(first, first + _LAB):
             g = remap[cells[level, s, b]]
             succ[g] = 0.0
@@ -235,25 +234,36 @@ def _within(cells, remap, level, s, a, inner):
 
 
 @njit(cache=True)
+def _member(values, x):
+    for v in values:
+        if v == x:
+            return True
+    return False
+
+
+@njit(cache=True)
 def _forget_within(cells, remap, succ, fail, cusum, level, s, first):
     # A level saw a change in a group of states: the finer levels' evidence inside that group
     # (the states' own, the same step and functioning state's, ...) is of the user before it too.
+    # A state's own cell has nothing finer: then nothing is scanned.
     L = cells.shape[0]
     finer = np.zeros(L, dtype=np.bool_)
     for inner in range(L):
         finer[inner] = inner != level and _within(cells, remap, level, s, first, inner)
+    if not finer.any():
+        return
+    group = np.empty(_LAB, dtype=np.int64)  # the nine cells the level forgets
+    for v in range(_LAB):
+        group[v] = remap[cells[level, s, first + v]]
     for s2 in range(cells.shape[1]):
         for b in range(cells.shape[2]):
-            c = remap[cells[level, s2, b]]
-            for v in range(first, first + _LAB):
-                if c == remap[cells[level, s, v]]:
-                    for inner in range(L):
-                        if finer[inner]:
-                            g = remap[cells[inner, s2, b]]
-                            succ[g] = 0.0
-                            fail[g] = 0.0
-                            cusum[g] = 0.0
-                    break
+            if _member(group, remap[cells[level, s2, b]]):
+                for inner in range(L):
+                    if finer[inner]:
+                        g = remap[cells[inner, s2, b]]
+                        succ[g] = 0.0
+                        fail[g] = 0.0
+                        cusum[g] = 0.0
 
 
 @njit(cache=True)

@@ -55,7 +55,7 @@ class PooledConfig:
     """Optimism: a candidate's index is its estimate's upper confidence bound at ``z sqrt(2 ln(1 + visits))``
     deviations (:func:`.evidence.optimism`; UCB's rate of exploration for ``z = 1``)."""
     threshold: float = math.log(1e5)
-    """CUSUM threshold: a run of outcomes 10^5 times likelier under a fresh start than under the cell's estimate.
+    """CUSUM threshold: a run of outcomes 10^5 times likelier under a fresh start than under what their states had shown.
 
     A false alarm (forgetting a user who did not change) comes at most once in ``e**threshold``
     tries of a cell (Lorden's bound on the CUSUM's run length); the busiest cell, a label over all
