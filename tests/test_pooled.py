@@ -158,8 +158,8 @@ def _tiny(config=None):
     config = config or PooledConfig()
     cells = level_cells(config, 1, 1)
     remap = blocks.initial_remap(cells.max() + 1, block_layout(config, cells)[1], N_FUNCTIONING)
-    zeros = [np.zeros(cells.max() + 1) for _ in range(3)]
-    return cells, remap, *zeros, np.zeros(n_scores(config))
+    C = cells.max() + 1
+    return cells, remap, np.zeros(C), np.zeros(C), np.zeros((C, evidence.TEST_COLUMNS)), np.zeros(n_scores(config))
 
 
 def test_evidence_pools_a_label_that_helped_into_an_unseen_state():
@@ -184,12 +184,13 @@ def test_a_run_of_failures_after_success_forgets_the_group():
     assert succ[c] == 40
     evidence.update(cells, remap, succ, fail, cusum, score, 0, 4, False, True, config.kappa_state, config.state_level, config.rho, config.threshold)
     assert succ[c] == 40  # one failure of a user who always complied is not yet a change
-    for _ in range(4):
+    for _ in range(3):
         evidence.update(cells, remap, succ, fail, cusum, score, 0, 4, False, True, config.kappa_state, config.state_level, config.rho, config.threshold)
-    assert succ[c] == 40  # five are not either: 10^4.6 times likelier under a fresh start, not 10^5
-    for _ in range(1):
-        evidence.update(cells, remap, succ, fail, cusum, score, 0, 4, False, True, config.kappa_state, config.state_level, config.rho, config.threshold)
-    assert succ[c] == 0 and fail[c] >= 1  # the user changed: the old evidence is gone
+    # four are not either: 21 * 43/3 * 11 * 9 = 10^4.47 times likelier under a fresh start
+    # (Beta(1, 1) learned on the run) than under what was known, not 10^5
+    assert succ[c] == 40
+    evidence.update(cells, remap, succ, fail, cusum, score, 0, 4, False, True, config.kappa_state, config.state_level, config.rho, config.threshold)
+    assert succ[c] == 0 and fail[c] >= 1  # the fifth (x 46/6): the user changed, the old evidence is gone
 
 
 def test_a_change_seen_by_a_group_forgets_the_states_own_evidence_there():
@@ -247,6 +248,34 @@ def test_states_that_differ_are_not_a_change():
     assert succ[cells[-1, 0, 4]] == 20
 
 
+def test_a_user_helped_half_the_time_never_forgets():
+    # 50% compliance, the label tried across 20 states: each state's own estimate is off by
+    # chance, and against a fixed 1/2 (session 7's alternative) every such error read as
+    # evidence of a change, so the all-states cell forgot everything within a few hundred
+    # tries. A fresh start that must learn the rate from the run pays for learning it.
+    config = PooledConfig()
+    cells, remap, succ, fail, cusum, score = _tiny(config)
+    args = (config.kappa_state, config.state_level, config.rho, config.threshold)
+    rng = np.random.default_rng(0)
+    for _ in range(3000):
+        evidence.update(cells, remap, succ, fail, cusum, score, int(rng.integers(20)), 4, bool(rng.random() < 0.5), True, *args)
+    assert succ[cells[0, 0, 4]] + fail[cells[0, 0, 4]] == 3000
+
+
+def test_failures_in_new_states_the_group_expected_are_not_a_change():
+    # Label 4 failed 50 times in states 0-4; then it is tried once in each of states 5-24
+    # and fails (a robot searching). Each state's own evidence is empty (1/2), but the
+    # group's rate expected the failures: nothing is forgotten.
+    config = PooledConfig()
+    cells, remap, succ, fail, cusum, score = _tiny(config)
+    args = (config.kappa_state, config.state_level, config.rho, config.threshold)
+    for i in range(50):
+        evidence.update(cells, remap, succ, fail, cusum, score, i % 5, 4, False, True, *args)
+    for s in range(5, 25):
+        evidence.update(cells, remap, succ, fail, cusum, score, s, 4, False, True, *args)
+    assert fail[cells[0, 0, 4]] == 70
+
+
 def test_a_usual_failure_rate_never_forgets():
     # 90% compliance: failures are part of the user; a long run keeps its evidence.
     config = PooledConfig()
@@ -280,6 +309,19 @@ def test_pooled_save_load_round_trips_through_bytes_and_load_agent(tea, tmp_path
         load_agent(tmp_path / "bad.npz")
 
 
+def test_a_policy_saved_before_the_change_test_kept_its_run_loads(tea, tmp_path):
+    # Session 7's files hold the statistic alone, one number per cell: it is kept, its run starts empty.
+    agent = PooledLearner(_spec(tea, "oracle"), seed=1)
+    agent.cusum[:, 0] = np.arange(len(agent.cusum)) % 7
+    agent.cusum[:, 1:] = 3.0
+    path = agent.save(tmp_path / "p.npz")
+    with np.load(path) as data:
+        arrays = {k: data[k] for k in data.files}
+    np.savez(tmp_path / "old.npz", **{**arrays, "cusum": agent.cusum[:, 0].copy()})
+    back = load_agent(tmp_path / "old.npz")
+    assert np.array_equal(back.cusum[:, 0], agent.cusum[:, 0]) and not back.cusum[:, 1:].any()
+
+
 def test_pooled_config_checks_its_values():
     for bad in ({"rho": 0.0}, {"z": float("nan")}, {"kappa_state": -1.0}, {"threshold": float("inf")}, {"levels": ("step",)}, {"levels": ("nosuch",)}):
         with pytest.raises(ValueError):
@@ -294,7 +336,8 @@ def test_a_tampered_pooled_policy_is_a_clear_error(tea, tmp_path):
     with np.load(path) as data:
         arrays = {k: data[k] for k in data.files}
     assert "keys" not in arrays and "cells" not in arrays  # rebuilt from the seed and the config on load
-    for name, bad in (("succ", np.zeros(3)), ("cells", -np.ones_like(agent.cells)), ("score", np.full(arrays["score"].shape, np.nan))):
+    for name, bad in (("succ", np.zeros(3)), ("cells", -np.ones_like(agent.cells)), ("score", np.full(arrays["score"].shape, np.nan)),
+                      ("cusum", np.zeros((len(agent.succ), 2))), ("fail", np.full(len(agent.succ), -1.0))):
         np.savez(tmp_path / "bad.npz", **{**arrays, name: bad})
         with pytest.raises(ModelFileError, match=name):
             load_agent(tmp_path / "bad.npz")

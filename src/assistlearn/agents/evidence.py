@@ -20,13 +20,19 @@ functioning state; :mod:`.pooled` builds them); the last level, when
 * **Choice.** An optimistic index, the upper confidence bound of the estimate
   (Wilson's, :func:`upper_bound`) at ``z sqrt(2 ln(1 + visits))`` deviations
   (:func:`optimism`), among the state's candidates; ties go to the agent's keys.
-* **Change.** Each cell runs a CUSUM test of its recent outcomes
-  (``log(0.5 / P(outcome))`` accumulated, floored at 0), each outcome judged by
-  what its own state has shown of that action (the Beta(1, 1) posterior of the
-  state's cell; without ``state_level``, the cell's own): a group whose states
-  differ is not a change when the tries move between its states. Past
-  ``threshold`` the user has changed there, and the cell's group (the nine
-  labeled variants of that behavior in that group of states) forgets its evidence.
+* **Change.** Each cell runs a CUSUM test of its recent outcomes: ``log(q / p)``
+  accumulated, floored at 0 (:func:`_surprise`). ``q`` is what a fresh start
+  predicts, a Beta(1, 1) learned on the outcomes since the statistic was last 0
+  (the adaptive CUSUM of Lorden and Pollak, 2005: the alternative's rate is
+  estimated from the run, not fixed, so a user whose rate is near a fixed
+  alternative, say helped half the time, does not read as a change through mere
+  estimation noise). ``p`` is what was known, whichever expected the outcome more:
+  the cell's own rate, or what the outcome's own state has shown of that action
+  (the Beta(1, 1) posterior of the state's cell). So a group whose states differ is
+  not a change when the tries move between its states, and a try in a new state is
+  not a surprise when the group expected it. Past ``threshold`` the user has
+  changed there, and the cell's group (the nine labeled variants of that behavior
+  in that group of states) forgets its evidence.
   A group's change forgets the finer levels' evidence inside the group too (a
   state's own cells, the same step and functioning state's, a learned block's
   that lies within it; coarser levels test themselves): a rare state or a small
@@ -50,6 +56,10 @@ _EPS = 1e-6
 
 N_TRUST = 3
 """Prior weights of a state's own evidence compared: ``kappa_state * 4**j``."""
+
+TEST_COLUMNS = 3
+"""A cell's change test, ``cusum[c]``: the statistic, and the successes and failures of the
+run since the statistic was last 0 (what a fresh start has learned)."""
 
 
 @njit(cache=True)
@@ -202,12 +212,16 @@ def update(cells, remap, succ, fail, cusum, score, s, a, helped, proposed, kappa
 
 @njit(cache=True)
 def _count(cells, remap, succ, fail, cusum, level, s, a, helped, expected, threshold):
-    # The cell's change test of the outcome against `expected` (forgetting its group, and the
-    # finer levels inside it, on a change), then the outcome.
+    # The cell's change test of the outcome (forgetting its group, and the finer levels inside
+    # it, on a change), then the outcome.
     c = remap[cells[level, s, a]]
-    p = expected if expected >= 0.0 else (succ[c] + 1.0) / (succ[c] + fail[c] + 2.0)
-    cusum[c] = max(0.0, cusum[c] + math.log(0.5 / (p if helped else 1.0 - p)))
-    if cusum[c] > threshold:
+    cusum[c, 0] = max(0.0, cusum[c, 0] + _surprise(cusum[c], succ[c], fail[c], helped, expected))
+    if cusum[c, 0] == 0.0:  # the run restarts
+        cusum[c, 1] = 0.0
+        cusum[c, 2] = 0.0
+    else:
+        cusum[c, 1 if helped else 2] += 1.0
+    if cusum[c, 0] > threshold:
         first = a - a % _LAB
         _forget_within(cells, remap, succ, fail, cusum, level, s, first)
         for b in range(first, first + _LAB):
@@ -219,6 +233,20 @@ def _count(cells, remap, succ, fail, cusum, level, s, a, helped, expected, thres
         succ[c] += 1.0
     else:
         fail[c] += 1.0
+
+
+@njit(cache=True)
+def _surprise(test, succ_c, fail_c, helped, expected):
+    # log(q / p) of one outcome: q what a fresh start learned on the run predicts (Beta(1, 1)
+    # on the run's counts, ``test[1:]``), p what was known: the cell's own rate or the state's
+    # (``expected``, -1 if none), whichever expected the outcome more.
+    n_run = test[1] + test[2]
+    q = ((test[1] if helped else test[2]) + 1.0) / (n_run + 2.0)
+    own = (succ_c + 1.0) / (succ_c + fail_c + 2.0)
+    p = own if helped else 1.0 - own
+    if expected >= 0.0:
+        p = max(p, expected if helped else 1.0 - expected)
+    return math.log(q / p)
 
 
 @njit(cache=True)

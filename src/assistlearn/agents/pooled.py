@@ -55,14 +55,14 @@ class PooledConfig:
     """Optimism: a candidate's index is its estimate's upper confidence bound at ``z sqrt(2 ln(1 + visits))``
     deviations (:func:`.evidence.optimism`; UCB's rate of exploration for ``z = 1``)."""
     threshold: float = math.log(1e5)
-    """CUSUM threshold: a run of outcomes 10^5 times likelier under a fresh start than under what their states had shown.
+    """CUSUM threshold: a run of outcomes 10^5 times likelier under a fresh start (learned on the run) than under what was known.
 
     A false alarm (forgetting a user who did not change) comes at most once in ``e**threshold``
     tries of a cell (Lorden's bound on the CUSUM's run length); the busiest cell, a label over all
     states, is tried about 25 times an episode, so 10^5 is one false alarm in some 4000 episodes.
     (Session 6's 1000, one in 40 episodes, made a 90% compliant user lose what it had learned,
     at random, several times a study.) A real change still shows within a few tries: a label
-    that helped 20 times running and now fails adds ``log(11)`` a failure."""
+    that helped 40 times running and now fails crosses it at the fifth failure."""
     fallback_after: int = 2
     """Admit the next proposed behavior once the candidates were tried this often each (on average) and none helped."""
     forget_on_change: bool = False
@@ -154,7 +154,7 @@ class PooledLearner(TabularAgent):
         C = n_cells(self.cells)
         self.succ = np.zeros(C)
         self.fail = np.zeros(C)
-        self.cusum = np.zeros(C)
+        self.cusum = np.zeros((C, evidence.TEST_COLUMNS))
         self.score = np.zeros(n_scores(self.config))
 
     @property
@@ -214,9 +214,15 @@ class PooledLearner(TabularAgent):
         if cells.ndim != 3 or cells.shape != (levels, *agent.counts.shape) or cells.min() < 0:
             raise ValueError("cells")
         agent._use_cells(cells)
-        for name, shape in (("succ", (n_cells(cells),)), ("fail", (n_cells(cells),)), ("cusum", (n_cells(cells),)),
+        C = n_cells(cells)
+        test = arrays["cusum"]
+        if test.ndim == 1:  # saved before the change test kept its run: the run starts empty
+            arrays = {**arrays, "cusum": np.column_stack([test, np.zeros((len(test), evidence.TEST_COLUMNS - 1))])}
+        for name, shape in (("succ", (C,)), ("fail", (C,)), ("cusum", (C, evidence.TEST_COLUMNS)),
                             ("score", (n_scores(config),))):
             if arrays[name].shape != shape or not np.isfinite(arrays[name]).all():
+                raise ValueError(name)
+            if name != "score" and arrays[name].min() < 0:  # counts and the statistic are never negative
                 raise ValueError(name)
             setattr(agent, name, arrays[name].astype(np.float64))
         if "remap" in arrays:  # a policy saved before the blocks level has none: the identity
