@@ -159,6 +159,23 @@ def test_the_env_switches_to_the_phase_of_each_reset(tea, drifting):
     assert models[:3] == [env.phases[0].model] * 3 and models[3] is env.phases[1].model
 
 
+def test_learning_in_chunks_is_learning_at_once(tea, drifting):
+    # One reset per episode: learn(env, 2) then learn(env, 3) meets the user's episodes 0-4,
+    # and so the phases, as learn(env, 5) does (an extra reset between would bring a change early).
+    from assistlearn.agents.candidates import CandidateSpec, GroundTruthProposer
+    from assistlearn.agents.pooled import PooledLearner
+
+    spec = CandidateSpec.from_proposer(tea, GroundTruthProposer())
+    agents, envs = [PooledLearner(spec, seed=1) for _ in range(2)], [AssistanceEnv(tea, drifting) for _ in range(2)]
+    agents[0].learn(envs[0], 5, env_seed=3)
+    agents[1].learn(envs[1], 2, env_seed=3)
+    first = agents[1].history_
+    agents[1].learn(envs[1], 3)
+    assert first + agents[1].history_ == agents[0].history_
+    assert envs[0].user_episode == envs[1].user_episode == 4 and envs[1].model is envs[1].phases[1].model
+    assert np.array_equal(agents[0].succ, agents[1].succ) and agents[1].episodes == 5
+
+
 def test_episode_offset(tea, drifting):
     env = gym.make("assistlearn/TeaMaking-v0", user=str(drifting), episode_offset=5).unwrapped
     assert env.user_episode == 5 and env.model is env.phases[1].model  # before the first reset too

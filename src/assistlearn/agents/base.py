@@ -117,9 +117,13 @@ class TabularAgent:
         """The greedy action of every state."""
         raise NotImplementedError
 
-    def run_episode(self, env, learn: bool = True) -> EpisodeStats:
-        """Play one episode in a Gymnasium env (already reset by :meth:`learn`)."""
-        state = self._state
+    def run_episode(self, env, learn: bool = True, seed: int | None = None) -> EpisodeStats:
+        """Play one episode in a Gymnasium env: its reset (``seed``, if given, seeds it) and its turns.
+
+        One reset per episode, at its start: a drifting user's env counts its resets as the
+        user's episodes, so an extra reset between episodes would bring a change early.
+        """
+        state, _ = env.reset(seed=seed)
         steps, total, bad = 0, 0.0, 0
         while True:
             action = self.act(state) if learn else self.predict(state)[0]
@@ -133,7 +137,6 @@ class TabularAgent:
             if terminated or truncated:
                 break
         self.episodes += learn
-        self._state, _ = env.reset()
         return EpisodeStats(steps, total, bad, bool(terminated))
 
     def learn(
@@ -147,12 +150,13 @@ class TabularAgent:
 
         ``history_`` then holds each episode's :class:`EpisodeStats`. ``env_seed``
         seeds the environment's first reset (later resets continue its random
-        stream). ``callback(episode, stats)`` is called after each episode.
+        stream). ``callback(episode, stats)`` is called after each episode. Calling
+        it again on the same env continues: ``learn(env, 3)`` then ``learn(env, 2)``
+        is ``learn(env, 5)``.
         """
-        self._state, _ = env.reset(seed=env_seed)
         self.history_: list[EpisodeStats] = []
         for episode in range(n_episodes):
-            stats = self.run_episode(env, learn=True)
+            stats = self.run_episode(env, learn=True, seed=env_seed if episode == 0 else None)
             self.history_.append(stats)
             if callback is not None:
                 callback(episode, stats)
