@@ -208,7 +208,8 @@ def train_batch(
         visits=np.zeros((R, S), dtype=np.int64), depth=np.stack([c.start_depth for c in cand_specs]),
         keys=np.stack([np.random.default_rng(r.agent_seed).random((S, A)) for r in runs]),
         label_helped=np.zeros((R, N_LABELS), dtype=np.int64), open_lab=np.zeros((R, S), dtype=np.bool_),
-        succ=np.zeros((R, C)), fail=np.zeros((R, C)), cusum=np.zeros((R, C, evidence.TEST_COLUMNS)), score=np.zeros((R, L)),
+        succ=np.zeros((R, C)), fail=np.zeros((R, C)), cusum=np.zeros((R, C, evidence.TEST_COLUMNS)),
+        score=np.zeros((R, L)),
         remap=np.stack([blocks.initial_remap(C, layout[1], activity.n_steps * N_FUNCTIONING)] * R), cells=cells,
         cells_of=cells_of,
     )

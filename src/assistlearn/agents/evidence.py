@@ -69,10 +69,15 @@ def _log_lik(p, helped):
 
 
 @njit(cache=True)
-def _level_mean(cells, remap, succ, fail, level, s, a):
-    # A group level's own estimate: the Beta(1, 1) posterior mean of its cell.
-    c = remap[cells[level, s, a]]
+def _rate(succ, fail, c):
+    # The Beta(1, 1) posterior mean of cell c.
     return (succ[c] + 1.0) / (succ[c] + fail[c] + 2.0)
+
+
+@njit(cache=True)
+def _level_mean(cells, remap, succ, fail, level, s, a):
+    # A group level's own estimate: the posterior mean of its cell.
+    return _rate(succ, fail, remap[cells[level, s, a]])
 
 
 @njit(cache=True)
@@ -188,10 +193,9 @@ def update(cells, remap, succ, fail, cusum, score, s, a, helped, proposed, kappa
     """
     y = 1.0 if helped else 0.0
     n_group = cells.shape[0] - 1 if state_level else cells.shape[0]
-    expected = -1.0  # what every level's change test judges the outcome by (-1: each cell's own rate)
-    if state_level:  # the state's own evidence of the action
-        own = remap[cells[n_group, s, a]]
-        expected = (succ[own] + 1.0) / (succ[own] + fail[own] + 2.0)
+    # What every level's change test judges the outcome by besides its own cell's rate: the state's
+    # own evidence of the action, before this try (-1: none).
+    expected = _rate(succ, fail, remap[cells[n_group, s, a]]) if state_level else -1.0
     if not proposed:
         if state_level:
             _count(cells, remap, succ, fail, cusum, n_group, s, a, helped, expected, threshold)
@@ -215,7 +219,7 @@ def _count(cells, remap, succ, fail, cusum, level, s, a, helped, expected, thres
     # The cell's change test of the outcome (forgetting its group, and the finer levels inside
     # it, on a change), then the outcome.
     c = remap[cells[level, s, a]]
-    cusum[c, 0] = max(0.0, cusum[c, 0] + _surprise(cusum[c], succ[c], fail[c], helped, expected))
+    cusum[c, 0] = max(0.0, cusum[c, 0] + _surprise(cusum[c], _rate(succ, fail, c), helped, expected))
     if cusum[c, 0] == 0.0:  # the run restarts
         cusum[c, 1] = 0.0
         cusum[c, 2] = 0.0
@@ -236,14 +240,13 @@ def _count(cells, remap, succ, fail, cusum, level, s, a, helped, expected, thres
 
 
 @njit(cache=True)
-def _surprise(test, succ_c, fail_c, helped, expected):
+def _surprise(test, rate, helped, expected):
     # log(q / p) of one outcome: q what a fresh start learned on the run predicts (Beta(1, 1)
-    # on the run's counts, ``test[1:]``), p what was known: the cell's own rate or the state's
+    # on the run's counts, ``test[1:]``), p what was known: the cell's rate or the state's
     # (``expected``, -1 if none), whichever expected the outcome more.
     n_run = test[1] + test[2]
     q = ((test[1] if helped else test[2]) + 1.0) / (n_run + 2.0)
-    own = (succ_c + 1.0) / (succ_c + fail_c + 2.0)
-    p = own if helped else 1.0 - own
+    p = rate if helped else 1.0 - rate
     if expected >= 0.0:
         p = max(p, expected if helped else 1.0 - expected)
     return math.log(q / p)
