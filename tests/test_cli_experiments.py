@@ -114,3 +114,38 @@ def test_a_bad_user_is_one_line_and_status_2(command, option, tmp_path):
     result = run(command, option, "user1,nobody", "--episodes", 20, "--runs", 1, "--out", tmp_path)
     assert_user_error(result, "nobody")
     assert not any(tmp_path.iterdir())
+
+
+ONE_STEP = """\
+name: one-step
+behaviors:
+  - {id: greet, name: Greet the user}
+  - {id: help, name: Help a user who is not focused}
+steps:
+  - {id: hello, behavior: greet, action: say hello}
+assistance:
+  - when: {functioning: focused}
+    behavior: step
+  - when: {functioning: any}
+    behavior: help
+start: {step: hello, functioning: focused, activity: idle}
+"""
+
+
+def test_an_activity_of_one_step_runs_generate_and_compare(tmp_path):
+    # A one-step activity has no step to step table; its users' check once failed on the empty table.
+    activity = tmp_path / "one-step.yaml"
+    activity.write_text(ONE_STEP, encoding="utf-8")
+    users = tmp_path / "users"
+    for kind in ("global", "by-functioning", "drifting"):
+        assert_ok(run("users", "generate", "--kind", kind, "--n", 1, "--seed", 3, "--activity", activity, "--out", users))
+    assert_user_error(run("users", "generate", "--kind", "by-step", "--n", 1, "--activity", activity, "--out", users),
+                      "one step")
+    out = tmp_path / "compare"
+    result = run("compare-learners", "--activity", activity, "--population", users, "--learners", "pooled",
+                 "--compliance", "1.0", "--episodes", 30, "--runs", 1, "--out", out)
+    assert_ok(result)
+    records = json.loads((out / "compare.json").read_text(encoding="utf-8"))["records"]
+    assert {(r["learner"], r["kind"]) for r in records} == {
+        (learner, kind) for learner in ("pooled", "limit") for kind in ("global", "by-functioning", "drifting")}
+    assert all(r["optimal_at"]["10"] == 1.0 for r in records)

@@ -151,7 +151,7 @@ class UserModel:
             if (table < -SUM_TOLERANCE).any():
                 raise ProfileError(f"{name} has negative probabilities", file=self.profile.source)
             sums = table.sum(axis=-1)
-            if np.abs(sums - 1).max() > SUM_TOLERANCE:
+            if sums.size and np.abs(sums - 1).max() > SUM_TOLERANCE:  # a one-step activity has no step_next rows
                 raise ProfileError(f"{name} rows sum to {sums.min():.6g}..{sums.max():.6g}, not 1", file=self.profile.source)
 
     # -- the world's rules (Table 5 and s_r' = f(s_r, s_u)) ----------------------
