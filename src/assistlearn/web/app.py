@@ -25,7 +25,7 @@ from ..repository import Repository
 from . import admin as admin_pages, coverage, demos, live, residents, security, study, teach
 from .config import WebConfig
 from .pages import Site, protected, site
-from .pending import PendingUploads, orphans, settle
+from .pending import PendingUploads, start
 from .security import SAFE_METHODS, BodyLimit, Forbidden, NotSignedIn, check_csrf
 from .study_jobs import JobStore
 
@@ -95,8 +95,7 @@ def create_app(config: WebConfig) -> FastAPI:
 
     app = FastAPI(title="assistlearn", docs_url=None, redoc_url=None, openapi_url=None, lifespan=lifespan)
     uploads = PendingUploads(work / "uploads", work / "recordings")
-    settle(uploads, repo)  # first finish the answers a stopped server audited but did not clear away
-    uploads.orphans = orphans(uploads, repo)
+    start(uploads, repo)  # finish what a stopped server left half answered, then find its orphans
     app.state.site = Site(config, repo, load_activity(config.activity), work, templates, JobStore(work / "studies"),
                           uploads)
     app.add_middleware(SessionMiddleware, secret_key=config.secret, session_cookie="assistlearn_session",

@@ -27,7 +27,11 @@ A ``recordings/web-*`` folder that no record names, no utterance of the reposito
 recording in and no ``teach.accept`` audit entry names is left by a server that stopped
 after ingesting it and before writing its record (or after removing the record of a redone or
 skipped upload and before deleting its folder): :func:`orphans` finds them when the server starts
-(after :func:`settle`), and the teach page lists them (docs/web.md, "Teach": they are never removed automatically).
+(after :func:`settle`; :func:`start` does both, reading the records once), and the teach page lists
+them (docs/web.md, "Teach": they are never removed automatically).
+
+The teach page lists the records on every view (:meth:`PendingUploads.all`); a record whose file
+has not changed since the last listing is not parsed again (:func:`_stamp` says what "not changed" is).
 """
 
 from __future__ import annotations
@@ -36,6 +40,7 @@ import os
 import re
 import secrets
 import shutil
+import time
 from collections.abc import Iterable, Iterator
 from contextlib import ExitStack, contextmanager
 from dataclasses import dataclass, field
@@ -63,6 +68,10 @@ DISCARDED = {"redo": "teach.redo", "skip": "teach.skip"}
 which is deleted."""
 MISSING = "no such recording waiting (it was accepted, redone or skipped already)"
 BUSY = "this recording is being answered already (another accept, redo or skip of it has not finished)"
+SETTLED_NS = 2_000_000_000
+"""A record's file changed less than this long ago (ns) is parsed again at every listing: a file
+system's clock ticks coarsely (FAT's in 2 s), so a second change in the same tick would leave its
+stamp as it was (git re-reads its "racily clean" files for the same reason)."""
 
 
 class NotWaiting(UsageError):
@@ -72,6 +81,20 @@ class NotWaiting(UsageError):
 
 def _now() -> str:
     return datetime.now(timezone.utc).isoformat(timespec="seconds")
+
+
+def _stamp(path: Path) -> tuple[int, ...] | None:
+    """What changes whenever the file at ``path`` does (its device, inode, size, and modification and
+    change times: an atomic rewrite is a new inode, an edit in place a new mtime, a chmod or a
+    ``touch`` back in time a new ctime); ``None`` if there is no file or it changed too recently to
+    tell (:data:`SETTLED_NS`)."""
+    try:
+        info = os.stat(path)
+    except OSError:
+        return None
+    if time.time_ns() - max(info.st_mtime_ns, info.st_ctime_ns) < SETTLED_NS:
+        return None
+    return info.st_dev, info.st_ino, info.st_size, info.st_mtime_ns, info.st_ctime_ns
 
 
 @dataclass(frozen=True)
@@ -138,6 +161,8 @@ class PendingUploads:
         """Absolute, so that the recordings the repository keeps are named wherever the server runs."""
         self.orphans: list[str] = []
         """The folders :func:`orphans` found when the server started (:meth:`left_over`)."""
+        self._listed: dict[str, tuple[tuple[int, ...], PendingUpload | None]] = {}
+        """What :meth:`all` parsed last, by token, with the stamp its file had before it was read."""
 
     def _record(self, token: str) -> Path:
         return self.folder / f"{token}.json"
@@ -190,8 +215,23 @@ class PendingUploads:
             lock.unlink(missing_ok=True)
 
     def all(self) -> tuple[list[PendingUpload], list[str]]:
-        """Every pending upload, oldest first, and the names of the records that cannot be read."""
-        found, unreadable = scan(self.folder, TOKEN, self.get)
+        """Every pending upload, oldest first, and the names of the records that cannot be read.
+
+        A record (a whole session's frames) whose file has the stamp it had when the last call
+        parsed it (:func:`_stamp`) is not parsed again. The stamp is taken before the file is read,
+        so a change during the read shows at the next call. What is kept only lists the uploads:
+        a review page and an answer read their record again (:meth:`waiting`, :meth:`take`)."""
+        before, now = self._listed, {}
+
+        def listed(token: str) -> PendingUpload | None:
+            stamp, kept = _stamp(self._record(token)), before.get(token)
+            upload = kept[1] if stamp is not None and kept is not None and kept[0] == stamp else self.get(token)
+            if stamp is not None:
+                now[token] = stamp, upload
+            return upload
+
+        found, unreadable = scan(self.folder, TOKEN, listed)
+        self._listed = now  # replaced whole: pages listing at once each read a complete one
         return sorted(found, key=lambda u: u.uploaded), unreadable
 
     def left_over(self) -> list[str]:
@@ -209,15 +249,24 @@ def accepted_folders(repo: Repository) -> set[str]:
     return _folders(repo, [ACCEPTED])
 
 
-def settle(store: PendingUploads, repo: Repository) -> list[str]:
+def start(store: PendingUploads, repo: Repository) -> None:
+    """What the server does with the records when it starts, reading them once: :func:`settle` the
+    answers a stopped server left half done, then keep the :func:`orphans` it left in ``store.orphans``."""
+    waiting = store.all()[0]
+    settled = set(settle(store, repo, waiting))
+    store.orphans = orphans(store, repo, [u for u in waiting if u.token not in settled])
+
+
+def settle(store: PendingUploads, repo: Repository, waiting: Iterable[PendingUpload] | None = None) -> list[str]:
     """Finish the answers a stopped server left half done: remove the records of the uploads whose
     folder an audit entry of ``repo`` says was accepted, redone or skipped (a server stopped after the
     answer's entry was committed and before it removed the record), and delete the folders of the
     redone and skipped ones, as the answer does (an accepted upload's folder is kept). Their tokens;
-    one that another answer holds is left to it. Called when the server starts, before :func:`orphans`."""
+    one that another answer holds is left to it. Of the uploads ``waiting`` (``store.all()`` if not
+    given); an answered one is read again under its lock. Called when the server starts (:func:`start`)."""
     accepted, discarded = accepted_folders(repo), _folders(repo, DISCARDED.values())
     settled = []
-    for upload in store.all()[0]:
+    for upload in store.all()[0] if waiting is None else waiting:
         name = upload.folder.name
         if name not in accepted and name not in discarded:
             continue
@@ -232,16 +281,17 @@ def settle(store: PendingUploads, repo: Repository) -> list[str]:
     return settled
 
 
-def orphans(store: PendingUploads, repo: Repository) -> list[str]:
-    """The names of the upload folders in ``store.recordings`` that no record names, that hold no
-    recording an utterance of ``repo`` keeps and that no accepted upload's audit entry names: a
-    server stopped between ingesting them and writing their record (module docstring). Only finds
-    them: it removes nothing (the server calls :func:`settle` before it)."""
+def orphans(store: PendingUploads, repo: Repository, waiting: Iterable[PendingUpload] | None = None) -> list[str]:
+    """The names of the upload folders in ``store.recordings`` that no record names (of the uploads
+    ``waiting``, ``store.all()`` if not given), that hold no recording an utterance of ``repo`` keeps
+    and that no accepted upload's audit entry names: a server stopped between ingesting them and
+    writing their record (module docstring). Only finds them: it removes nothing (the server calls
+    :func:`settle` before it)."""
     accepted = accepted_folders(repo)
     if not store.recordings.is_dir():
         return []
     root = store.recordings.resolve()
-    named = {u.folder.name for u in store.all()[0]} | accepted
+    named = {u.folder.name for u in (store.all()[0] if waiting is None else waiting)} | accepted
     for kept in map(Path, recording_files(repo)):
         path = kept.resolve()
         if path.is_relative_to(root) and path != root:
