@@ -166,16 +166,36 @@ def test_a_server_that_stays_down_mid_session_is_one_line_and_the_log_says_what_
 
 
 @pytest.mark.parametrize("command", [("repo", "list"), ("repo", "upgrade"), ("assist", "--user", "user1")])
-def test_a_server_that_is_down_is_one_line_naming_the_url_without_the_password(tmp_path, monkeypatch, command):
+@pytest.mark.parametrize("where", ["in the URL", "in the query"])
+def test_a_server_that_is_down_is_one_short_line_naming_host_port_and_database_only(tmp_path, monkeypatch, command,
+                                                                                    where):
     monkeypatch.setenv("ASSISTLEARN_DB_TIMEOUT", "0.5")  # how long a server that does not answer is tried
-    db = f"postgresql+psycopg://assistlearn:{PASSWORD}@127.0.0.1:{_free_port()}/site"
-    line = assert_user_error(run(*command, "--db", db, *(("--out", tmp_path) if command[0] == "assist" else ())),
-                             hidden(db), "connection")
+    port = _free_port()  # nothing listens there: a real connection attempt, refused
+    db = (f"postgresql+psycopg://assistlearn:{PASSWORD}@127.0.0.1:{port}/site" if where == "in the URL" else
+          f"postgresql://assistlearn@127.0.0.1:{port}/site?password={PASSWORD}&sslmode=prefer")
+    line = assert_user_error(run(*command, "--db", db, *(("--out", tmp_path) if command[0] == "assist" else ())))
+    # psycopg's first line without what the line says already (its host and port); not libpq's hint
+    assert line == f"error: 127.0.0.1:{port}/site: cannot connect: Connection refused"
+    assert len(line) <= 80 and PASSWORD not in line
+
+
+def test_a_wrong_password_is_one_line_naming_the_database_without_it(postgres):
+    db = postgres.url("postgres", password="not-the-password")
+    line = assert_user_error(run("repo", "list", "--db", db))
+    assert line == (f'error: 127.0.0.1:{postgres.port}/postgres: cannot connect: '
+                    'password authentication failed for user "assistlearn"')
+    assert "not-the-password" not in line
+
+
+@pytest.mark.parametrize("db", ["postgresql://assistlearn:{}@127.0.0.1:notaport/site",  # port not a number
+                                "postgre sql://assistlearn:{}@127.0.0.1/site",  # no such scheme
+                                "postgresql://assistlearn:robots@{}@127.0.0.1/site"])  # an @ in the password
+def test_a_url_that_cannot_be_read_is_one_line_without_its_password(db):
+    line = assert_user_error(run("repo", "list", "--db", db.format(PASSWORD)), "://...: not a database URL")
     assert PASSWORD not in line
 
 
-def test_a_wrong_password_is_one_line_naming_the_url_without_it(postgres):
-    db = postgres.url("postgres", password="not-the-password")
-    line = assert_user_error(run("repo", "list", "--db", db), hidden(postgres.url("postgres")).replace(PASSWORD, "***"),
-                             "password authentication failed")
-    assert "not-the-password" not in line
+def test_a_password_in_the_query_is_no_part_of_the_repositorys_name(postgres):
+    db = postgres.new_database().replace(f":{PASSWORD}@", "@")
+    with Repository(f"{db}?password={PASSWORD}&application_name=robot") as repo:  # it connects: the server takes it
+        assert repo.location == db  # what every later message, and the session logs, name it by

@@ -21,6 +21,7 @@ from __future__ import annotations
 
 import math
 import os
+import re
 import stat
 import sqlite3
 import time
@@ -72,7 +73,8 @@ def open_engine(url_or_path: str | Path, *, create: bool, upgrade: bool = False)
         (and ``upgrade`` is false), or is missing or empty and ``create`` is false.
     """
     url, path = _resolve(url_or_path)
-    location = str(path) if path is not None else url.render_as_string(hide_password=True)
+    # Nor the query: it may hold ?password=...
+    location = str(path) if path is not None else url.set(query={}).render_as_string(hide_password=True)
 
     def fail(message: str) -> RepositoryError:
         return RepositoryError(message, file=location)
@@ -101,7 +103,7 @@ class UpgradeInfo:
     """What :func:`upgrade_repository` did."""
 
     location: str
-    """The repository's file, or its URL without the password."""
+    """The repository's file, or its URL without the password and the query."""
     before: str | None
     """The schema revision it was at; ``None`` when it was created."""
     after: str
@@ -124,14 +126,34 @@ def upgrade_repository(url_or_path: str | Path) -> UpgradeInfo:
     return UpgradeInfo(location, before, migrating.head())
 
 
+_SAID_ALREADY = re.compile(r'(connection (failed|is bad): )?(connection to server at "[^"]*"( \([^)]*\))?, '
+                           r'port \d+ failed: )?(FATAL: +)?')
+"""What psycopg and libpq put before the reason a connection failed: what happened, the server's
+host and port (the message names them: :func:`server_name`), the severity."""
+
+
 def reason(exc: SQLAlchemyError) -> str:
     """The database's own message on one line, without SQLAlchemy's statement dump and links.
 
-    PostgreSQL's messages have lines of their own (DETAIL, HINT): they are joined.
+    PostgreSQL's messages have lines of their own (DETAIL, HINT): they are joined; but of an
+    OperationalError (a connection failed) only the first, without :data:`_SAID_ALREADY`: libpq's
+    next are hints ("Is the server running on that host ...?") and, with several hosts, each try again.
     """
     if isinstance(exc, DBAPIError) and exc.orig is not None:
-        return " ".join(str(exc.orig).split()) or type(exc.orig).__name__
+        text = str(exc.orig).strip()
+        if isinstance(exc, OperationalError):
+            first = text.split("\n")[0]
+            text = first[_SAID_ALREADY.match(first).end():] or first
+        return " ".join(text.split()) or type(exc.orig).__name__
     return str(exc).split("\n")[0]
+
+
+def server_name(url: URL) -> str:
+    """How a message names the database of a server: ``host:port/database``, never the user name,
+    password or query of ``url`` (hosts given in the query, as for several, are joined by commas)."""
+    hosts = url.query.get("host", ())
+    host = url.host or ",".join([hosts] if isinstance(hosts, str) else hosts) or "localhost"
+    return f"{host}{'' if url.port is None else f':{url.port}'}/{url.database or ''}"
 
 
 def problem(exc: SQLAlchemyError | sqlite3.Error, action: str) -> str:
@@ -178,10 +200,14 @@ def _resolve(url_or_path: str | Path) -> tuple[URL, Path | None]:
     if isinstance(url_or_path, Path) or "://" not in text:
         path = Path(text).expanduser()
         return URL.create("sqlite", database=str(path)), path
+    # A URL that cannot be read is named by its scheme alone: what follows may be a password.
+    shown = text.split("://", 1)[0] + "://..."
     try:
         url = make_url(text)
-    except ArgumentError:
-        raise RepositoryError("not a database URL", file=text) from None
+    except (ArgumentError, ValueError):  # ValueError: a port that is not a number
+        raise RepositoryError("not a database URL", file=shown) from None
+    if "@" in (url.host or ""):  # the password's own @ ended it, and the rest of it would be named as the host
+        raise RepositoryError("not a database URL (write an @ in a user name or password as %40)", file=shown)
     database = url.database
     if (url.get_backend_name() == "sqlite" and database not in (None, "", ":memory:")
             and not database.startswith("file:") and not url.query.get("uri")):
@@ -270,15 +296,20 @@ def _inspect(engine: Engine, fail) -> _Found | None:
 
 def _first_connection(engine: Engine, fail) -> Connection:
     """A connection; a database server that does not answer is tried again for ``ASSISTLEARN_DB_TIMEOUT``
-    seconds (a server restarting), as a busy SQLite file is waited for."""
-    deadline = time.monotonic() + (busy_timeout() if engine.dialect.name != "sqlite" else 0)
+    seconds (a server restarting), as a busy SQLite file is waited for. One that cannot be
+    reached is named by its host, port and database only (:func:`server_name`)."""
+    server = engine.dialect.name != "sqlite"
+    deadline = time.monotonic() + (busy_timeout() if server else 0)
     while True:
         try:
             return engine.connect()
         except SQLAlchemyError as exc:
-            if not isinstance(exc, OperationalError) or time.monotonic() >= deadline:
+            if isinstance(exc, OperationalError) and time.monotonic() < deadline:
+                time.sleep(0.2)
+            elif isinstance(exc, OperationalError) and server:
+                raise RepositoryError(problem(exc, "cannot connect"), file=server_name(engine.url)) from None
+            else:
                 raise fail(problem(exc, "cannot open the database")) from None
-            time.sleep(0.2)
 
 
 def _examine(conn: Connection, fail) -> _Found | None:
