@@ -199,3 +199,18 @@ def test_a_password_in_the_query_is_no_part_of_the_repositorys_name(postgres):
     db = postgres.new_database().replace(f":{PASSWORD}@", "@")
     with Repository(f"{db}?password={PASSWORD}&application_name=robot") as repo:  # it connects: the server takes it
         assert repo.location == db  # what every later message, and the session logs, name it by
+
+
+def test_the_commands_name_the_repository_without_its_password(postgres, demos_file, monkeypatch):
+    import assistlearn.web
+
+    db = postgres.new_database()
+    monkeypatch.setenv("ASSISTLEARN_PASSWORD", "cara-password-1")
+    monkeypatch.setattr(assistlearn.web, "serve", lambda config: None)  # what `serve` says before it serves
+    results = [run("repo", "import", demos_file, "--db", db), run("accounts", "add", "cara", "--role", "caregiver",
+                                                                   "--db", db), run("serve", "--db", db)]
+    for result in results:
+        assert_ok(result)
+        assert hidden(db) in result.stdout and PASSWORD not in result.stdout
+    line = assert_user_error(run("repo", "list", "--db", db, "--behavior", "dance"), hidden(db), "unknown behavior")
+    assert PASSWORD not in line

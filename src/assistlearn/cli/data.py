@@ -77,7 +77,7 @@ def repo_import(
         else:
             n = repo.import_demonstrations(demos, source=str(file))
         total = repo.count()
-    console.print(f"imported {plural(n, 'demonstration')} into {db} ({total} in all)")
+    console.print(f"imported {plural(n, 'demonstration')} into {repo.location} ({total} in all)")
 
 
 @repo_app.command("export")
@@ -129,7 +129,7 @@ def repo_list(
         # A name the repository does not hold is a typo, as an unknown label is (labels have a vocabulary).
         for option, value, held in (("behavior", behavior, repo.behaviors), ("demonstrator", demonstrator, repo.demonstrators)):
             if value is not None and not demos and value not in (names := held()):
-                raise UsageError(f"unknown {option} {value!r} in {db} (choose from {', '.join(names) or 'none: it is empty'})")
+                raise UsageError(f"unknown {option} {value!r} in {repo.location} (choose from {', '.join(names) or 'none: it is empty'})")
     say(format).print(plural(len(demos), "demonstration"), highlight=False)
     print_tables(demonstration_tables(demos, by_behavior=format == "table"), format)
 
@@ -266,6 +266,6 @@ def ingest_session_cmd(
         status = "usable" if d.usable else f"unusable ({d.unusable_reason})"
         console.print(f"{d.id}: {d.behavior}, {d.speech_label.value if d.speech_label else '-'} speech, "
                       f"{d.movement_label.value if d.movement_label else '-'} movement, {status}", highlight=False)
-    console.print(f"imported {plural(len(labeled), 'demonstration')} into {db}")
+    console.print(f"imported {plural(len(labeled), 'demonstration')} into {repo.location}")
 
 

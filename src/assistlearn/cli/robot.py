@@ -73,7 +73,7 @@ def teach(
         result = run_teach(act, sessions, repo, replay_on, recognizer=make_recognizer(recognizer, act, transcripts=said),
                            ask=lambda prompt: typer.prompt(prompt.strip(), default="a", show_default=False),
                            tell=lambda text: console.print(text, highlight=False, soft_wrap=True))
-    console.print(f"accepted {plural(len(result.accepted), 'demonstration')} into {db}; redone or skipped: {len(result.rejected)}")
+    console.print(f"accepted {plural(len(result.accepted), 'demonstration')} into {repo.location}; redone or skipped: {len(result.rejected)}")
     if result.missing:
         console.print("still without a demonstration:")
         for title in result.missing:

@@ -29,9 +29,11 @@ def serve(
     upload_limit: int = typer.Option(50, min=1, max=2000, help="Largest upload, in MB."),
 ) -> None:
     """The caregivers' web app over the repository: teach, review, residents, live sessions, the study."""
+    from ..repository.opening import location_of
     from ..web import WebConfig, serve as run
 
-    console.print(f"assistlearn web app on http://{host}:{port}/ over {db} (Ctrl-C stops it)", highlight=False)
+    console.print(f"assistlearn web app on http://{host}:{port}/ over {location_of(db)} (Ctrl-C stops it)",
+                  highlight=False)
     run(WebConfig(db=db, work=work, activity=activity, host=host, port=port, upload_limit=upload_limit * 1_000_000))
 
 
@@ -56,4 +58,4 @@ def accounts_add(
         password = typer.prompt("password", hide_input=True, confirmation_prompt=True)
     with Repository(db) as repo:
         account = create_account(repo, name, role, password, who=f"command line ({os.environ.get('USER', 'unknown')})")
-    console.print(f"added {account.role} account {account.name} to {db}", highlight=False)
+    console.print(f"added {account.role} account {account.name} to {repo.location}", highlight=False)

@@ -73,8 +73,7 @@ def open_engine(url_or_path: str | Path, *, create: bool, upgrade: bool = False)
         (and ``upgrade`` is false), or is missing or empty and ``create`` is false.
     """
     url, path = _resolve(url_or_path)
-    # Nor the query: it may hold ?password=...
-    location = str(path) if path is not None else url.set(query={}).render_as_string(hide_password=True)
+    location = location_of(url_or_path)
 
     def fail(message: str) -> RepositoryError:
         return RepositoryError(message, file=location)
@@ -128,8 +127,7 @@ def upgrade_repository(url_or_path: str | Path) -> UpgradeInfo:
 
 _SAID_ALREADY = re.compile(r'(connection (failed|is bad): )?(connection to server at "[^"]*"( \([^)]*\))?, '
                            r'port \d+ failed: )?(FATAL: +)?')
-"""What psycopg and libpq put before the reason a connection failed: what happened, the server's
-host and port (the message names them: :func:`server_name`), the severity."""
+"""What psycopg and libpq say before why a connection failed: that it did, to which host and port, how badly."""
 
 
 def reason(exc: SQLAlchemyError) -> str:
@@ -190,6 +188,13 @@ def busy_timeout() -> float:
     return value
 
 
+def location_of(url_or_path: str | Path) -> str:
+    """How messages name the repository ``url_or_path``: its file, or its URL without the password
+    and the query (which may hold ``?password=...``); RepositoryError if it is no database URL."""
+    url, path = _resolve(url_or_path)
+    return str(path) if path is not None else url.set(query={}).render_as_string(hide_password=True)
+
+
 def _resolve(url_or_path: str | Path) -> tuple[URL, Path | None]:
     """The URL to connect to, and the file path when it is an SQLite file."""
     if not isinstance(url_or_path, (str, Path)):
@@ -200,8 +205,7 @@ def _resolve(url_or_path: str | Path) -> tuple[URL, Path | None]:
     if isinstance(url_or_path, Path) or "://" not in text:
         path = Path(text).expanduser()
         return URL.create("sqlite", database=str(path)), path
-    # A URL that cannot be read is named by its scheme alone: what follows may be a password.
-    shown = text.split("://", 1)[0] + "://..."
+    shown = text.split("://", 1)[0] + "://..."  # a URL that cannot be read: what follows may be a password
     try:
         url = make_url(text)
     except (ArgumentError, ValueError):  # ValueError: a port that is not a number
