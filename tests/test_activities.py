@@ -218,6 +218,7 @@ BAD_FILES = {
         _set("nope", "demonstrations", 0, "scenario", "step"), "demonstrations.0.scenario.step", "nope",
     ),
     "no steps": (_set([], "steps"), "steps", "non-empty"),
+    "duplicate demonstration number": (_set(1, "demonstrations", 1, "number"), "demonstrations.1.number", "duplicate"),
     "a state no rule covers": (lambda d: d["assistance"].pop(0), "assistance", "invite/distracted"),
 }  # fmt: skip
 
@@ -301,3 +302,17 @@ def test_an_activity_without_demonstrations_to_simulate_is_a_user_error(tmp_path
     bare.write_text(text[: text.index("\ndemonstrations:")] + "\n", encoding="utf-8")
     line = assert_user_error(run(*command, "--activity", bare, "--out", tmp_path / "out"), bare)
     assert "demonstrations" in line
+
+
+def test_a_demonstration_number_written_as_a_float_is_an_integer(tmp_path, tea_data):
+    # YAML's 2.0 passes the schema's "integer"; the simulated study formats numbers with :02d.
+    from assistlearn.demonstrations.study import StudyConfig, simulate_study
+
+    data = copy.deepcopy(tea_data)
+    data["demonstrations"][1]["number"] = 2.0
+    path = tmp_path / "float.yaml"
+    path.write_text(yaml.safe_dump(data), encoding="utf-8")
+    activity = load_activity(path)
+    assert type(activity.demonstrations[1].number) is int
+    demos = simulate_study(activity, StudyConfig(n_demonstrators=1))
+    assert any(d.id.endswith("-02") for d in demos)

@@ -83,14 +83,19 @@ def load_activity(name_or_path: str | Path = "tea-making") -> Activity:
         raise fail(f"unknown step {start['step']!r}", "start.step")
 
     demos = []
+    numbers: set[int] = set()
     for i, d in enumerate(data.get("demonstrations", ())):
         where = f"demonstrations.{i}"
+        number = int(d["number"])  # the schema's "integer" admits 2.0, which demonstration ids format with :02d
+        if number in numbers:
+            raise fail(f"duplicate number {number} (a demonstration names its entry by number)", f"{where}.number")
+        numbers.add(number)
         if d["behavior"] not in behavior_ids:
             raise fail(f"unknown behavior {d['behavior']!r}", f"{where}.behavior")
         sc = d["scenario"]
         demos.append(
             DemonstratedBehavior(
-                d["number"],
+                number,
                 d["text"],
                 d["behavior"],
                 Scenario(
