@@ -21,7 +21,7 @@ from sqlalchemy.exc import SQLAlchemyError
 from sqlalchemy.orm import Session
 
 from ..errors import RepositoryError
-from .opening import problem
+from .problems import problem
 
 _OPEN: ContextVar[tuple[object, Session] | None] = ContextVar("assistlearn_open_transaction", default=None)
 """The repository whose transaction this thread or task is inside, and its session."""

@@ -24,7 +24,8 @@ from sqlalchemy.exc import IntegrityError, OperationalError
 from sqlalchemy.orm import Session
 
 from .models import PolicyRow, TurnRow
-from .opening import IMMEDIATE, busy_timeout, problem
+from .opening import IMMEDIATE
+from .problems import busy_timeout, problem
 from .policies import PolicyInfo, _info, check_names
 from .store import Repository, _now
 
