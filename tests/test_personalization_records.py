@@ -9,7 +9,8 @@ import pytest
 
 from assistlearn.agents.candidates import GroundTruthProposer
 from assistlearn.agents.learners import learner_config
-from assistlearn.experiments.cases import UserCase, chunks
+from assistlearn.errors import TooLargeError
+from assistlearn.experiments.cases import TABLE_MEMORY, UserCase, chunks, phase_budget, table_bytes
 from assistlearn.experiments.personalization import PersonalizationConfig, run_learners
 from assistlearn.experiments.records import GREEDY_EPISODES, PersonalizationRecord
 from assistlearn.users import bundled_population, build_phases, load_profile
@@ -127,6 +128,32 @@ def test_chunks_hold_at_most_a_budget_of_phases_the_first_fewer(tea, drifter):
     sizes = [[len(c.phases) for c in chunk] for chunk in chunks([one, two, one, one, two, one], budget=4, first=2)]
     assert sizes == [[1], [2, 1, 1], [2, 1]]
     assert [len(chunk) for chunk in chunks([one] * 3, budget=1)] == [1, 1, 1]
+
+
+def _long_activity(tmp_path, n_steps: int, n_behaviors: int):
+    from assistlearn.activities import load_activity
+
+    behaviors = "".join(f"  - {{id: b{i}, name: B{i}}}\n" for i in range(n_behaviors))
+    steps = "".join(f"  - {{id: s{k}, behavior: b{k % n_behaviors}, action: do {k}}}\n" for k in range(n_steps))
+    path = tmp_path / f"long-{n_steps}.yaml"
+    path.write_text(f"name: long\nbehaviors:\n{behaviors}steps:\n{steps}assistance:\n  - when: {{}}\n"
+                    "    behavior: step\nstart: {step: s0, functioning: focused, activity: idle}\n", encoding="utf-8")
+    return load_activity(path)
+
+
+def test_chunks_of_a_longer_activity_hold_fewer_phases(tea, tmp_path):
+    # Tables grow with the square of the steps: 16 phases of 40 steps x 12 behaviors would take 14 GB.
+    assert phase_budget(tea) == 16
+    long = _long_activity(tmp_path, 40, 12)
+    assert phase_budget(long) * table_bytes(long) <= TABLE_MEMORY < 2 * phase_budget(long) * table_bytes(long)
+    cases = [UserCase.build(long, load_profile("user1"), i, 0, 1.0, EPISODES) for i in range(3)]
+    assert [len(chunk) for chunk in chunks(cases)] == [1, 1, 1]
+
+
+def test_an_activity_whose_tables_cannot_fit_is_refused_before_it_runs(tmp_path):
+    huge = _long_activity(tmp_path, 2000, 9)  # 1.6 TB of tables for one user
+    with pytest.raises(TooLargeError, match="fewer steps or behaviors"):
+        PersonalizationConfig(users=("user1",), n_runs=1, n_episodes=20).check_memory(2, "this run", huge)
 
 
 def test_a_case_keeps_only_the_phases_the_runs_meet(tea, drifter):

@@ -25,8 +25,22 @@ from ..agents.candidates import CandidateSpec
 from ..users import Phase, Profile, UserModel, build_phases, phase_at, preference_groups
 from ..users.mdp import OptimalSolution, TabularMDP, policy_return, solve
 
-MDP_BUDGET = 16
-"""Phases whose dense tables may be alive at once (about 0.9 GB on tea-making)."""
+TABLE_MEMORY = 16 * 300 * 81 * 300 * 8
+"""Bytes of dense tables that may be alive at once: 16 phases of tea-making (about 0.9 GB)."""
+
+
+def table_bytes(activity: Activity) -> int:
+    """Bytes of one phase's dense tables (``P``: states x labeled behaviors x states float64)."""
+    return activity.n_states * activity.n_actions * activity.n_states * 8
+
+
+def phase_budget(activity: Activity) -> int:
+    """Phases of ``activity`` whose tables fit in :data:`TABLE_MEMORY` (at least one).
+
+    The tables grow with the square of the steps: 16 of tea-making's take 0.9 GB, 16 of
+    a 40-step activity with 12 behaviors would take 14 GB.
+    """
+    return max(1, TABLE_MEMORY // table_bytes(activity))
 
 
 @dataclass(frozen=True, eq=False)
@@ -70,12 +84,16 @@ def build_cases(activity: Activity, profiles: Sequence[Profile], compliances: Se
             for ui, profile in enumerate(profiles) for ci, c in enumerate(compliances)]
 
 
-def chunks(cases: Sequence[UserCase], budget: int = MDP_BUDGET, first: int = 4) -> Iterator[list[UserCase]]:
+def chunks(cases: Sequence[UserCase], budget: int | None = None, first: int = 4) -> Iterator[list[UserCase]]:
     """Consecutive runs of ``cases`` with at most ``budget`` phases each (a case is never split).
+
+    By default ``budget`` is the :func:`phase_budget` of the cases' activity.
 
     The first has at most ``first``: learning, and with it a progress bar, starts
     after a few tables are built rather than a chunk's worth.
     """
+    if budget is None:
+        budget = phase_budget(cases[0].phases[0].model.activity) if cases else 1
     chunk: list[UserCase] = []
     limit = min(first, budget)
     for case in cases:

@@ -123,7 +123,7 @@ def compare_learners(activity: Activity, proposer: BehaviorProposer, method: str
     (:meth:`~.personalization.PersonalizationConfig.check_memory`); another run writing ``out`` is refused at once.
     """
     out = Path(out)
-    config.personalization().check_memory(len(config.all_learners), "this comparison")
+    config.personalization().check_memory(len(config.all_learners), "this comparison", activity)
     with staged_outputs(out, "compare") as work:
         result = run_compare(activity, proposer, method, config, progress)
         result.config["users"] = [recorded_path(u, out) for u in result.config["users"]]

@@ -27,7 +27,7 @@ from ..agents.learners import LearnerConfig, learner_name
 from ..agents.pooled import PooledConfig
 from ..agents.qlearning import QLearningConfig
 from ..users import load_profile
-from .cases import SolvedCase, TablePool, build_cases, chunks, solve_case
+from .cases import SolvedCase, TablePool, build_cases, chunks, phase_budget, solve_case, table_bytes
 from .convergence import ConvergenceCriterion
 from .records import GREEDY_EPISODES, Curve, CurveKey, PersonalizationRecord, curves_to_dict, measure, policy_convergence
 from .summary import speedups, summarize
@@ -73,14 +73,20 @@ class PersonalizationConfig:
             if not 0 < c <= 1:
                 raise ValueError(f"compliance must be in (0, 1], got {c}")
 
-    def check_memory(self, series: int, what: str) -> None:
+    def check_memory(self, series: int, what: str, activity: Activity) -> None:
         """Refuse ``what`` ("this study") of ``series`` learners-and-methods over these users,
         compliances, runs and episodes if its per-episode records (about four float64 per
-        episode of every run) cannot fit in memory (:func:`~assistlearn._budget.check_memory`)."""
+        episode of every run) cannot fit in memory, or ``activity``'s dense tables (those of
+        :func:`~.cases.phase_budget` phases at once, at least one) cannot
+        (:func:`~assistlearn._budget.check_memory`)."""
         runs = series * len(self.users) * len(self.compliances) * self.n_runs
         check_memory(runs * self.n_episodes * 4 * 8,
                      f"{what} needs about {{need}} for its per-episode records ({self.n_runs} runs x "
                      f"{self.n_episodes} episodes)", "use fewer --episodes or --runs")
+        check_memory(phase_budget(activity) * table_bytes(activity),
+                     f"{what} needs about {{need}} for the exact tables of one user of activity {activity.name!r} "
+                     f"({activity.n_steps} steps, {activity.n_behaviors} behaviors)",
+                     "use an activity with fewer steps or behaviors")
 
 
 @dataclass

@@ -39,7 +39,7 @@ def personalize(activity: Activity, method: str, proposer: BehaviorProposer, nam
     from .figures import plot_cumulative_reward, plot_steps  # matplotlib only now
 
     out = Path(out)
-    config.check_memory(2, "this run")
+    config.check_memory(2, "this run", activity)
     with staged_outputs(out, "personalize") as work:
         result = run_learners(activity, {method: proposer, RL_ONLY: None}, {name: learner}, config, None, progress)[name]
         summary = summarize(result.records)

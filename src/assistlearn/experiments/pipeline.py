@@ -154,7 +154,7 @@ def run_pipeline(config: PipelineConfig, progress: Progress | None = None) -> di
     progress = progress or _Silent()
     activity = load_activity(config.activity)
     config = replace(config, out=Path(config.out))
-    config.personalization().check_memory(N_SERIES, "this study")
+    config.personalization().check_memory(N_SERIES, "this study", activity)
     with staged_outputs(config.out, "study") as work:
         return _run_into(config, activity, progress, work)
 
