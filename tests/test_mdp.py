@@ -225,3 +225,17 @@ def test_behaviors_that_cannot_get_a_user_through_a_step_are_a_named_error(tea):
     with pytest.raises(UnfinishableError, match="past step 'ask_sugar'.*'ask_sugar'"):
         solve(model, mask=mask)
     assert solve(model).expected_return == pytest.approx(1.0)  # everything allowed: finishable
+
+
+def test_tables_that_cannot_fit_in_memory_are_refused_before_they_are_built():
+    # 2000 steps x 9 behaviors: 1.6 TB of P. Refused in one line (optimum, experiments), not a MemoryError.
+    from assistlearn.activities.model import Activity, Behavior, Rule, Step
+    from assistlearn.errors import TooLargeError
+    from assistlearn.states import ActivityState, FunctioningState
+
+    behaviors = tuple(Behavior(f"b{i}", f"B{i}") for i in range(9))
+    steps = tuple(Step(f"s{k}", f"b{k % 9}", f"do {k}") for k in range(2000))
+    huge = Activity("huge", "", behaviors, steps, (Rule((), (), "step"),), (0, FunctioningState.FOCUSED, ActivityState.IDLE))
+    empty = np.empty(0)  # never read: the refusal comes first
+    with pytest.raises(TooLargeError, match=r"'huge' \(2000 steps, 9 behaviors\).*fewer steps or behaviors"):
+        TabularMDP.from_model(UserModel(huge, load_profile("user1"), empty, empty, empty))

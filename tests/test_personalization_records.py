@@ -10,11 +10,11 @@ import pytest
 from assistlearn.agents.candidates import GroundTruthProposer
 from assistlearn.agents.learners import learner_config
 from assistlearn.errors import TooLargeError
-from assistlearn.experiments.cases import TABLE_MEMORY, UserCase, chunks, phase_budget, table_bytes
+from assistlearn.experiments.cases import TABLE_MEMORY, UserCase, chunks, phase_budget
 from assistlearn.experiments.personalization import PersonalizationConfig, run_learners
 from assistlearn.experiments.records import GREEDY_EPISODES, PersonalizationRecord
 from assistlearn.users import bundled_population, build_phases, load_profile
-from assistlearn.users.mdp import solve
+from assistlearn.users.mdp import solve, table_bytes
 
 EPISODES = 50
 DRIFTER = """\

@@ -23,15 +23,10 @@ from ..activities import Activity
 from ..agents.batched import RunSpec
 from ..agents.candidates import CandidateSpec
 from ..users import Phase, Profile, UserModel, build_phases, phase_at, preference_groups
-from ..users.mdp import OptimalSolution, TabularMDP, policy_return, solve
+from ..users.mdp import OptimalSolution, TabularMDP, policy_return, solve, table_bytes
 
 TABLE_MEMORY = 16 * 300 * 81 * 300 * 8
 """Bytes of dense tables that may be alive at once: 16 phases of tea-making (about 0.9 GB)."""
-
-
-def table_bytes(activity: Activity) -> int:
-    """Bytes of one phase's dense tables (``P``: states x labeled behaviors x states float64)."""
-    return activity.n_states * activity.n_actions * activity.n_states * 8
 
 
 def phase_budget(activity: Activity) -> int:

@@ -27,7 +27,8 @@ from ..agents.learners import LearnerConfig, learner_name
 from ..agents.pooled import PooledConfig
 from ..agents.qlearning import QLearningConfig
 from ..users import load_profile
-from .cases import SolvedCase, TablePool, build_cases, chunks, phase_budget, solve_case, table_bytes
+from ..users.mdp import check_table_memory
+from .cases import SolvedCase, TablePool, build_cases, chunks, phase_budget, solve_case
 from .convergence import ConvergenceCriterion
 from .records import GREEDY_EPISODES, Curve, CurveKey, PersonalizationRecord, curves_to_dict, measure, policy_convergence
 from .summary import speedups, summarize
@@ -83,10 +84,7 @@ class PersonalizationConfig:
         check_memory(runs * self.n_episodes * 4 * 8,
                      f"{what} needs about {{need}} for its per-episode records ({self.n_runs} runs x "
                      f"{self.n_episodes} episodes)", "use fewer --episodes or --runs")
-        check_memory(phase_budget(activity) * table_bytes(activity),
-                     f"{what} needs about {{need}} for the exact tables of one user of activity {activity.name!r} "
-                     f"({activity.n_steps} steps, {activity.n_behaviors} behaviors)",
-                     "use an activity with fewer steps or behaviors")
+        check_table_memory(activity, phase_budget(activity), f"{what}: the exact tables")
 
 
 @dataclass

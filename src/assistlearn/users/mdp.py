@@ -16,6 +16,8 @@ from functools import cached_property
 import numpy as np
 from threadpoolctl import ThreadpoolController
 
+from .._budget import check_memory
+from ..activities import Activity
 from ..errors import UnfinishableError
 from ..states import N_ACTIVITY, N_FUNCTIONING, FunctioningState
 from .model import COMPLETED, FOCUSED, UserModel
@@ -40,6 +42,20 @@ def one_blas_thread(func):
             return func(*args, **kwargs)
 
     return wrapper
+
+
+def table_bytes(activity: Activity) -> int:
+    """Bytes of one user model's dense ``P`` (states x labeled behaviors x states float64): 58 MB
+    on tea-making, growing with the square of the steps."""
+    return activity.n_states * activity.n_actions * activity.n_states * 8
+
+
+def check_table_memory(activity: Activity, tables: int = 1, what: str = "the exact tables of one user") -> None:
+    """Refuse ``activity`` in one line (:class:`~assistlearn.errors.TooLargeError`) if ``tables``
+    of its dense tables cannot fit in memory (:func:`~assistlearn._budget.check_memory`)."""
+    check_memory(tables * table_bytes(activity),
+                 f"{what} of activity {activity.name!r} ({activity.n_steps} steps, {activity.n_behaviors} behaviors) "
+                 "need about {need}", "use an activity with fewer steps or behaviors")
 
 
 @dataclass(frozen=True, eq=False)
@@ -80,6 +96,8 @@ class TabularMDP:
         reuses the memory of those it no longer needs.
         """
         act = model.activity
+        if out is None:
+            check_table_memory(act)  # a one-line refusal, not a MemoryError or the OOM killer part-way
         M, A = act.n_steps, act.n_actions
         F, C = N_FUNCTIONING, N_ACTIVITY
         # J[k, f, ac, a, f2, ac2] = T_fnc[f, k, a, f2] * T_ac[f2, ac, k, ac2]
