@@ -16,7 +16,7 @@ import pytest
 
 from assistlearn.agents.candidates import GroundTruthProposer
 from assistlearn.demonstrations.jsonl import write_jsonl
-from assistlearn.errors import DemonstrationError
+from assistlearn.errors import DemonstrationError, UnfinishableError
 from assistlearn.experiments import pipeline, report
 from assistlearn.experiments.records import CurveKey
 from assistlearn.experiments.pipeline import PipelineConfig, run_pipeline
@@ -227,3 +227,26 @@ def test_a_failure_while_learning_keeps_the_old_repository(earlier: Path, monkey
         run_pipeline(small(earlier, seed=7))
     assert (earlier / "behaviors.db").read_bytes() == before
     assert not (earlier / "behaviors.db.building").exists()
+
+
+def test_a_simulated_study_that_lacks_a_behavior_names_the_activity_not_its_staged_repository(tmp_path) -> None:
+    # The study's repository is staged in OUT/.study-*.tmp/ and removed when the run fails: the error
+    # names the activity's demonstrations, from which the study was simulated.
+    from assistlearn.demonstrations.study import StudyConfig
+
+    activity = tmp_path / "greet.yaml"
+    activity.write_text("""\
+name: greet
+behaviors: [{id: greet, name: Greet}, {id: help, name: Help}]
+steps: [{id: hello, behavior: greet, action: say hello}, {id: bye, behavior: greet, action: say goodbye}]
+assistance: [{when: {functioning: focused}, behavior: step}, {when: {}, behavior: help}]
+start: {step: hello, functioning: focused, activity: idle}
+demonstrations:
+  - {number: 1, text: Help, behavior: help, scenario: {step: any, functioning: distracted, activity: idle}}
+""", encoding="utf-8")
+    out = tmp_path / "study"
+    with pytest.raises(UnfinishableError) as info:
+        run_pipeline(small(out, activity=str(activity), study=StudyConfig(n_demonstrators=4), folds=2, episodes=20, runs=1))
+    assert (info.value.file, info.value.field) == (str(activity), "demonstrations")
+    assert "'greet'" in info.value.message
+    assert not any(out.iterdir())

@@ -165,7 +165,7 @@ def _run_into(config: PipelineConfig, activity: Activity, progress: Progress, wo
     try:
         learned = _learn(config, activity, repo, thresholds, progress, work)
     except UnfinishableError as exc:  # the demonstrations lack what a user needs: say where they are
-        raise UnfinishableError(exc.message, file=config.demos if config.demos is not None else repo.location) from None
+        raise UnfinishableError(exc.message, **_demonstrations_source(config, activity, repo)) from None
     finally:
         repo.close()
     results, result = learned.results, learned.main
@@ -184,22 +184,31 @@ def _run_into(config: PipelineConfig, activity: Activity, progress: Progress, wo
     return results
 
 
+def _demonstrations_source(config: PipelineConfig, activity: Activity, repo: Repository) -> dict[str, str | None]:
+    """Where an error about the study's demonstrations points (``file`` and ``field``): the user's
+    file or repository (a URL without its password), or for the simulated study the activity's
+    ``demonstrations``, which it simulates (its repository is the run's staged one, gone once it fails)."""
+    if config.demos is not None:
+        return {"file": config.demos, "field": None}
+    if config.database is not None:
+        return {"file": repo.location, "field": None}
+    return {"file": activity.source, "field": "demonstrations"}
+
+
 def _learn(config: PipelineConfig, activity: Activity, repo: Repository, thresholds, progress: Progress,
            work: Path) -> Learned:
     out = config.out
     demos = repo.demonstrations(activity=activity.name)
     usable = [d for d in demos if d.usable]
     if not usable:
-        raise DemonstrationError(
-            f"no usable demonstration of {activity.name!r} to learn from",
-            file=config.demos if config.demos is not None else repo.location,  # a URL without its password
-        )
+        raise DemonstrationError(f"no usable demonstration of {activity.name!r} to learn from",
+                                 **_demonstrations_source(config, activity, repo))
     if len(usable) < config.folds:
         fewer = f", or fewer folds with --folds (2 to {len(usable)})" if len(usable) >= 2 else " (at least 2)"
         raise DemonstrationError(
             f"{len(usable)} usable demonstration{'s are' if len(usable) != 1 else ' is'} too few for "
             f"{config.folds}-fold cross-validation: give more demonstrations{fewer}",
-            file=config.demos if config.demos is not None else repo.location,
+            **_demonstrations_source(config, activity, repo),
         )
 
     progress.stage(f"CART: {config.folds}-fold cross-validation")
