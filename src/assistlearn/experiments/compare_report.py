@@ -191,7 +191,7 @@ def plot_compare(summaries: list[KindSummary], path: str | Path) -> Path:
     colors = [f"C{i % 10}" for i in range(len(learners))]
     shades = np.linspace(0.35, 1.0, max(len(episodes), 1))
     n_bars = len(kinds) * len(learners) * len(episodes)
-    fig = Figure(figsize=(min(max(8.0, 0.13 * n_bars + 2.0), 22.0), 3.8 * max(len(compliances), 1)), layout="constrained")
+    fig = Figure(figsize=(min(max(9.5, 0.13 * n_bars + 2.0), 22.0), 3.6 * max(len(compliances), 1) + 0.6), layout="constrained")
     axes = fig.subplots(max(len(compliances), 1), 1, squeeze=False)[:, 0]
     group = 0.8 / max(len(learners), 1)
     width = group / max(len(episodes), 1)
@@ -206,15 +206,15 @@ def plot_compare(summaries: list[KindSummary], path: str | Path) -> Path:
                        edgecolor="white", linewidth=0.3)
         ax.set_yscale("symlog", linthresh=0.01)
         ax.axhline(WITHIN, color="0.3", ls=":", lw=1)
-        ax.set_xticks(x, [_tex_safe(k) for k in kinds])
+        ax.set_xticks(x, [_tex_safe(k) for k in kinds], fontsize=9)
         ax.set_ylabel("optimum minus greedy return")
         ax.grid(axis="y", alpha=0.3)
-        ax.set_title(_tex_safe(f"{', '.join(learners)} at {c:.0%} compliance: shortfall of the greedy policy "
-                               f"after {', '.join(map(str, episodes))} episodes"), fontsize=10)
+        ax.set_title(f"{c:.0%} compliance: shortfall of the greedy policy after "
+                     f"{', '.join(map(str, episodes))} episodes", fontsize=10)
     handles = [Patch(color=col, label=_tex_safe(name)) for col, name in zip(colors, learners)]
     handles += [Patch(color="0.2", alpha=float(a), label=f"after {e} episodes") for a, e in zip(shades, episodes)]
     handles.append(Line2D([], [], color="0.3", ls=":", lw=1, label=f"{WITHIN:g}: as good as the optimum"))
-    fig.legend(handles=handles, fontsize=8, loc="outside right upper")
+    fig.legend(handles=handles, fontsize=8, loc="outside lower center", ncol=min(len(handles), 6))
     FigureCanvasAgg(fig)
     return save_figure(fig, path, dpi=100)
 
