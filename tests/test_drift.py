@@ -18,6 +18,7 @@ from assistlearn.users import (
     AssistanceEnv,
     DriftEntry,
     UserModel,
+    applying_phases,
     build_phases,
     load_profile,
     phase_at,
@@ -120,6 +121,24 @@ def test_the_optimum_of_each_phase(tiny_activity, tmp_path):
     everything = run("optimum", "--user", user, "--activity", activity, "--all-phases")
     assert_ok(everything)
     assert " ".join(everything.stdout.split()).count("Optimal behavior") == 3
+
+
+def test_a_drift_entry_at_episode_0_shadows_the_base_in_optimum_and_the_experiments(tiny_activity, tmp_path):
+    # The base never applies: optimum shows the entry's phase from episode 0, once, as the experiments run it.
+    from assistlearn.experiments.cases import UserCase
+
+    drift = [{"from_episode": 0, "compliance": 0.5}, DRIFT[0]]
+    user = write(tmp_path, {**BASE, "compliance": 0.9, "drift": drift})
+    phases = build_phases(tiny_activity, load_profile(user))
+    assert applying_phases(phases) == (1, 2) and applying_phases(phases, 3) == (1,)
+    assert UserCase.build(tiny_activity, load_profile(user), 0, 0, 0.9, 3).phase_ids == (1,)
+    result = run("optimum", "--user", user, "--activity", tiny_activity.source, "--all-phases")
+    assert_ok(result)
+    out = " ".join(result.stdout.split())
+    shadowed, first = (solve(phases[j].model).expected_return for j in (0, 1))
+    assert out.count("from episode 0:") == 1 and out.count("Optimal behavior") == 2
+    assert f"from episode 0: expected cumulative reward {first:.4f}" in out
+    assert f"{shadowed:.4f}" not in out
 
 
 # -- the environment ----------------------------------------------------------------------------

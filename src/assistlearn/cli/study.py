@@ -121,11 +121,12 @@ def optimum(
     """
     from ..activities import load_activity
     from ..experiments.tables import optimal_behavior_table
-    from ..users import build_phases, load_profile
+    from ..users import applying_phases, build_phases, load_profile
     from ..users.mdp import solve
 
     act = load_activity(activity)
-    phases = build_phases(act, load_profile(user), compliance)
+    every = build_phases(act, load_profile(user), compliance)
+    phases = [every[j] for j in applying_phases(every)]  # not a base that a drift entry at episode 0 shadows
     tables = []
     for i, phase in enumerate(phases):
         sol = solve(phase.model)

@@ -22,7 +22,7 @@ import numpy as np
 from ..activities import Activity
 from ..agents.batched import RunSpec
 from ..agents.candidates import CandidateSpec
-from ..users import Phase, Profile, UserModel, build_phases, phase_at, preference_groups
+from ..users import Phase, Profile, UserModel, applying_phases, build_phases, phase_at, preference_groups
 from ..users.mdp import OptimalSolution, TabularMDP, policy_return, solve, table_bytes
 
 TABLE_MEMORY = 16 * 300 * 81 * 300 * 8
@@ -59,8 +59,7 @@ class UserCase:
     def build(cls, activity: Activity, profile: Profile, user_index: int, compliance_index: int, compliance: float,
               n_episodes: int) -> UserCase:
         every = build_phases(activity, profile, compliance)
-        ids = tuple(j for j, p in enumerate(every) if p.from_episode < n_episodes
-                    and (j + 1 == len(every) or every[j + 1].from_episode > p.from_episode))
+        ids = applying_phases(every, n_episodes)
         return cls(user_index, compliance_index, compliance, profile, tuple(every[j] for j in ids), ids)
 
     def phase_ends(self, n_episodes: int) -> list[int]:

@@ -1,6 +1,6 @@
 """User cognitive models, user profiles, and the Gymnasium environment."""
 
-from .drift import Phase, build_phases, phase_at
+from .drift import Phase, applying_phases, build_phases, phase_at
 from .env import AssistanceEnv
 from .model import UserModel, preference_groups
 from .population import KINDS, bundled_population, generate_profiles, write_population
@@ -13,6 +13,7 @@ __all__ = [
     "Phase",
     "Profile",
     "UserModel",
+    "applying_phases",
     "build_phases",
     "bundled_population",
     "bundled_profiles",

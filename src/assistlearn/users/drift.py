@@ -3,7 +3,8 @@
 A profile's ``drift`` entries change the user from some of their episodes on
 (:meth:`Profile.phases`). :func:`build_phases` builds the tables of every phase
 once; :func:`phase_at` picks the one in force in an episode, so the environment
-and anything else that follows a user over episodes agree on which applies.
+and anything else that follows a user over episodes agree on which applies, and
+:func:`applying_phases` says which apply at all (an entry at episode 0 shadows the base).
 """
 
 from __future__ import annotations
@@ -48,3 +49,13 @@ def phase_at(phases: tuple[Phase, ...], episode: int) -> int:
     if episode < 0:
         raise ValueError(f"episode must be >= 0, got {episode}")
     return bisect.bisect_right([p.from_episode for p in phases], episode) - 1
+
+
+def applying_phases(phases: tuple[Phase, ...], n_episodes: int | None = None) -> tuple[int, ...]:
+    """Indices of the phases in force in at least one episode (of the first ``n_episodes``, if given).
+
+    A phase shadowed by a later one from the same episode (a drift entry at episode 0
+    shadows the base) never applies, nor does one starting at or after ``n_episodes``.
+    """
+    return tuple(j for j, p in enumerate(phases) if (n_episodes is None or p.from_episode < n_episodes)
+                 and (j + 1 == len(phases) or phases[j + 1].from_episode > p.from_episode))
