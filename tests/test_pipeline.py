@@ -8,6 +8,7 @@ on the full command, here only the numbers matter.
 from __future__ import annotations
 
 import json
+import re
 import shutil
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -229,13 +230,7 @@ def test_a_failure_while_learning_keeps_the_old_repository(earlier: Path, monkey
     assert not (earlier / "behaviors.db.building").exists()
 
 
-def test_a_simulated_study_that_lacks_a_behavior_names_the_activity_not_its_staged_repository(tmp_path) -> None:
-    # The study's repository is staged in OUT/.study-*.tmp/ and removed when the run fails: the error
-    # names the activity's demonstrations, from which the study was simulated.
-    from assistlearn.demonstrations.study import StudyConfig
-
-    activity = tmp_path / "greet.yaml"
-    activity.write_text("""\
+GREET = """\
 name: greet
 behaviors: [{id: greet, name: Greet}, {id: help, name: Help}]
 steps: [{id: hello, behavior: greet, action: say hello}, {id: bye, behavior: greet, action: say goodbye}]
@@ -243,7 +238,40 @@ assistance: [{when: {functioning: focused}, behavior: step}, {when: {}, behavior
 start: {step: hello, functioning: focused, activity: idle}
 demonstrations:
   - {number: 1, text: Help, behavior: help, scenario: {step: any, functioning: distracted, activity: idle}}
-""", encoding="utf-8")
+"""
+"""Two steps, two behaviors (18 labeled behaviors), one demonstration: of 'help'."""
+
+GREET_DEMONSTRATED = GREET + """\
+  - {number: 2, text: Hello, behavior: greet, scenario: {step: any, functioning: focused, activity: idle}}
+"""
+
+
+def test_a_study_of_another_activity_counts_its_own_labeled_behaviors(tmp_path) -> None:
+    # "all 81" is tea-making's 9 behaviors x 9 labels; an activity of 2 behaviors has 18.
+    from assistlearn.demonstrations.study import StudyConfig
+    from assistlearn.experiments.tables import study_tables
+
+    activity = tmp_path / "greet.yaml"
+    activity.write_text(GREET_DEMONSTRATED, encoding="utf-8")
+    progress = Recorder()
+    results = run_pipeline(small(tmp_path / "study", activity=str(activity), users=("user1",), folds=2, episodes=20,
+                                 runs=1), progress)
+    assert results["labeled_behaviors"] == 18
+    text = "\n".join(t.to_text(200) for t in study_tables(results))
+    page = re.sub(r"data:[^'\"]*", "", (tmp_path / "study" / "report.html").read_text(encoding="utf-8"))  # not the figures
+    stages = " ".join(description for description, _, _ in progress.stages)
+    for shown in (text, page, stages):
+        assert "81" not in shown and "all 18 labeled behaviors" in shown
+    assert "all: all 18" in text and "the activity's 18" in page
+
+
+def test_a_simulated_study_that_lacks_a_behavior_names_the_activity_not_its_staged_repository(tmp_path) -> None:
+    # The study's repository is staged in OUT/.study-*.tmp/ and removed when the run fails: the error
+    # names the activity's demonstrations, from which the study was simulated.
+    from assistlearn.demonstrations.study import StudyConfig
+
+    activity = tmp_path / "greet.yaml"
+    activity.write_text(GREET, encoding="utf-8")  # no demonstration of 'greet'
     out = tmp_path / "study"
     with pytest.raises(UnfinishableError) as info:
         run_pipeline(small(out, activity=str(activity), study=StudyConfig(n_demonstrators=4), folds=2, episodes=20, runs=1))

@@ -251,7 +251,8 @@ def _learn(config: PipelineConfig, activity: Activity, repo: Repository, thresho
         "learner_all_labels": variant(f"{name} learner, all labeled behaviors", config.headline, None, name),
         # The paper assumes all nine labeled variants of every behavior exist; a
         # repository of 15 demonstrators rarely has them all.
-        "all_labels": variant("personalization with all 81 labeled behaviors (the paper's premise)", config.learner, None),
+        "all_labels": variant(f"personalization with all {activity.n_actions} labeled behaviors (the paper's premise)",
+                              config.learner, None),
         # "Untried first, then greedy": the reading of the paper's UCB under which
         # its 100%-compliance numbers come out.
         "ablation_lambda0_all_labels": variant("ablation: lambda = 0, all labeled behaviors", replace(config.learner, lam=0.0), None),
@@ -282,6 +283,7 @@ def _learn(config: PipelineConfig, activity: Activity, repo: Repository, thresho
             "model": "models/cart.skops",
         },
         "labels": {**_label_counts(demos), "movement_thresholds": thresholds_dict},
+        "labeled_behaviors": activity.n_actions,
         "available_labeled_behaviors": int(available.sum()),
         "personalization": [r.to_dict() for r in result.records],
         "summary": [s.to_dict() for s in summary],

@@ -22,11 +22,12 @@ from .paper import PAPER_LABELS
 from .personalization import PersonalizationResult
 from .records import PersonalizationRecord
 from .summary import speedups_from_dict, summary_rows
-from .tables import SHORT_METHODS, behavior_table, cost_table, headline_table, lfd_table, speedup_lines, study_runs
+from .tables import (SHORT_METHODS, behavior_table, cost_table, headline_table, labels_name, lfd_table, speedup_lines,
+                     study_runs)
 
 
 def _repo_labels(results: dict) -> str:
-    return f"the repository's {results['available_labeled_behaviors']} labeled behaviors"
+    return labels_name(results, "repo")
 
 
 def write_all(results: dict, personalization: PersonalizationResult, policy, cv, out: Path,
@@ -115,7 +116,7 @@ def write_html(results: dict, files: dict[str, Path], path: Path) -> Path:
         f"<p>The product's learner is the <b>{html.escape(headline)}</b> learner (first rows); the paper's learner "
         "(tabular Q-learning with UCB: gamma 0.8, alpha 0.3, lambda 0.1) and the others run beside it on the same "
         "users and seeds. <i>repo</i>: the labeled behaviors the repository has a demonstration of; <i>all</i>: every "
-        "one of the 81 (the paper's premise).</p>",
+        f"one of the activity's {results['labeled_behaviors']} (the paper's premise).</p>",
         headline_table(results).to_html(),
         "<h2 id='lfd'>Learning from demonstration</h2>",
         lfd_table(results).to_html(),
@@ -140,7 +141,7 @@ def write_html(results: dict, files: dict[str, Path], path: Path) -> Path:
         "A '>=' mean counts a user who never converged as the number of episodes run.</p>",
     ]
     for learner, labels, run in study_runs(results):
-        parts.append(cost_table(learner, labels, summary_rows(run["summary"])).to_html())
+        parts.append(cost_table(learner, labels_name(results, labels), summary_rows(run["summary"])).to_html())
         lines = speedup_lines(speedups_from_dict(run["speedup"]))
         parts.append("<ul>" + "".join(f"<li>{html.escape(x)}</li>" for x in lines) + "</ul>")
     parts += [

@@ -81,7 +81,21 @@ def behavior_table(results: dict) -> Table:
 
 # -- personalization ----------------------------------------------------------------------
 
-LABELS_NOTE = "repo: the repository's labeled behaviors; all: all 81 (the paper's premise)"
+def labels_name(results: dict, labels: str) -> str:
+    """The set of labeled behaviors ``labels`` ("repo" or "all") of the study's ``results``, with its size.
+
+    "all" is every labeled variant of every one of the activity's behaviors (81 for tea-making),
+    the paper's premise; "repo" those the repository has a demonstration of.
+    """
+    if labels == "all":
+        return f"all {results['labeled_behaviors']} labeled behaviors"
+    return f"the repository's {results['available_labeled_behaviors']} labeled behaviors"
+
+
+def _labels_note(results: dict) -> str:
+    return (f"repo: the repository's labeled behaviors ({results['available_labeled_behaviors']}); "
+            f"all: all {results['labeled_behaviors']} (the paper's premise)")
+
 
 RUNS = (
     ("learner", None, "repo"),
@@ -136,7 +150,7 @@ def headline_table(results: dict) -> Table:
     columns = (
         Column("learner", "learner", "pooled: the product's default; paper: the paper's Q-learning with UCB "
                "(λ=0: no exploration bonus); shared: session 2's shared labels", left=True),
-        Column("labels", "labels", LABELS_NOTE, left=True), COMPLIANCE,
+        Column("labels", "labels", _labels_note(results), left=True), COMPLIANCE,
         Column("lfd_rl", "LfD+RL", "episode of convergence, mean over users ('>=': some never converged)"),
         Column("rl_only", "RL-only"), Column("ratio", "ratio", "how many times faster LfD+RL converges"),
         Column("converged_users", "users", "users converged, LfD+RL, RL-only", left=True),
@@ -146,7 +160,10 @@ def headline_table(results: dict) -> Table:
 
 
 def cost_table(learner: str, labels: str, summary: list[SummaryRow], legend: bool = True) -> Table:
-    """What learning costs one learner with one set of labeled behaviors: convergence, first episode, lapses, returns."""
+    """What learning costs one learner with one set of labeled behaviors: convergence, first episode, lapses, returns.
+
+    ``labels`` names the set in the title (:func:`labels_name`).
+    """
     rows = []
     for s in summary:
         paper = PAPER_PERSONALIZATION.get((s.method, s.compliance), {})
@@ -158,14 +175,13 @@ def cost_table(learner: str, labels: str, summary: list[SummaryRow], legend: boo
                Column("paper_first_episode_steps", "paper", "the paper's first-episode steps"), UNDESIRABLE,
                Column("final_return", "last-20", "mean return of the last 20 episodes", fmt="{:.2f}"), OPTIMUM,
                Column("policy_convergence_mean", "greedy", "episode from which the greedy policy is optimal"))
-    name = {"all": "all 81 labeled behaviors", "repo": "the repository's labeled behaviors"}[labels]
-    return Table(f"The {learner} learner, {name}: what learning costs", columns, tuple(rows), quiet=not legend)
+    return Table(f"The {learner} learner, {labels}: what learning costs", columns, tuple(rows), quiet=not legend)
 
 
 def study_tables(results: dict) -> list[Table]:
     """Every table of ``assistlearn study``, the headline first."""
     return [headline_table(results), lfd_table(results), behavior_table(results),
-            *(cost_table(learner, labels, summary_rows(run["summary"]), legend=i == 0)
+            *(cost_table(learner, labels_name(results, labels), summary_rows(run["summary"]), legend=i == 0)
               for i, (learner, labels, run) in enumerate(study_runs(results)))]
 
 
