@@ -4,6 +4,7 @@ dicts are ``results.json``'s and ``curves.json``'s, read back equal."""
 from __future__ import annotations
 
 import json
+import re
 
 import pytest
 from records_support import make_record, phase
@@ -18,6 +19,7 @@ from assistlearn.experiments.summary import (
     summarize,
     summary_rows,
 )
+from assistlearn.experiments.tables import headline_table, speedup_lines
 
 
 def _record(method: str, user: str, compliance: float, converged_at: int | None) -> PersonalizationRecord:
@@ -42,8 +44,35 @@ def test_summary_known_answers():
 
 def test_speedups_known_answers():
     by = speedups(summarize(RECORDS), "lfd_rl")
-    assert by[1.0] == Speedup(1.0, 65.0 / 3.0, lower_bound=True, upper_bound=False, converged_users=(2, 1), users=2)
+    assert by[1.0] == Speedup(1.0, 65.0 / 3.0, lower_bound=True, upper_bound=False, converged_users=(2, 1), users=2,
+                              convergence_mean=(3.0, 65.0))
     assert by[1.0].known and not by[0.9].known  # neither converged at 90%: no ratio to tell
+    assert by[0.9].ratio is None  # not 100 / 100, two lower bounds
+
+
+def test_a_method_converged_at_episode_0_has_no_ratio_to_tell():
+    # slow / fast with fast = 0: neither 0.0x (0 / 0) nor RL-only's episodes over a made-up 1.
+    records = [_record("lfd_rl", "u1", 1.0, 0), _record("rl_only", "u1", 1.0, 0),
+               _record("lfd_rl", "u1", 0.9, 0), _record("rl_only", "u1", 0.9, None),
+               _record("lfd_rl", "u1", 0.8, 0), _record("lfd_rl", "u2", 0.8, 1), _record("rl_only", "u1", 0.8, 30),
+               _record("rl_only", "u2", 0.8, 30)]
+    by = speedups(summarize(records), "lfd_rl")
+    assert by[1.0].ratio is None and by[0.9].ratio is None and not by[1.0].known
+    assert by[0.8].ratio == 60.0  # 30 over a mean of 0.5 episodes
+    written = json.loads(json.dumps(speedups_to_dict(by)))
+    assert written["1"]["ratio"] is None and written["1"]["convergence_mean"] == [0.0, 0.0]
+    assert speedups_from_dict(written) == by
+    lines = speedup_lines(by)
+    assert lines[0] == "at 100% compliance: both methods converged at episode 0 for every user; no ratio"
+    assert lines[1] == ("at 90% compliance: LfD+RL converged at episode 0 for every user, RL-only at episode >=100 "
+                        "(mean); no ratio")
+    assert lines[2] == "LfD+RL converges 60.0x faster than RL-only at 80% compliance"
+    results = {"summary": [r.to_dict() for r in summarize(records)], "speedup": written, "available_labeled_behaviors": 5,
+               "labeled_behaviors": 18}
+    ratios = [row["ratio"] for row in headline_table(results).to_dict()["rows"]]
+    assert ratios == [None, None, 60.0]
+    shown = headline_table(results).to_text(80)
+    assert "both at 0" in shown and "LfD+RL at 0" in shown and not re.search(r"\s(0\.0|>=100\.0)x", shown)
 
 
 def test_summary_and_speedups_read_back_as_results_json_holds_them():
@@ -58,7 +87,7 @@ def test_summary_and_speedups_read_back_as_results_json_holds_them():
     written = json.loads(json.dumps(speedups_to_dict(speed)))
     assert set(written) == {"1", "0.9"}  # by compliance, as results.json had them before the records were typed
     assert written["1"] == {"ratio": 65.0 / 3.0, "lower_bound": True, "upper_bound": False, "converged_users": [2, 1],
-                            "users": 2}
+                            "users": 2, "convergence_mean": [3.0, 65.0]}
     assert speedups_from_dict(written) == speed
     assert SummaryRow.from_dict({**rows[0].to_dict(), "added_later": 1}) == rows[0]  # newer keys do not break it
 

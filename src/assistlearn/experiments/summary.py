@@ -104,8 +104,10 @@ class Speedup:
     """How many times faster one method (``fast``, LfD+RL) converges than another (``slow``, RL-only)."""
 
     compliance: float
-    ratio: float
-    """The slow method's mean convergence episode over the fast one's (at least 1 episode)."""
+    ratio: float | None
+    """The slow method's mean convergence episode over the fast one's; ``None`` when there is none to
+    tell: the fast one converged at episode 0 for every user (a zero denominator), or neither method
+    converged for every user (two lower bounds)."""
     lower_bound: bool
     """The slow method did not converge for every user: the ratio is at least this."""
     upper_bound: bool
@@ -113,21 +115,27 @@ class Speedup:
     converged_users: tuple[int, int]
     """Users converged: the fast method's, the slow method's."""
     users: int
+    convergence_mean: tuple[float, float]
+    """Mean convergence episode over users: the fast method's, the slow method's (a lower bound where
+    the method did not converge for every user)."""
 
     @property
     def known(self) -> bool:
-        """Is there a ratio to tell (not both methods short of converging for every user)?"""
-        return not (self.lower_bound and self.upper_bound)
+        """Is there a ratio to tell (a fast method short of episode 0, not both methods short of converging)?"""
+        return self.ratio is not None
 
     def to_dict(self) -> dict[str, Any]:
         """The entry of ``results.json``'s ``speedup`` (its key is the compliance, see :func:`speedups_to_dict`)."""
         return {"ratio": self.ratio, "lower_bound": self.lower_bound, "upper_bound": self.upper_bound,
-                "converged_users": list(self.converged_users), "users": self.users}
+                "converged_users": list(self.converged_users), "users": self.users,
+                "convergence_mean": list(self.convergence_mean)}
 
     @classmethod
     def from_dict(cls, compliance: float, data: Mapping[str, Any]) -> Speedup:
         fast, slow = data["converged_users"]
-        return cls(compliance, data["ratio"], data["lower_bound"], data["upper_bound"], (fast, slow), data["users"])
+        fast_mean, slow_mean = data["convergence_mean"]
+        return cls(compliance, data["ratio"], data["lower_bound"], data["upper_bound"], (fast, slow), data["users"],
+                   (fast_mean, slow_mean))
 
 
 def speedups(summary: Sequence[SummaryRow], fast: str, slow: str = "rl_only") -> dict[float, Speedup]:
@@ -137,9 +145,11 @@ def speedups(summary: Sequence[SummaryRow], fast: str, slow: str = "rl_only") ->
         other = next((r for r in summary if r.method == slow and r.compliance == row.compliance), None)
         if row.method != fast or other is None:
             continue
+        told = row.convergence_mean > 0 and (row.all_converged or other.all_converged)
         out[row.compliance] = Speedup(
-            row.compliance, other.convergence_mean / max(row.convergence_mean, 1.0), not other.all_converged,
+            row.compliance, other.convergence_mean / row.convergence_mean if told else None, not other.all_converged,
             not row.all_converged, (row.converged_users, other.converged_users), row.users,
+            (row.convergence_mean, other.convergence_mean),
         )
     return out
 
