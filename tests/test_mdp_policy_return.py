@@ -71,6 +71,17 @@ def test_the_optimal_policy_earns_evaluates_return(user1):
     assert sol.expected_return == pytest.approx(want, abs=1e-12)
 
 
+@pytest.mark.parametrize("compliance", [1e-9, 1e-10])
+def test_a_user_who_almost_never_complies_is_measured_untruncated(tea, compliance):
+    # Returns near -5e9 solve exactly to a residual above any absolute tolerance: a check that ignored
+    # their scale refused the optimum (evaluate) or fell back to 10,000 turns (-4000, above the optimum).
+    model = UserModel.build(tea, load_profile("user1"), compliance)
+    mdp = TabularMDP.from_model(model)
+    sol = solve(model, mdp=mdp)
+    assert sol.expected_return == pytest.approx(-4.8 / compliance, rel=1e-3)  # 12 steps, each failed ~1/c times at -0.4
+    assert policy_return(mdp, sol.policy) == pytest.approx(sol.expected_return, rel=1e-5)  # rounding of cond ~1/c
+
+
 def test_what_unreachable_states_do_does_not_matter(tea, user1):
     mdp, sol = user1
     rng = np.random.default_rng(1)

@@ -212,12 +212,11 @@ class TabularMDP:
         Pp = self.P[s, policy]  # (S, S)
         exit_p = self.P_exit[s, policy]
         r = (Pp * self.R).sum(1) + exit_p * self.R_exit
-        A = np.eye(self.n_states) - gamma * Pp
-        try:
-            mean = np.linalg.solve(A, r)
-        except np.linalg.LinAlgError:
-            raise ValueError("the policy does not terminate: its undiscounted return is undefined") from None
-        if not np.isfinite(mean).all() or np.abs(A @ mean - r).max() > 1e-6:
+        # Whether it terminates is read off the tables, not off the solve: a user who
+        # almost never finishes has a near-singular system and a huge, exact return.
+        terminates = gamma < 1 or _terminates(Pp, exit_p)
+        mean = _solve_exactly(np.eye(self.n_states) - gamma * Pp, r) if terminates else None
+        if mean is None:
             raise ValueError("the policy does not terminate: its undiscounted return is undefined")
         # Second moment: E[G^2] = sum P (R^2 + 2 gamma R m' + gamma^2 M2') + exit R_exit^2.
         b = (Pp * (self.R**2 + 2 * gamma * self.R * mean[None, :])).sum(1) + exit_p * self.R_exit**2
@@ -233,9 +232,9 @@ def policy_return(mdp: TabularMDP, policy: np.ndarray, horizon: int = 10_000) ->
     loop forever elsewhere): the value recursion ``V = r + P V`` is solved on
     them alone. If, within them, ``policy`` does not terminate with probability
     one (some reachable state cannot reach an exit; or, numerically, the system
-    is singular or its solution fails it), the episode would run until the
-    environment's safety limit, so the return is instead the exact expected
-    reward of the first ``horizon`` turns, ``sum_{t < horizon} P^t r``: the
+    is singular or its solution fails it beyond the rounding of its terms' scale),
+    the episode would run until the environment's safety limit, so the return
+    is instead the exact expected reward of the first ``horizon`` turns, ``sum_{t < horizon} P^t r``: the
     recursion ``V_h = r + P V_(h-1)`` iterated ``horizon`` times, computed by
     repeated squaring. It never raises for a valid policy.
 
@@ -267,18 +266,32 @@ def policy_return(mdp: TabularMDP, policy: np.ndarray, horizon: int = 10_000) ->
     r = mdp._reward_sa[states, acts]
     start = int(np.searchsorted(states, mdp.start))
     if _terminates(P, mdp.P_exit[states, acts]):
-        system = np.eye(states.size) - P
-        try:
-            V = np.linalg.solve(system, r)
-        except np.linalg.LinAlgError:
-            V = None
-        if V is not None and np.isfinite(V).all() and np.abs(system @ V - r).max() <= 1e-6:
+        V = _solve_exactly(np.eye(states.size) - P, r)
+        if V is not None:
             return float(V[start])
     # [[P, r], [0, 1]]^h = [[P^h, sum_{t<h} P^t r], [0, 1]]: the h-turn values in the last column.
     n = states.size
     M = np.zeros((n + 1, n + 1))
     M[:n, :n], M[:n, n], M[n, n] = P, r, 1.0
     return float(np.linalg.matrix_power(M, int(horizon))[start, n])
+
+
+def _solve_exactly(system: np.ndarray, b: np.ndarray, rtol: float = 1e-10) -> np.ndarray | None:
+    """``x`` with ``system @ x = b`` to rounding, or ``None`` if the solve fails or ``x`` does not satisfy it.
+
+    The residual is measured against the scale of the equations' terms (``|system| |x| + |b|``), as
+    the solve's own rounding is: a user who almost never finishes (compliance 1e-10) has returns
+    near -5e10, whose solution, exact to rounding, leaves a residual of a few 1e-6; a solution
+    that fails the equations is off by far more than ``rtol`` of their scale.
+    """
+    try:
+        x = np.linalg.solve(system, b)
+    except np.linalg.LinAlgError:
+        return None
+    if not np.isfinite(x).all():
+        return None
+    scale = np.abs(system).sum(axis=1).max() * np.abs(x).max() + np.abs(b).max()
+    return x if np.abs(system @ x - b).max() <= rtol * scale else None
 
 
 def _reachable(mdp: TabularMDP, policy: np.ndarray) -> np.ndarray:
