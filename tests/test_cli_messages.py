@@ -190,3 +190,45 @@ def test_the_command_line_never_prints_control_characters_from_data() -> None:
     out = io.StringIO()
     _Console(file=out, markup=False, width=200).print("utterance: Fill \x1b[2Jthe kettle\nnext line")
     assert out.getvalue() == "utterance: Fill \\x1b[2Jthe kettle\nnext line\n"
+
+
+USAGE_ERRORS = [  # a command line click refuses: what the one line says, and whose help it points to
+    (("compare-learners", "--compliance", "2"), "--compliance: 2 is not a number in (0, 1]", "compare-learners"),
+    (("compare-learners", "--compliance", "nan"), "--compliance: nan is not a number in (0, 1]", "compare-learners"),
+    (("users", "generate", "--n", "0"), "--n: Input should be greater than or equal to 1", "users generate"),
+    # no "(Possible options: --out)": difflib found '--out' close to '--nosuch' for the '--' they share
+    (("compare-learners", "--nosuch"), "No such option: --nosuch", "compare-learners"),
+    (("compare-learners", "--complance", "1"), "No such option: --complance (Possible options: --compliance)",
+     "compare-learners"),
+    (("--nosuch",), "No such option: --nosuch", ""),
+    (("users", "generate", "--n", "3"), "Missing option '--kind'", "users generate"),
+    (("demos", "simulate"), "Missing argument 'out'", "demos simulate"),
+    (("nosuch",), "No such command 'nosuch'", ""),
+    (("users", "nosuch"), "No such command 'nosuch'", "users"),
+    (("repo", "list", "extra"), "Got unexpected extra argument(s) (extra)", "repo list"),
+    # click leaves this one without its command: no help is named rather than the wrong one
+    (("compare-learners", "--compliance"), "Option '--compliance' requires an argument", None),
+]
+
+
+@pytest.mark.parametrize(("args", "says", "command"), USAGE_ERRORS, ids=[" ".join(a) for a, *_ in USAGE_ERRORS])
+def test_a_usage_error_is_one_line_naming_what_was_wrong(args, says, command) -> None:
+    line = assert_user_error(run(*args), says)  # neither click's usage nor typer's box
+    see = "" if command is None else f" (see '{f'assistlearn {command}'.strip()} --help')"
+    assert line == f"error: {says}{see}"
+
+
+def test_a_group_run_bare_still_prints_its_help() -> None:
+    result = run("users")
+    assert result.exit_code == 2 and "Usage: assistlearn users" in result.output and "error:" not in result.output
+
+
+def test_the_console_script_gives_the_same_one_line() -> None:
+    script = os.path.join(os.path.dirname(sys.executable), "assistlearn")
+    env = {k: v for k, v in os.environ.items() if k != "ASSISTLEARN_DEBUG"}
+    result = subprocess.run([script, "compare-learners", "--compliance", "2"], capture_output=True, text=True,
+                            env=env, timeout=120)
+    assert result.returncode == 2, result.stderr
+    assert result.stdout == ""
+    assert result.stderr == ("error: --compliance: 2 is not a number in (0, 1] "
+                             "(see 'assistlearn compare-learners --help')\n")

@@ -103,15 +103,11 @@ def test_the_options_are_found() -> None:
 @pytest.mark.parametrize("value", ["nan", "inf", "-inf", "1e308"])
 @pytest.mark.parametrize(("path", "option"), FLOATS, ids=lambda x: " ".join(x) if isinstance(x, tuple) else x)
 def test_a_float_option_is_finite_and_in_range(path, option, value) -> None:
-    result = run(*path, option, value)
-    assert result.exit_code == 2, result.output
-    assert f"'{option}'" in result.output  # click names the option as it parses it
-    assert "Traceback" not in result.output
+    line = assert_user_error(run(*path, option, value), f"{option}: {value} is not a number in ")  # as parsed
+    assert line.endswith(f" (see 'assistlearn {' '.join(path)} --help')")
 
 
 @pytest.mark.parametrize("value", ["-1", str(2**32), "1e3"])
 @pytest.mark.parametrize(("path", "option"), SEEDS, ids=lambda x: " ".join(x) if isinstance(x, tuple) else x)
 def test_a_seed_option_is_a_non_negative_32_bit_integer(path, option, value) -> None:
-    result = run(*path, option, value)
-    assert result.exit_code == 2, result.output
-    assert f"'{option}'" in result.output
+    assert_user_error(run(*path, option, value), f"{option}: ")

@@ -100,7 +100,7 @@ def test_study_with_too_few_demonstrations_for_ten_folds_says_so_and_offers_fold
     few.write_text("".join(demos.read_text().splitlines(keepends=True)[:8]))
     line = assert_user_error(run("study", "--demos", few, "--out", tmp_path / "out", "--episodes", 20, "--runs", 1), few)
     assert "too few for 10-fold cross-validation" in line and "--folds (2 to " in line
-    assert run("study", "--demos", few, "--folds", 1).exit_code == 2  # refused as it is parsed
+    assert_user_error(run("study", "--demos", few, "--folds", 1), "--folds: ")  # refused as it is parsed
     # With fewer folds the tree is trained, but 8 demonstrations cannot get a user through the tea.
     line = assert_user_error(run("study", "--demos", few, "--folds", 3, "--out", tmp_path / "out", "--episodes", 20,
                                  "--runs", 1), few)

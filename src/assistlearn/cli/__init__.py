@@ -1,8 +1,9 @@
 """The ``assistlearn`` command: thin commands over the library.
 
 Each command parses its options, calls one library function and prints. Errors a
-user can cause (bad files, unknown names, a corrupt database) print one line
-and exit with status 2; set ``ASSISTLEARN_DEBUG=1`` for the traceback.
+user can cause (bad files, unknown names, a corrupt database, a mistyped option or
+command) print one line and exit with status 2; set ``ASSISTLEARN_DEBUG=1`` for the
+traceback.
 """
 
 from __future__ import annotations

@@ -1,15 +1,19 @@
-"""The app, its sub-apps, consoles, the user-error wrapper and progress bars."""
+"""The app, its sub-apps, consoles, the user-error wrapper (and its twin for a mistyped command
+line, at the app's root) and progress bars."""
 
 from __future__ import annotations
 
+import contextlib
 import functools
 import math
 import os
 import sys
 import traceback
+from difflib import get_close_matches
 from pathlib import Path
 
 import typer
+from typer.core import TyperGroup
 from rich.console import Console
 from rich.markup import escape
 from rich.progress import BarColumn, Progress, ProgressColumn, TextColumn, TimeElapsedColumn
@@ -19,7 +23,86 @@ from rich.text import Text
 from .._text import printable
 from ..errors import AssistlearnError
 
+
+# Markup off: file names, ids and texts from the user's data are printed as they are
+# (a '[/]' in a record must neither vanish nor crash the error message).
+class _Console(Console):
+    """A console that writes the control characters of a text (an ANSI escape in a recorded
+    utterance, a file name) as escapes: data from files never drives the terminal."""
+
+    def print(self, *objects, **kwargs) -> None:
+        super().print(*(printable(o, keep="\n\t") if isinstance(o, str) else o for o in objects), **kwargs)
+
+
+console = _Console(markup=False)
+err = _Console(stderr=True, markup=False)
+
+
+def print_error(message: str) -> None:
+    """``error: message`` as one line on stderr (``message`` as it is: a '[/]' in it is no markup)."""
+    err.print(f"[bold red]error:[/] {escape(message)}", markup=True, highlight=False, soft_wrap=True)
+
+
+# click's UsageError, the base of every mistake in a command line. typer (0.26 on) vendors click in a
+# private module, so it is reached through typer's public BadParameter, one of its subclasses.
+_UsageError = next(c for c in typer.BadParameter.__mro__ if c.__name__ == "UsageError")
+
+
+def _suggestions(option: str, possibilities: list[str]) -> list[str]:
+    """The options close to a mistyped one, compared without their dashes: with them, difflib counts the
+    shared '--' as a match, and '--nosuch' came out close to '--out'."""
+    names = {p.lstrip("-"): p for p in possibilities}
+    return [names[n] for n in get_close_matches(option.lstrip("-"), names)]
+
+
+def usage_line(exc) -> str:
+    """A click usage error as one line: click's message (a bad value's after the option it is for,
+    ``--compliance: ...``), then where the command's help is (unless click left the error without its
+    command, as for an option given no value: a guess could name the wrong one)."""
+    ctx = exc.ctx
+    param = getattr(exc, "param", None)
+    if isinstance(exc, typer.BadParameter) and param is not None and type(exc).__name__ != "MissingParameter":
+        name = param.human_readable_name if param.param_type_name == "argument" else " / ".join(param.opts)
+        message = f"{name}: {exc.message}"
+    else:
+        if getattr(exc, "possibilities", None):  # NoSuchOption
+            exc.possibilities = _suggestions(exc.option_name, exc.possibilities)
+        message = exc.format_message()
+    message = " ".join(message.split()).rstrip(".")  # a choice's "Choose from:\n\t..." on the line too
+    if ctx is not None and ctx.command.get_help_option(ctx) is not None:
+        message += f" (see '{ctx.command_path} {ctx.help_option_names[0]}')"
+    return message
+
+
+@contextlib.contextmanager
+def _usage_errors_in_one_line():
+    try:
+        yield
+    except _UsageError as exc:
+        if type(exc).__name__ == "NoArgsIsHelpError":  # a group run bare: its help, as typer prints it
+            raise
+        print_error(usage_line(exc))
+        raise typer.Exit(2) from None
+
+
+class _App(TyperGroup):
+    """The ``assistlearn`` group: a mistake in the command line of any command (a bad option value, an
+    unknown option or command, a missing or extra argument) is one ``error:`` line and exit status 2,
+    as a user error is, instead of click's usage, hint and boxed message. Every subcommand's line is
+    parsed inside the root's ``make_context`` or ``invoke``, whether from the console script or from
+    typer's ``CliRunner``, so the two catch them all. ``--help`` is untouched."""
+
+    def make_context(self, *args, **kwargs):
+        with _usage_errors_in_one_line():
+            return super().make_context(*args, **kwargs)
+
+    def invoke(self, ctx):
+        with _usage_errors_in_one_line():
+            return super().invoke(ctx)
+
+
 app = typer.Typer(
+    cls=_App,
     add_completion=False,
     no_args_is_help=True,
     help="Learn assistive robot behaviors from caregiver demonstrations and personalize them to one user. "
@@ -51,42 +134,37 @@ app.add_typer(demos_app, name="demos")
 app.add_typer(ingest_app, name="ingest")
 app.add_typer(repo_app, name="repo")
 app.add_typer(users_app, name="users")
-# Markup off: file names, ids and texts from the user's data are printed as they are
-# (a '[/]' in a record must neither vanish nor crash the error message).
-class _Console(Console):
-    """A console that writes the control characters of a text (an ANSI escape in a recorded
-    utterance, a file name) as escapes: data from files never drives the terminal."""
-
-    def print(self, *objects, **kwargs) -> None:
-        super().print(*(printable(o, keep="\n\t") if isinstance(o, str) else o for o in objects), **kwargs)
-
-
-console = _Console(markup=False)
-err = _Console(stderr=True, markup=False)
 
 
 MAX_SEED = 2**32 - 1
 """The largest seed an option takes (seeds are non-negative)."""
 
 
-def _number_check(above: float | None):
-    def check(value):
-        # click's FloatRange lets nan and inf through: every comparison with nan is false.
-        for v in value if isinstance(value, (list, tuple)) else (value,):
-            if isinstance(v, float) and not math.isfinite(v):
-                raise typer.BadParameter(f"{v} is not a finite number")
-            if above is not None and v is not None and not v > above:
-                raise typer.BadParameter(f"{v} is not more than {above:g}")
-        return value
+def _number_parser(min: float | None, max: float | None, above: float | None):
+    low = f"({above:g}" if above is not None else f"[{min:g}" if min is not None else "(-inf"
+    high = f"{max:g}]" if max is not None else "inf)"
 
-    return check
+    def parse(value) -> float:
+        # Every check here, not in typer's min/max: a nan failed those with "should be less than or
+        # equal to 1" (every comparison with nan is false). Now nan, inf, 2 and 'x' read the same.
+        try:
+            number = float(value)
+        except (TypeError, ValueError):
+            number = math.nan
+        if not (math.isfinite(number) and (min is None or number >= min) and (max is None or number <= max)
+                and (above is None or number > above)):
+            raise typer.BadParameter(f"{value} is not a number in {low}, {high}")
+        return number
+
+    return parse
 
 
 def number_option(default, *names: str, min: float | None = None, max: float | None = None,
                   above: float | None = None, help: str):
     """A float option (or a repeated one): finite, within ``[min, max]`` and more than ``above``
-    (a compliance of 0 is no user), checked as it is parsed."""
-    return typer.Option(default, *names, min=min, max=max, callback=_number_check(above), help=help)
+    (a compliance of 0 is no user), checked as it is parsed. ``min`` and ``max`` are given to typer
+    too, for the range its help shows; typer does not check a value a parser reads."""
+    return typer.Option(default, *names, min=min, max=max, parser=_number_parser(min, max, above), help=help)
 
 
 DEFAULT_DB = "behaviors.db"
@@ -131,7 +209,7 @@ def user_errors(func):
         except USER_ERRORS as exc:
             if os.environ.get("ASSISTLEARN_DEBUG"):
                 raise
-            err.print(f"[bold red]error:[/] {escape(str(exc))}", markup=True, highlight=False, soft_wrap=True)
+            print_error(str(exc))
             raise typer.Exit(2) from None
         except KeyboardInterrupt:
             err.print("interrupted")
