@@ -50,29 +50,31 @@ def test_speedups_known_answers():
     assert by[0.9].ratio is None  # not 100 / 100, two lower bounds
 
 
-def test_a_method_converged_at_episode_0_has_no_ratio_to_tell():
-    # slow / fast with fast = 0: neither 0.0x (0 / 0) nor RL-only's episodes over a made-up 1.
+def test_both_methods_converged_at_episode_0_have_no_ratio_to_tell():
+    # 0 over 1 is no 0.0x; LfD+RL at episode 0 still took the first episode: RL-only's episodes over 1.
     records = [_record("lfd_rl", "u1", 1.0, 0), _record("rl_only", "u1", 1.0, 0),
                _record("lfd_rl", "u1", 0.9, 0), _record("rl_only", "u1", 0.9, None),
                _record("lfd_rl", "u1", 0.8, 0), _record("lfd_rl", "u2", 0.8, 1), _record("rl_only", "u1", 0.8, 30),
                _record("rl_only", "u2", 0.8, 30)]
     by = speedups(summarize(records), "lfd_rl")
-    assert by[1.0].ratio is None and by[0.9].ratio is None and not by[1.0].known
-    assert by[0.8].ratio == 60.0  # 30 over a mean of 0.5 episodes
+    assert by[1.0].ratio is None and not by[1.0].known
+    assert by[0.9].ratio == 100.0 and by[0.9].lower_bound  # RL-only never converged: at least 100 / 1
+    assert by[0.8].ratio == 30.0  # 30 over a mean of 0.5 episodes, counted as one
     written = json.loads(json.dumps(speedups_to_dict(by)))
     assert written["1"]["ratio"] is None and written["1"]["convergence_mean"] == [0.0, 0.0]
     assert speedups_from_dict(written) == by
     lines = speedup_lines(by)
     assert lines[0] == "at 100% compliance: both methods converged at episode 0 for every user; no ratio"
-    assert lines[1] == ("at 90% compliance: LfD+RL converged at episode 0 for every user, RL-only at episode >=100 "
-                        "(mean); no ratio")
-    assert lines[2] == "LfD+RL converges 60.0x faster than RL-only at 80% compliance"
+    assert lines[1] == "LfD+RL converges >= 100.0x faster than RL-only at 90% compliance"
+    assert lines[2] == "LfD+RL converges 30.0x faster than RL-only at 80% compliance"
     results = {"summary": [r.to_dict() for r in summarize(records)], "speedup": written, "available_labeled_behaviors": 5,
                "labeled_behaviors": 18}
     ratios = [row["ratio"] for row in headline_table(results).to_dict()["rows"]]
-    assert ratios == [None, None, 60.0]
+    assert ratios == [None, 100.0, 30.0]
     shown = headline_table(results).to_text(80)
-    assert "both at 0" in shown and "LfD+RL at 0" in shown and not re.search(r"\s(0\.0|>=100\.0)x", shown)
+    assert "both at 0" in shown and not re.search(r"\s0\.0x", shown)
+    del written["1"]["convergence_mean"]  # a results.json written before it was kept still reads
+    assert speedups_from_dict(written)[1.0].ratio is None
 
 
 def test_summary_and_speedups_read_back_as_results_json_holds_them():

@@ -9,6 +9,8 @@ tables read them back with ``from_dict`` (:func:`summary_rows`, :func:`speedups_
 
 from __future__ import annotations
 
+import math
+
 from collections.abc import Iterable, Mapping, Sequence
 from dataclasses import asdict, dataclass, fields
 from typing import Any
@@ -105,9 +107,10 @@ class Speedup:
 
     compliance: float
     ratio: float | None
-    """The slow method's mean convergence episode over the fast one's; ``None`` when there is none to
-    tell: the fast one converged at episode 0 for every user (a zero denominator), or neither method
-    converged for every user (two lower bounds)."""
+    """The slow method's mean convergence episode over the fast one's, counted as at least one episode
+    (converging at episode 0 still took the first episode: the README's headline is read this way);
+    ``None`` when there is none to tell: both converged at episode 0 for every user (0 over 1), or
+    neither converged for every user (two lower bounds)."""
     lower_bound: bool
     """The slow method did not converge for every user: the ratio is at least this."""
     upper_bound: bool
@@ -133,7 +136,7 @@ class Speedup:
     @classmethod
     def from_dict(cls, compliance: float, data: Mapping[str, Any]) -> Speedup:
         fast, slow = data["converged_users"]
-        fast_mean, slow_mean = data["convergence_mean"]
+        fast_mean, slow_mean = data.get("convergence_mean", (math.nan, math.nan))  # before session 9: not kept
         return cls(compliance, data["ratio"], data["lower_bound"], data["upper_bound"], (fast, slow), data["users"],
                    (fast_mean, slow_mean))
 
@@ -145,9 +148,10 @@ def speedups(summary: Sequence[SummaryRow], fast: str, slow: str = "rl_only") ->
         other = next((r for r in summary if r.method == slow and r.compliance == row.compliance), None)
         if row.method != fast or other is None:
             continue
-        told = row.convergence_mean > 0 and (row.all_converged or other.all_converged)
+        told = other.convergence_mean > 0 and (row.all_converged or other.all_converged)
         out[row.compliance] = Speedup(
-            row.compliance, other.convergence_mean / row.convergence_mean if told else None, not other.all_converged,
+            row.compliance, other.convergence_mean / max(row.convergence_mean, 1.0) if told else None,
+            not other.all_converged,
             not row.all_converged, (row.converged_users, other.converged_users), row.users,
             (row.convergence_mean, other.convergence_mean),
         )

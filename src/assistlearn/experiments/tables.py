@@ -125,17 +125,14 @@ def _bound(v: Speedup) -> str:
     return ">=" if v.lower_bound else ("<=" if v.upper_bound else "")
 
 
-def _at_episode_0(v: Speedup) -> str | None:
-    """Who converged at episode 0 for every user (the ratio's denominator is 0), if the fast method did."""
-    fast, slow = v.convergence_mean
-    if v.ratio is not None or fast > 0:
-        return None
-    return "both" if slow == 0 else "LfD+RL"
+def _both_at_0(v: Speedup) -> bool:
+    """Both methods converged at episode 0 for every user: no ratio (0 over 1)."""
+    return v.ratio is None and tuple(v.convergence_mean) == (0.0, 0.0)
 
 
 def _ratio(v: Speedup | None) -> Shown:
-    if v is not None and _at_episode_0(v):
-        return Shown(None, f"{_at_episode_0(v)} at 0")
+    if v is not None and _both_at_0(v):
+        return Shown(None, "both at 0")
     if v is None or not v.known:
         return Shown(None, "n/a")
     return Shown(v.ratio, f"{_bound(v)}{v.ratio:.1f}x")
@@ -163,7 +160,7 @@ def headline_table(results: dict) -> Table:
         Column("labels", "labels", _labels_note(results), left=True), COMPLIANCE,
         Column("lfd_rl", "LfD+RL", "episode of convergence, mean over users ('>=': some never converged)"),
         Column("rl_only", "RL-only"), Column("ratio", "ratio", "how many times faster LfD+RL converges (n/a: neither "
-                                              "converged for every user; 'at 0': converged at episode 0, no ratio)"),
+                                              "converged for every user; 'both at 0': both at episode 0; LfD+RL counts as at least one episode)"),
         Column("converged_users", "users", "users converged, LfD+RL, RL-only", left=True),
         Column("paper", "paper", "the paper's LfD+RL vs RL-only (its learner, all labels)", left=True),
     )
@@ -213,13 +210,8 @@ def speedup_lines(speedup: dict[float, Speedup]) -> list[str]:
     lines = []
     for c, v in speedup.items():
         where = f"at {c:.0%} compliance"
-        at_0 = _at_episode_0(v)
-        if at_0 == "both":
+        if _both_at_0(v):
             lines.append(f"{where}: both methods converged at episode 0 for every user; no ratio")
-        elif at_0 is not None:
-            mark = ">=" if v.lower_bound else ""
-            lines.append(f"{where}: LfD+RL converged at episode 0 for every user, RL-only at episode "
-                         f"{mark}{v.convergence_mean[1]:.0f} (mean); no ratio")
         elif not v.known:
             fast, slow = v.converged_users
             lines.append(f"{where}: neither method converged for every user within the episodes run "
