@@ -15,9 +15,11 @@ import time
 from pathlib import Path
 
 import pytest
+from sqlalchemy.engine import make_url
 
 from assistlearn.activities import load_activity
 from assistlearn.repository import Repository, load_policy
+from assistlearn.repository.problems import server_name
 from assistlearn.repository.turns import stored_turns
 from assistlearn.robot.assist import Workspace
 from assistlearn.robot.session_log import read_log
@@ -154,7 +156,9 @@ def test_a_server_that_stays_down_mid_session_is_one_line_and_the_log_says_what_
         postgres.start()
     assert proc.returncode == 2, stderr
     line = stderr.strip().splitlines()[-1]
-    assert line.startswith(f"error: {hidden(db)}: "), line
+    # Cut inside a session's transaction, the line names the repository; cut as the next session opens
+    # it, the server that cannot be reached (host, port and database), whichever the stop met first.
+    assert line.startswith((f"error: {hidden(db)}: ", f"error: {server_name(make_url(db))}: cannot connect")), line
     assert "Traceback" not in stderr and PASSWORD not in stderr
     logs = _logs(tmp_path)
     last = max(logs, key=lambda log: len(log.get("unsaved_turn", ())))
