@@ -55,6 +55,9 @@ def test_accounts_add_errors_are_one_line(tmp_path):
         done = _run("accounts", "add", *args, "--db", db, **env)
         assert done.returncode == 2 and "Traceback" not in done.stderr, done.stderr
         assert len(done.stderr.strip().splitlines()) == 1 and words in done.stderr
+    for role, password in (("nurse", "bob-password"), ("admin", "short")):  # told before a repository is made for it
+        done = _run("accounts", "add", "bob", "--role", role, "--db", tmp_path / "new.db", ASSISTLEARN_PASSWORD=password)
+        assert done.returncode == 2 and not (tmp_path / "new.db").exists(), done.stderr
 
 
 def test_serve_answers_on_the_loopback(tmp_path):

@@ -183,7 +183,8 @@ def test_a_server_that_is_down_is_one_short_line_naming_host_port_and_database_o
     assert len(line) <= 80 and PASSWORD not in line
 
 
-def test_a_wrong_password_is_one_line_naming_the_database_without_it(postgres):
+def test_a_wrong_password_is_one_line_naming_the_database_without_it(postgres, monkeypatch):
+    monkeypatch.setenv("ASSISTLEARN_DB_TIMEOUT", "0.5")  # a refused connection is tried again this long
     db = postgres.url("postgres", password="not-the-password")
     line = assert_user_error(run("repo", "list", "--db", db))
     assert line == (f'error: 127.0.0.1:{postgres.port}/postgres: cannot connect: '

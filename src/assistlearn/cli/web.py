@@ -48,14 +48,18 @@ def accounts_add(
 ) -> None:
     """Add an account to the web app; the password is stored as an argon2id hash only."""
     from ..repository import Repository
-    from ..web.security import create_account
+    from ..repository.site import add_account, check_name, check_role
+    from ..web.security import hash_password
 
+    check_name(name)
+    check_role(role)  # a mistake is told before a repository is created for it
     if password_stdin:
         password = sys.stdin.readline().rstrip("\r\n")
     elif os.environ.get(PASSWORD_VARIABLE):
         password = os.environ[PASSWORD_VARIABLE]
     else:
         password = typer.prompt("password", hide_input=True, confirmation_prompt=True)
+    password_hash = hash_password(password)
     with Repository(db) as repo:
-        account = create_account(repo, name, role, password, who=f"command line ({os.environ.get('USER', 'unknown')})")
+        account = add_account(repo, name, role, password_hash, who=f"command line ({os.environ.get('USER', 'unknown')})")
     console.print(f"added {account.role} account {account.name} to {repo.location}", highlight=False)

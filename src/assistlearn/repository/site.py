@@ -171,11 +171,17 @@ def recording_files(repo: Repository) -> set[str]:
         return set(s.scalars(select(UtteranceRow.audio).where(UtteranceRow.audio.is_not(None))))
 
 
+def check_role(role: Any) -> str:
+    """``role`` if it is one of :data:`ROLES`; else a UsageError."""
+    if role not in ROLES:
+        raise UsageError(f"unknown role {role!r} (choose from {', '.join(ROLES)})")
+    return role
+
+
 def add_account(repo: Repository, name: str, role: str, password_hash: str, *, who: str) -> Account:
     """Store a new account (its password already hashed); UsageError if the name is taken."""
     check_name(name)
-    if role not in ROLES:
-        raise UsageError(f"unknown role {role!r} (choose from {', '.join(ROLES)})")
+    check_role(role)
     created = _now()
     with audited(repo, who, "account.add", name, {"role": role}) as s:
         if s.get(AccountRow, name) is not None:
