@@ -105,3 +105,9 @@ def test_a_curve_key_is_written_as_before_and_read_back_equal(key, text):
     written = json.loads(json.dumps(curves_to_dict(curves)))
     assert written == {text: {"returns": [0.5, 1.0], "steps": [10.0, 8.0]}}
     assert read_curves(written) == curves
+
+
+def test_rl_only_at_episode_0_and_lfd_rl_later_is_a_ratio_not_none():
+    # Only both at episode 0 has no ratio; RL-only first is a ratio below 1.
+    records = [_record("lfd_rl", "u1", 1.0, 4), _record("rl_only", "u1", 1.0, 0)]
+    assert speedups(summarize(records), "lfd_rl")[1.0].ratio == 0.0

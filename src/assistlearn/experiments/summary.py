@@ -10,7 +10,6 @@ tables read them back with ``from_dict`` (:func:`summary_rows`, :func:`speedups_
 from __future__ import annotations
 
 import math
-
 from collections.abc import Iterable, Mapping, Sequence
 from dataclasses import asdict, dataclass, fields
 from typing import Any
@@ -124,7 +123,7 @@ class Speedup:
 
     @property
     def known(self) -> bool:
-        """Is there a ratio to tell (a fast method short of episode 0, not both methods short of converging)?"""
+        """Is there a ratio to tell (not both methods at episode 0, not both short of converging)?"""
         return self.ratio is not None
 
     def to_dict(self) -> dict[str, Any]:
@@ -148,7 +147,7 @@ def speedups(summary: Sequence[SummaryRow], fast: str, slow: str = "rl_only") ->
         other = next((r for r in summary if r.method == slow and r.compliance == row.compliance), None)
         if row.method != fast or other is None:
             continue
-        told = other.convergence_mean > 0 and (row.all_converged or other.all_converged)
+        told = (row.convergence_mean > 0 or other.convergence_mean > 0) and (row.all_converged or other.all_converged)
         out[row.compliance] = Speedup(
             row.compliance, other.convergence_mean / max(row.convergence_mean, 1.0) if told else None,
             not other.all_converged,

@@ -159,8 +159,9 @@ def headline_table(results: dict) -> Table:
                "(λ=0: no exploration bonus); shared: session 2's shared labels", left=True),
         Column("labels", "labels", _labels_note(results), left=True), COMPLIANCE,
         Column("lfd_rl", "LfD+RL", "episode of convergence, mean over users ('>=': some never converged)"),
-        Column("rl_only", "RL-only"), Column("ratio", "ratio", "how many times faster LfD+RL converges (n/a: neither "
-                                              "converged for every user; 'both at 0': both at episode 0; LfD+RL counts as at least one episode)"),
+        Column("rl_only", "RL-only"),
+        Column("ratio", "ratio", "how many times faster LfD+RL converges (n/a: neither converged for every "
+               "user; 'both at 0': both at episode 0; LfD+RL counts as at least one episode)"),
         Column("converged_users", "users", "users converged, LfD+RL, RL-only", left=True),
         Column("paper", "paper", "the paper's LfD+RL vs RL-only (its learner, all labels)", left=True),
     )
