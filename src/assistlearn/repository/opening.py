@@ -67,7 +67,7 @@ def open_engine(url_or_path: str | Path, *, create: bool, upgrade: bool = False)
         (and ``upgrade`` is false), or is missing or empty and ``create`` is false.
     """
     url, path = _resolve(url_or_path)
-    location = location_of(url_or_path)
+    location = _named(url, path)
 
     def fail(message: str) -> RepositoryError:
         return RepositoryError(message, file=location)
@@ -122,7 +122,11 @@ def upgrade_repository(url_or_path: str | Path) -> UpgradeInfo:
 def location_of(url_or_path: str | Path) -> str:
     """How messages name the repository ``url_or_path``: its file, or its URL without the password
     and the query (which may hold ``?password=...``); RepositoryError if it is no database URL."""
-    url, path = _resolve(url_or_path)
+    return _named(*_resolve(url_or_path))
+
+
+def _named(url: URL, path: Path | None) -> str:
+    # The file, or the URL without its password and its query.
     return str(path) if path is not None else url.set(query={}).render_as_string(hide_password=True)
 
 
