@@ -181,3 +181,23 @@ def test_a_state_never_met_borrows_from_its_learned_blocks(tea, learned):
                 agent.update(s, first(s, label), 0.0 if label == good else -0.4, s, False)
     p2, p7 = (agent.helped_probability(target, first(target, label)) for label in (2, 7))
     assert (p2 > 0.9 > 0.1 > p7) if learned else abs(p2 - p7) < 0.2
+
+
+@pytest.mark.parametrize("s, f", [(0.0, 0.0), (3.0, 5.0), (0.0, 7.0), (2.5, 1.0), (blocks._TABLE - 1.0, 2.0),
+                                  (blocks._TABLE + 3.0, 4.0), (1e7, 0.0)])
+def test_an_entrys_tabled_lgamma_is_the_formula(s, f):
+    # Whole counts in the tables' range are looked up, others computed; both are the same number.
+    a, b = blocks.PRIOR_HELP, blocks.PRIOR_FAIL
+    expected = betaln(s + a, f + b) - betaln(a, b)
+    scale = math.lgamma(s + f + a + b) + 1.0  # the terms cancel: an error of their size is float's
+    assert blocks._entry(s, f) == pytest.approx(expected, abs=1e-14 * scale)
+
+
+def test_the_merged_run_test_is_the_run_test_of_the_merged_partition():
+    rng = np.random.default_rng(3)
+    seen = np.zeros(8, dtype=np.bool_)
+    for _ in range(300):
+        group = rng.integers(0, 4, 8)
+        i, j = sorted(rng.choice(4, 2, replace=False))
+        merged = np.where(group == j, i, group)
+        assert blocks._runs(group, i, j, seen) == _runs(merged) == blocks.in_runs(merged)

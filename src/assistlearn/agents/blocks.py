@@ -103,22 +103,56 @@ def stage_penalty(n):
 @njit(cache=True)
 def in_runs(group):
     """Whether every group of ``group`` (items in order) is one run of consecutive items."""
-    n = group.shape[0]
-    seen = np.zeros(n, dtype=np.bool_)
-    for m in range(n):
-        if m > 0 and group[m] == group[m - 1]:
+    return _runs(group, -1, -1, np.zeros(group.shape[0], dtype=np.bool_))
+
+
+@njit(cache=True)
+def _runs(group, i, j, seen):
+    # in_runs of ``group`` with group j read as group i (-1, -1: as it is); ``seen`` is scratch.
+    seen[:] = False
+    prev = -1
+    for m in range(group.shape[0]):
+        g = i if group[m] == j else group[m]
+        if g == prev:
             continue
-        if seen[group[m]]:
+        if seen[g]:
             return False
-        seen[group[m]] = True
+        seen[g] = True
+        prev = g
     return True
+
+
+_TABLE = 1 << 14
+"""Counts below this are looked up in the tables of :func:`_entry` (they are whole numbers)."""
+
+
+@njit(cache=True)
+def _lgamma_table(n, offset):
+    out = np.empty(n)
+    for i in range(n):
+        out[i] = math.lgamma(i + offset)
+    return out
+
+
+_LG_HELP = _lgamma_table(_TABLE, PRIOR_HELP)
+_LG_FAIL = _lgamma_table(_TABLE, PRIOR_FAIL)
+_LG_BOTH = _lgamma_table(2 * _TABLE, PRIOR_HELP + PRIOR_FAIL)
+
+
+@njit(cache=True)
+def _lgamma(table, x, offset):
+    # lgamma(x + offset): from the table for a whole x it covers (the same number, computed once).
+    if 0.0 <= x < table.shape[0] and x == math.floor(x):
+        return table[int(x)]
+    return math.lgamma(x + offset)
 
 
 @njit(cache=True)
 def _entry(s, f):
     # log marginal likelihood of one entry's counts under the Beta(PRIOR_HELP, PRIOR_FAIL) prior.
-    a, b = s + PRIOR_HELP, f + PRIOR_FAIL
-    return math.lgamma(a) + math.lgamma(b) - math.lgamma(a + b) - _LOG_B0
+    # The clustering spends its time here: the lgamma of whole counts come from tables.
+    both = _lgamma(_LG_BOTH, s + f, PRIOR_HELP + PRIOR_FAIL)
+    return _lgamma(_LG_HELP, s, PRIOR_HELP) + _lgamma(_LG_FAIL, f, PRIOR_FAIL) - both - _LOG_B0
 
 
 @njit(cache=True)
@@ -134,23 +168,20 @@ def _log_ml(succ, fail):
 
 @njit(cache=True)
 def _merge_score(gs, gf, ml, i, j):
-    # log Bayes factor of merging groups i and j.
-    return _log_ml(gs[i] + gs[j], gf[i] + gf[j]) - ml[i] - ml[j]
+    # log Bayes factor of merging groups i and j (their summed counts, entry by entry).
+    total = 0.0
+    for e in range(gs.shape[1]):
+        s, f = gs[i, e] + gs[j, e], gf[i, e] + gf[j, e]
+        if s + f > 0.0:
+            total += _entry(s, f)
+    return total - ml[i] - ml[j]
 
 
 @njit(cache=True)
-def _stage_term(group, penalty):
-    # The partition's prior term: 0 in runs, -penalty otherwise (0 for unordered items).
-    return 0.0 if penalty == 0.0 or in_runs(group) else -penalty
-
-
-@njit(cache=True)
-def _merged(group, i, j):
-    out = group.copy()
-    for m in range(out.shape[0]):
-        if out[m] == j:
-            out[m] = i
-    return out
+def _stage_term(group, penalty, seen, i=-1, j=-1):
+    # The partition's prior term: 0 in runs, -penalty otherwise (0 for unordered items); with
+    # i, j: that of the partition with groups i and j merged. ``seen`` is scratch.
+    return 0.0 if penalty == 0.0 or _runs(group, i, j, seen) else -penalty
 
 
 @njit(cache=True)
@@ -177,15 +208,16 @@ def cluster(succ, fail, ordered):
         for j in range(i + 1, n):
             score[i, j] = _merge_score(gs, gf, ml, i, j)
     penalty = stage_penalty(n) if ordered else 0.0
+    seen = np.zeros(n, dtype=np.bool_)
     while True:
         best, bi, bj = -np.inf, -1, -1
-        now = _stage_term(group, penalty)
+        now = _stage_term(group, penalty, seen)
         for i in range(n):
             if not alive[i]:
                 continue
             for j in range(i + 1, n):
                 if alive[j]:
-                    gain = score[i, j] + (_stage_term(_merged(group, i, j), penalty) - now if ordered else 0.0)
+                    gain = score[i, j] + (_stage_term(group, penalty, seen, i, j) - now if ordered else 0.0)
                     if gain > best:
                         best, bi, bj = gain, i, j
         if bi < 0 or best < -_LOG_MERGE:
@@ -200,7 +232,7 @@ def cluster(succ, fail, ordered):
             if alive[m] and m != bi:
                 lo, hi = min(m, bi), max(m, bi)
                 score[lo, hi] = _merge_score(gs, gf, ml, lo, hi)
-    _refine(succ, fail, group, penalty)
+    _refine(succ, fail, group, penalty, seen)
     out = np.empty(n, dtype=np.int64)
     ids = np.full(n, -1)
     k = 0
@@ -225,7 +257,7 @@ def _join_gain(gs, gf, b, succ, fail, i):
 
 
 @njit(cache=True)
-def _refine(succ, fail, group, penalty):
+def _refine(succ, fail, group, penalty, seen):
     """Move single items between groups while that raises the partition's posterior.
 
     Greedy merging cannot undo a merge made on little evidence (two steps alike in
@@ -253,7 +285,7 @@ def _refine(succ, fail, group, penalty):
             size[b0] -= 1
             best_b = b0
             best = _join_gain(gs, gf, b0, succ, fail, i) + (_LOG_MERGE if size[b0] > 0 else 0.0)
-            best += _stage_term(group, penalty)
+            best += _stage_term(group, penalty, seen)
             empty_seen = size[b0] == 0
             for b in range(n):
                 if b == b0:
@@ -266,7 +298,7 @@ def _refine(succ, fail, group, penalty):
                 else:
                     continue
                 group[i] = b
-                g += _stage_term(group, penalty)
+                g += _stage_term(group, penalty, seen)
                 group[i] = b0
                 if g > best + 1e-9:
                     best, best_b = g, b
