@@ -220,6 +220,8 @@ BAD_FILES = {
     "no steps": (_set([], "steps"), "steps", "non-empty"),
     "duplicate demonstration number": (_set(1, "demonstrations", 1, "number"), "demonstrations.1.number", "duplicate"),
     "a state no rule covers": (lambda d: d["assistance"].pop(0), "assistance", "invite/distracted"),
+    "a behavior id that is a rule's keyword": (_set("step", "behaviors", 2, "id"), "behaviors.2.id", "reserved"),
+    "a step id that is a rule's keyword": (_set("any", "steps", 4, "id"), "steps.4.id", "reserved"),
 }  # fmt: skip
 
 

@@ -7,7 +7,7 @@ from pathlib import Path
 from .._files import bundled_names, load_yaml, resolve_data_file
 from ..errors import ActivityError
 from ..states import ActivityState, FunctioningState
-from .model import Activity, Behavior, DemonstratedBehavior, Rule, Scenario, Step
+from .model import ANY, STEP_BEHAVIOR, Activity, Behavior, DemonstratedBehavior, Rule, Scenario, Step
 from .schema import ACTIVITY_SCHEMA
 
 
@@ -47,6 +47,7 @@ def load_activity(name_or_path: str | Path = "tea-making") -> Activity:
     behaviors = tuple(Behavior(b["id"], b["name"], b.get("description", "")) for b in data["behaviors"])
     behavior_ids = [b.id for b in behaviors]
     _no_duplicates(behavior_ids, "behaviors", fail)
+    _not_reserved(behavior_ids, "behaviors", STEP_BEHAVIOR, "an assistance rule's behavior: step means the step's own", fail)
 
     steps = []
     for i, s in enumerate(data["steps"]):
@@ -57,12 +58,13 @@ def load_activity(name_or_path: str | Path = "tea-making") -> Activity:
         )
     step_ids = [s.id for s in steps]
     _no_duplicates(step_ids, "steps", fail)
+    _not_reserved(step_ids, "steps", ANY, "step: any means every step", fail)
     if steps[-1].optional:
         raise fail("the last (terminal) step cannot be optional", f"steps.{len(steps) - 1}.optional")
 
     def names(values: str | list[str], vocabulary: list[str], where: str, allow_any: bool = True):
         values = _as_tuple(values)
-        if allow_any and values == ("any",):
+        if allow_any and values == (ANY,):
             return ()
         for j, v in enumerate(values):
             if v not in vocabulary:
@@ -72,9 +74,9 @@ def load_activity(name_or_path: str | Path = "tea-making") -> Activity:
     rules = []
     for i, r in enumerate(data["assistance"]):
         when = r["when"]
-        rule_steps = names(when.get("step", "any"), step_ids, f"assistance.{i}.when.step")
-        fnc = names(when.get("functioning", "any"), list(FunctioningState.names()), f"assistance.{i}.when.functioning")
-        if r["behavior"] != "step" and r["behavior"] not in behavior_ids:
+        rule_steps = names(when.get("step", ANY), step_ids, f"assistance.{i}.when.step")
+        fnc = names(when.get("functioning", ANY), list(FunctioningState.names()), f"assistance.{i}.when.functioning")
+        if r["behavior"] != STEP_BEHAVIOR and r["behavior"] not in behavior_ids:
             raise fail(f"unknown behavior {r['behavior']!r}", f"assistance.{i}.behavior")
         rules.append(Rule(rule_steps, tuple(FunctioningState(f) for f in fnc), r["behavior"]))
 
@@ -125,6 +127,12 @@ def load_activity(name_or_path: str | Path = "tea-making") -> Activity:
     if uncovered:
         raise fail(f"no rule gives a behavior for {', '.join(uncovered[:4])}", "assistance")
     return activity
+
+
+def _not_reserved(ids: list[str], field: str, word: str, meaning: str, fail) -> None:
+    # An id spelled like a keyword of the file would be read with the keyword's meaning.
+    if word in ids:
+        raise fail(f"the id {word!r} is reserved ({meaning})", f"{field}.{ids.index(word)}.id")
 
 
 def _no_duplicates(ids: list[str], field: str, fail) -> None:

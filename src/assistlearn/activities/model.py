@@ -70,9 +70,16 @@ class DemonstratedBehavior:
     scenario: Scenario
 
 
+STEP_BEHAVIOR = "step"
+"""A rule's behavior that means each step's own behavior (so no behavior may have this id)."""
+
+ANY = "any"
+"""A rule's or a scenario's ``step`` (or ``functioning``) that means every one (so no step may have this id)."""
+
+
 @dataclass(frozen=True)
 class Rule:
-    """``when`` (steps, functioning states; empty means any) -> behavior id or ``"step"``."""
+    """``when`` (steps, functioning states; empty means any) -> behavior id or :data:`STEP_BEHAVIOR`."""
 
     steps: tuple[str, ...]
     functioning: tuple[FunctioningState, ...]
@@ -209,7 +216,7 @@ class Activity:
                         continue
                     if rule.functioning and f not in rule.functioning:
                         continue
-                    bid = step.behavior if rule.behavior == "step" else rule.behavior
+                    bid = step.behavior if rule.behavior == STEP_BEHAVIOR else rule.behavior
                     table[k, f.index] = self.behavior_ids.index(bid)
                     break
         return table
