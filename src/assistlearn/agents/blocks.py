@@ -168,13 +168,8 @@ def _log_ml(succ, fail):
 
 @njit(cache=True)
 def _merge_score(gs, gf, ml, i, j):
-    # log Bayes factor of merging groups i and j (their summed counts, entry by entry).
-    total = 0.0
-    for e in range(gs.shape[1]):
-        s, f = gs[i, e] + gs[j, e], gf[i, e] + gf[j, e]
-        if s + f > 0.0:
-            total += _entry(s, f)
-    return total - ml[i] - ml[j]
+    # log Bayes factor of merging groups i and j.
+    return _log_ml(gs[i] + gs[j], gf[i] + gf[j]) - ml[i] - ml[j]
 
 
 @njit(cache=True)
