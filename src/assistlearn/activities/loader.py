@@ -47,7 +47,8 @@ def load_activity(name_or_path: str | Path = "tea-making") -> Activity:
     behaviors = tuple(Behavior(b["id"], b["name"], b.get("description", "")) for b in data["behaviors"])
     behavior_ids = [b.id for b in behaviors]
     _no_duplicates(behavior_ids, "behaviors", fail)
-    _not_reserved(behavior_ids, "behaviors", STEP_BEHAVIOR, "an assistance rule's behavior: step means the step's own", fail)
+    _not_reserved(behavior_ids, "behaviors", STEP_BEHAVIOR,
+                  "in an assistance rule, behavior: step means each step's own behavior", fail)
 
     steps = []
     for i, s in enumerate(data["steps"]):
@@ -58,7 +59,7 @@ def load_activity(name_or_path: str | Path = "tea-making") -> Activity:
         )
     step_ids = [s.id for s in steps]
     _no_duplicates(step_ids, "steps", fail)
-    _not_reserved(step_ids, "steps", ANY, "step: any means every step", fail)
+    _not_reserved(step_ids, "steps", ANY, "in an assistance rule or a scenario, step: any means every step", fail)
     if steps[-1].optional:
         raise fail("the last (terminal) step cannot be optional", f"steps.{len(steps) - 1}.optional")
 
