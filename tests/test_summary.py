@@ -19,7 +19,9 @@ from assistlearn.experiments.summary import (
     summarize,
     summary_rows,
 )
-from assistlearn.experiments.tables import headline_table, speedup_lines
+from assistlearn.experiments.paper import PAPER_USERS, paper_users
+from assistlearn.experiments.tables import behavior_table, cost_table, headline_table, lfd_table, speedup_lines
+from assistlearn.lfd import PAPER_TABLE_3
 
 
 def _record(method: str, user: str, compliance: float, converged_at: int | None) -> PersonalizationRecord:
@@ -111,3 +113,31 @@ def test_rl_only_at_episode_0_and_lfd_rl_later_is_a_ratio_not_none():
     # Only both at episode 0 has no ratio; RL-only first is a ratio below 1.
     records = [_record("lfd_rl", "u1", 1.0, 4), _record("rl_only", "u1", 1.0, 0)]
     assert speedups(summarize(records), "lfd_rl")[1.0].ratio == 0.0
+
+
+@pytest.mark.parametrize("activity, users, shown", [
+    ("tea-making", list(PAPER_USERS), True),
+    ("tea-making", ["user1", "mine.yaml"], False),  # the paper's activity, other users: its LfD numbers only
+    ("laundry", list(PAPER_USERS), False),
+])
+def test_the_paper_columns_hold_the_papers_numbers_only_for_its_activity_and_users(activity, users, shown):
+    rows = summarize(RECORDS)
+    results = {"activity": activity, "config": {"users": users}, "summary": [r.to_dict() for r in rows],
+               "speedup": speedups_to_dict(speedups(rows, "lfd_rl")), "available_labeled_behaviors": 5,
+               "labeled_behaviors": 18,
+               "lfd": {"n_demonstrations": 40, "n_usable": 38, "n_demonstrators": 3, "cv_accuracy": 0.9,
+                       "per_behavior": {"remind": {"tpr": 0.9, "fpr": 0.01}}},
+               "labels": {"speech": {"assertive": 20, "suggestive": 18}, "movement": {"low": 38}}}
+    headline = headline_table(results)
+    papers = [row["paper"] for row in headline.to_dict()["rows"]]
+    assert papers == ([[10, 78], [30, 251]] if shown else [None, None])
+    assert ("not shown" in headline.note) != shown
+    cost = cost_table("pooled", "all", rows, paper=paper_users(results)).to_dict()["rows"]
+    assert [r["paper_first_episode_steps"] for r in cost] == ([53, 57, 676, 1203] if shown else [None] * 4)
+    lfd = [row["paper"] for row in lfd_table(results).to_dict()["rows"]]
+    tpr = [row["paper_tpr"] for row in behavior_table(results).to_dict()["rows"]]
+    if activity == "tea-making":  # the paper's demonstrations, labels and Table 3 are of tea-making, whoever the users
+        assert lfd[:3] == [255, 233, 15] and tpr == [PAPER_TABLE_3["remind"]["tpr"]]
+    else:
+        assert lfd == [None] * len(lfd) and tpr == [None]
+        assert "not shown" in lfd_table(results).note and "not shown" in behavior_table(results).note

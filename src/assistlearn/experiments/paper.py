@@ -2,6 +2,12 @@
 
 from __future__ import annotations
 
+PAPER_ACTIVITY = "tea-making"
+"""The activity of the paper's study: its numbers are of this activity alone."""
+
+PAPER_USERS = ("user1", "user2", "user3", "user4", "user5", "user6")
+"""The paper's six simulated users (bundled profiles)."""
+
 PAPER_LFD = {
     "n_demonstrations": 255,
     "n_usable": 233,
@@ -23,3 +29,15 @@ PAPER_PERSONALIZATION = {
     ("rl_only", 0.9): {"convergence_episode": 251, "min": 184, "max": 330, "first_episode_steps": 1203},
 }
 """Section "LfD and Q-Learning Results" and "Comparison of LfD and RL with Only RL"."""
+
+
+def paper_activity(results: dict) -> bool:
+    """Whether a study's ``results`` are of the paper's activity, so the paper's demonstration,
+    label and per-behavior numbers may stand beside ours."""
+    return results.get("activity") == PAPER_ACTIVITY
+
+
+def paper_users(results: dict) -> bool:
+    """Whether a study's ``results`` are of the paper's activity and its six users, so the
+    paper's convergence and first-episode numbers may stand beside ours."""
+    return paper_activity(results) and tuple(results.get("config", {}).get("users", ())) == PAPER_USERS

@@ -30,6 +30,7 @@ from ..users import load_profile
 from ..users.mdp import check_table_memory
 from .cases import SolvedCase, TablePool, build_cases, chunks, phase_budget, solve_case
 from .convergence import ConvergenceCriterion
+from .paper import PAPER_USERS
 from .records import GREEDY_EPISODES, Curve, CurveKey, PersonalizationRecord, curves_to_dict, measure, policy_convergence
 from .summary import speedups, summarize
 
@@ -37,8 +38,6 @@ __all__ = [
     "PAPER_USERS", "PersonalizationConfig", "PersonalizationResult", "policy_convergence",
     "run_learners", "run_personalization", "run_seeds", "speedups", "summarize",
 ]
-
-PAPER_USERS = ("user1", "user2", "user3", "user4", "user5", "user6")
 
 
 @dataclass(frozen=True)

@@ -18,7 +18,7 @@ from .._tables import Column, Table
 from ..lfd import PAPER_TABLE_3, plot_per_behavior_rates, plot_tree_figure
 from .figures import plot_cumulative_reward, plot_label_distribution, plot_shortfall, plot_steps
 from .learned import VariantRun
-from .paper import PAPER_LABELS
+from .paper import PAPER_LABELS, paper_activity, paper_users
 from .personalization import PersonalizationResult
 from .records import PersonalizationRecord
 from .summary import speedups_from_dict, summary_rows
@@ -41,14 +41,15 @@ def write_all(results: dict, personalization: PersonalizationResult, policy, cv,
     """
     fig = Path(out) / "figures"
     paper = f"paper learner, {_repo_labels(results)}"
+    theirs = paper_activity(results)  # the paper's tables are of its activity alone
     main = (personalization.records, personalization.curves)
     files = {
         "figure7_tree": plot_tree_figure(policy, fig / "figure7_tree.png"),
-        "table3_rates": plot_per_behavior_rates(cv, fig / "table3_rates.png", paper=PAPER_TABLE_3),
+        "table3_rates": plot_per_behavior_rates(cv, fig / "table3_rates.png", paper=PAPER_TABLE_3 if theirs else None),
         "figure8_cumulative_reward": plot_cumulative_reward(*main, fig / "figure8_cumulative_reward.png", learner=paper),
         "figure8_shortfall": plot_shortfall(*main, fig / "figure8_shortfall.png", learner=paper),
         "figure9_steps": plot_steps(*main, fig / "figure9_steps.png", learner=paper),
-        "table4_labels": plot_label_distribution(results["labels"], fig / "table4_labels.png", PAPER_LABELS),
+        "table4_labels": plot_label_distribution(results["labels"], fig / "table4_labels.png", PAPER_LABELS if theirs else None),
     }
     headline = results.get("learner", {}).get("name")
     for name, run in (learners or {}).items():
@@ -141,7 +142,8 @@ def write_html(results: dict, files: dict[str, Path], path: Path) -> Path:
         "A '>=' mean counts a user who never converged as the number of episodes run.</p>",
     ]
     for learner, labels, run in study_runs(results):
-        parts.append(cost_table(learner, labels_name(results, labels), summary_rows(run["summary"])).to_html())
+        parts.append(cost_table(learner, labels_name(results, labels), summary_rows(run["summary"]),
+                                paper=paper_users(results)).to_html())
         lines = speedup_lines(speedups_from_dict(run["speedup"]))
         parts.append("<ul>" + "".join(f"<li>{html.escape(x)}</li>" for x in lines) + "</ul>")
     parts += [

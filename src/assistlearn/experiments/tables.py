@@ -11,7 +11,7 @@ from __future__ import annotations
 
 from .._tables import Column, Shown, Table
 from ..lfd import PAPER_TABLE_3
-from .paper import PAPER_LABELS, PAPER_LFD, PAPER_PERSONALIZATION
+from .paper import PAPER_ACTIVITY, PAPER_LABELS, PAPER_LFD, PAPER_PERSONALIZATION, paper_activity, paper_users
 from .summary import Speedup, SummaryRow, speedups_from_dict, summary_rows
 
 PCT = "{:.1%}"
@@ -54,19 +54,30 @@ def _share(counts: dict[str, int], key: str) -> Shown:
 def lfd_table(results: dict) -> Table:
     """Demonstrations, CV accuracy and label counts, ours and the paper's."""
     lfd = results["lfd"]
+    paper = paper_activity(results)
+
+    def theirs(value):
+        return value if paper else None
+
     rows = [
-        ("demonstrations", lfd["n_demonstrations"], PAPER_LFD["n_demonstrations"]),
-        ("usable demonstrations", lfd["n_usable"], PAPER_LFD["n_usable"]),
-        ("demonstrators", lfd["n_demonstrators"], PAPER_LFD["n_demonstrators"]),
+        ("demonstrations", lfd["n_demonstrations"], theirs(PAPER_LFD["n_demonstrations"])),
+        ("usable demonstrations", lfd["n_usable"], theirs(PAPER_LFD["n_usable"])),
+        ("demonstrators", lfd["n_demonstrators"], theirs(PAPER_LFD["n_demonstrators"])),
         (f"CART {lfd.get('folds', 10)}-fold CV accuracy", Shown(lfd["cv_accuracy"], PCT.format(lfd["cv_accuracy"])),
-         Shown(PAPER_LFD["cv_accuracy"], PCT.format(PAPER_LFD["cv_accuracy"]))),
+         theirs(Shown(PAPER_LFD["cv_accuracy"], PCT.format(PAPER_LFD["cv_accuracy"])))),
     ]
     for kind in ("speech", "movement"):
         for name in results["labels"][kind]:
-            rows.append((f"{kind}: {name}", _share(results["labels"][kind], name), _share(PAPER_LABELS[kind], name)))
+            rows.append((f"{kind}: {name}", _share(results["labels"][kind], name), theirs(_share(PAPER_LABELS[kind], name))))
     columns = (Column("quantity", "quantity", left=True), Column("ours", "ours"), Column("paper", "paper", "the paper's Tables 1, 2 and 4"))
     return Table("Learning from demonstration: ours and the paper's", columns, tuple(rows),
-                 note="Label counts are of the usable demonstrations.")
+                 note="Label counts are of the usable demonstrations." + ("" if paper else " " + _not_the_paper(results)))
+
+
+def _not_the_paper(results: dict, users: bool = False) -> str:
+    """Why a table's paper column is empty: the study is not of the paper's activity (and users)."""
+    of = f"{PAPER_ACTIVITY} with its six users" if users else PAPER_ACTIVITY
+    return f"The paper's numbers are of {of}, not of this study, so they are not shown."
 
 
 def behavior_table(results: dict) -> Table:
@@ -74,9 +85,11 @@ def behavior_table(results: dict) -> Table:
     columns = (Column("behavior", "behavior", left=True), Column("tpr", "TPR", "true positive rate", fmt=PCT),
                Column("fpr", "FPR", "false positive rate", fmt=PCT), Column("paper_tpr", "paper TPR", "the paper's Table 3", fmt=PCT),
                Column("paper_fpr", "paper FPR", fmt=PCT))
-    rows = tuple((b, r["tpr"], r["fpr"], PAPER_TABLE_3.get(b, {}).get("tpr"), PAPER_TABLE_3.get(b, {}).get("fpr"))
+    theirs = PAPER_TABLE_3 if paper_activity(results) else {}
+    rows = tuple((b, r["tpr"], r["fpr"], theirs.get(b, {}).get("tpr"), theirs.get(b, {}).get("fpr"))
                  for b, r in results["lfd"]["per_behavior"].items())
-    return Table(f"CART per behavior, {results['lfd'].get('folds', 10)}-fold cross-validation (Table 3)", columns, rows)
+    return Table(f"CART per behavior, {results['lfd'].get('folds', 10)}-fold cross-validation (Table 3)", columns, rows,
+                 note="" if theirs else _not_the_paper(results))
 
 
 # -- personalization ----------------------------------------------------------------------
@@ -141,6 +154,7 @@ def _ratio(v: Speedup | None) -> Shown:
 def headline_table(results: dict) -> Table:
     """Episodes to converge, LfD+RL against RL-only, for every learner and set of labels, beside the paper's."""
     rows = []
+    paper_rows = paper_users(results)
     for learner, labels, run in study_runs(results):
         summary, speedup = summary_rows(run["summary"]), speedups_from_dict(run["speedup"])
         by = {(s.method, s.compliance): s for s in summary}
@@ -149,7 +163,7 @@ def headline_table(results: dict) -> Table:
             if fast is None or slow is None:
                 continue
             p_fast, p_slow = PAPER_PERSONALIZATION.get(("lfd_rl", c)), PAPER_PERSONALIZATION.get(("rl_only", c))
-            paper = Shown(None, "-") if not (p_fast and p_slow) else Shown(
+            paper = Shown(None, "-") if not (paper_rows and p_fast and p_slow) else Shown(
                 [p_fast["convergence_episode"], p_slow["convergence_episode"]],
                 f"{p_fast['convergence_episode']} vs {p_slow['convergence_episode']}")
             rows.append((learner, labels, c, _convergence(fast), _convergence(slow), _ratio(speedup.get(c)),
@@ -165,19 +179,21 @@ def headline_table(results: dict) -> Table:
         Column("converged_users", "users", "users converged, LfD+RL, RL-only", left=True),
         Column("paper", "paper", "the paper's LfD+RL vs RL-only (its learner, all labels)", left=True),
     )
-    return Table("Headline: episodes until LfD+RL and RL-only converge, ours and the paper's", columns, tuple(rows))
+    return Table("Headline: episodes until LfD+RL and RL-only converge, ours and the paper's", columns, tuple(rows),
+                 note="" if paper_rows else _not_the_paper(results, users=True))
 
 
-def cost_table(learner: str, labels: str, summary: list[SummaryRow], legend: bool = True) -> Table:
+def cost_table(learner: str, labels: str, summary: list[SummaryRow], legend: bool = True, paper: bool = True) -> Table:
     """What learning costs one learner with one set of labeled behaviors: convergence, first episode, lapses, returns.
 
-    ``labels`` names the set in the title (:func:`labels_name`).
+    ``labels`` names the set in the title (:func:`labels_name`); ``paper``: whether the study is
+    of the paper's activity and users (:func:`~.paper.paper_users`), so its numbers are shown.
     """
     rows = []
     for s in summary:
-        paper = PAPER_PERSONALIZATION.get((s.method, s.compliance), {})
+        theirs = PAPER_PERSONALIZATION.get((s.method, s.compliance), {}) if paper else {}
         greedy = s.policy_convergence_mean
-        rows.append((*_common(s), s.first_episode_steps, paper.get("first_episode_steps"), s.undesirable_before_convergence,
+        rows.append((*_common(s), s.first_episode_steps, theirs.get("first_episode_steps"), s.undesirable_before_convergence,
                      s.final_return, s.optimal_return,
                      Shown(greedy, f"{'' if s.policy_converged_users == s.users else '>='}{greedy:.0f}")))
     columns = (METHOD, COMPLIANCE, CONVERGED, RANGE, STEPS,
@@ -190,7 +206,8 @@ def cost_table(learner: str, labels: str, summary: list[SummaryRow], legend: boo
 def study_tables(results: dict) -> list[Table]:
     """Every table of ``assistlearn study``, the headline first."""
     return [headline_table(results), lfd_table(results), behavior_table(results),
-            *(cost_table(learner, labels_name(results, labels), summary_rows(run["summary"]), legend=i == 0)
+            *(cost_table(learner, labels_name(results, labels), summary_rows(run["summary"]), legend=i == 0,
+                         paper=paper_users(results))
               for i, (learner, labels, run) in enumerate(study_runs(results)))]
 
 
