@@ -14,12 +14,14 @@ import sys
 import time
 from pathlib import Path
 
+import psycopg
 import pytest
 from sqlalchemy.engine import make_url
+from sqlalchemy.exc import OperationalError
 
 from assistlearn.activities import load_activity
 from assistlearn.repository import Repository, load_policy
-from assistlearn.repository.problems import server_name
+from assistlearn.repository.problems import refused_for_good, server_name
 from assistlearn.repository.turns import stored_turns
 from assistlearn.robot.assist import Workspace
 from assistlearn.robot.session_log import read_log
@@ -183,13 +185,37 @@ def test_a_server_that_is_down_is_one_short_line_naming_host_port_and_database_o
     assert len(line) <= 80 and PASSWORD not in line
 
 
-def test_a_wrong_password_is_one_line_naming_the_database_without_it(postgres, monkeypatch):
-    monkeypatch.setenv("ASSISTLEARN_DB_TIMEOUT", "0.5")  # a refused connection is tried again this long
+def _refusals(postgres) -> int:
+    return (postgres.folder / "log").read_text().count("password authentication failed")
+
+
+def test_a_wrong_password_is_one_line_naming_the_database_without_it_at_once(postgres, monkeypatch):
+    # A server that is down is tried again this long (it may be restarting); one that refused the
+    # password is not: the server's log holds one refusal, not a minute of them.
+    monkeypatch.setenv("ASSISTLEARN_DB_TIMEOUT", "60")
     db = postgres.url("postgres", password="not-the-password")
+    before = _refusals(postgres)
     line = assert_user_error(run("repo", "list", "--db", db))
     assert line == (f'error: 127.0.0.1:{postgres.port}/postgres: cannot connect: '
                     'password authentication failed for user "assistlearn"')
     assert "not-the-password" not in line
+    assert _refusals(postgres) - before == 1
+
+
+@pytest.mark.parametrize("first_line, final", [
+    ('connection failed: connection to server at "h", port 5432 failed: FATAL:  password authentication failed '
+     'for user "a"', True),
+    ('connection failed: connection to server at "h", port 5432 failed: FATAL:  database "site" does not exist', True),
+    ('connection failed: connection to server at "h", port 5432 failed: FATAL:  no pg_hba.conf entry for host "h"', True),
+    ('connection failed: connection to server at "h", port 5432 failed: FATAL:  the database system is starting up',
+     False),
+    ('connection failed: connection to server at "h", port 5432 failed: FATAL:  sorry, too many clients already', False),
+    ('connection failed: connection to server at "h", port 5432 failed: Connection refused\n\tIs the server running',
+     False),
+])
+def test_only_a_refusal_no_retry_mends_ends_the_retries(first_line, final):
+    exc = OperationalError("connect", {}, psycopg.OperationalError(first_line))
+    assert refused_for_good(exc) is final
 
 
 @pytest.mark.parametrize("db", ["postgresql://assistlearn:{}@127.0.0.1:notaport/site",  # port not a number

@@ -35,7 +35,7 @@ from sqlalchemy.pool import StaticPool
 from ..errors import RepositoryError, UsageError
 from . import migrating
 from .models import ADDED_TABLES, APPLICATION, SCHEMA_VERSION, Base, Meta
-from .problems import busy_timeout, problem, server_name
+from .problems import busy_timeout, problem, refused_for_good, server_name
 
 _SQLITE_MAGIC = b"SQLite format 3\x00"
 """The first 16 bytes of every SQLite 3 database file."""
@@ -235,15 +235,16 @@ def _inspect(engine: Engine, fail) -> _Found | None:
 
 def _first_connection(engine: Engine, fail) -> Connection:
     """A connection; a database server that does not answer is tried again for ``ASSISTLEARN_DB_TIMEOUT``
-    seconds (a server restarting), as a busy SQLite file is waited for. One that cannot be
-    reached is named by its host, port and database only (:func:`server_name`)."""
+    seconds (a server restarting), as a busy SQLite file is waited for, but not one that refused
+    the password, account or database (:func:`refused_for_good`). One that cannot be reached is
+    named by its host, port and database only (:func:`server_name`)."""
     server = engine.dialect.name != "sqlite"
     deadline = time.monotonic() + (busy_timeout() if server else 0)
     while True:
         try:
             return engine.connect()
         except SQLAlchemyError as exc:
-            if isinstance(exc, OperationalError) and time.monotonic() < deadline:
+            if isinstance(exc, OperationalError) and time.monotonic() < deadline and not refused_for_good(exc):
                 time.sleep(0.2)
             elif isinstance(exc, OperationalError) and server:
                 raise RepositoryError(problem(exc, "cannot connect"), file=server_name(engine.url)) from None

@@ -46,6 +46,24 @@ def reason(exc: SQLAlchemyError) -> str:
     return str(exc).split("\n")[0]
 
 
+_REFUSED_FOR_GOOD = re.compile(r'FATAL: +(.*authentication failed|no pg_hba\.conf entry|(database|role) "[^"]*" does not exist'
+                               r"|permission denied)")
+"""What a PostgreSQL server that answered says when trying again cannot help: the password, the
+account, the database or the access rule is wrong. (It carries no SQLSTATE to psycopg: libpq
+reports a refused connection as text.) Anything else, as a server starting up, shutting down or
+full, or one that does not answer, may pass."""
+
+
+def refused_for_good(exc: SQLAlchemyError) -> bool:
+    """Whether a connection failed in a way that no retry mends (:data:`_REFUSED_FOR_GOOD`).
+
+    In any other words (a server whose messages are in another language) the connection is
+    tried again until the timeout, as for a server restarting.
+    """
+    return (isinstance(exc, OperationalError) and exc.orig is not None
+            and _REFUSED_FOR_GOOD.search(str(exc.orig).split("\n")[0]) is not None)
+
+
 def server_name(url: URL) -> str:
     """How a message names the database of a server: ``host:port/database``, never the user name,
     password or query of ``url`` (hosts given in the query, as for several, are joined by commas)."""

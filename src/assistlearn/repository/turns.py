@@ -25,7 +25,7 @@ from sqlalchemy.orm import Session
 
 from .models import PolicyRow, TurnRow
 from .opening import IMMEDIATE
-from .problems import busy_timeout, problem
+from .problems import busy_timeout, problem, refused_for_good
 from .policies import PolicyInfo, _info, check_names
 from .store import Repository, _now
 
@@ -91,7 +91,7 @@ def record_turn(repo: Repository, user: str, activity: str, turn: Turn,
         except (OperationalError, IntegrityError) as exc:
             # IntegrityError: another robot created this user's first policy meanwhile; the
             # next try finds it. OperationalError: the server went away (pre-ping reconnects).
-            if time.monotonic() > deadline:
+            if time.monotonic() > deadline or refused_for_good(exc):
                 raise repo._fail(problem(exc, f"storing turn {turn.number} of session {turn.session} failed "
                                               "(its turns before are stored)")) from None
             time.sleep(RETRY_PAUSE)
