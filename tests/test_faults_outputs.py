@@ -124,6 +124,9 @@ def test_a_second_run_on_the_folder_is_refused(folder, request) -> None:
     first = command(kind, folder, *ENDLESS)
     try:
         wait_until(lambda: bool(work_folders(folder, kind)), first)
+        # It holds the folder (a flock): stopped, it keeps holding it without taking the CPU the
+        # refused runs need.
+        os.kill(first.pid, signal.SIGSTOP)
         for other in COMMANDS:  # the same command, or the other one on the same folder
             stderr = finish(command(other, folder, *SMALL))
             (line,) = stderr.strip().splitlines()

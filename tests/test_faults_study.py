@@ -74,6 +74,7 @@ def test_a_second_study_on_the_folder_is_refused(earlier) -> None:
     first = study_process(earlier)
     try:
         wait_for_work(earlier, first)
+        os.kill(first.pid, signal.SIGSTOP)  # holding the folder, without taking the CPU the second needs
         second = study_process(earlier)
         _, stderr = second.communicate(timeout=30)
         assert second.returncode == 2, stderr
