@@ -17,8 +17,9 @@ from session_support import make_session
 from starlette.testclient import TestClient
 
 from assistlearn.errors import UsageError
+from assistlearn.ingest.recognize import PocketSphinxRecognizer
 from assistlearn.ingest.session import read_sessions
-from assistlearn.labeling import import_labeled
+from assistlearn.labeling import DEFAULT_LEXICON, import_labeled
 from assistlearn.repository import Repository
 from assistlearn.repository.site import record_change
 from assistlearn.web import create_app
@@ -34,20 +35,29 @@ def store(tmp_path):
     return PendingUploads(tmp_path / "work" / "uploads", tmp_path / "work" / "recordings")
 
 
-def _upload(store, tea, name="web-0123456789ab", *, spoken=False, token=TOKEN) -> PendingUpload:
-    """A session ingested into ``recordings/name`` as the teach page does, its record kept."""
+@pytest.fixture(scope="module")
+def recognizer(tea) -> PocketSphinxRecognizer:
+    """The recognizer an upload's recording gets by default (``ingest_audio``), built once: building
+    its language model is most of the time of reading a recording (2-3 s), and it is the same model."""
+    return PocketSphinxRecognizer(tea, DEFAULT_LEXICON.for_activity(tea))
+
+
+def _upload(store, tea, name="web-0123456789ab", *, recognizer=None, token=TOKEN) -> PendingUpload:
+    """A session ingested into ``recordings/name`` as the teach page does, its record kept; spoken
+    (a recording, no transcript) when given the ``recognizer`` to hear it with."""
+    spoken = recognizer is not None
     folder = make_session(store.recordings / name, id_=f"kettle-{name}", text=None if spoken else "Fill the kettle.")
     if spoken:
         synthesize("Now turn the kettle on.", folder / "talk.wav")
-    [demo] = read_sessions(folder, tea)
+    [demo] = read_sessions(folder, tea, recognizer)
     upload = PendingUpload(token, folder, demo, "cara")
     store.save(upload)
     return upload
 
 
 @pytest.mark.parametrize("spoken", [False, True], ids=["transcript", "recording"])
-def test_a_record_reads_back_exactly_what_was_ingested(store, tea, spoken):
-    upload = _upload(store, tea, spoken=spoken)
+def test_a_record_reads_back_exactly_what_was_ingested(store, tea, recognizer, spoken):
+    upload = _upload(store, tea, recognizer=recognizer if spoken else None)
     record = store.folder / f"{TOKEN}.json"
     assert stat.S_IMODE(record.stat().st_mode) == 0o600 and stat.S_IMODE(store.folder.stat().st_mode) == 0o700
     back = store.get(TOKEN)
@@ -149,8 +159,8 @@ EDITS = {
 
 
 @pytest.mark.parametrize("kind", EDITS)
-def test_a_record_that_is_not_one_is_unreadable_and_left_as_it_is(store, tea, kind):
-    upload = _upload(store, tea, spoken=True)
+def test_a_record_that_is_not_one_is_unreadable_and_left_as_it_is(store, tea, recognizer, kind):
+    upload = _upload(store, tea, recognizer=recognizer)
     record = store.folder / f"{TOKEN}.json"
     record.write_text(json.dumps(EDITS[kind](json.loads(record.read_text()), upload.folder)))
     _assert_unreadable(store, record)
