@@ -26,10 +26,28 @@ CAREGIVER = ("cara", "caregiver", "cara-password-1")
 SCRIPT = "<script>alert('x')</script> Fill the kettle"
 
 
+_BUILT: dict[int, bytes] = {}
+"""The bytes of a repository :func:`build_repository` filled without ``audio``, by number of demonstrators."""
+
+
 def build_repository(folder: Path, n_demonstrators: int = 3, audio: Path | None = None) -> Path:
-    """``folder/behaviors.db`` filled by :func:`fill_repository`."""
+    """``folder/behaviors.db`` filled by :func:`fill_repository`.
+
+    Without ``audio`` the file is a copy of the one this process filled first (an SQLite file names
+    no path of its own; the simulated study is seeded): filling one takes a second, and the web
+    tests ask for dozens."""
     folder.mkdir(parents=True, exist_ok=True)
-    return fill_repository(folder / "behaviors.db", n_demonstrators, audio)
+    db = folder / "behaviors.db"
+    if audio is not None:
+        return fill_repository(db, n_demonstrators, audio)
+    if n_demonstrators not in _BUILT:
+        fill_repository(db, n_demonstrators)
+        _BUILT[n_demonstrators] = db.read_bytes()
+        return db
+    fd = os.open(db, os.O_WRONLY | os.O_CREAT | os.O_EXCL, 0o600)  # private, as the repository makes it
+    with os.fdopen(fd, "wb") as file:
+        file.write(_BUILT[n_demonstrators])
+    return db
 
 
 def fill_repository(db, n_demonstrators: int = 3, audio: Path | None = None):
