@@ -80,6 +80,22 @@ def run_kernel(target, max_steps, kind, qp, pp, world, cands, lr, stream, out): 
         _run(r, target, max_steps, kind, qp, pp, world, cands, lr, stream, out)
 
 
+@njit(cache=True, parallel=True)
+def greedy_policies(kind, narrow, ks, state_level, world, cands, lr, stream, policy):  # pragma: no cover - compiled
+    """``policy[r]``: run ``r``'s greedy action in every state now (the pooled learner with the
+    cells of the phase its next episode is in), by the plain agents' rules; runs over cores."""
+    for r in prange(policy.shape[0]):
+        c = cands.spec_of[r]
+        table = rules.candidate_table(cands.rank_pos[c], cands.available[c], lr.depth[r], narrow, lr.label_helped[r],
+                                      lr.open_lab[r])
+        if kind == POOLED:
+            cells = lr.cells[lr.cells_of[r, _phase(world, r, stream.episode[r])]]
+            policy[r] = evidence.greedy_table(cells, lr.remap[r], lr.succ[r], lr.fail[r], lr.score[r], table, lr.keys[r],
+                                              ks, state_level)
+        else:
+            policy[r] = rules.greedy_table(lr.q[r], table, lr.keys[r])
+
+
 @njit(cache=True)
 def _run(r, target, max_steps, kind, qp, pp, world, cands, lr, stream, out):  # pragma: no cover - compiled
     gamma, alpha, alpha_power, lam, fallback_after, narrow = qp

@@ -24,7 +24,7 @@ import numpy as np
 from ..states import N_FUNCTIONING, N_LABELS
 from ..users.env import cumulative, step_cdf
 from ..users.model import UserModel
-from . import _kernel, blocks, evidence, rules
+from . import _kernel, blocks, evidence
 from .candidates import CandidateSpec
 from .learners import LearnerConfig
 from .pooled import PooledConfig, block_layout, level_cells, n_cells, n_scores
@@ -196,6 +196,8 @@ def train_batch(
     initial, _ = _stack_unique(cand_specs, lambda c: np.int64(c.initial_depth))
     cands = _kernel.Cands(rank_pos, available, initial, spec_of)
     cells, cells_of = _cells(runs, config, P, activity.n_steps, activity.n_behaviors)
+    # A prediction reads one (state, action)'s cell at every level: side by side in memory, indexed as before.
+    cells = np.ascontiguousarray(cells.transpose(0, 2, 3, 1)).transpose(0, 3, 1, 2)
     pooled = kind == _kernel.POOLED
     C = n_cells(cells) if pooled else 1
     layout = block_layout(config, cells[0]) if pooled else (-1, -1)
@@ -258,16 +260,5 @@ def _greedy_policies(kind, qp, pp, world, cands, lr, stream) -> np.ndarray:
     """Every run's greedy action in every state now, by the plain agents' rules."""
     R, S, _ = lr.counts.shape
     policy = np.empty((R, S), dtype=np.int64)
-    narrow = bool(qp[5])
-    ks, state_level = pp[0], pp[4]
-    for r in range(R):
-        c = cands.spec_of[r]
-        table = rules.candidate_table(cands.rank_pos[c], cands.available[c], lr.depth[r], narrow, lr.label_helped[r], lr.open_lab[r])
-        if kind == _kernel.POOLED:
-            # The cells of the phase the run's next episode is in.
-            p = _kernel._phase(world, r, stream.episode[r])
-            cells = lr.cells[lr.cells_of[r, p]]
-            policy[r] = evidence.greedy_table(cells, lr.remap[r], lr.succ[r], lr.fail[r], lr.score[r], table, lr.keys[r], ks, state_level)
-        else:
-            policy[r] = rules.greedy_table(lr.q[r], table, lr.keys[r])
+    _kernel.greedy_policies(kind, bool(qp[5]), pp[0], pp[4], world, cands, lr, stream, policy)
     return policy
