@@ -137,7 +137,7 @@ def test_results_json_is_what_run_pipeline_returns(runs: Runs) -> None:
 def test_every_stage_with_a_total_reaches_it(runs: Runs) -> None:
     episodes = 2 * 1 * 2 * 2 * 40  # users x compliances x methods x runs x episodes
     totals = [s for s in runs.progress.stages if s[1] is not None]
-    assert any(total == episodes for _, total, _ in totals)
+    assert sum(total for _, total, _ in totals) == 7 * episodes  # the main run and its six variants
     for description, total, advanced in totals:
         assert advanced == total, description
 

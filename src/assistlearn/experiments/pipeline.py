@@ -35,7 +35,7 @@ from ..repository import Repository
 from ..states import MovementLabel, SpeechLabel
 from .learned import Learned, VariantRun
 from .paper import PAPER_LABELS, PAPER_LFD, PAPER_PERSONALIZATION
-from .personalization import PAPER_USERS, PersonalizationConfig, run_personalization
+from .personalization import PAPER_USERS, PersonalizationConfig, PersonalizationResult, run_learners
 from .records import curves_to_dict
 from .summary import speedups, speedups_to_dict, summarize
 from .warmup import COMPILING, compile_learners
@@ -222,44 +222,37 @@ def _learn(config: PipelineConfig, activity: Activity, repo: Repository, thresho
 
     available = available_actions(activity, repo.labeled_behaviors(activity=activity.name))
     pconf = config.personalization()
-    total = len(config.users) * len(config.compliances) * 2 * config.runs * config.episodes
     progress.stage(COMPILING)
     compile_learners(activity)
-    progress.stage("personalization: Q-learning with UCB", total)
-    optima: dict = {}
-    result = run_personalization(
-        activity, {"lfd_rl": CARTProposer(policy), "rl_only": None}, pconf, available, progress.advance, optima
-    )
-    summary = summarize(result.records)
-    speed = speedups(summary, "lfd_rl")
-
-    def variant(description: str, learner: LearnerConfig, labeled: np.ndarray | None,
-                name: str | None = None) -> VariantRun:
-        progress.stage(description, total)
-        run = run_personalization(
-            activity, {"lfd_rl": CARTProposer(policy), "rl_only": None}, replace(pconf, learner=learner), labeled,
-            progress.advance, optima,
-        )
-        rows = summarize(run.records)
-        return VariantRun(run.records, rows, speedups(rows, "lfd_rl"), run.curves, name)
-
     shared = shared_labels_config(config.learner)
-    name = learner_name(config.headline)
-    variants = {
+    # Every personalization run of the study, by its key in results.json: its learner and the
+    # labeled behaviors it may choose (None: all of them).
+    series = {
+        # The paper's learner on the repository's labeled behaviors.
+        "main": (config.learner, available),
         # The headline: the product's learner, LfD+RL against RL-only.
-        "learner": variant(f"{name} learner, repository's labeled behaviors", config.headline, available, name),
-        "learner_all_labels": variant(f"{name} learner, all labeled behaviors", config.headline, None, name),
+        "learner": (config.headline, available),
+        "learner_all_labels": (config.headline, None),
         # The paper assumes all nine labeled variants of every behavior exist; a
         # repository of 15 demonstrators rarely has them all.
-        "all_labels": variant(f"personalization with all {activity.n_actions} labeled behaviors (the paper's premise)",
-                              config.learner, None),
+        "all_labels": (config.learner, None),
         # "Untried first, then greedy": the reading of the paper's UCB under which
         # its 100%-compliance numbers come out.
-        "ablation_lambda0_all_labels": variant("ablation: lambda = 0, all labeled behaviors", replace(config.learner, lam=0.0), None),
+        "ablation_lambda0_all_labels": (replace(config.learner, lam=0.0), None),
         # Our learner: the labels that help this user are shared across states.
-        "shared_labels": variant("shared labels, repository's labeled behaviors", shared, available),
-        "shared_labels_all_labels": variant("shared labels, all labeled behaviors", shared, None),
+        "shared_labels": (shared, available),
+        "shared_labels_all_labels": (shared, None),
     }
+    runs = _run_series(activity, series, policy, pconf, progress)
+    result = runs.pop("main")
+    summary = summarize(result.records)
+    speed = speedups(summary, "lfd_rl")
+    name = learner_name(config.headline)
+    variants = {}
+    for key, run in runs.items():
+        rows = summarize(run.records)
+        variants[key] = VariantRun(run.records, rows, speedups(rows, "lfd_rl"), run.curves,
+                                   name if key in ("learner", "learner_all_labels") else None)
     thresholds_dict = thresholds.to_dict() if thresholds is not None else None
     results = {
         "assistlearn_version": __version__,
@@ -301,6 +294,36 @@ def _learn(config: PipelineConfig, activity: Activity, repo: Repository, thresho
     repo.add_model("personalization", "learning_curves", str(out / "curves.json"), asdict(config.learner),
                    {f"speedup_{c:g}": s.ratio for c, s in speed.items()})  # the metrics' names
     return Learned(results, result, policy, cv, variants)
+
+
+def _run_series(activity: Activity, series: dict[str, tuple[LearnerConfig, np.ndarray | None]], policy: CARTPolicy,
+                pconf: PersonalizationConfig, progress: Progress) -> dict[str, PersonalizationResult]:
+    """Each of ``series`` (key -> learner and labeled behaviors), LfD+RL against RL-only, on paired runs.
+
+    The series that choose among the same labeled behaviors learn in one
+    :func:`~.personalization.run_learners` (the users' exact tables are built once for
+    them all), as many as have different names (a record names its learner).
+    """
+    calls: list[tuple[np.ndarray | None, dict[str, tuple[str, LearnerConfig]]]] = []  # name -> (key, learner)
+    for key, (learner, labeled) in series.items():
+        name = learner_name(learner)
+        call = next((c for m, c in calls if m is labeled and name not in c), None)
+        if call is None:
+            call = {}
+            calls.append((labeled, call))
+        call[name] = (key, learner)
+    total = len(pconf.users) * len(pconf.compliances) * 2 * pconf.n_runs * pconf.n_episodes
+    optima: dict = {}
+    out: dict[str, PersonalizationResult] = {}
+    for labeled, call in calls:
+        which = (f"the repository's {int(labeled.sum())} labeled behaviors" if labeled is not None
+                 else f"all {activity.n_actions} labeled behaviors (the paper's premise)")
+        progress.stage(f"personalization, {which}: {', '.join(call)}", total * len(call))
+        learned = run_learners(activity, {"lfd_rl": CARTProposer(policy), "rl_only": None},
+                               {name: learner for name, (_, learner) in call.items()}, pconf, labeled, progress.advance,
+                               optima)
+        out.update({key: learned[name] for name, (key, _) in call.items()})
+    return {key: out[key] for key in series}
 
 
 def _missing_preferred(activity: Activity, available: np.ndarray, users) -> dict[str, list[str]]:
