@@ -3,6 +3,8 @@
 from __future__ import annotations
 
 import shutil
+import subprocess
+import sys
 from pathlib import Path
 
 from assistlearn import _numba_cache
@@ -41,3 +43,18 @@ def test_every_module_with_cached_compiled_code_is_watched():
     cached = {str(path.relative_to(_numba_cache._ROOT)) for path in _numba_cache._ROOT.rglob("*.py")
               if "cache=True" in path.read_text(encoding="utf-8") and path.name != "_numba_cache.py"}
     assert cached == set(_numba_cache.COMPILED)
+
+
+def test_both_learners_share_one_compiled_trainer():
+    # Each distinct set of argument types is compiled anew (tens of seconds on two cores): the
+    # warm-up's Q-learning and pooled runs must meet one compiled kernel (in a fresh process,
+    # where no other test has compiled another).
+    script = (
+        "from assistlearn.activities import load_activity\n"
+        "from assistlearn.agents import _kernel\n"
+        "from assistlearn.experiments.warmup import compile_learners\n"
+        "compile_learners(load_activity('tea-making'))\n"
+        "print(len(_kernel.run_kernel.signatures), len(_kernel.greedy_policies.signatures))\n"
+    )
+    done = subprocess.run([sys.executable, "-c", script], capture_output=True, text=True, timeout=600, check=True)
+    assert done.stdout.split() == ["1", "1"], done.stdout + done.stderr

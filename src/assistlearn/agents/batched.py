@@ -147,10 +147,13 @@ def _world(runs: Sequence[RunSpec]) -> tuple[_kernel.World, list, int]:
 
 
 def _cells(runs: Sequence[RunSpec], config: LearnerConfig, P: int, n_steps: int, n_behaviors: int):
+    """The stacked cells of every run's phases (:func:`_by_pair`) and which one each uses."""
     if not isinstance(config, PooledConfig):
-        return np.zeros((1, 1, 1, 1), dtype=np.int64), np.zeros((len(runs), P), dtype=np.int64)
+        # Not read by Q-learning; shaped so that it has the pooled learner's array type
+        # (strided, see _by_pair): Numba compiles the kernel once for both learners.
+        return _by_pair(np.zeros((1, 2, 2, 2), dtype=np.int64)), np.zeros((len(runs), P), dtype=np.int64)
     if "given" not in config.levels:
-        return level_cells(config, n_steps, n_behaviors)[None], np.zeros((len(runs), P), dtype=np.int64)
+        return _by_pair(level_cells(config, n_steps, n_behaviors)[None]), np.zeros((len(runs), P), dtype=np.int64)
     tables, index = [], np.zeros((len(runs), P), dtype=np.int64)
     for r, run in enumerate(runs):
         if not run.groups:
@@ -158,7 +161,13 @@ def _cells(runs: Sequence[RunSpec], config: LearnerConfig, P: int, n_steps: int,
         for p in range(P):
             tables.append(level_cells(config, n_steps, n_behaviors, run.groups[min(p, len(run.groups) - 1)]))
             index[r, p] = len(tables) - 1
-    return np.stack(tables), index
+    return _by_pair(np.stack(tables)), index
+
+
+def _by_pair(cells: np.ndarray) -> np.ndarray:
+    """``cells`` (``(tables, levels, S, A)``) indexed as before, with each (state, action)'s cells
+    of every level side by side in memory: a prediction reads them all."""
+    return np.ascontiguousarray(cells.transpose(0, 2, 3, 1)).transpose(0, 3, 1, 2)
 
 
 def train_batch(
@@ -196,8 +205,6 @@ def train_batch(
     initial, _ = _stack_unique(cand_specs, lambda c: np.int64(c.initial_depth))
     cands = _kernel.Cands(rank_pos, available, initial, spec_of)
     cells, cells_of = _cells(runs, config, P, activity.n_steps, activity.n_behaviors)
-    # A prediction reads one (state, action)'s cell at every level: side by side in memory, indexed as before.
-    cells = np.ascontiguousarray(cells.transpose(0, 2, 3, 1)).transpose(0, 3, 1, 2)
     pooled = kind == _kernel.POOLED
     C = n_cells(cells) if pooled else 1
     layout = block_layout(config, cells[0]) if pooled else (-1, -1)
