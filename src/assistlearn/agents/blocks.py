@@ -156,11 +156,15 @@ def _entry(s, f):
 
 
 @njit(cache=True)
-def _log_ml(succ, fail):
-    # log marginal likelihood of Bernoulli counts, one Beta prior per entry (empty entries add 0).
+def _log_ml(gs, gf, i, j=-1):
+    # log marginal likelihood of group i's Bernoulli counts (with j >= 0: of groups i and j
+    # together), one Beta prior per entry (empty entries add 0). Summed in place: the merge
+    # scores of every pair are computed at each relearn.
     total = 0.0
-    for i in range(succ.shape[0]):
-        s, f = succ[i], fail[i]
+    for e in range(gs.shape[1]):
+        s, f = gs[i, e], gf[i, e]
+        if j >= 0:
+            s, f = s + gs[j, e], f + gf[j, e]
         if s + f > 0.0:
             total += _entry(s, f)
     return total
@@ -169,7 +173,7 @@ def _log_ml(succ, fail):
 @njit(cache=True)
 def _merge_score(gs, gf, ml, i, j):
     # log Bayes factor of merging groups i and j.
-    return _log_ml(gs[i] + gs[j], gf[i] + gf[j]) - ml[i] - ml[j]
+    return _log_ml(gs, gf, i, j) - ml[i] - ml[j]
 
 
 @njit(cache=True)
@@ -197,7 +201,7 @@ def cluster(succ, fail, ordered):
     alive = np.ones(n, dtype=np.bool_)
     ml = np.empty(n)
     for i in range(n):
-        ml[i] = _log_ml(gs[i], gf[i])
+        ml[i] = _log_ml(gs, gf, i)
     score = np.full((n, n), -np.inf)
     for i in range(n):
         for j in range(i + 1, n):
@@ -219,7 +223,7 @@ def cluster(succ, fail, ordered):
             break
         gs[bi] += gs[bj]
         gf[bi] += gf[bj]
-        ml[bi] = _log_ml(gs[bi], gf[bi])
+        ml[bi] = _log_ml(gs, gf, bi)
         alive[bj] = False
         for m in range(n):
             if group[m] == bj:
