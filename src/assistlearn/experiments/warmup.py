@@ -1,7 +1,7 @@
 """Compile the fast trainer before an experiment's first run, as a step of its own.
 
 The batched trainer and the learners' rules are Numba functions, compiled on the
-first run after an install or an upgrade (about 20-30 s on two cores) and loaded
+first run after an install or an upgrade (about 45-50 s on two cores) and loaded
 from Numba's cache after that (about a second). Compiling them inside the first
 batch would freeze a progress bar at 0 for that long; :func:`compile_learners`
 runs one tiny experiment (one user, one run, one convergence window) with every
