@@ -317,8 +317,9 @@ def _run_series(activity: Activity, series: dict[str, tuple[LearnerConfig, np.nd
     out: dict[str, PersonalizationResult] = {}
     for labeled, call in calls:
         which = (f"the repository's {int(labeled.sum())} labeled behaviors" if labeled is not None
-                 else f"all {activity.n_actions} labeled behaviors (the paper's premise)")
-        progress.stage(f"personalization, {which}: {', '.join(call)}", total * len(call))
+                 else f"all {activity.n_actions} labeled behaviors")
+        # Short enough for an 80-column progress bar, and for its "done in" line.
+        progress.stage(f"{len(call)} learner{'s' if len(call) > 1 else ''} on {which}", total * len(call))
         learned = run_learners(activity, {"lfd_rl": CARTProposer(policy), "rl_only": None},
                                {name: learner for name, (_, learner) in call.items()}, pconf, labeled, progress.advance,
                                optima)
