@@ -26,7 +26,7 @@ from assistlearn.users import Profile, UserModel
 
 def pytest_sessionstart(session) -> None:
     """Run in parallel, compile the trainer before the workers start if Numba's cache is cold (a
-    fresh clone): otherwise each worker, and each command they start meanwhile, compiles it (20 s)."""
+    fresh clone): otherwise each worker, and each command they start meanwhile, compiles it (about 50 s)."""
     if hasattr(session.config, "workerinput") or not session.config.getoption("numprocesses", None):
         return
     from assistlearn import _numba_cache

@@ -12,7 +12,7 @@ from assistlearn import _numba_cache
 
 def test_a_changed_source_drops_every_compiled_modules_cache(tmp_path, monkeypatch):
     # On a copy of the compiled modules: the real cache stays for the processes the suite starts
-    # (dropping it made each recompile the trainer, 20 s).
+    # (dropping it made each recompile the trainer, about 50 s).
     for name in _numba_cache.COMPILED:
         (tmp_path / name).parent.mkdir(parents=True, exist_ok=True)
         shutil.copyfile(_numba_cache._ROOT / name, tmp_path / name)
