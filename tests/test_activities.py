@@ -16,6 +16,9 @@ import assistlearn  # noqa: F401  (registers the environments)
 from assistlearn.activities import activity_path, bundled_activities, load_activity
 from assistlearn.errors import ActivityError
 from assistlearn.states import ActivityState, FunctioningState, MovementLabel, SpeechLabel
+from assistlearn.users import load_profile
+from assistlearn.users.mdp import solve
+from assistlearn.users.model import UserModel
 
 TEA_STEPS = (
     "invite", "faucet_on", "fill_kettle", "kettle_on", "converse", "ask_sugar",
@@ -166,6 +169,19 @@ def test_a_second_activity_loads_and_builds_an_environment(tmp_path):
         assert not truncated and steps <= 3
     assert (steps, total) == (3, 1.0)
     assert info["step"] == "water"
+
+
+
+EXAMPLE_ACTIVITIES = sorted((Path(__file__).parents[1] / "examples" / "activities").glob("*.yaml"))
+
+
+@pytest.mark.parametrize("path", EXAMPLE_ACTIVITIES, ids=lambda p: p.stem)
+def test_the_example_activities_load_and_the_optimal_policy_finishes_them(path):
+    # docs/personalization.md runs the learners on them ("Other activities").
+    act = load_activity(path)
+    assert act.n_steps in (5, 20) and not act.demonstrations
+    solution = solve(UserModel.build(act, load_profile("user1"), 1.0))
+    assert solution.expected_return == pytest.approx(1.0)
 
 
 # -- bad activity files ---------------------------------------------------------------
