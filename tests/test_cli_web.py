@@ -4,7 +4,9 @@ standard input or twice at the prompt; one-line errors; a server that answers an
 from __future__ import annotations
 
 import os
+import pty
 import re
+import select
 import socket
 import subprocess
 import sys
@@ -26,15 +28,42 @@ def _run(*args, input: str | None = None, **env) -> subprocess.CompletedProcess:
                           env={**environment, **env})
 
 
+def _on_a_terminal(args, answers: list[str]) -> tuple[int, str]:
+    """Run the command on a pseudo-terminal of its own (its controlling terminal, where getpass asks),
+    typing each answer after each ``password`` prompt; (exit status, what the terminal showed)."""
+    pid, fd = pty.fork()
+    if pid == 0:  # the child: the command, with the pty as its terminal
+        environment = {k: v for k, v in os.environ.items() if not k.startswith("ASSISTLEARN_")}
+        os.execve(COMMAND[0], [*COMMAND, *map(str, args)], environment)
+    shown, deadline = b"", time.monotonic() + 120
+    while True:
+        ready, _, _ = select.select([fd], [], [], max(deadline - time.monotonic(), 0))
+        assert ready, shown  # the command waits for nothing we did not type
+        try:
+            chunk = os.read(fd, 1024)
+        except OSError:  # the child closed the terminal
+            break
+        if not chunk:
+            break
+        shown += chunk
+        # click shows "password:" itself, then getpass turns the echo off (dropping what was typed) and
+        # shows the last " ": answered after that, the answer is neither lost nor echoed.
+        if answers and shown.endswith(b": "):
+            os.write(fd, answers.pop(0).encode() + b"\n")
+    return os.waitstatus_to_exitcode(os.waitpid(pid, 0)[1]), shown.decode(errors="replace")
+
+
 def test_accounts_add_from_the_environment_stdin_and_the_prompt(tmp_path):
     db = tmp_path / "behaviors.db"
+    Repository(db).close()  # `repo upgrade` or the study made it
     assert _run("accounts", "add", "ada", "--role", "admin", "--db", db, ASSISTLEARN_PASSWORD="ada-password").returncode == 0
     done = _run("accounts", "add", "cara", "--role", "caregiver", "--db", db, "--password-stdin", input="cara-password\n")
     assert done.returncode == 0 and "added caregiver account cara" in done.stdout
-    # Asked twice: two different answers are asked again.
-    typed = _run("accounts", "add", "dora", "--role", "caregiver", "--db", db,
-                 input="dora-password\nsomething-else\ndora-password\ndora-password\n")
-    assert typed.returncode == 0, typed.stderr
+    # Asked twice on the terminal: two different answers are asked again.
+    status, shown = _on_a_terminal(("accounts", "add", "dora", "--role", "caregiver", "--db", db),
+                                   ["dora-password", "something-else", "dora-password", "dora-password"])
+    assert status == 0 and "added caregiver account dora" in shown, shown
+    assert "dora-password" not in shown  # not echoed
     with Repository(db) as repo:
         assert [(a.name, a.role) for a in accounts(repo)] == [("ada", "admin"), ("cara", "caregiver"), ("dora", "caregiver")]
         assert verify(repo, "dora", "dora-password") and not verify(repo, "dora", "something-else")
@@ -46,6 +75,7 @@ def test_accounts_add_from_the_environment_stdin_and_the_prompt(tmp_path):
 
 def test_accounts_add_errors_are_one_line(tmp_path):
     db = tmp_path / "behaviors.db"
+    Repository(db).close()
     _run("accounts", "add", "ada", "--role", "admin", "--db", db, ASSISTLEARN_PASSWORD="ada-password")
     for args, env, words in (
         (("ada", "--role", "admin"), {"ASSISTLEARN_PASSWORD": "ada-password"}, "already an account 'ada'"),
@@ -55,9 +85,17 @@ def test_accounts_add_errors_are_one_line(tmp_path):
         done = _run("accounts", "add", *args, "--db", db, **env)
         assert done.returncode == 2 and "Traceback" not in done.stderr, done.stderr
         assert len(done.stderr.strip().splitlines()) == 1 and words in done.stderr
-    for role, password in (("nurse", "bob-password"), ("admin", "short")):  # told before a repository is made for it
+    for role, password in (("nurse", "bob-password"), ("admin", "short"), ("admin", "bob-password")):
         done = _run("accounts", "add", "bob", "--role", role, "--db", tmp_path / "new.db", ASSISTLEARN_PASSWORD=password)
         assert done.returncode == 2 and not (tmp_path / "new.db").exists(), done.stderr
+    # A mistyped repository is told, with how to make one, and none is made.
+    assert "no such repository (`assistlearn repo upgrade --db" in done.stderr
+    # No password given and no terminal to ask it on (a script, a service): one line naming both ways.
+    done = subprocess.run([*COMMAND, "accounts", "add", "bob", "--role", "admin", "--db", str(db)], input="",
+                          capture_output=True, text=True, timeout=120, start_new_session=True,
+                          env={k: v for k, v in os.environ.items() if not k.startswith("ASSISTLEARN_")})
+    assert done.returncode == 2 and len(done.stderr.strip().splitlines()) == 1, done.stderr
+    assert "--password-stdin or ASSISTLEARN_PASSWORD" in done.stderr and "Warning" not in done.stderr
 
 
 def test_serve_answers_on_the_loopback(tmp_path):
@@ -83,3 +121,19 @@ def test_serve_answers_on_the_loopback(tmp_path):
     finally:
         server.terminate()
         server.wait(timeout=30)
+
+
+def test_serve_refuses_a_missing_repository_and_warns_of_one_nobody_can_sign_in_to(tmp_path, monkeypatch):
+    import assistlearn.web
+    from cli_support import assert_user_error, run
+
+    monkeypatch.setattr(assistlearn.web, "serve", lambda config: None)  # what `serve` says before it serves
+    missing = tmp_path / "behavoirs.db"
+    assert_user_error(run("serve", "--db", missing), missing, "no such repository", "repo upgrade")
+    assert not missing.exists()
+    db = tmp_path / "behaviors.db"
+    Repository(db).close()
+    started = run("serve", "--db", db)
+    assert started.exit_code == 0 and "warning: no account can sign in yet" in started.stderr, started.output
+    assert _run("accounts", "add", "ada", "--role", "admin", "--db", db, ASSISTLEARN_PASSWORD="ada-password").returncode == 0
+    assert "warning" not in run("serve", "--db", db).stderr

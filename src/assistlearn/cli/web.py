@@ -9,7 +9,8 @@ from typing import Optional
 
 import typer
 
-from ._common import app, console, db_option, user_errors
+from ..errors import UsageError
+from ._common import app, console, db_option, err, user_errors
 
 accounts_app = typer.Typer(no_args_is_help=True, help="Accounts of the web app (`assistlearn serve`).")
 app.add_typer(accounts_app, name="accounts")
@@ -29,11 +30,17 @@ def serve(
     upload_limit: int = typer.Option(50, min=1, max=2000, help="Largest upload, in MB."),
 ) -> None:
     """The caregivers' web app over the repository: teach, review, residents, live sessions, the study."""
-    from ..repository.opening import location_of
+    from ..repository import Repository
+    from ..repository.site import accounts
     from ..web import WebConfig, serve as run
 
-    console.print(f"assistlearn web app on http://{host}:{port}/ over {location_of(db)} (Ctrl-C stops it)",
+    with Repository(db, create=False) as repo:  # a mistyped path is told, not served as a new empty repository
+        location, nobody = repo.location, not accounts(repo)
+    console.print(f"assistlearn web app on http://{host}:{port}/ over {location} (Ctrl-C stops it)",
                   highlight=False)
+    if nobody:
+        err.print(f"warning: no account can sign in yet: add one with `assistlearn accounts add NAME --role admin "
+                  f"--db {location}`", highlight=False, soft_wrap=True)
     run(WebConfig(db=db, work=work, activity=activity, host=host, port=port, upload_limit=upload_limit * 1_000_000))
 
 
@@ -52,14 +59,27 @@ def accounts_add(
     from ..web.security import hash_password
 
     check_name(name)
-    check_role(role)  # a mistake is told before a repository is created for it
+    check_role(role)
+    with Repository(db, create=False):  # a mistyped path is told before the password is asked
+        pass
     if password_stdin:
         password = sys.stdin.readline().rstrip("\r\n")
     elif os.environ.get(PASSWORD_VARIABLE):
         password = os.environ[PASSWORD_VARIABLE]
-    else:
+    elif _has_terminal():
         password = typer.prompt("password", hide_input=True, confirmation_prompt=True)
+    else:
+        raise UsageError(f"no terminal to ask the password on: give it with --password-stdin or {PASSWORD_VARIABLE}")
     password_hash = hash_password(password)
-    with Repository(db) as repo:
+    with Repository(db, create=False) as repo:
         account = add_account(repo, name, role, password_hash, who=f"command line ({os.environ.get('USER', 'unknown')})")
     console.print(f"added {account.role} account {account.name} to {repo.location}", highlight=False)
+
+
+def _has_terminal() -> bool:
+    # Where the prompt asks (getpass reads the controlling terminal, not standard input).
+    try:
+        open("/dev/tty", "rb").close()
+    except OSError:
+        return False
+    return True

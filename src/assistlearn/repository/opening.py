@@ -79,7 +79,7 @@ def open_engine(url_or_path: str | Path, *, create: bool, upgrade: bool = False)
             found = _inspect(engine, fail)
         if found is None:
             if not create:
-                raise fail("empty database, not an assistlearn repository (open it with create=True)")
+                raise fail(f"empty database, not an assistlearn repository ({_creates(location)})")
         elif found.revision != migrating.head() and not upgrade:
             command = migrating.UPGRADE_COMMAND.format(location=location)
             raise fail(f"the repository's schema is at revision {found.revision}, this assistlearn needs revision "
@@ -156,11 +156,16 @@ def _resolve(url_or_path: str | Path) -> tuple[URL, Path | None]:
     return url, None
 
 
+def _creates(location: str | Path) -> str:
+    # What a message about a missing repository adds: how to make one.
+    return f"`{migrating.UPGRADE_COMMAND.format(location=location)}` creates one"
+
+
 def _inspect_file(path: Path, create: bool, fail) -> _Found | None:
     """Check an SQLite file without writing to it; what :func:`_inspect` says of it."""
     if not path.exists():
         if not create:
-            raise fail("no such repository")
+            raise fail(f"no such repository ({_creates(path)})")
         if not path.parent.is_dir():
             raise fail(f"folder {path.parent} does not exist")
         _create_private(path, fail)
