@@ -89,3 +89,83 @@ def test_a_huge_bad_value_is_shown_as_a_short_excerpt(tmp_path) -> None:
     profile.write_text(bundled.read_text().replace("compliance: 1.0", "compliance: " + "x" * 1_000_000))
     line = command("optimum", "--user", profile)
     assert "compliance" in line and "x" * 100 not in line
+
+
+USER1 = Path(__file__).parents[1] / "src" / "assistlearn" / "users" / "profiles" / "user1.yaml"
+NESTED_YAML = "name: deep\npreferred:\n" + "".join("  " * (i + 1) + "- \n" for i in range(200))
+
+
+@pytest.mark.parametrize("text, words", [
+    (USER1.read_text() + "compliance: 0.5\n", "key 'compliance' given twice at line"),  # which one was meant?
+    (USER1.read_text().replace("compliance: 1.0", "compliance: " + "9" * 5000), "an integer of 5000 digits"),
+    (NESTED_YAML, "nested more than 64 levels deep"),
+    ("name: big\ndescription: " + "x" * (5 * 2**20) + "\n", "the limit is 4 MB, for a YAML file"),
+])
+def test_a_yaml_file_python_cannot_hold_is_one_line(tmp_path, text, words) -> None:
+    # Each would otherwise be a traceback (int conversion, recursion) or minutes and gigabytes of parsing.
+    profile = tmp_path / "user.yaml"
+    profile.write_text(text)
+    line = command("optimum", "--user", profile)
+    assert words in line and str(profile) in line
+
+
+def test_a_number_written_1e_3_is_a_number(tmp_path) -> None:
+    # YAML 1.1 reads 1e-3 (no dot) as text; JSON and YAML 1.2 as a number, and so do we.
+    from assistlearn.users import load_profile
+
+    profile = tmp_path / "user.yaml"
+    profile.write_text(USER1.read_text().replace("compliance: 1.0", "compliance: 9e-1"))
+    assert load_profile(profile).compliance == 0.9
+
+
+@pytest.mark.parametrize("line, words", [
+    ('{"id": "a", "id": "b"}', "key 'id' given twice"),
+    ('{"id": ' + "9" * 5000 + "}", "an integer of 5000 digits"),
+    ("[" * 100_000, "nested too deeply"),
+])
+def test_a_json_record_python_cannot_hold_is_one_line(tmp_path, line, words) -> None:
+    demos = tmp_path / "demos.jsonl"
+    demos.write_text(line + "\n")
+    assert words in command("demos", "check", demos)
+    body = tmp_path / "body.json"
+    body.write_text(line)
+    assert words in command("ingest", "skeleton", body)
+
+
+def test_a_bag_folder_whose_metadata_is_hostile_is_one_line(tmp_path) -> None:
+    bag = tmp_path / "bag"
+    bag.mkdir()
+    (bag / "metadata.yaml").write_text("rosbag2_bagfile_information:\n" + NESTED_YAML)
+    assert "not a ROS 2 bag: its metadata.yaml is not valid YAML (nested more than" in command("ingest", "skeleton", bag)
+    (bag / "metadata.yaml").write_bytes(b"\xc6\xff" * 100)
+    assert "metadata.yaml: not utf-8 text" in command("ingest", "skeleton", bag)
+
+
+@pytest.mark.parametrize("compliance, words", [
+    ("1.0e-300", "complies too rarely (compliance 1e-300)"),  # finishable, beyond a float's precision
+    ("0.0", "with compliance 0"),  # not a missing demonstration: nothing helps
+])
+def test_a_user_who_almost_never_complies_is_told_by_the_compliance(tmp_path, compliance, words) -> None:
+    profile = tmp_path / "user.yaml"
+    profile.write_text(USER1.read_text().replace("compliance: 1.0", f"compliance: {compliance}"))
+    line = command("optimum", "--user", profile)
+    assert words in line and "field 'compliance'" in line
+
+
+def test_a_compliance_option_too_small_to_compute_is_one_line() -> None:
+    assert "complies too rarely (compliance 1e-16)" in command("optimum", "--user", "user4", "--compliance", "1e-16")
+
+
+def test_demonstrations_without_movement_are_one_line_and_make_no_repository(tmp_path, demos_file) -> None:
+    import json
+
+    first = json.loads(Path(demos_file).read_text().splitlines()[0])
+    still = tmp_path / "still.jsonl"
+    still.write_text(json.dumps({**first, "joints": first["joints"][:1]}) + "\n")  # one frame: no movement
+    db = tmp_path / "new.db"
+    line = command("repo", "import", still, "--db", db)
+    assert "no demonstration has two frames or more" in line and str(still) in line
+    assert not db.exists()
+    long_id = tmp_path / "long.jsonl"
+    long_id.write_text(json.dumps({**first, "id": "x" * 300}) + "\n")  # more than the repository's VARCHAR(255)
+    assert "field 'id': expected 1 to 255 characters, got 300" in command("demos", "check", long_id)

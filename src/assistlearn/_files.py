@@ -42,7 +42,8 @@ def max_file_bytes() -> int:
     return int(mb * 1024 * 1024)
 
 
-def read_bytes(path: str | Path, *, error: type[AssistlearnError], limit: int | None = None) -> bytes:
+def read_bytes(path: str | Path, *, error: type[AssistlearnError], limit: int | None = None,
+               limit_note: str = f"set by {MAX_FILE_MB_VARIABLE}") -> bytes:
     """The bytes of a regular file of at most ``limit`` bytes (:func:`max_file_bytes`), or ``error``.
 
     A device (``/dev/zero``, ``/dev/urandom``), a FIFO or a folder is refused before a
@@ -62,7 +63,7 @@ def read_bytes(path: str | Path, *, error: type[AssistlearnError], limit: int | 
             raise error("cannot read file: not a regular file (a device, FIFO or folder is never read)", file=path)
         if info.st_size > limit:
             raise error(f"file too large ({info.st_size / 2**20:.1f} MB; the limit is {limit / 2**20:g} MB, "
-                        f"set by {MAX_FILE_MB_VARIABLE})", file=path)
+                        f"{limit_note})", file=path)
         os.set_blocking(fd, True)
         with os.fdopen(fd, "rb", closefd=False) as fh:
             data = fh.read(limit + 1)
@@ -71,7 +72,7 @@ def read_bytes(path: str | Path, *, error: type[AssistlearnError], limit: int | 
     finally:
         os.close(fd)
     if len(data) > limit:
-        raise error(f"file too large (more than the limit of {limit / 2**20:g} MB, set by {MAX_FILE_MB_VARIABLE})", file=path)
+        raise error(f"file too large (more than the limit of {limit / 2**20:g} MB, {limit_note})", file=path)
     return data
 
 
@@ -89,29 +90,109 @@ def check_archive_expansion(data: bytes, *, file: str | Path | None, error: type
                     f"{limit / 2**20:g} MB, set by {MAX_FILE_MB_VARIABLE})", file=file)
 
 
-def read_text(path: str | Path, *, error: type[AssistlearnError], encoding: str = "utf-8") -> str:
-    """The text of a regular file within the size limit (see :func:`read_bytes`), or ``error``."""
-    data = read_bytes(path, error=error)
+def read_text(path: str | Path, *, error: type[AssistlearnError], encoding: str = "utf-8", **limits) -> str:
+    """The text of a regular file within the size limit (see :func:`read_bytes`, which takes ``limits``),
+    or ``error``."""
+    data = read_bytes(path, error=error, **limits)
     try:
         return data.decode(encoding)
     except UnicodeDecodeError as exc:
         raise error(f"not {encoding} text (byte {exc.start})", file=path) from None
 
 
+MAX_NESTING = 64
+"""The deepest nesting of lists and mappings read from a YAML or JSON file (ours need a few levels;
+a hostile file nested thousands deep would exhaust Python's stack)."""
+MAX_DIGITS = 100
+"""The longest integer read from a YAML or JSON file (Python refuses to convert more than 4300 digits,
+and every integer assistlearn reads is far below 2**63)."""
+MAX_YAML_BYTES = 4 * 2**20
+"""The largest YAML file read (activities, profiles, scenarios and lexicons are kilobytes; the YAML
+parser needs about 125 MB of memory and 4 s per MB)."""
+
+
 class NoAliasLoader(yaml.SafeLoader):
     """``yaml.SafeLoader`` that refuses aliases (``*name``): an alias bomb of a few lines
-    expands to gigabytes, and no file of assistlearn needs one."""
+    expands to gigabytes, and no file of assistlearn needs one. It also refuses a mapping that
+    names a key twice (which value was meant?), nesting deeper than :data:`MAX_NESTING`, and
+    integers longer than :data:`MAX_DIGITS`; and it reads ``1e-3`` as a number, as YAML 1.2 and
+    JSON do (YAML 1.1 wants ``1.0e-3``)."""
 
     def compose_node(self, parent, index):
         if self.check_event(yaml.AliasEvent):
             raise yaml.composer.ComposerError(None, None, "YAML aliases (*name) are not allowed",
                                               self.peek_event().start_mark)
-        return super().compose_node(parent, index)
+        self._depth = getattr(self, "_depth", 0) + 1
+        try:
+            if self._depth > MAX_NESTING:
+                raise yaml.composer.ComposerError(None, None, f"nested more than {MAX_NESTING} levels deep",
+                                                  self.peek_event().start_mark)
+            return super().compose_node(parent, index)
+        finally:
+            self._depth -= 1
+
+    def construct_mapping(self, node, deep=False):
+        if isinstance(node, yaml.MappingNode):
+            seen = set()
+            for key_node, _ in node.value:
+                if key_node.tag == "tag:yaml.org,2002:merge" or not isinstance(key_node, yaml.ScalarNode):
+                    continue
+                if key_node.value in seen:
+                    raise yaml.constructor.ConstructorError(None, None, f"key {excerpt(key_node.value)} given twice",
+                                                            key_node.start_mark)
+                seen.add(key_node.value)
+        return super().construct_mapping(node, deep)
+
+    def construct_yaml_int(self, node):
+        if len(node.value) > MAX_DIGITS:
+            raise yaml.constructor.ConstructorError(None, None, f"an integer of {len(node.value)} digits",
+                                                    node.start_mark)
+        return super().construct_yaml_int(node)
+
+
+NoAliasLoader.add_constructor("tag:yaml.org,2002:int", NoAliasLoader.construct_yaml_int)
+NoAliasLoader.add_implicit_resolver("tag:yaml.org,2002:float", re.compile(r"^[-+]?[0-9]+[eE][-+]?[0-9]+$"),
+                                    list("-+0123456789"))
 
 
 def parse_yaml(text: str):
-    """``yaml.safe_load`` without aliases (:class:`NoAliasLoader`): for every file a user gives."""
+    """``yaml.safe_load`` as :class:`NoAliasLoader` reads it: for every file a user gives."""
     return yaml.load(text, Loader=NoAliasLoader)  # noqa: S506 -- a SafeLoader subclass
+
+
+class JSONProblem(ValueError):
+    """Why a JSON text was refused (:func:`parse_json`), and where (``line`` and ``column``, if known)."""
+
+    def __init__(self, problem: str, line: int | None = None, column: int | None = None) -> None:
+        super().__init__(problem)
+        self.problem, self.line, self.column = problem, line, column
+
+
+def _pairs(pairs: list[tuple[str, Any]]) -> dict:
+    data = dict(pairs)
+    if len(data) < len(pairs):
+        seen: set[str] = set()
+        twice = next(k for k, _ in pairs if k in seen or seen.add(k))
+        raise JSONProblem(f"key {excerpt(twice)} given twice")
+    return data
+
+
+def _integer(text: str) -> int:
+    if len(text.lstrip("-")) > MAX_DIGITS:
+        raise JSONProblem(f"an integer of {len(text.lstrip('-'))} digits")
+    return int(text)
+
+
+def parse_json(text: str) -> Any:
+    """``json.loads`` for a file a user gives; :class:`JSONProblem` for what it refuses: bad JSON, a
+    key given twice, nesting Python's stack cannot hold, an integer of more than :data:`MAX_DIGITS`
+    digits. NaN and Infinity parse (as floats) so that a field check can name them."""
+    try:
+        return json.loads(text, object_pairs_hook=_pairs, parse_int=_integer)
+    except json.JSONDecodeError as exc:
+        raise JSONProblem(exc.msg, exc.lineno, exc.colno) from None
+    except RecursionError:
+        raise JSONProblem("nested too deeply") from None
 
 
 def excerpt(value: Any, width: int = 40) -> str:
@@ -274,14 +355,18 @@ def validate(data: Any, schema: dict, *, file: str | Path, error: type[Assistlea
 def load_yaml(path: str | Path, schema: dict, *, error: type[AssistlearnError]) -> dict:
     """Load a YAML mapping from ``path`` and validate it against ``schema``."""
     path = Path(path)
-    text = read_text(path, error=error)
+    if max_file_bytes() < MAX_YAML_BYTES:
+        text = read_text(path, error=error)
+    else:
+        text = read_text(path, error=error, limit=MAX_YAML_BYTES, limit_note="for a YAML file")
     try:
         data = parse_yaml(text)
     except yaml.YAMLError as exc:
         mark = getattr(exc, "problem_mark", None)
         where = f" at line {mark.line + 1}" if mark is not None else ""
-        alias = "aliases" in str(getattr(exc, "problem", ""))
-        raise error(f"YAML aliases (*name) are not allowed{where}" if alias else f"not valid YAML{where}", file=path) from None
+        problem = str(getattr(exc, "problem", ""))
+        ours = problem.startswith(("YAML aliases", "nested more than", "key ", "an integer of"))
+        raise error(f"{problem}{where}" if ours else f"not valid YAML{where}", file=path) from None
     if not isinstance(data, dict):
         raise error("expected a mapping at the top level", file=path)
     validate(data, schema, file=path, error=error)

@@ -4,7 +4,12 @@ from __future__ import annotations
 
 from ..states import ActivityState, FunctioningState
 
-_ID = {"type": "string", "pattern": "^[a-z][a-z0-9_]*$"}
+MAX_NAME = 255
+"""Longest activity name, and longest id, demonstrator, activity, behavior or step of a demonstration:
+``VARCHAR(255)`` in the repository's tables. SQLite ignores the length but PostgreSQL does not;
+checking it in the files makes one that ``demos check`` passes import into either."""
+
+_ID = {"type": "string", "pattern": "^[a-z][a-z0-9_]*$", "maxLength": MAX_NAME}
 _NAMES_OR_LIST = {
     "oneOf": [{"type": "string"}, {"type": "array", "items": {"type": "string"}, "minItems": 1}]
 }
@@ -14,7 +19,7 @@ ACTIVITY_SCHEMA: dict = {
     "required": ["name", "behaviors", "steps", "assistance", "start"],
     "additionalProperties": False,
     "properties": {
-        "name": {"type": "string", "minLength": 1},
+        "name": {"type": "string", "minLength": 1, "maxLength": MAX_NAME},
         "description": {"type": "string"},
         "behaviors": {
             "type": "array",

@@ -67,10 +67,14 @@ def repo_import(
     from ..activities import load_activity
     from ..demonstrations.jsonl import read_jsonl
     from ..labeling import import_labeled
+    from ..labeling.store import labeled_from
     from ..repository import Repository
+    from ..repository.opening import exists
 
     act = load_activity(activity)
     demos = read_jsonl(file, activity=act)
+    if label and demos and not exists(db):  # what labeling refuses is told before a repository is made for it
+        labeled_from(demos, str(file), activity=act)
     with Repository(db) as repo:
         if label and demos:
             n = len(import_labeled(repo, demos, activity=act, source=str(file))[0])

@@ -18,7 +18,7 @@ from collections.abc import Iterable
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
-from .._files import open_private, read_text, validate
+from .._files import JSONProblem, excerpt, open_private, parse_json, read_text, validate
 from ..errors import DemonstrationError
 from ..states import ActivityState, FunctioningState, MovementLabel, SpeechLabel
 from .record import JOINT_NAMES, Demonstration
@@ -232,15 +232,15 @@ def check_activity(
 
 
 def _record(line: int, id_: Any) -> str:
-    return f"line {line}, id {id_!r}" if isinstance(id_, str) and id_ else f"line {line}"
+    return f"line {line}, id {excerpt(id_)}" if isinstance(id_, str) and id_ else f"line {line}"
 
 
 def _parse_line(line: str, path: Path, n: int) -> Demonstration:
     try:
         # NaN and Infinity parse to floats so that the field check below can name them.
-        data = json.loads(line)
-    except json.JSONDecodeError as exc:
-        message = f"not valid JSON ({exc.msg} at column {exc.colno})"
+        data = parse_json(line)
+    except JSONProblem as exc:
+        message = f"not valid JSON ({exc.problem}" + ("" if exc.column is None else f" at column {exc.column}") + ")"
         raise DemonstrationError(message, file=path, record=f"line {n}") from None
     record = _record(n, data.get("id") if isinstance(data, dict) else None)
     if not isinstance(data, dict):

@@ -14,6 +14,7 @@ from typing import Any
 
 import numpy as np
 
+from ..activities.schema import MAX_NAME
 from ..casper import ARM_JOINT_NAMES, ARM_JOINTS, ARMS  # ARMS, ARM_JOINTS: the package names them too
 from ..errors import DemonstrationError
 from ..states import ActivityState, FunctioningState, MovementLabel, SpeechLabel
@@ -206,6 +207,8 @@ def _string(data: dict[str, Any], key: str, where: str, fail) -> str:
     value = data[key]
     if not isinstance(value, str) or not value:
         raise fail(f"expected a non-empty string, got {value!r}", where)
+    if len(value) > MAX_NAME:
+        raise fail(f"expected 1 to {MAX_NAME} characters, got {len(value)}", where)
     return unicode_text(value, where, fail)
 
 

@@ -66,7 +66,7 @@ from typing import Any
 
 import numpy as np
 
-from .._files import read_text
+from .._files import JSONProblem, parse_json, read_text
 from ..demonstrations.record import FRAME_RATE_HZ
 from ..errors import SkeletonError
 from .track import USED_JOINTS, SkeletonTrack, Where, build_track, choose_body
@@ -184,9 +184,10 @@ def read_azure_kinect_json(
     """
     path = Path(path)
     try:
-        data = json.loads(read_text(path, error=SkeletonError, encoding="utf-8-sig"))
-    except json.JSONDecodeError as exc:
-        raise SkeletonError(f"not valid JSON ({exc.msg}, column {exc.colno})", file=path, line=exc.lineno) from None
+        data = parse_json(read_text(path, error=SkeletonError, encoding="utf-8-sig"))
+    except JSONProblem as exc:
+        column = "" if exc.column is None else f", column {exc.column}"
+        raise SkeletonError(f"not valid JSON ({exc.problem}{column})", file=path, line=exc.line) from None
     if isinstance(data, dict) and "joints" in data and "report" in data:
         raise SkeletonError("this is a robot joint track written by 'assistlearn ingest skeleton', not a skeleton "
                             "track", file=path)

@@ -17,7 +17,6 @@ clause ("When it boils, ..."), or when a single word follows it (:func:`punctuat
 
 from __future__ import annotations
 
-import json
 import tempfile
 from collections.abc import Callable, Iterable, Mapping
 from pathlib import Path
@@ -25,7 +24,7 @@ from typing import TYPE_CHECKING, Any, Protocol, runtime_checkable
 
 import numpy as np
 
-from .._files import read_text
+from .._files import JSONProblem, parse_json, read_text
 from ..activities.lexicon import DEFAULT_LEXICON, SpeechLexicon
 from ..demonstrations.record import Utterance
 from ..errors import AudioError, UsageError, require
@@ -260,9 +259,10 @@ def read_transcript(path: str | Path) -> list[Utterance]:
 
 def _json_transcript(path: Path, content: str) -> list[Utterance]:
     try:
-        data = json.loads(content)
-    except json.JSONDecodeError as e:
-        raise AudioError(f"line {e.lineno}: invalid JSON ({e.msg})", file=path) from None
+        data = parse_json(content)
+    except JSONProblem as e:
+        where = "" if e.line is None else f"line {e.line}: "
+        raise AudioError(f"{where}invalid JSON ({e.problem})", file=path) from None
     if isinstance(data, dict):
         data = data.get("utterances")
     if not isinstance(data, list):

@@ -47,9 +47,11 @@ from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
+import yaml
 from rosbags.rosbag2 import Reader, ReaderError
 from rosbags.typesys import Stores, get_typestore
 
+from .._files import MAX_YAML_BYTES, parse_yaml, read_text
 from ..errors import SkeletonError
 
 __all__ = ["MAX_CHAIN", "QUATERNION_TOLERANCE", "TF_TOPICS", "TF_TYPE", "Link", "TfRecord", "read_tf"]
@@ -270,6 +272,13 @@ def read_tf(path: str | Path) -> TfRecord:
         raise SkeletonError("cannot read file (no such file or folder)", file=path)
     if path.is_dir() and not (path / "metadata.yaml").is_file():
         raise SkeletonError("not a ROS 2 bag: the folder has no metadata.yaml", file=path)
+    if path.is_dir():  # read as every YAML file a user gives is, before rosbags reads it as it trusts
+        try:
+            parse_yaml(read_text(path / "metadata.yaml", error=SkeletonError, limit=MAX_YAML_BYTES,
+                                 limit_note="for a YAML file"))
+        except yaml.YAMLError as exc:
+            raise SkeletonError(f"not a ROS 2 bag: its metadata.yaml is not valid YAML "
+                                f"({getattr(exc, 'problem', None) or type(exc).__name__})", file=path) from None
     collector = _Collector(path)
     try:
         with Reader(path) as reader:

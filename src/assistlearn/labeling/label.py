@@ -2,10 +2,15 @@
 
 from __future__ import annotations
 
+import math
 from collections.abc import Iterable
 from typing import TYPE_CHECKING
 
+import numpy as np
+
 from ..activities.lexicon import DEFAULT_LEXICON, SpeechLexicon
+from .._text import plural
+from ..errors import DemonstrationError
 from .movement import MovementThresholds, label_movement, movement_activity
 from .speech import label_speech
 
@@ -53,17 +58,27 @@ def label_demonstrations(
 
     Raises
     ------
-    ValueError
-        If thresholds are to be computed and no demonstration has two frames.
+    DemonstrationError
+        If thresholds are to be computed and no demonstration has two frames, or a
+        demonstration's joint angles change by more than a float holds.
     """
     demos = list(demos)
     lexicon = DEFAULT_LEXICON if lexicon is None else lexicon
     if activity is not None:
         lexicon = lexicon.for_activity(activity)
-    values = [movement_activity(d.joints) if len(d.joints) >= 2 else None for d in demos]
+    with np.errstate(over="ignore", invalid="ignore"):  # angles of 1e300 move by inf: told below
+        values = [movement_activity(d.joints) if len(d.joints) >= 2 else None for d in demos]
+    for d, v in zip(demos, values):
+        if v is not None and not math.isfinite(v):
+            raise DemonstrationError("its joint angles change between frames by more than a number can hold",
+                                     record=d.id, field="joints")
     if thresholds is None:
         usable = [v for d, v in zip(demos, values) if v is not None and d.usable]
         pool = usable or [v for v in values if v is not None]
+        if not pool:
+            raise DemonstrationError(f"no demonstration has two frames or more ({plural(len(demos), 'demonstration')}), "
+                                     "so there is no movement to set the movement labels' cut points by (import them "
+                                     "unlabeled, or with demonstrations that move)")
         thresholds = MovementThresholds.from_values(pool)
     labeled = [
         d.with_labels(

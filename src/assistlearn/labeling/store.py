@@ -6,6 +6,7 @@ from collections.abc import Iterable
 from typing import TYPE_CHECKING
 
 from ..activities.lexicon import SpeechLexicon
+from ..errors import DemonstrationError
 from .label import label_demonstrations
 from .movement import MovementThresholds
 
@@ -16,6 +17,17 @@ if TYPE_CHECKING:
 
 THRESHOLDS_SETTING = "movement_thresholds"
 """The repository setting that holds the movement cut points (``MovementThresholds.to_dict``)."""
+
+
+def labeled_from(
+    demos: list[Demonstration], source: str | None, lexicon: SpeechLexicon | None = None,
+    thresholds: MovementThresholds | None = None, *, activity: Activity | None = None,
+) -> tuple[list[Demonstration], MovementThresholds]:
+    """:func:`.label_demonstrations`, its errors naming the file ``source`` the demonstrations came from."""
+    try:
+        return label_demonstrations(demos, lexicon, thresholds, activity=activity)
+    except DemonstrationError as exc:
+        raise DemonstrationError(exc.message, file=exc.file or source, record=exc.record, field=exc.field) from None
 
 
 def import_labeled(
@@ -37,8 +49,8 @@ def import_labeled(
     stored = repo.get_setting(THRESHOLDS_SETTING)
     thresholds = MovementThresholds.from_dict(stored) if stored else None
     if thresholds is None:
-        _, thresholds = label_demonstrations(repo.demonstrations(usable=True) + demos, lexicon, activity=activity)
-    labeled, thresholds = label_demonstrations(demos, lexicon, thresholds, activity=activity)
+        _, thresholds = labeled_from(repo.demonstrations(usable=True) + demos, source, lexicon, activity=activity)
+    labeled, thresholds = labeled_from(demos, source, lexicon, thresholds, activity=activity)
     repo.import_demonstrations(labeled, source=source)
     if not stored:
         repo.set_setting(THRESHOLDS_SETTING, thresholds.to_dict())

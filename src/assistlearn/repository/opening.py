@@ -119,6 +119,13 @@ def upgrade_repository(url_or_path: str | Path) -> UpgradeInfo:
     return UpgradeInfo(location, before, migrating.head())
 
 
+def exists(url_or_path: str | Path) -> bool:
+    """Whether opening would find a repository file there; a server's database is taken to exist (only
+    connecting would tell). No file is made or opened."""
+    _, path = _resolve(url_or_path)
+    return path is None or path.exists()
+
+
 def location_of(url_or_path: str | Path) -> str:
     """How messages name the repository ``url_or_path``: its file, or its URL without the password
     and the query (which may hold ``?password=...``); RepositoryError if it is no database URL."""

@@ -16,17 +16,11 @@ import numpy as np
 from sqlalchemy import ColumnElement, select
 from sqlalchemy.orm import Session
 
-from ..demonstrations.record import Demonstration, Utterance, unicode_text, validate_joints
+from ..demonstrations.record import MAX_NAME, Demonstration, Utterance, unicode_text, validate_joints
 from ..errors import DemonstrationError, RepositoryError
 from ..states import ActivityState, FunctioningState, MovementLabel, SpeechLabel, _Vocabulary
 from .models import JOINT_COLUMNS, DemonstrationRow, JointFrame, UtteranceRow
 
-MAX_NAME = 255
-"""Longest id, demonstrator, activity, behavior or step: ``VARCHAR(255)`` in the tables.
-
-SQLite ignores the length but PostgreSQL does not; checking here makes a batch
-that imports into one import into the other.
-"""
 _INT32 = 2**31
 
 

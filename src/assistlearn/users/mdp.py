@@ -364,7 +364,13 @@ def solve(
     _check_finishable(model, mdp, mask)
     V, Q = mdp.policy_iteration(gamma, mask)
     policy = mdp.greedy_policy(Q)
-    mean, std = mdp.evaluate(policy, gamma=1.0)
+    try:
+        mean, std = mdp.evaluate(policy, gamma=1.0)
+    except ValueError:  # finishable, but so rarely that the expected return is beyond a float's precision
+        raise UnfinishableError(
+            f"{model.profile.name} complies too rarely (compliance {model.profile.compliance:g}) for the expected "
+            "return of an episode to be computed: the activity is almost never finished", file=model.profile.source,
+            field="compliance") from None
     optimal, reach = optimal_support(mdp, Q)
     return OptimalSolution(float(V[mdp.start]), float(mean[mdp.start]), float(std[mdp.start]), policy, Q, optimal, reach)
 
@@ -388,6 +394,9 @@ def _check_finishable(model: UserModel, mdp: TabularMDP, mask: np.ndarray | None
         for s2 in np.flatnonzero((mdp.P[s, allowed[s]] > 0).any(axis=0) & ~seen):
             seen[s2] = True
             frontier.append(int(s2))
+    if model.profile.compliance == 0:
+        raise UnfinishableError(f"with compliance 0, {model.profile.name} never follows any behavior and can never "
+                                "finish the activity", file=model.profile.source, field="compliance")
     act, k = model.activity, int(step[seen].max())
     behavior = act.appropriate_behavior(k, "focused")
     speech, movement = model.profile.preferred_for(act.step_ids[k], FunctioningState.FOCUSED)

@@ -29,7 +29,7 @@ from pathlib import Path, PurePosixPath
 import yaml
 from starlette.datastructures import UploadFile
 
-from .._files import MAX_FILE_MB_VARIABLE, SAFE_NAME, max_file_bytes, open_private
+from .._files import MAX_FILE_MB_VARIABLE, SAFE_NAME, max_file_bytes, open_private, parse_yaml
 from ..errors import UsageError
 from ..ingest.session import BAG_FOLDER
 
@@ -126,7 +126,7 @@ def _metadata(archive: zipfile.ZipFile, found: dict[str, zipfile.ZipInfo]) -> di
     if found[METADATA].file_size > 1_000_000:
         raise _refuse(found[METADATA].filename, "is too large for a bag's metadata")
     try:
-        data = yaml.safe_load(archive.read(found[METADATA]))
+        data = parse_yaml(archive.read(found[METADATA]).decode("utf-8"))
         info = data["rosbag2_bagfile_information"]
         listed = [PurePosixPath(str(p)).name for p in info["relative_file_paths"]]
     except (yaml.YAMLError, TypeError, KeyError, zipfile.BadZipFile, UnicodeDecodeError) as exc:
