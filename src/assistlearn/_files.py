@@ -23,6 +23,8 @@ from typing import Any
 import jsonschema
 import yaml
 
+from ._syntax import MAX_YAML_BYTES, parse_yaml
+from ._text import excerpt
 from .errors import AssistlearnError, InUseError, TooLargeError
 
 MAX_FILE_MB_VARIABLE = "ASSISTLEARN_MAX_FILE_MB"
@@ -98,107 +100,6 @@ def read_text(path: str | Path, *, error: type[AssistlearnError], encoding: str 
         return data.decode(encoding)
     except UnicodeDecodeError as exc:
         raise error(f"not {encoding} text (byte {exc.start})", file=path) from None
-
-
-MAX_NESTING = 64
-"""The deepest nesting of lists and mappings read from a YAML or JSON file (ours need a few levels;
-a hostile file nested thousands deep would exhaust Python's stack)."""
-MAX_DIGITS = 100
-"""The longest integer read from a YAML or JSON file (Python refuses to convert more than 4300 digits,
-and every integer assistlearn reads is far below 2**63)."""
-MAX_YAML_BYTES = 4 * 2**20
-"""The largest YAML file read (activities, profiles, scenarios and lexicons are kilobytes; the YAML
-parser needs about 125 MB of memory and 4 s per MB)."""
-
-
-class NoAliasLoader(yaml.SafeLoader):
-    """``yaml.SafeLoader`` that refuses aliases (``*name``): an alias bomb of a few lines
-    expands to gigabytes, and no file of assistlearn needs one. It also refuses a mapping that
-    names a key twice (which value was meant?), nesting deeper than :data:`MAX_NESTING`, and
-    integers longer than :data:`MAX_DIGITS`; and it reads ``1e-3`` as a number, as YAML 1.2 and
-    JSON do (YAML 1.1 wants ``1.0e-3``)."""
-
-    def compose_node(self, parent, index):
-        if self.check_event(yaml.AliasEvent):
-            raise yaml.composer.ComposerError(None, None, "YAML aliases (*name) are not allowed",
-                                              self.peek_event().start_mark)
-        self._depth = getattr(self, "_depth", 0) + 1
-        try:
-            if self._depth > MAX_NESTING:
-                raise yaml.composer.ComposerError(None, None, f"nested more than {MAX_NESTING} levels deep",
-                                                  self.peek_event().start_mark)
-            return super().compose_node(parent, index)
-        finally:
-            self._depth -= 1
-
-    def construct_mapping(self, node, deep=False):
-        if isinstance(node, yaml.MappingNode):
-            seen = set()
-            for key_node, _ in node.value:
-                if key_node.tag == "tag:yaml.org,2002:merge" or not isinstance(key_node, yaml.ScalarNode):
-                    continue
-                if key_node.value in seen:
-                    raise yaml.constructor.ConstructorError(None, None, f"key {excerpt(key_node.value)} given twice",
-                                                            key_node.start_mark)
-                seen.add(key_node.value)
-        return super().construct_mapping(node, deep)
-
-    def construct_yaml_int(self, node):
-        if len(node.value) > MAX_DIGITS:
-            raise yaml.constructor.ConstructorError(None, None, f"an integer of {len(node.value)} digits",
-                                                    node.start_mark)
-        return super().construct_yaml_int(node)
-
-
-NoAliasLoader.add_constructor("tag:yaml.org,2002:int", NoAliasLoader.construct_yaml_int)
-NoAliasLoader.add_implicit_resolver("tag:yaml.org,2002:float", re.compile(r"^[-+]?[0-9]+[eE][-+]?[0-9]+$"),
-                                    list("-+0123456789"))
-
-
-def parse_yaml(text: str):
-    """``yaml.safe_load`` as :class:`NoAliasLoader` reads it: for every file a user gives."""
-    return yaml.load(text, Loader=NoAliasLoader)  # noqa: S506 -- a SafeLoader subclass
-
-
-class JSONProblem(ValueError):
-    """Why a JSON text was refused (:func:`parse_json`), and where (``line`` and ``column``, if known)."""
-
-    def __init__(self, problem: str, line: int | None = None, column: int | None = None) -> None:
-        super().__init__(problem)
-        self.problem, self.line, self.column = problem, line, column
-
-
-def _pairs(pairs: list[tuple[str, Any]]) -> dict:
-    data = dict(pairs)
-    if len(data) < len(pairs):
-        seen: set[str] = set()
-        twice = next(k for k, _ in pairs if k in seen or seen.add(k))
-        raise JSONProblem(f"key {excerpt(twice)} given twice")
-    return data
-
-
-def _integer(text: str) -> int:
-    if len(text.lstrip("-")) > MAX_DIGITS:
-        raise JSONProblem(f"an integer of {len(text.lstrip('-'))} digits")
-    return int(text)
-
-
-def parse_json(text: str) -> Any:
-    """``json.loads`` for a file a user gives; :class:`JSONProblem` for what it refuses: bad JSON, a
-    key given twice, nesting Python's stack cannot hold, an integer of more than :data:`MAX_DIGITS`
-    digits. NaN and Infinity parse (as floats) so that a field check can name them."""
-    try:
-        return json.loads(text, object_pairs_hook=_pairs, parse_int=_integer)
-    except json.JSONDecodeError as exc:
-        raise JSONProblem(exc.msg, exc.lineno, exc.colno) from None
-    except RecursionError:
-        raise JSONProblem("nested too deeply") from None
-
-
-def excerpt(value: Any, width: int = 40) -> str:
-    """``repr(value)`` cut to ``width`` characters: a bad value may be anything, of any size."""
-    shown = repr(value) if not isinstance(value, str) or len(value) <= width * 4 else repr(value[: width * 4])
-    return shown if len(shown) <= width else shown[: width - 3] + "..."
 
 
 _HELD = threading.local()

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import re
 import textwrap
+from typing import Any
 
 
 def plural(n: int, word: str, many: str | None = None) -> str:
@@ -37,3 +38,9 @@ def hanging(text: str, width: int, indent: int, first: str = "") -> str:
     overflows it whole), nor a number from its unit."""
     return _Wrapper(width, initial_indent=first, subsequent_indent=" " * indent, break_long_words=False,
                     break_on_hyphens=False).fill(text)
+
+
+def excerpt(value: Any, width: int = 40) -> str:
+    """``repr(value)`` cut to ``width`` characters: a bad value may be anything, of any size."""
+    shown = repr(value) if not isinstance(value, str) or len(value) <= width * 4 else repr(value[: width * 4])
+    return shown if len(shown) <= width else shown[: width - 3] + "..."

@@ -18,7 +18,9 @@ from collections.abc import Iterable
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
-from .._files import JSONProblem, excerpt, open_private, parse_json, read_text, validate
+from .._files import open_private, read_text, validate
+from .._syntax import JSONProblem, parse_json
+from .._text import excerpt
 from ..errors import DemonstrationError
 from ..states import ActivityState, FunctioningState, MovementLabel, SpeechLabel
 from .record import JOINT_NAMES, Demonstration

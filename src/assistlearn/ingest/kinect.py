@@ -66,7 +66,8 @@ from typing import Any
 
 import numpy as np
 
-from .._files import JSONProblem, parse_json, read_text
+from .._files import read_text
+from .._syntax import JSONProblem, parse_json
 from ..demonstrations.record import FRAME_RATE_HZ
 from ..errors import SkeletonError
 from .track import USED_JOINTS, SkeletonTrack, Where, build_track, choose_body

@@ -24,7 +24,8 @@ from typing import TYPE_CHECKING, Any, Protocol, runtime_checkable
 
 import numpy as np
 
-from .._files import JSONProblem, parse_json, read_text
+from .._files import read_text
+from .._syntax import JSONProblem, parse_json
 from ..activities.lexicon import DEFAULT_LEXICON, SpeechLexicon
 from ..demonstrations.record import Utterance
 from ..errors import AudioError, UsageError, require

@@ -51,7 +51,8 @@ import yaml
 from rosbags.rosbag2 import Reader, ReaderError
 from rosbags.typesys import Stores, get_typestore
 
-from .._files import MAX_YAML_BYTES, parse_yaml, read_text
+from .._files import read_text
+from .._syntax import MAX_YAML_BYTES, parse_yaml
 from ..errors import SkeletonError
 
 __all__ = ["MAX_CHAIN", "QUATERNION_TOLERANCE", "TF_TOPICS", "TF_TYPE", "Link", "TfRecord", "read_tf"]

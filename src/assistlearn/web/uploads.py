@@ -29,7 +29,8 @@ from pathlib import Path, PurePosixPath
 import yaml
 from starlette.datastructures import UploadFile
 
-from .._files import MAX_FILE_MB_VARIABLE, SAFE_NAME, max_file_bytes, open_private, parse_yaml
+from .._files import MAX_FILE_MB_VARIABLE, SAFE_NAME, max_file_bytes, open_private
+from .._syntax import parse_yaml
 from ..errors import UsageError
 from ..ingest.session import BAG_FOLDER
 
