@@ -25,6 +25,17 @@ def test_one_session_becomes_one_demonstration(tea, tmp_path) -> None:
     assert demo.joints.shape == (45, 6) and np.isfinite(demo.joints).all()
 
 
+def test_a_number_and_a_behavior_that_disagree_are_refused_not_one_dropped(tea, tmp_path) -> None:
+    folder = make_session(tmp_path / "s1")  # behavior: instruct_next_step
+    scenario = folder / "scenario.yaml"
+    scenario.write_text(scenario.read_text() + "number: 1\n")  # Table 1's 1 is "invite"
+    with pytest.raises(DemonstrationError, match="field 'behavior': demonstration 1 is behavior 'invite', not "
+                                                 "'instruct_next_step'"):
+        read_session(folder, tea)
+    scenario.write_text(scenario.read_text().replace("number: 1", "number: 3"))  # the two agree
+    assert read_session(folder, tea).number == 3
+
+
 def test_a_session_with_an_azure_kinect_skeleton(tea, tmp_path) -> None:
     folder = make_session(tmp_path / "s1")
     csv_demo = read_session(folder, tea)

@@ -132,9 +132,9 @@ def read_session(
         raise DemonstrationError(
             f"unknown step {sc['step']!r} (choose from {', '.join(activity.step_ids)})", file=scenario_file, field="step"
         )
-    if "number" in sc:
+    if "number" in sc:  # with a behavior too, check_activity below tells whether the two agree
         number = sc["number"]
-        behavior = next((d.behavior for d in activity.demonstrations if d.number == number), sc.get("behavior", ""))
+        behavior = sc.get("behavior") or next((d.behavior for d in activity.demonstrations if d.number == number), "")
     else:
         behavior = sc["behavior"]
         number = _number(activity, behavior, sc["step"], scenario_file)
