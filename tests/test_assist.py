@@ -140,6 +140,10 @@ def test_typed_states_reject_unknown_names_and_ask_again(tea) -> None:
     assert tea.state_names(nxt) == {"step": "faucet_on", "functioning": "focused", "activity": "completed"}
     assert reward == 0.0 and not done
     assert len(told) == 3 and "focussed" in told[1] and "two names" in told[2]
+    # As the console shows a state (invite/focused/idle): the two names with a slash between.
+    typed = TypedUser(tea, ask=lambda prompt: "Distracted/Idle", tell=told.append)
+    nxt, reward, _ = typed.respond(typed.reset(), 0)
+    assert tea.state_names(nxt) == {"step": "invite", "functioning": "distracted", "activity": "idle"}
 
 
 def test_cli_assist_prints_each_turn(prepared, tmp_path) -> None:

@@ -130,6 +130,18 @@ def test_a_bad_option_value_is_a_usage_error_and_a_value_error() -> None:
     assert isinstance(info.value, ValueError)
 
 
+@pytest.mark.parametrize("args, words", [
+    (("study", "--learner", "pooledd"), "--learner: unknown learner 'pooledd' (choose from pooled, shared, paper)"),
+    (("personalize", "--learner", "x"), "--learner: unknown learner 'x' (choose from pooled, shared, paper, limit)"),
+    (("assist", "--user", "user4", "--learner", "x"), "--learner: unknown learner 'x'"),
+    (("replay", "anna-invite", "--robot", "simm"), "--robot: unknown robot backend 'simm' (choose from console,"),
+    (("users", "generate", "--kind", "bystep", "--out", "unused"), "--kind: unknown kind of user 'bystep'"),
+])
+def test_an_unknown_name_for_an_option_names_the_option(args, words) -> None:
+    line = assert_user_error(run(*args), words)
+    assert f"see 'assistlearn {' '.join(args[:2 if args[0] == 'users' else 1])} --help'" in line
+
+
 def test_the_console_robot_never_prints_control_characters():
     import io
 

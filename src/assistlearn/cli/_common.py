@@ -183,6 +183,35 @@ def db_option(default: str | None = DEFAULT_DB, help: str = DB_HELP, *aliases: s
     return typer.Option(default, "--db", *aliases, envvar=DB_VARIABLE, show_envvar=True, help=help)
 
 
+def one_of(what: str, choices):
+    """A typer callback refusing a value not among ``choices()``, as the option is parsed, so the
+    option is named: ``--learner: unknown learner 'x' (choose from ...)``. ``choices`` is called
+    then, so the module that knows them is imported only when the option is used."""
+
+    def check(value):
+        names = tuple(choices())
+        if value is not None and value not in names:
+            raise typer.BadParameter(f"unknown {what} {value!r} (choose from {', '.join(names)})")
+        return value
+
+    return check
+
+
+def learners(limit: bool = False):
+    """The learners ``--learner`` takes (with the information limit's ``limit``, where a run may be told
+    the user's preference structure)."""
+    from ..agents.learners import LEARNER_NAMES
+
+    return (*LEARNER_NAMES, "limit") if limit else LEARNER_NAMES
+
+
+def robot_backends():
+    """The robot backends ``--robot`` takes."""
+    from ..robot.backends import BACKENDS
+
+    return tuple(BACKENDS)
+
+
 def seed_option(help: str):
     """A seed option: an integer in ``[0, MAX_SEED]``, checked as it is parsed."""
     return typer.Option(0, min=0, max=MAX_SEED, help=help)

@@ -6,7 +6,6 @@ from dataclasses import replace
 from pathlib import Path
 
 from .._text import hanging
-from ..errors import UsageError
 from ._common import console
 
 LEARNER_HELP = "pooled (pooled Bayesian evidence; the default learner), shared (session 2's shared labels), paper (the paper's Q-learning with UCB)"
@@ -37,13 +36,10 @@ def learner_option(name: str | None, alpha_power: float | None = None, lam: floa
 
     ``alpha_power`` and ``lam`` set a Q-learning learner's (the others have neither).
     """
-    from ..agents.learners import DEFAULT_LEARNER, LEARNER_NAMES, learner_config
+    from ..agents.learners import DEFAULT_LEARNER, learner_config
     from ..agents.qlearning import QLearningConfig
 
-    name = DEFAULT_LEARNER if name is None else name
-    choices = (*LEARNER_NAMES, "limit")  # the limit, told the user's preference structure (see compare-learners)
-    if name not in choices:
-        raise UsageError(f"unknown learner {name!r} (choose from {', '.join(choices)})")
+    name = DEFAULT_LEARNER if name is None else name  # one of cli._common.learners(limit=True), as parsed
     config = learner_config(name)
     if isinstance(config, QLearningConfig):
         changes = {k: v for k, v in (("alpha_power", alpha_power), ("lam", lam)) if v is not None}

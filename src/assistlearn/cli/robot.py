@@ -8,7 +8,8 @@ from typing import Optional
 import typer
 
 from .._text import hanging, plural
-from ._common import DB_HELP, app, console, db_option, err, robot_output, seed_option, user_errors
+from ._common import (DB_HELP, app, console, db_option, err, learners, one_of, robot_backends, robot_output, seed_option,
+                      user_errors)
 
 MAX_TURNS = 10_000
 """The most turns a session may take: a session is one episode, and an episode of the
@@ -20,7 +21,7 @@ experiments stops there too (``PersonalizationConfig.max_episode_steps``)."""
 def replay(
     demo_id: str = typer.Argument(..., help="Id of a demonstration in the repository."),
     db: str = db_option(),
-    robot: str = typer.Option("console", help="Robot backend: console, audio, sim or rosbag."),
+    robot: str = typer.Option("console", callback=one_of("robot backend", robot_backends), help="Robot backend: console, audio, sim or rosbag."),
     out: Optional[Path] = typer.Option(None, help="Output: the GIF (sim), the bag folder (rosbag) or the WAV folder (audio)."),
 ) -> None:
     """Show one demonstration on the robot: its words and its gesture."""
@@ -49,7 +50,7 @@ def teach(
     sessions: Path = typer.Option(..., "--from", help="A folder of recorded session folders (see `ingest session`)."),
     activity: str = typer.Option("tea-making", help="Bundled activity name or activity YAML file."),
     db: str = db_option(help=DB_HELP + " The accepted demonstrations go there."),
-    robot: str = typer.Option("console", help="Robot backend that replays each recording: console, audio, sim or rosbag."),
+    robot: str = typer.Option("console", callback=one_of("robot backend", robot_backends), help="Robot backend that replays each recording: console, audio, sim or rosbag."),
     out: Path = typer.Option(Path("out/teach"), help="Folder for the replays: OUT/<demonstration id>.gif (sim), "
                              "-bag (rosbag) or -audio (audio), each written before its question."),
     recognizer: str = typer.Option("pocketsphinx", help="Speech recognizer for sessions without a transcript."),
@@ -90,12 +91,12 @@ def teach(
 def assist(
     user: str = typer.Option(..., help="Bundled user name (user1..user6) or profile YAML file."),
     activity: str = typer.Option("tea-making", help="Bundled activity name or activity YAML file."),
-    robot: str = typer.Option("console", help="Robot backend: console, audio, sim or rosbag."),
-    interactive: bool = typer.Option(False, help="A person types the user's state each turn instead of the simulated user."),
+    robot: str = typer.Option("console", callback=one_of("robot backend", robot_backends), help="Robot backend: console, audio, sim or rosbag."),
+    interactive: bool = typer.Option(False, "--interactive", help="A person types the user's state each turn instead of the simulated user."),
     seed: int = seed_option("Seed of the simulated user and of the demonstration choice."),
     out: Path = typer.Option(Path("out/assist"), help="Working folder: repository, CART, policies, session logs."),
     max_turns: int = typer.Option(500, min=1, max=MAX_TURNS, help=f"Stop a session after this many turns (at most {MAX_TURNS:,}: one episode's limit)."),
-    learner: str = typer.Option("pooled", help="Learner of a new policy: pooled (the default), shared or paper; a stored policy keeps its own."),
+    learner: str = typer.Option("pooled", callback=one_of("learner", learners), help="Learner of a new policy: pooled (the default), shared or paper; a stored policy keeps its own."),
     db: Optional[str] = db_option(None, DB_HELP + " Default: OUT/behaviors.db, built from the simulated study on first use."),
     robot_id: Optional[str] = typer.Option(None, "--robot-id", help="This robot's name, stored with each turn and the "
                                            "policy; with one, several robots may assist one user at once."),
@@ -108,11 +109,8 @@ def assist(
     from ..robot.session_log import LOG_SUFFIX
     from ..users import load_profile
 
-    from ..agents.learners import LEARNER_NAMES, learner_config
-    from ..errors import UsageError
+    from ..agents.learners import learner_config
 
-    if learner not in LEARNER_NAMES:
-        raise UsageError(f"unknown learner {learner!r} (choose from {', '.join(LEARNER_NAMES)})")
     act = load_activity(activity)
     profile = load_profile(user)
     workspace = Workspace(out, act, learner_config(learner), db=db, robot_id=robot_id)

@@ -8,7 +8,8 @@ from typing import Optional
 import typer
 
 from .._text import plural
-from ._common import DB_HELP, _Bars, _bars, app, console, db_option, err, number_option, seed_option, user_errors
+from ._common import (DB_HELP, _Bars, _bars, app, console, db_option, err, learners, number_option, one_of, seed_option,
+                      user_errors)
 from ._tables import format_option, print_tables, say
 from ._experiment import LEARNER_HELP, PROPOSER_HELP, learner_option, proposer_option
 
@@ -25,19 +26,16 @@ def study(
     runs: int = typer.Option(5, min=1, help="Learning runs per method, user and compliance."),
     alpha_power: float = number_option(0.0, min=0.0, max=1.0, help="Step size alpha * n(s,a)^-p, p in [0, 1]; 0 is the paper's constant 0.3."),
     lam: float = number_option(0.1, min=0.0, max=100.0, help="UCB exploration weight lambda, in [0, 100]."),
-    learner: str = typer.Option("pooled", help="The headline's learner: pooled (the default), shared or paper; the paper's learner always runs beside it."),
+    learner: str = typer.Option("pooled", callback=one_of("learner", learners), help="The headline's learner: pooled (the default), shared or paper; the paper's learner always runs beside it."),
     folds: int = typer.Option(10, min=2, help="Folds of the CART's cross-validation (the paper's 10); at most the usable demonstrations."),
     format: str = format_option(),
 ) -> None:
     """Run the whole study: demonstrations, repository, labels, CART, personalization, report."""
-    from ..agents.learners import LEARNER_NAMES, learner_config
+    from ..agents.learners import learner_config
     from ..agents.qlearning import QLearningConfig
-    from ..errors import UsageError
     from ..experiments.pipeline import PipelineConfig, run_pipeline
     from ..experiments.tables import study_tables
 
-    if learner not in LEARNER_NAMES:
-        raise UsageError(f"unknown learner {learner!r} (choose from {', '.join(LEARNER_NAMES)})")
     config = PipelineConfig(
         out=out, seed=seed, activity=activity, demos=demos, database=database, episodes=episodes, runs=runs,
         learner=QLearningConfig(alpha_power=alpha_power, lam=lam), headline=learner_config(learner), folds=folds,
@@ -56,7 +54,7 @@ def study(
 def personalize(
     users: Optional[str] = typer.Option(None, help="Users: comma-separated bundled user names, profile files and folders of profiles; default: the paper's six, user1..user6."),
     compliance: list[float] = number_option([1.0, 0.9], "--compliance", above=0.0, max=1.0, help="A user compliance to run; repeat the option for several."),
-    learner: Optional[str] = typer.Option(None, help="The learner: " + LEARNER_HELP + "; or limit, told the user's preference structure (see compare-learners)."),
+    learner: Optional[str] = typer.Option(None, callback=one_of("learner", lambda: learners(limit=True)), help="The learner: " + LEARNER_HELP + "; or limit, told the user's preference structure (see compare-learners)."),
     proposer: str = typer.Option("oracle", help=PROPOSER_HELP),
     episodes: int = typer.Option(500, min=20, help="Episodes per run."),
     runs: int = typer.Option(5, min=1, help="Runs per method, user and compliance."),

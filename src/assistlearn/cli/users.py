@@ -7,13 +7,19 @@ from pathlib import Path
 import typer
 
 from .._text import plural
-from ._common import console, seed_option, user_errors, users_app
+from ._common import console, one_of, seed_option, user_errors, users_app
+
+
+def _kinds():
+    from ..users.population import KINDS
+
+    return KINDS
 
 
 @users_app.command("generate")
 @user_errors
 def users_generate(
-    kind: str = typer.Option(..., help="Kind of users: global, by-functioning, by-step, graded, drifting, mixed."),
+    kind: str = typer.Option(..., callback=one_of("kind of user", _kinds), help="Kind of users: global, by-functioning, by-step, graded, drifting, mixed."),
     n: int = typer.Option(10, "--n", min=1, help="Number of users."),
     seed: int = seed_option("Seed of the population: same seed, same files."),
     out: Path = typer.Option(..., help="Folder for the profiles (<kind>-<NN>.yaml)."),

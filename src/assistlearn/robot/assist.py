@@ -128,7 +128,7 @@ class TypedUser:
             if text in HELP_WORDS:
                 self.tell(self.valid_states())
                 continue
-            parts = text.replace(",", " ").split()
+            parts = text.replace(",", " ").replace("/", " ").split()  # also as the robot shows a state: focused/completed
             if len(parts) != 2:
                 self.tell("not understood: type two names, a functioning state and an activity state; " + self.valid_states())
                 continue
