@@ -253,6 +253,9 @@ def test_list_names_the_bundled_activity_and_users() -> None:
     assert_ok(result)
     assert "tea-making" in result.stdout
     assert all(u in result.stdout for u in PAPER_USERS)
+    from assistlearn.users import bundled_population
+
+    assert "population: 60 simulated users" in result.stdout and str(bundled_population()) in result.stdout
 
 
 # -- 7. round trips --------------------------------------------------------------------

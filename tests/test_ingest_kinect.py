@@ -127,7 +127,7 @@ def test_the_body_in_most_frames_is_used_and_the_others_reported(tmp_path):
     chosen = ingest_skeleton(path, body_id=2)
     assert chosen.lost.tolist() == [i not in (3, 4, 5) for i in range(10)]
     np.testing.assert_allclose(chosen.joints[3], [0, 0, 0, PI, 0, 0], atol=1e-9)
-    with pytest.raises(ValueError, match=r"no body 7 in the file \(bodies seen: 1, 2\)"):
+    with pytest.raises(ValueError, match=r"no body 7 in the recording \(bodies seen: 1, 2; --body-id chooses one\)"):
         ingest_skeleton(path, body_id=7)
 
 
@@ -243,7 +243,7 @@ def test_cli_reads_json_by_extension_or_format(tmp_path):
     ("args", "expected"),
     [
         (["--format", "csv"], "skel.json: line 1: field 'frame': missing column"),
-        (["--body-id", "9"], "no body 9 in the file"),
+        (["--body-id", "9"], "skel.json: no body 9 in the recording"),
         (["--body-id", "one"], "an Azure Kinect body_id is a whole number, got 'one'"),
         (["--format", "openni"], "unknown skeleton format 'openni'"),
         (["--out", "{path}"], "would overwrite the skeleton file"),

@@ -232,7 +232,7 @@ def test_the_body_in_most_frames_is_used_and_the_others_reported(tmp_path):
     chosen = ingest_skeleton(path, body_id="zz9")  # sampled at its own stamps
     assert len(chosen.frames) == 3 and chosen.times[0] == pytest.approx((T0 + 3 * PERIOD) / 1e9)
     np.testing.assert_allclose(chosen.joints, [[0, 0, 0, PI, 0, 0]] * 3, atol=1e-9)
-    with pytest.raises(ValueError, match=r"no body 7 in the file \(bodies seen: a1b2c, zz9\)"):
+    with pytest.raises(ValueError, match=r"no body 7 in the recording \(bodies seen: a1b2c, zz9;"):
         ingest_skeleton(path, body_id=7)
 
 
@@ -356,7 +356,7 @@ def test_cli_reads_a_bag_folder_by_default_and_chooses_a_body(tmp_path):
 @pytest.mark.parametrize(
     ("args", "expected"),
     [([], "field '/tf[1].transforms[0].transform.translation.x': inf is not a finite number"),
-     (["--body-id", "nobody"], "no body nobody in the file (bodies seen: b1)"),
+     (["--body-id", "nobody"], "no body nobody in the recording (bodies seen: b1; --body-id chooses one)"),
      (["--format", "csv"], "cannot read file")],
 )
 def test_cli_errors_are_one_line_without_traceback_and_write_nothing(tmp_path, args, expected):

@@ -109,8 +109,9 @@ app = typer.Typer(
     "Start with `assistlearn study`.",
 )
 demos_app = typer.Typer(no_args_is_help=True, help="Demonstration files: simulate, check.")
-repo_app = typer.Typer(no_args_is_help=True, help="The behavior repository: import, export, list.")
-ingest_app = typer.Typer(no_args_is_help=True, help="Recordings to demonstration parts: skeleton tracks, audio.")
+repo_app = typer.Typer(no_args_is_help=True, help="The behavior repository: import, export, list, upgrade.")
+ingest_app = typer.Typer(no_args_is_help=True, help="Recordings to demonstrations: skeleton tracks, audio, video, "
+                         "recorded sessions.")
 users_app = typer.Typer(no_args_is_help=True, help="Simulated users: generate populations of user profiles.")
 
 

@@ -140,12 +140,16 @@ def optimum(
 
 @app.command("list")
 def list_bundled() -> None:
-    """The bundled activities and user profiles."""
+    """The bundled activities, user profiles and population of simulated users."""
     from ..activities import bundled_activities
-    from ..users import bundled_profiles
+    from ..users import bundled_population, bundled_profiles
 
     console.print("activities: " + ", ".join(bundled_activities()))
     console.print("users: " + ", ".join(bundled_profiles()))
+    population = bundled_population()
+    console.print(f"population: {plural(len(list(population.glob('*.yaml'))), 'simulated user')} "
+                  "(docs/users.md), named by file, in", highlight=False)
+    console.print(f"  {population}", highlight=False, soft_wrap=True)
 
 
 @app.command()

@@ -220,7 +220,7 @@ def read_azure_kinect_json(
                 raise _fail(path, f"body_id {bid} is twice in this frame", f"{where}.bodies[{k}].body_id")
             in_frame.add(bid)
             bodies.setdefault(bid, {})[number] = xyz
-    chosen, warnings = choose_body(bodies, body_id)
+    chosen, warnings = choose_body(bodies, body_id, path)
     track = bodies.get(chosen, {}) if chosen is not None else {}
     rows = {n: dict(zip(USED_JOINTS, track[n])) if n in track else {} for n in numbers}
     return build_track(path, rows, times, default_rate_hz=default_rate_hz,

@@ -240,7 +240,7 @@ def read_ros4hri_bag(
     seen = {b: dict(enumerate(xyz @ to_sensor.T)) for b, (_, xyz) in samples.items() if len(xyz)}
     if wanted in ids and wanted not in seen or not seen:
         raise _unplaced_error(path, tf, names, wanted if wanted in ids else ids[0], fixed)
-    chosen, warnings = choose_body(seen, wanted)
+    chosen, warnings = choose_body(seen, wanted, path)
     if any(names[j].format(id=chosen) not in known for j in USED_JOINTS):
         raise _missing_frames_error(path, tf, names, chosen)
     body = tf.moving[names["body"].format(id=chosen)]

@@ -127,7 +127,7 @@ def build_track(
 
 
 def choose_body(
-    bodies: Mapping[Hashable, Mapping[int, np.ndarray]], body_id: Hashable | None
+    bodies: Mapping[Hashable, Mapping[int, np.ndarray]], body_id: Hashable | None, file: str | Path | None = None
 ) -> tuple[Hashable | None, list[str]]:
     """The body a multi-person recording's track follows, and a warning naming the others, if any.
 
@@ -143,6 +143,8 @@ def choose_body(
         order, meters in the sensor frame (NaN where not tracked).
     body_id
         The body asked for, or None.
+    file
+        The recording, named in the error.
 
     Returns
     -------
@@ -157,7 +159,8 @@ def choose_body(
     if body_id is not None:
         if body_id not in bodies:
             seen = ", ".join(map(str, sorted(bodies))) or "none"
-            raise UsageError(f"no body {body_id} in the file (bodies seen: {seen})")
+            raise UsageError(f"no body {body_id} in the recording (bodies seen: {seen}; --body-id chooses one)",
+                             file=file)
     if not bodies:
         return None, []
 

@@ -21,7 +21,7 @@ from .models import DemonstrationRow, JointFrame, PolicyRow, UtteranceRow
 from .queries import demonstration_filters
 from .site import LabelCorrectionRow, UnusableMarkRow, audited
 from .policies import PolicyInfo, _info
-from .store import Repository, _now, _utc
+from .store import Repository, _now, _utc, no_such_demonstration
 
 
 @dataclass(frozen=True)
@@ -99,7 +99,7 @@ def demonstration_page(repo: Repository, *, offset: int = 0, limit: int = 50,
 def _row(s, repo: Repository, id: str) -> DemonstrationRow:
     row = s.scalars(select(DemonstrationRow).where(DemonstrationRow.id == id)).first()
     if row is None:
-        raise RepositoryError("no such demonstration in the repository", file=repo.location, record=id)
+        raise no_such_demonstration(repo.location, id)
     return row
 
 

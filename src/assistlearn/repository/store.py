@@ -66,6 +66,12 @@ class ModelInfo:
     """Ids of the import batches the model was trained on."""
 
 
+def no_such_demonstration(location: str, id: str) -> RepositoryError:
+    """The error for an id the repository does not hold, and where the ids are."""
+    return RepositoryError("no such demonstration in the repository (`assistlearn repo list` shows the ids)",
+                           file=location, record=id)
+
+
 class Repository:
     """The behavior repository (see the module docstring).
 
@@ -202,7 +208,7 @@ class Repository:
         with self._transaction("query") as s:
             found = load_demonstrations(s, [DemonstrationRow.id == id], self.location)
         if not found:
-            raise RepositoryError("no such demonstration in the repository", file=self.location, record=id)
+            raise no_such_demonstration(self.location, id)
         return found[0]
 
     def count(self, **filters: Any) -> int:
@@ -244,8 +250,7 @@ class Repository:
                 found = set(s.scalars(select(DemonstrationRow.id).where(DemonstrationRow.id.in_(chunk))))
                 missing = [i for i in chunk if i not in found]
                 if missing:
-                    raise RepositoryError("no such demonstration in the repository", file=self.location,
-                                          record=missing[0])
+                    raise no_such_demonstration(self.location, missing[0])
             table = DemonstrationRow.__table__
             s.connection().execute(
                 update(table).where(table.c.id == bindparam("b_id")).values(
