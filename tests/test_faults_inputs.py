@@ -169,3 +169,19 @@ def test_demonstrations_without_movement_are_one_line_and_make_no_repository(tmp
     long_id = tmp_path / "long.jsonl"
     long_id.write_text(json.dumps({**first, "id": "x" * 300}) + "\n")  # more than the repository's VARCHAR(255)
     assert "field 'id': expected 1 to 255 characters, got 300" in command("demos", "check", long_id)
+
+
+def test_a_record_a_new_repository_would_refuse_makes_none(tmp_path) -> None:
+    session = make_session(tmp_path / "s1")
+    (session / "transcript.txt").write_text("0.2 1.8 fill\x00 the kettle\n")  # SQLite keeps a NUL, PostgreSQL cannot
+    db = tmp_path / "new.db"
+    assert "NUL character" in command("ingest", "session", session, "--db", db)
+    assert not db.exists()
+
+
+def test_two_users_of_one_name_are_refused_not_merged(tmp_path) -> None:
+    for name in ("a", "b"):
+        (tmp_path / f"{name}.yaml").write_text(USER1.read_text().replace("name: user1", "name: u"))
+    line = command("personalize", "--users", tmp_path, "--episodes", "20", "--runs", "1", "--out", tmp_path / "out")
+    assert "the user name 'u' is also the name of" in line and "b.yaml" in line
+    assert "is given twice" in command("compare-learners", "--population", "user4,user4", "--out", tmp_path / "out")

@@ -55,6 +55,19 @@ def demos_check(
     console.print(f"{file}: {plural(len(demos), 'demonstration')}, all valid")
 
 
+def _refused_before_made(db: str, demos: list, source: str, act, label: bool = True) -> None:
+    """What a new repository would refuse of the batch (its labels, its records), told before one is
+    made for it: a failed import into a new --db leaves no empty repository behind."""
+    from ..labeling.store import labeled_from
+    from ..repository.opening import exists
+    from ..repository.queries import check_records
+
+    if demos and not exists(db):
+        if label:
+            labeled_from(demos, source, activity=act)
+        check_records(demos, source)
+
+
 @repo_app.command("import")
 @user_errors
 def repo_import(
@@ -67,14 +80,11 @@ def repo_import(
     from ..activities import load_activity
     from ..demonstrations.jsonl import read_jsonl
     from ..labeling import import_labeled
-    from ..labeling.store import labeled_from
     from ..repository import Repository
-    from ..repository.opening import exists
 
     act = load_activity(activity)
     demos = read_jsonl(file, activity=act)
-    if label and demos and not exists(db):  # what labeling refuses is told before a repository is made for it
-        labeled_from(demos, str(file), activity=act)
+    _refused_before_made(db, demos, str(file), act, label)
     with Repository(db) as repo:
         if label and demos:
             n = len(import_labeled(repo, demos, activity=act, source=str(file))[0])
@@ -264,6 +274,7 @@ def ingest_session_cmd(
     except RepositoryError:  # none yet (or unreadable: said below, before anything is written)
         said = None
     demos = read_sessions(folder, act, make_recognizer(recognizer, act, transcripts=said))
+    _refused_before_made(db, demos, str(folder), act)
     with Repository(db) as repo:
         labeled, _ = import_labeled(repo, demos, activity=act, source=str(folder))
     for d in labeled:

@@ -22,6 +22,7 @@ import numpy as np
 from ..activities import Activity
 from ..agents.batched import RunSpec
 from ..agents.candidates import CandidateSpec
+from ..errors import ProfileError
 from ..users import Phase, Profile, UserModel, applying_phases, build_phases, phase_at, preference_groups
 from ..users.mdp import OptimalSolution, TabularMDP, policy_return, solve, table_bytes
 
@@ -73,7 +74,16 @@ class UserCase:
 
 def build_cases(activity: Activity, profiles: Sequence[Profile], compliances: Sequence[float],
                 n_episodes: int) -> list[UserCase]:
-    """Every (user, compliance) of an experiment, users outer."""
+    """Every (user, compliance) of an experiment, users outer; a ProfileError if two users have one name
+    (each record is named by its user)."""
+    named: dict[str, Profile] = {}
+    for profile in profiles:
+        if profile.name in named:
+            first = named[profile.name].source
+            again = "is given twice" if first == profile.source else f"is also the name of {first}"
+            raise ProfileError(f"the user name {profile.name!r} {again}: each result is named by its user",
+                               file=profile.source, field="name")
+        named[profile.name] = profile
     return [UserCase.build(activity, profile, ui, ci, c, n_episodes)
             for ui, profile in enumerate(profiles) for ci, c in enumerate(compliances)]
 

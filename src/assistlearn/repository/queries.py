@@ -24,6 +24,13 @@ from .models import JOINT_COLUMNS, DemonstrationRow, JointFrame, UtteranceRow
 _INT32 = 2**31
 
 
+def check_records(records: Iterable[Demonstration | Mapping[str, Any]], source: str | None = None) -> None:
+    """What the repository checks of each record before it writes, without a database: a command can
+    tell what a new repository would refuse before it makes one (:func:`record_rows`)."""
+    for index, record in enumerate(records):
+        record_rows(record, index, source)
+
+
 def record_rows(
     record: Demonstration | Mapping[str, Any], index: int, source: str | None
 ) -> tuple[dict[str, Any], list[dict[str, Any]], np.ndarray]:
