@@ -18,6 +18,7 @@ from __future__ import annotations
 
 import argparse
 import math
+import shutil
 import statistics
 import sys
 import tempfile
@@ -70,7 +71,13 @@ def main(argv=None) -> int:
     from web_support import config, running_server, token
 
     folder = Path(tempfile.mkdtemp(prefix="bench-web-"))
-    db = args.db or folder / "behaviors.db"
+    try:
+        return _measure(args, httpx, config, running_server, token, args.db or folder / "behaviors.db")
+    finally:
+        shutil.rmtree(folder, ignore_errors=True)  # a repository built here (without --db) is not kept
+
+
+def _measure(args, httpx, config, running_server, token, db: Path) -> int:
     reused = db.exists()
     start = time.perf_counter()
     count, behavior = build(db, args.demos)
