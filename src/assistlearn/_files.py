@@ -23,7 +23,7 @@ from typing import Any
 import jsonschema
 import yaml
 
-from ._syntax import MAX_YAML_BYTES, parse_yaml
+from ._syntax import MAX_YAML_BYTES, RefusedYAML, parse_yaml
 from ._text import excerpt
 from .errors import AssistlearnError, InUseError, TooLargeError
 
@@ -253,21 +253,25 @@ def validate(data: Any, schema: dict, *, file: str | Path, error: type[Assistlea
         raise error(message, file=file, field=field)
 
 
+def read_yaml_text(path: str | Path, *, error: type[AssistlearnError]) -> str:
+    """The text of a YAML file a user gives, within :data:`._syntax.MAX_YAML_BYTES` (or the lower
+    :func:`max_file_bytes`), or ``error``."""
+    if max_file_bytes() < MAX_YAML_BYTES:
+        return read_text(path, error=error)
+    return read_text(path, error=error, limit=MAX_YAML_BYTES, limit_note="for a YAML file")
+
+
 def load_yaml(path: str | Path, schema: dict, *, error: type[AssistlearnError]) -> dict:
     """Load a YAML mapping from ``path`` and validate it against ``schema``."""
     path = Path(path)
-    if max_file_bytes() < MAX_YAML_BYTES:
-        text = read_text(path, error=error)
-    else:
-        text = read_text(path, error=error, limit=MAX_YAML_BYTES, limit_note="for a YAML file")
+    text = read_yaml_text(path, error=error)
     try:
         data = parse_yaml(text)
     except yaml.YAMLError as exc:
         mark = getattr(exc, "problem_mark", None)
         where = f" at line {mark.line + 1}" if mark is not None else ""
-        problem = str(getattr(exc, "problem", ""))
-        ours = problem.startswith(("YAML aliases", "nested more than", "key ", "an integer of"))
-        raise error(f"{problem}{where}" if ours else f"not valid YAML{where}", file=path) from None
+        raise error(f"{exc.problem}{where}" if isinstance(exc, RefusedYAML) else f"not valid YAML{where}",
+                    file=path) from None
     if not isinstance(data, dict):
         raise error("expected a mapping at the top level", file=path)
     validate(data, schema, file=path, error=error)

@@ -23,6 +23,14 @@ MAX_YAML_BYTES = 4 * 2**20
 parser needs about 125 MB of memory and 4 s per MB)."""
 
 
+class RefusedYAML(yaml.MarkedYAMLError):
+    """What :class:`NoAliasLoader` refuses of a YAML text that parses: its ``problem`` says what, its
+    ``problem_mark`` where."""
+
+    def __init__(self, problem: str, mark) -> None:
+        super().__init__(problem=problem, problem_mark=mark)
+
+
 class NoAliasLoader(yaml.SafeLoader):
     """``yaml.SafeLoader`` that refuses aliases (``*name``): an alias bomb of a few lines
     expands to gigabytes, and no file of assistlearn needs one. It also refuses a mapping that
@@ -32,13 +40,11 @@ class NoAliasLoader(yaml.SafeLoader):
 
     def compose_node(self, parent, index):
         if self.check_event(yaml.AliasEvent):
-            raise yaml.composer.ComposerError(None, None, "YAML aliases (*name) are not allowed",
-                                              self.peek_event().start_mark)
+            raise RefusedYAML("YAML aliases (*name) are not allowed", self.peek_event().start_mark)
         self._depth = getattr(self, "_depth", 0) + 1
         try:
             if self._depth > MAX_NESTING:
-                raise yaml.composer.ComposerError(None, None, f"nested more than {MAX_NESTING} levels deep",
-                                                  self.peek_event().start_mark)
+                raise RefusedYAML(f"nested more than {MAX_NESTING} levels deep", self.peek_event().start_mark)
             return super().compose_node(parent, index)
         finally:
             self._depth -= 1
@@ -50,15 +56,13 @@ class NoAliasLoader(yaml.SafeLoader):
                 if key_node.tag == "tag:yaml.org,2002:merge" or not isinstance(key_node, yaml.ScalarNode):
                     continue
                 if key_node.value in seen:
-                    raise yaml.constructor.ConstructorError(None, None, f"key {excerpt(key_node.value)} given twice",
-                                                            key_node.start_mark)
+                    raise RefusedYAML(f"key {excerpt(key_node.value)} given twice", key_node.start_mark)
                 seen.add(key_node.value)
         return super().construct_mapping(node, deep)
 
     def construct_yaml_int(self, node):
         if len(node.value) > MAX_DIGITS:
-            raise yaml.constructor.ConstructorError(None, None, f"an integer of {len(node.value)} digits",
-                                                    node.start_mark)
+            raise RefusedYAML(f"an integer of {len(node.value)} digits", node.start_mark)
         return super().construct_yaml_int(node)
 
 

@@ -190,8 +190,7 @@ def one_of(what: str, choices):
     then, so the module that knows them is imported only when the option is used."""
 
     def check(value):
-        names = tuple(choices())
-        if value is not None and value not in names:
+        if value is not None and value not in (names := tuple(choices())):
             raise typer.BadParameter(f"unknown {what} {value!r} (choose from {', '.join(names)})")
         return value
 

@@ -60,18 +60,16 @@ def accounts_add(
 
     check_name(name)
     check_role(role)
-    with Repository(db, create=False):  # a mistyped path is told before the password is asked
-        pass
-    if password_stdin:
-        password = sys.stdin.readline().rstrip("\r\n")
-    elif os.environ.get(PASSWORD_VARIABLE):
-        password = os.environ[PASSWORD_VARIABLE]
-    elif _has_terminal():
-        password = typer.prompt("password", hide_input=True, confirmation_prompt=True)
-    else:
-        raise UsageError(f"no terminal to ask the password on: give it with --password-stdin or {PASSWORD_VARIABLE}")
-    password_hash = hash_password(password)
-    with Repository(db, create=False) as repo:
+    with Repository(db, create=False) as repo:  # a mistyped path is told before the password is asked
+        if password_stdin:
+            password = sys.stdin.readline().rstrip("\r\n")
+        elif os.environ.get(PASSWORD_VARIABLE):
+            password = os.environ[PASSWORD_VARIABLE]
+        elif _has_terminal():
+            password = typer.prompt("password", hide_input=True, confirmation_prompt=True)
+        else:
+            raise UsageError(f"no terminal to ask the password on: give it with --password-stdin or {PASSWORD_VARIABLE}")
+        password_hash = hash_password(password)
         account = add_account(repo, name, role, password_hash, who=f"command line ({os.environ.get('USER', 'unknown')})")
     console.print(f"added {account.role} account {account.name} to {repo.location}", highlight=False)
 

@@ -51,8 +51,8 @@ import yaml
 from rosbags.rosbag2 import Reader, ReaderError
 from rosbags.typesys import Stores, get_typestore
 
-from .._files import read_text
-from .._syntax import MAX_YAML_BYTES, parse_yaml
+from .._files import read_yaml_text
+from .._syntax import parse_yaml
 from ..errors import SkeletonError
 
 __all__ = ["MAX_CHAIN", "QUATERNION_TOLERANCE", "TF_TOPICS", "TF_TYPE", "Link", "TfRecord", "read_tf"]
@@ -275,8 +275,7 @@ def read_tf(path: str | Path) -> TfRecord:
         raise SkeletonError("not a ROS 2 bag: the folder has no metadata.yaml", file=path)
     if path.is_dir():  # read as every YAML file a user gives is, before rosbags reads it as it trusts
         try:
-            parse_yaml(read_text(path / "metadata.yaml", error=SkeletonError, limit=MAX_YAML_BYTES,
-                                 limit_note="for a YAML file"))
+            parse_yaml(read_yaml_text(path / "metadata.yaml", error=SkeletonError))
         except yaml.YAMLError as exc:
             raise SkeletonError(f"not a ROS 2 bag: its metadata.yaml is not valid YAML "
                                 f"({getattr(exc, 'problem', None) or type(exc).__name__})", file=path) from None
