@@ -121,7 +121,7 @@ def run(args: argparse.Namespace) -> int:
     from assistlearn.agents.learners import learner_config, make_agent
     from assistlearn.experiments.personalization import run_seeds
     from assistlearn.users import UserModel, load_profile
-    from assistlearn.users.mdp import solve
+    from assistlearn.users.optimum import solve
 
     tic = time.perf_counter()
     config = learner_config(args.learner)

@@ -17,7 +17,7 @@ from assistlearn.activities import activity_path, bundled_activities, load_activ
 from assistlearn.errors import ActivityError
 from assistlearn.states import ActivityState, FunctioningState, MovementLabel, SpeechLabel
 from assistlearn.users import load_profile
-from assistlearn.users.mdp import solve
+from assistlearn.users.optimum import solve
 from assistlearn.users.model import UserModel
 
 TEA_STEPS = (

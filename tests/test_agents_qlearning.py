@@ -20,7 +20,7 @@ from assistlearn.agents.qlearning import QLearningConfig, QLearningUCB
 from assistlearn.errors import ModelFileError
 from assistlearn.states import N_LABELS
 from assistlearn.users import AssistanceEnv, UserModel, load_profile
-from assistlearn.users.mdp import solve
+from assistlearn.users.optimum import solve
 
 
 def optimal_path(model, policy) -> list[int]:

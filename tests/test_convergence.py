@@ -10,7 +10,7 @@ import pytest
 from assistlearn.activities import load_activity
 from assistlearn.experiments.convergence import ConvergenceCriterion
 from assistlearn.users import AssistanceEnv, UserModel, load_profile
-from assistlearn.users.mdp import solve
+from assistlearn.users.optimum import solve
 
 CRITERION = ConvergenceCriterion()
 

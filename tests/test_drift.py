@@ -25,7 +25,7 @@ from assistlearn.users import (
     preference_groups,
 )
 from assistlearn.users.env import cumulative
-from assistlearn.users.mdp import solve
+from assistlearn.users.optimum import solve
 from cli_support import assert_ok, assert_user_error, run
 
 BASE = {"name": "u", "preferred": {"speech": "assertive", "movement": "high"}, "noise": 0.2, "seed": 5}

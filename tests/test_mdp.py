@@ -9,7 +9,8 @@ import numpy as np
 import pytest
 
 from assistlearn.users import AssistanceEnv, UserModel, bundled_population, load_profile
-from assistlearn.users.mdp import TabularMDP, optimal_support, solve
+from assistlearn.users.mdp import TabularMDP
+from assistlearn.users.optimum import optimal_support, solve
 
 GAMMA = 0.8
 

@@ -7,7 +7,8 @@ import pytest
 
 from assistlearn.states import FunctioningState
 from assistlearn.users import UserModel, load_profile
-from assistlearn.users.mdp import TabularMDP, policy_return, solve
+from assistlearn.users.mdp import TabularMDP, policy_return
+from assistlearn.users.optimum import solve
 
 NEVER_HELPS = ("social_conversation", "other", "low")
 """A labeled behavior that is appropriate nowhere: the user is never helped by it."""

@@ -14,7 +14,8 @@ from assistlearn.experiments.cases import TABLE_MEMORY, UserCase, chunks, phase_
 from assistlearn.experiments.personalization import PersonalizationConfig, run_learners
 from assistlearn.experiments.records import GREEDY_EPISODES, PersonalizationRecord
 from assistlearn.users import bundled_population, build_phases, load_profile
-from assistlearn.users.mdp import solve, table_bytes
+from assistlearn.users.mdp import table_bytes
+from assistlearn.users.optimum import solve
 
 EPISODES = 50
 DRIFTER = """\

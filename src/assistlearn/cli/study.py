@@ -120,7 +120,7 @@ def optimum(
     from ..activities import load_activity
     from ..experiments.tables import optimal_behavior_table
     from ..users import applying_phases, build_phases, load_profile
-    from ..users.mdp import solve
+    from ..users.optimum import solve
 
     act = load_activity(activity)
     every = build_phases(act, load_profile(user), compliance)

@@ -4,7 +4,7 @@ A :class:`UserCase` is one user at one compliance: the phases the user goes
 through within the experiment's episodes (one for a user who does not drift).
 :func:`solve_case` gives it its yardstick, a :class:`SolvedCase`: each phase's
 dense tables (:class:`~assistlearn.users.mdp.TabularMDP`), exact optimum
-(:func:`~assistlearn.users.mdp.solve`) and, for the information limit, the
+(:func:`~assistlearn.users.optimum.solve`) and, for the information limit, the
 user's preference groups. The tables are built once per phase and serve both the
 optimum before learning and the exact return of the greedy policies after it;
 since they hold 58 MB each on tea-making, :func:`chunks` splits an experiment's
@@ -24,7 +24,8 @@ from ..agents.batched import RunSpec
 from ..agents.candidates import CandidateSpec
 from ..errors import ProfileError
 from ..users import Phase, Profile, UserModel, applying_phases, build_phases, phase_at, preference_groups
-from ..users.mdp import OptimalSolution, TabularMDP, policy_return, solve, table_bytes
+from ..users.mdp import TabularMDP, policy_return, table_bytes
+from ..users.optimum import OptimalSolution, solve
 
 TABLE_MEMORY = 16 * 300 * 81 * 300 * 8
 """Bytes of dense tables that may be alive at once: 16 phases of tea-making (about 0.9 GB)."""

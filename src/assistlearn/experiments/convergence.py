@@ -4,7 +4,7 @@ An experiment's episodes converge from the first episode ``e`` such that, from
 ``e`` on, the mean over runs of the cumulative reward per episode, averaged over
 every window of ``window`` consecutive episodes, stays within ``tolerance`` of
 the optimal policy's expected cumulative reward (computed exactly from the user
-model by :func:`assistlearn.users.mdp.solve`).
+model by :func:`assistlearn.users.optimum.solve`).
 
 The tolerance is ``max(floor, z * sigma / sqrt(n_runs * window))``, where
 ``sigma`` is the standard deviation of the optimal policy's cumulative reward

@@ -1,4 +1,4 @@
-"""The exact MDP of a user model: the optimum (policy iteration) and policy evaluation.
+"""The exact MDP of a user model: its tables, policy iteration and policy evaluation.
 
 The learner never sees this; it is the yardstick. Convergence is measured against
 the optimal policy's expected return computed here from the tables, not eyeballed
@@ -18,8 +18,7 @@ from threadpoolctl import ThreadpoolController
 
 from .._budget import check_memory
 from ..activities import Activity
-from ..errors import UnfinishableError
-from ..states import N_ACTIVITY, N_FUNCTIONING, FunctioningState
+from ..states import N_ACTIVITY, N_FUNCTIONING
 from .model import COMPLETED, FOCUSED, UserModel
 
 
@@ -315,94 +314,3 @@ def _terminates(P: np.ndarray, exit_p: np.ndarray) -> bool:
         if not new.any():
             return bool(can.all())
         can |= new
-
-
-@dataclass(frozen=True)
-class OptimalSolution:
-    """What the optimum of a user model is, for reports and the convergence criterion."""
-
-    discounted_value: float
-    """Optimal expected discounted return from the start state."""
-    expected_return: float
-    """Expected cumulative (undiscounted) reward per episode of that policy."""
-    return_std: float
-    """Standard deviation of the cumulative reward per episode of that policy."""
-    policy: np.ndarray
-    Q: np.ndarray
-    optimal_actions: np.ndarray
-    """``(S, A)`` bool: the actions within ``1e-9`` of the optimal value in each state."""
-    reach: np.ndarray
-    """``(S,)`` bool: states reachable from the start when only optimal actions are taken."""
-
-
-def optimal_support(mdp: TabularMDP, Q: np.ndarray, atol: float = 1e-9) -> tuple[np.ndarray, np.ndarray]:
-    """The optimal actions of ``Q`` and the states an optimal policy can reach."""
-    best = Q.max(axis=1, keepdims=True)
-    optimal = np.isfinite(Q) & (Q >= best - atol)
-    reach = np.zeros(mdp.n_states, dtype=bool)
-    reach[mdp.start] = True
-    frontier = [mdp.start]
-    while frontier:
-        s = frontier.pop()
-        nxt = np.flatnonzero((mdp.P[s, optimal[s]] > 0).any(axis=0) & ~reach)
-        reach[nxt] = True
-        frontier.extend(nxt.tolist())
-    return optimal, reach
-
-
-@one_blas_thread
-def solve(
-    model: UserModel, gamma: float = 0.8, mask: np.ndarray | None = None, mdp: TabularMDP | None = None
-) -> OptimalSolution:
-    """Optimal policy of a user model over the allowed labeled behaviors ``mask``.
-
-    ``mdp``: the model's tables if the caller already built them (to measure
-    greedy policies with :func:`policy_return` against this optimum without
-    building them twice); by default they are built here.
-    """
-    mdp = TabularMDP.from_model(model) if mdp is None else mdp
-    _check_finishable(model, mdp, mask)
-    V, Q = mdp.policy_iteration(gamma, mask)
-    policy = mdp.greedy_policy(Q)
-    try:
-        mean, std = mdp.evaluate(policy, gamma=1.0)
-    except ValueError:  # finishable, but so rarely that the expected return is beyond a float's precision
-        raise UnfinishableError(
-            f"{model.profile.name} complies too rarely (compliance {model.profile.compliance:g}) for the expected "
-            "return of an episode to be computed: the activity is almost never finished", file=model.profile.source,
-            field="compliance") from None
-    optimal, reach = optimal_support(mdp, Q)
-    return OptimalSolution(float(V[mdp.start]), float(mean[mdp.start]), float(std[mdp.start]), policy, Q, optimal, reach)
-
-
-def _check_finishable(model: UserModel, mdp: TabularMDP, mask: np.ndarray | None) -> None:
-    """:class:`UnfinishableError` naming the first step no allowed behavior gets the user through.
-
-    The activity can be finished when the episode's end is reachable from the start
-    through allowed actions; a repository that lacks every variant that helps at
-    some step (the user's labels of the step's own behavior) cannot.
-    """
-    allowed = np.ones(mdp.P_exit.shape, bool) if mask is None else np.asarray(mask, bool)
-    step = np.arange(mdp.n_states) // (N_FUNCTIONING * N_ACTIVITY)
-    seen = np.zeros(mdp.n_states, bool)
-    seen[mdp.start] = True
-    frontier = [mdp.start]
-    while frontier:
-        s = frontier.pop()
-        if (mdp.P_exit[s, allowed[s]] > 0).any():
-            return
-        for s2 in np.flatnonzero((mdp.P[s, allowed[s]] > 0).any(axis=0) & ~seen):
-            seen[s2] = True
-            frontier.append(int(s2))
-    if model.profile.compliance == 0:
-        raise UnfinishableError(f"with compliance 0, {model.profile.name} never follows any behavior and can never "
-                                "finish the activity", file=model.profile.source, field="compliance")
-    act, k = model.activity, int(step[seen].max())
-    behavior = act.appropriate_behavior(k, "focused")
-    speech, movement = model.profile.preferred_for(act.step_ids[k], FunctioningState.FOCUSED)
-    raise UnfinishableError(
-        f"with the labeled behaviors available, {model.profile.name} can never get past step "
-        f"{act.step_ids[k]!r}: no demonstration of {behavior!r} with the labels that help there "
-        f"({speech.value}, {movement.value}); demonstrate it, or use more demonstrations",
-        file=model.profile.source,
-    )
