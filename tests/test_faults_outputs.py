@@ -24,7 +24,7 @@ from pathlib import Path
 
 import pytest
 
-from cli_support import snapshot
+from cli_support import assert_user_error, run, snapshot
 
 from assistlearn._outputs import COMPLETE, recover
 
@@ -179,3 +179,25 @@ def test_study_outputs_and_sim_replays_are_private(study, tmp_path) -> None:
     gifs = list(work.rglob("*.gif"))
     assert gifs and all(stat.S_IMODE(g.stat().st_mode) == 0o600 for g in gifs), gifs
     assert all(stat.S_IMODE(d.stat().st_mode) == 0o700 for d in [work, *work.rglob("*")] if d.is_dir())
+
+
+def test_a_failed_run_leaves_no_folder_it_made(tmp_path) -> None:
+    """A study refused for its input removes the ``--out`` folders it created; one that was there
+    before stays, as it was."""
+    bad = tmp_path / "bad.jsonl"
+    bad.write_text("{bad\n")
+    assert_user_error(run("study", "--out", tmp_path / "new" / "out", "--demos", bad), bad, "line 1")
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["bad.jsonl"]
+    (tmp_path / "old").mkdir()
+    assert_user_error(run("study", "--out", tmp_path / "old", "--demos", bad), bad)
+    assert list((tmp_path / "old").iterdir()) == []
+
+
+def test_an_output_that_cannot_be_written_is_named_as_given(tmp_path) -> None:
+    """An ``--out`` below a file: the line names the file asked for (not a hidden temporary one)
+    and says what is wrong in words, not as Python's ``[Errno 20]``."""
+    blocker = tmp_path / "a-file"
+    blocker.write_text("")
+    line = assert_user_error(run("users", "generate", "--kind", "global", "--n", "1", "--out", blocker),
+                             blocker / "global-01.yaml")
+    assert line == f"error: {blocker / 'global-01.yaml'}: not a directory"

@@ -44,15 +44,43 @@ def staged_outputs(out: str | Path, kind: str) -> Iterator[Path]:
     if kind not in KINDS:
         raise ValueError(f"unknown kind of run {kind!r} (choose from {', '.join(KINDS)})")
     out = Path(out)
+    made = _outermost_missing(out)
     private_folder(out)
-    with exclusive_lock(out, f"another run is writing {out}"):
-        recover(out)
-        work = Path(tempfile.mkdtemp(prefix=f".{kind}-", suffix=SUFFIX, dir=out))
+    try:
+        with exclusive_lock(out, f"another run is writing {out}"):
+            recover(out)
+            work = Path(tempfile.mkdtemp(prefix=f".{kind}-", suffix=SUFFIX, dir=out))
+            try:
+                yield work
+                _swap_in(work, out)
+            finally:
+                shutil.rmtree(work, ignore_errors=True)
+    except BaseException:
+        if made is not None:  # a run that failed leaves no folder it made either
+            remove_empty(out, made)
+        raise
+
+
+def _outermost_missing(path: Path) -> Path | None:
+    """The outermost of ``path`` and its parents that does not exist yet (``None``: ``path`` exists)."""
+    if path.exists():
+        return None
+    while not path.parent.exists() and path.parent != path:
+        path = path.parent
+    return path
+
+
+def remove_empty(path: Path, top: Path) -> None:
+    """Remove ``path`` and its parents up to ``top`` while they are empty (another run may have
+    put something in one meanwhile: that one and its parents stay)."""
+    while True:
         try:
-            yield work
-            _swap_in(work, out)
-        finally:
-            shutil.rmtree(work, ignore_errors=True)
+            path.rmdir()
+        except OSError:
+            return
+        if path == top:
+            return
+        path = path.parent
 
 
 def recover(out: str | Path) -> None:

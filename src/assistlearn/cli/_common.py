@@ -227,6 +227,14 @@ BUG_REPORT = (
 )
 
 
+def _user_message(exc: BaseException) -> str:
+    """A user error's line; an operating system's error as ``PATH: what is wrong`` (not Python's
+    ``[Errno 20] Not a directory: 'PATH'``)."""
+    if isinstance(exc, OSError) and exc.filename is not None and exc.strerror:
+        return f"{exc.filename}: {exc.strerror[0].lower()}{exc.strerror[1:]}"
+    return str(exc)
+
+
 def user_errors(func):
     """Turn user errors into one line on stderr and exit status 2; a bug into its traceback,
     a line saying it is one, and exit status 1."""
@@ -238,7 +246,7 @@ def user_errors(func):
         except USER_ERRORS as exc:
             if os.environ.get("ASSISTLEARN_DEBUG"):
                 raise
-            print_error(str(exc))
+            print_error(_user_message(exc))
             raise typer.Exit(2) from None
         except KeyboardInterrupt:
             err.print("interrupted")
