@@ -31,7 +31,6 @@ from pathlib import Path
 from typing import Any
 
 import numpy as np
-from scipy.signal import savgol_filter
 
 from ..errors import AssistlearnError
 from .model import (
@@ -142,6 +141,8 @@ def prepare_trajectory(
     n = len(q)
     w = min(window, n if n % 2 else n - 1)  # the longest odd window the track holds
     if w >= 3 and w > polyorder + 1:
+        from scipy.signal import savgol_filter  # here: its import takes 0.8 s, which the web app need not pay
+
         smooth = savgol_filter(q, w, polyorder, axis=0, mode="interp")
         # Put the ends back, fading the correction out over one window from each end.
         i = np.arange(n, dtype=np.float64)[:, None]
