@@ -266,8 +266,8 @@ def test_a_study_of_another_activity_counts_its_own_labeled_behaviors(tmp_path) 
 
 
 def test_a_simulated_study_that_lacks_a_behavior_names_the_activity_not_its_staged_repository(tmp_path) -> None:
-    # The study's repository is staged in OUT/.study-*.tmp/ and removed when the run fails: the error
-    # names the activity's demonstrations, from which the study was simulated.
+    # The study's repository is staged in OUT/.study-*.tmp/ and removed when the run fails (with OUT,
+    # which the run made): the error names the activity's demonstrations, from which the study was simulated.
     from assistlearn.demonstrations.study import StudyConfig
 
     activity = tmp_path / "greet.yaml"
@@ -277,4 +277,4 @@ def test_a_simulated_study_that_lacks_a_behavior_names_the_activity_not_its_stag
         run_pipeline(small(out, activity=str(activity), study=StudyConfig(n_demonstrators=4), folds=2, episodes=20, runs=1))
     assert (info.value.file, info.value.field) == (str(activity), "demonstrations")
     assert "'greet'" in info.value.message
-    assert not any(out.iterdir())
+    assert not out.exists()  # the run made it, and removed it with its staged repository
