@@ -33,7 +33,7 @@ def prepared(tea, tmp_path_factory) -> Path:
 
 def fresh(prepared: Path, target: Path) -> Path:
     target.mkdir()
-    for name in ("behaviors.db", "cart.skops"):
+    for name in ("behaviors.db", "cart-tea-making.skops"):
         shutil.copy(prepared / name, target / name)
     return target
 
@@ -67,7 +67,7 @@ def test_a_session_completes_the_activity_and_logs_every_turn(prepared, tea, tmp
     assert turn["state"] == {"step": "invite", "functioning": "focused", "activity": "idle"}
     assert set(turn["behavior"]) == {"behavior", "speech", "movement"} and turn["utterance"]
     # The policy is in the repository, not in a file.
-    assert not (folder / "policies").exists() and sorted(p.name for p in folder.iterdir()) == [".locks", "behaviors.db", "cart.skops"]
+    assert not (folder / "policies").exists() and sorted(p.name for p in folder.iterdir()) == [".locks", "behaviors.db", "cart-tea-making.skops"]
     agent, info = stored_policy(folder, "user4")
     assert (info.turns, info.sessions) == (record["n_turns"], 1) and agent.episodes == 1
     assert int(agent.counts.sum()) == record["n_turns"]

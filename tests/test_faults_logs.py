@@ -65,7 +65,7 @@ def prepared(tmp_path_factory) -> Path:
 def work(prepared, tmp_path) -> Path:
     out = tmp_path / "work"
     out.mkdir(mode=0o700)
-    for name in ("behaviors.db", "cart.skops"):
+    for name in ("behaviors.db", "cart-tea-making.skops"):
         shutil.copy(prepared / name, out / name)
     return out
 

@@ -28,7 +28,7 @@ def proposer_option(value: str):
     from ..lfd import CARTPolicy
     from ..lfd.proposer import CARTProposer
 
-    return LFD_RL, CARTProposer(CARTPolicy.load(Path(value)))
+    return LFD_RL, CARTProposer(CARTPolicy.load(Path(value)), file=value)
 
 
 def learner_option(name: str | None, alpha_power: float | None = None, lam: float | None = None):

@@ -115,6 +115,10 @@ def assist(
     profile = load_profile(user)
     workspace = Workspace(out, act, learner_config(learner), db=db, robot_id=robot_id)
     with workspace.session_lock(profile.name):  # a second session of this user now is refused (without --robot-id)
+        if not workspace.ready:  # said before the first question: the first session waits for it
+            console.print(f"building the behavior repository and the CART in {workspace.folder} (the first session "
+                          "only) ...", highlight=False)
+        workspace.prepare(seed)[0].close()  # a repository or CART that cannot serve is told before any log or robot
         for _ in range(sessions):
             # A new name, created exclusively: never an earlier session's (a name from a file is never a path).
             log = create_unique(out / "sessions", file_stem(profile.name), LOG_SUFFIX, "")
@@ -138,9 +142,6 @@ def _assist(workspace, profile, act, robot: str, interactive: bool, seed: int, m
         # the session log has every turn as one JSON line.
         console.print(hanging(text, console.width, 10), highlight=False, soft_wrap=True)
 
-    if not workspace.ready:  # said before the first question: the first session waits for it
-        console.print(f"building the behavior repository and the CART in {workspace.folder} (the first session only) ...",
-                      highlight=False)
     with make_robot(robot, **options) as casper:
         record = run_session(workspace, profile.name, person, casper, seed=seed, max_turns=max_turns, log=log, on_turn=show)
     for note in record["notes"]:

@@ -282,6 +282,24 @@ class CARTPolicy(ClassifierMixin, BaseEstimator):
             raise ModelFileError("the policy in the file is not fitted or is inconsistent", file=path)
         return policy
 
+    def mismatch(self, activity: Activity) -> str | None:
+        """Why this fitted tree cannot propose for ``activity`` (learned for other steps, or it
+        predicts behaviors the activity lacks); ``None`` if it can."""
+        check_is_fitted(self)
+        if tuple(self.step_names_) != tuple(activity.step_ids):
+            return (f"learned for the steps {_listed(self.step_names_)}; activity {activity.name!r} has the steps "
+                    f"{_listed(activity.step_ids)}")
+        unknown = [str(c) for c in self.classes_ if str(c) not in activity.behavior_ids]
+        if unknown:
+            return f"predicts behaviors that activity {activity.name!r} does not have: {_listed(unknown)}"
+        return None
+
+    def check_activity(self, activity: Activity, file: str | Path) -> None:
+        """Raise :class:`~assistlearn.errors.ModelFileError` naming ``file`` if the tree does not fit ``activity``."""
+        reason = self.mismatch(activity)
+        if reason is not None:
+            raise ModelFileError(f"{reason} (`assistlearn study --activity` learns a CART for an activity)", file=file)
+
     # -- helpers -------------------------------------------------------------
     def _validated(self, X) -> np.ndarray:
         X = validate_data(self, X, reset=False, dtype=None)
@@ -295,6 +313,12 @@ class CARTPolicy(ClassifierMixin, BaseEstimator):
         sizes = (len(self.step_names_), len(FunctioningState), len(ActivityState))
         blocks = [np.eye(n, dtype=np.float64)[codes[:, j]] for j, n in enumerate(sizes)]
         return np.hstack(blocks)
+
+
+def _listed(names, most: int = 4) -> str:
+    """``names`` in an error line: the first ``most``, then how many more."""
+    shown = ", ".join(str(n) for n in list(names)[:most])
+    return f"({shown}{f', ... {len(names) - most} more' if len(names) > most else ''})"
 
 
 def _as_codes(X: np.ndarray) -> np.ndarray:

@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+from pathlib import Path
+
 import numpy as np
 
 from ..activities import Activity
@@ -26,15 +28,19 @@ class CARTProposer:
 
     name = "cart"
 
-    def __init__(self, policy: CARTPolicy) -> None:
+    def __init__(self, policy: CARTPolicy, file: str | Path | None = None) -> None:
         self.policy = policy
+        self.file = file
+        """The tree's file, named by the error when it does not fit an activity."""
 
     def rank_behaviors(self, activity: Activity) -> np.ndarray:
+        reason = self.policy.mismatch(activity)
+        if reason is not None:
+            if self.file is not None:
+                self.policy.check_activity(activity, self.file)
+            raise ValueError(f"the CART {reason}")
         proba = self.policy.predict_proba(all_states(activity))  # (S, n_classes)
         classes = [str(c) for c in self.policy.classes_]
-        unknown = [c for c in classes if c not in activity.behavior_ids]
-        if unknown:
-            raise ValueError(f"the tree predicts behaviors that activity {activity.name!r} does not have: {unknown}")
         prior = self.policy.estimator_.tree_.value[0, 0]  # root node: class frequencies
         B = activity.n_behaviors
         score = np.full((activity.n_states, B), -1.0)  # never demonstrated

@@ -13,8 +13,9 @@ it as it was after the last completed turn, and the next session resumes
 exactly there.
 
 The working folder holds ``behaviors.db`` (the behavior repository, with the
-users' policies) and ``cart.skops``; on first use, when it has none, the default
-repository is built from the simulated study and the CART trained on it.
+users' policies) and a CART per activity (``cart-<activity>.skops``); on first use
+of the folder, or of an activity the repository has no demonstration of, the
+simulated study of the activity fills the repository, and the CART is trained on it.
 """
 
 from __future__ import annotations
@@ -34,7 +35,7 @@ from ..agents.candidates import CandidateSpec, available_actions
 from ..agents.base import TabularAgent
 from ..agents.learners import DEFAULT_LEARNER, LearnerConfig, learner_config, learner_name, make_agent
 from ..agents.stored import agent_bytes, agent_from_bytes, load_stored_agent
-from ..errors import RepositoryError, UsageError
+from ..errors import DemonstrationError, RepositoryError, UsageError
 from ..lfd import CARTPolicy, state_features
 from ..lfd.proposer import CARTProposer
 from ..repository import PolicyInfo, Repository
@@ -176,7 +177,7 @@ class Workspace:
     @property
     def ready(self) -> bool:
         """Whether the repository and the CART are there (else :meth:`prepare` builds them first)."""
-        return (self.db is not None or self.repository.exists()) and (self.folder / "cart.skops").exists()
+        return (self.db is not None or self.repository.exists()) and self.cart_file.exists()
 
     def prepare(self, seed: int = 0) -> tuple[Repository, CARTPolicy]:
         """Open the repository and the CART, building both on first use (and saying so)."""
@@ -191,14 +192,10 @@ class Workspace:
             return self._open(seed)
 
     def _build_repository(self, seed: int) -> None:
-        from ..demonstrations.study import StudyConfig, simulate_study
-        from ..labeling import import_labeled
-
-        demos = simulate_study(self.activity, StudyConfig(seed=seed))
         building = self.folder / f"behaviors.db.building-{os.getpid()}"
         try:
             with Repository(building) as repo:
-                import_labeled(repo, demos, activity=self.activity, source="simulated study")
+                self._add_simulated_study(repo, seed)
             os.replace(building, self.repository)
         finally:
             building.unlink(missing_ok=True)
@@ -206,23 +203,47 @@ class Workspace:
 
     def _open(self, seed: int) -> tuple[Repository, CARTPolicy]:
         repo = Repository(self.repository, create=False) if self.db is None else Repository(self.db)
-        if self.db is not None and repo.count() == 0:  # a new database given by --db: filled in place
-            from ..demonstrations.study import StudyConfig, simulate_study
-            from ..labeling import import_labeled
-
-            import_labeled(repo, simulate_study(self.activity, StudyConfig(seed=seed)), activity=self.activity,
-                           source="simulated study")
-            self.notes.append(f"filled the empty repository {repo.location} from the simulated study")
-        cart_path = self.folder / "cart.skops"
-        if cart_path.exists():
-            cart = CARTPolicy.load(cart_path)
-        else:
-            X, y = state_features(self.activity, repo.demonstrations(activity=self.activity.name, usable=True))
+        name = self.activity.name
+        if repo.count(activity=name, usable=True) == 0:
+            # A new database given by --db, or the folder's own repository built for another activity:
+            # filled with this activity's simulated study, as a new folder is. A database of the user's
+            # with demonstrations of other activities only is theirs: nothing is added to it.
+            if self.db is not None and repo.count() > 0:
+                raise DemonstrationError(f"no usable demonstration of {name!r} to show or learn from (`assistlearn "
+                                         f"repo import FILE --db` adds demonstrations)", file=repo.location)
+            empty = repo.count() == 0
+            self._add_simulated_study(repo, seed)
+            self.notes.append(f"{'filled the empty repository' if empty else 'added to the repository'} "
+                              f"{repo.location} the simulated study of {name!r}")
+        cart_path = self.cart_file
+        cart = CARTPolicy.load(cart_path) if cart_path.exists() else None
+        if cart is not None and cart.mismatch(self.activity) is not None:  # the activity's steps changed since
+            self.notes.append(f"the CART {cart_path} was learned for another version of {name!r}: learned again")
+            cart = None
+        if cart is None:
+            X, y = state_features(self.activity, repo.demonstrations(activity=name, usable=True))
             cart = CARTPolicy.for_activity(self.activity, random_state=seed).fit(X, y)
             cart.save(cart_path)
             repo.add_model("cart", "cart", str(cart_path))
             self.notes.append(f"trained the CART on the repository: {cart_path}")
         return repo, cart
+
+    def _add_simulated_study(self, repo: Repository, seed: int) -> None:
+        from ..demonstrations.study import StudyConfig, simulate_study
+        from ..labeling import import_labeled
+
+        import_labeled(repo, simulate_study(self.activity, StudyConfig(seed=seed)), activity=self.activity,
+                       source="simulated study")
+
+    @property
+    def cart_file(self) -> Path:
+        """This activity's CART in the folder: ``cart-<activity>.skops`` (a folder may serve several
+        activities), or the ``cart.skops`` of a folder made before, if it was learned for this activity."""
+        own = self.folder / f"cart-{file_stem(self.activity.name)}.skops"
+        legacy = self.folder / "cart.skops"
+        if not own.exists() and legacy.exists() and CARTPolicy.load(legacy).mismatch(self.activity) is None:
+            return legacy
+        return own
 
     def session_lock(self, user: str):
         """The lock of ``user``'s sessions of this activity, held for a whole session: a second
