@@ -208,6 +208,11 @@ USAGE_ERRORS = [  # a command line click refuses: what the one line says, and wh
     (("compare-learners", "--compliance", "2"), "--compliance: 2 is not a number in (0, 1]", "compare-learners"),
     (("compare-learners", "--compliance", "nan"), "--compliance: nan is not a number in (0, 1]", "compare-learners"),
     (("users", "generate", "--n", "0"), "--n: Input should be greater than or equal to 1", "users generate"),
+    # one value twice would run, and count, every user twice
+    (("compare-learners", "--compliance", "1.0", "--compliance", "1"), "--compliance: 1 given twice",
+     "compare-learners"),
+    (("personalize", "--compliance", "0.9", "--compliance", "0.5", "--compliance", "0.90"),
+     "--compliance: 0.9 given twice", "personalize"),
     # no "(Possible options: --out)": difflib found '--out' close to '--nosuch' for the '--' they share
     (("compare-learners", "--nosuch"), "No such option: --nosuch", "compare-learners"),
     (("compare-learners", "--complance", "1"), "No such option: --complance (Possible options: --compliance)",

@@ -110,9 +110,20 @@ def test_a_curve_key_is_written_as_before_and_read_back_equal(key, text):
 
 
 def test_rl_only_at_episode_0_and_lfd_rl_later_is_a_ratio_not_none():
-    # Only both at episode 0 has no ratio; RL-only first is a ratio below 1.
+    # Only both at episode 0 has no ratio; RL-only first is a ratio below 1 (its episode 0 counted as one).
     records = [_record("lfd_rl", "u1", 1.0, 4), _record("rl_only", "u1", 1.0, 0)]
-    assert speedups(summarize(records), "lfd_rl")[1.0].ratio == 0.0
+    assert speedups(summarize(records), "lfd_rl")[1.0].ratio == 0.25
+
+
+def test_two_methods_both_within_the_first_episode_are_equally_fast():
+    # Means of 1/3 and 1/3 (one user of three at episode 1), or 0 and 1/2: each counted as one episode, 1x
+    # (the floor on the fast method alone made equal methods 0.3x).
+    records = [_record(m, u, 1.0, 1 if u == "u1" else 0) for m in ("lfd_rl", "rl_only") for u in ("u1", "u2", "u3")]
+    records += [_record("lfd_rl", "u1", 0.9, 0), _record("lfd_rl", "u2", 0.9, 0),
+                _record("rl_only", "u1", 0.9, 1), _record("rl_only", "u2", 0.9, 0)]
+    by = speedups(summarize(records), "lfd_rl")
+    assert by[1.0].convergence_mean == pytest.approx((1 / 3, 1 / 3)) and by[1.0].ratio == 1.0
+    assert by[0.9].ratio == 1.0
 
 
 @pytest.mark.parametrize("activity, users, shown", [

@@ -160,12 +160,21 @@ def _number_parser(min: float | None, max: float | None, above: float | None):
     return parse
 
 
+def _distinct(values):
+    """A repeated option's values, refused if one is given twice (it would be run, and counted, twice)."""
+    for i, value in enumerate(values or ()):
+        if value in values[:i]:
+            raise typer.BadParameter(f"{value:g} given twice")
+    return values
+
+
 def number_option(default, *names: str, min: float | None = None, max: float | None = None,
                   above: float | None = None, help: str):
-    """A float option (or a repeated one): finite, within ``[min, max]`` and more than ``above``
-    (a compliance of 0 is no user), checked as it is parsed. ``min`` and ``max`` are given to typer
-    too, for the range its help shows; typer does not check a value a parser reads."""
-    return typer.Option(default, *names, min=min, max=max, parser=_number_parser(min, max, above), help=help)
+    """A float option (or a repeated one, each value once): finite, within ``[min, max]`` and more
+    than ``above`` (a compliance of 0 is no user), checked as it is parsed. ``min`` and ``max`` are
+    given to typer too, for the range its help shows; typer does not check a value a parser reads."""
+    return typer.Option(default, *names, min=min, max=max, parser=_number_parser(min, max, above), help=help,
+                        callback=_distinct if isinstance(default, list) else None)
 
 
 DEFAULT_DB = "behaviors.db"

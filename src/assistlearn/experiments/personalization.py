@@ -69,6 +69,8 @@ class PersonalizationConfig:
             raise ValueError(f"n_runs must be >= 1, got {self.n_runs}")
         if self.n_episodes < self.criterion.window:
             raise ValueError(f"n_episodes must be >= {self.criterion.window} (one convergence window), got {self.n_episodes}")
+        if len(set(self.compliances)) != len(self.compliances):
+            raise ValueError(f"each compliance once, got {self.compliances}")
         for c in self.compliances:
             if not 0 < c <= 1:
                 raise ValueError(f"compliance must be in (0, 1], got {c}")

@@ -106,8 +106,9 @@ class Speedup:
 
     compliance: float
     ratio: float | None
-    """The slow method's mean convergence episode over the fast one's, counted as at least one episode
-    (converging at episode 0 still took the first episode: the README's headline is read this way);
+    """The slow method's mean convergence episode over the fast one's, each counted as at least one
+    episode (converging at episode 0 still took the first episode: the README's headline is read this
+    way; two methods both within it are equally fast, 1x, whichever was nearer 0);
     ``None`` when there is none to tell: both converged at episode 0 for every user (0 over 1), or
     neither converged for every user (two lower bounds)."""
     lower_bound: bool
@@ -149,7 +150,7 @@ def speedups(summary: Sequence[SummaryRow], fast: str, slow: str = "rl_only") ->
             continue
         told = (row.convergence_mean > 0 or other.convergence_mean > 0) and (row.all_converged or other.all_converged)
         out[row.compliance] = Speedup(
-            row.compliance, other.convergence_mean / max(row.convergence_mean, 1.0) if told else None,
+            row.compliance, max(other.convergence_mean, 1.0) / max(row.convergence_mean, 1.0) if told else None,
             not other.all_converged,
             not row.all_converged, (row.converged_users, other.converged_users), row.users,
             (row.convergence_mean, other.convergence_mean),
