@@ -19,6 +19,9 @@ from assistlearn.experiments.compare_report import (
     render_compare_html,
     summarize_kinds,
 )
+from assistlearn.experiments.convergence import ConvergenceCriterion
+
+WINDOW = ConvergenceCriterion().window
 
 
 def record(learner, user, kind, greedy, *, compliance=1.0, conv=None, optimum=1.0, bad=(0.0, 0.0), phases=None,
@@ -57,7 +60,7 @@ def by(summaries, learner, kind, compliance=1.0):
 
 
 def test_summaries_per_learner_compliance_and_kind(records):
-    summaries = summarize_kinds(records)
+    summaries = summarize_kinds(records, WINDOW)
     assert [(s.compliance, s.kind, s.learner) for s in summaries] == [
         (1.0, "global", "paper"), (1.0, "global", "shared"), (1.0, "drifting", "paper"), (1.0, NO_KIND, "paper"),
         (0.9, "<odd>", "paper"),
@@ -76,7 +79,7 @@ def test_summaries_per_learner_compliance_and_kind(records):
 
 
 def test_drifting_users_are_judged_against_the_phase_in_effect(records):
-    d = by(summarize_kinds(records), "paper", "drifting")
+    d = by(summarize_kinds(records, WINDOW), "paper", "drifting")
     assert d.greedy_return == pytest.approx({10: 0.85, 30: 1.0, 150: 0.675})
     assert d.optimal_at == {10: 1.0, 30: 1.0, 150: 0.5}
     assert d.within_01 == {10: 1, 30: 2, 150: 1}  # 0.45 is near the new optimum, 0.9 is not
@@ -88,19 +91,32 @@ def test_drifting_users_are_judged_against_the_phase_in_effect(records):
     assert d.recovery_max == 100
 
 
+def test_a_change_too_late_to_measure_is_not_counted_as_never_recovered(records):
+    # Changes at episodes 31 and 33 of 40: phases of 2 and 7 episodes, shorter than one window.
+    late = (phase(0, 1.0, 5), phase(31, 0.5, None), phase(33, 0.8, None))
+    short = record("paper", "drifting-03", "drifting", {10: 0.9, 30: 1.0}, conv=5, phases=late, n_episodes=40)
+    d = by(summarize_kinds([short], WINDOW), "paper", "drifting")
+    assert (d.phases, d.recovered_phases, d.unmeasured_phases, d.recovery_mean) == (0, 0, 2, None)
+    (row,) = compare_table_rows([d], 1.0)
+    assert row[-1] == "n/a" and "n/a: each change came less than one convergence window" in COMPARE_LEGEND
+    # With one change measurable (at 100 of 200) beside them, only it is counted.
+    both = by(summarize_kinds([short, records[5]], WINDOW), "paper", "drifting")
+    assert (both.phases, both.recovered_phases, both.unmeasured_phases) == (1, 0, 2)
+
+
 def test_episodes_missing_for_some_users_are_left_out_and_the_record_serializes(records):
-    n = by(summarize_kinds(records), "paper", NO_KIND)
+    n = by(summarize_kinds(records, WINDOW), "paper", NO_KIND)
     assert n.users == 1 and n.kind == NO_KIND
-    both = summarize_kinds([records[0], replace(records[1], greedy_return_at={10: 0.0, 30: 0.0})])
+    both = summarize_kinds([records[0], replace(records[1], greedy_return_at={10: 0.0, 30: 0.0})], WINDOW)
     assert set(both[0].greedy_return) == {10, 30}
     d = both[0].to_dict()
     assert set(d) >= set(KindSummary.__dataclass_fields__) and d["greedy_return"][10] == 0.25
     json.dumps(d)
-    assert summarize_kinds([]) == []
+    assert summarize_kinds([], WINDOW) == []
 
 
 def test_terminal_table(records):
-    summaries = summarize_kinds(records)
+    summaries = summarize_kinds(records, WINDOW)
     header = compare_table_header(summaries, 1.0)
     assert header == ("kind", "learner", "conv", "G10", "G30", "G100", "G150", "opt", "ok30", "bad", "all", "recov")
     rows = compare_table_rows(summaries, 1.0)
@@ -115,7 +131,7 @@ def test_terminal_table(records):
 
 
 def test_figure_and_page(records, tmp_path):
-    summaries = summarize_kinds(records)
+    summaries = summarize_kinds(records, WINDOW)
     figure = plot_compare(summaries, tmp_path / "fig" / "compare.png")
     assert figure.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
     page = render_compare_html(summaries, figure, tmp_path / "compare.html", {"users": "5 <of 6>", "seed": 0})

@@ -110,7 +110,7 @@ def run_compare(activity: Activity, proposer: BehaviorProposer, method: str, con
     learners = {name: learner_config(name) for name in config.all_learners}
     results = run_learners(activity, {method: proposer}, learners, config.personalization(), None, progress)
     records = [r for result in results.values() for r in result.records]
-    return CompareResult(records, summarize_kinds(records), {**config.to_dict(), "method": method,
+    return CompareResult(records, summarize_kinds(records, config.criterion.window), {**config.to_dict(), "method": method,
                                                               "proposer": proposer.name})
 
 

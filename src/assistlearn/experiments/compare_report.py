@@ -55,7 +55,8 @@ COMPARE_LEGEND = (
     "ok<n>: users whose greedy return after n episodes is within 0.1 of their optimum; "
     "bad: undesirable user states until converged (mean per user); all: the same over the whole run; "
     "recov: episodes to recover after a change of a drifting user ('>=': some never did, counted as "
-    "the phase's length), recovered/changes."
+    "the phase's length), recovered/changes (n/a: each change came less than one convergence window before "
+    "the next or the run's end, too late to measure)."
 )
 """What the short column headers of :func:`compare_table_header` mean."""
 
@@ -85,9 +86,12 @@ class KindSummary:
     recovery_max: int | None
     recovered_phases: int
     phases: int
-    """Changes (phases after the first) of the kind's users."""
+    """Changes (phases after the first) of the kind's users whose recovery can be measured."""
     optimal_at: dict[int, float] = field(default_factory=dict)
     """Episodes learned -> mean optimum in effect then (differs from ``optimal_return`` for drifting users)."""
+    unmeasured_phases: int = 0
+    """Changes whose phase is shorter than one convergence window (the next change, or the run's end,
+    comes too soon): no recovery can be told, so they are left out of the recovery figures."""
 
     def to_dict(self) -> dict[str, Any]:
         return asdict(self)
@@ -115,8 +119,9 @@ def _changes(record: PersonalizationRecord) -> list[tuple[int | None, int]]:
     return [(p.recovery_episodes, end - p.from_episode) for p, end in zip(phases, ends)][1:]
 
 
-def summarize_kinds(records: list[PersonalizationRecord]) -> list[KindSummary]:
-    """One :class:`KindSummary` per (learner, compliance, kind) of ``records`` (module docstring).
+def summarize_kinds(records: list[PersonalizationRecord], window: int) -> list[KindSummary]:
+    """One :class:`KindSummary` per (learner, compliance, kind) of ``records`` (module docstring);
+    ``window`` is the convergence criterion's, the shortest phase whose recovery can be told.
 
     Ordered by compliance (highest first), then kinds and learners as they first
     appear in ``records`` (users without a kind last).
@@ -133,16 +138,17 @@ def summarize_kinds(records: list[PersonalizationRecord]) -> list[KindSummary]:
             for learner in learners:
                 group = [r for r in records if r.learner == learner and float(r.compliance) == c and kind_of(r) == kind]
                 if group:
-                    out.append(_summary(learner, c, kind, group))
+                    out.append(_summary(learner, c, kind, group, window))
     return out
 
 
-def _summary(learner: str, compliance: float, kind: str, group: list[PersonalizationRecord]) -> KindSummary:
+def _summary(learner: str, compliance: float, kind: str, group: list[PersonalizationRecord], window: int) -> KindSummary:
     greedy = [{e: float(v) for e, v in r.greedy_return_at.items()} for r in group]
     episodes = sorted(set.intersection(*(set(g) for g in greedy)))
     optimum = {e: [_optimum_at(r, e) for r in group] for e in episodes}
     conv = [r.convergence_episode if r.converged else r.n_episodes for r in group]
-    changes = [c for r in group for c in _changes(r)]
+    every = [c for r in group for c in _changes(r)]
+    changes = [(rec, length) for rec, length in every if length >= window]
     recovery = [length if rec is None else rec for rec, length in changes]
     return KindSummary(
         learner=learner,
@@ -161,6 +167,7 @@ def _summary(learner: str, compliance: float, kind: str, group: list[Personaliza
         recovered_phases=sum(rec is not None for rec, _ in changes),
         phases=len(changes),
         optimal_at={e: float(np.mean(o)) for e, o in optimum.items()},
+        unmeasured_phases=len(every) - len(changes),
     )
 
 
@@ -257,7 +264,7 @@ def compare_table_rows(summaries: list[KindSummary], compliance: float) -> list[
         greedy = tuple(_number(s.greedy_return[e]) if e in s.greedy_return else "-" for e in episodes)
         within = () if ok is None else (f"{s.within_01[ok]}/{s.users}" if ok in s.within_01 else "-",)
         if s.phases == 0:
-            recov = "-"
+            recov = "n/a" if s.unmeasured_phases else "-"
         else:
             recov = ("" if s.recovered_phases == s.phases else ">=") + f"{s.recovery_mean:.0f} {s.recovered_phases}/{s.phases}"
         rows.append((s.kind, s.learner, conv, *greedy, f"{s.optimal_return:.2f}", *within,
