@@ -184,6 +184,19 @@ def test_the_example_activities_load_and_the_optimal_policy_finishes_them(path):
     assert solution.expected_return == pytest.approx(1.0)
 
 
+def test_the_format_page_example_loads_as_it_says(tmp_path):
+    # docs/activities.md: a rule for the focused states, then one for every state left.
+    import re
+
+    page = (Path(__file__).parents[1] / "docs" / "activities.md").read_text(encoding="utf-8")
+    path = tmp_path / "shoes.yaml"
+    path.write_text(re.search(r"```yaml\n(.*?)```", page, re.S).group(1), encoding="utf-8")
+    act = load_activity(path)
+    assert (act.n_steps, act.n_behaviors, act.n_states, act.n_actions, len(act.demonstrations)) == (2, 3, 50, 27, 1)
+    assert [act.appropriate_behavior("tie", f) for f in ("focused", "distracted", "apathetic")] == \
+        ["instruct", "reengage", "reengage"]
+
+
 # -- bad activity files ---------------------------------------------------------------
 
 
@@ -236,6 +249,11 @@ BAD_FILES = {
     "no steps": (_set([], "steps"), "steps", "non-empty"),
     "duplicate demonstration number": (_set(1, "demonstrations", 1, "number"), "demonstrations.1.number", "duplicate"),
     "a state no rule covers": (lambda d: d["assistance"].pop(0), "assistance", "invite/distracted"),
+    # the first rule that matches decides: a rule for every state first leaves the others unused
+    "a rule after a rule for every state": (lambda d: d["assistance"].insert(0, {"when": {}, "behavior": "remind"}),
+                                            "assistance.1.when", "never applies"),
+    "a rule repeated": (lambda d: d["assistance"].insert(1, copy.deepcopy(d["assistance"][0])), "assistance.1.when",
+                        "never applies"),
     "a behavior id that is a rule's keyword": (_set("step", "behaviors", 2, "id"), "behaviors.2.id", "reserved"),
     "a step id that is a rule's keyword": (_set("any", "steps", 4, "id"), "steps.4.id", "reserved"),
 }  # fmt: skip

@@ -73,13 +73,20 @@ def load_activity(name_or_path: str | Path = "tea-making") -> Activity:
         return values
 
     rules = []
+    decided: set[tuple[str, FunctioningState]] = set()
     for i, r in enumerate(data["assistance"]):
         when = r["when"]
         rule_steps = names(when.get("step", ANY), step_ids, f"assistance.{i}.when.step")
         fnc = names(when.get("functioning", ANY), list(FunctioningState.names()), f"assistance.{i}.when.functioning")
         if r["behavior"] != STEP_BEHAVIOR and r["behavior"] not in behavior_ids:
             raise fail(f"unknown behavior {r['behavior']!r}", f"assistance.{i}.behavior")
-        rules.append(Rule(rule_steps, tuple(FunctioningState(f) for f in fnc), r["behavior"]))
+        rule = Rule(rule_steps, tuple(FunctioningState(f) for f in fnc), r["behavior"])
+        pairs = {(k, f) for k in (rule.steps or step_ids) for f in (rule.functioning or tuple(FunctioningState))}
+        if pairs <= decided:  # the first rule that matches a state decides it
+            raise fail("this rule never applies: every state it names is decided by a rule before it "
+                       "(a rule for every state, when: {}, goes last)", f"assistance.{i}.when")
+        decided |= pairs
+        rules.append(rule)
 
     start = data["start"]
     if start["step"] not in step_ids:
