@@ -285,6 +285,16 @@ def test_cv_with_rare_behaviors_is_graceful(tea):
         cross_validate_policy(CARTPolicy(), X, y, classes=tea.behavior_ids)
 
 
+def test_cv_of_an_activity_with_one_behavior_warns_of_nothing(tea):
+    # scikit-learn warns of a 1 x 1 confusion matrix even when it is given every label: that is no news.
+    X, _ = synthetic_study(tea, n_demonstrators=3)
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        report = cross_validate_policy(CARTPolicy.for_activity(tea), X, np.full(len(X), "prompt"), n_splits=3)
+        assert report.accuracy == 1.0 and report.confusion.tolist() == [[len(X)]]
+        assert report.per_behavior["prompt"].tpr == 1.0
+
+
 def test_generalization_accuracy_is_a_fraction(tea, fitted):
     g = generalization_accuracy(fitted, tea)
     assert 0.0 <= g <= 1.0

@@ -130,7 +130,10 @@ class CVReport:
     @property
     def confusion(self) -> np.ndarray:
         """Counts, rows demonstrated behavior, columns predicted behavior, in ``labels`` order."""
-        return confusion_matrix(self.y_true, self.y_pred, labels=list(self.labels))
+        with warnings.catch_warnings():
+            # scikit-learn warns of any 1 x 1 matrix, even when it is told every label: an activity of one behavior
+            warnings.filterwarnings("ignore", "A single label was found", UserWarning)
+            return confusion_matrix(self.y_true, self.y_pred, labels=list(self.labels))
 
     @property
     def per_behavior(self) -> dict[str, BehaviorRates]:
