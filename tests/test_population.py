@@ -227,6 +227,32 @@ def test_users_generate_writes_n_files_the_same_for_the_same_seed(tmp_path):
     assert [f.read_bytes() for f in files] == [f.read_bytes() for f in sorted((tmp_path / "b").iterdir())]
 
 
+def test_users_generate_again_keeps_a_profile_edited_by_hand(tmp_path):
+    command = ("users", "generate", "--kind", "global", "--n", 3, "--seed", 5, "--out", tmp_path)
+    assert_ok(run(*command))
+    before = {f.name: f.read_bytes() for f in tmp_path.iterdir()}
+    assert_ok(run(*command))  # the same command again: the same files, nothing refused
+    assert {f.name: f.read_bytes() for f in tmp_path.iterdir()} == before
+    edited = tmp_path / "global-02.yaml"
+    edited.write_text(edited.read_text(encoding="utf-8").replace("compliance: 1.0", "compliance: 0.8"), encoding="utf-8")
+    (tmp_path / "global-01.yaml").unlink()
+    assert_user_error(run(*command), edited, "--out")
+    assert "compliance: 0.8" in edited.read_text(encoding="utf-8")  # kept
+    assert not (tmp_path / "global-01.yaml").exists()  # refused before anything was written
+
+
+def test_a_profile_drawn_for_an_activity_file_names_the_file_not_its_folders(tmp_path):
+    from assistlearn.activities import activity_path
+
+    activity = tmp_path / "private" / "mine.yaml"
+    activity.parent.mkdir()
+    activity.write_text(activity_path("tea-making").read_text(encoding="utf-8").replace("name: tea-making",
+                                                                                       "name: my tea"), encoding="utf-8")
+    assert_ok(run("users", "generate", "--kind", "global", "--n", 1, "--out", tmp_path / "u", "--activity", activity))
+    text = (tmp_path / "u" / "global-01.yaml").read_text(encoding="utf-8")
+    assert "--activity mine.yaml" in text and "private" not in text
+
+
 def test_users_generate_help_and_an_unknown_kind(tmp_path):
     result = run("users", "generate", "--help")
     assert_ok(result)

@@ -251,7 +251,7 @@ def generate_profiles(activity: Activity, kind: str, n: int, seed: int) -> list[
             "name": name,
             "kind": kind,
             "description": f"User {i} drawn by assistlearn users generate --kind {kind} --seed {seed} "
-                           f"--activity {activity.name}",
+                           f"--activity {_activity_option(activity)}",
             **structure,
             "compliance": 1.0,
             **common,
@@ -275,8 +275,26 @@ PROFILE_BYTES = 4096
 """Disk one profile file takes (a block; the files are 1-2 KB)."""
 
 
+def _activity_option(activity: Activity) -> str:
+    """How ``--activity`` names ``activity`` in a description: a bundled one by its name, a file by the
+    file's name (not its folders, which may hold a home folder's name)."""
+    from ..activities import activity_path, bundled_activities
+
+    if activity.name in bundled_activities() and Path(activity.source) == activity_path(activity.name):
+        return activity.name
+    return Path(activity.source).name
+
+
 def write_population(out: str | Path, activity: Activity, kind: str, n: int, seed: int) -> list[Path]:
-    """Write :func:`generate_profiles`'s users to ``out/<name>.yaml``; return the paths."""
+    """Write :func:`generate_profiles`'s users to ``out/<name>.yaml``; return the paths.
+
+    A file of that name already there is replaced only if it holds the profile drawn now (the same
+    command run again); one that differs (edited by hand) is refused before anything is written.
+    """
     check_disk(n * PROFILE_BYTES, out, f"{n} profiles need about {{need}}", "use a smaller --n")
-    profiles = generate_profiles(activity, kind, n, seed)
-    return [write_private(Path(out) / f"{profile['name']}.yaml", profile_yaml(profile)) for profile in profiles]
+    texts = {Path(out) / f"{p['name']}.yaml": profile_yaml(p) for p in generate_profiles(activity, kind, n, seed)}
+    for path, text in texts.items():
+        if path.is_file() and path.read_text(encoding="utf-8", errors="replace") != text:
+            raise UsageError(f"{path}: already there and not the profile drawn now (edited?): it is kept; "
+                             "remove it, or give another --out")
+    return [write_private(path, text) for path, text in texts.items()]
