@@ -172,8 +172,10 @@ def number_option(default, *names: str, min: float | None = None, max: float | N
                   above: float | None = None, help: str):
     """A float option (or a repeated one, each value once): finite, within ``[min, max]`` and more
     than ``above`` (a compliance of 0 is no user), checked as it is parsed. ``min`` and ``max`` are
-    given to typer too, for the range its help shows; typer does not check a value a parser reads."""
-    return typer.Option(default, *names, min=min, max=max, parser=_number_parser(min, max, above), help=help,
+    given to typer too, for the range its help shows (typer does not check a value a parser reads),
+    unless there is an ``above``, which typer cannot show: such a range belongs in ``help``."""
+    shown = {"min": min, "max": max} if above is None else {}
+    return typer.Option(default, *names, **shown, parser=_number_parser(min, max, above), help=help,
                         callback=_distinct if isinstance(default, list) else None)
 
 

@@ -28,7 +28,7 @@ HELP = (
 def compare_learners(
     population: Optional[str] = typer.Option(None, help="Users: a folder of profiles, or comma-separated bundled names, files and folders; default: the bundled population (10 users of each kind)."),
     learners: str = typer.Option("paper,shared,pooled", help="Comma-separated learners to compare, of: " + LEARNER_HELP + ". The limit always runs beside them."),
-    compliance: list[float] = number_option([1.0, 0.9], "--compliance", above=0.0, max=1.0, help="A user compliance to run; repeat the option for several."),
+    compliance: list[float] = number_option([1.0, 0.9], "--compliance", above=0.0, max=1.0, help="A user compliance in (0, 1] to run; repeat the option for several."),
     episodes: int = typer.Option(200, min=20, help="Episodes per run."),
     runs: int = typer.Option(5, min=1, help="Runs per learner, user and compliance."),
     seed: int = seed_option("Root seed (the same runs' seeds for every learner)."),

@@ -53,7 +53,7 @@ def study(
 @user_errors
 def personalize(
     users: Optional[str] = typer.Option(None, help="Users: comma-separated bundled user names, profile files and folders of profiles; default: the paper's six, user1..user6."),
-    compliance: list[float] = number_option([1.0, 0.9], "--compliance", above=0.0, max=1.0, help="A user compliance to run; repeat the option for several."),
+    compliance: list[float] = number_option([1.0, 0.9], "--compliance", above=0.0, max=1.0, help="A user compliance in (0, 1] to run; repeat the option for several."),
     learner: Optional[str] = typer.Option(None, callback=one_of("learner", lambda: learners(limit=True)), help="The learner: " + LEARNER_HELP + "; or limit, told the user's preference structure (see compare-learners)."),
     proposer: str = typer.Option("oracle", help=PROPOSER_HELP),
     episodes: int = typer.Option(500, min=20, help="Episodes per run."),
@@ -108,7 +108,7 @@ def personalize(
 @user_errors
 def optimum(
     user: str = typer.Option("user1", help="Bundled user name or profile YAML file."),
-    compliance: Optional[float] = number_option(None, above=0.0, max=1.0, help="Override the profile's (base) compliance."),
+    compliance: Optional[float] = number_option(None, above=0.0, max=1.0, help="Override the profile's (base) compliance, in (0, 1]."),
     activity: str = typer.Option("tea-making", help="Bundled activity name or activity YAML file."),
     all_phases: bool = typer.Option(False, "--all-phases", help="A drifting user: the optimal behaviors of every phase, not only the first."),
     format: str = format_option(),
