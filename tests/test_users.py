@@ -295,6 +295,8 @@ def test_the_base_profile_loads(tmp_path):
     "changes, field",
     [
         ({"overrides": [{"when": {"step": "nope"}, "preferred": {"speech": "other"}}]}, "overrides.0.when.step"),
+        ({"overrides": [{"when": {"step": ["stir", "nope"]}, "preferred": {"speech": "other"}}]},
+         "overrides.0.when.step.1"),  # which of the list, as an activity's rules say
         ({"declines": {"nope": 0.5}}, "declines.nope"),
         ({"declines": {"stir": 0.5}}, "declines.stir"),  # not an optional step
     ],

@@ -81,10 +81,10 @@ class UserModel:
             profile = profile.with_compliance(compliance)
         file = profile.source
         for i, o in enumerate(profile.overrides):
-            for s in o.steps:
+            for j, s in enumerate(o.steps):
                 if s not in activity.step_ids:
-                    where = o.origin or f"overrides.{i}"
-                    raise ProfileError(f"unknown step {s!r} for activity {activity.name!r}", file=file, field=f"{where}.when.step")
+                    where = f"{o.origin or f'overrides.{i}'}.when.step" + (f".{j}" if len(o.steps) > 1 else "")
+                    raise ProfileError(f"unknown step {s!r} for activity {activity.name!r}", file=file, field=where)
         for s in profile.declines:
             if s not in activity.step_ids:
                 raise ProfileError(f"unknown step {s!r} for activity {activity.name!r}", file=file, field=f"declines.{s}")
