@@ -305,6 +305,17 @@ def test_sim_robot_holds_for_speech_and_shows_captions(tmp_path):
     assert robot.frames[0].caption == "Would you like some sugar?" and robot.frames[-1].caption == ""
 
 
+def test_sim_robot_leaves_out_a_character_its_font_lacks_without_a_warning(tmp_path):
+    import warnings
+
+    robot = SimRobot(tmp_path / "shoes.gif", linger=0.0, words_per_minute=240)
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")  # matplotlib warned of the emoji on every frame, 130 columns each
+        robot.say("Put on your shoes \U0001f45f")
+        robot.close()
+    assert robot.frames[0].caption == "Put on your shoes \U0001f45f"
+
+
 def test_rosbag_reads_back_with_the_same_points_and_utterances(tmp_path):
     t0 = 1_700_000_000 * 10**9
     robot = make_robot("rosbag", path=tmp_path / "bag", start_time_ns=t0)

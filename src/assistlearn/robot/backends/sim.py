@@ -28,6 +28,7 @@ caption under the views.
 from __future__ import annotations
 
 import textwrap
+import warnings
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -247,7 +248,9 @@ class _Canvas:
             self.moving += [a for pair in zip(self.arms[view], self.hands[view]) for a in pair]
         for artist in self.moving:
             artist.set_animated(True)
-        self.figure.canvas.draw()
+        with warnings.catch_warnings():
+            warnings.filterwarnings("ignore", "Glyph .* missing from", UserWarning)  # an emoji in a step's words
+            self.figure.canvas.draw()
         self.background = self.figure.canvas.copy_from_bbox(self.figure.bbox)
         self.palette = _palette()
 
@@ -281,8 +284,12 @@ class _Canvas:
         self.clock.set_text(f"t = {time:.2f} s")
         canvas = self.figure.canvas
         canvas.restore_region(self.background)
-        for artist in self.moving:
-            self.figure.draw_artist(artist)
+        with warnings.catch_warnings():
+            # A character the font lacks (an emoji in an utterance) is left out of the frame, not warned of
+            # every frame in 130 columns.
+            warnings.filterwarnings("ignore", "Glyph .* missing from", UserWarning)
+            for artist in self.moving:
+                self.figure.draw_artist(artist)
         drawn = {view: self._drawn(view) for view in VIEWS}
         rgba = Image.frombuffer("RGBA", (r.WIDTH, r.HEIGHT), canvas.buffer_rgba(), "raw", "RGBA", 0, 1)
         image = rgba.convert("RGB").quantize(palette=self.palette, dither=Image.Dither.NONE)
