@@ -43,6 +43,24 @@ def test_text_fits_the_width_and_keeps_ids_whole() -> None:
     assert "pour the boiling water" in " ".join(" ".join(line.split()) for line in lines)
 
 
+def test_wide_characters_are_counted_by_the_cells_they_take() -> None:
+    # An emoji and CJK characters take two terminal cells each: counted as one, the columns after
+    # them slid out of line and a row passed the width.
+    from rich.cells import cell_len
+
+    columns = (Column("id", "id", left=True), Column("n", "n"), Column("text", "text", left=True, cut=True),
+               Column("more", "more", left=True, wrap=True))
+    rows = (("tea ☕-a", 7, "お茶を入れる " * 8, "お茶を入れましょう " * 6), ("plain-b", 22, "short", "short"))
+    text = Table("wide", columns, rows).to_text(60)
+    lines = text.splitlines()
+    assert max(map(cell_len, lines)) <= 60, text
+    # the second column ends in the same cell on every row
+    ends = {cell_len(line[: line.index(str(n)) + len(str(n))]) for line, n in ((lines[2], 7), (lines[-1], 22))}
+    assert len(ends) == 1, text
+    assert "…" in lines[2]  # the cut column is cut, the wrapped one all there
+    assert "".join("".join(line.split()) for line in lines[2:-1]).count("お茶を入れましょう") == 6
+
+
 def test_json_and_csv_hold_the_raw_values() -> None:
     data = _table().to_dict()
     assert data["rows"][0] == {"id": LONG_ID, "n": 1.25, "text": _table().rows[0][2]}

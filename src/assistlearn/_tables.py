@@ -17,6 +17,8 @@ import textwrap
 from dataclasses import dataclass
 from typing import Any, Sequence
 
+from rich.cells import cell_len, chop_cells, set_cell_size
+
 from ._text import printable
 
 MISSING = "-"
@@ -62,6 +64,33 @@ def _raw(value: Any) -> Any:
     return value.value if isinstance(value, Shown) else value
 
 
+def pad(text: str, width: int, left: bool = True) -> str:
+    """``text`` in ``width`` terminal cells, to the left or right (an emoji or a CJK character takes
+    two cells: counting characters misaligned the columns and overran 80)."""
+    space = " " * max(0, width - cell_len(text))
+    return text + space if left else space + text
+
+
+def cut(text: str, width: int) -> str:
+    """``text`` in at most ``width`` cells, ending in an ellipsis if it was longer."""
+    return text if cell_len(text) <= width else set_cell_size(text, width - 1) + "…"
+
+
+def wrap(text: str, width: int) -> list[str]:
+    """``text``'s words in lines of at most ``width`` cells (a longer word broken across lines)."""
+    lines: list[str] = []
+    line = ""
+    for word in text.split():
+        for piece in chop_cells(word, width) if cell_len(word) > width else [word]:
+            if line and cell_len(line) + 1 + cell_len(piece) <= width:
+                line += " " + piece
+            else:
+                if line:
+                    lines.append(line)
+                line = piece
+    return [*lines, line] if line else lines
+
+
 @dataclass(frozen=True)
 class Table:
     """One question answered: a title, columns, rows of raw values and an optional note."""
@@ -98,21 +127,20 @@ class Table:
         """The title, aligned columns within ``width`` (two spaces apart, one if that is too wide;
         narrowing only ``cut`` and ``wrap`` columns), the legend."""
         cells = self.texts()
-        widths = [max([len(c.header), *(len(r[i]) for r in cells)]) for i, c in enumerate(self.columns)]
+        widths = [max([cell_len(c.header), *(cell_len(r[i]) for r in cells)]) for i, c in enumerate(self.columns)]
         gap = 2 if sum(widths) + 2 * (len(widths) - 1) <= width or any(c.cut or c.wrap for c in self.columns) else 1
         over = sum(widths) + gap * (len(widths) - 1) - width
         for i, c in enumerate(self.columns):
             if over > 0 and (c.cut or c.wrap):
-                shrink = max(0, min(over, widths[i] - max(len(c.header), 16)))
+                shrink = max(0, min(over, widths[i] - max(cell_len(c.header), 16)))
                 widths[i] -= shrink
                 over -= shrink
         lines = [self.title]
         for row in ([c.header for c in self.columns], *cells):
-            parts = [textwrap.wrap(v, w) or [""] if c.wrap else [v if len(v) <= w else v[: w - 1] + "…"]
+            parts = [wrap(v, w) or [""] if c.wrap else [cut(v, w)]
                      for c, w, v in zip(self.columns, widths, row)]
             for k in range(max(map(len, parts))):
-                out = [(p[k] if k < len(p) else "").ljust(w) if c.left else (p[k] if k < len(p) else "").rjust(w)
-                       for c, w, p in zip(self.columns, widths, parts)]
+                out = [pad(p[k] if k < len(p) else "", w, c.left) for c, w, p in zip(self.columns, widths, parts)]
                 lines.append((" " * gap).join(out).rstrip())
         legend = self.legend()
         if legend:

@@ -39,8 +39,10 @@ from matplotlib.backends.backend_agg import FigureCanvasAgg
 from matplotlib.figure import Figure
 from matplotlib.lines import Line2D
 from matplotlib.patches import Patch
+from rich.cells import cell_len
 
 from .._files import save_figure, write_private
+from .._tables import pad
 from .records import PersonalizationRecord
 
 NO_KIND = "none"
@@ -280,9 +282,8 @@ def compare_table_text(summaries: list[KindSummary], compliance: float) -> str:
 def text_table(header: tuple[str, ...], rows: list[tuple[str, ...]], left: int = 2) -> str:
     """``header`` and ``rows`` in aligned columns, the first ``left`` to the left and the others to the right."""
     table = [header, *rows]
-    widths = [max(len(row[i]) for row in table) for i in range(len(header))]
-    lines = [" ".join(cell.ljust(w) if i < left else cell.rjust(w) for i, (cell, w) in enumerate(zip(row, widths)))
-             for row in table]
+    widths = [max(cell_len(row[i]) for row in table) for i in range(len(header))]
+    lines = [" ".join(pad(cell, w, i < left) for i, (cell, w) in enumerate(zip(row, widths))) for row in table]
     return "\n".join(line.rstrip() for line in lines)
 
 
