@@ -15,7 +15,7 @@ from assistlearn.demonstrations.study import StudyConfig, simulate_study
 from assistlearn.labeling import import_labeled
 from assistlearn.lfd import CARTPolicy, state_features
 from assistlearn.repository import Repository
-from assistlearn.robot.assist import Workspace
+from assistlearn.robot.workspace import Workspace
 
 SHOES = """\
 name: shoes

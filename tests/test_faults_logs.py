@@ -17,7 +17,7 @@ from pathlib import Path
 import pytest
 
 from assistlearn.activities import load_activity
-from assistlearn.robot.assist import Workspace
+from assistlearn.robot.workspace import Workspace
 from assistlearn.robot.session_log import SessionLog, TornLogWarning, read_log
 from assistlearn.web.residents import session_logs
 from cli_support import assert_ok, run

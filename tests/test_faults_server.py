@@ -23,7 +23,7 @@ from assistlearn.activities import load_activity
 from assistlearn.repository import Repository, load_policy
 from assistlearn.repository.problems import refused_for_good, server_name
 from assistlearn.repository.turns import stored_turns
-from assistlearn.robot.assist import Workspace
+from assistlearn.robot.workspace import Workspace
 from assistlearn.robot.session_log import read_log
 from cli_support import assert_ok, assert_user_error, run
 from pg_support import PASSWORD, _free_port

@@ -21,7 +21,7 @@ import pytest
 from assistlearn.activities import load_activity
 from assistlearn.repository import Repository, load_policy
 from assistlearn.repository.turns import stored_turns, turn_robots
-from assistlearn.robot.assist import Workspace
+from assistlearn.robot.workspace import Workspace
 from assistlearn.robot.session_log import read_log
 
 SESSIONS = 20

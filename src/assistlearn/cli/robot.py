@@ -105,7 +105,7 @@ def assist(
     """Run one assistance session; the user's policy keeps learning across sessions."""
     from .._files import create_unique, file_stem
     from ..activities import load_activity
-    from ..robot.assist import Workspace
+    from ..robot.workspace import Workspace
     from ..robot.session_log import LOG_SUFFIX
     from ..users import load_profile
 

@@ -15,7 +15,7 @@ from .._files import SAFE_NAME, create_unique, file_stem
 from ..agents.learners import DEFAULT_LEARNER, LEARNER_NAMES, learner_config
 from ..errors import UsageError
 from ..repository.site import Account, check_name, record_change
-from ..robot.assist import Workspace
+from ..robot.workspace import Workspace
 from ..robot.backends import BACKENDS, make_robot, output_options
 from ..robot.session_log import LOG_SUFFIX, OLD_LOG_SUFFIX
 from ..states import ActivityState, FunctioningState

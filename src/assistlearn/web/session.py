@@ -27,7 +27,8 @@ from pathlib import Path
 from typing import Any, Callable
 
 from ..activities import Activity
-from ..robot.assist import TypedUser, Workspace, run_session
+from ..robot.assist import TypedUser, run_session
+from ..robot.workspace import Workspace
 from ..robot.display import Choice
 from ..states import ActivityState, FunctioningState
 from ..users import UserModel

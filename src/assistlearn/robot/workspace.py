@@ -1,0 +1,149 @@
+"""The assistance folder of ``assist`` (and of the web app's live sessions): the behavior
+repository with the users' policies, a CART per activity, the locks of its sessions.
+
+The folder holds ``behaviors.db`` and ``cart-<activity>.skops``; on first use of the
+folder, or of an activity its repository has no demonstration of, the simulated study
+of the activity fills the repository, and the CART is trained on it. A ``--db``
+repository of the user's is only filled when it is empty.
+"""
+
+from __future__ import annotations
+
+import os
+from contextlib import nullcontext
+from dataclasses import dataclass, field
+from pathlib import Path
+
+from .._files import exclusive_lock, file_stem, private_folder
+from ..activities import Activity
+from ..agents.base import TabularAgent
+from ..agents.candidates import CandidateSpec, available_actions
+from ..agents.learners import DEFAULT_LEARNER, LearnerConfig, learner_config, learner_name, make_agent
+from ..agents.stored import load_stored_agent
+from ..errors import DemonstrationError, UsageError
+from ..lfd import CARTPolicy, state_features
+from ..lfd.proposer import CARTProposer
+from ..repository import PolicyInfo, Repository
+from ..repository.queries import MAX_NAME
+
+
+@dataclass
+class Workspace:
+    """The assistance folder: the repository (with the users' policies) and the tree."""
+
+    folder: Path
+    activity: Activity
+    learner: LearnerConfig = field(default_factory=lambda: learner_config(DEFAULT_LEARNER))
+    """The learner of a user's new policy (a stored policy keeps its own): the pooled learner by
+    default, which meets far fewer undesirable user states than the paper's (docs/personalization.md)."""
+    notes: list[str] = field(default_factory=list)
+    db: str | None = None
+    """The repository, a file or a database URL (``assist --db``); ``None``: ``behaviors.db`` in the folder,
+    built from the simulated study on first use."""
+    robot_id: str | None = None
+    """The robot running the sessions (``assist --robot-id``), named by each stored turn and by the policy.
+    With one, several robots may assist one user at once (each turn is a locked read-modify-write of
+    the policy, :func:`~assistlearn.repository.turns.record_turn`); without, a second session of a
+    user in the same folder is refused."""
+
+    def __post_init__(self) -> None:
+        if self.robot_id is not None and not (isinstance(self.robot_id, str) and 1 <= len(self.robot_id) <= MAX_NAME):
+            raise UsageError(f"a robot id is a name of 1 to {MAX_NAME} characters, got {self.robot_id!r}")
+
+    @property
+    def repository(self) -> Path:
+        return self.folder / "behaviors.db"
+
+    @property
+    def ready(self) -> bool:
+        """Whether the repository and the CART are there (else :meth:`prepare` builds them first)."""
+        return (self.db is not None or self.repository.exists()) and self.cart_file.exists()
+
+    def prepare(self, seed: int = 0) -> tuple[Repository, CARTPolicy]:
+        """Open the repository and the CART, building both on first use (and saying so)."""
+        private_folder(self.folder)  # the repository, residents' policies and session logs
+        # One process at a time builds (the others wait, then find it built): a repository
+        # replaced under a session that has it open would lose that session's turns.
+        with exclusive_lock(self.folder / ".locks" / "prepare.lock", "the working folder is being prepared", wait=True):
+            for stale in self.folder.glob("behaviors.db.building*"):  # from a killed first run
+                stale.unlink(missing_ok=True)
+            if self.db is None and not self.repository.exists():
+                self._build_repository(seed)
+            return self._open(seed)
+
+    def _build_repository(self, seed: int) -> None:
+        building = self.folder / f"behaviors.db.building-{os.getpid()}"
+        try:
+            with Repository(building) as repo:
+                self._add_simulated_study(repo, seed)
+            os.replace(building, self.repository)
+        finally:
+            building.unlink(missing_ok=True)
+        self.notes.append(f"built the default behavior repository from the simulated study: {self.repository}")
+
+    def _open(self, seed: int) -> tuple[Repository, CARTPolicy]:
+        repo = Repository(self.repository, create=False) if self.db is None else Repository(self.db)
+        name = self.activity.name
+        if repo.count(activity=name, usable=True) == 0:
+            # A new database given by --db, or the folder's own repository built for another activity:
+            # filled with this activity's simulated study, as a new folder is. A database of the user's
+            # with demonstrations of other activities only is theirs: nothing is added to it.
+            if self.db is not None and repo.count() > 0:
+                raise DemonstrationError(f"no usable demonstration of {name!r} to show or learn from (`assistlearn "
+                                         f"repo import FILE --db` adds demonstrations)", file=repo.location)
+            empty = repo.count() == 0
+            self._add_simulated_study(repo, seed)
+            self.notes.append(f"{'filled the empty repository' if empty else 'added to the repository'} "
+                              f"{repo.location} the simulated study of {name!r}")
+        cart_path = self.cart_file
+        cart = CARTPolicy.load(cart_path) if cart_path.exists() else None
+        if cart is not None and cart.mismatch(self.activity) is not None:  # the activity's steps changed since
+            self.notes.append(f"the CART {cart_path} was learned for another version of {name!r}: learned again")
+            cart = None
+        if cart is None:
+            X, y = state_features(self.activity, repo.demonstrations(activity=name, usable=True))
+            cart = CARTPolicy.for_activity(self.activity, random_state=seed).fit(X, y)
+            cart.save(cart_path)
+            repo.add_model("cart", "cart", str(cart_path))
+            self.notes.append(f"trained the CART on the repository: {cart_path}")
+        return repo, cart
+
+    def _add_simulated_study(self, repo: Repository, seed: int) -> None:
+        from ..demonstrations.study import StudyConfig, simulate_study
+        from ..labeling import import_labeled
+
+        import_labeled(repo, simulate_study(self.activity, StudyConfig(seed=seed)), activity=self.activity,
+                       source="simulated study")
+
+    @property
+    def cart_file(self) -> Path:
+        """This activity's CART in the folder: ``cart-<activity>.skops`` (a folder may serve several
+        activities), or the ``cart.skops`` of a folder made before, if it was learned for this activity."""
+        own = self.folder / f"cart-{file_stem(self.activity.name)}.skops"
+        legacy = self.folder / "cart.skops"
+        if not own.exists() and legacy.exists() and CARTPolicy.load(legacy).mismatch(self.activity) is None:
+            return legacy
+        return own
+
+    def session_lock(self, user: str):
+        """The lock of ``user``'s sessions of this activity, held for a whole session: a second
+        session at the same time is refused (:class:`~assistlearn.errors.InUseError`), so the
+        stored policy counts every completed turn of both (never last writer wins)."""
+        if self.robot_id is not None:
+            return nullcontext()  # robots at once: the policy's row lock keeps every turn
+        name = f"{file_stem(user)}.{file_stem(self.activity.name)}.lock"
+        return exclusive_lock(self.folder / ".locks" / name,
+                              f"a session of {user} for {self.activity.name} is running in {self.folder}")
+
+    def agent(self, user: str, repo: Repository, cart: CARTPolicy, seed: int) -> tuple[TabularAgent, PolicyInfo | None]:
+        """The user's stored policy for this activity and what is known of it, or a new one (and ``None``)."""
+        stored = load_stored_agent(repo, user, self.activity.name)
+        if stored is not None:
+            agent, info = stored
+            if agent.config != self.learner:
+                self.notes.append(f"{user}'s stored policy keeps its own learner ({learner_name(agent.config)})")
+            return stored
+        available = available_actions(self.activity, repo.labeled_behaviors(activity=self.activity.name))
+        self.notes.append(f"started a new policy for {user} (learner {learner_name(self.learner)})")
+        spec = CandidateSpec.from_proposer(self.activity, CARTProposer(cart), available)
+        return make_agent(spec, self.learner, seed=seed), None
