@@ -246,7 +246,7 @@ def test_cli_reads_json_by_extension_or_format(tmp_path):
         (["--body-id", "9"], "skel.json: no body 9 in the recording"),
         (["--body-id", "one"], "an Azure Kinect body_id is a whole number, got 'one'"),
         (["--format", "openni"], "unknown skeleton format 'openni'"),
-        (["--out", "{path}"], "would overwrite the skeleton file"),
+        (["--out", "{path}"], "would overwrite the input"),
     ],
 )
 def test_cli_errors_are_one_line_without_traceback(tmp_path, args, expected):

@@ -141,6 +141,28 @@ def test_a_session_with_recorded_audio(tea, tmp_path) -> None:
     assert "kettle" in demo.text.lower() and demo.utterances[0].audio.endswith("audio.wav")
 
 
+def test_a_session_with_two_recordings_of_its_speech_is_refused(tea, tmp_path) -> None:
+    # Exactly one of audio.wav, transcript.txt, transcript.json: the others were dropped in silence.
+    folder = make_session(tmp_path / "s1")  # transcript.txt
+    (folder / "transcript.json").write_text('[{"start": 0.2, "end": 1.8, "text": "Fill the kettle."}]')
+    with pytest.raises(DemonstrationError, match="found transcript.txt and transcript.json"):
+        read_session(folder, tea)
+    (folder / "transcript.json").unlink()
+    subprocess.run(["espeak-ng", "-w", str(folder / "audio.wav"), "Fill the kettle."], check=True)
+    with pytest.raises(DemonstrationError, match="found transcript.txt and audio.wav") as info:
+        read_session(folder, tea)
+    assert info.value.file == str(folder)
+
+
+def test_a_silent_recording_is_a_session_without_speech_not_a_refused_batch(tea, tmp_path) -> None:
+    from audio_support import write_wav
+
+    folder = make_session(tmp_path / "s1", text=None)
+    write_wav(folder / "audio.wav", np.zeros(16000 * 2), 16000)
+    demo = read_session(folder, tea)
+    assert not demo.usable and demo.unusable_reason == "no speech recorded"
+
+
 def test_teach_accepts_redoes_and_skips(tea, tmp_path) -> None:
     import io
 

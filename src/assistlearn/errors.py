@@ -78,6 +78,10 @@ class AudioError(AssistlearnError):
     """An audio recording or its transcript cannot be read, or holds no speech."""
 
 
+class NoSpeechError(AudioError):
+    """A readable recording in which no speech was found (a session keeps it as unusable)."""
+
+
 class SkeletonError(AssistlearnError):
     """A skeleton track (CSV, Azure Kinect JSON or a ROS4HRI bag) is malformed.
 

@@ -148,6 +148,25 @@ def repo_list(
     print_tables(demonstration_tables(demos, by_behavior=format == "table"), format)
 
 
+def _output(out: Path | None, file: Path, suffix: str, *inputs: Path | None) -> Path:
+    """Where an ingest command writes: ``out``, else ``file`` with ``suffix``. Refused before any work
+    if it is one of the command's ``inputs`` (the recording, a transcript: written over, it would be
+    lost) or a folder."""
+    said = f"--out {out}"
+    if out is None:
+        named = file if file.name not in ("", ".", "..") else file.resolve()
+        if not named.name:
+            raise UsageError(f"{file}: give --out (there is no file name to write beside)")
+        out = named.with_name(named.name + suffix) if named.is_dir() else named.with_suffix(suffix)
+        said = f"the output {out} (FILE with {suffix}, as no --out was given)"
+    for given in (file, *inputs):
+        if given is not None and out.resolve() == given.resolve():
+            raise UsageError(f"{said} would overwrite the input {given}: give another --out")
+    if out.is_dir():
+        raise UsageError(f"--out {out} is a folder: give a file")
+    return out
+
+
 @ingest_app.command("skeleton")
 @user_errors
 def ingest_skeleton_cmd(
@@ -168,14 +187,8 @@ def ingest_skeleton_cmd(
     from ..ingest.skeleton import ingest_skeleton, write_joint_track_json
     from ..labeling import movement_activity
 
-    if out is not None:
-        target = out
-    elif file.is_dir():  # a bag folder: its name may hold dots (with_suffix would cut them)
-        target = file.with_name(file.name + ".json")
-    else:
-        target = file.with_suffix(".json") if file.suffix.lower() != ".json" else file.with_suffix(".joints.json")
-    if target.resolve() == file.resolve():
-        raise UsageError(f"--out {target} would overwrite the skeleton file")
+    # A bag folder's name may hold dots (with_suffix would cut them): _output puts .json after it.
+    target = _output(out, file, ".json" if file.suffix.lower() != ".json" or file.is_dir() else ".joints.json")
     result = ingest_skeleton(file, mirror=mirror, max_gap=max_gap, max_lost_fraction=max_lost, format=format,
                              body_id=body_id)
     write_joint_track_json(result, target)
@@ -203,19 +216,21 @@ def ingest_audio_cmd(
     from ..activities import load_activity
     from ..activities.lexicon import DEFAULT_LEXICON
     from ..errors import AudioError
-    from ..ingest.audio import ingest_audio
-    from ..ingest.recognize import make_recognizer, read_transcript
+    from ..ingest.audio import ingest_audio, read_wav
+    from ..ingest.recognize import check_within, make_recognizer, read_transcript
     from ..labeling import label_utterances, write_utterances
 
     act = load_activity(activity)
-    if transcript is not None:
+    target = _output(out, file, ".json", transcript)
+    if transcript is not None:  # the recording is read all the same: it must be there, and the transcript its own
         heard = read_transcript(transcript)
+        check_within(heard, read_wav(file).duration, transcript=transcript, recording=file)
     else:
         heard = ingest_audio(file, activity=act, recognizer=make_recognizer(recognizer, act), min_silence=min_silence)
     if not heard:
-        raise AudioError("no utterance was recognized", file=file)
+        raise AudioError("no utterance was recognized" if transcript is None else "the transcript holds no utterance",
+                         file=file if transcript is None else transcript)
     records = label_utterances(heard, DEFAULT_LEXICON.for_activity(act))
-    target = out or file.with_suffix(".json")
     write_utterances(records, target)
     for r in records:
         console.print(f"{r.start:7.2f}-{r.end:7.2f}  {r.speech_label.value:<10}  {r.text}", highlight=False)
@@ -239,7 +254,7 @@ def ingest_video_cmd(
     from .._tables import Column, Table
     from ..ingest.video import video_to_skeleton_csv
 
-    target = out or file.with_suffix(".csv")
+    target = _output(out, file, ".csv")
     poses = video_to_skeleton_csv(file, target, mirrored=mirrored, min_visibility=min_visibility,
                                   keep_estimated=keep_estimated)
     report = poses.report()

@@ -24,7 +24,7 @@ import numpy as np
 from .._files import read_bytes
 from ..activities.lexicon import DEFAULT_LEXICON, SpeechLexicon
 from ..demonstrations.record import Utterance
-from ..errors import AudioError
+from ..errors import AudioError, NoSpeechError
 from .recognize import PocketSphinxRecognizer, Recognizer
 from .segment import longest_voiced, segment_speech, voiced_frames
 
@@ -190,7 +190,7 @@ def ingest_audio(
         voiced=voiced,
     )  # fmt: skip
     if not segments:
-        raise AudioError(f"no speech found (longest voiced stretch {longest_voiced(voiced):.1f} s)", file=path)
+        raise NoSpeechError(f"no speech found (longest voiced stretch {longest_voiced(voiced):.1f} s)", file=path)
     if recognizer is None:
         lexicon = DEFAULT_LEXICON if lexicon is None else lexicon
         recognizer = PocketSphinxRecognizer(activity, lexicon if activity is None else lexicon.for_activity(activity))

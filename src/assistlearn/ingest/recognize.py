@@ -258,6 +258,15 @@ def read_transcript(path: str | Path) -> list[Utterance]:
     return out
 
 
+def check_within(utterances: list[Utterance], duration: float, *, transcript: str | Path, recording: str | Path) -> None:
+    """Refuse a transcript of another recording: an utterance that ends after ``recording`` does
+    (``duration`` seconds; a tenth of a second is allowed for rounding)."""
+    for i, u in enumerate(utterances):
+        if u.end > duration + 0.1:
+            raise AudioError(f"utterance {i + 1} ends at {u.end:g} s, after {recording} ends ({duration:.2f} s): "
+                             "a transcript of another recording?", file=transcript)
+
+
 def _json_transcript(path: Path, content: str) -> list[Utterance]:
     try:
         data = parse_json(content)

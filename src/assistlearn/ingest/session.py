@@ -28,7 +28,7 @@ from .._files import SAFE_NAME, load_yaml
 from ..activities import Activity
 from ..demonstrations.jsonl import check_activity
 from ..demonstrations.record import Demonstration
-from ..errors import DemonstrationError
+from ..errors import DemonstrationError, NoSpeechError
 from ..states import ActivityState, FunctioningState
 from .audio import ingest_audio
 from .recognize import Recognizer, read_transcript
@@ -139,14 +139,20 @@ def read_session(
         behavior = sc["behavior"]
         number = _number(activity, behavior, sc["step"], scenario_file)
 
-    transcript = next((_own_file(folder, folder / t) for t in TRANSCRIPTS if (folder / t).exists()), None)
-    wavs = [_own_file(folder, w) for w in sorted(folder.glob("*.wav"))]
-    if transcript is not None:
-        utterances = tuple(read_transcript(transcript))
-    elif wavs:
-        utterances = tuple(ingest_audio(wavs[0], activity=activity, recognizer=recognizer, min_silence=min_silence))
-    else:
+    speech = [_own_file(folder, folder / t) for t in TRANSCRIPTS if (folder / t).exists()]
+    speech += [_own_file(folder, w) for w in sorted(folder.glob("*.wav"))]
+    if len(speech) > 1:  # which one was the session's? Neither is dropped in silence.
+        raise DemonstrationError(f"a session holds one recording or transcript of its speech, found "
+                                 f"{' and '.join(p.name for p in speech)}", file=folder)
+    if not speech:
         utterances = ()
+    elif speech[0].suffix.lower() == ".wav":
+        try:
+            utterances = tuple(ingest_audio(speech[0], activity=activity, recognizer=recognizer, min_silence=min_silence))
+        except NoSpeechError:  # a silent recording is a session without speech, as an empty transcript is
+            utterances = ()
+    else:
+        utterances = tuple(read_transcript(speech[0]))
 
     skeletons = [folder / name for name in SKELETONS if (folder / name).exists() or (folder / name).is_symlink()]
     if len(skeletons) != 1:

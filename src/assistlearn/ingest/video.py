@@ -136,8 +136,10 @@ def _cv2() -> Any:
 
 def _video_file(video_path: str | Path) -> Path:
     path = Path(video_path)
-    if not path.is_file():
+    if not path.exists():
         raise VideoError("no such file", file=path)
+    if not path.is_file():
+        raise VideoError("not a video file (a folder or a device)", file=path)
     return path
 
 
