@@ -201,6 +201,24 @@ def test_movement_activity_known_answers() -> None:
             movement_activity(bad)
 
 
+def test_one_movement_recorded_at_any_rate_has_one_activity_and_one_label() -> None:
+    # A forearm swing, 0.8 rad at 0.5 Hz for 4 s, sampled at 15, 30 and 60 Hz: per frame, the 60 Hz
+    # track moved a quarter of the 15 Hz one and was labeled low where the other was high.
+    def swing(rate: float, amplitude: float = 0.8) -> np.ndarray:
+        t = np.arange(0, 4, 1 / rate)
+        joints = np.zeros((len(t), 6))
+        joints[:, 3] = amplitude * np.sin(2 * np.pi * 0.5 * t)
+        return joints
+
+    at = {rate: movement_activity(swing(rate), rate) for rate in (15.0, 30.0, 60.0)}
+    assert at[30.0] == pytest.approx(movement_activity(swing(30.0)))  # 30 Hz: as the paper computes it
+    assert at[15.0] == pytest.approx(at[30.0], rel=0.02) and at[60.0] == pytest.approx(at[30.0], rel=0.02)
+    cuts = MovementThresholds(movement_activity(swing(30.0, 0.2)), movement_activity(swing(30.0, 0.5)))
+    assert {label_movement(movement_activity(swing(r), r), cuts) for r in (15.0, 30.0, 60.0)} == {MovementLabel.HIGH}
+    assert {label_movement(movement_activity(swing(r, 0.35), r), cuts) for r in (15.0, 30.0, 60.0)} == \
+        {MovementLabel.MEDIUM}
+
+
 _tracks = hnp.arrays(np.float64, st.tuples(st.integers(2, 40), st.just(6)), elements=st.floats(-3, 3))
 
 

@@ -193,7 +193,8 @@ def ingest_skeleton_cmd(
                              body_id=body_id)
     write_joint_track_json(result, target)
     status = "usable" if result.usable else f"unusable: {result.unusable_reason}"
-    activity = f"{movement_activity(result.joints):.4f} rad/frame" if len(result.joints) >= 2 else "none (one frame)"
+    activity = (f"{movement_activity(result.joints, result.rate_hz):.4f} rad/frame at 30 Hz" if len(result.joints) >= 2
+                else "none (one frame)")
     # Two lines: at 80 columns one line would break inside the path it ends with.
     console.print(f"{plural(len(result.joints), 'frame')} at {result.rate_hz:g} Hz, {result.filled_frames} filled, "
                   f"movement activity {activity}")

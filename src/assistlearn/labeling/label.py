@@ -67,7 +67,7 @@ def label_demonstrations(
     if activity is not None:
         lexicon = lexicon.for_activity(activity)
     with np.errstate(over="ignore", invalid="ignore"):  # angles of 1e300 move by inf: told below
-        values = [movement_activity(d.joints) if len(d.joints) >= 2 else None for d in demos]
+        values = [movement_activity(d.joints, d.rate_hz) if len(d.joints) >= 2 else None for d in demos]
     for d, v in zip(demos, values):
         if v is not None and not math.isfinite(v):
             raise DemonstrationError("its joint angles change between frames by more than a number can hold",

@@ -8,7 +8,11 @@ theta^t_{a,p}|``; Eq. 5 averages them, "the average change in all arm angles
     l_ma = 1 / ((T - 1) J)  sum_{t=1}^{T-1} sum_{j=1}^{J} |theta_j^t - theta_j^{t-1}|
 
 over ``J = 6`` arm joints (both arms' shoulder, elbow pitch, elbow yaw) and ``T``
-frames, in radians per frame. Eq. 5's ``J`` ("the sum of all arm joints") is read
+frames, in radians per frame of the paper's 30 Hz Kinect: a track recorded at another
+rate is scaled by ``rate / 30``, so that one movement at one speed has one activity
+whatever the recorder's rate (per frame, a 60 Hz track of a swing read half as active
+as the same swing at 30 Hz). At 30 Hz, the rate of the simulated study and of the
+paper, nothing changes. Eq. 5's ``J`` ("the sum of all arm joints") is read
 as the count of joint-frame changes, so that the value is a mean and does not
 grow with the length of a demonstration. It is linear in the motion: scaling a
 track's motion by ``k`` scales its activity by ``k``.
@@ -30,6 +34,7 @@ from typing import Any
 
 import numpy as np
 
+from ..demonstrations.record import FRAME_RATE_HZ
 from ..states import MovementLabel
 
 TERTILES = (1 / 3, 2 / 3)
@@ -42,18 +47,21 @@ def _is_finite_number(v: Any) -> bool:
     return isinstance(v, (int, float, np.floating, np.integer)) and not isinstance(v, bool) and math.isfinite(v)
 
 
-def movement_activity(joints: Any) -> float:
-    """Mean absolute frame-to-frame change of all arm joint angles (Eqs 4-5).
+def movement_activity(joints: Any, rate_hz: float = FRAME_RATE_HZ) -> float:
+    """Mean absolute frame-to-frame change of all arm joint angles (Eqs 4-5), at 30 Hz.
 
     Parameters
     ----------
     joints
         Array-like of shape ``(n_frames, n_joints)`` in radians; ``n_frames >= 2``.
+    rate_hz
+        The track's frame rate (a demonstration's ``rate_hz``).
 
     Returns
     -------
     float
-        Radians per frame (multiply by the frame rate for radians per second).
+        Radians per frame of 30 Hz (:data:`~assistlearn.demonstrations.record.FRAME_RATE_HZ`;
+        multiply by 30 for radians per second).
 
     Raises
     ------
@@ -65,7 +73,7 @@ def movement_activity(joints: Any) -> float:
         raise ValueError(f"expected joint angles of shape (n_frames >= 2, n_joints), got {a.shape}")
     if not np.isfinite(a).all():
         raise ValueError("joint angles must be finite")
-    return float(np.abs(np.diff(a, axis=0)).mean())
+    return float(np.abs(np.diff(a, axis=0)).mean() * (rate_hz / FRAME_RATE_HZ))
 
 
 @dataclass(frozen=True)

@@ -123,7 +123,7 @@ def _pick(candidates: list[Demonstration], rule: str, rng: np.random.Generator |
           previous: str | None) -> Demonstration:
     """One of ``candidates`` (sorted by id, not empty) by ``rule`` (module docstring)."""
     if rule == "typical":
-        activity = np.array([movement_activity(d.joints) if len(d.joints) > 1 else 0.0 for d in candidates])
+        activity = np.array([movement_activity(d.joints, d.rate_hz) if len(d.joints) > 1 else 0.0 for d in candidates])
         distance = np.abs(activity - np.median(activity))
         return candidates[min(range(len(candidates)), key=lambda i: (distance[i], candidates[i].id))]
     fresh = [d for d in candidates if d.id != previous] or candidates
