@@ -7,6 +7,7 @@ import os
 import subprocess
 import sys
 
+import numpy as np
 import pytest
 from rich.text import Text
 from typer.main import get_command
@@ -81,7 +82,10 @@ def test_plural() -> None:
 
 def test_ingest_audio_with_a_transcript_says_1_utterance(tmp_path) -> None:
     wav, transcript = tmp_path / "talk.wav", tmp_path / "talk.txt"
-    wav.write_bytes(b"")  # not read: the transcript stands in for recognition
+    # The transcript stands in for recognition; the recording is read for its length (3 s).
+    from audio_support import write_wav
+
+    write_wav(wav, np.zeros(3 * 16000), 16000)
     transcript.write_text("0.5 2.0 Please pour the water into the cup.\n", encoding="utf-8")
     result = run("ingest", "audio", wav, "--transcript", transcript)
     assert_ok(result)
