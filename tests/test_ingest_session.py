@@ -133,6 +133,25 @@ def test_cli_imports_labeled_sessions_in_one_transaction(tmp_path) -> None:
     assert db.read_bytes() == before
 
 
+def test_what_reading_the_track_warns_of_is_said_by_ingest_session(tmp_path) -> None:
+    # The tracker switched to someone a metre to the side at frame 20: `ingest skeleton` warns of it,
+    # and so does `ingest session` now (it kept it to itself).
+    import csv
+
+    from session_support import skeleton_frames
+
+    folder = make_session(tmp_path / "s1")
+    with (folder / "skeleton.csv").open("w", newline="") as fh:
+        w = csv.writer(fh)
+        w.writerow(["frame", "joint", "x", "y", "z"])
+        for f, joints in enumerate(skeleton_frames(45)):
+            for name, (x, y, z) in joints.items():
+                w.writerow([f, name, x + (1.0 if f >= 20 else 0.0), y, z])
+    result = RUNNER.invoke(app, ["ingest", "session", str(folder), "--db", str(tmp_path / "b.db")])
+    assert result.exit_code == 0, result.output
+    assert f"warning: {folder / 'skeleton.csv'}: the shoulders jump" in " ".join(result.stderr.split())
+
+
 def test_a_session_with_recorded_audio(tea, tmp_path) -> None:
     folder = make_session(tmp_path / "s1", text=None)
     subprocess.run(["espeak-ng", "-v", "en-us", "-w", str(folder / "audio.wav"), "Now turn the kettle on."], check=True)

@@ -289,7 +289,8 @@ def ingest_session_cmd(
             said = transcripts_by_label(repo.demonstrations(activity=act.name))
     except RepositoryError:  # none yet (or unreadable: said below, before anything is written)
         said = None
-    demos = read_sessions(folder, act, make_recognizer(recognizer, act, transcripts=said))
+    demos = read_sessions(folder, act, make_recognizer(recognizer, act, transcripts=said),
+                          warn=lambda message: err.print(f"warning: {message}", highlight=False))
     _refused_before_made(db, demos, str(folder), act)
     with Repository(db) as repo:
         labeled, _ = import_labeled(repo, demos, activity=act, source=str(folder))

@@ -20,9 +20,9 @@ labels them and imports them into the repository in one transaction.
 
 from __future__ import annotations
 
-from pathlib import Path
-
 import re
+from collections.abc import Callable
+from pathlib import Path
 
 from .._files import SAFE_NAME, load_yaml
 from ..activities import Activity
@@ -108,9 +108,11 @@ def _own_skeleton(folder: Path, path: Path) -> Path:
 
 
 def read_session(
-    folder: str | Path, activity: Activity, recognizer: Recognizer | None = None, *, min_silence: float = 1.0
+    folder: str | Path, activity: Activity, recognizer: Recognizer | None = None, *, min_silence: float = 1.0,
+    warn: Callable[[str], None] | None = None,
 ) -> Demonstration:
-    """One session folder to an unlabeled demonstration record.
+    """One session folder to an unlabeled demonstration record; ``warn`` is told what the skeleton
+    track's reading warns of (another person, two bodies, sides swapped), naming the file.
 
     Raises
     ------
@@ -160,7 +162,10 @@ def read_session(
         found = (("both " if len(names) == 2 else "") + " and ".join(names) if names
                  else f"no {', '.join(SKELETONS[:-1])} or {BAG_FOLDER}/")
         raise DemonstrationError(f"a session holds one skeleton track, found {found}", file=folder)
-    track = ingest_skeleton(_own_skeleton(folder, skeletons[0]))
+    skeleton = _own_skeleton(folder, skeletons[0])
+    track = ingest_skeleton(skeleton)
+    for warning in track.warnings if warn is not None else ():
+        warn(f"{skeleton}: {warning}")
     reasons = []
     if not track.usable:
         reasons.append(track.unusable_reason)
@@ -186,10 +191,11 @@ def read_session(
 
 
 def read_sessions(
-    folder: str | Path, activity: Activity, recognizer: Recognizer | None = None, *, min_silence: float = 1.0
+    folder: str | Path, activity: Activity, recognizer: Recognizer | None = None, *, min_silence: float = 1.0,
+    warn: Callable[[str], None] | None = None,
 ) -> list[Demonstration]:
     """Every session under ``folder`` (see :func:`session_folders`); all are read before any is used."""
-    demos = [read_session(f, activity, recognizer, min_silence=min_silence) for f in session_folders(folder)]
+    demos = [read_session(f, activity, recognizer, min_silence=min_silence, warn=warn) for f in session_folders(folder)]
     seen: set[str] = set()
     for d, f in zip(demos, session_folders(folder)):
         if d.id in seen:
