@@ -149,7 +149,7 @@ def test_what_reading_the_track_warns_of_is_said_by_ingest_session(tmp_path) -> 
                 w.writerow([f, name, x + (1.0 if f >= 20 else 0.0), y, z])
     result = RUNNER.invoke(app, ["ingest", "session", str(folder), "--db", str(tmp_path / "b.db")])
     assert result.exit_code == 0, result.output
-    assert f"warning: {folder / 'skeleton.csv'}: the shoulders jump" in " ".join(result.stderr.split())
+    assert f"warning: {folder / 'skeleton.csv'}: the shoulders jump" in result.stderr  # one line: the path whole
 
 
 def test_a_session_with_recorded_audio(tea, tmp_path) -> None:

@@ -290,7 +290,7 @@ def ingest_session_cmd(
     except RepositoryError:  # none yet (or unreadable: said below, before anything is written)
         said = None
     demos = read_sessions(folder, act, make_recognizer(recognizer, act, transcripts=said),
-                          warn=lambda message: err.print(f"warning: {message}", highlight=False))
+                          warn=lambda message: err.print(f"warning: {message}", highlight=False, soft_wrap=True))
     _refused_before_made(db, demos, str(folder), act)
     with Repository(db) as repo:
         labeled, _ = import_labeled(repo, demos, activity=act, source=str(folder))
