@@ -57,7 +57,7 @@ def staged_outputs(out: str | Path, kind: str) -> Iterator[Path]:
                 shutil.rmtree(work, ignore_errors=True)
     except BaseException:
         if made is not None:  # a run that failed leaves no folder it made either
-            remove_empty(out, made)
+            _remove_empty(out, made)
         raise
 
 
@@ -70,7 +70,7 @@ def _outermost_missing(path: Path) -> Path | None:
     return path
 
 
-def remove_empty(path: Path, top: Path) -> None:
+def _remove_empty(path: Path, top: Path) -> None:
     """Remove ``path`` and its parents up to ``top`` while they are empty (another run may have
     put something in one meanwhile: that one and its parents stay)."""
     while True:

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import re
 import textwrap
+from collections.abc import Iterable
 from typing import Any
 
 
@@ -44,3 +45,10 @@ def excerpt(value: Any, width: int = 40) -> str:
     """``repr(value)`` cut to ``width`` characters: a bad value may be anything, of any size."""
     shown = repr(value) if not isinstance(value, str) or len(value) <= width * 4 else repr(value[: width * 4])
     return shown if len(shown) <= width else shown[: width - 3] + "..."
+
+
+def listing(items: Iterable[str], most: int) -> str:
+    """``items`` joined by commas for an error line: the first ``most``, then how many more."""
+    items = list(items)
+    more = f", ... ({len(items) - most} more)" if len(items) > most else ""
+    return ", ".join(items[:most]) + more

@@ -72,6 +72,7 @@ from pathlib import Path
 
 import numpy as np
 
+from .._text import listing
 from ..demonstrations.record import FRAME_RATE_HZ
 from ..errors import SkeletonError
 from .tfbag import TF_TOPICS, TfRecord, read_tf
@@ -108,11 +109,6 @@ def _templates(frame_names: Mapping[str, str] | None) -> dict[str, str]:
     return names
 
 
-def _listing(names: list[str]) -> str:
-    more = f", ... ({len(names) - _SHOWN} more)" if len(names) > _SHOWN else ""
-    return ", ".join(map(repr, names[:_SHOWN])) + more
-
-
 def _missing_frames_error(path: Path, tf: TfRecord, names: dict[str, str], body: str) -> SkeletonError:
     """The needed frames of ``body`` absent from the bag, with the body's other frames as hints."""
     needed = [names[j].format(id=body) for j in USED_JOINTS]
@@ -125,7 +121,7 @@ def _missing_frames_error(path: Path, tf: TfRecord, names: dict[str, str], body:
     hints = [f"{f!r} (did you mean {close[0]!r}?)" for f in others
              if (close := difflib.get_close_matches(f, missing, n=1, cutoff=0.75))]
     if hints or others:
-        message += f"; the body's other frames: {', '.join(hints[:_SHOWN]) if hints else _listing(others)}"
+        message += f"; the body's other frames: {', '.join(hints[:_SHOWN]) if hints else listing(map(repr, others), _SHOWN)}"
     return SkeletonError(message, file=path, field=TF_TOPICS[0])
 
 
@@ -136,7 +132,7 @@ def _bodies(path: Path, tf: TfRecord, names: dict[str, str], body_id: str | None
     found = sorted(m.group(1) for frame in tf.moving if (m := pattern.fullmatch(frame)))
     if not found:
         raise SkeletonError(f"no body frame ({names['body'].format(id='<id>')}) on {TF_TOPICS[0]}; the frames "
-                            f"there: {_listing(sorted(tf.moving)) or 'none'}", file=path, field=TF_TOPICS[0])
+                            f"there: {listing(map(repr, sorted(tf.moving)), _SHOWN) or 'none'}", file=path, field=TF_TOPICS[0])
     known = tf.frames()
     bodies = [b for b in found if any(names[j].format(id=b) in known for j in USED_JOINTS)]
     if body_id in found and body_id not in bodies:

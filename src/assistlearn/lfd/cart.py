@@ -32,6 +32,7 @@ from sklearn.utils.multiclass import check_classification_targets
 from sklearn.utils.validation import check_is_fitted, validate_data
 
 from .._files import check_archive_expansion, open_private, read_bytes
+from .._text import listing
 from ..errors import ModelFileError
 from ..states import ActivityState, FunctioningState
 from .features import FEATURES
@@ -287,18 +288,12 @@ class CARTPolicy(ClassifierMixin, BaseEstimator):
         predicts behaviors the activity lacks); ``None`` if it can."""
         check_is_fitted(self)
         if tuple(self.step_names_) != tuple(activity.step_ids):
-            return (f"learned for the steps {_listed(self.step_names_)}; activity {activity.name!r} has the steps "
-                    f"{_listed(activity.step_ids)}")
+            return (f"learned for the steps ({listing(self.step_names_, 4)}); activity {activity.name!r} has the "
+                    f"steps ({listing(activity.step_ids, 4)})")
         unknown = [str(c) for c in self.classes_ if str(c) not in activity.behavior_ids]
         if unknown:
-            return f"predicts behaviors that activity {activity.name!r} does not have: {_listed(unknown)}"
+            return f"predicts behaviors that activity {activity.name!r} does not have: ({listing(unknown, 4)})"
         return None
-
-    def check_activity(self, activity: Activity, file: str | Path) -> None:
-        """Raise :class:`~assistlearn.errors.ModelFileError` naming ``file`` if the tree does not fit ``activity``."""
-        reason = self.mismatch(activity)
-        if reason is not None:
-            raise ModelFileError(f"{reason} (`assistlearn study --activity` learns a CART for an activity)", file=file)
 
     # -- helpers -------------------------------------------------------------
     def _validated(self, X) -> np.ndarray:
@@ -313,12 +308,6 @@ class CARTPolicy(ClassifierMixin, BaseEstimator):
         sizes = (len(self.step_names_), len(FunctioningState), len(ActivityState))
         blocks = [np.eye(n, dtype=np.float64)[codes[:, j]] for j, n in enumerate(sizes)]
         return np.hstack(blocks)
-
-
-def _listed(names, most: int = 4) -> str:
-    """``names`` in an error line: the first ``most``, then how many more."""
-    shown = ", ".join(str(n) for n in list(names)[:most])
-    return f"({shown}{f', ... {len(names) - most} more' if len(names) > most else ''})"
 
 
 def _as_codes(X: np.ndarray) -> np.ndarray:

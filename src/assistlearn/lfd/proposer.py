@@ -7,6 +7,7 @@ from pathlib import Path
 import numpy as np
 
 from ..activities import Activity
+from ..errors import ModelFileError
 from .cart import CARTPolicy
 from .features import all_states
 
@@ -35,9 +36,10 @@ class CARTProposer:
 
     def rank_behaviors(self, activity: Activity) -> np.ndarray:
         reason = self.policy.mismatch(activity)
+        if reason is not None and self.file is not None:
+            raise ModelFileError(f"{reason} (`assistlearn study --activity` learns a CART for an activity)",
+                                 file=self.file)
         if reason is not None:
-            if self.file is not None:
-                self.policy.check_activity(activity, self.file)
             raise ValueError(f"the CART {reason}")
         proba = self.policy.predict_proba(all_states(activity))  # (S, n_classes)
         classes = [str(c) for c in self.policy.classes_]

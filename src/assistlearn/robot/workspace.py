@@ -57,7 +57,9 @@ class Workspace:
     @property
     def ready(self) -> bool:
         """Whether the repository and the CART are there (else :meth:`prepare` builds them first)."""
-        return (self.db is not None or self.repository.exists()) and self.cart_file.exists()
+        if self.db is None and not self.repository.exists():
+            return False
+        return self.cart_file.exists() or self._stored_cart()[1] is not None
 
     def prepare(self, seed: int = 0) -> tuple[Repository, CARTPolicy]:
         """Open the repository and the CART, building both on first use (and saying so)."""
@@ -88,15 +90,14 @@ class Workspace:
             # A new database given by --db, or the folder's own repository built for another activity:
             # filled with this activity's simulated study, as a new folder is. A database of the user's
             # with demonstrations of other activities only is theirs: nothing is added to it.
-            if self.db is not None and repo.count() > 0:
+            empty = repo.count() == 0
+            if self.db is not None and not empty:
                 raise DemonstrationError(f"no usable demonstration of {name!r} to show or learn from (`assistlearn "
                                          f"repo import FILE --db` adds demonstrations)", file=repo.location)
-            empty = repo.count() == 0
             self._add_simulated_study(repo, seed)
             self.notes.append(f"{'filled the empty repository' if empty else 'added to the repository'} "
                               f"{repo.location} the simulated study of {name!r}")
-        cart_path = self.cart_file
-        cart = CARTPolicy.load(cart_path) if cart_path.exists() else None
+        cart_path, cart = self._stored_cart()
         if cart is not None and cart.mismatch(self.activity) is not None:  # the activity's steps changed since
             self.notes.append(f"the CART {cart_path} was learned for another version of {name!r}: learned again")
             cart = None
@@ -117,13 +118,18 @@ class Workspace:
 
     @property
     def cart_file(self) -> Path:
-        """This activity's CART in the folder: ``cart-<activity>.skops`` (a folder may serve several
-        activities), or the ``cart.skops`` of a folder made before, if it was learned for this activity."""
-        own = self.folder / f"cart-{file_stem(self.activity.name)}.skops"
-        legacy = self.folder / "cart.skops"
-        if not own.exists() and legacy.exists() and CARTPolicy.load(legacy).mismatch(self.activity) is None:
-            return legacy
-        return own
+        """This activity's CART in the folder, ``cart-<activity>.skops``: a folder may serve several activities."""
+        return self.folder / f"cart-{file_stem(self.activity.name)}.skops"
+
+    def _stored_cart(self) -> tuple[Path, CARTPolicy | None]:
+        """Where this activity's CART is, and the tree if there is one: :attr:`cart_file`, or the
+        ``cart.skops`` of a folder made before if it was learned for this activity (each loaded once)."""
+        own, legacy = self.cart_file, self.folder / "cart.skops"
+        if own.exists():
+            return own, CARTPolicy.load(own)
+        if legacy.exists() and (cart := CARTPolicy.load(legacy)).mismatch(self.activity) is None:
+            return legacy, cart
+        return own, None
 
     def session_lock(self, user: str):
         """The lock of ``user``'s sessions of this activity, held for a whole session: a second
