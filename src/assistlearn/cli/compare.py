@@ -35,6 +35,7 @@ def compare_learners(
     proposer: str = typer.Option("oracle", help=PROPOSER_HELP),
     out: Path = typer.Option(Path("out/compare"), help="Folder for compare.json, compare.png and compare.html."),
     activity: str = typer.Option("tea-making", help="Bundled activity name or activity YAML file."),
+    ideal: bool = typer.Option(False, "--ideal", help="Also run the idealised searcher (told the user's preference groups, the change points and which help is the preferred labels'; a yardstick for how fast labels can be found) and print, per kind, its users within 0.1 after 10 and 30 episodes beside the learners'."),
     format: str = format_option(),
 ) -> None:
     from ..activities import load_activity
@@ -47,7 +48,7 @@ def compare_learners(
     config = CompareConfig(
         users=tuple(resolve_users(population)) if population else (),
         learners=tuple(name.strip() for name in learners.split(",")), compliances=tuple(compliance),
-        n_runs=runs, n_episodes=episodes, seed=seed,
+        n_runs=runs, n_episodes=episodes, seed=seed, ideal=ideal,
     )
     act = load_activity(activity)
     method, chosen = proposer_option(proposer)
@@ -64,6 +65,16 @@ def compare_learners(
                     tuple(Column(h, h, left=i < 2) for i, h in enumerate(compare_table_header(result.summaries, c))),
                     tuple(compare_table_rows(result.summaries, c)), note=COMPARE_LEGEND if c == compliances[-1] else "")
               for c in compliances]
+    if ideal:
+        from ..experiments.ideal import IDEAL_LEGEND, ideal_table
+
+        for c in compliances:
+            for e in (10, 30):
+                header, rows = ideal_table(result.ideal, result.summaries, c, e)
+                if rows:
+                    tables.append(Table(f"{c:.0%} compliance: users within 0.1 after {plural(e, 'episode')}",
+                                        tuple(Column(h, h, left=i == 0) for i, h in enumerate(header)), tuple(rows),
+                                        note=IDEAL_LEGEND if (c, e) == (compliances[-1], 30) else ""))
     print_tables(tables, format)
     for name, path in files.items():
         say(format).print(f"{name}: {path}", highlight=False)

@@ -23,8 +23,10 @@ from ..agents.candidates import BehaviorProposer
 from ..agents.learners import LEARNER_NAMES, learner_config
 from ..errors import UsageError
 from ..users import bundled_population
+from .cases import SolvedCase
 from .compare_report import KindSummary, summarize_kinds
 from .convergence import ConvergenceCriterion
+from .ideal import IdealRecord, ideal_search
 from .methods import LIMIT, LIMIT_METHOD
 from .personalization import PersonalizationConfig, run_learners
 from .records import GREEDY_EPISODES, PersonalizationRecord
@@ -45,6 +47,8 @@ class CompareConfig:
     """Root seed; every run's seeds derive from it (the same for every learner)."""
     criterion: ConvergenceCriterion = field(default_factory=ConvergenceCriterion)
     max_episode_steps: int = 10_000
+    ideal: bool = False
+    """Run the idealised searcher beside the learners (:mod:`.ideal`)."""
 
     def __post_init__(self) -> None:
         if not self.learners:
@@ -74,7 +78,7 @@ class CompareConfig:
             "seed": self.seed, "criterion": {"window": self.criterion.window, "z": self.criterion.z,
                                              "floor": self.criterion.floor},
             "max_episode_steps": self.max_episode_steps, "greedy_episodes": list(GREEDY_EPISODES),
-            "gamma_of_the_optimum": p.gamma,
+            "gamma_of_the_optimum": p.gamma, "ideal": self.ideal,
         }
 
 
@@ -85,11 +89,16 @@ class CompareResult:
     records: list[PersonalizationRecord]
     summaries: list[KindSummary]
     config: dict[str, Any]
+    ideal: list[IdealRecord] = field(default_factory=list)
+    """The idealised searcher's records (``ideal``), one per (user, compliance)."""
 
     def to_dict(self) -> dict[str, Any]:
         """As ``compare.json`` holds it."""
-        return {"limit_method": LIMIT_METHOD, "config": self.config,
-                "summaries": [s.to_dict() for s in self.summaries], "records": [r.to_dict() for r in self.records]}
+        out = {"limit_method": LIMIT_METHOD, "config": self.config,
+               "summaries": [s.to_dict() for s in self.summaries], "records": [r.to_dict() for r in self.records]}
+        if self.config.get("ideal"):
+            out["ideal"] = [r.to_dict() for r in self.ideal]
+        return out
 
 
 def total_episodes(config: CompareConfig) -> int:
@@ -108,10 +117,18 @@ def run_compare(activity: Activity, proposer: BehaviorProposer, method: str, con
     """
     config = config or CompareConfig()
     learners = {name: learner_config(name) for name in config.all_learners}
-    results = run_learners(activity, {method: proposer}, learners, config.personalization(), None, progress)
+    ideal: list[IdealRecord] = []
+    episodes = tuple(e for e in GREEDY_EPISODES if e < config.n_episodes)
+
+    def searched(solved: SolvedCase) -> None:
+        ideal.append(ideal_search(solved, config.n_runs, config.seed, episodes, config.max_episode_steps))
+
+    results = run_learners(activity, {method: proposer}, learners, config.personalization(), None, progress,
+                           on_solved=searched if config.ideal else None)
     records = [r for result in results.values() for r in result.records]
+    ideal.sort(key=lambda r: (-r.compliance, r.user))
     return CompareResult(records, summarize_kinds(records, config.criterion.window), {**config.to_dict(), "method": method,
-                                                              "proposer": proposer.name})
+                                                              "proposer": proposer.name}, ideal)
 
 
 def compare_learners(activity: Activity, proposer: BehaviorProposer, method: str, config: CompareConfig,

@@ -51,6 +51,11 @@ NO_KIND = "none"
 WITHIN = 0.1
 """A greedy policy is as good as the optimum when its return is this close to it (``within_01``)."""
 
+
+def within(greedy_return: float, optimum: float) -> bool:
+    """Whether a greedy return is within :data:`WITHIN` of the optimum (as good as it, for ``ok<n>``)."""
+    return abs(greedy_return - optimum) <= WITHIN + 1e-12
+
 COMPARE_LEGEND = (
     "conv: episodes until converged, mean over users ('>=': some never did, counted as the episodes run); "
     "G<n>: mean exact return of the greedy policy after n episodes; opt: mean optimal return; "
@@ -161,7 +166,7 @@ def _summary(learner: str, compliance: float, kind: str, group: list[Personaliza
         convergence_mean=float(np.mean(conv)),
         greedy_return={e: float(np.mean([g[e] for g in greedy])) for e in episodes},
         optimal_return=float(np.mean([r.optimal_return for r in group])),
-        within_01={e: sum(abs(g[e] - o) <= WITHIN + 1e-12 for g, o in zip(greedy, optimum[e])) for e in episodes},
+        within_01={e: sum(within(g[e], o) for g, o in zip(greedy, optimum[e])) for e in episodes},
         undesirable_until_convergence=float(np.mean([r.undesirable_before_convergence for r in group])),
         undesirable_total=float(np.mean([r.undesirable_total for r in group])),
         recovery_mean=float(np.mean(recovery)) if recovery else None,

@@ -148,8 +148,12 @@ def run_learners(
     available: np.ndarray | None = None,
     progress: Callable[[int], None] | None = None,
     optima_cache: dict | None = None,
+    on_solved: Callable[[SolvedCase], None] | None = None,
 ) -> dict[str, PersonalizationResult]:
     """:func:`run_personalization` for each of ``learners`` (name -> config) on the same paired runs.
+
+    ``on_solved`` is called with each case once its tables, optima and preference
+    groups are built (the idealised searcher of ``compare-learners --ideal``).
 
     ``config.learner`` is not used. The users are met a few at a time
     (:func:`~.cases.chunks`): each phase's tables are built once, solved, shared by
@@ -160,7 +164,7 @@ def run_learners(
         for m, p in methods.items()
     }
     mask = np.broadcast_to(next(iter(specs.values())).available, (activity.n_states, activity.n_actions))
-    with_groups = any(isinstance(c, PooledConfig) and "given" in c.levels for c in learners.values())
+    with_groups = on_solved is not None or any(isinstance(c, PooledConfig) and "given" in c.levels for c in learners.values())
     cases = build_cases(activity, [load_profile(u) for u in config.users], config.compliances, config.n_episodes)
     found: dict[str, dict[_Cell, PersonalizationRecord]] = {name: {} for name in learners}
     curves: dict[str, dict[_Cell, Curve]] = {name: {} for name in learners}
@@ -169,6 +173,9 @@ def run_learners(
         solved = [solve_case(case, config.gamma, mask, optima_cache, with_groups, pool) for case in chunk]
         for name, learner in learners.items():
             _train(solved, specs, name, learner, config, progress, found[name], curves[name])
+        if on_solved is not None:
+            for s in solved:
+                on_solved(s)
         pool.release(solved)
     cells = sorted(found[next(iter(learners))], key=lambda c: (list(specs).index(c.method), c.compliance, c.user))
     out = {}
