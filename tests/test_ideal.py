@@ -37,6 +37,7 @@ def test_a_compliant_user_is_found_within_the_first_episodes(tea):
         assert record.optimal_at[10] == pytest.approx(1.0)
         assert record.greedy_return_at[10] == pytest.approx(1.0), name
         assert record.kind == name.split("-0")[0] and record.compliance == 1.0
+        assert 0 < record.undesirable_at[10] == record.undesirable_at[30]  # no lapse once found
 
 
 def test_a_half_matching_label_does_not_mislead_it(tea, tmp_path):
@@ -88,8 +89,9 @@ def test_table_counts_users_within_the_tolerance(tea):
     from assistlearn.experiments.compare_report import KindSummary
     from assistlearn.experiments.ideal import IdealRecord
 
-    records = [IdealRecord("a", "global", 0.9, {10: 0.40}, {10: 0.47}), IdealRecord("b", "global", 0.9, {10: 0.2}, {10: 0.47}),
-               IdealRecord("c", None, 0.9, {10: 0.47}, {10: 0.47}), IdealRecord("d", "global", 1.0, {10: 1.0}, {10: 1.0})]
+    records = [IdealRecord(user, kind, c, {10: g}, {10: o}, {10: 0.0}) for user, kind, c, g, o in (
+        ("a", "global", 0.9, 0.40, 0.47), ("b", "global", 0.9, 0.2, 0.47), ("c", None, 0.9, 0.47, 0.47),
+        ("d", "global", 1.0, 1.0, 1.0))]
     summary = KindSummary("pooled", 0.9, "global", 2, 2, 1.0, {10: 0.3}, 0.47, {10: 1}, 0.0, 0.0, None, None, 0, 0)
     header, rows = ideal_table(records, [summary], 0.9, 10)
     assert header == ("kind", "ideal", "pooled")

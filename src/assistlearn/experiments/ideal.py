@@ -43,11 +43,13 @@ class IdealRecord:
     compliance: float
     greedy_return_at: dict[int, float]
     optimal_at: dict[int, float]
+    undesirable_at: dict[int, float]
+    """Undesirable user states (turns of negative reward) met in the first ``n`` episodes."""
 
     def to_dict(self) -> dict:
         return {"user": self.user, "kind": self.kind, "compliance": self.compliance,
-                "greedy_return_at": {str(e): v for e, v in self.greedy_return_at.items()},
-                "optimal_at": {str(e): v for e, v in self.optimal_at.items()}}
+                **{name: {str(e): v for e, v in getattr(self, name).items()}
+                   for name in ("greedy_return_at", "optimal_at", "undesirable_at")}}
 
 
 class _Search:
@@ -93,11 +95,12 @@ def ideal_search(solved: SolvedCase, n_runs: int, seed: int, episodes: tuple[int
         raise ValueError("the idealised searcher needs the preference groups of the case")
     answers = [_answers(solved, j) for j in range(len(case.phases))]
     policies: dict[int, list[np.ndarray]] = {e: [] for e in episodes}
+    undesirable: dict[int, list[int]] = {e: [] for e in episodes}
     for run in range(n_runs):
         rng = np.random.default_rng([seed, case.user_index, case.compliance_index, run])
         env = gym.make("assistlearn/Assistance-v0", activity=case.phases[0].model.activity, user=case.profile,
                        compliance=case.compliance, max_episode_steps=horizon)
-        phase, search = -1, None
+        phase, search, bad = -1, None, 0
         for episode in range(max(episodes)):
             if case.phase_at(episode) != phase:
                 phase = case.phase_at(episode)
@@ -107,12 +110,14 @@ def ideal_search(solved: SolvedCase, n_runs: int, seed: int, episodes: tuple[int
             done = False
             while not done:
                 label = search.label(state, advance=True)
-                nxt, _, terminated, truncated, _ = env.step(int(base[state] + label))
+                nxt, reward, terminated, truncated, _ = env.step(int(base[state] + label))
+                bad += reward < 0
                 helped = terminated or (nxt // N_ACTIVITY) % N_FUNCTIONING == FOCUSED
                 if helped and label == preferred[state]:
                     search.found[search.groups[state]] = label
                 state, done = nxt, terminated or truncated
             if episode + 1 in policies:
+                undesirable[episode + 1].append(bad)
                 p = case.phase_at(episode + 1)
                 if p != phase:  # measured in a phase the searcher has not met: it knows nothing of it yet
                     search_p, base_p = _Search(solved.groups[p], rng), answers[p][0]
@@ -125,6 +130,7 @@ def ideal_search(solved: SolvedCase, n_runs: int, seed: int, episodes: tuple[int
         case.profile.name, case.profile.kind, case.compliance,
         {e: solved.greedy_return(np.array(policies[e]), e, horizon) for e in episodes},
         {e: solved.optima[case.phase_at(e)].expected_return for e in episodes},
+        {e: float(np.mean(undesirable[e])) for e in episodes},
     )
 
 
