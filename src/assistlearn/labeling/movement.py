@@ -128,6 +128,15 @@ class MovementThresholds:
         low, high = np.quantile(v, [q_low, q_high])
         return cls(float(low), float(high))
 
+    @property
+    def separates(self) -> bool:
+        """Whether the cut points tell the three levels apart (``low < high``).
+
+        Cut points computed from movements that do not differ (still recordings,
+        or a single demonstration) do not: no value would be labeled medium.
+        """
+        return self.low < self.high
+
     def to_dict(self) -> dict[str, float]:
         """``{"low": ..., "high": ...}``."""
         return {"low": self.low, "high": self.high}

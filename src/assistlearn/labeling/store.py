@@ -43,15 +43,39 @@ def import_labeled(
     The movement cut points are the repository's stored ones, so a demonstration
     added later is labeled like those before it. A repository without them gets
     cut points computed from its usable demonstrations together with the new
-    ones, stored after the import succeeds (a failed import changes nothing).
+    ones. They are stored after the import succeeds (a failed import changes
+    nothing), once they tell the three levels apart
+    (:attr:`~.movement.MovementThresholds.separates`). Until then every import
+    computes them afresh from all the demonstrations, and the earlier ones'
+    movement labels are set again with them: a first import of still recordings
+    (or one web upload) does not fix cut points that would call every later
+    movement high or low. The cut points are written last, so a run killed
+    before it leaves a repository that the next import relabels.
     """
     demos = list(demos)
     stored = repo.get_setting(THRESHOLDS_SETTING)
     thresholds = MovementThresholds.from_dict(stored) if stored else None
+    earlier: list[Demonstration] = []
     if thresholds is None:
-        _, thresholds = labeled_from(repo.demonstrations(usable=True) + demos, source, lexicon, activity=activity)
+        earlier = repo.demonstrations()
+        _, thresholds = labeled_from([d for d in earlier if d.usable] + demos, source, lexicon, activity=activity)
     labeled, thresholds = labeled_from(demos, source, lexicon, thresholds, activity=activity)
     repo.import_demonstrations(labeled, source=source)
     if not stored:
-        repo.set_setting(THRESHOLDS_SETTING, thresholds.to_dict())
+        _relabel_movement(repo, earlier, thresholds, lexicon, activity)
+        if thresholds.separates:
+            repo.set_setting(THRESHOLDS_SETTING, thresholds.to_dict())
     return labeled, thresholds
+
+
+def _relabel_movement(repo: Repository, demos: list[Demonstration], thresholds: MovementThresholds,
+                      lexicon: SpeechLexicon | None, activity: Activity | None) -> None:
+    """Set the movement labels of ``demos`` that have one by ``thresholds`` (their speech labels stay)."""
+    labeled = [d for d in demos if d.movement_label is not None]
+    if not labeled:
+        return
+    again, _ = labeled_from(labeled, repo.location, lexicon, thresholds, activity=activity)
+    changed = {d.id: (d.speech_label, new.movement_label) for d, new in zip(labeled, again)
+               if new.movement_label != d.movement_label}
+    if changed:
+        repo.set_labels(changed)
