@@ -28,6 +28,7 @@ instead, and cut points can be set by hand in radians per frame.
 from __future__ import annotations
 
 import math
+from collections import Counter
 from collections.abc import Iterable
 from dataclasses import dataclass
 from typing import Any
@@ -41,6 +42,13 @@ TERTILES = (1 / 3, 2 / 3)
 """Default quantiles of the cut points: a third of the demonstrations per level."""
 PAPER_QUANTILES = (0.4034, 0.4034 + 0.4807)
 """Quantiles that reproduce Table 4's split (40.34% low, 48.07% medium, 11.59% high)."""
+
+SETTLED_PER_LEVEL = 5
+"""Demonstrations each movement level needs before a repository keeps its cut points
+(:func:`settled`): each cut point then has at least five demonstrations on either side.
+Cut points of fewer, or of movements that hardly differ (still recordings, one web upload,
+a first teaching run of one recording per behavior), would label every later movement
+high, or none medium."""
 
 
 def _is_finite_number(v: Any) -> bool:
@@ -128,15 +136,6 @@ class MovementThresholds:
         low, high = np.quantile(v, [q_low, q_high])
         return cls(float(low), float(high))
 
-    @property
-    def separates(self) -> bool:
-        """Whether the cut points tell the three levels apart (``low < high``).
-
-        Cut points computed from movements that do not differ (still recordings,
-        or a single demonstration) do not: no value would be labeled medium.
-        """
-        return self.low < self.high
-
     def to_dict(self) -> dict[str, float]:
         """``{"low": ..., "high": ...}``."""
         return {"low": self.low, "high": self.high}
@@ -148,6 +147,13 @@ class MovementThresholds:
             return cls(data["low"], data["high"])
         except (KeyError, TypeError):
             raise ValueError(f"expected a mapping with 'low' and 'high', got {data!r}") from None
+
+
+def settled(labels: Iterable[MovementLabel | None]) -> bool:
+    """Whether cut points that gave ``labels`` (of a repository's demonstrations) are to be kept:
+    every level holds at least :data:`SETTLED_PER_LEVEL` of them."""
+    counts = Counter(label for label in labels if label is not None)
+    return all(counts[level] >= SETTLED_PER_LEVEL for level in MovementLabel)
 
 
 def label_movement(value: float, thresholds: MovementThresholds) -> MovementLabel:

@@ -7,8 +7,9 @@ from typing import TYPE_CHECKING
 
 from ..activities.lexicon import SpeechLexicon
 from ..errors import DemonstrationError
+from ..repository.transactions import exclusive
 from .label import label_demonstrations
-from .movement import MovementThresholds
+from .movement import MovementThresholds, settled
 
 if TYPE_CHECKING:
     from ..activities import Activity
@@ -38,44 +39,39 @@ def import_labeled(
     lexicon: SpeechLexicon | None = None,
     source: str | None = None,
 ) -> tuple[list[Demonstration], MovementThresholds]:
-    """Label demonstrations and import them into ``repo`` in one transaction.
+    """Label demonstrations and import them into ``repo``, all in one transaction.
 
     The movement cut points are the repository's stored ones, so a demonstration
     added later is labeled like those before it. A repository without them gets
     cut points computed from its usable demonstrations together with the new
-    ones. They are stored after the import succeeds (a failed import changes
-    nothing), once they tell the three levels apart
-    (:attr:`~.movement.MovementThresholds.separates`). Until then every import
-    computes them afresh from all the demonstrations, and the earlier ones'
-    movement labels are set again with them: a first import of still recordings
-    (or one web upload) does not fix cut points that would call every later
-    movement high or low. The cut points are written last, so a run killed
-    before it leaves a repository that the next import relabels.
+    ones, and keeps them once every level holds enough of its demonstrations
+    (:func:`~.movement.settled`). Until then every import computes them afresh,
+    and the earlier demonstrations' movement labels are set again with them
+    (their speech labels stay): a first import of still recordings, one web
+    upload or a first teaching run does not fix cut points that would label
+    every later movement high, or none medium.
+
+    The transaction holds the repository's write lock from its start
+    (:func:`~assistlearn.repository.transactions.exclusive`): two imports at
+    once take turns, so both label by the same cut points, and a failed or
+    killed import changes nothing.
     """
     demos = list(demos)
-    stored = repo.get_setting(THRESHOLDS_SETTING)
-    thresholds = MovementThresholds.from_dict(stored) if stored else None
-    earlier: list[Demonstration] = []
-    if thresholds is None:
+    with exclusive(repo, "importing the demonstrations"):
+        stored = repo.get_setting(THRESHOLDS_SETTING)
+        if stored:
+            thresholds = MovementThresholds.from_dict(stored)
+            labeled, _ = labeled_from(demos, source, lexicon, thresholds, activity=activity)
+            repo.import_demonstrations(labeled, source=source)
+            return labeled, thresholds
         earlier = repo.demonstrations()
-        _, thresholds = labeled_from([d for d in earlier if d.usable] + demos, source, lexicon, activity=activity)
-    labeled, thresholds = labeled_from(demos, source, lexicon, thresholds, activity=activity)
-    repo.import_demonstrations(labeled, source=source)
-    if not stored:
-        _relabel_movement(repo, earlier, thresholds, lexicon, activity)
-        if thresholds.separates:
+        every, thresholds = labeled_from(earlier + demos, source, lexicon, activity=activity)
+        labeled = every[len(earlier):]
+        repo.import_demonstrations(labeled, source=source)
+        changed = {d.id: (d.speech_label, new.movement_label) for d, new in zip(earlier, every)
+                   if d.movement_label is not None and new.movement_label != d.movement_label}
+        if changed:
+            repo.set_labels(changed)
+        if settled(d.movement_label for d in every if d.usable):
             repo.set_setting(THRESHOLDS_SETTING, thresholds.to_dict())
     return labeled, thresholds
-
-
-def _relabel_movement(repo: Repository, demos: list[Demonstration], thresholds: MovementThresholds,
-                      lexicon: SpeechLexicon | None, activity: Activity | None) -> None:
-    """Set the movement labels of ``demos`` that have one by ``thresholds`` (their speech labels stay)."""
-    labeled = [d for d in demos if d.movement_label is not None]
-    if not labeled:
-        return
-    again, _ = labeled_from(labeled, repo.location, lexicon, thresholds, activity=activity)
-    changed = {d.id: (d.speech_label, new.movement_label) for d, new in zip(labeled, again)
-               if new.movement_label != d.movement_label}
-    if changed:
-        repo.set_labels(changed)

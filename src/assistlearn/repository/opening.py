@@ -344,7 +344,9 @@ def _change_schema(engine: Engine, fail) -> str | None:
     Looked at again under the lock of schema changes: another process may have done it meanwhile.
     """
     try:
-        with engine.begin() as conn:
+        # The write lock from the start: a first look as a reader would fail at once (no waiting)
+        # when another process creates the tables meanwhile.
+        with engine.execution_options(**{IMMEDIATE: True}).begin() as conn:
             migrating.lock(conn)
             found = _examine(conn, fail)
             if found is None:

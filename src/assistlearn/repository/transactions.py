@@ -15,13 +15,21 @@ from __future__ import annotations
 from collections.abc import Iterator
 from contextlib import contextmanager
 from contextvars import ContextVar
+from typing import TYPE_CHECKING
 
-from sqlalchemy import Engine
+from sqlalchemy import Engine, text
 from sqlalchemy.exc import SQLAlchemyError
 from sqlalchemy.orm import Session
 
 from ..errors import RepositoryError
+from .opening import IMMEDIATE
 from .problems import problem
+
+if TYPE_CHECKING:
+    from .store import Repository
+
+_WRITE_LOCK_KEY = 0x6173_7369_7375
+"""PostgreSQL's advisory lock of :func:`exclusive` (the schema changes' key plus one)."""
 
 _OPEN: ContextVar[tuple[object, Session] | None] = ContextVar("assistlearn_open_transaction", default=None)
 """The repository whose transaction this thread or task is inside, and its session."""
@@ -57,3 +65,23 @@ def repository_transaction(owner: object, engine: Engine | None, location: str, 
             yield session
     except SQLAlchemyError as exc:
         raise RepositoryError(problem(exc, f"{action} failed"), file=location) from None
+
+
+@contextmanager
+def exclusive(repo: Repository, action: str) -> Iterator[None]:
+    """One transaction of ``repo`` that holds its write lock from the start, for a read-modify-write of
+    several calls that two processes must not interleave: an import reads the movement cut points,
+    labels by them, adds the demonstrations and stores the cut points.
+
+    On SQLite it begins with ``BEGIN IMMEDIATE`` (waited for as a busy file is, for
+    ``ASSISTLEARN_DB_TIMEOUT`` seconds); on PostgreSQL it takes a transaction-scoped advisory lock.
+    The repository's calls inside are part of it, and anything raised rolls all of it back. Inside
+    another transaction of ``repo`` it is part of that one (and takes PostgreSQL's lock there).
+    """
+    engine = repo._engine
+    if engine is None:
+        raise RepositoryError("the repository is closed", file=repo.location)
+    with repository_transaction(repo, engine.execution_options(**{IMMEDIATE: True}), repo.location, action) as s:
+        if s.get_bind().dialect.name == "postgresql":
+            s.execute(text("SELECT pg_advisory_xact_lock(:key)"), {"key": _WRITE_LOCK_KEY})
+        yield
