@@ -12,6 +12,7 @@ name no absolute path, and every file is the owner's only.
 
 from __future__ import annotations
 
+import errno
 import json
 import os
 import shutil
@@ -201,3 +202,34 @@ def test_an_output_that_cannot_be_written_is_named_as_given(tmp_path) -> None:
     line = assert_user_error(run("users", "generate", "--kind", "global", "--n", "1", "--out", blocker),
                              blocker / "global-01.yaml")
     assert line == f"error: {blocker / 'global-01.yaml'}: not a directory"
+
+
+def test_an_out_folder_that_is_a_file_is_named_as_given(tmp_path) -> None:
+    """``personalize --out FILE``: the line names the file, not the hidden folder the run would make in it."""
+    blocker = tmp_path / "a-file"
+    blocker.write_text("")
+    line = assert_user_error(run("personalize", "--users", "user1", "--compliance", "1.0", "--episodes", 20,
+                                 "--runs", 1, "--out", blocker), blocker)
+    assert line == f"error: {blocker}: not a directory"
+
+
+@pytest.mark.parametrize("code, status", [(errno.EROFS, 2), (errno.ENOSPC, 2), (errno.EIO, 1)])
+def test_the_places_errors_are_one_line_and_others_a_bug(capsys, code, status) -> None:
+    """A read-only file system or a full disk is where the user asked to write (one line, exit 2);
+    another operating-system error keeps its traceback as a bug of ours (exit 1)."""
+    import typer
+
+    from assistlearn.cli._common import user_errors
+
+    @user_errors
+    def write():
+        raise OSError(code, os.strerror(code), "/media/robot/out")
+
+    with pytest.raises(typer.Exit) as exit:
+        write()
+    assert exit.value.exit_code == status
+    err = capsys.readouterr().err
+    if status == 2:
+        assert err.strip().splitlines() == [f"error: /media/robot/out: {os.strerror(code)[0].lower()}{os.strerror(code)[1:]}"]
+    else:
+        assert "Traceback" in err and "bug in assistlearn" in err

@@ -49,7 +49,10 @@ def staged_outputs(out: str | Path, kind: str) -> Iterator[Path]:
     try:
         with exclusive_lock(out, f"another run is writing {out}"):
             recover(out)
-            work = Path(tempfile.mkdtemp(prefix=f".{kind}-", suffix=SUFFIX, dir=out))
+            try:
+                work = Path(tempfile.mkdtemp(prefix=f".{kind}-", suffix=SUFFIX, dir=out))
+            except OSError as exc:  # named by the folder asked for, not by the hidden one inside it
+                raise type(exc)(exc.errno, exc.strerror, str(out)) from None
             try:
                 yield work
                 _swap_in(work, out)

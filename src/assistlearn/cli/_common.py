@@ -4,6 +4,7 @@ line, at the app's root) and progress bars."""
 from __future__ import annotations
 
 import contextlib
+import errno
 import functools
 import math
 import os
@@ -11,6 +12,7 @@ import sys
 import traceback
 from difflib import get_close_matches
 from pathlib import Path
+from typing import NoReturn
 
 import typer
 from typer.core import TyperGroup
@@ -232,6 +234,10 @@ USER_ERRORS = (AssistlearnError, FileNotFoundError, IsADirectoryError, NotADirec
 """What a user can cause: the project's named errors, and an input path that is missing or
 unreadable. Anything else is a bug in assistlearn and keeps its traceback."""
 
+PLACE_ERRNOS = frozenset({errno.EROFS, errno.ENOSPC, errno.EDQUOT, errno.ENAMETOOLONG, errno.ELOOP, errno.EXDEV})
+"""Operating-system errors of the place a user chose, not of assistlearn: a read-only file system,
+a full disk or quota, a name too long, a link loop, a move across file systems."""
+
 BUG_REPORT = (
     "this is a bug in assistlearn, not a mistake in your input: please report it to the maintainers "
     "(the project's issue tracker) with the command you ran and the traceback above"
@@ -254,9 +260,11 @@ def user_errors(func):
     def wrapper(*args, **kwargs):
         try:
             return func(*args, **kwargs)
-        except USER_ERRORS as exc:
+        except (*USER_ERRORS, OSError) as exc:
             if os.environ.get("ASSISTLEARN_DEBUG"):
                 raise
+            if not (isinstance(exc, USER_ERRORS) or exc.errno in PLACE_ERRNOS):
+                _report_bug()
             print_error(_user_message(exc))
             raise typer.Exit(2) from None
         except KeyboardInterrupt:
@@ -267,11 +275,16 @@ def user_errors(func):
         except Exception:
             if os.environ.get("ASSISTLEARN_DEBUG"):
                 raise
-            traceback.print_exc(file=sys.stderr)
-            err.print(BUG_REPORT, highlight=False, soft_wrap=True)
-            raise typer.Exit(1) from None
+            _report_bug()
 
     return wrapper
+
+
+def _report_bug() -> NoReturn:
+    """The traceback of the exception being handled, a line saying it is a bug, exit status 1."""
+    traceback.print_exc(file=sys.stderr)
+    err.print(BUG_REPORT, highlight=False, soft_wrap=True)
+    raise typer.Exit(1) from None
 
 
 class _Bars:
