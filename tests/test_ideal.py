@@ -78,6 +78,8 @@ def test_compare_learners_ideal_prints_and_writes_it(tmp_path):
     assert [(r["user"], r["compliance"], sorted(r["greedy_return_at"])) for r in data["ideal"]] == [
         ("global-01", 1.0, ["10", "30"]), ("graded-01", 1.0, ["10", "30"])]
     assert "users within 0.1 after 10 episodes" in result.stdout and "ideal" in result.stdout
+    page = (out / "compare.html").read_text(encoding="utf-8")
+    assert "users within 0.1 after 30 episodes" in page and "idealised searcher" in page
     assert max(len(line) for line in result.stdout.splitlines()) <= 80, result.stdout
     without = run("compare-learners", "--population", users, "--learners", "pooled", "--compliance", "1.0",
                   "--episodes", 20, "--runs", 1, "--out", tmp_path / "plain")

@@ -52,3 +52,10 @@ def listing(items: Iterable[str], most: int) -> str:
     items = list(items)
     more = f", ... ({len(items) - most} more)" if len(items) > most else ""
     return ", ".join(items[:most]) + more
+
+
+def percent(share: float) -> str:
+    """``share`` as a percentage, whole when it is one (``90%``), else to three digits (``99.9%``,
+    ``1e-07%``): two compliances a table tells apart never read alike."""
+    p = share * 100
+    return f"{round(p)}%" if abs(p - round(p)) < 1e-9 else f"{p:.3g}%"

@@ -7,7 +7,7 @@ from typing import Optional
 
 import typer
 
-from .._text import plural
+from .._text import percent, plural
 from ..experiments.methods import LIMIT_METHOD
 from ._common import _Bars, _bars, app, number_option, seed_option, user_errors
 from ._experiment import LEARNER_HELP, PROPOSER_HELP, proposer_option
@@ -61,20 +61,17 @@ def compare_learners(
         result, files = run(act, chosen, method, config, out, progress.advance)
         progress.close()
     compliances = sorted(set(config.compliances), reverse=True)
-    tables = [Table(f"{c:.0%} compliance, {method}, {plural(runs, 'run')} x {plural(episodes, 'episode')}",
+    tables = [Table(f"{percent(c)} compliance, {method}, {plural(runs, 'run')} x {plural(episodes, 'episode')}",
                     tuple(Column(h, h, left=i < 2) for i, h in enumerate(compare_table_header(result.summaries, c))),
                     tuple(compare_table_rows(result.summaries, c)), note=COMPARE_LEGEND if c == compliances[-1] else "")
               for c in compliances]
     if ideal:
-        from ..experiments.ideal import IDEAL_LEGEND, ideal_table
+        from ..experiments.ideal import IDEAL_LEGEND, ideal_tables
 
-        for c in compliances:
-            for e in (10, 30):
-                header, rows = ideal_table(result.ideal, result.summaries, c, e)
-                if rows:
-                    tables.append(Table(f"{c:.0%} compliance: users within 0.1 after {plural(e, 'episode')}",
-                                        tuple(Column(h, h, left=i == 0) for i, h in enumerate(header)), tuple(rows),
-                                        note=IDEAL_LEGEND if (c, e) == (compliances[-1], 30) else ""))
+        found = ideal_tables(result.ideal, result.summaries)
+        tables += [Table(title, tuple(Column(h, h, left=i == 0) for i, h in enumerate(header)), tuple(rows),
+                         note=IDEAL_LEGEND if j == len(found) - 1 else "")
+                   for j, (title, header, rows) in enumerate(found)]
     print_tables(tables, format)
     for name, path in files.items():
         say(format).print(f"{name}: {path}", highlight=False)

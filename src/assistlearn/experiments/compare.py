@@ -26,7 +26,7 @@ from ..users import bundled_population
 from .cases import SolvedCase
 from .compare_report import KindSummary, summarize_kinds
 from .convergence import ConvergenceCriterion
-from .ideal import IdealRecord, ideal_search
+from .ideal import IDEAL_LEGEND, IdealRecord, ideal_search, ideal_tables
 from .methods import LIMIT, LIMIT_METHOD
 from .personalization import PersonalizationConfig, run_learners
 from .records import GREEDY_EPISODES, PersonalizationRecord
@@ -163,5 +163,7 @@ def write_compare(result: CompareResult, out: str | Path) -> dict[str, Path]:
         "seed": result.config["seed"],
         "limit": LIMIT_METHOD,
     }
-    files["page"] = render_compare_html(result.summaries, files["figure"], out / "compare.html", meta)
+    extra = ideal_tables(result.ideal, result.summaries) if result.ideal else []
+    files["page"] = render_compare_html(result.summaries, files["figure"], out / "compare.html", meta, extra,
+                                        IDEAL_LEGEND)
     return files

@@ -32,6 +32,7 @@ import base64
 import html
 from dataclasses import asdict, dataclass, field
 from pathlib import Path
+from collections.abc import Sequence
 from typing import Any
 
 import numpy as np
@@ -43,6 +44,7 @@ from rich.cells import cell_len
 
 from .._files import save_figure, write_private
 from .._tables import pad
+from .._text import percent
 from .records import PersonalizationRecord
 
 NO_KIND = "none"
@@ -58,8 +60,9 @@ def within(greedy_return: float, optimum: float) -> bool:
 
 COMPARE_LEGEND = (
     "conv: episodes until converged, mean over users ('>=': some never did, counted as the episodes run); "
-    "G<n>: mean exact return of the greedy policy after n episodes; opt: mean optimal return; "
-    "ok<n>: users whose greedy return after n episodes is within 0.1 of their optimum; "
+    "G<n>: mean exact return of the greedy policy after n episodes; "
+    "ok<n>: users whose greedy return after n episodes is within 0.1 of their optimum then; opt: the mean "
+    "of those optima (a drifting user's is the phase's in force then); "
     "bad: undesirable user states until converged (mean per user); all: the same over the whole run; "
     "recov: episodes to recover after a change of a drifting user ('>=': some never did, counted as "
     "the phase's length), recovered/changes (n/a: each change came less than one convergence window before "
@@ -223,7 +226,7 @@ def plot_compare(summaries: list[KindSummary], path: str | Path) -> Path:
         ax.set_xticks(x, [_tex_safe(k) for k in kinds], fontsize=9)
         ax.set_ylabel("optimum minus greedy return")
         ax.grid(axis="y", alpha=0.3)
-        ax.set_title(f"{c:.0%} compliance: shortfall of the greedy policy after "
+        ax.set_title(f"{percent(c)} compliance: shortfall of the greedy policy after "
                      f"{', '.join(map(str, episodes))} episodes", fontsize=10)
     handles = [Patch(color=col, label=_tex_safe(name)) for col, name in zip(colors, learners)]
     handles += [Patch(color="0.2", alpha=float(a), label=f"after {e} episodes") for a, e in zip(shades, episodes)]
@@ -274,7 +277,8 @@ def compare_table_rows(summaries: list[KindSummary], compliance: float) -> list[
             recov = "n/a" if s.unmeasured_phases else "-"
         else:
             recov = ("" if s.recovered_phases == s.phases else ">=") + f"{s.recovery_mean:.0f} {s.recovered_phases}/{s.phases}"
-        rows.append((s.kind, s.learner, conv, *greedy, f"{s.optimal_return:.2f}", *within,
+        optimum = s.optimal_return if ok is None else s.optimal_at.get(ok, s.optimal_return)
+        rows.append((s.kind, s.learner, conv, *greedy, f"{optimum:.2f}", *within,
                      _count(s.undesirable_until_convergence), _count(s.undesirable_total), recov))
     return rows
 
@@ -299,8 +303,10 @@ def _html_table(header: tuple[str, ...], rows: list[tuple[str, ...]]) -> str:
 
 
 def render_compare_html(summaries: list[KindSummary], figure_path: str | Path, out_path: str | Path,
-                        meta: dict[str, Any]) -> Path:
-    """One self-contained HTML page: ``meta``, the figure (embedded) and a table per compliance."""
+                        meta: dict[str, Any], extra: Sequence[tuple[str, tuple[str, ...], list[tuple[str, ...]]]] = (),
+                        extra_legend: str = "") -> Path:
+    """One self-contained HTML page: ``meta``, the figure (embedded), a table per compliance, and
+    the ``extra`` tables (title, header, rows; the idealised searcher's) with their legend."""
     image = base64.b64encode(Path(figure_path).read_bytes()).decode("ascii")
     learners = list(dict.fromkeys(s.learner for s in summaries))
     parts = [
@@ -314,7 +320,12 @@ def render_compare_html(summaries: list[KindSummary], figure_path: str | Path, o
         f"<img src='data:image/png;base64,{image}' alt='shortfall of the greedy policy from the optimum per kind of user'>",
     ]
     for c in sorted({s.compliance for s in summaries}, reverse=True):
-        parts.append(f"<h2>{html.escape(f'{c:.0%}')} compliance</h2>")
+        parts.append(f"<h2>{html.escape(percent(c))} compliance</h2>")
         parts.append(_html_table(compare_table_header(summaries, c), compare_table_rows(summaries, c)))
-    parts += [f"<p class='legend'>{html.escape(COMPARE_LEGEND)}</p>", "</body></html>"]
+    parts.append(f"<p class='legend'>{html.escape(COMPARE_LEGEND)}</p>")
+    for title, header, rows in extra:
+        parts += [f"<h2>{html.escape(title)}</h2>", _html_table(header, rows)]
+    if extra:
+        parts.append(f"<p class='legend'>{html.escape(extra_legend)}</p>")
+    parts.append("</body></html>")
     return write_private(out_path, "\n".join(parts))

@@ -16,6 +16,7 @@ from matplotlib.backends.backend_agg import FigureCanvasAgg
 from matplotlib.figure import Figure
 
 from .._files import save_figure
+from .._text import percent
 from .records import Curve, CurveKey, PersonalizationRecord
 
 SHORTFALL_FLOOR = -3.0
@@ -64,7 +65,7 @@ def _panels(records: Sequence[PersonalizationRecord], curves: Curves, metric: st
             ax.set_xscale("log")
             if log_y:
                 ax.set_yscale("log")
-            ax.set_title(f"({next(letters)}) {METHOD_TITLES.get(m, m)}, {c:.0%} compliance", fontsize=10)
+            ax.set_title(f"({next(letters)}) {METHOD_TITLES.get(m, m)}, {percent(c)} compliance", fontsize=10)
             ax.set_xlabel("episode")
             if j == 0:
                 ax.set_ylabel(ylabel)
@@ -106,7 +107,7 @@ def plot_shortfall(records: Sequence[PersonalizationRecord], curves: Curves, pat
             ax.axhline(-0.4, color="0.5", ls=":", lw=1)
             ax.set_ylim(SHORTFALL_FLOOR, 0.5)
             ax.set_xscale("log")
-            ax.set_title(f"{METHOD_TITLES.get(m, m)}, {c:.0%} compliance", fontsize=10)
+            ax.set_title(f"{METHOD_TITLES.get(m, m)}, {percent(c)} compliance", fontsize=10)
             ax.set_xlabel(f"first episode of a {window}-episode window")
             if j == 0:
                 ax.set_ylabel("reward minus optimum")

@@ -27,6 +27,7 @@ from dataclasses import dataclass
 import gymnasium as gym
 import numpy as np
 
+from .._text import percent, plural
 from ..states import N_ACTIVITY, N_FUNCTIONING, N_LABELS, FunctioningState, label_index
 from .cases import SolvedCase
 from .compare_report import NO_KIND, KindSummary, within
@@ -155,3 +156,14 @@ def ideal_table(records: list[IdealRecord], summaries: list[KindSummary], compli
                        if n in theirs and episode in theirs[n].within_01 else "-" for n in learners)
         rows.append((kind, f"{ok}/{len(mine)}", *others))
     return ("kind", "ideal", *learners), rows
+
+
+def ideal_tables(records: list[IdealRecord], summaries: list[KindSummary]) -> list[tuple[str, tuple[str, ...], list[tuple[str, ...]]]]:
+    """Every :func:`ideal_table` there is (title, header, rows): per compliance, after 10 and 30 episodes."""
+    tables = []
+    for c in sorted({r.compliance for r in records}, reverse=True):
+        for e in (10, 30):
+            header, rows = ideal_table(records, summaries, c, e)
+            if rows:
+                tables.append((f"{percent(c)} compliance: users within 0.1 after {plural(e, 'episode')}", header, rows))
+    return tables
