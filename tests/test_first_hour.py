@@ -107,6 +107,29 @@ def test_study_with_too_few_demonstrations_for_ten_folds_says_so_and_offers_fold
     assert "can never get past step" in line and "no demonstration of" in line
 
 
+def test_study_whose_behaviors_each_have_fewer_demonstrations_than_folds_says_so(tmp_path) -> None:
+    """Enough demonstrations in all, but none of a behavior in every fold: scikit-learn's stratified
+    folds refuse that (it was a traceback); the line gives the largest number of folds there can be."""
+    import json
+    from collections import Counter
+
+    from cli_support import assert_user_error, run
+
+    demos = tmp_path / "all.jsonl"
+    assert run("demos", "simulate", demos, "--demonstrators", 2).exit_code == 0
+    kept, seen = [], Counter()
+    for line in demos.read_text().splitlines(keepends=True):
+        behavior = json.loads(line)["behavior"]
+        if seen[behavior] < 4:
+            seen[behavior] += 1
+            kept.append(line)
+    few = tmp_path / "few.jsonl"
+    few.write_text("".join(kept))
+    assert len(kept) >= 10 and max(seen.values()) == 4
+    line = assert_user_error(run("study", "--demos", few, "--out", tmp_path / "out", "--episodes", 20, "--runs", 1), few)
+    assert "at most 4 of one behavior" in line and "--folds (2 to 4)" in line, line
+
+
 def test_replaying_an_unusable_demonstration_warns(tmp_path) -> None:
     from cli_support import assert_ok, run
 

@@ -12,6 +12,7 @@ ground truth is never read by the learners.
 
 from __future__ import annotations
 
+from collections import Counter
 from dataclasses import asdict, dataclass, field, replace
 from pathlib import Path
 from typing import Protocol
@@ -203,10 +204,13 @@ def _learn(config: PipelineConfig, activity: Activity, repo: Repository, thresho
     if not usable:
         raise DemonstrationError(f"no usable demonstration of {activity.name!r} to learn from",
                                  **_demonstrations_source(config, activity, repo))
-    if len(usable) < config.folds:
-        fewer = f", or fewer folds with --folds (2 to {len(usable)})" if len(usable) >= 2 else " (at least 2)"
+    # Stratified folds need one behavior with a demonstration in each fold (scikit-learn's rule).
+    behavior, most = Counter(d.behavior for d in usable).most_common(1)[0]
+    if most < config.folds:
+        fewer = f", or fewer folds with --folds (2 to {most})" if most >= 2 else " (at least 2 of one behavior)"
+        which = f"all of {behavior!r}" if most == len(usable) else f"at most {most} of one behavior ({behavior!r})"
         raise DemonstrationError(
-            f"{len(usable)} usable demonstration{'s are' if len(usable) != 1 else ' is'} too few for "
+            f"{len(usable)} usable demonstration{'s' if len(usable) != 1 else ''}, {which}, are too few for "
             f"{config.folds}-fold cross-validation: give more demonstrations{fewer}",
             **_demonstrations_source(config, activity, repo),
         )
