@@ -88,6 +88,15 @@ def test_a_session_without_speech_is_kept_but_unusable(tea, tmp_path) -> None:
     assert not demo.usable and "no speech" in demo.unusable_reason
 
 
+@pytest.mark.parametrize("target", ["missing.txt", "transcript.txt"])
+def test_a_transcript_link_that_leads_nowhere_is_refused_not_taken_for_silence(tea, tmp_path, target) -> None:
+    folder = make_session(tmp_path / "s1", text=None)
+    (folder / "transcript.txt").symlink_to(folder / target)  # broken, or a loop onto itself
+    with pytest.raises(DemonstrationError, match="a broken or looping link") as info:
+        read_session(folder, tea)
+    assert info.value.file == str(folder / "transcript.txt")
+
+
 def test_a_folder_of_sessions(tea, tmp_path) -> None:
     for name in ("b", "a"):
         make_session(tmp_path / "all" / name)

@@ -141,7 +141,8 @@ def read_session(
         behavior = sc["behavior"]
         number = _number(activity, behavior, sc["step"], scenario_file)
 
-    speech = [_own_file(folder, folder / t) for t in TRANSCRIPTS if (folder / t).exists()]
+    # A link that leads nowhere is a transcript that cannot be read, not a session without speech.
+    speech = [_own_file(folder, folder / t) for t in TRANSCRIPTS if (folder / t).exists() or (folder / t).is_symlink()]
     speech += [_own_file(folder, w) for w in sorted(folder.glob("*.wav"))]
     if len(speech) > 1:  # which one was the session's? Neither is dropped in silence.
         raise DemonstrationError(f"a session holds one recording or transcript of its speech, found "
