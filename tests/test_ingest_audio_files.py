@@ -117,6 +117,9 @@ def test_text_transcript_is_labeled_without_audio(tmp_path) -> None:
     ("0 1 Fill it.\n1 2\n", "line 2: expected 'start end text'"),
     ("0 1 Fill it.\n\nabc 2 Stir.\n", "line 3: start and end must be seconds"),
     ("3 1 Fill it.\n", "line 1: times must satisfy 0 <= start <= end"),
+    # A form feed, vertical tab or U+2028 inside a line is not a line break (as in an editor).
+    ("0 1 Would you\x0c like\u2028 tea?\r\n1 2\n", "line 2: expected 'start end text'"),
+    ("0 1 Fill it.\n0 2 " + "a" * 5_001 + "\n", "line 2: an utterance of 5,001 characters"),
 ])  # fmt: skip
 def test_malformed_text_transcript_names_the_line(tmp_path, content, where) -> None:
     path = tmp_path / "t.txt"
@@ -132,6 +135,7 @@ def test_malformed_text_transcript_names_the_line(tmp_path, content, where) -> N
     ('[1]', "record 0: expected an object"),
     ('{"a": 1}', "expected a list of utterances"),
     ('[{"start": 0,', "line 1: invalid JSON"),
+    ('[{"start": 0, "end": 1, "text": "' + "a" * 5_001 + '"}]', "record 0: field 'text': an utterance of 5,001"),
 ])  # fmt: skip
 def test_malformed_json_transcript_names_the_record(tmp_path, data, where) -> None:
     path = tmp_path / "t.json"

@@ -216,6 +216,13 @@ def make_recognizer(
 
 
 # -- transcripts -----------------------------------------------------------------
+MAX_TRANSCRIPT_BYTES = 4 * 2**20
+"""The largest transcript read: hours of speech take well under a megabyte."""
+MAX_UTTERANCE_CHARS = 5_000
+"""The longest utterance of a transcript: some five minutes of speech without a pause; the
+speech labels of megabytes of text on one line took a minute to find."""
+
+
 def read_transcript(path: str | Path) -> list[Utterance]:
     """Read a transcript: its utterances, in the file's order.
 
@@ -234,11 +241,12 @@ def read_transcript(path: str | Path) -> list[Utterance]:
         Naming the file and the line (text) or record and field (JSON).
     """
     path = Path(path)
-    content = read_text(path, error=AudioError)
+    content = read_text(path, error=AudioError, limit=MAX_TRANSCRIPT_BYTES, limit_note="for a transcript")
     if path.suffix.lower() == ".json" or content.lstrip()[:1] in ("[", "{"):
         return _json_transcript(path, content)
     out = []
-    for n, line in enumerate(content.splitlines(), start=1):
+    # Lines as an editor numbers them: a form feed or U+2028 inside a line does not start another.
+    for n, line in enumerate(content.split("\n"), start=1):
         line = line.strip()
         if not line or line.startswith("#"):
             continue
@@ -254,6 +262,7 @@ def read_transcript(path: str | Path) -> list[Utterance]:
         except ValueError:
             raise fail("start and end must be seconds") from None
         _check_times(start, end, fail)
+        _check_text(parts[2], fail)
         out.append(Utterance(start, end, parts[2]))
     return out
 
@@ -287,6 +296,7 @@ def _json_transcript(path: Path, content: str) -> list[Utterance]:
                 raise AudioError(f"must be {what}, got {item.get(key)!r}", file=path, record=i, field=key)
         start, end = float(item["start"]), float(item["end"])
         _check_times(start, end, lambda p, i=i: AudioError(p, file=path, record=i, field="end"))
+        _check_text(item["text"], lambda p, i=i: AudioError(p, file=path, record=i, field="text"))
         out.append(Utterance(start, end, item["text"]))
     return out
 
@@ -296,3 +306,7 @@ def _check_times(start: float, end: float, fail: Callable[[str], AudioError]) ->
         raise fail(f"times must satisfy 0 <= start <= end, got {start} {end}")
 
 
+def _check_text(text: str, fail: Callable[[str], AudioError]) -> None:
+    if len(text) > MAX_UTTERANCE_CHARS:
+        raise fail(f"an utterance of {len(text):,} characters: more than one stretch of speech holds "
+                   f"({MAX_UTTERANCE_CHARS:,} at most; split it at its pauses)")
