@@ -175,5 +175,28 @@ def test_teach_refuses_sessions_already_in_the_repository_before_asking(tmp_path
     db = tmp_path / "b.db"
     assert assistlearn("ingest", "session", EXAMPLES / "sessions", "--db", db).returncode == 0
     again = assistlearn("teach", "--from", EXAMPLES / "sessions", "--db", db, input="")
-    assert again.returncode == 2 and "id is already in the repository" in again.stderr
+    assert again.returncode == 2 and "every recording is already in the repository" in again.stderr
     assert "accept, redo or skip" not in again.stdout  # nobody was asked to judge a replay first
+
+
+def test_teach_back_at_a_folder_replays_only_what_is_new_and_keeps_what_was_accepted_at_end_of_input(tmp_path) -> None:
+    import shutil
+
+    sessions = tmp_path / "sessions"
+    shutil.copytree(EXAMPLES / "sessions", sessions)
+    db = tmp_path / "b.db"
+    first = sorted(p.name for p in sessions.iterdir() if p.is_dir())
+    later = sessions / first[0]
+    shutil.move(later, tmp_path / later.name)  # recorded later
+    taught = assistlearn("teach", "--from", sessions, "--db", db, input="a\n" * 20)
+    assert taught.returncode == 0, taught.stderr
+    shutil.move(tmp_path / later.name, later)
+    # Back at the folder: the new recording alone is replayed; no answer (end of input) keeps nothing new.
+    again = assistlearn("teach", "--from", sessions, "--db", db, input="")
+    assert again.returncode == 0, again.stderr
+    words = " ".join(again.stdout.split())
+    assert "already in the repository, not replayed:" in words and later.name in words
+    assert "no more answers (end of input); 0 accepted recordings kept" in words
+    assert "Traceback" not in again.stderr and "Aborted" not in again.stdout + again.stderr
+    answered = assistlearn("teach", "--from", sessions, "--db", db, input="a\n")
+    assert answered.returncode == 0 and "accepted 1 demonstration" in " ".join(answered.stdout.split())

@@ -72,7 +72,7 @@ def teach(
     with Repository(db) as repo:
         said = transcripts_by_label(repo.demonstrations(activity=act.name))  # trains the recognizer's model too
         result = run_teach(act, sessions, repo, replay_on, recognizer=make_recognizer(recognizer, act, transcripts=said),
-                           ask=lambda prompt: typer.prompt(prompt.strip(), default="a", show_default=False),
+                           ask=_answer,
                            tell=lambda text: console.print(text, highlight=False, soft_wrap=True))
     console.print(f"accepted {plural(len(result.accepted), 'demonstration')} into {repo.location}; redone or skipped: {len(result.rejected)}")
     if result.missing:
@@ -84,6 +84,15 @@ def teach(
         for behavior, steps in result.gaps.items():  # the steps wrap under the first, whole names on each line
             console.print(hanging(f"{behavior}: {', '.join(steps)}", console.width, 4, "  "), highlight=False,
                           soft_wrap=True)
+
+
+def _answer(prompt: str) -> str:
+    """The caregiver's answer; the end of input (or Ctrl-C at the question) as :class:`EOFError`, as ``input``
+    gives it, so that teaching stops and keeps what was accepted."""
+    try:
+        return typer.prompt(prompt.strip(), default="a", show_default=False)
+    except typer.Abort:
+        raise EOFError from None
 
 
 @app.command()

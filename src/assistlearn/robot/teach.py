@@ -18,6 +18,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Callable
 
+from .._text import listing, plural
 from ..activities import Activity
 from ..demonstrations.record import Demonstration
 from ..errors import DemonstrationError
@@ -104,10 +105,27 @@ def teach(
     """
     recorded = read_sessions(sessions, activity, recognizer)  # every file is checked before the robot moves
     held = {d.id for d in repo.demonstrations()}  # and every id, before the caregiver judges anything
-    for demo in recorded:
-        if demo.id in held:
-            raise DemonstrationError("id is already in the repository", file=sessions, record=demo.id, field="id")
+    taught = [d.id for d in recorded if d.id in held]
+    if taught and len(taught) == len(recorded):
+        raise DemonstrationError(f"every recording is already in the repository ({listing(taught, 3)}): nothing to "
+                                 "teach; a session folder of another name (or id) is a new recording", file=sessions)
+    if taught:  # a caregiver back at the folder with recordings added: those judged before are not asked again
+        tell(f"already in the repository, not replayed: {listing(taught, 3)}")
+        recorded = [d for d in recorded if d.id not in held]
     result = TeachingResult()
+    try:
+        _judge(activity, recorded, robot, ask, tell, result)
+    except EOFError:  # no one is there to answer: what was accepted is kept
+        tell(f"no more answers (end of input); {plural(len(result.accepted), 'accepted recording')} kept")
+    if result.accepted:
+        result.accepted, _ = import_labeled(repo, result.accepted, activity=activity, source=str(sessions))
+    result.gaps = demonstration_gaps(activity, repo)
+    return result
+
+
+def _judge(activity: Activity, recorded: list[Demonstration], robot: Robot | Callable[[Demonstration], Robot],
+           ask: Callable[[str], str], tell: Callable[[str], None], result: TeachingResult) -> None:
+    """Replay each demonstrated behavior's recordings until the caregiver accepts one or skips (into ``result``)."""
     for entry in activity.demonstrations:
         title = f"{entry.number}. {entry.text}"
         offers = [d for d in recorded if d.number == entry.number]
@@ -130,7 +148,3 @@ def teach(
             result.missing.append(title)
         else:
             result.accepted.append(taken)
-    if result.accepted:
-        result.accepted, _ = import_labeled(repo, result.accepted, activity=activity, source=str(sessions))
-    result.gaps = demonstration_gaps(activity, repo)
-    return result
