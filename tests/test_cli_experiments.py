@@ -149,3 +149,13 @@ def test_an_activity_of_one_step_runs_generate_and_compare(tmp_path):
     assert {(r["learner"], r["kind"]) for r in records} == {
         (learner, kind) for learner in ("pooled", "limit") for kind in ("global", "by-functioning", "drifting")}
     assert all(r["optimal_at"]["10"] == 1.0 for r in records)
+
+
+def test_the_greedy_return_after_as_many_episodes_as_were_run_is_measured(tmp_path):
+    """``--episodes 30``: the greedy policy after 30 episodes is the final one, and is reported as such."""
+    out = tmp_path / "out"
+    assert_ok(run("personalize", "--users", "user1", "--compliance", "1.0", "--episodes", 30, "--runs", 1, "--out", out))
+    data = json.loads((out / "results.json").read_text(encoding="utf-8"))
+    for r in data["records"]:
+        assert sorted(r["greedy_return_at"], key=int) == ["10", "30"]
+        assert r["greedy_return_at"]["30"] == r["greedy_return"]

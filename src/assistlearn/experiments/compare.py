@@ -118,7 +118,7 @@ def run_compare(activity: Activity, proposer: BehaviorProposer, method: str, con
     config = config or CompareConfig()
     learners = {name: learner_config(name) for name in config.all_learners}
     ideal: list[IdealRecord] = []
-    episodes = tuple(e for e in GREEDY_EPISODES if e < config.n_episodes)
+    episodes = tuple(e for e in GREEDY_EPISODES if e <= config.n_episodes)
 
     def searched(solved: SolvedCase) -> None:
         ideal.append(ideal_search(solved, config.n_runs, config.seed, episodes, config.max_episode_steps))

@@ -195,7 +195,7 @@ def measure(method: str, learner: str, solved: SolvedCase, batch: BatchResult, r
     conv = phases[0].recovery_episodes
     until = n_episodes if conv is None else conv
     policy_conv = [policy_convergence(row) for row in batch.greedy_optimal[rows]]
-    at = [e for e in GREEDY_EPISODES if e < n_episodes]
+    at = [e for e in GREEDY_EPISODES if e <= n_episodes]  # after the last episode too: the final policy
     return PersonalizationRecord(
         method=method,
         learner=learner,
