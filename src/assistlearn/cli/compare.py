@@ -40,8 +40,8 @@ def compare_learners(
 ) -> None:
     from ..activities import load_activity
     from ..experiments.compare import CompareConfig, compare_learners as run, total_episodes
-    from .._tables import Column, Table
-    from ..experiments.compare_report import COMPARE_LEGEND, compare_table_header, compare_table_rows
+    from .._tables import Column, Shown, Table
+    from ..experiments.compare_report import COMPARE_LEGEND, compare_table_cells, compare_table_header
     from ..experiments.warmup import COMPILING, compile_learners
     from ..users import resolve_users
 
@@ -63,7 +63,8 @@ def compare_learners(
     compliances = sorted(set(config.compliances), reverse=True)
     tables = [Table(f"{percent(c)} compliance, {method}, {plural(runs, 'run')} x {plural(episodes, 'episode')}",
                     tuple(Column(h, h, left=i < 2) for i, h in enumerate(compare_table_header(result.summaries, c))),
-                    tuple(compare_table_rows(result.summaries, c)), note=COMPARE_LEGEND if c == compliances[-1] else "")
+                    tuple(tuple(Shown(v, t) for v, t in row) for row in compare_table_cells(result.summaries, c)),
+                    note=COMPARE_LEGEND if c == compliances[-1] else "")
               for c in compliances]
     if ideal:
         from ..experiments.ideal import IDEAL_LEGEND, ideal_tables

@@ -265,21 +265,31 @@ def compare_table_header(summaries: list[KindSummary], compliance: float) -> tup
 
 def compare_table_rows(summaries: list[KindSummary], compliance: float) -> list[tuple[str, ...]]:
     """One row of short strings per (kind, learner) at ``compliance``, for an 80-column terminal."""
+    return [tuple(text for _, text in row) for row in compare_table_cells(summaries, compliance)]
+
+
+def compare_table_cells(summaries: list[KindSummary], compliance: float) -> list[tuple[tuple[Any, str], ...]]:
+    """The cells of :func:`compare_table_rows` as ``(value, text)``: the value for JSON and CSV (a number,
+    ``None`` where the text is ``-``), the text as the terminal shows it."""
     chosen = [s for s in summaries if s.compliance == compliance]
     episodes = _episodes(chosen)
     ok = _ok_episode(episodes)
     rows = []
     for s in chosen:
-        conv = ("" if s.converged_users == s.users else ">=") + f"{s.convergence_mean:.0f}"
-        greedy = tuple(_number(s.greedy_return[e]) if e in s.greedy_return else "-" for e in episodes)
-        within = () if ok is None else (f"{s.within_01[ok]}/{s.users}" if ok in s.within_01 else "-",)
+        conv = (s.convergence_mean, ("" if s.converged_users == s.users else ">=") + f"{s.convergence_mean:.0f}")
+        greedy = tuple((s.greedy_return[e], _number(s.greedy_return[e])) if e in s.greedy_return else (None, "-")
+                       for e in episodes)
+        within = () if ok is None else ((s.within_01[ok], f"{s.within_01[ok]}/{s.users}") if ok in s.within_01
+                                        else (None, "-"),)
         if s.phases == 0:
-            recov = "n/a" if s.unmeasured_phases else "-"
+            recov = (None, "n/a" if s.unmeasured_phases else "-")
         else:
-            recov = ("" if s.recovered_phases == s.phases else ">=") + f"{s.recovery_mean:.0f} {s.recovered_phases}/{s.phases}"
+            recov = (s.recovery_mean, ("" if s.recovered_phases == s.phases else ">=")
+                     + f"{_number(s.recovery_mean)} {s.recovered_phases}/{s.phases}")
         optimum = s.optimal_return if ok is None else s.optimal_at.get(ok, s.optimal_return)
-        rows.append((s.kind, s.learner, conv, *greedy, f"{optimum:.2f}", *within,
-                     _count(s.undesirable_until_convergence), _count(s.undesirable_total), recov))
+        rows.append(((s.kind, s.kind), (s.learner, s.learner), conv, *greedy, (optimum, f"{optimum:.2f}"), *within,
+                     (s.undesirable_until_convergence, _count(s.undesirable_until_convergence)),
+                     (s.undesirable_total, _count(s.undesirable_total)), recov))
     return rows
 
 
