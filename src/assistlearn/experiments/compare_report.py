@@ -285,7 +285,7 @@ def compare_table_cells(summaries: list[KindSummary], compliance: float) -> list
             recov = (None, "n/a" if s.unmeasured_phases else "-")
         else:
             recov = (s.recovery_mean, ("" if s.recovered_phases == s.phases else ">=")
-                     + f"{_number(s.recovery_mean)} {s.recovered_phases}/{s.phases}")
+                     + f"{s.recovery_mean:.{0 if s.recovery_mean >= 10 else 1}f} {s.recovered_phases}/{s.phases}")
         optimum = s.optimal_return if ok is None else s.optimal_at.get(ok, s.optimal_return)
         rows.append(((s.kind, s.kind), (s.learner, s.learner), conv, *greedy, (optimum, f"{optimum:.2f}"), *within,
                      (s.undesirable_until_convergence, _count(s.undesirable_until_convergence)),
