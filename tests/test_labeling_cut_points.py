@@ -4,6 +4,7 @@ from __future__ import annotations
 
 from collections import Counter
 from dataclasses import replace
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -108,3 +109,20 @@ def test_two_imports_at_once_take_turns(tmp_path, tea, demos):
         assert len(found) == 80
         for d in found:
             assert d.movement_label == label_movement(movement_activity(d.joints, d.rate_hz), stored), d.id
+
+
+def test_an_import_says_while_the_labels_are_provisional(tmp_path):
+    from cli_support import assert_ok, run
+
+    from assistlearn.labeling import PROVISIONAL
+
+    sessions = Path(__file__).resolve().parents[1] / "examples" / "sessions"
+    db = tmp_path / "r.db"
+    result = run("ingest", "session", sessions, "--db", db)
+    assert_ok(result)
+    assert " ".join(PROVISIONAL.split()) in " ".join(result.stdout.split())
+    demos = tmp_path / "demos.jsonl"
+    assert_ok(run("demos", "simulate", demos))
+    result = run("repo", "import", demos, "--db", db)
+    assert_ok(result)
+    assert "provisional" not in result.stdout  # the study's hundreds settle them

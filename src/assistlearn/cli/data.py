@@ -79,7 +79,7 @@ def repo_import(
     """Import demonstrations in one transaction: a bad record rejects the whole file."""
     from ..activities import load_activity
     from ..demonstrations.jsonl import read_jsonl
-    from ..labeling import import_labeled
+    from ..labeling import PROVISIONAL, cut_points_kept, import_labeled
     from ..repository import Repository
 
     act = load_activity(activity)
@@ -91,7 +91,10 @@ def repo_import(
         else:
             n = repo.import_demonstrations(demos, source=str(file))
         total = repo.count()
+        provisional = label and demos and not cut_points_kept(repo)
     console.print(f"imported {plural(n, 'demonstration')} into {repo.location} ({total} in all)")
+    if provisional:
+        console.print(PROVISIONAL, highlight=False)
 
 
 @repo_app.command("export")
@@ -280,7 +283,7 @@ def ingest_session_cmd(
     from ..errors import RepositoryError
     from ..ingest.recognize import make_recognizer
     from ..ingest.session import read_sessions
-    from ..labeling import import_labeled, transcripts_by_label
+    from ..labeling import PROVISIONAL, cut_points_kept, import_labeled, transcripts_by_label
     from ..repository import Repository
 
     act = load_activity(activity)
@@ -294,10 +297,13 @@ def ingest_session_cmd(
     _refused_before_made(db, demos, str(folder), act)
     with Repository(db) as repo:
         labeled, _ = import_labeled(repo, demos, activity=act, source=str(folder))
+        provisional = not cut_points_kept(repo)
     for d in labeled:
         status = "usable" if d.usable else f"unusable ({d.unusable_reason})"
         console.print(f"{d.id}: {d.behavior}, {d.speech_label.value if d.speech_label else '-'} speech, "
                       f"{d.movement_label.value if d.movement_label else '-'} movement, {status}", highlight=False)
     console.print(f"imported {plural(len(labeled), 'demonstration')} into {repo.location}")
+    if provisional:
+        console.print(PROVISIONAL, highlight=False)
 
 

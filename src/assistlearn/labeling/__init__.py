@@ -27,7 +27,7 @@ from .speech import (
     transcripts_by_label,
     write_utterances,
 )
-from .store import THRESHOLDS_SETTING, import_labeled
+from .store import PROVISIONAL, THRESHOLDS_SETTING, cut_points_kept, import_labeled
 
 __all__ = [
     "DEFAULT_LEXICON",
@@ -36,7 +36,9 @@ __all__ = [
     "TERTILES",
     "MovementThresholds",
     "SpeechLexicon",
+    "PROVISIONAL",
     "THRESHOLDS_SETTING",
+    "cut_points_kept",
     "import_labeled",
     "label_demonstrations",
     "label_movement",

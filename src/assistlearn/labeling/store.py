@@ -9,7 +9,7 @@ from ..activities.lexicon import SpeechLexicon
 from ..errors import DemonstrationError
 from ..repository.transactions import exclusive
 from .label import label_demonstrations
-from .movement import MovementThresholds, settled
+from .movement import SETTLED_PER_LEVEL, MovementThresholds, settled
 
 if TYPE_CHECKING:
     from ..activities import Activity
@@ -18,6 +18,15 @@ if TYPE_CHECKING:
 
 THRESHOLDS_SETTING = "movement_thresholds"
 """The repository setting that holds the movement cut points (``MovementThresholds.to_dict``)."""
+
+PROVISIONAL = (f"movement labels are provisional until each of low, medium and high holds {SETTLED_PER_LEVEL} "
+               "usable demonstrations: every import until then sets them again")
+"""What a command says after an import into a repository that has not kept its cut points yet."""
+
+
+def cut_points_kept(repo: Repository) -> bool:
+    """Whether ``repo`` has kept its movement cut points (:func:`import_labeled`)."""
+    return repo.get_setting(THRESHOLDS_SETTING) is not None
 
 
 def labeled_from(
