@@ -8,6 +8,7 @@ import numpy as np
 import pytest
 
 from assistlearn.experiments.cases import build_cases, solve_case
+from assistlearn.experiments.compare_report import NO_KIND
 from assistlearn.experiments.ideal import ideal_search, ideal_table
 from assistlearn.users import bundled_population, load_profile
 from cli_support import assert_ok, run
@@ -97,4 +98,4 @@ def test_table_counts_users_within_the_tolerance(tea):
     summary = KindSummary("pooled", 0.9, "global", 2, 2, 1.0, {10: 0.3}, 0.47, {10: 1}, 0.0, 0.0, None, None, 0, 0)
     header, rows = ideal_table(records, [summary], 0.9, 10)
     assert header == ("kind", "ideal", "pooled")
-    assert rows == [("global", "1/2", "1/2"), ("none", "1/1", "-")]
+    assert rows == [("global", "1/2", "1/2"), (NO_KIND, "1/1", "-")]

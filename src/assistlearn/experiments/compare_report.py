@@ -47,8 +47,9 @@ from .._tables import pad
 from .._text import percent
 from .records import PersonalizationRecord
 
-NO_KIND = "none"
-"""The kind of a user whose record has ``kind: None``."""
+NO_KIND = "(none)"
+"""The kind of a user whose record has ``kind: None``; no profile's ``kind`` can be it (parentheses are not
+allowed there), so users without one are never grouped with users of a kind named ``none``."""
 
 WITHIN = 0.1
 """A greedy policy is as good as the optimum when its return is this close to it (``within_01``)."""
