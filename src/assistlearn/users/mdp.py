@@ -200,27 +200,32 @@ class TabularMDP:
         return np.argmax(Q, axis=1)
 
     @one_blas_thread
-    def evaluate(self, policy: np.ndarray, gamma: float = 1.0) -> tuple[np.ndarray, np.ndarray]:
+    def evaluate(self, policy: np.ndarray, gamma: float = 1.0, *, reached: bool = False) -> tuple[np.ndarray, np.ndarray]:
         """Mean and standard deviation of the return of a deterministic policy, per start state.
 
         With ``gamma = 1`` (the cumulative reward per episode of the paper's
         Figure 8) the policy must terminate with probability one; otherwise
-        ``ValueError``.
+        ``ValueError``. ``reached``: only over the states the policy reaches from
+        :attr:`start` (it may loop forever in states it never reaches, such as a
+        lapse where the repository lacks every behavior that helps); the others' entries are NaN.
         """
-        s = np.arange(self.n_states)
-        Pp = self.P[s, policy]  # (S, S)
-        exit_p = self.P_exit[s, policy]
-        r = (Pp * self.R).sum(1) + exit_p * self.R_exit
+        s = _reachable(self, policy) if reached else np.arange(self.n_states)
+        Pp = self.P[s[:, None], policy[s][:, None], s[None, :]]  # nothing leaves the reached states but exits
+        exit_p = self.P_exit[s, policy[s]]
+        R = self.R[s[:, None], s[None, :]]
+        r = (Pp * R).sum(1) + exit_p * self.R_exit[s]
         # Whether it terminates is read off the tables, not off the solve: a user who
         # almost never finishes has a near-singular system and a huge, exact return.
         terminates = gamma < 1 or _terminates(Pp, exit_p)
-        mean = _solve_exactly(np.eye(self.n_states) - gamma * Pp, r) if terminates else None
+        mean = _solve_exactly(np.eye(s.size) - gamma * Pp, r) if terminates else None
         if mean is None:
             raise ValueError("the policy does not terminate: its undiscounted return is undefined")
         # Second moment: E[G^2] = sum P (R^2 + 2 gamma R m' + gamma^2 M2') + exit R_exit^2.
-        b = (Pp * (self.R**2 + 2 * gamma * self.R * mean[None, :])).sum(1) + exit_p * self.R_exit**2
-        second = np.linalg.solve(np.eye(self.n_states) - gamma**2 * Pp, b)
-        return mean, np.sqrt(np.maximum(second - mean**2, 0.0))
+        b = (Pp * (R**2 + 2 * gamma * R * mean[None, :])).sum(1) + exit_p * self.R_exit[s] ** 2
+        second = np.linalg.solve(np.eye(s.size) - gamma**2 * Pp, b)
+        out_mean, out_std = np.full(self.n_states, np.nan), np.full(self.n_states, np.nan)
+        out_mean[s], out_std[s] = mean, np.sqrt(np.maximum(second - mean**2, 0.0))
+        return out_mean, out_std
 
 
 @one_blas_thread

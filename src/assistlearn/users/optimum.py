@@ -62,8 +62,9 @@ def solve(
     V, Q = mdp.policy_iteration(gamma, mask)
     policy = mdp.greedy_policy(Q)
     try:
-        mean, std = mdp.evaluate(policy, gamma=1.0)
+        mean, std = mdp.evaluate(policy, gamma=1.0, reached=True)
     except ValueError:  # finishable, but so rarely that the expected return is beyond a float's precision
+        _check_no_trap(model, mdp, mask, policy)  # or never, from a state the user may lapse into
         raise UnfinishableError(
             f"{model.profile.name} complies too rarely (compliance {model.profile.compliance:g}) for the expected "
             "return of an episode to be computed: the activity is almost never finished", file=model.profile.source,
@@ -103,3 +104,35 @@ def _check_finishable(model: UserModel, mdp: TabularMDP, mask: np.ndarray | None
         f"({speech.value}, {movement.value}); demonstrate it, or use more demonstrations",
         file=model.profile.source,
     )
+
+
+def _check_no_trap(model: UserModel, mdp: TabularMDP, mask: np.ndarray | None, policy: np.ndarray) -> None:
+    """:class:`UnfinishableError` naming a state ``policy`` reaches from which no allowed behavior ever
+    leads to the end: a lapse where the repository lacks every variant that helps (the user stays lapsed)."""
+    allowed = np.ones(mdp.P_exit.shape, bool) if mask is None else np.asarray(mask, bool)
+    finishes = ((mdp.P_exit > 0) & allowed).any(axis=1)
+    while True:  # the states from which the end can be reached, growing backwards to a fixpoint
+        more = finishes | (((mdp.P[:, :, finishes] > 0).any(axis=2)) & allowed).any(axis=1)
+        if (more == finishes).all():
+            break
+        finishes = more
+    reach = np.zeros(mdp.n_states, bool)
+    reach[mdp.start] = True
+    frontier = [mdp.start]
+    while frontier:
+        s = frontier.pop()
+        if not finishes[s]:
+            act = model.activity
+            k, f, _ = act.decode(s)
+            behavior = act.behavior_ids[act.appropriate[k, f.index]]
+            speech, movement = model.profile.preferred_for(act.step_ids[k], f)
+            raise UnfinishableError(
+                f"with the labeled behaviors available, {model.profile.name} can get stuck at step "
+                f"{act.step_ids[k]!r} when {f.value.replace('_', ' ')}: no demonstration of {behavior!r} with the "
+                f"labels that help there ({speech.value}, {movement.value}), and from there the activity is never "
+                "finished; demonstrate it, or use more demonstrations",
+                file=model.profile.source,
+            )
+        for s2 in np.flatnonzero((mdp.P[s, policy[s]] > 0) & ~reach):
+            reach[s2] = True
+            frontier.append(int(s2))
