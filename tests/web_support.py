@@ -78,7 +78,7 @@ def upload_files(folder: Path) -> dict[str, tuple[str, bytes]]:
 
 def config(db: Path, **options) -> WebConfig:
     """Settings for a test: sign-in waits short enough to test, long enough to see."""
-    options.setdefault("throttle", Throttle(free=2, base=60.0))
+    options.setdefault("throttle", Throttle(free=3, base=60.0))
     return WebConfig(db=str(db), **options)
 
 

@@ -23,6 +23,9 @@ from .site import LabelCorrectionRow, UnusableMarkRow, audited
 from .policies import PolicyInfo, _info
 from .store import Repository, _now, _utc, no_such_demonstration
 
+MAX_REASON = 500
+"""The longest reason a demonstration is unusable for (the form's limit, kept by the server too)."""
+
 
 @dataclass(frozen=True)
 class DemoSummary:
@@ -114,6 +117,8 @@ def correct_labels(repo: Repository, id: str, speech: SpeechLabel | str | None, 
     ------
     ValueError
         For a label that does not exist.
+    UsageError
+        If the demonstration has these labels already (a correction would change nothing).
     RepositoryError
         If there is no such demonstration.
     """
@@ -122,6 +127,9 @@ def correct_labels(repo: Repository, id: str, speech: SpeechLabel | str | None, 
     detail: dict[str, Any] = {"speech": speech, "movement": movement}
     with audited(repo, who, "labels.correct", id, detail) as s:
         row = _row(s, repo, id)
+        if (row.speech_label, row.movement_label) == (speech, movement):
+            raise UsageError(f"{id} has these labels already ({speech or 'none'} speech, {movement or 'none'} "
+                             "movement): nothing to correct")
         detail.update(speech_before=row.speech_label, movement_before=row.movement_label)
         correction = LabelCorrectionRow(demonstration_pk=row.pk, at=_now(), who=who, speech_before=row.speech_label,
                                         movement_before=row.movement_label, speech=speech, movement=movement)
@@ -136,13 +144,15 @@ def mark_unusable(repo: Repository, id: str, reason: str, *, who: str) -> Unusab
     Raises
     ------
     UsageError
-        For an empty reason.
+        For an empty reason, or one over :data:`MAX_REASON` characters.
     RepositoryError
         If there is no such demonstration.
     """
     reason = reason.strip() if isinstance(reason, str) else ""
     if not reason:
         raise UsageError("say why the demonstration is unusable")
+    if len(reason) > MAX_REASON:
+        raise UsageError(f"a reason is at most {MAX_REASON} characters, got {len(reason):,}")
     detail: dict[str, Any] = {"reason": reason}
     with audited(repo, who, "demonstration.unusable", id, detail) as s:
         row = _row(s, repo, id)

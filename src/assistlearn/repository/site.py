@@ -23,10 +23,12 @@ from typing import Any
 from sqlalchemy import Boolean, CheckConstraint, DateTime, ForeignKey, Integer, String, Text, select
 from sqlalchemy.orm import Mapped, Session, mapped_column
 
+from .._text import excerpt
 from ..errors import UsageError
 from .models import Base, UtteranceRow
 from .queries import MAX_NAME
 from .store import Repository, _now, _utc
+from .transactions import exclusive
 
 ROLES = ("caregiver", "admin")
 """Account roles: a caregiver teaches, reviews and runs sessions; an admin also manages
@@ -125,11 +127,16 @@ class AuditEntry:
         return {**asdict(self), "at": self.at.isoformat()}
 
 
+def possible_name(name: Any) -> bool:
+    """Whether ``name`` could be an account's: 1 to 255 characters without control characters."""
+    return isinstance(name, str) and 1 <= len(name) <= MAX_NAME and name.isprintable() and name == name.strip()
+
+
 def check_name(name: Any, what: str = "account name") -> str:
-    """``name`` if it is 1 to 255 characters without control characters; else a UsageError."""
-    if not isinstance(name, str) or not 1 <= len(name) <= MAX_NAME or not name.isprintable() or name != name.strip():
+    """``name`` if it is :func:`possible_name`; else a UsageError (quoting at most 40 characters of it)."""
+    if not possible_name(name):
         raise UsageError(f"{what} must be 1 to {MAX_NAME} printable characters without surrounding spaces, "
-                         f"got {name!r}")
+                         f"got {excerpt(name)}")
     return name
 
 
@@ -141,7 +148,7 @@ def audited(repo: Repository, who: str, action: str, target: str, detail: dict[s
     so a change that fails leaves no entry. Calls of ``repo`` in the block (an import) are
     part of the transaction (:mod:`.transactions`): committed with the entry, or not at all.
     """
-    with repo._transaction(action) as s:
+    with exclusive(repo, action) as s:  # a writer from its start: two caregivers' changes take turns
         yield s
         s.add(AuditRow(at=_now(), who=who, action=action, target=target, detail=json.dumps(detail, sort_keys=True)))
 

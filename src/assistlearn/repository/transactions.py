@@ -68,15 +68,16 @@ def repository_transaction(owner: object, engine: Engine | None, location: str, 
 
 
 @contextmanager
-def exclusive(repo: Repository, action: str) -> Iterator[None]:
+def exclusive(repo: Repository, action: str) -> Iterator[Session]:
     """One transaction of ``repo`` that holds its write lock from the start, for a read-modify-write of
     several calls that two processes must not interleave: an import reads the movement cut points,
     labels by them, adds the demonstrations and stores the cut points.
 
     On SQLite it begins with ``BEGIN IMMEDIATE`` (waited for as a busy file is, for
     ``ASSISTLEARN_DB_TIMEOUT`` seconds); on PostgreSQL it takes a transaction-scoped advisory lock.
-    The repository's calls inside are part of it, and anything raised rolls all of it back. Inside
-    another transaction of ``repo`` it is part of that one (and takes PostgreSQL's lock there).
+    The repository's calls inside are part of it, and anything raised rolls all of it back; the
+    block gets the transaction's session. Inside another transaction of ``repo`` it is part of that
+    one (and takes PostgreSQL's lock there).
     """
     engine = repo._engine
     if engine is None:
@@ -84,4 +85,4 @@ def exclusive(repo: Repository, action: str) -> Iterator[None]:
     with repository_transaction(repo, engine.execution_options(**{IMMEDIATE: True}), repo.location, action) as s:
         if s.get_bind().dialect.name == "postgresql":
             s.execute(text("SELECT pg_advisory_xact_lock(:key)"), {"key": _WRITE_LOCK_KEY})
-        yield
+        yield s

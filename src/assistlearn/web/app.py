@@ -10,18 +10,22 @@ the one between the browser and the server.
 from __future__ import annotations
 
 import contextlib
+import os
 from pathlib import Path
 
 from fastapi import APIRouter, FastAPI, Request
 from fastapi.responses import HTMLResponse, PlainTextResponse, RedirectResponse, Response
 from fastapi.staticfiles import StaticFiles
 from fastapi.templating import Jinja2Templates
+from starlette.concurrency import run_in_threadpool
 from starlette.middleware.sessions import SessionMiddleware
 
 from .._files import private_folder
+from .._text import printable
 from ..activities import load_activity
 from ..errors import AssistlearnError
 from ..repository import Repository
+from ..repository.site import possible_name
 from . import admin as admin_pages, coverage, demos, live, residents, security, study, teach
 from .config import WebConfig
 from .pages import Site, protected, site
@@ -30,10 +34,6 @@ from .security import SAFE_METHODS, BodyLimit, Forbidden, NotSignedIn, check_csr
 from .study_jobs import JobStore
 
 HERE = Path(__file__).parent
-SESSION_HOURS = 8
-"""A sign-in lasts a working shift."""
-
-
 public = APIRouter()
 
 
@@ -48,18 +48,22 @@ async def login(request: Request) -> Response:
     form = await request.form()
     name, password = str(form.get("name", "")), str(form.get("password", ""))
     s = site(request)
+    if not possible_name(name):  # no account has it: neither kept by the throttle nor shown again
+        return s.page(request, "login.html", 401, error="Wrong name or password.")
     throttle = s.config.throttle
     wait = throttle.wait(name)
     if wait > 0:
         return s.page(request, "login.html", 429, error=f"Too many wrong passwords: try again in {wait:.0f} s.",
                       name=name)
-    account = security.verify(s.repo, name, password)
+    # The hash takes a tenth of a second of one core: in a worker thread, so other pages go on meanwhile.
+    account = await run_in_threadpool(security.verify, s.repo, name, password)
     if account is None:
         throttle.failed(name)
         return s.page(request, "login.html", 401, error="Wrong name or password.", name=name)
     throttle.succeeded(name)
     request.session.clear()  # a new session on sign-in: a token planted before it is worthless
     request.session["account"] = account.name
+    request.session["sid"] = security.new_sid()
     return RedirectResponse("/", status_code=303)
 
 
@@ -73,6 +77,7 @@ def index() -> RedirectResponse:
 
 @home.post("/logout")
 def logout(request: Request) -> RedirectResponse:
+    site(request).config.signed_out.end(str(request.session.get("sid")))  # a copy of the cookie is signed out too
     request.session.clear()
     return RedirectResponse("/login", status_code=303)
 
@@ -99,7 +104,7 @@ def create_app(config: WebConfig) -> FastAPI:
     app.state.site = Site(config, repo, load_activity(config.activity), work, templates, JobStore(work / "studies"),
                           uploads)
     app.add_middleware(SessionMiddleware, secret_key=config.secret, session_cookie="assistlearn_session",
-                       max_age=SESSION_HOURS * 3600, same_site="strict", https_only=config.secure_cookies)
+                       max_age=int(config.signed_out.hours * 3600), same_site="strict", https_only=config.secure_cookies)
     app.add_middleware(BodyLimit, limit=config.upload_limit)
     app.mount("/static", StaticFiles(directory=str(HERE / "static")), name="static")
     for router in routers():
@@ -117,8 +122,12 @@ def create_app(config: WebConfig) -> FastAPI:
 
     @app.exception_handler(AssistlearnError)
     async def _user_error(request: Request, exc: AssistlearnError) -> Response:
-        # The one-line message the command line prints, on the page.
-        return site(request).page(request, "error.html", 400, message=str(exc))
+        # The one-line message the command line prints, on the page: the server's own folders named
+        # within its work folder (a caregiver's browser is told no path of the server's disk), and
+        # control characters (a NUL in the address) shown escaped.
+        s = site(request)
+        message = str(exc).replace(f"{s.work.resolve()}{os.sep}", "").replace(f"{s.work}{os.sep}", "")
+        return s.page(request, "error.html", 400, message=printable(message))
 
     @app.middleware("http")
     async def _headers(request: Request, call_next) -> Response:

@@ -6,7 +6,7 @@ import secrets
 from dataclasses import dataclass, field
 from pathlib import Path
 
-from .security import Throttle
+from .security import SignedOut, Throttle
 
 LOOPBACK = ("127.0.0.1", "localhost", "::1")
 """Addresses only this machine reaches: cookies need no Secure flag there."""
@@ -31,6 +31,7 @@ class WebConfig:
     secret: str = field(default_factory=lambda: secrets.token_urlsafe(32), repr=False)
     """Signs the session cookies; a new one per start signs everyone out."""
     throttle: Throttle = field(default_factory=Throttle)
+    signed_out: SignedOut = field(default_factory=SignedOut)
     page_size: int = 50
     """Rows per page of the demonstrations list."""
 

@@ -8,6 +8,7 @@ from urllib.parse import urlencode
 from fastapi import Depends, Request
 from fastapi.responses import FileResponse, HTMLResponse, RedirectResponse, Response
 
+from ..errors import UsageError
 from ..repository.review import correct_labels, delete_demonstration, demonstration_page, history, mark_unusable
 from ..repository.site import Account
 from ..states import ActivityState, FunctioningState, MovementLabel, SpeechLabel
@@ -15,6 +16,9 @@ from . import media
 from .pages import admin, protected, signed_in, site
 
 router = protected("/demos")
+
+MAX_PAGE = 1_000_000
+"""The last page number the list asks for (beyond it SQLite's integers would overflow)."""
 
 FILTERS = ("behavior", "speech", "movement", "demonstrator", "step", "usable")
 """Query parameters of the list, each a filter of ``Repository.demonstrations``."""
@@ -33,8 +37,8 @@ def _filters(request: Request) -> dict:
 def demonstrations(request: Request) -> HTMLResponse:
     s = site(request)
     filters = _filters(request)
-    try:
-        page = max(1, int(request.query_params.get("page", "1")))
+    try:  # a page past the last shows no rows; one past any repository's is not asked of the database
+        page = min(max(1, int(request.query_params.get("page", "1"))), MAX_PAGE)
     except ValueError:
         page = 1
     size = s.config.page_size
@@ -78,8 +82,9 @@ def replay(request: Request, demo_id: str) -> FileResponse:
 @router.post("/{demo_id}/labels")
 async def labels(request: Request, demo_id: str, account: Account = Depends(signed_in)) -> RedirectResponse:
     form = await request.form()
-    correct_labels(site(request).repo, demo_id, str(form.get("speech", "")), str(form.get("movement", "")),
-                   who=account.name)
+    if "speech" not in form or "movement" not in form:  # "none" is an empty value, never a missing field
+        raise UsageError("a label correction gives both labels, speech and movement (reload the page)")
+    correct_labels(site(request).repo, demo_id, str(form["speech"]), str(form["movement"]), who=account.name)
     return RedirectResponse(f"/demos/{demo_id}", status_code=303)
 
 

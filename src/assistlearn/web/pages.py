@@ -67,8 +67,10 @@ def site(request: Request) -> Site:
 
 async def signed_in(request: Request) -> Account:
     """The signed-in account (a dependency of every page but the sign-in); checks CSRF on changes."""
-    name = request.session.get("account")
-    found = None if not isinstance(name, str) else account_hash(site(request).repo, name)
+    name, sid = request.session.get("account"), request.session.get("sid")
+    if not isinstance(name, str) or not isinstance(sid, str) or site(request).config.signed_out.ended(sid):
+        raise NotSignedIn()
+    found = account_hash(site(request).repo, name)
     if found is None:
         raise NotSignedIn()
     await check_csrf(request)

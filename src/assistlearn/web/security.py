@@ -89,11 +89,14 @@ class Throttle:
     """
 
     free: int = 3
-    """Failures allowed before attempts must wait."""
+    """Failures after which every attempt must wait (the docs' "after three failures")."""
     base: float = 1.0
-    """Seconds to wait after the first failure past ``free``; doubles with each failure after."""
+    """Seconds to wait after the ``free``-th failure; doubles with each failure after."""
     cap: float = 300.0
     """The longest wait, in seconds."""
+    most: int = 100_000
+    """Names kept at the most: past it, those with no wait pending are forgotten (a spray of
+    made-up names must not grow the server's memory without end)."""
     _failures: dict[str, tuple[int, float]] = field(default_factory=dict)
     _lock: threading.Lock = field(default_factory=threading.Lock)
 
@@ -107,8 +110,11 @@ class Throttle:
         with self._lock:
             n, _ = self._failures.get(name, (0, 0.0))
             n += 1
-            delay = 0.0 if n <= self.free else min(self.cap, self.base * 2.0 ** (n - self.free - 1))
-            self._failures[name] = (n, time.monotonic() + delay)
+            delay = 0.0 if n < self.free else min(self.cap, self.base * 2.0 ** (n - self.free))
+            now = time.monotonic()
+            self._failures[name] = (n, now + delay)
+            if len(self._failures) > self.most:
+                self._failures = {k: v for k, v in self._failures.items() if v[1] > now}
 
     def succeeded(self, name: str) -> None:
         with self._lock:
@@ -180,3 +186,34 @@ async def _too_large(send: Send, limit: int) -> None:
     await send({"type": "http.response.start", "status": 413,
                 "headers": [(b"content-type", b"text/plain; charset=utf-8"), (b"content-length", str(len(body)).encode())]})
     await send({"type": "http.response.body", "body": body})
+
+
+@dataclass
+class SignedOut:
+    """The sessions signed out before their cookie expires (``sid`` -> when the cookie would).
+
+    A session is a signed cookie, which the server cannot take back: signing out remembers its
+    ``sid`` until then, so a copy of the cookie (a shared care-home computer) no longer signs in.
+    Kept in the server's memory, as :class:`Throttle` is: a restart with a new secret signs
+    everyone out anyway.
+    """
+
+    hours: float = 8.0
+    """How long a cookie is valid: how long its ``sid`` is remembered."""
+    _ended: dict[str, float] = field(default_factory=dict)
+    _lock: threading.Lock = field(default_factory=threading.Lock)
+
+    def end(self, sid: str) -> None:
+        now = time.monotonic()
+        with self._lock:
+            self._ended = {k: until for k, until in self._ended.items() if until > now}
+            self._ended[sid] = now + self.hours * 3600
+
+    def ended(self, sid: str) -> bool:
+        with self._lock:
+            return sid in self._ended
+
+
+def new_sid() -> str:
+    """The id of a new session (put in its cookie at sign-in)."""
+    return secrets.token_urlsafe(18)
