@@ -136,3 +136,14 @@ def test_a_tree_that_predicts_behaviors_the_activity_lacks_is_named(shoes, tmp_p
                                  "--episodes", "20", "--runs", "1", "--compliance", "1", "--out", tmp_path / "out"),
                              cart)
     assert "predicts behaviors that activity 'shoes' does not have: (reengage)" in line
+
+
+def test_a_db_file_that_does_not_exist_is_refused_not_made(tmp_path) -> None:
+    """A mistyped ``--db`` would start every resident over, unseen: refused, as ``replay`` refuses it."""
+    from cli_support import assert_user_error, run
+
+    typo = tmp_path / "behaviours.db"
+    line = assert_user_error(run("assist", "--user", "user1", "--db", typo, "--out", tmp_path / "a", "--max-turns", 2),
+                             typo)
+    assert "no such repository" in line and "repo upgrade" in line
+    assert not typo.exists()

@@ -125,8 +125,8 @@ def assist(
     workspace = Workspace(out, act, learner_config(learner), db=db, robot_id=robot_id)
     with workspace.session_lock(profile.name):  # a second session of this user now is refused (without --robot-id)
         if not workspace.ready:  # said before the first question: the first session waits for it
-            console.print(f"building the behavior repository and the CART in {workspace.folder} (the first session "
-                          "only) ...", highlight=False)
+            what = "the behavior repository and the CART" if db is None else "the CART of the --db repository"
+            console.print(f"building {what} in {workspace.folder} (the first session only) ...", highlight=False)
         workspace.prepare(seed)[0].close()  # a repository or CART that cannot serve is told before any log or robot
         for _ in range(sessions):
             # A new name, created exclusively: never an earlier session's (a name from a file is never a path).

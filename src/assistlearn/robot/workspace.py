@@ -24,6 +24,7 @@ from ..errors import DemonstrationError, UsageError
 from ..lfd import CARTPolicy, state_features
 from ..lfd.proposer import CARTProposer
 from ..repository import PolicyInfo, Repository
+from ..repository.opening import exists as repository_exists
 from ..repository.queries import MAX_NAME
 
 
@@ -84,7 +85,10 @@ class Workspace:
         self.notes.append(f"built the default behavior repository from the simulated study: {self.repository}")
 
     def _open(self, seed: int) -> tuple[Repository, CARTPolicy]:
-        repo = Repository(self.repository, create=False) if self.db is None else Repository(self.db)
+        # A --db file is never made here (a mistyped one would start every resident over, unseen); an
+        # empty database that exists (a site's new server database) gets its tables.
+        repo = Repository(self.repository if self.db is None else self.db,
+                          create=self.db is not None and repository_exists(self.db))
         name = self.activity.name
         if repo.count(activity=name, usable=True) == 0:
             # A new database given by --db, or the folder's own repository built for another activity:
