@@ -352,3 +352,23 @@ def test_a_demonstration_number_written_as_a_float_is_an_integer(tmp_path, tea_d
     assert type(activity.demonstrations[1].number) is int
     demos = simulate_study(activity, StudyConfig(n_demonstrators=1))
     assert any(d.id.endswith("-02") for d in demos)
+
+
+def test_an_activity_named_in_words_gives_ids_one_can_type(tmp_path):
+    """The simulated study's ids come from the activity's name: one with spaces and an emoji gives
+    safe ids (no space for the console to break a line at, nothing to type but ASCII)."""
+    import re
+
+    from assistlearn._files import SAFE_NAME
+    from assistlearn.demonstrations.study import StudyConfig, simulate_study
+
+    path = tmp_path / "watering.yaml"
+    demonstrations = """demonstrations:
+  - {number: 1, text: Let's water the plant., behavior: greet, scenario: {step: greet, functioning: focused, activity: idle}}
+  - {number: 2, text: Fill the can now., behavior: instruct, scenario: {step: [fill_can, water], functioning: focused, activity: idle}}
+"""
+    path.write_text(SMALL_ACTIVITY.replace("name: watering", "name: \"Watering the plants \U0001F331\"", 1)
+                    + demonstrations, encoding="utf-8")
+    demos = simulate_study(load_activity(path), StudyConfig(seed=0, n_demonstrators=1))
+    assert demos and all(re.fullmatch(SAFE_NAME, d.id) for d in demos), demos[0].id
+    assert len({d.id for d in demos}) == len(demos)

@@ -29,6 +29,7 @@ from typing import TYPE_CHECKING
 import numpy as np
 
 from .._budget import check_memory
+from .._files import file_stem
 from ..errors import ActivityError
 from ..states import ActivityState, FunctioningState, SpeechLabel
 from .gestures import REST_POSE, GestureEvent, gesture_keyframes, render_joints
@@ -307,7 +308,7 @@ def _demonstrate(
         usable, reason = False, "no speech recorded"
     joints.setflags(write=False)
     demo = Demonstration(
-        id=f"{activity.name}-{person.id}-{entry.number:02d}",
+        id=f"{file_stem(activity.name)}-{person.id}-{entry.number:02d}",  # an id to type: no space or emoji
         demonstrator=person.id,
         activity=activity.name,
         number=entry.number,
