@@ -147,3 +147,10 @@ def test_a_db_file_that_does_not_exist_is_refused_not_made(tmp_path) -> None:
                              typo)
     assert "no such repository" in line and "repo upgrade" in line
     assert not typo.exists()
+
+
+def test_a_killed_first_runs_temporary_cart_is_removed_by_the_next(tea, tea_folder) -> None:
+    stale = tea_folder / ".cart-tea-making.skops.ka3n_nqo.tmp"  # what a run killed while saving the CART left
+    stale.write_bytes(b"")
+    Workspace(tea_folder, tea).prepare(seed=0)[0].close()
+    assert not stale.exists()

@@ -68,7 +68,8 @@ class Workspace:
         # One process at a time builds (the others wait, then find it built): a repository
         # replaced under a session that has it open would lose that session's turns.
         with exclusive_lock(self.folder / ".locks" / "prepare.lock", "the working folder is being prepared", wait=True):
-            for stale in self.folder.glob("behaviors.db.building*"):  # from a killed first run
+            # From a killed first run: a half-built repository, a CART's temporary file (written under this lock).
+            for stale in (*self.folder.glob("behaviors.db.building*"), *self.folder.glob(".cart*.skops.*.tmp")):
                 stale.unlink(missing_ok=True)
             if self.db is None and not self.repository.exists():
                 self._build_repository(seed)
