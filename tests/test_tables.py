@@ -77,6 +77,9 @@ def test_optimum_prints_json_and_csv_on_stdout_alone() -> None:
     tables = json.loads(result.stdout)
     assert tables[0]["rows"][0].keys() >= {"step", "functioning", "activity", "behavior", "speech", "movement"}
     assert "expected cumulative reward" in result.stderr
+    assert tables[-1]["title"] == "The optimum of each phase"
+    assert tables[-1]["rows"] == [{"from_episode": 0, "expected_return": 1.0, "return_std": 0.0,
+                                   "discounted_value": tables[-1]["rows"][0]["discounted_value"]}]
     rows = list(csv.DictReader(io.StringIO(run("optimum", "--user", "user1", "--format", "csv").stdout)))
     assert rows and rows[0]["step"] == "invite"
     bad = run("optimum", "--format", "yaml")

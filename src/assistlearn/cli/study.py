@@ -118,6 +118,7 @@ def optimum(
     A drifting user has one optimum per phase (from the phase's first episode on).
     """
     from ..activities import load_activity
+    from .._tables import Column, Table
     from ..experiments.tables import optimal_behavior_table
     from ..users import applying_phases, build_phases, load_profile
     from ..users.optimum import solve
@@ -125,9 +126,10 @@ def optimum(
     act = load_activity(activity)
     every = build_phases(act, load_profile(user), compliance)
     phases = [every[j] for j in applying_phases(every)]  # not a base that a drift entry at episode 0 shadows
-    tables = []
+    tables, optima = [], []
     for i, phase in enumerate(phases):
         sol = solve(phase.model)
+        optima.append((phase.from_episode, sol.expected_return, sol.return_std, sol.discounted_value))
         where = f"from episode {phase.from_episode}: " if len(phases) > 1 else ""
         say(format).print(f"{where}expected cumulative reward {sol.expected_return:.4f} (std {sol.return_std:.4f}); "
                           f"discounted value {sol.discounted_value:.4f}")
@@ -135,6 +137,11 @@ def optimum(
             continue
         title = "Optimal behavior in the states an optimal policy reaches"
         tables.append(optimal_behavior_table(act, sol, title + (f", from episode {phase.from_episode}" if len(phases) > 1 else "")))
+    if format != "table":  # the lines above, as values on stdout (the terminal has them as the lines)
+        tables.append(Table("The optimum of each phase", (
+            Column("from_episode", "from episode"), Column("expected_return", "return", fmt="{:.4f}"),
+            Column("return_std", "std", fmt="{:.4f}"), Column("discounted_value", "discounted", fmt="{:.4f}")),
+            tuple(optima)))
     print_tables(tables, format)
 
 
