@@ -64,6 +64,7 @@ def test_runs_are_seeded_and_need_the_groups(tea):
     profile = load_profile(POPULATION / "by-functioning-02.yaml")
     first = ideal_search(_solved(tea, profile, 0.9), 2, 7, (10,), HORIZON)
     assert ideal_search(_solved(tea, profile, 0.9), 2, 7, (10,), HORIZON) == first
+    assert ideal_search(_solved(tea, profile, 0.9), 2, 7, (), HORIZON).greedy_return_at == {}
     with pytest.raises(ValueError, match="preference groups"):
         ideal_search(_solved(tea, profile, 0.9, groups=False), 1, 0, (10,), HORIZON)
 

@@ -97,7 +97,7 @@ def ideal_search(solved: SolvedCase, n_runs: int, seed: int, episodes: tuple[int
     answers = [_answers(solved, j) for j in range(len(case.phases))]
     policies: dict[int, list[np.ndarray]] = {e: [] for e in episodes}
     undesirable: dict[int, list[int]] = {e: [] for e in episodes}
-    for run in range(n_runs):
+    for run in range(n_runs if episodes else 0):  # no episode to measure after: nothing to run
         rng = np.random.default_rng([seed, case.user_index, case.compliance_index, run])
         env = gym.make("assistlearn/Assistance-v0", activity=case.phases[0].model.activity, user=case.profile,
                        compliance=case.compliance, max_episode_steps=horizon)
