@@ -20,9 +20,10 @@ import pytest
 
 from assistlearn.activities import load_activity
 from assistlearn.repository import Repository, load_policy
+from assistlearn.repository.opening import upgrade_repository
 from assistlearn.repository.turns import stored_turns, turn_robots
-from assistlearn.robot.workspace import Workspace
 from assistlearn.robot.session_log import read_log
+from assistlearn.robot.workspace import Workspace
 
 SESSIONS = 20
 MAX_TURNS = 1
@@ -30,7 +31,9 @@ MAX_TURNS = 1
 
 
 def prepared(folder: Path, db: str) -> None:
-    """Fill the repository and train the CART once, before the robots start (as a site would)."""
+    """Create the repository (``repo upgrade``), fill it and train the CART once, before the robots start
+    (as a site would: ``assist --db`` refuses a repository file that does not exist)."""
+    upgrade_repository(db)
     repo, _ = Workspace(folder, load_activity("tea-making"), db=db).prepare()
     repo.close()
 
