@@ -30,9 +30,9 @@ from __future__ import annotations
 
 import base64
 import html
+from collections.abc import Sequence
 from dataclasses import asdict, dataclass, field
 from pathlib import Path
-from collections.abc import Sequence
 from typing import Any
 
 import numpy as np
@@ -58,6 +58,12 @@ WITHIN = 0.1
 def within(greedy_return: float, optimum: float) -> bool:
     """Whether a greedy return is within :data:`WITHIN` of the optimum (as good as it, for ``ok<n>``)."""
     return abs(greedy_return - optimum) <= WITHIN + 1e-12
+
+
+def kind_name(kind: str | None) -> str:
+    """How reports name a user's kind (:data:`NO_KIND` for a user without one)."""
+    return NO_KIND if kind is None else str(kind)
+
 
 COMPARE_LEGEND = (
     "conv: episodes until converged, mean over users ('>=': some never did, counted as the episodes run); "
@@ -137,17 +143,14 @@ def summarize_kinds(records: list[PersonalizationRecord], window: int) -> list[K
     Ordered by compliance (highest first), then kinds and learners as they first
     appear in ``records`` (users without a kind last).
     """
-    def kind_of(r: PersonalizationRecord) -> str:
-        return NO_KIND if r.kind is None else str(r.kind)
-
     learners = list(dict.fromkeys(r.learner for r in records))
-    kinds = list(dict.fromkeys([kind_of(r) for r in records if r.kind is not None] + [kind_of(r) for r in records]))
+    kinds = list(dict.fromkeys([kind_name(r.kind) for r in records if r.kind is not None] + [kind_name(r.kind) for r in records]))
     compliances = sorted({float(r.compliance) for r in records}, reverse=True)
     out = []
     for c in compliances:
         for kind in kinds:
             for learner in learners:
-                group = [r for r in records if r.learner == learner and float(r.compliance) == c and kind_of(r) == kind]
+                group = [r for r in records if r.learner == learner and float(r.compliance) == c and kind_name(r.kind) == kind]
                 if group:
                     out.append(_summary(learner, c, kind, group, window))
     return out

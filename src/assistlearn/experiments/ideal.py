@@ -30,7 +30,7 @@ import numpy as np
 from .._text import percent, plural
 from ..states import N_ACTIVITY, N_FUNCTIONING, N_LABELS, FunctioningState, label_index
 from .cases import SolvedCase
-from .compare_report import NO_KIND, KindSummary, within
+from .compare_report import KindSummary, kind_name, within
 
 FOCUSED = FunctioningState.FOCUSED.index
 
@@ -148,8 +148,8 @@ def ideal_table(records: list[IdealRecord], summaries: list[KindSummary], compli
     chosen = [r for r in records if r.compliance == compliance and episode in r.greedy_return_at]
     learners = list(dict.fromkeys(s.learner for s in summaries if s.compliance == compliance))
     rows = []
-    for kind in dict.fromkeys(NO_KIND if r.kind is None else r.kind for r in chosen):
-        mine = [r for r in chosen if (NO_KIND if r.kind is None else r.kind) == kind]
+    for kind in dict.fromkeys(kind_name(r.kind) for r in chosen):
+        mine = [r for r in chosen if kind_name(r.kind) == kind]
         ok = sum(within(r.greedy_return_at[episode], r.optimal_at[episode]) for r in mine)
         theirs = {s.learner: s for s in summaries if s.compliance == compliance and s.kind == kind}
         others = tuple(f"{theirs[n].within_01[episode]}/{theirs[n].users}"

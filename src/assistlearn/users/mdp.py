@@ -209,7 +209,7 @@ class TabularMDP:
         :attr:`start` (it may loop forever in states it never reaches, such as a
         lapse where the repository lacks every behavior that helps); the others' entries are NaN.
         """
-        s = _reachable(self, policy) if reached else np.arange(self.n_states)
+        s = reachable_states(self, policy) if reached else np.arange(self.n_states)
         Pp = self.P[s[:, None], policy[s][:, None], s[None, :]]  # nothing leaves the reached states but exits
         exit_p = self.P_exit[s, policy[s]]
         R = self.R[s[:, None], s[None, :]]
@@ -264,7 +264,7 @@ def policy_return(mdp: TabularMDP, policy: np.ndarray, horizon: int = 10_000) ->
         raise ValueError(f"policy actions must be in 0..{A - 1}, got {policy.min()}..{policy.max()}")
     if horizon < 0:
         raise ValueError(f"horizon must be >= 0, got {horizon}")
-    states = _reachable(mdp, policy)
+    states = reachable_states(mdp, policy)
     acts = policy[states]
     P = mdp.P[states[:, None], acts[:, None], states[None, :]]  # (n, n): nothing leaves the reachable set
     r = mdp._reward_sa[states, acts]
@@ -298,7 +298,7 @@ def _solve_exactly(system: np.ndarray, b: np.ndarray, rtol: float = 1e-10) -> np
     return x if np.abs(system @ x - b).max() <= rtol * scale else None
 
 
-def _reachable(mdp: TabularMDP, policy: np.ndarray) -> np.ndarray:
+def reachable_states(mdp: TabularMDP, policy: np.ndarray) -> np.ndarray:
     """Sorted states reachable from the start under ``policy`` (``P[s, policy[s]] > 0``)."""
     reach = np.zeros(mdp.n_states, dtype=bool)
     reach[mdp.start] = True

@@ -10,7 +10,7 @@ import numpy as np
 
 from ..errors import UnfinishableError
 from ..states import N_ACTIVITY, N_FUNCTIONING, FunctioningState
-from .mdp import TabularMDP, one_blas_thread
+from .mdp import TabularMDP, one_blas_thread, reachable_states
 from .model import UserModel
 
 
@@ -116,14 +116,10 @@ def _check_no_trap(model: UserModel, mdp: TabularMDP, mask: np.ndarray | None, p
         if (more == finishes).all():
             break
         finishes = more
-    reach = np.zeros(mdp.n_states, bool)
-    reach[mdp.start] = True
-    frontier = [mdp.start]
-    while frontier:
-        s = frontier.pop()
+    for s in reachable_states(mdp, policy):
         if not finishes[s]:
             act = model.activity
-            k, f, _ = act.decode(s)
+            k, f, _ = act.decode(int(s))
             behavior = act.behavior_ids[act.appropriate[k, f.index]]
             speech, movement = model.profile.preferred_for(act.step_ids[k], f)
             raise UnfinishableError(
@@ -133,6 +129,3 @@ def _check_no_trap(model: UserModel, mdp: TabularMDP, mask: np.ndarray | None, p
                 "finished; demonstrate it, or use more demonstrations",
                 file=model.profile.source,
             )
-        for s2 in np.flatnonzero((mdp.P[s, policy[s]] > 0) & ~reach):
-            reach[s2] = True
-            frontier.append(int(s2))
