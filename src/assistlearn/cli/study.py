@@ -117,8 +117,8 @@ def optimum(
 
     A drifting user has one optimum per phase (from the phase's first episode on).
     """
-    from ..activities import load_activity
     from .._tables import Column, Table
+    from ..activities import load_activity
     from ..experiments.tables import optimal_behavior_table
     from ..users import applying_phases, build_phases, load_profile
     from ..users.optimum import solve

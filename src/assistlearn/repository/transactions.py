@@ -79,10 +79,8 @@ def exclusive(repo: Repository, action: str) -> Iterator[Session]:
     block gets the transaction's session. Inside another transaction of ``repo`` it is part of that
     one (and takes PostgreSQL's lock there).
     """
-    engine = repo._engine
-    if engine is None:
-        raise RepositoryError("the repository is closed", file=repo.location)
-    with repository_transaction(repo, engine.execution_options(**{IMMEDIATE: True}), repo.location, action) as s:
+    engine = None if repo._engine is None else repo._engine.execution_options(**{IMMEDIATE: True})
+    with repository_transaction(repo, engine, repo.location, action) as s:  # a closed one: refused there
         if s.get_bind().dialect.name == "postgresql":
             s.execute(text("SELECT pg_advisory_xact_lock(:key)"), {"key": _WRITE_LOCK_KEY})
         yield s

@@ -29,6 +29,7 @@ from __future__ import annotations
 
 import textwrap
 import warnings
+from contextlib import contextmanager
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -205,6 +206,14 @@ class SimRobot(Robot):
         return face, caption, tablet
 
 
+@contextmanager
+def _missing_glyphs_quiet():
+    """A character the font lacks (an emoji) is left out of the frame, not warned of every frame in 130 columns."""
+    with warnings.catch_warnings():
+        warnings.filterwarnings("ignore", "Glyph .* missing from", UserWarning)
+        yield
+
+
 class _Canvas:
     """The figure and its artists, updated per frame."""
 
@@ -248,8 +257,7 @@ class _Canvas:
             self.moving += [a for pair in zip(self.arms[view], self.hands[view]) for a in pair]
         for artist in self.moving:
             artist.set_animated(True)
-        with warnings.catch_warnings():
-            warnings.filterwarnings("ignore", "Glyph .* missing from", UserWarning)  # an emoji in a step's words
+        with _missing_glyphs_quiet():  # an emoji in a step's words
             self.figure.canvas.draw()
         self.background = self.figure.canvas.copy_from_bbox(self.figure.bbox)
         self.palette = _palette()
@@ -284,10 +292,7 @@ class _Canvas:
         self.clock.set_text(f"t = {time:.2f} s")
         canvas = self.figure.canvas
         canvas.restore_region(self.background)
-        with warnings.catch_warnings():
-            # A character the font lacks (an emoji in an utterance) is left out of the frame, not warned of
-            # every frame in 130 columns.
-            warnings.filterwarnings("ignore", "Glyph .* missing from", UserWarning)
+        with _missing_glyphs_quiet():  # an emoji in an utterance
             for artist in self.moving:
                 self.figure.draw_artist(artist)
         drawn = {view: self._drawn(view) for view in VIEWS}
