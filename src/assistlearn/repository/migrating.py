@@ -66,13 +66,16 @@ def revision_of(conn: Connection, tables: set[str]) -> str:
     return BASELINE if current is None else current
 
 
-def lock(conn: Connection) -> None:
-    """Hold PostgreSQL's lock of schema changes until the transaction ends (other databases: nothing).
-
-    SQLite has one writer at a time anyway.
-    """
+def advisory_lock(conn: Connection, key: int) -> None:
+    """Hold PostgreSQL's advisory lock ``key`` until the transaction on ``conn`` ends (other
+    databases: nothing; SQLite has one writer at a time anyway)."""
     if conn.dialect.name == "postgresql":
-        conn.execute(text("SELECT pg_advisory_xact_lock(:key)"), {"key": _LOCK_KEY})
+        conn.execute(text("SELECT pg_advisory_xact_lock(:key)"), {"key": key})
+
+
+def lock(conn: Connection) -> None:
+    """Hold PostgreSQL's lock of schema changes until the transaction ends (:func:`advisory_lock`)."""
+    advisory_lock(conn, _LOCK_KEY)
 
 
 def create(conn: Connection) -> None:

@@ -17,11 +17,12 @@ from contextlib import contextmanager
 from contextvars import ContextVar
 from typing import TYPE_CHECKING
 
-from sqlalchemy import Engine, text
+from sqlalchemy import Engine
 from sqlalchemy.exc import SQLAlchemyError
 from sqlalchemy.orm import Session
 
 from ..errors import RepositoryError
+from . import migrating
 from .opening import IMMEDIATE
 from .problems import problem
 
@@ -81,6 +82,5 @@ def exclusive(repo: Repository, action: str) -> Iterator[Session]:
     """
     engine = None if repo._engine is None else repo._engine.execution_options(**{IMMEDIATE: True})
     with repository_transaction(repo, engine, repo.location, action) as s:  # a closed one: refused there
-        if s.get_bind().dialect.name == "postgresql":
-            s.execute(text("SELECT pg_advisory_xact_lock(:key)"), {"key": _WRITE_LOCK_KEY})
+        migrating.advisory_lock(s.connection(), _WRITE_LOCK_KEY)
         yield s
