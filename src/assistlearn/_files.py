@@ -68,7 +68,10 @@ def read_bytes(path: str | Path, *, error: type[AssistlearnError], limit: int | 
                         f"{limit_note})", file=path)
         os.set_blocking(fd, True)
         with os.fdopen(fd, "rb", closefd=False) as fh:
-            data = fh.read(limit + 1)
+            # As much as the file holds: read(limit + 1) would allocate a buffer of the whole limit.
+            data = fh.read(info.st_size + 1)
+            if len(data) > info.st_size:  # it grew since fstat
+                data += fh.read(limit + 1 - len(data))
     except OSError as exc:
         raise error(f"cannot read file ({exc.strerror or exc})", file=path) from None
     finally:

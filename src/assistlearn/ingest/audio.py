@@ -35,6 +35,8 @@ RECOGNIZER_RATE = 16000
 """The sample rate of the recognizer and the voice detector."""
 
 _PCM, _FLOAT, _EXTENSIBLE = 1, 3, 0xFFFE
+_BLOCK_FRAMES = 1 << 16
+"""Frames decoded at a time (a few MB of temporary floats)."""
 
 
 @dataclass(frozen=True, eq=False)
@@ -49,20 +51,21 @@ class Audio:
         return len(self.samples) / self.rate
 
 
-def _chunks(data: bytes, fail) -> dict[bytes, bytes]:
-    """The chunks of a RIFF/WAVE file by id (the first of each id)."""
+def _chunks(data: bytes, fail) -> dict[bytes, memoryview]:
+    """The chunks of a RIFF/WAVE file by id (the first of each id), views of ``data`` (not copies)."""
     if len(data) == 0:
         raise fail("empty file")
     if len(data) < 12 and data[:4] == b"RIFF"[: len(data)]:
         raise fail(f"truncated header ({len(data)} bytes)")
     if data[:4] != b"RIFF" or data[8:12] != b"WAVE":
         raise fail("not a WAV file (no RIFF/WAVE header)")
-    chunks: dict[bytes, bytes] = {}
+    chunks: dict[bytes, memoryview] = {}
+    view = memoryview(data)
     pos = 12
     while pos + 8 <= len(data):
         cid, size = data[pos : pos + 4], struct.unpack("<I", data[pos + 4 : pos + 8])[0]
         # Recorders that stop early leave the declared data size too large; keep what is there.
-        chunks.setdefault(cid, data[pos + 8 : pos + 8 + size])
+        chunks.setdefault(cid, view[pos + 8 : pos + 8 + size])
         pos += 8 + size + (size & 1)
     return chunks
 
@@ -106,8 +109,20 @@ def read_wav(path: str | Path) -> Audio:
     frames = len(raw) // block
     if frames == 0:
         raise fail("no audio samples")
-    raw = np.frombuffer(raw[: frames * block], dtype=np.uint8)
-    return Audio(_decode(raw, tag, width).reshape(frames, channels).mean(axis=1), rate)
+    return Audio(_mono(raw, frames, channels, tag, width), rate)
+
+
+def _mono(raw: memoryview, frames: int, channels: int, tag: int, width: int) -> np.ndarray:
+    """The data chunk's frames as mono floats, decoded block by block into one array: decoding it
+    whole made float64 copies of every channel (about 8 times the file's size in all). Each frame
+    is computed as it was, so the samples are the same to the bit."""
+    out = np.empty(frames, dtype=np.float64)
+    block = width * channels
+    for first in range(0, frames, _BLOCK_FRAMES):
+        last = min(frames, first + _BLOCK_FRAMES)
+        part = np.frombuffer(raw[first * block : last * block], dtype=np.uint8)
+        out[first:last] = _decode(part, tag, width).reshape(last - first, channels).mean(axis=1)
+    return out
 
 
 def _decode(raw: np.ndarray, tag: int, width: int) -> np.ndarray:

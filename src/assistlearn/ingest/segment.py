@@ -19,6 +19,8 @@ from ..errors import require
 
 VAD_RATES = (8000, 16000, 32000, 48000)
 """Sample rates the WebRTC detector accepts."""
+_BLOCK = 1 << 16
+"""Samples converted at a time by :func:`to_pcm16`."""
 
 
 @dataclass(frozen=True)
@@ -66,8 +68,14 @@ def voiced_frames(
 
 
 def to_pcm16(samples: np.ndarray) -> np.ndarray:
-    """Float samples in [-1, 1] as 16-bit integers (clipped), the recognizers' input format."""
-    return (np.clip(np.asarray(samples, dtype=np.float64), -1.0, 1.0) * 32767.0).round().astype("<i2")
+    """Float samples in [-1, 1] as 16-bit integers (clipped), the recognizers' input format.
+
+    Converted block by block: the whole recording at once made three float64 copies of it."""
+    samples = np.asarray(samples, dtype=np.float64)
+    out = np.empty(samples.shape, dtype="<i2")
+    for i in range(0, len(samples), _BLOCK):
+        out[i : i + _BLOCK] = (np.clip(samples[i : i + _BLOCK], -1.0, 1.0) * 32767.0).round().astype("<i2")
+    return out
 
 
 def runs(flags: np.ndarray) -> list[tuple[int, int]]:
