@@ -5,7 +5,6 @@ from __future__ import annotations
 import contextlib
 import fcntl
 import hashlib
-import io
 import json
 import math
 import os
@@ -15,7 +14,6 @@ import stat
 import tempfile
 import threading
 import time
-import zipfile
 from importlib import resources
 from pathlib import Path
 from typing import Any
@@ -79,20 +77,6 @@ def read_bytes(path: str | Path, *, error: type[AssistlearnError], limit: int | 
     if len(data) > limit:
         raise error(f"file too large (more than the limit of {limit / 2**20:g} MB, {limit_note})", file=path)
     return data
-
-
-def check_archive_expansion(data: bytes, *, file: str | Path | None, error: type[AssistlearnError]) -> None:
-    """Refuse a zip archive (a skops model, an ``.npz`` policy) whose members would unpack to more
-    than :func:`max_file_bytes`: a 2 MB zip can hold gigabytes. Not a zip: the caller's loader says so."""
-    try:
-        with zipfile.ZipFile(io.BytesIO(data)) as archive:
-            size = sum(info.file_size for info in archive.infolist())
-    except (zipfile.BadZipFile, ValueError, OSError):
-        return
-    limit = max_file_bytes()
-    if size > limit:
-        raise error(f"archive too large unpacked ({size / 2**20:.0f} MB; the limit is "
-                    f"{limit / 2**20:g} MB, set by {MAX_FILE_MB_VARIABLE})", file=file)
 
 
 def read_text(path: str | Path, *, error: type[AssistlearnError], encoding: str = "utf-8", **limits) -> str:

@@ -14,7 +14,8 @@ import io
 from pathlib import Path
 from typing import BinaryIO, Union
 
-from .._files import check_archive_expansion, read_bytes
+from .._archives import check_archive_expansion
+from .._files import read_bytes
 from ..errors import ModelFileError
 from .base import TabularAgent, _read
 from .candidates import CandidateSpec

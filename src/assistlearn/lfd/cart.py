@@ -31,7 +31,8 @@ from sklearn.tree import DecisionTreeClassifier, export_text
 from sklearn.utils.multiclass import check_classification_targets
 from sklearn.utils.validation import check_is_fitted, validate_data
 
-from .._files import check_archive_expansion, open_private, read_bytes
+from .._archives import check_archive_expansion
+from .._files import open_private, read_bytes
 from .._text import listing
 from ..errors import ModelFileError
 from ..states import ActivityState, FunctioningState

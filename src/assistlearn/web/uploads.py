@@ -13,9 +13,12 @@ its storage files renamed ``0.db3``, ``1.db3`` ... and ``metadata.yaml`` rewritt
 them. Refused, naming the member: a name that is not plain (absolute, ``..``, a backslash),
 more than one folder level, a link, an encrypted member, a member the metadata does not
 list (a Mac's ``__MACOSX/`` is skipped), a storage file the metadata lists but the archive
-lacks, a compressed bag (rosbags would unpack it unbounded), more than :data:`MAX_MEMBERS`
-members, and more than :func:`~assistlearn._files.max_file_bytes` unpacked (counted as it
-is unpacked, not as the archive says: a small zip can hold gigabytes).
+lacks, a compressed bag (rosbags would unpack it unbounded), and a zip bomb
+(:mod:`assistlearn._archives`): more than :data:`MAX_MEMBERS` members, more than
+:func:`~assistlearn._files.max_file_bytes` declared unpacked, a member that expands more
+than :data:`~assistlearn._archives.MAX_RATIO` times, all refused before a byte is
+unpacked; and a member that unpacks to more than it declares, refused before the excess
+is written.
 """
 
 from __future__ import annotations
@@ -29,7 +32,8 @@ from pathlib import Path, PurePosixPath
 import yaml
 from starlette.datastructures import UploadFile
 
-from .._files import MAX_FILE_MB_VARIABLE, SAFE_NAME, max_file_bytes, open_private
+from .._archives import copy_member, open_checked
+from .._files import SAFE_NAME, open_private
 from .._syntax import parse_yaml
 from ..errors import UsageError
 from ..ingest.session import BAG_FOLDER
@@ -48,7 +52,6 @@ MAX_MEMBERS = 64
 """Members of a bag archive at most (a split bag has a storage file per split)."""
 METADATA = "metadata.yaml"
 STORAGE_SUFFIXES = (".db3", ".mcap")
-_CHUNK = 1 << 20
 
 
 def target(field: str, upload: UploadFile) -> str:
@@ -91,8 +94,6 @@ def _refuse(member: str, why: str) -> UsageError:
 def _members(archive: zipfile.ZipFile) -> dict[str, zipfile.ZipInfo]:
     """The archive's files by plain name (at its top, or all in one folder), checked."""
     infos = archive.infolist()
-    if len(infos) > MAX_MEMBERS:
-        raise UsageError(f"the skeleton archive holds {len(infos)} members, more than {MAX_MEMBERS}: refused")
     found: dict[str, zipfile.ZipInfo] = {}
     tops = set()
     for info in infos:
@@ -144,11 +145,17 @@ def _metadata(archive: zipfile.ZipFile, found: dict[str, zipfile.ZipInfo]) -> di
     return data
 
 
+def _archive_refused(problem: str) -> UsageError:
+    return UsageError(f"the skeleton archive {problem}: refused")
+
+
 def unpack_bag(data: bytes, folder: Path) -> None:
     """Unpack a zipped rosbag2 folder into the new ``folder`` (module docstring); UsageError if refused.
     The caller deletes ``folder`` if this raises."""
     try:
-        archive = zipfile.ZipFile(io.BytesIO(data))
+        archive = open_checked(data, _archive_refused, max_members=MAX_MEMBERS, ratio=True)
+    except UsageError:
+        raise
     except (zipfile.BadZipFile, ValueError):
         raise UsageError("the skeleton file ends in .zip but is not a zip archive") from None
     with archive:
@@ -157,16 +164,10 @@ def unpack_bag(data: bytes, folder: Path) -> None:
         info = metadata["rosbag2_bagfile_information"]
         listed = info["relative_file_paths"]
         names = {PurePosixPath(str(p)).name: f"{i}{Path(str(p)).suffix}" for i, p in enumerate(listed)}
-        limit, total = max_file_bytes(), 0
         folder.mkdir(mode=0o700)
         for old, new in names.items():
-            with archive.open(found[old]) as member, open_private(folder / new) as out:
-                while chunk := member.read(_CHUNK):
-                    total += len(chunk)
-                    if total > limit:
-                        raise UsageError(f"the skeleton archive unpacks to more than {limit / 2**20:g} MB "
-                                         f"(the limit, set by {MAX_FILE_MB_VARIABLE}): refused")
-                    out.write(chunk)
+            with open_private(folder / new) as out:
+                copy_member(archive, found[old], out, _archive_refused)
         info["relative_file_paths"] = list(names.values())
         for entry in info.get("files") or ():
             if isinstance(entry, dict) and "path" in entry:
