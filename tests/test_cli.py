@@ -9,6 +9,7 @@ these quick tests run while it works.
 from __future__ import annotations
 
 import json
+import math
 import re
 import sqlite3
 from pathlib import Path
@@ -291,3 +292,23 @@ def test_repo_import_labels_the_usable_demonstrations(demos_file, imported) -> N
         if b["usable"]:
             assert None not in b["labels"].values(), b["id"]
 
+
+
+def test_demos_check_warns_of_a_joint_beyond_casper_s_limits_and_keeps_one_at_them(demos_file, tmp_path) -> None:
+    def edit(record) -> None:
+        record["joints"][4][3] = 3.5  # right shoulder past straight up (pi): the robot clips it
+        record["joints"][6][3] = 3.6
+        record["joints"][0][2] = math.pi / 2 + 1e-9  # left elbow yaw at its limit, but for rounding
+        record["joints"][1][0] = 0.0  # left shoulder exactly at its lower limit
+
+    beyond = edit_line(demos_file, tmp_path / "beyond.jsonl", 2, edit)
+    for every in ((), ("--all",)):
+        result = run("demos", "check", beyond, *every)
+        assert_ok(result)
+        lines = result.stderr.strip().splitlines()
+        assert len(lines) == 1 and lines[0].startswith(f"warning: {beyond}: record line 2, id ")
+        assert "field 'joints.4.right_shoulder': frame 4: 3.5 rad is beyond Casper's limits [0, 3.142] " \
+               "(and 1 more frame); the robot clips it" in lines[0]
+        assert "1 joint beyond Casper's limits" in " ".join(result.stdout.split())
+    assert_ok(clean := run("demos", "check", demos_file))
+    assert "warning" not in clean.stderr

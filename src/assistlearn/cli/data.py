@@ -38,21 +38,21 @@ def demos_check(
     activity: str = typer.Option("tea-making", help="Bundled activity name or activity YAML file."),
     every: bool = typer.Option(False, "--all", help="List every bad record (one line each), not only the first."),
 ) -> None:
-    """Validate a demonstrations file against the schema and the activity."""
+    """Validate a demonstrations file against the schema and the activity (a joint beyond Casper's
+    limits is a warning: the robot clips it)."""
     from ..activities import load_activity
-    from ..demonstrations.jsonl import check_jsonl, read_jsonl
+    from ..demonstrations.jsonl import check_jsonl
 
-    act = load_activity(activity)
-    if not every:
-        demos = read_jsonl(file, activity=act)
-    else:
-        demos, errors = check_jsonl(file, activity=act)
-        for error in errors:
-            err.print(f"error: {error}", highlight=False, soft_wrap=True)
-        if errors:
-            err.print(f"{file}: {plural(len(errors), 'bad record')} of {len(demos) + len(errors)}", highlight=False, soft_wrap=True)
-            raise typer.Exit(2)
-    console.print(f"{file}: {plural(len(demos), 'demonstration')}, all valid")
+    demos, errors, warnings = check_jsonl(file, activity=load_activity(activity), every=every)
+    for warning in warnings:
+        err.print(f"warning: {warning}", highlight=False, soft_wrap=True)
+    for error in errors:
+        err.print(f"error: {error}", highlight=False, soft_wrap=True)
+    if errors:
+        err.print(f"{file}: {plural(len(errors), 'bad record')} of {len(demos) + len(errors)}", highlight=False, soft_wrap=True)
+        raise typer.Exit(2)
+    beyond = f" ({plural(len(warnings), 'joint')} beyond Casper's limits, clipped by the robot)" if warnings else ""
+    console.print(f"{file}: {plural(len(demos), 'demonstration')}, all valid{beyond}", highlight=False, soft_wrap=True)
 
 
 def _refused_before_made(db: str, demos: list, source: str, act, label: bool = True) -> None:

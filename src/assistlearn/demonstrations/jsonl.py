@@ -23,7 +23,7 @@ from .._syntax import JSONProblem, parse_json
 from .._text import excerpt
 from ..errors import DemonstrationError
 from ..states import ActivityState, FunctioningState, MovementLabel, SpeechLabel
-from .record import JOINT_NAMES, Demonstration
+from .record import JOINT_NAMES, Demonstration, beyond_limits
 
 if TYPE_CHECKING:
     from ..activities import Activity
@@ -164,20 +164,24 @@ def read_jsonl(path: str | Path, activity: Activity | None = None) -> list[Demon
 
 
 def check_jsonl(
-    path: str | Path, activity: Activity | None = None
-) -> tuple[list[Demonstration], list[DemonstrationError]]:
-    """Check every record of a JSON Lines file, as :func:`read_jsonl` does, without stopping at the first bad one.
+    path: str | Path, activity: Activity | None = None, *, every: bool = True,
+) -> tuple[list[Demonstration], list[DemonstrationError], list[DemonstrationError]]:
+    """Check every record of a JSON Lines file, as :func:`read_jsonl` does, without stopping at the
+    first bad one (unless not ``every``: then the first bad one raises, as there).
 
     Returns
     -------
-    (list of Demonstration, list of DemonstrationError)
-        The good records and an error for each bad one, both in file order. An
-        unreadable file still raises :class:`DemonstrationError`.
+    (list of Demonstration, list of DemonstrationError, list of DemonstrationError)
+        The good records, an error for each bad one, and the warnings of the good ones: a joint
+        beyond Casper's limits (:func:`~.record.beyond_limits`), one per record and joint; all in
+        file order. An unreadable file still raises :class:`DemonstrationError`.
     """
-    return _read(path, activity, every=True)
+    warnings: list[DemonstrationError] = []
+    demos, errors = _read(path, activity, every=every, warnings=warnings)
+    return demos, errors, warnings
 
 
-def _read(path: str | Path, activity: Activity | None, *, every: bool):
+def _read(path: str | Path, activity: Activity | None, *, every: bool, warnings: list | None = None):
     path = Path(path)
     text = read_text(path, error=DemonstrationError)
     demos: list[Demonstration] = []
@@ -196,6 +200,9 @@ def _read(path: str | Path, activity: Activity | None, *, every: bool):
             seen[demo.id] = n
             if activity is not None:
                 check_activity(demo, activity, file=path, record=record)
+            if warnings is not None:
+                warnings += beyond_limits(demo.joints, lambda message, field, r=record: DemonstrationError(
+                    message, file=path, record=r, field=field))
         except DemonstrationError as exc:
             if not every:
                 raise

@@ -15,7 +15,7 @@ from typing import Any
 import numpy as np
 
 from ..activities.schema import MAX_NAME
-from ..casper import ARM_JOINT_NAMES, ARM_JOINTS, ARMS  # ARMS, ARM_JOINTS: the package names them too
+from ..casper import ARM_JOINT_LIMITS, ARM_JOINT_NAMES, ARM_JOINTS, ARMS  # ARMS, ARM_JOINTS: the package names them too
 from ..errors import DemonstrationError
 from ..states import ActivityState, FunctioningState, MovementLabel, SpeechLabel
 
@@ -266,3 +266,29 @@ def validate_joints(value: Any, fail) -> np.ndarray:
         raise fail(f"frame {frame} has a non-finite angle", f"joints.{frame}.{JOINT_NAMES[col]}")
     joints.setflags(write=False)
     return joints
+
+
+LIMIT_TOLERANCE = 1e-6
+"""Radians past a joint limit still taken as at it: angles written as text, or clipped in float32,
+land a rounding error beyond it."""
+
+
+def beyond_limits(joints: np.ndarray, fail) -> list[DemonstrationError]:
+    """One warning per joint whose angles go beyond Casper's limits (past :data:`LIMIT_TOLERANCE`),
+    naming its first such frame, made by ``fail(message, field)`` and returned, not raised.
+
+    A warning, not an error: retargeting clamps to the limits, and the robot clamps what it is
+    given before it moves (:func:`~assistlearn.robot.interface.prepare_trajectory`), so such a
+    demonstration is shown clipped; but the file was not made by retargeting (another angle
+    convention, degrees?), and its movement labels are measured on the angles as written."""
+    out = []
+    for col, name in enumerate(JOINT_NAMES):
+        lo, hi = ARM_JOINT_LIMITS[name]
+        angles = joints[:, col]
+        bad = np.flatnonzero((angles < lo - LIMIT_TOLERANCE) | (angles > hi + LIMIT_TOLERANCE))
+        if len(bad):
+            frame = int(bad[0])
+            more = f" (and {len(bad) - 1} more frame{'s' if len(bad) > 2 else ''})" if len(bad) > 1 else ""
+            out.append(fail(f"frame {frame}: {angles[frame]:.4g} rad is beyond Casper's limits "
+                            f"[{lo:.4g}, {hi:.4g}]{more}; the robot clips it", f"joints.{frame}.{name}"))
+    return out
