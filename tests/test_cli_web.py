@@ -98,6 +98,20 @@ def test_accounts_add_errors_are_one_line(tmp_path):
     assert "--password-stdin or ASSISTLEARN_PASSWORD" in done.stderr and "Warning" not in done.stderr
 
 
+def test_accounts_add_refuses_a_name_taken_in_another_case(tmp_path):
+    db = tmp_path / "behaviors.db"
+    Repository(db).close()
+    _run("accounts", "add", "ada", "--role", "admin", "--db", db, ASSISTLEARN_PASSWORD="ada-password")
+    for name in ("ADA", "Ada"):
+        # Refused before the password is asked: no terminal, no password given, and still this error.
+        done = _run("accounts", "add", name, "--role", "caregiver", "--db", db)
+        assert done.returncode == 2 and "Traceback" not in done.stderr, done.stderr
+        assert len(done.stderr.strip().splitlines()) == 1 and "already an account 'ada'" in done.stderr, done.stderr
+        assert "whatever their case" in done.stderr
+    with Repository(db) as repo:
+        assert [a.name for a in accounts(repo)] == ["ada"] and len(audit_log(repo)) == 1
+
+
 def test_serve_answers_on_the_loopback(tmp_path):
     db = tmp_path / "behaviors.db"
     Repository(db).close()

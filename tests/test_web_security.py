@@ -4,15 +4,16 @@ admin pages; and shows data as text (real repository, the real app through Starl
 from __future__ import annotations
 
 import time
+from datetime import datetime, timezone
 
 import pytest
 from starlette.testclient import TestClient
 
 from assistlearn.repository import Repository
-from assistlearn.repository.site import audit_log
+from assistlearn.repository.site import AccountRow, accounts, audit_log
 from assistlearn.web import create_app
 from assistlearn.web.app import routers
-from assistlearn.web.security import Throttle
+from assistlearn.web.security import Throttle, hash_password
 from web_support import ADMIN, CAREGIVER, SCRIPT, build_repository, config, sign_in, token
 
 
@@ -118,6 +119,47 @@ def test_an_admin_adds_an_account_and_it_is_audited(client, db):
     assert "dora" in client.get("/admin/accounts").text
     audit = client.get("/admin/audit").text
     assert "account.add" in audit and "dora" in audit
+
+
+def test_a_name_in_another_case_signs_in_as_its_account_and_shares_its_throttle(client):
+    csrf = token(client.get("/login").text)
+    signed = client.post("/login", data={"name": "CARA", "password": CAREGIVER[2], "csrf": csrf}, follow_redirects=False)
+    assert signed.status_code == 303
+    assert "cara (caregiver)" in client.get("/demos").text  # the account's own name, as stored
+    client.post("/logout", data={"csrf": token(client.get("/demos").text)})
+    csrf = token(client.get("/login").text)
+    for name in ("Cara", "cArA", "CARA"):  # one name whatever its case: not three free failures each
+        assert client.post("/login", data={"name": name, "password": "wrong-password", "csrf": csrf}).status_code == 401
+    assert client.post("/login", data={"name": "cara", "password": CAREGIVER[2], "csrf": csrf}).status_code == 429
+    client.app.state.site.config.throttle.succeeded("cara")
+
+
+def test_an_admin_cannot_add_a_name_taken_in_another_case(client, db):
+    csrf = sign_in(client, ADMIN)
+    refused = client.post("/admin/accounts", data={"name": "Cara", "role": "admin", "password": "mallory-password",
+                                                   "csrf": csrf})
+    assert refused.status_code == 400 and "already an account &#39;cara&#39;" in refused.text
+    with Repository(db) as repo:
+        assert "Cara" not in [a.name for a in accounts(repo)]
+
+
+def test_two_names_an_older_repository_holds_that_differ_only_by_case_still_sign_in(tmp_path):
+    # Made before names were unique whatever their case: both kept, each signs in by its own name.
+    db = build_repository(tmp_path)
+    with Repository(db) as repo, repo._transaction("adding an account as an older version did") as s:
+        s.add(AccountRow(name="CARA", role="admin", password_hash=hash_password("shouting-password"),
+                         created=datetime.now(timezone.utc)))
+    with TestClient(create_app(config(db))) as other:
+        for name, password, shown in (("cara", CAREGIVER[2], "cara (caregiver)"), ("CARA", "shouting-password", "CARA (admin)")):
+            csrf = token(other.get("/login").text)
+            assert other.post("/login", data={"name": name, "password": password, "csrf": csrf},
+                              follow_redirects=False).status_code == 303
+            assert shown in other.get("/demos").text
+            other.post("/logout", data={"csrf": token(other.get("/demos").text)})
+        # Another case names neither of the two: refused as an unknown name is, not a server error.
+        csrf = token(other.get("/login").text)
+        refused = other.post("/login", data={"name": "Cara", "password": CAREGIVER[2], "csrf": csrf})
+        assert refused.status_code == 401 and "Wrong name or password." in refused.text
 
 
 # -- session 16's sweep of the web app: signing out, made-up names, the demonstrations pages' edges --

@@ -55,12 +55,13 @@ def accounts_add(
 ) -> None:
     """Add an account to the web app; the password is stored as an argon2id hash only."""
     from ..repository import Repository
-    from ..repository.site import add_account, check_name, check_role
+    from ..repository.site import add_account, check_name, check_new_name, check_role
     from ..web.security import hash_password
 
     check_name(name)
     check_role(role)
     with Repository(db, create=False) as repo:  # a mistyped path is told before the password is asked
+        check_new_name(repo, name)  # and a name taken (in any case), too
         if password_stdin:
             password = sys.stdin.readline().rstrip("\r\n")
         elif os.environ.get(PASSWORD_VARIABLE):

@@ -185,22 +185,47 @@ def check_role(role: Any) -> str:
     return role
 
 
+def _same_names(s: Session, name: str) -> list[AccountRow]:
+    """The accounts whose name is ``name`` regardless of case, by name (one at most, but a repository
+    made before names were unique regardless of case may hold two). Compared in Python, as
+    ``str.casefold`` does: SQLite's ``lower()`` folds only ASCII letters, PostgreSQL's by its locale."""
+    folded = name.casefold()
+    return [r for r in s.scalars(select(AccountRow).order_by(AccountRow.name)) if r.name.casefold() == folded]
+
+
+def check_new_name(repo: Repository, name: str) -> None:
+    """UsageError naming the account if one is called ``name`` already, regardless of case (``ADA``
+    beside ``ada`` would be two accounts that only the case of one letter tells apart)."""
+    with repo._transaction("query") as s:
+        taken = [r.name for r in _same_names(s, name)]
+    if taken:
+        also = "" if taken[0] == name else " (account names are the same whatever their case)"
+        raise UsageError(f"there is already an account {taken[0]!r} in {repo.location}{also}")
+
+
 def add_account(repo: Repository, name: str, role: str, password_hash: str, *, who: str) -> Account:
-    """Store a new account (its password already hashed); UsageError if the name is taken."""
+    """Store a new account (its password already hashed); UsageError if the name is taken, regardless
+    of case (:func:`check_new_name`)."""
     check_name(name)
     check_role(role)
     created = _now()
     with audited(repo, who, "account.add", name, {"role": role}) as s:
-        if s.get(AccountRow, name) is not None:
-            raise UsageError(f"there is already an account {name!r} in {repo.location}")
+        check_new_name(repo, name)  # inside the write transaction: two adds at once take turns
         s.add(AccountRow(name=name, role=role, password_hash=password_hash, created=created))
     return Account(name, role, created)
 
 
 def account_hash(repo: Repository, name: str) -> tuple[Account, str] | None:
-    """The account called ``name`` and its password hash, or ``None``."""
+    """The account called ``name`` and its password hash, or ``None``.
+
+    ``name`` names the account whatever its case (``ADA`` signs in as ``ada``). In a repository made
+    before names were unique regardless of case, the exact name of one of two accounts that differ
+    only by case names it; any other case of them names none (``None``, as for an unknown name)."""
     with repo._transaction("query") as s:
         row = s.get(AccountRow, name)
+        if row is None:
+            same = _same_names(s, name)
+            row = same[0] if len(same) == 1 else None
         return None if row is None else (Account(row.name, row.role, _utc(row.created)), row.password_hash)
 
 

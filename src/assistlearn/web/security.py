@@ -63,7 +63,8 @@ def create_account(repo: Repository, name: str, role: str, password: str, *, who
 def verify(repo: Repository, name: str, password: str) -> Account | None:
     """The account if ``password`` is its password, else ``None`` (also for an unknown name).
 
-    An unknown name costs one hash too, so the answer's time does not tell which names exist.
+    ``name`` in any case names the account (:func:`~assistlearn.repository.site.account_hash`). An
+    unknown name costs one hash too, so the answer's time does not tell which names exist.
     """
     found = account_hash(repo, name)
     stored = found[1] if found is not None else _DUMMY_HASH
@@ -74,7 +75,7 @@ def verify(repo: Repository, name: str, password: str) -> Account | None:
     if found is None:
         return None
     if HASHER.check_needs_rehash(stored):
-        set_password_hash(repo, name, HASHER.hash(password))
+        set_password_hash(repo, found[0].name, HASHER.hash(password))
     return found[0]
 
 
@@ -85,6 +86,8 @@ _DUMMY_HASH = HASHER.hash(secrets.token_hex(16))
 class Throttle:
     """Failed sign-ins per account name, and when the next attempt is allowed (module docstring).
 
+    A name is counted regardless of case (``str.casefold``), as it names its account: ``Ada``,
+    ``ADA`` and ``ada`` are one name, and do not each get :attr:`free` failures.
     Kept in the server's memory: a restart forgets it, as it forgets the sessions.
     """
 
@@ -103,10 +106,11 @@ class Throttle:
     def wait(self, name: str) -> float:
         """Seconds until ``name`` may try again (0 if now)."""
         with self._lock:
-            _, until = self._failures.get(name, (0, 0.0))
+            _, until = self._failures.get(name.casefold(), (0, 0.0))
         return max(0.0, until - time.monotonic())
 
     def failed(self, name: str) -> None:
+        name = name.casefold()
         with self._lock:
             n, _ = self._failures.get(name, (0, 0.0))
             n += 1
@@ -118,7 +122,7 @@ class Throttle:
 
     def succeeded(self, name: str) -> None:
         with self._lock:
-            self._failures.pop(name, None)
+            self._failures.pop(name.casefold(), None)
 
 
 def csrf_token(request: Request) -> str:
