@@ -278,6 +278,14 @@ def test_a_duplicate_within_the_batch_rejects_it(repo):
     assert repo.export() == [] and repo.imports() == []
 
 
+def test_held_names_the_ids_an_import_would_refuse_in_the_order_given(repo, stored):
+    asked = ["zz", "b1", *(f"new-{i}" for i in range(600)), "a1", "b1"]  # past one query's chunk of ids
+    assert repo.held(asked) == ["b1", "a1"] and repo.held([]) == []
+    with pytest.raises(DemonstrationError, match="already in the repository") as info:
+        repo.import_demonstrations([make_demo("zz"), make_demo("b1")])
+    assert info.value.record == "b1"
+
+
 def test_a_malformed_dict_names_its_field(repo):
     record = make_demo("x").to_dict()
     del record["behavior"]

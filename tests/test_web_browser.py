@@ -114,15 +114,15 @@ def test_a_refused_accept_is_shown_by_the_buttons_and_the_upload_can_be_skipped(
     page, db, folder = site
     _sign_in(page)
     session = make_session(folder / "taken", id_="browser-taken")
-    with Repository(db) as repo:  # a demonstration of that id is in the repository already
-        tea = load_activity("tea-making")
-        import_labeled(repo, [read_session(session, tea)], activity=tea)
     page.goto("/teach")
     for field, name in (("scenario", "scenario.yaml"), ("skeleton", "skeleton.csv"), ("transcript", "transcript.txt")):
         page.set_input_files(f"input[name={field}]", str(session / name))
     page.click("text=Upload and replay")
     page.wait_for_selector("#accept")
     review = urlsplit(page.url).path
+    with Repository(db) as repo:  # a demonstration of that id imported meanwhile (`ingest session`)
+        tea = load_activity("tea-making")
+        import_labeled(repo, [read_session(session, tea)], activity=tea)
     page.click("#accept")
     error = page.wait_for_selector("#answer-error")
     assert "browser-taken was not accepted and still waits" in error.inner_text()

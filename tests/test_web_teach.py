@@ -124,11 +124,11 @@ def _refused_on_its_review_page(refused, review, choice) -> str:
 
 
 def test_an_accept_the_repository_refuses_keeps_the_upload_waiting_to_accept_again(db, session, tea):
-    with Repository(db) as repo:
-        import_labeled(repo, [read_session(session, tea)], activity=tea, source="imported before")
     with TestClient(create_app(config(db))) as client:
         csrf = sign_in(client)
         review, record, folder = _waiting(client, csrf, session)
+        with Repository(db) as repo:  # imported meanwhile, from the command line
+            import_labeled(repo, [read_session(session, tea)], activity=tea, source="imported meanwhile")
         refused = client.post(f"{review}/accept", data={"csrf": csrf})
         assert "id is already in the repository" in _refused_on_its_review_page(refused, review, "accept")
         _still_waiting(client, review, record, folder)
@@ -141,6 +141,53 @@ def test_an_accept_the_repository_refuses_keeps_the_upload_waiting_to_accept_aga
         entry = audit_log(repo, target="kettle-web-1")[0]
         assert repo.count(demonstrator="drecorded") == 1
     assert entry.action == "teach.accept" and entry.detail["recording"] == folder.name
+
+
+def _told_held(response, link: str) -> str:
+    """``response`` is the Teach page (409) saying the recording is held already, linking to ``link``."""
+    assert response.status_code == 409 and 'id="upload"' in response.text, response.text
+    assert f'<a href="{link}" id="held">' in response.text
+    return _one_line(response)
+
+
+def test_the_same_recording_uploaded_again_is_not_stored_twice(db, tmp_path):
+    # No id in its scenario: the id is its files' contents, so a re-upload after a network hiccup is the same one.
+    session = make_session(tmp_path / "again")
+    with TestClient(create_app(config(db))) as client:
+        csrf = sign_in(client)
+        review, record, folder = _waiting(client, csrf, session)
+        demo_id = client.app.state.site.uploads.get(record.stem).demo.id
+        assert demo_id.startswith("web-") and demo_id != folder.name
+        again = client.post("/teach", data={"csrf": csrf}, files=_files(session), follow_redirects=False)
+        told = _told_held(again, review)
+        assert f"already waits for accept, redo or skip, as {demo_id} (uploaded by cara at" in told
+        assert _written(db) == [folder.name] and len(list(record.parent.glob("*.json"))) == 1
+        accepted = client.post(f"{review}/accept", data={"csrf": csrf}, follow_redirects=False)
+        assert accepted.headers["location"] == f"/demos/{demo_id}"
+        again = client.post("/teach", data={"csrf": csrf}, files=_files(session), follow_redirects=False)
+        told = _told_held(again, f"/demos/{demo_id}")
+        assert f"already in the repository, as the demonstration {demo_id}: it was not stored again" in told
+        assert _written(db) == [folder.name] and not list(record.parent.glob("*.json"))
+        # Another recording (other words) is another demonstration.
+        (session / "transcript.txt").write_text("0.2 1.8 Please fill the kettle.\n")
+        other = client.post("/teach", data={"csrf": csrf}, files=_files(session), follow_redirects=False)
+        assert other.status_code == 303
+        assert client.app.state.site.uploads.get(other.headers["location"].rsplit("/", 1)[1]).demo.id != demo_id
+    with Repository(db) as repo:
+        assert repo.count(demonstrator="dagain") == 1
+        assert [e.action for e in audit_log(repo, target=demo_id)] == ["teach.accept"]
+
+
+def test_a_recording_whose_id_the_repository_holds_is_told_on_upload(db, session, tea):
+    with Repository(db) as repo:
+        import_labeled(repo, [read_session(session, tea)], activity=tea, source="ingest session")
+    with TestClient(create_app(config(db))) as client:
+        csrf = sign_in(client)
+        refused = client.post("/teach", data={"csrf": csrf}, files=_files(session), follow_redirects=False)
+        assert "already in the repository, as the demonstration kettle-web-1" in _told_held(refused, "/demos/kettle-web-1")
+    assert _written(db) == []
+    with Repository(db) as repo:
+        assert repo.count(demonstrator="drecorded") == 1
 
 
 @pytest.mark.parametrize("choice", ["accept", "skip"])

@@ -143,10 +143,8 @@ class Repository:
         if not checked:
             return 0
         with self._transaction("import") as s:
-            for chunk in chunked(seen):
-                taken = s.scalars(select(DemonstrationRow.id).where(DemonstrationRow.id.in_(chunk))).first()
-                if taken is not None:
-                    raise DemonstrationError("id is already in the repository", file=src, record=taken, field="id")
+            if taken := self.held(seen):
+                raise DemonstrationError("id is already in the repository", file=src, record=taken[0], field="id")
             batch = ImportBatch(source=src, created=_now(), count=len(checked))
             s.add(batch)
             s.flush()
@@ -167,6 +165,16 @@ class Repository:
             ]
             s.execute(insert(JointFrame.__table__), frames)
         return len(checked)
+
+    def held(self, ids: Iterable[str]) -> list[str]:
+        """Those of ``ids`` the repository holds a demonstration of, in the order given: a demonstration
+        is its id, so importing one of these again is refused (:meth:`import_demonstrations`), and a
+        recording ingested again is told apart from a new one by it (``teach``, the web app's Teach)."""
+        ids = list(dict.fromkeys(ids))
+        with self._transaction("query") as s:
+            found = {i for chunk in chunked(ids)
+                     for i in s.scalars(select(DemonstrationRow.id).where(DemonstrationRow.id.in_(chunk)))}
+        return [i for i in ids if i in found]
 
     def demonstrations(
         self, *, behavior: Filter = None, speech: Filter = None, movement: Filter = None,

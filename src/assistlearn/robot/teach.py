@@ -104,14 +104,13 @@ def teach(
     :attr:`~.interface.Robot.output`) before the caregiver is asked to judge it.
     """
     recorded = read_sessions(sessions, activity, recognizer)  # every file is checked before the robot moves
-    held = {d.id for d in repo.demonstrations()}  # and every id, before the caregiver judges anything
-    taught = [d.id for d in recorded if d.id in held]
+    taught = repo.held(d.id for d in recorded)  # and every id, before the caregiver judges anything
     if taught and len(taught) == len(recorded):
         raise DemonstrationError(f"every recording is already in the repository ({listing(taught, 3)}): nothing to "
                                  "teach; a session folder of another name (or id) is a new recording", file=sessions)
     if taught:  # a caregiver back at the folder with recordings added: those judged before are not asked again
         tell(f"already in the repository, not replayed: {listing(taught, 3)}")
-        recorded = [d for d in recorded if d.id not in held]
+        recorded = [d for d in recorded if d.id not in taught]
     result = TeachingResult()
     try:
         _judge(activity, recorded, robot, ask, tell, result)

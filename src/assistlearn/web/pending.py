@@ -190,6 +190,10 @@ class PendingUploads:
             raise NotWaiting(MISSING)
         return found
 
+    def of(self, demo_id: str) -> PendingUpload | None:
+        """The upload waiting with the demonstration ``demo_id``, or ``None``."""
+        return next((u for u in self.all()[0] if u.demo.id == demo_id), None)
+
     @contextmanager
     def take(self, token: str) -> Iterator[PendingUpload]:
         """The upload ``token`` for the block to answer, holding its lock: when the block ends its

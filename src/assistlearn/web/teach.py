@@ -16,6 +16,7 @@ waiting (its review page says why in one line, next to the accept, redo and skip
 from __future__ import annotations
 
 import shutil
+from dataclasses import replace
 
 from fastapi import Depends, Request
 from fastapi.responses import FileResponse, HTMLResponse, RedirectResponse, Response
@@ -31,21 +32,32 @@ from ..robot.teach import demonstration_gaps
 from . import media
 from .pages import Site, protected, signed_in, site
 from .pending import ACCEPTED, DISCARDED, NotWaiting, PendingUpload
-from .uploads import checked_uploads, write_session
+from .uploads import checked_uploads, recording_id, write_session
 
 router = protected("/teach")
 ANSWERS = {"accept": "accepted", "redo": "redone", "skip": "skipped"}
 """A caregiver's answers to an upload, and what each makes of it."""
 
 
-def _teach_page(request: Request, message: str | None = None, status_code: int = 200) -> HTMLResponse:
+class AlreadyHeld(UsageError):
+    """The uploaded recording is a demonstration the repository holds already, or one an upload waits
+    with already (the same files uploaded again, or a scenario's id taken): nothing is kept of it."""
+
+    def __init__(self, message: str, link: str) -> None:
+        super().__init__(message)
+        self.link = link
+        """The page of the demonstration (or of the upload) it already is."""
+
+
+def _teach_page(request: Request, message: str | None = None, status_code: int = 200,
+                link: str | None = None) -> HTMLResponse:
     s = site(request)
     missing = [f"{d.number}. {d.text}" for d in s.activity.demonstrations
                if not s.repo.count(activity=s.activity.name, behavior=d.behavior, usable=True, labeled=True)]
     waiting, unreadable = s.uploads.all()
     return s.page(request, "teach.html", status_code, message=message, missing=missing,
                   gaps=demonstration_gaps(s.activity, s.repo), waiting=waiting, unreadable=unreadable,
-                  orphans=s.uploads.left_over())
+                  orphans=s.uploads.left_over(), link=link)
 
 
 @router.get("", response_class=HTMLResponse)
@@ -53,9 +65,22 @@ def teach_page(request: Request) -> HTMLResponse:
     return _teach_page(request)
 
 
+def _check_new(s: Site, demo: Demonstration) -> None:
+    """AlreadyHeld if the repository holds ``demo`` (its id, the rule ``ingest session`` and ``teach``
+    go by) or an upload waits with it."""
+    if s.repo.held([demo.id]):
+        raise AlreadyHeld(f"this recording is already in the repository, as the demonstration {demo.id}: "
+                          "it was not stored again", f"/demos/{demo.id}")
+    if (waiting := s.uploads.of(demo.id)) is not None:
+        raise AlreadyHeld(f"this recording already waits for accept, redo or skip, as {demo.id} (uploaded by "
+                          f"{waiting.account} at {waiting.uploaded}): it was not stored again", f"/teach/{waiting.token}")
+
+
 def _ingest(s: Site, files: dict[str, tuple[str, bytes]], account: str) -> PendingUpload:
     """Ingest the uploaded files into a new folder and keep the upload's record; nothing is left
-    (no folder, no record) if any of it fails."""
+    (no folder, no record) if any of it fails, or if it is a demonstration held or waiting already
+    (:func:`_check_new`). A scenario without an id gets the id of its files' contents
+    (:func:`~.uploads.recording_id`): uploaded again, it is the same demonstration."""
     folder = s.uploads.new_folder()
     try:
         folder.mkdir(mode=0o700)
@@ -65,6 +90,9 @@ def _ingest(s: Site, files: dict[str, tuple[str, bytes]], account: str) -> Pendi
             said = transcripts_by_label(s.repo.demonstrations(activity=s.activity.name))
             recognizer = make_recognizer("pocketsphinx", s.activity, transcripts=said)
         [demo] = read_sessions(folder, s.activity, recognizer)
+        if demo.id == folder.name:  # the scenario gives no id: read_sessions took the folder's
+            demo = replace(demo, id=recording_id(files))
+        _check_new(s, demo)
         pending = PendingUpload.new(folder, demo, account)
         s.uploads.save(pending)
     except BaseException:
@@ -78,7 +106,10 @@ async def upload(request: Request, account: Account = Depends(signed_in)) -> Res
     s = site(request)
     checked = checked_uploads(await request.form())
     files = {field: (name, await upload.read()) for field, (name, upload) in checked.items()}
-    pending = await run_in_threadpool(_ingest, s, files, account.name)
+    try:
+        pending = await run_in_threadpool(_ingest, s, files, account.name)
+    except AlreadyHeld as exc:
+        return _teach_page(request, str(exc), 409, link=exc.link)
     return RedirectResponse(f"/teach/{pending.token}", status_code=303)
 
 

@@ -23,6 +23,7 @@ is written.
 
 from __future__ import annotations
 
+import hashlib
 import io
 import re
 import stat
@@ -75,6 +76,18 @@ def checked_uploads(form) -> dict[str, tuple[str, UploadFile]]:
         elif field in REQUIRED:
             raise UsageError(f"a recorded session needs its {field} file")
     return found
+
+
+def recording_id(files: dict[str, tuple[str, bytes]]) -> str:
+    """The demonstration id of an upload whose scenario gives none: ``web-`` and 16 hex digits of the
+    SHA-256 of its files (each named as in the session folder, with its length), so the same
+    recording uploaded again (a network hiccup, a second tab) is the same demonstration, which the
+    repository already holds or an upload already waits with (:mod:`.teach`)."""
+    digest = hashlib.sha256()
+    for name, data in sorted(files.values()):
+        digest.update(f"{name}\0{len(data)}\0".encode())
+        digest.update(data)
+    return f"web-{digest.hexdigest()[:16]}"
 
 
 def write_session(folder: Path, files: dict[str, tuple[str, bytes]]) -> None:
