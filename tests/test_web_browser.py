@@ -176,6 +176,32 @@ def test_a_live_session_by_clicks_with_a_veto(site):
     assert "vetoed" in page.inner_text("#turns")
 
 
+def test_a_click_another_page_answered_first_is_told_on_the_page(site):
+    page, _, _ = site
+    _sign_in(page)
+    other = page.context.new_page()  # a second tab (or a colleague's computer) on the same session
+    try:
+        for each in (page, other):
+            each.route("**/choice.gif?turn=*", lambda route: route.abort())
+        page.goto("/live?resident=una")
+        page.select_option("select[name=robot]", "console")
+        page.click("text=Start the session")
+        page.wait_for_selector("#proposal[data-phase=proposed][data-turn='1']")
+        other.goto(page.url)
+        other.wait_for_selector("#proposal[data-phase=proposed][data-turn='1']")
+        page.click("#show")
+        page.wait_for_selector("#proposal[data-phase=shown]")
+        other.click("#veto")  # its page still asks Show it or Veto
+        told = other.wait_for_selector("#click-refused").inner_text()
+        assert "turn 1 was answered already by cara (Show it)" in told and "your click (Veto) was not used" in told
+        assert other.get_attribute("#proposal", "data-phase") == "shown"  # the panel as the session is now
+        page.click("#stop")
+        page.wait_for_selector("#finished")
+    finally:
+        other.close()
+        page.unroute("**/choice.gif?turn=*")
+
+
 def test_the_resident_page_plots_after_two_sessions(site):
     page, _, _ = site
     _sign_in(page)

@@ -4,6 +4,7 @@ the policy saved after every turn, and the resident's page with its plots after 
 from __future__ import annotations
 
 import re
+import threading
 import time
 
 import pytest
@@ -16,7 +17,7 @@ from assistlearn.repository.site import audit_log
 from assistlearn.robot.session_log import read_log
 from assistlearn.web import create_app
 from assistlearn.web.session import VETO_REWARD
-from web_support import build_repository, config, fill_repository, sign_in
+from web_support import ADMIN, build_repository, config, fill_repository, sign_in
 
 HX = {"HX-Request": "true"}
 
@@ -122,3 +123,81 @@ def test_a_second_session_of_a_resident_is_refused_and_leaves_no_log(db, tmp_pat
         assert len(list((tmp_path / "sessions").glob("ivy-*.jsonl"))) == 1
         client.post(f"{first}/stop", data={"csrf": csrf})
         assert 'id="finished"' in client.get(first).text
+
+
+def _two_caregivers(client, resident: str):
+    """A session started by cara, and ada signed in on another client of the same server: both pages
+    at turn 1. The session's address, each one's htmx headers, and ada's client."""
+    csrf = sign_in(client)
+    started = client.post("/live", data={"resident": resident, "robot": "console", "learner": "pooled",
+                                         "csrf": csrf}, follow_redirects=False)
+    url = started.headers["location"]
+    other = TestClient(client.app)
+    other_csrf = sign_in(other, ADMIN)
+    for each in (client, other):
+        assert 'data-phase="proposed" data-turn="1"' in each.get(url, headers=HX).text
+    return url, {**HX, "X-CSRF-Token": csrf}, other, {**HX, "X-CSRF-Token": other_csrf}
+
+
+def _refused(response, words: str) -> str:
+    """``response`` is the session's panel (409) as it is now, saying why the click was not used."""
+    assert response.status_code == 409, response.text
+    notice = re.search(r'<p class="error" role="alert" id="click-refused">([^<]*)</p>', response.text)
+    assert notice and words in notice.group(1), response.text
+    return notice.group(1)
+
+
+def test_a_second_caregivers_click_for_a_turn_answered_already_is_told_and_not_used(db):
+    with TestClient(create_app(config(db))) as client:
+        url, mine, other, theirs = _two_caregivers(client, "iris")
+        client.post(f"{url}/show", data={"turn": "1"}, headers=mine)
+        client.post(f"{url}/state", data={"turn": "1", "state": "focused completed"}, headers=mine)
+        # ada's page still shows turn 1's proposal: her veto would have shown turn 2's, which she never saw.
+        for kind, data in (("veto", {"turn": "1"}), ("show", {"turn": "1"}),
+                           ("state", {"turn": "1", "state": "apathetic idle"})):
+            page = other.post(f"{url}/{kind}", data=data, headers=theirs)
+            told = _refused(page, "turn 1 was answered already by cara")
+            yours = {"veto": "Veto", "show": "Show it", "state": "the state apathetic idle"}[kind]
+            assert f"your click ({yours}) was not used; the session is at turn 2, waiting for Show it or Veto" in told
+            assert 'data-phase="proposed" data-turn="2"' in page.text  # the session as it is now
+        assert "Show it)" in _refused(other.post(f"{url}/veto", data={"turn": "1"}, headers=theirs), "by cara")
+        live = client.app.state.site.jobs[("live", url.rsplit("/", 1)[1])]
+        assert (live.phase, live.proposal.turn, len(live.turns)) == ("proposed", 2, 1)
+        assert not live.turns[0].get("vetoed") and live.turns[0]["response"]["functioning"] == "focused"
+        # Her click for the turn her page now shows is taken.
+        assert 'data-phase="shown"' in other.post(f"{url}/show", data={"turn": "2"}, headers=theirs).text
+        client.post(f"{url}/stop", data={"csrf": mine["X-CSRF-Token"]})
+    with Repository(db) as repo:
+        assert [e.who for e in audit_log(repo, action="session.turn", target="iris")] == ["cara"]
+
+
+def test_a_second_caregivers_click_while_the_first_is_handled_is_told_and_not_used(db):
+    with TestClient(create_app(config(db))) as client:
+        url, mine, other, theirs = _two_caregivers(client, "ivy")
+        client.post(f"{url}/show", data={"turn": "1"}, headers=mine)
+        live = client.app.state.site.jobs[("live", url.rsplit("/", 1)[1])]
+        audit, saving, saved = live.on_turn, threading.Event(), threading.Event()
+
+        def slow_turn(turn):  # the loop saving cara's turn (policy, log, audit entry) takes a while
+            saving.set()
+            saved.wait(30)
+            audit(turn)
+
+        live.on_turn = slow_turn
+        first = threading.Thread(target=client.post, args=(f"{url}/state",),
+                                 kwargs={"data": {"turn": "1", "state": "focused completed"}, "headers": mine})
+        first.start()
+        assert saving.wait(30)
+        answers = []
+        second = threading.Thread(target=lambda: answers.append(other.post(
+            f"{url}/state", data={"turn": "1", "state": "apathetic idle"}, headers=theirs)))
+        second.start()
+        second.join(5)  # refused at once; before, it waited in the queue (and was dropped there)
+        saved.set()
+        first.join(30)
+        second.join(30)
+        told = _refused(answers[0], "turn 1 was answered already by cara (the state focused completed), which is being handled")
+        assert told.endswith("your click (the state apathetic idle) was not used")
+        assert len(live.turns) == 1 and live.turns[0]["response"]["functioning"] == "focused"
+        assert 'data-phase="proposed" data-turn="2"' in client.get(url, headers=HX).text
+        client.post(f"{url}/stop", data={"csrf": mine["X-CSRF-Token"]})

@@ -22,7 +22,7 @@ from ..states import ActivityState, FunctioningState
 from . import media
 from .pages import Site, protected, signed_in, site
 from .residents import read_log, sessions_folder
-from .session import LiveSession
+from .session import ClickRefused, LiveSession
 
 router = protected("/live")
 MAX_TURNS = 200
@@ -111,9 +111,12 @@ async def start(request: Request, account: Account = Depends(signed_in)) -> Resp
     return RedirectResponse(f"/live/{live.id}", status_code=303)
 
 
-def _panel(request: Request, live: LiveSession, full: bool) -> HTMLResponse:
-    return site(request).page(request, "live.html" if full else "live_panel.html", live=live,
-                              functioning=FunctioningState.names(), activity_states=ActivityState.names())
+def _panel(request: Request, live: LiveSession, full: bool, notice: str | None = None,
+           status_code: int = 200) -> HTMLResponse:
+    """The session as it is now (the whole page, or its panel for htmx), and above it why a click was refused."""
+    return site(request).page(request, "live.html" if full else "live_panel.html", status_code, live=live,
+                              functioning=FunctioningState.names(), activity_states=ActivityState.names(),
+                              notice=notice)
 
 
 @router.get("/{session_id}", response_class=HTMLResponse)
@@ -122,11 +125,16 @@ def session_page(request: Request, session_id: str) -> HTMLResponse:
 
 
 @router.post("/{session_id}/{kind}", response_class=HTMLResponse)
-async def click(request: Request, session_id: str, kind: str) -> Response:
+async def click(request: Request, session_id: str, kind: str, account: Account = Depends(signed_in)) -> Response:
     live = _session(request, session_id)
-    value = str((await request.form()).get("state", ""))
+    form = await request.form()
+    value, turn = str(form.get("state", "")), str(form.get("turn", ""))
+    if turn and not re.fullmatch(r"[0-9]{1,6}", turn):
+        raise UsageError(f"a click's turn is a whole number, not {turn[:20]!r}")
     try:
-        await run_in_threadpool(live.click, kind, value)
+        await run_in_threadpool(live.click, kind, value, who=account.name, turn=int(turn) if turn else None)
+    except ClickRefused as exc:  # another caregiver's click came first: say so, with the session as it is now
+        return _panel(request, live, "hx-request" not in request.headers, str(exc), 409)
     except ValueError as exc:
         raise UsageError(str(exc)) from None
     if "hx-request" in request.headers:

@@ -14,6 +14,14 @@ clicks come in through a queue:
 3. Vetoed: the robot shows nothing, the resident stays as they were, and the learner
    takes the turn as a failed try there: the reward of an undesirable state
    (:data:`VETO_REWARD`). The turn is logged with ``"vetoed": true``.
+
+Several caregivers may have the page open. Each click says which turn it answers; the first
+click to answer a turn's question (show or veto, then the state) decides it, and is kept as
+an :class:`Answer` with who clicked. Any other click is refused with :class:`ClickRefused`,
+which names the answer that decided, and who gave it: one while that answer is being
+handled, one for a turn or a question the session has moved on from. Nothing is done with
+it (it used to wait in the queue, to be dropped there without a word, or, for a turn that
+had moved on, to answer the next turn's question, which its caregiver never saw).
 """
 
 from __future__ import annotations
@@ -27,6 +35,7 @@ from pathlib import Path
 from typing import Any, Callable
 
 from ..activities import Activity
+from ..errors import UsageError
 from ..robot.assist import TypedUser, run_session
 from ..robot.workspace import Workspace
 from ..robot.display import Choice
@@ -65,6 +74,34 @@ class Proposal:
 
     def to_dict(self) -> dict[str, Any]:
         return {**asdict(self), "demonstrations": list(self.demonstrations)}
+
+
+QUESTIONS = {"show": "proposed", "veto": "proposed", "state": "shown"}
+"""Each answer's click, and the phase whose question it answers."""
+PHASES = {"starting": "starting", "proposed": "waiting for Show it or Veto",
+          "shown": "waiting for the resident's state", "finished": "ended", "failed": "stopped by an error"}
+"""What the session is doing in each phase, for a caregiver whose click it refused."""
+
+
+@dataclass(frozen=True)
+class Answer:
+    """A caregiver's click that answered one question of a turn (:data:`QUESTIONS`)."""
+
+    who: str
+    """The account that clicked."""
+    kind: str
+    """``show``, ``veto`` or ``state``."""
+    value: str = ""
+    """The resident's state, for ``state``: a functioning state and an activity state."""
+
+    def __str__(self) -> str:
+        return {"show": "Show it", "veto": "Veto"}.get(self.kind) or f"the state {self.value}"
+
+
+class ClickRefused(UsageError):
+    """A click the session does not take: another caregiver's answered that question of the turn
+    already (and may still be being handled), or the session has moved on from it. Nothing is done
+    with it; the page shows the session as it is now and this message."""
 
 
 class SessionStopped(Exception):
@@ -121,6 +158,8 @@ class LiveSession:
     record: dict | None = None
     on_turn: Callable[[dict], None] | None = None
     """Told each completed turn after the loop has saved the policy (the audit entry)."""
+    answers: dict[tuple[str, int], Answer] = field(default_factory=dict)
+    """The click that answered each question, by what the session waited for then (:meth:`_waiting_for`)."""
     _clicks: queue.Queue = field(default_factory=queue.Queue)
     _changed: threading.Condition = field(default_factory=threading.Condition)
     _vetoed: bool = False
@@ -185,28 +224,49 @@ class LiveSession:
         return click
 
     # -- the pages' side -------------------------------------------------------------------------
-    def click(self, kind: str, value: str = "", *, wait: float = 30.0) -> None:
-        """Pass the caregiver's click to the loop and wait (up to ``wait`` s) until it has acted on it.
+    def click(self, kind: str, value: str = "", *, who: str = "", turn: int | None = None, wait: float = 30.0) -> None:
+        """Pass the caregiver ``who``'s click to the loop and wait (up to ``wait`` s) until it has acted
+        on it. ``turn`` is the turn the caregiver's page showed (``None``: the session's turn now).
 
         Raises
         ------
+        ClickRefused
+            For an answer to a question another click has answered (it may still be being handled),
+            or one the session is not asking (the turn or the phase has moved on).
         ValueError
-            For a click that does not fit the session's phase or an unknown state.
+            For an unknown click or state.
         """
-        expected = {"show": "proposed", "veto": "proposed", "state": "shown", "stop": None}
-        if kind not in expected or (expected[kind] is not None and self.phase != expected[kind]):
-            raise ValueError(f"the session is not waiting for {kind!r} now (it is {self.phase})")
-        if self.phase in ("finished", "failed"):
-            return
+        if kind not in (*QUESTIONS, "stop"):
+            raise ValueError(f"unknown click {kind!r} (show, veto, state or stop)")
         if kind == "state":
             parts = value.split()
             if len(parts) != 2:
                 raise ValueError("a state is a functioning state and an activity state")
             FunctioningState.parse(parts[0]), ActivityState.parse(parts[1])
-        with self._changed:
+        with self._changed:  # the loop changes the phase under this lock: a check here holds until the put
             before = self._waiting_for()
+            if kind == "stop":
+                if self.phase in ("finished", "failed"):
+                    return
+            else:
+                asked, answer = (QUESTIONS[kind], before[1] if turn is None else turn), Answer(who, kind, value)
+                if asked != before or asked in self.answers:
+                    raise self._refused(answer, asked)
+                self.answers[asked] = answer
             self._clicks.put((kind, value))
             self._changed.wait_for(lambda: self._waiting_for() != before, timeout=wait)
+
+    def _refused(self, click: Answer, asked: tuple[str, int]) -> ClickRefused:
+        """Why ``click``, an answer to the question ``asked``, is not taken (called holding the lock)."""
+        phase, turn = self._waiting_for()
+        now = f"the session is at turn {turn}, {PHASES[phase]}"
+        answer, yours = self.answers.get(asked), f"your click ({click}) was not used"
+        if answer is None:
+            return ClickRefused(f"{yours}: the session is not asking it of turn {asked[1]} ({now})")
+        by = f"turn {asked[1]} was answered already by {answer.who or 'another caregiver'} ({answer})"
+        if asked == (phase, turn):
+            return ClickRefused(f"{by}, which is being handled: {yours}")
+        return ClickRefused(f"{by}: {yours}; {now}")
 
     def _waiting_for(self) -> tuple[str, int]:
         """What the session waits for now: its phase, and the turn it is at."""
