@@ -9,7 +9,8 @@ is stored whole (:mod:`.policies`).
 from . import site  # noqa: F401  (registers the web app's tables on the same Base)
 from .models import SCHEMA_VERSION
 from .policies import PolicyInfo, load_policy, save_policy
-from .store import ImportInfo, LabeledBehavior, ModelInfo, Repository
+from .records import ImportInfo, ModelInfo
+from .store import LabeledBehavior, Repository
 
 __all__ = ["SCHEMA_VERSION", "ImportInfo", "LabeledBehavior", "ModelInfo", "PolicyInfo", "Repository", "load_policy",
            "save_policy"]
