@@ -185,3 +185,12 @@ def test_two_users_of_one_name_are_refused_not_merged(tmp_path) -> None:
     line = command("personalize", "--users", tmp_path, "--episodes", "20", "--runs", "1", "--out", tmp_path / "out")
     assert "the user name 'u' is also the name of" in line and "b.yaml" in line
     assert "is given twice" in command("compare-learners", "--population", "user4,user4", "--out", tmp_path / "out")
+
+
+def test_a_compliance_whose_episodes_outrun_the_simulator_is_refused_before_it_misleads(tmp_path) -> None:
+    # At 0.001 an episode takes 12,000 turns with the best help: cut at 10,000, a learner's return read
+    # above the optimum and "converged" at episode 0. At 0.01 (1,200 turns) it runs.
+    line = command("personalize", "--users", "user1", "--compliance", "0.001", "--episodes", "20", "--runs", "1",
+                   "--out", tmp_path / "low")
+    assert "user1 at compliance 0.001" in line and "12,000 turns on average" in line and "field 'compliance'" in line
+    assert not (tmp_path / "low").exists()

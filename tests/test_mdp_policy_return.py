@@ -168,3 +168,10 @@ def test_bad_arguments():
         policy_return(mdp, np.array([0, 2, 0]))
     with pytest.raises(ValueError, match="horizon"):
         policy_return(mdp, np.array([0, 0, 0]), horizon=-1)
+
+
+@pytest.mark.parametrize("c", [1.0, 0.9, 0.3])
+def test_the_optimum_knows_how_many_turns_its_episodes_take(tiny_model, c):
+    # Two steps, each a geometric number of tries with success c: mean 2 / c, variance 2 (1 - c) / c^2.
+    sol = solve(tiny_model(c))
+    assert sol.turns == pytest.approx((2 / c, (2 * (1 - c)) ** 0.5 / c), abs=1e-9)

@@ -14,6 +14,7 @@ gives the memory of one chunk's tables to the next.
 
 from __future__ import annotations
 
+import math
 from collections.abc import Iterable, Iterator, Sequence
 from dataclasses import dataclass, field
 
@@ -22,7 +23,7 @@ import numpy as np
 from ..activities import Activity
 from ..agents.batched import RunSpec
 from ..agents.candidates import CandidateSpec
-from ..errors import ProfileError
+from ..errors import ProfileError, UnfinishableError
 from ..users import Phase, Profile, UserModel, applying_phases, build_phases, phase_at, preference_groups
 from ..users.mdp import TabularMDP, policy_return, table_bytes
 from ..users.optimum import OptimalSolution, solve
@@ -167,13 +168,39 @@ class TablePool:
             s.mdps.clear()
 
 
+TURN_SPREAD = 6
+"""With the best help an episode's turns, their mean plus this many standard deviations, stay within
+the simulator's turn limit (:func:`check_fits`). An episode is a sum of each step's geometric
+number of tries; one geometric number of mean ``m`` (and deviation about ``m``) exceeds
+``7 m`` in ``e**-7`` (1 in 1,100) of the episodes, a sum of several far more rarely: the returns
+the limit cuts short do not move a measurement."""
+
+
+def check_fits(case: UserCase, phase: int, solution: OptimalSolution, max_turns: int) -> None:
+    """UnfinishableError if, in ``case``'s phase ``phase``, even the optimum's episodes do not fit the
+    simulator's limit of ``max_turns`` turns (:data:`TURN_SPREAD`): it stops an episode there, and the
+    returns of episodes cut short are not comparable with the optimum (a learner's would read above
+    it, and converge at once)."""
+    mean, std = solution.turns
+    if mean + TURN_SPREAD * std <= max_turns:
+        return
+    p = case.phases[phase]
+    where = f" from episode {p.from_episode}" if len(case.phases) > 1 else ""
+    turns = "more turns than a float holds" if math.isinf(mean) else f"{mean:,.0f} turns on average (std {std:,.0f})"
+    raise UnfinishableError(
+        f"{case.profile.name} at compliance {case.compliance:g}{where}: even with the best help an episode takes "
+        f"{turns}, too many for the simulator's limit of {max_turns:,} per episode: their returns would be cut "
+        "short (`assistlearn optimum` gives the optimum)", file=case.profile.source, field="compliance")
+
+
 def solve_case(case: UserCase, gamma: float, mask: np.ndarray, optima_cache: dict | None = None,
-               with_groups: bool = False, pool: TablePool | None = None) -> SolvedCase:
+               with_groups: bool = False, pool: TablePool | None = None, max_turns: int | None = None) -> SolvedCase:
     """Build each phase's tables (in ``pool``'s memory), solve it (or take its optimum from ``optima_cache``).
 
     ``optima_cache`` keeps optima across calls, keyed by the user's file (or name),
     the compliance, the phase, ``gamma`` and the allowed labeled behaviors ``mask``.
-    ``with_groups``: also the preference groups of each phase.
+    ``with_groups``: also the preference groups of each phase. ``max_turns``: the simulator's turn
+    limit per episode, which the optimum's episodes must fit (:func:`check_fits`).
     """
     pool = pool or TablePool()
     mdps, optima = [], []
@@ -186,6 +213,8 @@ def solve_case(case: UserCase, gamma: float, mask: np.ndarray, optima_cache: dic
             solution = solve(phase.model, gamma, mask, mdp=mdp)
             if optima_cache is not None:
                 optima_cache[key] = solution
+        if max_turns is not None:
+            check_fits(case, len(optima), solution, max_turns)
         mdps.append(mdp)
         optima.append(solution)
     activity = case.phases[0].model.activity

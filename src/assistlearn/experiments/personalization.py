@@ -170,7 +170,8 @@ def run_learners(
     curves: dict[str, dict[_Cell, Curve]] = {name: {} for name in learners}
     pool = TablePool()
     for chunk in chunks(cases):
-        solved = [solve_case(case, config.gamma, mask, optima_cache, with_groups, pool) for case in chunk]
+        solved = [solve_case(case, config.gamma, mask, optima_cache, with_groups, pool, config.max_episode_steps)
+                  for case in chunk]
         for name, learner in learners.items():
             _train(solved, specs, name, learner, config, progress, found[name], curves[name])
         if on_solved is not None:

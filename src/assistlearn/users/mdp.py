@@ -229,6 +229,25 @@ class TabularMDP:
 
 
 @one_blas_thread
+def episode_turns(mdp: TabularMDP, policy: np.ndarray) -> tuple[float, float]:
+    """Mean and standard deviation of the turns per episode of ``policy`` from ``mdp.start``, over the
+    states it reaches (``inf`` if, from one of them, it may never end, or its length is beyond a
+    float's precision). With ``T`` the mean from each state, ``(I - P) T = 1``; the second moment
+    ``M``, as ``L = 1 + L'``, has ``(I - P) M = 1 + 2 P T``."""
+    states = reachable_states(mdp, policy)
+    P = mdp.P[states[:, None], policy[states][:, None], states[None, :]]
+    if not _terminates(P, mdp.P_exit[states, policy[states]]):
+        return math.inf, math.inf
+    system, ones = np.eye(states.size) - P, np.ones(states.size)
+    T = _solve_exactly(system, ones)
+    M = None if T is None else _solve_exactly(system, ones + 2 * P @ T)
+    if M is None:
+        return math.inf, math.inf
+    start = int(np.searchsorted(states, mdp.start))
+    return float(T[start]), math.sqrt(max(M[start] - T[start] ** 2, 0.0))
+
+
+@one_blas_thread
 def policy_return(mdp: TabularMDP, policy: np.ndarray, horizon: int = 10_000) -> float:
     """Exact expected cumulative (undiscounted) reward per episode of ``policy`` from the start state.
 

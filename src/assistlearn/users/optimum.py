@@ -10,7 +10,7 @@ import numpy as np
 
 from ..errors import UnfinishableError
 from ..states import N_ACTIVITY, N_FUNCTIONING, FunctioningState
-from .mdp import TabularMDP, one_blas_thread, reachable_states
+from .mdp import TabularMDP, episode_turns, one_blas_thread, reachable_states
 from .model import UserModel
 
 
@@ -30,6 +30,9 @@ class OptimalSolution:
     """``(S, A)`` bool: the actions within ``1e-9`` of the optimal value in each state."""
     reach: np.ndarray
     """``(S,)`` bool: states reachable from the start when only optimal actions are taken."""
+    turns: tuple[float, float]
+    """Mean and standard deviation of the turns per episode of that policy (what a simulated episode
+    takes, against the simulator's turn limit)."""
 
 
 def optimal_support(mdp: TabularMDP, Q: np.ndarray, atol: float = 1e-9) -> tuple[np.ndarray, np.ndarray]:
@@ -70,7 +73,8 @@ def solve(
             "return of an episode to be computed: the activity is almost never finished", file=model.profile.source,
             field="compliance") from None
     optimal, reach = optimal_support(mdp, Q)
-    return OptimalSolution(float(V[mdp.start]), float(mean[mdp.start]), float(std[mdp.start]), policy, Q, optimal, reach)
+    return OptimalSolution(float(V[mdp.start]), float(mean[mdp.start]), float(std[mdp.start]), policy, Q, optimal, reach,
+                           episode_turns(mdp, policy))
 
 
 def _check_finishable(model: UserModel, mdp: TabularMDP, mask: np.ndarray | None) -> None:
