@@ -152,10 +152,11 @@ def test_cli_assist_prints_each_turn(prepared, tmp_path) -> None:
     result = CliRunner().invoke(app, ["assist", "--user", "user4", "--seed", "0", "--out", str(folder)])
     assert result.exit_code == 0, result.output
     assert "turn   1  invite/focused/idle -> invite" in result.output
-    assert "completed the activity" in result.output and "policy in " in result.output
-    turns = re.split(r"\n(?=turn )", result.output[result.output.index("turn   1"):])
+    summary = result.output[result.output.index("user4: completed the activity"):]
+    assert f"policy in {folder / 'behaviors.db'} (" in " ".join(summary.split())  # wrapped, the path whole
+    turns = re.split(r"\n(?=turn )", result.output[result.output.index("turn   1"):result.output.index(summary)])
     for entry in turns:  # a turn wraps under its number within 80 columns, its ids whole
-        own = [x for x in entry.splitlines() if not x.startswith("[")]  # not the console robot's lines
+        own = [x for x in entry.splitlines() if not x.startswith(("[", "started a new policy"))]  # not the robot's, nor the note
         assert all(len(x) <= 80 for x in own), entry
         line = " ".join(x.strip() for x in own)
         assert re.search(r'" \[(this_step|composed|other_step): (\S+|words \S+, gesture \S+)\] -> ', line), entry

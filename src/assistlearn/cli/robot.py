@@ -128,13 +128,24 @@ def assist(
             what = "the behavior repository and the CART" if db is None else "the CART of the --db repository"
             console.print(f"building {what} in {workspace.folder} (the first session only) ...", highlight=False)
         workspace.prepare(seed)[0].close()  # a repository or CART that cannot serve is told before any log or robot
-        for _ in range(sessions):
+        for done in range(sessions):
             # A new name, created exclusively: never an earlier session's (a name from a file is never a path).
             log = create_unique(out / "sessions", file_stem(profile.name), LOG_SUFFIX, "")
-            _assist(workspace, profile, act, robot, interactive, seed, max_turns, out, log)
+            try:
+                record = _assist(workspace, profile, act, robot, interactive, seed, max_turns, out, log)
+            except KeyboardInterrupt as exc:  # Ctrl-C: what was kept, then the shell's status for SIGINT
+                _interrupted(exc, profile.name, log, done)
+                raise typer.Exit(INTERRUPTED) from None
+            _summary(record, profile.name, log)
+            workspace.notes.clear()  # said once, not again after the next session
 
 
-def _assist(workspace, profile, act, robot: str, interactive: bool, seed: int, max_turns: int, out: Path, log: Path) -> None:
+INTERRUPTED = 130
+"""The exit status after Ctrl-C: 128 + SIGINT, as a shell reports a command the signal stopped."""
+
+
+def _assist(workspace, profile, act, robot: str, interactive: bool, seed: int, max_turns: int, out: Path,
+            log: Path) -> dict:
     from ..robot.assist import SimulatedUser, TypedUser, run_session
     from ..robot.backends import make_robot
 
@@ -152,20 +163,44 @@ def _assist(workspace, profile, act, robot: str, interactive: bool, seed: int, m
         console.print(hanging(text, console.width, 10), highlight=False, soft_wrap=True)
 
     with make_robot(robot, **options) as casper:
-        record = run_session(workspace, profile.name, person, casper, seed=seed, max_turns=max_turns, log=log, on_turn=show)
+        return run_session(workspace, profile.name, person, casper, seed=seed, max_turns=max_turns, log=log, on_turn=show)
+
+
+def _summary(record: dict, name: str, log: Path) -> None:
+    """The session's notes, then its line: how it ended, its turns and reward, where its policy and log are."""
     for note in record["notes"]:
         err.print(note)
-    workspace.notes.clear()  # said once, not again after the next session
-    if record["completed"]:
+    if record["interrupted"]:
+        status = "interrupted (Ctrl-C)"
+    elif record["completed"]:
         status = "completed the activity"
     elif "ended" in record:
         status = f"ended at the keyboard ({record['ended']})"
     else:
         status = "stopped at --max-turns"  # ("stopped after 4 turns in 4 turns" said it twice)
     policy = record["policy"]
-    who = profile.name if record["robot"] is None else f"{profile.name} (robot {record['robot']})"
-    console.print(f"{who}: {status} in {plural(record['n_turns'], 'turn')}, reward {record['total_reward']:+.1f}; "
-                  f"policy in {policy['repository']} ({plural(policy['turns'], 'turn')} over {plural(policy['sessions'], 'session')}); "
-                  f"log {log}", highlight=False)
+    who = name if record["robot"] is None else f"{name} (robot {record['robot']})"
+    # Wrapped at the terminal's width, a path never split.
+    console.print(hanging(f"{who}: {status} in {plural(record['n_turns'], 'turn')}, reward {record['total_reward']:+.1f}; "
+                          f"policy in {policy['repository']} ({plural(policy['turns'], 'turn')} over "
+                          f"{plural(policy['sessions'], 'session')}); log {log}", console.width, 2),
+                  highlight=False, soft_wrap=True)
 
 
+def _interrupted(exc: KeyboardInterrupt, name: str, log: Path, before: int) -> None:
+    """What a Ctrl-C kept: the session's completed turns, in its policy and its log (none if it had
+    not started), and the ``before`` sessions of this run that ended before it."""
+    from ..robot.assist import SessionInterrupted
+
+    kept = []
+    if isinstance(exc, SessionInterrupted):
+        _summary(exc.record, name, log)
+        if n := exc.record["n_turns"]:
+            kept.append(f"the {plural(n, 'completed turn')} of this session")
+    elif log.exists() and log.stat().st_size == 0:  # stopped before the session's first line
+        log.unlink()
+    if before:
+        kept.append(f"the {plural(before, 'session')} of this run before it")
+    said = " and ".join(kept) if kept else "nothing new (no turn of this session was completed)"
+    console.print(hanging(f"kept: {said}, in the policy and {'their logs' if before else 'the log'}; the next assist of {name} "
+                          "continues from there", console.width, 2), highlight=False, soft_wrap=True)

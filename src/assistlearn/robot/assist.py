@@ -18,6 +18,9 @@ The working folder, its repository (with the users' policies) and its CARTs are
 
 from __future__ import annotations
 
+import contextlib
+import signal
+import threading
 import uuid
 from pathlib import Path
 from typing import Callable, Protocol
@@ -69,6 +72,36 @@ class SimulatedUser:
         self.env.state = state
         nxt, reward, terminated, _, _ = self.env.step(action)
         return nxt, reward, terminated
+
+
+class SessionInterrupted(KeyboardInterrupt):
+    """Ctrl-C (SIGINT) stopped a session: ``record`` is its record as its log's end line has it
+    (``"interrupted": true``, the completed turns, where the policy is), for the caller to say
+    what was kept. A :class:`KeyboardInterrupt`, so that what stops on Ctrl-C still stops."""
+
+    def __init__(self, record: dict) -> None:
+        super().__init__("interrupted")
+        self.record = record
+
+
+@contextlib.contextmanager
+def _held_interrupt():
+    """Ctrl-C held back until the block is done, then raised: a turn stored in the repository is also
+    in the log and shown before the session stops (otherwise a SIGINT just after the commit left the
+    log, and what the caregiver is told, one turn short). Only where Python's own handler is the
+    main thread's (a server's session thread never gets the signal)."""
+    if threading.current_thread() is not threading.main_thread() or \
+            signal.getsignal(signal.SIGINT) is not signal.default_int_handler:
+        yield
+        return
+    caught: list[int] = []
+    signal.signal(signal.SIGINT, lambda signum, frame: caught.append(signum))
+    try:
+        yield
+    finally:
+        signal.signal(signal.SIGINT, signal.default_int_handler)
+    if caught:
+        raise KeyboardInterrupt
 
 
 class SessionEnded(Exception):
@@ -190,7 +223,9 @@ def run_session(
     app's live session shows it to the caregiver, who may veto it); ``on_response`` each turn's
     record before it is stored, to mark it (the web app's ``"vetoed"``); ``on_turn`` each turn
     once stored. An interrupted session (Ctrl-C, or any error) ends its log with
-    ``"interrupted": true`` before the exception goes on.
+    ``"interrupted": true`` before the exception goes on; Ctrl-C once the session has started
+    raises :class:`SessionInterrupted` with the session's record. A Ctrl-C while a turn is being
+    stored is held back until the turn is in the repository, in the log and told ``on_turn``.
     """
     with workspace.session_lock(user_name):
         return _run_session(workspace, user_name, user, robot, seed=seed, max_turns=max_turns, log=log, on_turn=on_turn,
@@ -239,23 +274,29 @@ def _run_session(workspace: Workspace, user_name: str, user: User, robot: Robot,
             if on_response is not None:
                 on_response(turn)
             # After every completed turn, in one transaction: an interruption keeps the last one.
-            try:
-                stored = record_turn(repo, user_name, activity.name, Turn(session, len(turns) + 1, state, action,
-                                                                          reward, nxt, done, workspace.robot_id),
-                                     lambda npz: learner.turn(npz, state, action, reward, nxt, done))
-            except RepositoryError:
-                record["unsaved_turn"] = turn  # completed, but the database did not take it (the log keeps it)
-                raise
-            if written is not None:  # at once: a kill after the repository's commit finds the turn here too
-                written.write("turn", turn)
-            learner.stored()
-            agent = learner.agent
-            turns.append(turn)
-            total += reward
-            sessions = stored.sessions
-            if on_turn is not None:
-                on_turn(turn)
+            with _held_interrupt():  # stored, logged, counted and shown, or none of them
+                try:
+                    stored = record_turn(repo, user_name, activity.name, Turn(session, len(turns) + 1, state, action,
+                                                                              reward, nxt, done, workspace.robot_id),
+                                         lambda npz: learner.turn(npz, state, action, reward, nxt, done))
+                except RepositoryError:
+                    record["unsaved_turn"] = turn  # completed, but the database did not take it (the log keeps it)
+                    raise
+                if written is not None:  # at once: a kill after the repository's commit finds the turn here too
+                    written.write("turn", turn)
+                learner.stored()
+                agent = learner.agent
+                turns.append(turn)
+                total += reward
+                sessions = stored.sessions
+                if on_turn is not None:
+                    on_turn(turn)
             state = nxt
+    except KeyboardInterrupt:
+        if record is None:
+            raise
+        record["interrupted"] = True
+        raise SessionInterrupted(record) from None  # the record is complete once ``finally`` below has run
     except BaseException:
         if record is not None:
             record["interrupted"] = True

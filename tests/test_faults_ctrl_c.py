@@ -1,0 +1,114 @@
+"""Ctrl-C in ``assist``: a real ``assistlearn assist`` process gets a real SIGINT after some turns.
+
+The caregiver who stops a session is told what was kept (the session's completed turns, where
+the policy and the log are, that the next session continues from there), the exit status is
+130 (128 + SIGINT, as a shell reports it), the policy and the log hold every turn the console
+showed, and the next ``assist`` resumes from that policy.
+"""
+
+from __future__ import annotations
+
+import os
+import shutil
+import signal
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+
+from assistlearn.activities import load_activity
+from assistlearn.robot.session_log import read_log
+from assistlearn.robot.workspace import Workspace
+
+TURNS = 3
+"""Turns shown before the signal."""
+
+
+@pytest.fixture(scope="module")
+def prepared(tmp_path_factory) -> Path:
+    folder = tmp_path_factory.mktemp("prepared")
+    repo, _ = Workspace(folder, load_activity("tea-making")).prepare(seed=0)
+    repo.close()
+    return folder
+
+
+@pytest.fixture
+def work(prepared, tmp_path) -> Path:
+    out = tmp_path / "work"
+    out.mkdir(mode=0o700)
+    for name in ("behaviors.db", "cart-tea-making.skops"):
+        shutil.copy(prepared / name, out / name)
+    return out
+
+
+def assist(out: Path, *more: str) -> subprocess.Popen:
+    argv = [sys.executable, "-m", "assistlearn", "assist", "--user", "user4", "--out", str(out), *more]
+    env = {k: v for k, v in os.environ.items() if k not in ("ASSISTLEARN_DEBUG", "ASSISTLEARN_PROGRESS")}
+    return subprocess.Popen(argv, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, env=env | {"COLUMNS": "80"})
+
+
+def interrupted_after(out: Path, turns: int, *more: str) -> tuple[int, str, str, int]:
+    """Run ``assist``, send SIGINT once ``turns`` turn lines are printed; (status, stdout, stderr, turns seen)."""
+    child = assist(out, "--max-turns", "400", *more)
+    lines, seen = [], 0
+    for line in child.stdout:
+        lines.append(line)
+        if line.startswith("turn "):
+            seen += 1
+            if seen == turns:
+                child.send_signal(signal.SIGINT)
+                break
+    rest, stderr = child.communicate(timeout=120)
+    stdout = "".join(lines) + rest
+    return child.returncode, stdout, stderr, sum(x.startswith("turn ") for x in stdout.splitlines())
+
+
+def stored(out: Path) -> tuple[int, int, int]:
+    """(turns, sessions, Q-counts) of user4's stored policy."""
+    from assistlearn.agents.stored import load_stored_agent
+    from assistlearn.repository import Repository
+
+    with Repository(out / "behaviors.db", create=False) as repo:
+        agent, info = load_stored_agent(repo, "user4", "tea-making")
+    return info.turns, info.sessions, int(agent.counts.sum())
+
+
+def test_ctrl_c_says_what_was_kept_and_the_next_session_continues(work) -> None:
+    code, stdout, stderr, shown = interrupted_after(work, TURNS)
+    assert code == 130, stderr
+    assert "Traceback" not in stderr
+    (log,) = sorted((work / "sessions").glob("*.jsonl"))
+    record = read_log(log)
+    # Nothing completed is lost: every turn shown is in the log and in the policy, none more.
+    assert record["interrupted"] and not record["completed"]
+    assert record["n_turns"] == len(record["turns"]) == shown >= TURNS
+    assert stored(work) == (shown, 1, shown)
+    # The summary names what was kept and where, within 80 columns, paths whole.
+    summary = stdout[stdout.index("user4: interrupted"):]
+    assert all(len(line) <= 80 or len(line.split()) == 1 for line in summary.splitlines()), summary  # a long path whole
+    words = " ".join(summary.split())
+    assert f"user4: interrupted (Ctrl-C) in {shown} turns" in words
+    assert f"kept: the {shown} completed turns of this session" in words
+    assert f"policy in {work / 'behaviors.db'} ({shown} turns over 1 session)" in words
+    assert f"log {log}" in words
+    assert "the next assist of user4 continues from there" in words
+    # And it does: the next session starts from the stored policy, its log numbers it.
+    child = assist(work, "--max-turns", "2", "--seed", "1")
+    out, err = child.communicate(timeout=120)
+    assert child.returncode == 0, err
+    new = [p for p in (work / "sessions").glob("*.jsonl") if p != log]
+    (again,) = [read_log(p) for p in new]
+    assert again["user_episode"] == 1 and again["policy"]["turns"] == shown + 2
+    assert stored(work) == (shown + 2, 2, shown + 2)
+
+
+def test_ctrl_c_in_a_later_session_counts_the_sessions_kept(work) -> None:
+    # Sessions of 2 turns: the signal at the 5th turn line falls in the third session.
+    code, stdout, stderr, shown = interrupted_after(work, 5, "--sessions", "4", "--max-turns", "2")
+    assert code == 130, stderr
+    records = [read_log(p) for p in sorted((work / "sessions").glob("*.jsonl"))]
+    assert sorted(r["interrupted"] for r in records) == [False, False, True]
+    assert sum(r["n_turns"] for r in records) == shown == stored(work)[0]
+    words = " ".join(stdout.split())
+    assert "and the 2 sessions of this run before it" in words
