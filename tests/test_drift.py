@@ -22,6 +22,7 @@ from assistlearn.users import (
     build_phases,
     load_profile,
     phase_at,
+    phase_in_force,
     preference_groups,
 )
 from assistlearn.users.env import cumulative
@@ -139,6 +140,17 @@ def test_a_drift_entry_at_episode_0_shadows_the_base_in_optimum_and_the_experime
     assert out.count("from episode 0:") == 1 and out.count("Optimal behavior") == 2
     assert f"from episode 0: expected cumulative reward {first:.4f}" in out
     assert f"{shadowed:.4f}" not in out
+
+
+def test_the_phase_in_force_is_named_among_the_phases_that_apply(drifting, tmp_path):
+    named = [str(phase_in_force(load_profile(drifting), e)) for e in (0, 2, 3, 5, 6, 99)]
+    assert named == ["phase 1 of 3, from episode 0"] * 2 + ["phase 2 of 3, from episode 3"] * 2 + [
+        "phase 3 of 3, from episode 6"] * 2
+    assert phase_in_force(load_profile("user1"), 5) is None  # no drift, no phase
+    # An entry at episode 0 shadows the base, which is never in force: not counted.
+    shadowing = write(tmp_path, {**BASE, "drift": [{"from_episode": 0, "compliance": 0.5}, DRIFT[0]]}, "s.yaml")
+    assert phase_in_force(load_profile(shadowing), 0).to_dict() == {"number": 1, "of": 2, "from_episode": 0}
+    assert phase_in_force(load_profile(shadowing), 3).to_dict() == {"number": 2, "of": 2, "from_episode": 3}
 
 
 # -- the environment ----------------------------------------------------------------------------

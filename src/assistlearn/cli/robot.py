@@ -162,8 +162,17 @@ def _assist(workspace, profile, act, robot: str, interactive: bool, seed: int, m
         # the session log has every turn as one JSON line.
         console.print(hanging(text, console.width, 10), highlight=False, soft_wrap=True)
 
+    def start(record: dict) -> None:
+        if "phase" in record:  # a drifting user: which of their profile's phases answers this session
+            phase = record["phase"]
+            console.print(hanging(f"{profile.name}: episode {record['user_episode']} of the user (their earlier sessions "
+                                  f"with a turn: {record['user_episode']}); in force: drift phase {phase['number']} of "
+                                  f"{phase['of']}, from episode {phase['from_episode']}", console.width, 2),
+                          highlight=False, soft_wrap=True)
+
     with make_robot(robot, **options) as casper:
-        return run_session(workspace, profile.name, person, casper, seed=seed, max_turns=max_turns, log=log, on_turn=show)
+        return run_session(workspace, profile.name, person, casper, seed=seed, max_turns=max_turns, log=log,
+                           on_turn=show, on_start=start)
 
 
 def _summary(record: dict, name: str, log: Path) -> None:

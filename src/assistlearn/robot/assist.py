@@ -33,7 +33,7 @@ from ..agents.stored import agent_bytes, agent_from_bytes
 from ..errors import RepositoryError
 from ..repository.turns import Turn, record_turn
 from ..states import ActivityState, FunctioningState
-from ..users import AssistanceEnv, UserModel
+from ..users import AssistanceEnv, PhaseInForce, UserModel, phase_in_force
 from .display import Choice, DemonstrationChooser, display
 from .interface import Robot
 from .session_log import SessionLog
@@ -53,6 +53,9 @@ class User(Protocol):
     def respond(self, state: int, action: int) -> tuple[int, float, bool]:
         """``(next state, reward, activity finished)``."""
 
+    def phase(self, episode: int) -> PhaseInForce | None:
+        """The drift phase whose model answers in the user's ``episode``; ``None`` without drift."""
+
 
 class SimulatedUser:
     """The user cognitive model as the user (an :class:`AssistanceEnv`)."""
@@ -67,6 +70,9 @@ class SimulatedUser:
         self.env = AssistanceEnv(self.activity, self.profile, episode_offset=episode)
         state, _ = self.env.reset(seed=self.seed)
         return state
+
+    def phase(self, episode: int) -> PhaseInForce | None:
+        return phase_in_force(self.profile, episode)
 
     def respond(self, state: int, action: int) -> tuple[int, float, bool]:
         self.env.state = state
@@ -135,6 +141,9 @@ class TypedUser:
         """The names a person may type, and how to end the session."""
         return (f"functioning: {', '.join(f.value for f in FunctioningState)}; "
                 f"activity: {', '.join(a.value for a in ActivityState)}; q or quit (or Ctrl-D) ends the session")
+
+    def phase(self, episode: int) -> PhaseInForce | None:
+        return None  # a person's answers follow no profile's model
 
     def reset(self, episode: int = 0) -> int:
         self.tell("after each behavior of the robot, type the user's state: " + self.valid_states())
@@ -214,12 +223,15 @@ def run_session(
     on_turn: Callable[[dict], None] | None = None,
     on_choice: Callable[[Choice], None] | None = None,
     on_response: Callable[[dict], None] | None = None,
+    on_start: Callable[[dict], None] | None = None,
 ) -> dict:
     """Run one session; returns the session record with every turn, and writes it to ``log`` as it goes.
 
     The log (:mod:`~assistlearn.robot.session_log`) gets each completed turn as soon as the
     repository has it, so a killed process leaves in the log the turns it left in the
-    repository. ``on_choice`` is told each turn's choice before the robot shows it (the web
+    repository. ``on_start`` is told the session's start record (its log's first line: the
+    counters ``episodes_before`` and ``user_episode``, and ``phase`` for a drifting user,
+    docs/sessions.md) before the first turn; ``on_choice`` is told each turn's choice before the robot shows it (the web
     app's live session shows it to the caregiver, who may veto it); ``on_response`` each turn's
     record before it is stored, to mark it (the web app's ``"vetoed"``); ``on_turn`` each turn
     once stored. An interrupted session (Ctrl-C, or any error) ends its log with
@@ -229,12 +241,13 @@ def run_session(
     """
     with workspace.session_lock(user_name):
         return _run_session(workspace, user_name, user, robot, seed=seed, max_turns=max_turns, log=log, on_turn=on_turn,
-                            on_choice=on_choice, on_response=on_response)
+                            on_choice=on_choice, on_response=on_response, on_start=on_start)
 
 
 def _run_session(workspace: Workspace, user_name: str, user: User, robot: Robot, *, seed: int, max_turns: int,
                  log: Path | None, on_turn: Callable[[dict], None] | None,
-                 on_choice: Callable[[Choice], None] | None, on_response: Callable[[dict], None] | None) -> dict:
+                 on_choice: Callable[[Choice], None] | None, on_response: Callable[[dict], None] | None,
+                 on_start: Callable[[dict], None] | None) -> dict:
     repo, cart = workspace.prepare(seed)
     activity = workspace.activity
     record, written = None, None
@@ -249,9 +262,13 @@ def _run_session(workspace: Workspace, user_name: str, user: User, robot: Robot,
         session = uuid.uuid4().hex
         record = {"user": user_name, "activity": activity.name, "session": session, "robot": workspace.robot_id,
                   "seed": seed, "episodes_before": agent.episodes, "user_episode": sessions}
+        if (phase := user.phase(sessions)) is not None:  # a drifting simulated user: the phase answering now
+            record["phase"] = phase.to_dict()
         if log is not None:
             written = SessionLog(log)
             written.write("start", record)
+        if on_start is not None:
+            on_start(dict(record))
         record["turns"] = turns
         while not done and len(turns) < max_turns:
             action = agent.act(state)

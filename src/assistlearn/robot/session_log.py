@@ -5,7 +5,10 @@ with one key that says what it is:
 
 ``{"start": {...}}``
     The session's record as it starts: ``user``, ``activity``, ``session``, ``robot``, ``seed``,
-    ``episodes_before``, ``user_episode``.
+    ``episodes_before`` (the activities the user's policy saw completed), ``user_episode`` (the
+    user's earlier sessions with a turn, which drift follows) and, for a drifting simulated user
+    only, ``phase`` (:class:`~assistlearn.users.PhaseInForce`; docs/sessions.md). A log of an
+    earlier version has no ``phase``.
 ``{"turn": {...}}``
     One completed turn, appended right after the repository took it
     (:func:`~assistlearn.repository.turns.record_turn`), and flushed to the disk.

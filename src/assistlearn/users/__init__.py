@@ -1,6 +1,6 @@
 """User cognitive models, user profiles, and the Gymnasium environment."""
 
-from .drift import Phase, applying_phases, build_phases, phase_at
+from .drift import Phase, PhaseInForce, applying_phases, build_phases, phase_at, phase_in_force
 from .env import AssistanceEnv
 from .model import UserModel, preference_groups
 from .population import KINDS, bundled_population, generate_profiles, write_population
@@ -11,6 +11,7 @@ __all__ = [
     "AssistanceEnv",
     "DriftEntry",
     "Phase",
+    "PhaseInForce",
     "Profile",
     "UserModel",
     "applying_phases",
@@ -20,6 +21,7 @@ __all__ = [
     "generate_profiles",
     "load_profile",
     "phase_at",
+    "phase_in_force",
     "preference_groups",
     "resolve_users",
     "write_population",
