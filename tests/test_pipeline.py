@@ -273,8 +273,9 @@ def test_a_simulated_study_that_lacks_a_behavior_names_the_activity_not_its_stag
     activity = tmp_path / "greet.yaml"
     activity.write_text(GREET, encoding="utf-8")  # no demonstration of 'greet'
     out = tmp_path / "study"
-    with pytest.raises(UnfinishableError) as info:
-        run_pipeline(small(out, activity=str(activity), study=StudyConfig(n_demonstrators=4), folds=2, episodes=20, runs=1))
+    with pytest.raises(UnfinishableError) as info:  # user4 alone: a user the study can finish with would run
+        run_pipeline(small(out, activity=str(activity), study=StudyConfig(n_demonstrators=4), folds=2, episodes=20, runs=1,
+                           users=("user4",)))
     assert (info.value.file, info.value.field) == (str(activity), "demonstrations")
     assert "'greet'" in info.value.message
     assert not out.exists()  # the run made it, and removed it with its staged repository

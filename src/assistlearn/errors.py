@@ -10,6 +10,7 @@ nothing else, into one line: any other exception is a bug and keeps its tracebac
 from __future__ import annotations
 
 import importlib
+from dataclasses import asdict, dataclass
 from pathlib import Path
 from types import ModuleType
 
@@ -54,8 +55,35 @@ class DemonstrationError(AssistlearnError):
     """A demonstration record is malformed."""
 
 
+@dataclass(frozen=True)
+class StuckAt:
+    """Where a user gets stuck (:class:`UnfinishableError`): the state no labeled behavior the
+    robot can show gets them out of, and the labeled behavior that would."""
+
+    user: str
+    step: str
+    """The step's id."""
+    functioning: str
+    """The user's functioning state there (``focused``: a step no allowed behavior gets them past)."""
+    behavior: str
+    """The behavior that helps there, which the repository lacks with ``speech`` and ``movement``."""
+    speech: str
+    movement: str
+
+    def to_dict(self) -> dict[str, str]:
+        return asdict(self)
+
+
 class UnfinishableError(AssistlearnError):
-    """With the labeled behaviors a robot can show, a user can never finish the activity."""
+    """With the labeled behaviors a robot can show, a user can never finish the activity.
+
+    ``stuck`` says where, when it is one state (not a compliance too low to finish at all).
+    """
+
+    def __init__(self, message: str, *, file: str | Path | None = None, record: str | int | None = None,
+                 field: str | None = None, stuck: StuckAt | None = None) -> None:
+        self.stuck = stuck
+        super().__init__(message, file=file, record=record, field=field)
 
 
 class RepositoryError(AssistlearnError):

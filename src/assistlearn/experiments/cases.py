@@ -9,7 +9,8 @@ user's preference groups. The tables are built once per phase and serve both the
 optimum before learning and the exact return of the greedy policies after it;
 since they hold 58 MB each on tea-making, :func:`chunks` splits an experiment's
 cases so that only a few of them are alive at once, and a :class:`TablePool`
-gives the memory of one chunk's tables to the next.
+gives the memory of one chunk's tables to the next. :func:`unfinishable_cases` finds, before
+any learning, the cases whose activity cannot be finished with the labeled behaviors allowed.
 """
 
 from __future__ import annotations
@@ -220,3 +221,20 @@ def solve_case(case: UserCase, gamma: float, mask: np.ndarray, optima_cache: dic
     activity = case.phases[0].model.activity
     groups = tuple(preference_groups(activity, p.model.profile) for p in case.phases) if with_groups else ()
     return SolvedCase(case, mdps, tuple(optima), groups)
+
+
+def unfinishable_cases(cases: Sequence[UserCase], gamma: float, mask: np.ndarray,
+                       optima_cache: dict | None = None) -> list[tuple[UserCase, UnfinishableError]]:
+    """The cases with a phase whose optimum over ``mask`` does not exist, each with the
+    :class:`~assistlearn.errors.UnfinishableError` that says why (where the user gets stuck).
+
+    Each phase is solved as :func:`solve_case` solves it, its optimum kept in ``optima_cache``
+    for the runs that follow; the tables are built one phase at a time and dropped.
+    """
+    pool, found = TablePool(), []
+    for case in cases:
+        try:
+            pool.release([solve_case(case, gamma, mask, optima_cache, pool=pool)])
+        except UnfinishableError as exc:
+            found.append((case, exc))
+    return found

@@ -34,6 +34,8 @@ from ..lfd import CARTPolicy, cross_validate_policy, generalization_accuracy, st
 from ..lfd.proposer import CARTProposer
 from ..repository import Repository
 from ..states import MovementLabel, SpeechLabel
+from ..users import load_profile
+from .cases import build_cases, unfinishable_cases
 from .learned import Learned, VariantRun
 from .paper import PAPER_LABELS, PAPER_LFD, PAPER_PERSONALIZATION
 from .personalization import PAPER_USERS, PersonalizationConfig, PersonalizationResult, run_learners
@@ -151,6 +153,8 @@ def run_pipeline(config: PipelineConfig, progress: Progress | None = None) -> di
     time (:func:`~assistlearn._outputs.staged_outputs`). A study that cannot fit in
     memory is refused before ``out`` is touched (:meth:`~.personalization.PersonalizationConfig.check_memory`).
     Paths in the results are relative to ``out`` (:func:`~assistlearn._files.recorded_path`).
+    A user whom the repository's labeled behaviors leave stuck is left out of every run and
+    named in ``unfinishable_users``; if every user is, their first :class:`UnfinishableError`.
     """
     progress = progress or _Silent()
     activity = load_activity(config.activity)
@@ -225,6 +229,8 @@ def _learn(config: PipelineConfig, activity: Activity, repo: Repository, thresho
     repo.add_model("cart", "cart", str(cart_path), {"encoding": config.cart_encoding}, {"cv_accuracy": cv.accuracy})
 
     available = available_actions(activity, repo.labeled_behaviors(activity=activity.name))
+    users, optima = config.users, {}
+    config, unfinishable = _finishing(config, activity, available, optima)
     pconf = config.personalization()
     progress.stage(COMPILING)
     compile_learners(activity)
@@ -247,7 +253,7 @@ def _learn(config: PipelineConfig, activity: Activity, repo: Repository, thresho
         "shared_labels": (shared, available),
         "shared_labels_all_labels": (shared, None),
     }
-    runs = _run_series(activity, series, policy, pconf, progress)
+    runs = _run_series(activity, series, policy, pconf, progress, optima)
     result = runs.pop("main")
     summary = summarize(result.records)
     speed = speedups(summary, "lfd_rl")
@@ -285,7 +291,8 @@ def _learn(config: PipelineConfig, activity: Activity, repo: Repository, thresho
         "personalization": [r.to_dict() for r in result.records],
         "summary": [s.to_dict() for s in summary],
         "speedup": speedups_to_dict(speed),
-        "missing_preferred": _missing_preferred(activity, available, config.users),
+        "missing_preferred": _missing_preferred(activity, available, users),
+        "unfinishable_users": unfinishable,
         **{key: run.to_dict() for key, run in variants.items()},
         "paper": {
             "lfd": PAPER_LFD,
@@ -300,8 +307,26 @@ def _learn(config: PipelineConfig, activity: Activity, repo: Repository, thresho
     return Learned(results, result, policy, cv, variants)
 
 
+def _finishing(config: PipelineConfig, activity: Activity, available: np.ndarray,
+               optima: dict) -> tuple[PipelineConfig, list[dict]]:
+    """``config`` without the users the study cannot finish with (at some compliance, the repository's
+    labeled behaviors leave them stuck: :func:`~.cases.unfinishable_cases`), and a record of each
+    such case for ``results.json``; if every user is, the first one's :class:`UnfinishableError`."""
+    pconf = config.personalization()
+    cases = build_cases(activity, [load_profile(u) for u in pconf.users], pconf.compliances, pconf.n_episodes)
+    stuck = unfinishable_cases(cases, pconf.gamma, np.broadcast_to(available, (activity.n_states, activity.n_actions)),
+                               optima)
+    dropped = {case.user_index for case, _ in stuck}
+    if stuck and len(dropped) == len(pconf.users):
+        raise stuck[0][1]
+    records = [{"user": case.profile.name, "compliance": case.compliance,
+                **(exc.stuck.to_dict() if exc.stuck is not None else {}), "message": exc.message}
+               for case, exc in stuck]
+    return replace(config, users=tuple(u for i, u in enumerate(config.users) if i not in dropped)), records
+
+
 def _run_series(activity: Activity, series: dict[str, tuple[LearnerConfig, np.ndarray | None]], policy: CARTPolicy,
-                pconf: PersonalizationConfig, progress: Progress) -> dict[str, PersonalizationResult]:
+                pconf: PersonalizationConfig, progress: Progress, optima: dict) -> dict[str, PersonalizationResult]:
     """Each of ``series`` (key -> learner and labeled behaviors), LfD+RL against RL-only, on paired runs.
 
     The series that choose among the same labeled behaviors learn in one
@@ -317,7 +342,6 @@ def _run_series(activity: Activity, series: dict[str, tuple[LearnerConfig, np.nd
             calls.append((labeled, call))
         call[name] = (key, learner)
     total = len(pconf.users) * len(pconf.compliances) * 2 * pconf.n_runs * pconf.n_episodes
-    optima: dict = {}
     out: dict[str, PersonalizationResult] = {}
     for labeled, call in calls:
         which = (f"the repository's {int(labeled.sum())} labeled behaviors" if labeled is not None
@@ -333,8 +357,6 @@ def _run_series(activity: Activity, series: dict[str, tuple[LearnerConfig, np.nd
 
 def _missing_preferred(activity: Activity, available: np.ndarray, users) -> dict[str, list[str]]:
     """Per user: the behaviors whose preferred labeled variant the repository lacks."""
-    from ..users import load_profile
-
     out = {}
     for user in users:
         profile = load_profile(user)

@@ -23,7 +23,7 @@ from .personalization import PersonalizationResult
 from .records import PersonalizationRecord
 from .summary import speedups_from_dict, summary_rows
 from .tables import (SHORT_METHODS, behavior_table, cost_table, headline_table, labels_name, lfd_table, speedup_lines,
-                     study_runs)
+                     study_runs, unfinishable_table)
 
 
 def _repo_labels(results: dict) -> str:
@@ -134,6 +134,7 @@ def write_html(results: dict, files: dict[str, Path], path: Path) -> Path:
         fig("table4_labels", "Table 4: speech and movement labels of the repository's usable demonstrations, ours "
             "beside the paper's."),
         "<h2 id='personalization'>Personalization: LfD+RL against RL-only</h2>",
+        *([left_out.to_html()] if (left_out := unfinishable_table(results)) else []),
         "<p>Convergence: the first episode from which every window of "
         f"{20} episodes of the mean-over-runs cumulative reward stays within the tolerance of the optimal "
         "policy's expected cumulative reward (computed exactly from the user model); tolerance = "

@@ -203,9 +203,30 @@ def cost_table(learner: str, labels: str, summary: list[SummaryRow], legend: boo
     return Table(f"The {learner} learner, {labels}: what learning costs", columns, tuple(rows), quiet=not legend)
 
 
+def unfinishable_table(results: dict) -> Table | None:
+    """The users a study could not finish with, left out of its learning runs (``None``: there were none)."""
+    cases = results.get("unfinishable_users") or []
+    if not cases:
+        return None
+    columns = (Column("user", "user", left=True), COMPLIANCE,
+               Column("step", "step", "where the user gets stuck", left=True),
+               Column("functioning", "functioning", "the user's functioning state there", left=True),
+               Column("behavior", "behavior", "the behavior that would help there", left=True),
+               Column("labels", "labels", "its labels that help this user: no usable demonstration has them",
+                      left=True))
+    rows = tuple((c["user"], c["compliance"], c.get("step"), c.get("functioning"), c.get("behavior"),
+                  f"{c['speech']}, {c['movement']}" if "speech" in c else c["message"]) for c in cases)
+    ran = ", ".join(dict.fromkeys(r["user"] for r in results["personalization"]))
+    return Table("Users the study cannot finish with: left out, the others ran", columns, rows,
+                 note="With the repository's labeled behaviors these users can get stuck where no behavior the robot "
+                 f"can show helps, so they have no optimum to learn towards. The study ran {ran}. Demonstrate the "
+                 "behavior with those labels, or use more demonstrations.")
+
+
 def study_tables(results: dict) -> list[Table]:
-    """Every table of ``assistlearn study``, the headline first."""
-    return [headline_table(results), lfd_table(results), behavior_table(results),
+    """Every table of ``assistlearn study``, the headline first (then the users it could not finish with)."""
+    left_out = unfinishable_table(results)
+    return [headline_table(results), *([left_out] if left_out else []), lfd_table(results), behavior_table(results),
             *(cost_table(learner, labels_name(results, labels), summary_rows(run["summary"]), legend=i == 0,
                          paper=paper_users(results))
               for i, (learner, labels, run) in enumerate(study_runs(results)))]

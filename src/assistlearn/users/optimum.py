@@ -8,7 +8,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ..errors import UnfinishableError
+from ..errors import StuckAt, UnfinishableError
 from ..states import N_ACTIVITY, N_FUNCTIONING, FunctioningState
 from .mdp import TabularMDP, episode_turns, one_blas_thread, reachable_states
 from .model import UserModel
@@ -107,6 +107,8 @@ def _check_finishable(model: UserModel, mdp: TabularMDP, mask: np.ndarray | None
         f"{act.step_ids[k]!r}: no demonstration of {behavior!r} with the labels that help there "
         f"({speech.value}, {movement.value}); demonstrate it, or use more demonstrations",
         file=model.profile.source,
+        stuck=StuckAt(model.profile.name, act.step_ids[k], FunctioningState.FOCUSED.value, behavior, speech.value,
+                      movement.value),
     )
 
 
@@ -132,4 +134,5 @@ def _check_no_trap(model: UserModel, mdp: TabularMDP, mask: np.ndarray | None, p
                 f"labels that help there ({speech.value}, {movement.value}), and from there the activity is never "
                 "finished; demonstrate it, or use more demonstrations",
                 file=model.profile.source,
+                stuck=StuckAt(model.profile.name, act.step_ids[k], f.value, behavior, speech.value, movement.value),
             )
