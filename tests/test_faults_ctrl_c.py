@@ -45,16 +45,18 @@ def work(prepared, tmp_path) -> Path:
 def assist(out: Path, *more: str) -> subprocess.Popen:
     argv = [sys.executable, "-m", "assistlearn", "assist", "--user", "user4", "--out", str(out), *more]
     env = {k: v for k, v in os.environ.items() if k not in ("ASSISTLEARN_DEBUG", "ASSISTLEARN_PROGRESS")}
-    return subprocess.Popen(argv, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, env=env | {"COLUMNS": "80"})
+    return subprocess.Popen(argv, stdin=subprocess.PIPE, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
+                            env=env | {"COLUMNS": "80"})
 
 
-def interrupted_after(out: Path, turns: int, *more: str) -> tuple[int, str, str, int]:
-    """Run ``assist``, send SIGINT once ``turns`` turn lines are printed; (status, stdout, stderr, turns seen)."""
+def interrupted_after(out: Path, turns: int, *more: str, at: str = "turn ") -> tuple[int, str, str, int]:
+    """Run ``assist``, send SIGINT once ``turns`` lines starting ``at`` (turn lines) are printed;
+    (status, stdout, stderr, turns seen)."""
     child = assist(out, "--max-turns", "400", *more)
     lines, seen = [], 0
     for line in child.stdout:
         lines.append(line)
-        if line.startswith("turn "):
+        if line.startswith(at):
             seen += 1
             if seen == turns:
                 child.send_signal(signal.SIGINT)
@@ -112,3 +114,16 @@ def test_ctrl_c_in_a_later_session_counts_the_sessions_kept(work) -> None:
     assert sum(r["n_turns"] for r in records) == shown == stored(work)[0]
     words = " ".join(stdout.split())
     assert "and the 2 sessions of this run before it" in words
+
+
+def test_ctrl_c_before_the_first_turn_keeps_nothing_and_says_so(work) -> None:
+    # At the first question to the person at the keyboard, who never answers: the session has
+    # started (its log's first line), no turn is done.
+    code, stdout, stderr, shown = interrupted_after(work, 1, "--interactive", at="[face] happy")
+    assert code == 130 and shown == 0, stderr
+    (log,) = sorted((work / "sessions").glob("*.jsonl"))
+    record = read_log(log)
+    assert record["interrupted"] and record["turns"] == [] and record["policy"]["turns"] == 0
+    words = " ".join(stdout.split())
+    assert "user4: interrupted (Ctrl-C) in 0 turns" in words
+    assert "kept: nothing of this session (no turn was completed); the next assist of user4 continues from the policy" in words

@@ -200,16 +200,24 @@ def _interrupted(exc: KeyboardInterrupt, name: str, log: Path, before: int) -> N
     """What a Ctrl-C kept: the session's completed turns, in its policy and its log (none if it had
     not started), and the ``before`` sessions of this run that ended before it."""
     from ..robot.assist import SessionInterrupted
+    from ..robot.session_log import read_log
 
+    # The session's record; or, for a Ctrl-C outside its loop (a second one while the robot closes),
+    # what its log on the disk says was kept.
+    record = exc.record if isinstance(exc, SessionInterrupted) else read_log(log)
     kept = []
-    if isinstance(exc, SessionInterrupted):
-        _summary(exc.record, name, log)
-        if n := exc.record["n_turns"]:
+    if record is None:
+        if log.exists() and log.stat().st_size == 0:  # stopped before the session's first line
+            log.unlink()
+    else:
+        if "policy" in record:  # a log cut short by the signal has no end line
+            _summary(record, name, log)
+        if n := record["n_turns"]:
             kept.append(f"the {plural(n, 'completed turn')} of this session")
-    elif log.exists() and log.stat().st_size == 0:  # stopped before the session's first line
-        log.unlink()
     if before:
         kept.append(f"the {plural(before, 'session')} of this run before it")
-    said = " and ".join(kept) if kept else "nothing new (no turn of this session was completed)"
-    console.print(hanging(f"kept: {said}, in the policy and {'their logs' if before else 'the log'}; the next assist of {name} "
-                          "continues from there", console.width, 2), highlight=False, soft_wrap=True)
+    said = (f"{' and '.join(kept)}, in the policy and {'their logs' if before else 'the log'}; the next assist of "
+            f"{name} continues from there" if kept else
+            f"nothing of this session (no turn was completed); the next assist of {name} continues from the policy "
+            "as it was")
+    console.print(hanging(f"kept: {said}", console.width, 2), highlight=False, soft_wrap=True)
