@@ -9,17 +9,13 @@ while ``user_episode`` (sessions with a turn), which drift follows, counts each 
 from __future__ import annotations
 
 import json
-import os
-import shutil
 import subprocess
-import sys
 from pathlib import Path
 
 import pytest
 
-from assistlearn.activities import load_activity
 from assistlearn.robot.session_log import read_log
-from assistlearn.robot.workspace import Workspace
+from assist_support import assist_argv, prepare, working_copy
 
 DRIFTER = """\
 name: drifter
@@ -32,25 +28,17 @@ drift:
 
 @pytest.fixture(scope="module")
 def prepared(tmp_path_factory) -> Path:
-    folder = tmp_path_factory.mktemp("prepared")
-    repo, _ = Workspace(folder, load_activity("tea-making")).prepare(seed=0)
-    repo.close()
-    return folder
+    return prepare(tmp_path_factory.mktemp("prepared"))
 
 
 @pytest.fixture
 def work(prepared, tmp_path) -> Path:
-    out = tmp_path / "work"
-    out.mkdir(mode=0o700)
-    for name in ("behaviors.db", "cart-tea-making.skops"):
-        shutil.copy(prepared / name, out / name)
-    return out
+    return working_copy(prepared, tmp_path / "work")
 
 
 def assist(out: Path, user: str | Path, *more: str) -> subprocess.CompletedProcess:
-    argv = [sys.executable, "-m", "assistlearn", "assist", "--user", str(user), "--out", str(out), *more]
-    env = {k: v for k, v in os.environ.items() if k not in ("ASSISTLEARN_DEBUG", "ASSISTLEARN_PROGRESS")}
-    return subprocess.run(argv, capture_output=True, text=True, env=env | {"COLUMNS": "80"}, timeout=300)
+    argv, env = assist_argv(out, user, *more)
+    return subprocess.run(argv, capture_output=True, text=True, env=env, timeout=300)
 
 
 def starts(out: Path) -> list[dict]:

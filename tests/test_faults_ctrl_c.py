@@ -8,18 +8,14 @@ showed, and the next ``assist`` resumes from that policy.
 
 from __future__ import annotations
 
-import os
-import shutil
 import signal
 import subprocess
-import sys
 from pathlib import Path
 
 import pytest
 
-from assistlearn.activities import load_activity
 from assistlearn.robot.session_log import read_log
-from assistlearn.robot.workspace import Workspace
+from assist_support import assist_process, prepare, working_copy
 
 TURNS = 3
 """Turns shown before the signal."""
@@ -27,26 +23,16 @@ TURNS = 3
 
 @pytest.fixture(scope="module")
 def prepared(tmp_path_factory) -> Path:
-    folder = tmp_path_factory.mktemp("prepared")
-    repo, _ = Workspace(folder, load_activity("tea-making")).prepare(seed=0)
-    repo.close()
-    return folder
+    return prepare(tmp_path_factory.mktemp("prepared"))
 
 
 @pytest.fixture
 def work(prepared, tmp_path) -> Path:
-    out = tmp_path / "work"
-    out.mkdir(mode=0o700)
-    for name in ("behaviors.db", "cart-tea-making.skops"):
-        shutil.copy(prepared / name, out / name)
-    return out
+    return working_copy(prepared, tmp_path / "work")
 
 
 def assist(out: Path, *more: str) -> subprocess.Popen:
-    argv = [sys.executable, "-m", "assistlearn", "assist", "--user", "user4", "--out", str(out), *more]
-    env = {k: v for k, v in os.environ.items() if k not in ("ASSISTLEARN_DEBUG", "ASSISTLEARN_PROGRESS")}
-    return subprocess.Popen(argv, stdin=subprocess.PIPE, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
-                            env=env | {"COLUMNS": "80"})
+    return assist_process(out, "user4", *more)
 
 
 def interrupted_after(out: Path, turns: int, *more: str, at: str = "turn ") -> tuple[int, str, str, int]:
