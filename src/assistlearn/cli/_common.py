@@ -244,6 +244,10 @@ BUG_REPORT = (
 )
 
 
+INTERRUPTED = 130
+"""The exit status after Ctrl-C: 128 + SIGINT, as a shell reports a command the signal stopped."""
+
+
 def _user_message(exc: BaseException) -> str:
     """A user error's line; an operating system's error as ``PATH: what is wrong`` (not Python's
     ``[Errno 20] Not a directory: 'PATH'``)."""
@@ -269,7 +273,7 @@ def user_errors(func):
             raise typer.Exit(2) from None
         except KeyboardInterrupt:
             err.print("interrupted")
-            raise typer.Exit(130) from None
+            raise typer.Exit(INTERRUPTED) from None
         except (typer.Exit, typer.Abort, typer.TyperException):
             raise  # typer's own: a usage error or an exit a command asked for
         except Exception:

@@ -8,8 +8,8 @@ from typing import Optional
 import typer
 
 from .._text import hanging, plural
-from ._common import (DB_HELP, app, console, db_option, err, learners, one_of, robot_backends, robot_output, seed_option,
-                      user_errors)
+from ._common import (DB_HELP, INTERRUPTED, app, console, db_option, err, learners, one_of, robot_backends, robot_output,
+                      seed_option, user_errors)
 
 MAX_TURNS = 10_000
 """The most turns a session may take: a session is one episode, and an episode of the
@@ -138,10 +138,6 @@ def assist(
                 raise typer.Exit(INTERRUPTED) from None
             _summary(record, profile.name, log)
             workspace.notes.clear()  # said once, not again after the next session
-
-
-INTERRUPTED = 130
-"""The exit status after Ctrl-C: 128 + SIGINT, as a shell reports a command the signal stopped."""
 
 
 def _assist(workspace, profile, act, robot: str, interactive: bool, seed: int, max_turns: int, out: Path,
