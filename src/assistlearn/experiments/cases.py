@@ -223,9 +223,10 @@ def solve_case(case: UserCase, gamma: float, mask: np.ndarray, optima_cache: dic
     return SolvedCase(case, mdps, tuple(optima), groups)
 
 
-def unfinishable_cases(cases: Sequence[UserCase], gamma: float, mask: np.ndarray,
-                       optima_cache: dict | None = None) -> list[tuple[UserCase, UnfinishableError]]:
-    """The cases with a phase whose optimum over ``mask`` does not exist, each with the
+def unfinishable_cases(cases: Sequence[UserCase], gamma: float, mask: np.ndarray, optima_cache: dict | None = None,
+                       max_turns: int | None = None) -> list[tuple[UserCase, UnfinishableError]]:
+    """The cases with a phase whose optimum over ``mask`` does not exist (or, given ``max_turns``, does
+    not fit the simulator's turn limit: :func:`check_fits`), each with the
     :class:`~assistlearn.errors.UnfinishableError` that says why (where the user gets stuck).
 
     Each phase is solved as :func:`solve_case` solves it, its optimum kept in ``optima_cache``
@@ -234,7 +235,7 @@ def unfinishable_cases(cases: Sequence[UserCase], gamma: float, mask: np.ndarray
     pool, found = TablePool(), []
     for case in cases:
         try:
-            pool.release([solve_case(case, gamma, mask, optima_cache, pool=pool)])
+            pool.release([solve_case(case, gamma, mask, optima_cache, pool=pool, max_turns=max_turns)])
         except UnfinishableError as exc:
             found.append((case, exc))
     return found

@@ -315,7 +315,7 @@ def _finishing(config: PipelineConfig, activity: Activity, available: np.ndarray
     pconf = config.personalization()
     cases = build_cases(activity, [load_profile(u) for u in pconf.users], pconf.compliances, pconf.n_episodes)
     stuck = unfinishable_cases(cases, pconf.gamma, np.broadcast_to(available, (activity.n_states, activity.n_actions)),
-                               optima)
+                               optima, pconf.max_episode_steps)
     dropped = {case.user_index for case, _ in stuck}
     if stuck and len(dropped) == len(pconf.users):
         raise stuck[0][1]
