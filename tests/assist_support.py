@@ -9,6 +9,8 @@ import subprocess
 import sys
 from pathlib import Path
 
+import pytest
+
 from assistlearn.activities import load_activity
 from assistlearn.robot.workspace import Workspace
 
@@ -29,6 +31,18 @@ def working_copy(prepared: Path, target: Path) -> Path:
     for name in PREPARED:
         shutil.copy(prepared / name, target / name)
     return target
+
+
+@pytest.fixture(scope="module")
+def prepared(tmp_path_factory) -> Path:
+    """A prepared working folder, built once per test module."""
+    return prepare(tmp_path_factory.mktemp("prepared"))
+
+
+@pytest.fixture
+def work(prepared, tmp_path) -> Path:
+    """This test's copy of the prepared working folder."""
+    return working_copy(prepared, tmp_path / "work")
 
 
 def assist_argv(out: Path, user: str | Path, *more: str) -> tuple[list[str], dict[str, str]]:

@@ -12,10 +12,8 @@ import json
 import subprocess
 from pathlib import Path
 
-import pytest
-
 from assistlearn.robot.session_log import read_log
-from assist_support import assist_argv, prepare, working_copy
+from assist_support import assist_argv, prepared, work  # noqa: F401 (fixtures)
 
 DRIFTER = """\
 name: drifter
@@ -24,16 +22,6 @@ drift:
   - {from_episode: 1, preferred: {speech: other, movement: low}}
   - {from_episode: 2, compliance: 0.9}
 """
-
-
-@pytest.fixture(scope="module")
-def prepared(tmp_path_factory) -> Path:
-    return prepare(tmp_path_factory.mktemp("prepared"))
-
-
-@pytest.fixture
-def work(prepared, tmp_path) -> Path:
-    return working_copy(prepared, tmp_path / "work")
 
 
 def assist(out: Path, user: str | Path, *more: str) -> subprocess.CompletedProcess:

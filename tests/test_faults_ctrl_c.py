@@ -12,23 +12,11 @@ import signal
 import subprocess
 from pathlib import Path
 
-import pytest
-
 from assistlearn.robot.session_log import read_log
-from assist_support import assist_process, prepare, working_copy
+from assist_support import assist_process, prepared, work  # noqa: F401 (fixtures)
 
 TURNS = 3
 """Turns shown before the signal."""
-
-
-@pytest.fixture(scope="module")
-def prepared(tmp_path_factory) -> Path:
-    return prepare(tmp_path_factory.mktemp("prepared"))
-
-
-@pytest.fixture
-def work(prepared, tmp_path) -> Path:
-    return working_copy(prepared, tmp_path / "work")
 
 
 def assist(out: Path, *more: str) -> subprocess.Popen:

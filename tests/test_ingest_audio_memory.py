@@ -20,24 +20,20 @@ from assistlearn.ingest.audio import Audio, ingest_audio, read_audio, read_wav
 from audio_support import LEX, TEA, silence, synthesize, write_wav
 
 
-def _whole_decode(raw: np.ndarray, tag: int, width: int) -> np.ndarray:
-    if tag == 3:
-        return np.nan_to_num(raw.view("<f4" if width == 4 else "<f8").astype(np.float64)).clip(-1.0, 1.0)
-    if width == 1:
-        return (raw.astype(np.float64) - 128.0) / 128.0
-    if width == 3:
-        b = raw.reshape(-1, 3).astype(np.int32)
-        ints = b[:, 0] | (b[:, 1] << 8) | (b[:, 2] << 16)
-        ints = np.where(ints >= 1 << 23, ints - (1 << 24), ints)
-        return ints / float(1 << 23)
-    return raw.view("<i2" if width == 2 else "<i4").astype(np.float64) / float(1 << (8 * width - 1))
-
-
 def _whole_read_wav(path, bits: int, channels: int, float_: bool = False) -> np.ndarray:
-    """The samples as the whole-array decoder read them (this file's WAVs: one data chunk after a 16-byte fmt)."""
-    data = path.read_bytes()
-    raw = np.frombuffer(data[44:], dtype=np.uint8)
-    return _whole_decode(raw, 3 if float_ else 1, bits // 8).reshape(-1, channels).mean(axis=1)
+    """The samples of the whole file at once, decoded by SciPy (not by our decoder), scaled to [-1, 1]
+    by full scale (8-bit is unsigned about 128; SciPy left-aligns 24-bit samples in 32 bits)."""
+    from scipy.io import wavfile
+
+    _, data = wavfile.read(path)
+    data = data.reshape(-1, channels)
+    if float_:
+        x = np.nan_to_num(data.astype(np.float64)).clip(-1.0, 1.0)
+    elif bits == 8:
+        x = (data.astype(np.float64) - 128.0) / 128.0
+    else:
+        x = data.astype(np.float64) / float(1 << (15 if bits == 16 else 31))
+    return x.mean(axis=1)
 
 
 def _whole_pcm16(samples: np.ndarray) -> np.ndarray:
