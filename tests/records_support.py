@@ -11,7 +11,7 @@ BASE = PersonalizationRecord(
     converged=False, policy_convergence_episode=None, policy_convergence_per_run=[None], first_episode_steps=10.0,
     optimal_return=1.0, optimal_return_std=0.0, optimal_discounted_value=0.5, tolerance=0.05,
     undesirable_before_convergence=0.0, undesirable_total=0.0, steps_before_convergence=0.0, final_return=0.5,
-    greedy_return=0.4, greedy_return_at={}, optimal_at={}, phases=(PhaseRecord(0, 1.0, 0.0, None),),
+    greedy_return=0.4, greedy_return_at={}, optimal_at={}, undesirable_at={}, phases=(PhaseRecord(0, 1.0, 0.0, None),),
     truncated_episodes=0, n_runs=1, n_episodes=100,
 )
 

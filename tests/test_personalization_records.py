@@ -12,7 +12,7 @@ from assistlearn.agents.learners import learner_config
 from assistlearn.errors import TooLargeError
 from assistlearn.experiments.cases import TABLE_MEMORY, UserCase, chunks, phase_budget
 from assistlearn.experiments.personalization import PersonalizationConfig, run_learners
-from assistlearn.experiments.records import GREEDY_EPISODES, PersonalizationRecord
+from assistlearn.experiments.records import GREEDY_EPISODES, UNDESIRABLE_EPISODES, PersonalizationRecord
 from assistlearn.users import bundled_population, build_phases, load_profile
 from assistlearn.users.mdp import table_bytes
 from assistlearn.users.optimum import solve
@@ -38,7 +38,8 @@ OLD_KEYS = {
     "optimal_discounted_value", "tolerance", "undesirable_before_convergence", "steps_before_convergence",
     "final_return", "truncated_episodes", "n_runs", "n_episodes",
 }
-NEW_KEYS = {"learner", "kind", "greedy_return", "greedy_return_at", "optimal_at", "undesirable_total", "phases"}
+NEW_KEYS = {"learner", "kind", "greedy_return", "greedy_return_at", "optimal_at", "undesirable_total", "phases",
+            "undesirable_at"}
 
 
 @pytest.fixture(scope="module")
@@ -83,6 +84,9 @@ def test_greedy_returns_never_beat_the_optimum(results):
                 assert value <= r.optimal_at[e] + 1e-9, (r.learner, r.user, e)
             assert r.greedy_return <= r.phases[-1].optimal_return + 1e-9
             assert r.undesirable_total >= r.undesirable_before_convergence >= 0
+            assert set(r.undesirable_at) == {e for e in UNDESIRABLE_EPISODES if e <= EPISODES}
+            counts = [r.undesirable_at[e] for e in sorted(r.undesirable_at)]
+            assert counts == sorted(counts) and counts[-1] <= r.undesirable_total  # the first e of all of them
 
 
 def test_the_limit_learns_a_global_user_within_30_episodes(results):
@@ -171,11 +175,14 @@ def test_record_to_dict_writes_episode_keys_as_strings():
         converged=False, policy_convergence_episode=None, policy_convergence_per_run=[None], first_episode_steps=1.0,
         optimal_return=1.0, optimal_return_std=0.0, optimal_discounted_value=0.5, tolerance=0.05,
         undesirable_before_convergence=1.0, undesirable_total=2.0, steps_before_convergence=3.0, final_return=0.5,
-        greedy_return=np.float64(0.25), greedy_return_at={10: 0.5}, optimal_at={10: 1.0}, phases=(),
-        truncated_episodes=0, n_runs=1, n_episodes=20,
+        greedy_return=np.float64(0.25), greedy_return_at={10: 0.5}, optimal_at={10: 1.0}, undesirable_at={1: 2.0},
+        phases=(), truncated_episodes=0, n_runs=1, n_episodes=20,
     )
     d = record.to_dict()
     assert d["greedy_return_at"] == {"10": 0.5} and d["optimal_at"] == {"10": 1.0} and d["phases"] == []
+    assert d["undesirable_at"] == {"1": 2.0} and PersonalizationRecord.from_dict(d) == record
+    old = {k: v for k, v in d.items() if k != "undesirable_at"}  # a record written before session 17
+    assert PersonalizationRecord.from_dict(old).undesirable_at == {}
     assert set(d) == OLD_KEYS | NEW_KEYS
     assert PersonalizationRecord.from_dict(d) == record
 

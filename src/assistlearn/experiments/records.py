@@ -33,6 +33,9 @@ from .convergence import ConvergenceCriterion
 
 GREEDY_EPISODES = (10, 30, 100)
 """Episodes learned after which the greedy policy's exact return is recorded (those the runs reach)."""
+UNDESIRABLE_EPISODES = (1, 2, *GREEDY_EPISODES)
+"""The first episodes whose undesirable user states are counted apart (those the runs reach): the
+first activity's search, and what the greedy policies after 10, 30 and 100 cost on the way."""
 
 
 @dataclass(frozen=True)
@@ -92,6 +95,9 @@ class PersonalizationRecord:
     """Episodes learned -> the same after that many episodes, in the phase in force then."""
     optimal_at: dict[int, float]
     """Episodes learned -> the optimum of the phase in force then (the keys of ``greedy_return_at``)."""
+    undesirable_at: dict[int, float]
+    """Episodes -> undesirable user states per run in the first that many (:data:`UNDESIRABLE_EPISODES`;
+    empty in a record written before session 17)."""
     phases: tuple[PhaseRecord, ...]
     truncated_episodes: int
     """Episodes stopped by the safety limit, over all runs."""
@@ -104,16 +110,18 @@ class PersonalizationRecord:
         out["policy_convergence_per_run"] = list(self.policy_convergence_per_run)
         out["greedy_return_at"] = {str(e): v for e, v in self.greedy_return_at.items()}
         out["optimal_at"] = {str(e): v for e, v in self.optimal_at.items()}
+        out["undesirable_at"] = {str(e): v for e, v in self.undesirable_at.items()}
         out["phases"] = [p.to_dict() for p in self.phases]
         return out
 
     @classmethod
     def from_dict(cls, data: Mapping[str, Any]) -> PersonalizationRecord:
         """:meth:`to_dict`'s record read back (episode keys as numbers again)."""
-        out = {f.name: data[f.name] for f in fields(cls)}
+        out = {f.name: data[f.name] for f in fields(cls) if f.name != "undesirable_at"}
         out["policy_convergence_per_run"] = list(data["policy_convergence_per_run"])
         out["greedy_return_at"] = {int(e): v for e, v in data["greedy_return_at"].items()}
         out["optimal_at"] = {int(e): v for e, v in data["optimal_at"].items()}
+        out["undesirable_at"] = {int(e): v for e, v in data.get("undesirable_at", {}).items()}
         out["phases"] = tuple(PhaseRecord.from_dict(p) for p in data["phases"])
         return cls(**out)
 
@@ -218,6 +226,7 @@ def measure(method: str, learner: str, solved: SolvedCase, batch: BatchResult, r
         greedy_return=solved.greedy_return(batch.greedy_at[n_episodes][rows], n_episodes, max_episode_steps),
         greedy_return_at={e: solved.greedy_return(batch.greedy_at[e][rows], e, max_episode_steps) for e in at},
         optimal_at={e: solved.optima[case.phase_at(e)].expected_return for e in at},
+        undesirable_at={e: float(bad[:, :e].sum(axis=1).mean()) for e in UNDESIRABLE_EPISODES if e <= n_episodes},
         phases=phases,
         truncated_episodes=int((~batch.terminated[rows]).sum()),
         n_runs=n_runs,
