@@ -27,7 +27,7 @@ import pytest
 
 from cli_support import assert_user_error, run, snapshot
 
-from assistlearn._outputs import COMPLETE, recover
+from assistlearn._outputs import COMPLETE, MANIFEST, recover
 
 SMALL = ("--compliance", "1", "--episodes", "20", "--runs", "1")
 COMMANDS = {
@@ -136,6 +136,25 @@ def test_a_second_run_on_the_folder_is_refused(folder, request) -> None:
         first.kill()
         first.wait(timeout=10)
     assert outputs(folder) == before
+
+
+@pytest.mark.parametrize("folder", ["personalize"], indirect=True)
+def test_a_run_keeps_the_files_the_user_put_among_its_figures(folder) -> None:
+    """``figures/`` takes the run's figures one by one: a note of the user's there stays, and a figure
+    the earlier run wrote and this one does not is removed (the folder used to be replaced whole)."""
+    figures = folder / "figures"
+    (figures / "notes.txt").write_text("mine\n")
+    earlier = json.loads((figures / MANIFEST).read_text())
+    (figures / "figure7_tree.png").write_text("an earlier run's")
+    (figures / MANIFEST).write_text(json.dumps([*earlier, "figure7_tree.png"]))
+    before = outputs(folder)
+    stderr = finish(command("personalize", folder, *SMALL, "--seed", "8"))
+    assert "error" not in stderr, stderr
+    after = outputs(folder)
+    assert (figures / "notes.txt").read_text() == "mine\n" and not (figures / "figure7_tree.png").exists()
+    assert sorted(json.loads((figures / MANIFEST).read_text())) == sorted(earlier)
+    assert all(after[f"figures/{name}"] != before[f"figures/{name}"] for name in earlier)  # the new run's
+    assert not work_folders(folder, "personalize") and not list(figures.glob(".*.tmp"))
 
 
 def test_runs_too_big_are_refused_before_anything_is_written(tmp_path) -> None:

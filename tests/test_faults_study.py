@@ -9,6 +9,7 @@ is touched.
 
 from __future__ import annotations
 
+import json
 import os
 import shutil
 import signal
@@ -21,7 +22,7 @@ import pytest
 
 from cli_support import snapshot
 
-from assistlearn._outputs import COMPLETE, recover
+from assistlearn._outputs import COMPLETE, MANIFEST, recover, staged_outputs
 
 
 def study_process(out: Path, *more: str) -> subprocess.Popen:
@@ -99,22 +100,45 @@ def test_a_study_too_big_for_memory_is_refused_before_it_starts(earlier, tmp_pat
 
 
 def test_a_run_killed_while_moving_its_outputs_in_is_completed(tmp_path) -> None:
-    """Past ``.complete`` a run's outputs are all written: the next run moves the rest in."""
+    """Past ``.complete`` a run's outputs are all written: the next run moves the rest in (each
+    subfolder's manifest, written before ``.complete``, still names every file of the run)."""
     out = tmp_path / "out"
     (out / "figures").mkdir(parents=True)
     (out / "figures" / "old.png").write_text("old")
+    (out / "figures" / MANIFEST).write_text(json.dumps(["old.png"]))  # an earlier run's
+    (out / "figures" / "mine.txt").write_text("mine")  # the user's: no run wrote it
     (out / "results.json").write_text("old")
     work = out / ".study-killed.tmp"
     (work / "figures").mkdir(parents=True)
     (work / "figures" / "new.png").write_text("new")
+    (work / "figures" / MANIFEST).write_text(json.dumps(["new.png", "moved.png"]))
+    (out / "figures" / "moved.png").write_text("new")  # moved in before the kill
     (work / "results.json").write_text("new")
     (work / COMPLETE).touch()
     (out / "curves.json").write_text("new")  # moved in before the kill
     recover(out)
-    assert sorted(outputs(out)) == ["curves.json", "figures/new.png", "results.json"]
+    assert sorted(outputs(out)) == ["curves.json", f"figures/{MANIFEST}", "figures/mine.txt", "figures/moved.png",
+                                    "figures/new.png", "results.json"]
     assert (out / "results.json").read_text() == "new" and not work_folders(out)
+    assert sorted(json.loads((out / "figures" / MANIFEST).read_text())) == ["moved.png", "new.png"]
     incomplete = out / ".study-other.tmp"
     incomplete.mkdir()
     (incomplete / "results.json").write_text("half")
     recover(out)
     assert (out / "results.json").read_text() == "new" and not work_folders(out)
+
+
+def test_a_run_keeps_the_files_the_user_put_in_its_subfolders(tmp_path) -> None:
+    """``models/`` of a study already there takes the new ``cart.skops``; a file of the user's
+    beside it stays, byte for byte (the folder used to be replaced whole)."""
+    out = tmp_path / "out"
+    (out / "models").mkdir(parents=True)
+    (out / "models" / "cart.skops").write_text("old")
+    (out / "models" / "my-notes.txt").write_text("mine")
+    with staged_outputs(out, "study") as work:
+        (work / "models").mkdir()
+        (work / "models" / "cart.skops").write_text("new")
+        (work / "results.json").write_text("new")
+    assert (out / "models" / "my-notes.txt").read_text() == "mine"
+    assert (out / "models" / "cart.skops").read_text() == "new" and not work_folders(out)
+    assert sorted(outputs(out)) == [f"models/{MANIFEST}", "models/cart.skops", "models/my-notes.txt", "results.json"]

@@ -6,7 +6,10 @@ folder (``--out``). A reader never sees two runs' files mixed, nor half a run:
 (``.<kind>-*.tmp``, 0700) to write everything into, and moves its outputs into ``out``
 only once all are written (``results.json`` and ``compare.json`` last). A run that
 fails or is killed leaves the earlier outputs as they were; the next run on the
-folder removes what it left. One run writes to a folder at a time: another is
+folder removes what it left. A subfolder of outputs (``figures/``, ``models/``) that is
+already there takes the run's files one by one: a file the user put there stays, and of
+the files an earlier run moved in (listed in the subfolder's :data:`MANIFEST`) those
+this run did not write are removed. One run writes to a folder at a time: another is
 refused with :class:`~assistlearn.errors.InUseError` (a ``flock`` that dies with its
 process, so a killed run never leaves a stale lock).
 """
@@ -14,13 +17,14 @@ process, so a killed run never leaves a stale lock).
 from __future__ import annotations
 
 import contextlib
+import json
 import os
 import shutil
 import tempfile
 from collections.abc import Iterator
 from pathlib import Path
 
-from ._files import exclusive_lock, private_folder
+from ._files import exclusive_lock, private_folder, write_json
 
 KINDS = ("study", "personalize", "compare")
 """The runs that stage their outputs; ``.<kind>-*.tmp`` in an output folder is one of theirs."""
@@ -29,6 +33,9 @@ COMPLETE = ".complete"
 """Marks a staged folder whose outputs are all written: from then on it is moved in, never removed."""
 LAST = ("results.json", "compare.json")
 """Moved in last: a reader who finds the results finds every file they name."""
+MANIFEST = ".outputs.json"
+"""In each subfolder of outputs: the files (relative to it) the last run moved in, so that the
+next run removes its own old files and only those (the user's stay)."""
 
 
 @contextlib.contextmanager
@@ -100,15 +107,60 @@ def recover(out: str | Path) -> None:
 
 
 def _swap_in(work: Path, out: Path) -> None:
-    """Move every output of ``work`` into ``out`` (:data:`LAST` last), replacing the old.
+    """Move every output of ``work`` into ``out`` (:data:`LAST` last), replacing the old; a
+    subfolder already in ``out`` takes the run's files one by one (:func:`_merge_in`).
 
     ``work/.complete`` marks the point after which a killed run is rolled forward by
-    the next one: from there the moves are repeated until all are done.
+    the next one: from there the moves are repeated until all are done. Each subfolder's
+    :data:`MANIFEST` is written before it, so a run rolled forward still knows all its files.
     """
-    (work / COMPLETE).touch()
+    if not (work / COMPLETE).exists():
+        for folder in (p for p in work.iterdir() if p.is_dir() and not p.name.startswith(".")):
+            write_json(folder / MANIFEST, sorted(_files_in(folder)))
+        (work / COMPLETE).touch()
     names = sorted((p.name for p in work.iterdir() if not p.name.startswith(".")), key=lambda n: (n in LAST, n))
     for name in names:
         target = out / name
         if (work / name).is_dir() and target.is_dir():  # a folder cannot be renamed over a full one
-            os.replace(target, work / f".old-{name}")
-        os.replace(work / name, target)
+            _merge_in(work / name, target)
+        else:
+            os.replace(work / name, target)
+
+
+def _files_in(folder: Path) -> set[str]:
+    """The files under ``folder`` (but its :data:`MANIFEST`), relative to it."""
+    return {p.relative_to(folder).as_posix() for p in folder.rglob("*")
+            if not p.is_dir() and p.relative_to(folder).as_posix() != MANIFEST}
+
+
+def _merge_in(source: Path, target: Path) -> None:
+    """Move the run's files of ``source`` into the folder ``target`` one by one; then remove what the
+    earlier run moved in (``target``'s :data:`MANIFEST`) and this one did not write; then the manifest.
+
+    Repeated after a kill, it moves what is left: each step is a rename or a removal that is done
+    or not. A folder of a killed run of an older version has no manifest: nothing is removed then.
+    """
+    manifest = source / MANIFEST
+    written = set(json.loads(manifest.read_text(encoding="utf-8"))) if manifest.exists() else None
+    for name in sorted(_files_in(source)):
+        private_folder((target / name).parent)
+        os.replace(source / name, target / name)
+    if written is None:
+        return
+    earlier = target / MANIFEST
+    try:
+        theirs = json.loads(earlier.read_text(encoding="utf-8"))
+    except (OSError, ValueError):  # none (the user's folder, an older version's), or not ours to read
+        theirs = []
+    for name in theirs if isinstance(theirs, list) else []:
+        if isinstance(name, str) and name not in written and _within(target, name):
+            (target / name).unlink(missing_ok=True)
+    os.replace(manifest, earlier)
+
+
+def _within(folder: Path, name: str) -> bool:
+    """Whether ``name`` from a manifest is a file inside ``folder`` (a manifest edited to name
+    ``../x`` or a folder removes nothing)."""
+    path = folder / name
+    return (not Path(name).is_absolute() and ".." not in Path(name).parts and path.is_file()
+            and not path.is_symlink())
