@@ -40,6 +40,7 @@ from .learned import Learned, VariantRun
 from .paper import PAPER_LABELS, PAPER_LFD, PAPER_PERSONALIZATION
 from .personalization import PAPER_USERS, PersonalizationConfig, PersonalizationResult, run_learners
 from .records import curves_to_dict
+from .replacing import CART, CURVES, REPOSITORY, check_replaceable
 from .summary import speedups, speedups_to_dict, summarize
 from .warmup import COMPILING, compile_learners
 
@@ -132,7 +133,7 @@ def _fill_repository(config: PipelineConfig, activity: Activity, progress: Progr
             stored = repo.get_setting(THRESHOLDS_SETTING)
             thresholds = MovementThresholds.from_dict(stored) if stored else None
         return repo, thresholds
-    repo = Repository(work / "behaviors.db")
+    repo = Repository(work / REPOSITORY)
     try:
         _, thresholds = import_labeled(repo, demos, activity=activity, source=source)
     except BaseException:
@@ -151,7 +152,9 @@ def run_pipeline(config: PipelineConfig, progress: Progress | None = None) -> di
 
     A run's outputs appear together or not at all, and one run writes to ``out`` at a
     time (:func:`~assistlearn._outputs.staged_outputs`). A study that cannot fit in
-    memory is refused before ``out`` is touched (:meth:`~.personalization.PersonalizationConfig.check_memory`).
+    memory is refused before ``out`` is touched (:meth:`~.personalization.PersonalizationConfig.check_memory`),
+    and so is one whose ``out/behaviors.db`` holds what no study wrote, which it would replace
+    (:func:`~.replacing.check_replaceable`; again before the outputs are moved in).
     Paths in the results are relative to ``out`` (:func:`~assistlearn._files.recorded_path`).
     A user whom the repository's labeled behaviors leave stuck is left out of every run and
     named in ``unfinishable_users``; if every user is, their first :class:`UnfinishableError`.
@@ -160,6 +163,8 @@ def run_pipeline(config: PipelineConfig, progress: Progress | None = None) -> di
     activity = load_activity(config.activity)
     config = replace(config, out=Path(config.out))
     config.personalization().check_memory(N_SERIES, "this study", activity)
+    if config.database is None:
+        check_replaceable(config.out / REPOSITORY)
     with staged_outputs(config.out, "study") as work:
         return _run_into(config, activity, progress, work)
 
@@ -174,10 +179,10 @@ def _run_into(config: PipelineConfig, activity: Activity, progress: Progress, wo
     finally:
         repo.close()
     results, result = learned.results, learned.main
-    results["repository"] = "behaviors.db" if config.database is None else recorded_path(config.database, out)
+    results["repository"] = REPOSITORY if config.database is None else recorded_path(config.database, out)
 
     progress.stage("figures and report")
-    write_json(work / "curves.json",
+    write_json(work / CURVES,
                {"config": result.config, "curves": curves_to_dict(result.curves), "variants": learned.variant_curves})
     from . import report  # matplotlib only now
 
@@ -185,6 +190,8 @@ def _run_into(config: PipelineConfig, activity: Activity, progress: Progress, wo
                 for name, key in ((results["learner"]["name"], "learner"), ("shared labels", "shared_labels"))}
     files = report.write_all(results, result, learned.policy, learned.cv, work, learners)
     results["files"] = {k: Path(v).relative_to(work).as_posix() for k, v in files.items()}  # within out
+    if config.database is None:  # an assist session may have stored a policy there meanwhile
+        check_replaceable(out / REPOSITORY)
     write_json(work / "results.json", results)
     return results
 
@@ -224,8 +231,8 @@ def _learn(config: PipelineConfig, activity: Activity, repo: Repository, thresho
     cart = CARTPolicy.for_activity(activity, encoding=config.cart_encoding, random_state=config.seed)
     cv = cross_validate_policy(cart, X, y, n_splits=config.folds, seed=config.seed, classes=list(activity.behavior_ids))
     policy = CARTPolicy.for_activity(activity, encoding=config.cart_encoding, random_state=config.seed).fit(X, y)
-    policy.save(work / "models" / "cart.skops")
-    cart_path = out / "models" / "cart.skops"  # where it will be once the run is complete
+    policy.save(work / CART)
+    cart_path = out / CART  # where it will be once the run is complete
     repo.add_model("cart", "cart", str(cart_path), {"encoding": config.cart_encoding}, {"cv_accuracy": cv.accuracy})
 
     available = available_actions(activity, repo.labeled_behaviors(activity=activity.name))
@@ -283,7 +290,7 @@ def _learn(config: PipelineConfig, activity: Activity, repo: Repository, thresho
             "tree_leaves": int(policy.estimator_.get_n_leaves()),
             "generalization_accuracy": generalization_accuracy(policy, activity),
             "rules": policy.explain(),
-            "model": "models/cart.skops",
+            "model": CART,
         },
         "labels": {**_label_counts(demos), "movement_thresholds": thresholds_dict},
         "labeled_behaviors": activity.n_actions,
@@ -302,7 +309,7 @@ def _learn(config: PipelineConfig, activity: Activity, repo: Repository, thresho
             ],
         },
     }
-    repo.add_model("personalization", "learning_curves", str(out / "curves.json"), asdict(config.learner),
+    repo.add_model("personalization", "learning_curves", str(out / CURVES), asdict(config.learner),
                    {f"speedup_{c:g}": s.ratio for c, s in speed.items()})  # the metrics' names
     return Learned(results, result, policy, cv, variants)
 

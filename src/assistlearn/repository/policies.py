@@ -111,3 +111,9 @@ def check_names(user: str, activity: str) -> None:
 
 def _info(row: PolicyRow) -> PolicyInfo:
     return PolicyInfo(row.user, row.activity, row.turns, row.sessions, _utc(row.updated), len(row.npz), row.robot)
+
+
+def stored_policies(repo: Repository) -> list[PolicyInfo]:
+    """What is known of every stored policy, by user and activity."""
+    with repo._transaction("query") as s:
+        return [_info(row) for row in s.scalars(select(PolicyRow).order_by(PolicyRow.user, PolicyRow.activity))]
