@@ -17,7 +17,7 @@ from assistlearn.demonstrations import Utterance
 from assistlearn.errors import AudioError
 from assistlearn.ingest.audio import ingest_audio, read_wav, resample
 from assistlearn.ingest.recognize import read_transcript
-from assistlearn.labeling import LabeledUtterance, label_utterances
+from assistlearn.labeling import LabeledUtterance, label_utterances, write_utterances
 from assistlearn.states import SpeechLabel
 from audio_support import LEX, TEA, Echo, silence, write_wav
 
@@ -136,6 +136,13 @@ def test_malformed_text_transcript_names_the_line(tmp_path, content, where) -> N
     ('{"a": 1}', "expected a list of utterances"),
     ('[{"start": 0,', "line 1: invalid JSON"),
     ('[{"start": 0, "end": 1, "text": "' + "a" * 5_001 + '"}]', "record 0: field 'text': an utterance of 5,001"),
+    # The field at fault: a start that is no time is the start's (it named 'end').
+    ('[{"start": NaN, "end": 1, "text": "hi"}]', "record 0: field 'start': times must satisfy"),
+    ('[{"start": -1, "end": 1, "text": "hi"}]', "record 0: field 'start': times must satisfy"),
+    ('[{"start": 0, "end": 1, "text": "hi"}, {"start": 2, "end": 1, "text": "hi"}]', "record 1: field 'end': times"),
+    # A key the format does not have is refused, as in the project's other files (it was dropped unseen).
+    ('[{"start": 0, "end": 1, "text": "hi", "speaker": "a"}]', "record 0: field 'speaker': unknown field"),
+    ('{"utterances": [{"start": 0, "end": 1, "text": "hi"}], "language": "en"}', ": field 'language': unknown field"),
 ])  # fmt: skip
 def test_malformed_json_transcript_names_the_record(tmp_path, data, where) -> None:
     path = tmp_path / "t.json"
@@ -143,3 +150,10 @@ def test_malformed_json_transcript_names_the_record(tmp_path, data, where) -> No
     with pytest.raises(AudioError) as e:
         read_transcript(path)
     assert where in _one_line(e, path)
+
+
+def test_a_json_transcript_of_ingest_audio_reads_back_with_its_speech_labels(tmp_path) -> None:
+    # speech_label is the one key beyond start, end and text: `ingest audio` writes it.
+    records = [LabeledUtterance(0.0, 1.5, "Fill the kettle.", SpeechLabel.ASSERTIVE)]
+    path = write_utterances(records, tmp_path / "heard.json")
+    assert read_transcript(path) == [Utterance(0.0, 1.5, "Fill the kettle.")]

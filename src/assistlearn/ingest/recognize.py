@@ -26,6 +26,7 @@ import numpy as np
 
 from .._files import read_text
 from .._syntax import JSONProblem, parse_json
+from .._text import excerpt
 from ..activities.lexicon import DEFAULT_LEXICON, SpeechLexicon
 from ..demonstrations.record import Utterance
 from ..errors import AudioError, UsageError, require
@@ -232,8 +233,10 @@ def read_transcript(path: str | Path) -> list[Utterance]:
       separated by spaces or tabs (an Audacity label track exported as text);
       blank lines and lines starting with ``#`` are skipped;
     * JSON (``.json``, or text starting with ``[`` or ``{``): a list of objects
-      with ``start``, ``end`` and ``text``, or ``{"utterances": [...]}``; other
-      keys, such as an old ``speech_label``, are ignored.
+      with ``start``, ``end`` and ``text``, or ``{"utterances": [...]}``; a record may also
+      carry ``speech_label`` (``ingest audio`` writes it; the label is worked out again),
+      and any other key is refused, as in the project's other files (a misspelled key
+      is not dropped unseen).
 
     Raises
     ------
@@ -261,7 +264,7 @@ def read_transcript(path: str | Path) -> list[Utterance]:
             start, end = float(parts[0]), float(parts[1])
         except ValueError:
             raise fail("start and end must be seconds") from None
-        _check_times(start, end, fail)
+        _check_times(start, end, lambda problem, field: fail(problem))  # a line has no fields
         _check_text(parts[2], fail)
         out.append(Utterance(start, end, parts[2]))
     return out
@@ -283,6 +286,8 @@ def _json_transcript(path: Path, content: str) -> list[Utterance]:
         where = "" if e.line is None else f"line {e.line}: "
         raise AudioError(f"{where}invalid JSON ({e.problem})", file=path) from None
     if isinstance(data, dict):
+        if "utterances" in data:
+            _check_keys(data, ("utterances",), path, None, "the object holds only 'utterances', a list of them")
         data = data.get("utterances")
     if not isinstance(data, list):
         raise AudioError("expected a list of utterances or {'utterances': [...]}", file=path)
@@ -294,16 +299,33 @@ def _json_transcript(path: Path, content: str) -> list[Utterance]:
             if not isinstance(item.get(key), kind) or isinstance(item.get(key), bool):
                 what = "seconds" if key != "text" else "a string"
                 raise AudioError(f"must be {what}, got {item.get(key)!r}", file=path, record=i, field=key)
+        _check_keys(item, UTTERANCE_KEYS, path, i, "an utterance has start, end, text and, as `ingest audio` "
+                    "writes it, speech_label")
         start, end = float(item["start"]), float(item["end"])
-        _check_times(start, end, lambda p, i=i: AudioError(p, file=path, record=i, field="end"))
+        _check_times(start, end, lambda p, field, i=i: AudioError(p, file=path, record=i, field=field))
         _check_text(item["text"], lambda p, i=i: AudioError(p, file=path, record=i, field="text"))
         out.append(Utterance(start, end, item["text"]))
     return out
 
 
-def _check_times(start: float, end: float, fail: Callable[[str], AudioError]) -> None:
+UTTERANCE_KEYS = ("start", "end", "text", "speech_label")
+"""The keys of a JSON transcript's record (``speech_label``: of ``ingest audio``'s output, read back)."""
+
+
+def _check_keys(item: dict, known: tuple[str, ...], path: Path, record: int | None, known_note: str) -> None:
+    """Refuse a key of ``item`` not in ``known``, naming it (a misspelled one is not dropped unseen)."""
+    for key in item:
+        if key not in known:
+            shown = key if key.isprintable() and len(key) <= 40 else excerpt(key)  # a key may be anything
+            raise AudioError(f"unknown field ({known_note})", file=path, record=record, field=shown)
+
+
+def _check_times(start: float, end: float, fail: Callable[[str, str], AudioError]) -> None:
+    """``fail(problem, field)`` unless ``0 <= start <= end``, both finite; the field is the one at fault:
+    ``start`` when it is no time at all (NaN, infinite, negative), else ``end``."""
     if not (np.isfinite(start) and np.isfinite(end)) or start < 0 or end < start:
-        raise fail(f"times must satisfy 0 <= start <= end, got {start} {end}")
+        field = "start" if not np.isfinite(start) or start < 0 else "end"
+        raise fail(f"times must satisfy 0 <= start <= end, got {start} {end}", field)
 
 
 def _check_text(text: str, fail: Callable[[str], AudioError]) -> None:
