@@ -41,3 +41,34 @@ def test_a_lapse_where_nothing_helps_is_named(tea):
     message = str(info.value)
     assert "user1 can get stuck at step" in message and "no demonstration of" in message
     assert "(assertive, high)" in message and "complies too rarely" not in message
+
+
+def _optimum_line(tmp_path, profile_text: str) -> tuple[int, str]:
+    """``assistlearn optimum`` on a profile file written with ``profile_text``: exit status and stderr."""
+    import subprocess
+    import sys
+
+    path = tmp_path / "profile.yaml"
+    path.write_text(profile_text, encoding="utf-8")
+    done = subprocess.run([sys.executable, "-m", "assistlearn", "optimum", "--user", str(path)], capture_output=True,
+                          text=True, timeout=120)
+    return done.returncode, done.stderr
+
+
+def test_a_user_who_seldom_completes_a_step_is_blamed_on_that_field_not_on_compliance(tmp_path):
+    # An ordinary compliance and a focused user who almost never completes a step: the line named
+    # field 'compliance' ("complies too rarely (compliance 0.9)"), a field that is fine.
+    code, stderr = _optimum_line(tmp_path, "name: actresp\npreferred: {speech: suggestive, movement: low}\n"
+                                 "compliance: 0.9\nactivity_response:\n"
+                                 "  focused: {completed: 1.0e-9, repeating: 0.999999999}\n  apathetic: {completed: 1}\n")
+    (line,) = stderr.strip().splitlines()
+    assert code == 2 and line.startswith(f"error: {tmp_path / 'profile.yaml'}: field "
+                                         "'activity_response.focused.completed': actresp completes a step too rarely")
+    assert "compliance" not in line and "almost never finished" in line
+
+
+def test_a_user_who_seldom_complies_is_still_blamed_on_compliance(tea):
+    profile = load_profile("user4")
+    with pytest.raises(UnfinishableError) as info:
+        solve(UserModel.build(tea, profile, 1e-16))
+    assert info.value.field == "compliance" and "complies too rarely (compliance 1e-16)" in info.value.message

@@ -9,7 +9,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..errors import StuckAt, UnfinishableError
-from ..states import N_ACTIVITY, N_FUNCTIONING, FunctioningState
+from ..states import N_ACTIVITY, N_FUNCTIONING, ActivityState, FunctioningState
 from .mdp import TabularMDP, episode_turns, one_blas_thread, reachable_states
 from .model import UserModel
 
@@ -33,6 +33,57 @@ class OptimalSolution:
     turns: tuple[float, float]
     """Mean and standard deviation of the turns per episode of that policy (what a simulated episode
     takes, against the simulator's turn limit)."""
+
+
+@dataclass(frozen=True)
+class Bottleneck:
+    """Why even the best help finishes an activity too seldom: the step a user is least likely to get
+    past in a turn, and the profile's field that makes it so."""
+
+    step: str
+    """The step's id."""
+    chance: float
+    """The best chance per turn, over the step's states and the allowed labeled behaviors, that the
+    user gets past it: focused after the behavior shown, and the step completed."""
+    field: str
+    """The smaller factor of :attr:`chance`: ``compliance`` (the user seldom follows the behavior
+    shown) or ``activity_response.focused.completed`` (a focused user seldom completes the step)."""
+    value: float
+    """That field's value in the profile."""
+
+    def said(self, name: str) -> str:
+        """The user and the cause, for a message."""
+        if self.field == "compliance":
+            return f"{name} complies too rarely (compliance {self.value:g})"
+        return (f"{name} completes a step too rarely even when focused ({self.field} {self.value:g}; with the best "
+                f"help, at most {self.chance:.3g} a turn gets them past step {self.step!r})")
+
+
+def bottleneck(model: UserModel, allowed: np.ndarray) -> Bottleneck:
+    """The step the user gets past least often with the best of the ``allowed`` ``(S, A)`` labeled
+    behaviors, and which of the two factors of getting past it is the smaller.
+
+    A user gets past a step when, after the behavior shown, they are focused (the compliance, for
+    the right behavior and labels) and have completed it (``activity_response.focused.completed``,
+    mixed with the profile's noise). Over each step's states the best chance is the one the episode
+    leaves it by; the slowest step's smaller factor is the cause.
+    """
+    act = model.activity
+    focus = model.T_fnc[:, :, :, FunctioningState.FOCUSED.index]  # (f, k, a)
+    done = model.T_ac[FunctioningState.FOCUSED.index, :, :, ActivityState.COMPLETED.index]  # (ac, k)
+    best: dict[int, tuple[float, float, float]] = {}  # step -> (chance, focusing, completing)
+    for s in range(act.n_states):
+        k, f, ac = act.decode(s)
+        pf = float(np.max(focus[f.index, k], where=allowed[s], initial=0.0))
+        pc = float(done[ac.index, k])
+        if k not in best or pf * pc > best[k][0]:
+            best[k] = (pf * pc, pf, pc)
+    k = min(best, key=lambda j: best[j][0])
+    chance, pf, pc = best[k]
+    if pc < pf:
+        field = "activity_response.focused.completed"
+        return Bottleneck(act.step_ids[k], chance, field, model.profile.activity_response["focused"].get("completed", 0.0))
+    return Bottleneck(act.step_ids[k], chance, "compliance", model.profile.compliance)
 
 
 def optimal_support(mdp: TabularMDP, Q: np.ndarray, atol: float = 1e-9) -> tuple[np.ndarray, np.ndarray]:
@@ -68,10 +119,10 @@ def solve(
         mean, std = mdp.evaluate(policy, gamma=1.0, reached=True)
     except ValueError:  # finishable, but so rarely that the expected return is beyond a float's precision
         _check_no_trap(model, mdp, mask, policy)  # or never, from a state the user may lapse into
-        raise UnfinishableError(
-            f"{model.profile.name} complies too rarely (compliance {model.profile.compliance:g}) for the expected "
-            "return of an episode to be computed: the activity is almost never finished", file=model.profile.source,
-            field="compliance") from None
+        slow = bottleneck(model, np.ones(mdp.P_exit.shape, bool) if mask is None else np.asarray(mask, bool))
+        raise UnfinishableError(f"{slow.said(model.profile.name)} for the expected return of an episode to be "
+                                "computed: the activity is almost never finished", file=model.profile.source,
+                                field=slow.field) from None
     optimal, reach = optimal_support(mdp, Q)
     return OptimalSolution(float(V[mdp.start]), float(mean[mdp.start]), float(std[mdp.start]), policy, Q, optimal, reach,
                            episode_turns(mdp, policy))
