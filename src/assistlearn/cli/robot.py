@@ -159,6 +159,9 @@ def _assist(workspace, profile, act, robot: str, interactive: bool, seed: int, m
         console.print(hanging(text, console.width, 10), highlight=False, soft_wrap=True)
 
     def start(record: dict) -> None:
+        if "unfinishable" in record:  # the simulated user may never finish with this repository: said, then run
+            err.print(hanging(f"warning: {record['unfinishable']['message']}", console.width, 2), highlight=False,
+                      soft_wrap=True)
         if "phase" in record:  # a drifting user: which of their profile's phases answers this session
             phase = record["phase"]
             console.print(hanging(f"{profile.name}: episode {record['user_episode']} of the user (their earlier sessions "
@@ -172,7 +175,10 @@ def _assist(workspace, profile, act, robot: str, interactive: bool, seed: int, m
 
 
 def _summary(record: dict, name: str, log: Path) -> None:
-    """The session's notes, then its line: how it ended, its turns and reward, where its policy and log are."""
+    """The session's notes, then its line: how it ended, its turns and reward, where its policy and log are;
+    and, for a session stopped at --max-turns where its start said the user may get stuck, why."""
+    from ..robot.assist import stuck_at_the_end
+
     for note in record["notes"]:
         err.print(note)
     if record["interrupted"]:
@@ -183,6 +189,7 @@ def _summary(record: dict, name: str, log: Path) -> None:
         status = f"ended at the keyboard ({record['ended']})"
     else:
         status = "stopped at --max-turns"  # ("stopped after 4 turns in 4 turns" said it twice)
+    stuck = stuck_at_the_end(record)
     policy = record["policy"]
     who = name if record["robot"] is None else f"{name} (robot {record['robot']})"
     # Wrapped at the terminal's width, a path never split.
@@ -190,6 +197,8 @@ def _summary(record: dict, name: str, log: Path) -> None:
                           f"policy in {policy['repository']} ({plural(policy['turns'], 'turn')} over "
                           f"{plural(policy['sessions'], 'session')}); log {log}", console.width, 2),
                   highlight=False, soft_wrap=True)
+    if stuck is not None:  # why it never finished, said after the line that says it did not
+        console.print(hanging(f"why: {stuck}", console.width, 2), highlight=False, soft_wrap=True)
 
 
 def _interrupted(exc: KeyboardInterrupt, name: str, log: Path, before: int) -> None:

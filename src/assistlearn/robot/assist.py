@@ -30,10 +30,12 @@ import numpy as np
 from ..activities import Activity
 from ..agents.base import TabularAgent
 from ..agents.stored import agent_bytes, agent_from_bytes
-from ..errors import RepositoryError
+from ..agents.candidates import available_actions
+from ..errors import RepositoryError, UnfinishableError
 from ..repository.turns import Turn, record_turn
 from ..states import ActivityState, FunctioningState
-from ..users import AssistanceEnv, PhaseInForce, UserModel, phase_in_force
+from ..users import AssistanceEnv, PhaseInForce, UserModel, phase_at, phase_in_force
+from ..users.optimum import solve
 from .display import Choice, DemonstrationChooser, display
 from .interface import Robot
 from .session_log import SessionLog
@@ -56,6 +58,10 @@ class User(Protocol):
     def phase(self, episode: int) -> PhaseInForce | None:
         """The drift phase whose model answers in the user's ``episode``; ``None`` without drift."""
 
+    def unfinishable(self, episode: int, available: np.ndarray) -> UnfinishableError | None:
+        """Why, with only the ``available`` labeled behaviors, the user's ``episode`` may never finish
+        (the optimum's check, :func:`~assistlearn.users.optimum.solve`); ``None``: it can, or nobody knows."""
+
 
 class SimulatedUser:
     """The user cognitive model as the user (an :class:`AssistanceEnv`)."""
@@ -73,6 +79,14 @@ class SimulatedUser:
 
     def phase(self, episode: int) -> PhaseInForce | None:
         return phase_in_force(self.profile, episode)
+
+    def unfinishable(self, episode: int, available: np.ndarray) -> UnfinishableError | None:
+        model = self.env.phases[phase_at(self.env.phases, episode)].model
+        try:
+            solve(model, mask=np.broadcast_to(available, (self.activity.n_states, self.activity.n_actions)))
+        except UnfinishableError as exc:
+            return exc
+        return None
 
     def respond(self, state: int, action: int) -> tuple[int, float, bool]:
         self.env.state = state
@@ -144,6 +158,9 @@ class TypedUser:
 
     def phase(self, episode: int) -> PhaseInForce | None:
         return None  # a person's answers follow no profile's model
+
+    def unfinishable(self, episode: int, available: np.ndarray) -> UnfinishableError | None:
+        return None  # a person is no model: their session runs however the repository stands
 
     def reset(self, episode: int = 0) -> int:
         self.tell("after each behavior of the robot, type the user's state: " + self.valid_states())
@@ -264,6 +281,9 @@ def _run_session(workspace: Workspace, user_name: str, user: User, robot: Robot,
                   "seed": seed, "episodes_before": agent.episodes, "user_episode": sessions}
         if (phase := user.phase(sessions)) is not None:  # a drifting simulated user: the phase answering now
             record["phase"] = phase.to_dict()
+        available = available_actions(activity, repo.labeled_behaviors(activity=activity.name))
+        if (why := user.unfinishable(sessions, available)) is not None:  # told, but the session runs
+            record["unfinishable"] = {"message": why.message, **(why.stuck.to_dict() if why.stuck is not None else {})}
         if log is not None:
             written = SessionLog(log)
             written.write("start", record)
@@ -329,3 +349,14 @@ def _run_session(workspace: Workspace, user_name: str, user: User, robot: Robot,
                 with written:
                     written.write("end", {k: v for k, v in record.items() if k in END_FIELDS})
     return record
+
+
+def stuck_at_the_end(record: dict) -> str | None:
+    """Why a session that stopped at its turn limit did not finish, when its start said the user may get
+    stuck (``record["unfinishable"]``) and its last turn left them there (at that step); else ``None``."""
+    why = record.get("unfinishable")
+    if why is None or record.get("completed") or record.get("interrupted") or "ended" in record or not record["turns"]:
+        return None
+    if "step" in why and record["turns"][-1]["response"]["step"] != why["step"]:
+        return None
+    return why["message"]
