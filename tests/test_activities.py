@@ -192,7 +192,7 @@ def test_the_format_page_example_loads_as_it_says(tmp_path):
     path = tmp_path / "shoes.yaml"
     path.write_text(re.search(r"```yaml\n(.*?)```", page, re.S).group(1), encoding="utf-8")
     act = load_activity(path)
-    assert (act.n_steps, act.n_behaviors, act.n_states, act.n_actions, len(act.demonstrations)) == (2, 3, 50, 27, 1)
+    assert (act.n_steps, act.n_behaviors, act.n_states, act.n_actions, len(act.demonstrations)) == (2, 3, 50, 27, 3)
     assert [act.appropriate_behavior("tie", f) for f in ("focused", "distracted", "apathetic")] == \
         ["instruct", "reengage", "reengage"]
 
@@ -372,3 +372,26 @@ def test_an_activity_named_in_words_gives_ids_one_can_type(tmp_path):
     demos = simulate_study(load_activity(path), StudyConfig(seed=0, n_demonstrators=1))
     assert demos and all(re.fullmatch(SAFE_NAME, d.id) for d in demos), demos[0].id
     assert len({d.id for d in demos}) == len(demos)
+
+
+def test_the_format_page_example_leaves_no_bundled_user_stuck(tmp_path):
+    # docs/activities.md's example demonstrated only the invitation: `study` on it refused (every
+    # user stuck at a step), `assist` ran to --max-turns. The study's own check, on its own repository.
+    import re
+
+    from assistlearn.agents.candidates import available_actions
+    from assistlearn.demonstrations.study import StudyConfig, simulate_study
+    from assistlearn.labeling import import_labeled
+    from assistlearn.repository import Repository
+
+    page = (Path(__file__).parents[1] / "docs" / "activities.md").read_text(encoding="utf-8")
+    path = tmp_path / "shoes.yaml"
+    path.write_text(re.search(r"```yaml\n(.*?)```", page, re.S).group(1), encoding="utf-8")
+    act = load_activity(path)
+    with Repository(tmp_path / "behaviors.db") as repo:
+        import_labeled(repo, simulate_study(act, StudyConfig(seed=0)), activity=act, source="simulated study")
+        available = available_actions(act, repo.labeled_behaviors(activity=act.name))
+    mask = np.broadcast_to(available, (act.n_states, act.n_actions))
+    for user in [f"user{i}" for i in range(1, 7)]:
+        for compliance in (1.0, 0.9):
+            solve(UserModel.build(act, load_profile(user), compliance), mask=mask)  # no UnfinishableError
