@@ -47,3 +47,21 @@ def test_replay_of_an_unknown_demonstration(repo_file) -> None:
     result = RUNNER.invoke(app, ["replay", "nosuch", "--db", str(db)])
     assert result.exit_code == 2 and "Traceback" not in result.output
     assert "nosuch" in result.output and str(db) in result.output.replace("\n", "")
+
+
+@pytest.mark.parametrize("robot", ["console", "sim", "rosbag"])
+def test_replay_of_a_rate_stored_before_rates_were_checked_is_one_line(repo_file, tmp_path, robot) -> None:
+    import shutil
+    import sqlite3
+
+    db, demo_id = repo_file
+    old = tmp_path / "old.db"
+    shutil.copy(db, old)
+    with sqlite3.connect(old) as conn:  # as `repo import` stored it before: 1e-300 Hz, then a traceback
+        conn.execute("UPDATE demonstrations SET rate_hz = 1e-300 WHERE id = ?", (demo_id,))
+    out = tmp_path / "replay"
+    result = RUNNER.invoke(app, ["replay", demo_id, "--db", str(old), "--robot", robot, "--out", str(out)])
+    assert result.exit_code == 2 and "Traceback" not in result.output, result.output
+    line = result.output.replace("\n", "")
+    assert f"{old}: record {demo_id}: field 'rate_hz'" in line and "1e-300" in line
+    assert not out.exists() and "[arms]" not in result.output  # refused before the robot starts

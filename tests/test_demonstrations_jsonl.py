@@ -155,6 +155,9 @@ BAD = {
     "reason a number": (_set(3, "unusable_reason"), "unusable_reason"),
     "rate zero": (_set(0, "rate_hz"), "rate_hz"),
     "rate NaN": (_set(NAN, "rate_hz"), "rate_hz"),
+    "rate below a tracker's": (_set(0.001, "rate_hz"), "rate_hz"),  # the replay's GIF writer overflowed
+    "rate tiny": (_set(1e-300, "rate_hz"), "rate_hz"),
+    "rate above a tracker's": (_set(5000.0, "rate_hz"), "rate_hz"),
     "wrong joint names": (_set(["a", "b", "c", "d", "e", "f"], "joint_names"), "joint_names"),
     "unknown field": (_set("blue", "colour"), "colour"),
     "joints 5 columns": (lambda r: r.__setitem__("joints", [row[:5] for row in r["joints"]]), "joints"),
@@ -272,3 +275,10 @@ def test_from_dict_fails_only_with_demonstration_error(demos, key: str, value) -
 
 def test_joint_names_constant_is_the_schema_constant() -> None:
     assert DEMONSTRATION_SCHEMA["properties"]["joint_names"]["const"] == list(JOINT_NAMES)
+
+
+def test_a_joint_track_longer_than_a_day_names_rate_hz(demos) -> None:
+    record = _good_record(demos)
+    record["joints"], record["rate_hz"] = [[0.1] * 6] * 90_000, 1.0  # 25 h
+    with pytest.raises(DemonstrationError, match=r"field 'rate_hz': 90000 frames at 1 Hz last 25.0 h, more than 24 h"):
+        Demonstration.from_dict(record, file="x.jsonl", record=1)

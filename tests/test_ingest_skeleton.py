@@ -252,6 +252,15 @@ def test_csv_round_trip(tmp_path, with_time):
     assert data["report"]["lost_fraction"] == 0.0 and data["usable"] is True
 
 
+@pytest.mark.parametrize(("period", "rate"), [(1000.0, "0.001"), (1e-4, "10000")])
+def test_times_giving_a_rate_no_tracker_has_name_the_file_and_rate_hz(tmp_path, period, rate):
+    # Times in milliseconds read as seconds, or the other way round: the replay's timing would follow them.
+    path = write_csv(tmp_path / "skel.csv", raising(5), times=np.arange(5) * period)
+    with pytest.raises(SkeletonError, match=rf"skel.csv: field 'rate_hz': the times \(line 2 to line \d+\): "
+                                            rf"expected a frame rate of 1 to 1000 Hz .*got {rate}"):
+        ingest_skeleton(path)
+
+
 def test_names_ignore_case_spaces_extra_columns_and_the_torso(tmp_path):
     lines = ["Frame , JOINT,x,y,z,confidence"]
     for joint, p in pose(left=(FORWARD, FORWARD)).items():

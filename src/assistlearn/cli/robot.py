@@ -29,15 +29,17 @@ def replay(
     from ..repository import Repository
     from ..robot import display
     from ..robot.backends import make_robot
+    from ..robot.display import playable
 
     with Repository(db, create=False) as repo:
         demo = repo.get(demo_id)
+    shown = playable(demo, repo.location)  # before the robot starts its output
     if not demo.usable:  # shown all the same: a caregiver may want to see why
         err.print(f"warning: {demo_id} is unusable ({demo.unusable_reason}); the robot never imitates it, "
                   "this replay shows what was recorded", highlight=False, soft_wrap=True)
     options = robot_output(robot, Path(file_stem(demo_id)), out)
     with make_robot(robot, **options) as casper:
-        display(casper, demo)
+        display(casper, shown)
     if options:
         console.print(f"{demo_id} ({demo.behavior}, {demo.speech_label.value if demo.speech_label else '-'} speech, "
                       f"{demo.movement_label.value if demo.movement_label else '-'} movement) -> {next(iter(options.values()))}",

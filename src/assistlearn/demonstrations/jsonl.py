@@ -23,7 +23,7 @@ from .._syntax import JSONProblem, parse_json
 from .._text import excerpt
 from ..errors import DemonstrationError
 from ..states import ActivityState, FunctioningState, MovementLabel, SpeechLabel
-from .record import JOINT_NAMES, Demonstration, beyond_limits
+from .record import FRAME_RATE_HZ, JOINT_NAMES, MAX_RATE_HZ, MIN_RATE_HZ, Demonstration, beyond_limits
 
 if TYPE_CHECKING:
     from ..activities import Activity
@@ -74,7 +74,8 @@ DEMONSTRATION_SCHEMA: dict[str, Any] = {
                 },
             },
         },
-        "rate_hz": {"type": "number", "exclusiveMinimum": 0, "default": 30.0},
+        "rate_hz": {"type": "number", "minimum": MIN_RATE_HZ, "maximum": MAX_RATE_HZ, "default": FRAME_RATE_HZ,
+                    "description": "Frame rate of joints, Hz: a skeleton tracker's."},
         "joint_names": {"const": list(JOINT_NAMES), "description": "Columns of joints."},
         "joints": {
             "type": "array",

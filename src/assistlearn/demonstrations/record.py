@@ -23,6 +23,19 @@ JOINT_NAMES = ARM_JOINT_NAMES
 """Columns of :attr:`Demonstration.joints`: both 3-DOF arms of Casper (:mod:`assistlearn.casper`), radians."""
 FRAME_RATE_HZ = 30.0
 """The skeleton tracker's rate in the paper."""
+MIN_RATE_HZ = 1.0
+"""The lowest frame rate a demonstration may have. Skeleton trackers run at 5 Hz (Azure Kinect's
+slowest mode) to a few hundred (optical motion capture); below 1 Hz a gesture, which takes a
+second or two, is one or two poses, and a rate that low is a unit error (frames per minute,
+a period in seconds given as a rate)."""
+MAX_RATE_HZ = 1000.0
+"""The highest frame rate a demonstration may have: above every skeleton tracker's (motion capture
+of the whole body records at most a few hundred hertz; a rate in millihertz or per millisecond
+is a unit error)."""
+MAX_DURATION_S = 24 * 3600.0
+"""The longest a demonstration's joint track may last, seconds: one behavior takes seconds, a
+recording session hours at most; a day is beyond any (and keeps every robot's timing finite:
+a bag's nanoseconds, a GIF's frames)."""
 
 
 @dataclass(frozen=True)
@@ -138,9 +151,7 @@ class Demonstration:
         if "joints" not in data:
             raise fail("missing required field", "joints")
         joints = validate_joints(data["joints"], fail)
-        rate = data.get("rate_hz", FRAME_RATE_HZ)
-        if not _is_number(rate) or not math.isfinite(rate) or rate <= 0:
-            raise fail(f"expected a positive frame rate in Hz, got {rate!r}", "rate_hz")
+        rate = validate_rate(data.get("rate_hz", FRAME_RATE_HZ), len(joints), fail)
         usable = data.get("usable", True)
         if not isinstance(usable, bool):
             raise fail(f"expected true or false, got {usable!r}", "usable")
@@ -266,6 +277,20 @@ def validate_joints(value: Any, fail) -> np.ndarray:
         raise fail(f"frame {frame} has a non-finite angle", f"joints.{frame}.{JOINT_NAMES[col]}")
     joints.setflags(write=False)
     return joints
+
+
+def validate_rate(value: Any, n_frames: int, fail) -> float:
+    """Check a joint track's frame rate: a number of hertz in [:data:`MIN_RATE_HZ`, :data:`MAX_RATE_HZ`],
+    the ``n_frames`` frames lasting at most :data:`MAX_DURATION_S`; ``fail(message, "rate_hz")`` builds the error."""
+    if isinstance(value, (bool, np.bool_)) or not isinstance(value, (int, float, np.integer, np.floating)):
+        raise fail(f"expected a frame rate in Hz, got {value!r}", "rate_hz")
+    if not (math.isfinite(value) and MIN_RATE_HZ <= value <= MAX_RATE_HZ):
+        raise fail(f"expected a frame rate of {MIN_RATE_HZ:g} to {MAX_RATE_HZ:g} Hz (a skeleton tracker's), "
+                   f"got {value:g}", "rate_hz")
+    if n_frames / value > MAX_DURATION_S:
+        raise fail(f"{n_frames} frames at {value:g} Hz last {n_frames / value / 3600:.1f} h, more than "
+                   f"{MAX_DURATION_S / 3600:g} h", "rate_hz")
+    return float(value)
 
 
 LIMIT_TOLERANCE = 1e-6

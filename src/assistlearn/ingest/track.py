@@ -11,13 +11,14 @@ error names the place. The readers of multi-person formats pick the person with
 from __future__ import annotations
 
 import math
-from collections.abc import Hashable, Mapping
+from collections.abc import Callable, Hashable, Mapping
 from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
 
 from .._text import plural
+from ..demonstrations.record import validate_rate
 from ..errors import SkeletonError, UsageError
 from .retarget import ARM_SKELETON_JOINTS
 
@@ -95,8 +96,10 @@ def build_track(
     ------
     SkeletonError
         If the frame numbers span more than :data:`MAX_FRAMES`, a position is farther than
-        :data:`MAX_DISTANCE_M` from the sensor, or the times do not increase with the
-        frame number (naming the place of the later one).
+        :data:`MAX_DISTANCE_M` from the sensor, the times do not increase with the
+        frame number (naming the place of the later one), or they give a frame rate
+        no skeleton tracker has (field ``rate_hz``:
+        :func:`~assistlearn.demonstrations.record.validate_rate`).
     """
     first, last = min(rows), max(rows)
     for frame, joints in rows.items():
@@ -117,7 +120,14 @@ def build_track(
                 file=path,
                 **times[b][1],
             )
-    rate, track_times, from_time = _frame_times(frames, {f: t for f, (t, _) in times.items()}, default_rate_hz)
+
+    def rate_fail(message: str, field: str) -> SkeletonError:
+        spans = f"the times ({_place(times[known[0]][1])} to {_place(times[known[-1]][1])})" if len(known) > 1 \
+            else f"the default rate ({plural(len(frames), 'frame')})"
+        return SkeletonError(f"{spans}: {message}", file=path, field=field)
+
+    rate, track_times, from_time = _frame_times(frames, {f: t for f, (t, _) in times.items()}, default_rate_hz,
+                                                lambda rate: validate_rate(rate, len(frames), rate_fail))
     positions = {j: np.full((len(frames), 3), np.nan) for j in USED_JOINTS}
     for frame, joints in rows.items():
         for joint, xyz in joints.items():
@@ -188,18 +198,20 @@ def choose_body(
 
 
 def _frame_times(
-    frames: np.ndarray, times: Mapping[int, float], default_rate_hz: float
+    frames: np.ndarray, times: Mapping[int, float], default_rate_hz: float, check: Callable[[float], float]
 ) -> tuple[float, np.ndarray, bool]:
-    """Frame rate (from the least-squares time per frame) and per-frame times."""
+    """Frame rate (from the least-squares time per frame, or the default; passed through ``check``,
+    which raises for one no skeleton tracker has) and per-frame times."""
     known = sorted(times)
     if len(known) < 2:
         t0, f0 = (times[known[0]], known[0]) if known else (0.0, int(frames[0]))
-        return default_rate_hz, t0 + (frames - f0) / default_rate_hz, False
+        rate = check(default_rate_hz)
+        return rate, t0 + (frames - f0) / rate, False
     kf = np.array(known)
     kt = np.array([times[f] for f in known])
     # The least-squares slope averages out timestamp jitter and rounding; rounded to
     # a thousandth of a hertz so that times printed to a few digits give 30.0.
-    rate = round(float(1.0 / np.polyfit(kf - kf[0], kt - kt[0], 1)[0]), 3)
+    rate = round(check(float(1.0 / np.polyfit(kf - kf[0], kt - kt[0], 1)[0])), 3)
     out = np.interp(frames, kf, kt)
     out = np.where(frames < kf[0], kt[0] + (frames - kf[0]) / rate, out)
     out = np.where(frames > kf[-1], kt[-1] + (frames - kf[-1]) / rate, out)

@@ -16,7 +16,7 @@ import numpy as np
 from sqlalchemy import ColumnElement, select
 from sqlalchemy.orm import Session
 
-from ..demonstrations.record import MAX_NAME, Demonstration, Utterance, unicode_text, validate_joints
+from ..demonstrations.record import MAX_NAME, Demonstration, Utterance, unicode_text, validate_joints, validate_rate
 from ..errors import DemonstrationError, RepositoryError
 from ..states import ActivityState, FunctioningState, MovementLabel, SpeechLabel, _Vocabulary
 from .models import JOINT_COLUMNS, DemonstrationRow, JointFrame, UtteranceRow
@@ -63,14 +63,12 @@ def record_rows(
     number = demo.number
     if not isinstance(number, (int, np.integer)) or isinstance(number, bool) or not -_INT32 <= number < _INT32:
         raise fail(f"expected a 32-bit integer, got {number!r}", "number")
-    rate = demo.rate_hz
-    if not _is_real(rate) or not math.isfinite(rate) or rate <= 0:
-        raise fail(f"expected a positive frame rate in Hz, got {rate!r}", "rate_hz")
+    joints = validate_joints(demo.joints, fail)
+    rate = validate_rate(demo.rate_hz, len(joints), fail)
     if not isinstance(demo.usable, (bool, np.bool_)):
         raise fail(f"expected true or false, got {demo.usable!r}", "usable")
     if demo.unusable_reason is not None:
         _text(demo.unusable_reason, "unusable_reason", fail)
-    joints = validate_joints(demo.joints, fail)
     row.update(
         number=int(number),
         functioning=vocabulary_value(FunctioningState, demo.functioning, "scenario.functioning", fail),

@@ -297,7 +297,7 @@ def _run_session(workspace: Workspace, user_name: str, user: User, robot: Robot,
             choice = chooser.choose(labeled["behavior"], labeled["speech"], labeled["movement"], step=step)
             if on_choice is not None:
                 on_choice(choice)
-            display(robot, choice)
+            display(robot, choice, source=repo.location)
             try:
                 nxt, reward, done = user.respond(state, action)
             except SessionEnded as end:

@@ -54,8 +54,8 @@ import numpy as np
 
 from ..activities import Activity
 from ..activities.wording import foreign_mentions, restatements
-from ..demonstrations.record import Demonstration, Utterance
-from ..errors import RepositoryError, UsageError
+from ..demonstrations.record import Demonstration, Utterance, validate_rate
+from ..errors import DemonstrationError, RepositoryError, UsageError
 from ..labeling import DEFAULT_LEXICON, label_speech, label_utterance, movement_activity
 from ..repository.store import Repository
 from ..states import MovementLabel, SpeechLabel
@@ -304,7 +304,23 @@ class DemonstrationChooser:
         return choice
 
 
-def display(robot: Robot, shown: Choice | Demonstration, *, tablet: bool = False) -> np.ndarray:
+def playable(shown: Choice | Demonstration, source: str | None = None) -> Choice:
+    """``shown`` as a :class:`Choice` if the robot can play its gesture: a frame rate a skeleton tracker
+    has (:func:`~assistlearn.demonstrations.record.validate_rate`; a repository may hold one stored
+    before assistlearn checked it); else a :class:`DemonstrationError` naming ``source``, the gesture's
+    id and ``rate_hz``."""
+    choice = shown if isinstance(shown, Choice) else Choice.of(shown)
+    gesture = choice.gesture
+
+    def unplayable(message: str, field_name: str) -> DemonstrationError:
+        return DemonstrationError(f"{message}; stored before assistlearn checked frame rates, the robot cannot "
+                                  "play it", file=source, record=gesture.id, field=field_name)
+
+    validate_rate(gesture.rate_hz, len(gesture.joints), unplayable)
+    return choice
+
+
+def display(robot: Robot, shown: Choice | Demonstration, *, tablet: bool = False, source: str | None = None) -> np.ndarray:
     """Have the robot imitate a choice (or one demonstration): its words, its gesture, then a smile.
 
     1. The face turns neutral (attentive, no judgment yet).
@@ -325,8 +341,14 @@ def display(robot: Robot, shown: Choice | Demonstration, *, tablet: bool = False
     -------
     numpy.ndarray
         The arm trajectory sent (``Robot.play``'s result).
+
+    Raises
+    ------
+    DemonstrationError
+        If the robot cannot play the gesture (:func:`playable`; ``source``, where it came from,
+        e.g. the repository, is named).
     """
-    choice = shown if isinstance(shown, Choice) else Choice.of(shown)
+    choice = playable(shown, source)
     words, gesture = choice.words, choice.gesture
     scale = 1.0 if words is gesture else gesture.duration / words.duration
     utterances = sorted(choice.said, key=lambda u: u.start)
