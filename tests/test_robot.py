@@ -305,6 +305,40 @@ def test_sim_robot_holds_for_speech_and_shows_captions(tmp_path):
     assert robot.frames[0].caption == "Would you like some sugar?" and robot.frames[-1].caption == ""
 
 
+def test_a_long_timeline_gives_a_gif_of_at_most_max_frames_sampled_evenly_in_the_robots_time(tmp_path, monkeypatch):
+    monkeypatch.setattr(SimRobot, "MAX_FRAMES", 50, raising=False)  # 900 by default: rendering 50 is quicker
+    robot = SimRobot(tmp_path / "long.gif", linger=0.0)
+    sent = robot.play(np.repeat(wave_track(30), 10, axis=0), RATE)  # 300 frames
+    robot.close()
+    with Image.open(robot.path) as gif:
+        assert gif.n_frames == len(robot.frames) == 50
+        seconds = sum((gif.seek(i), gif.info["duration"])[1] for i in range(gif.n_frames)) / 1000
+    times = [f.time for f in robot.frames]
+    assert times[0] == 0.0 and times[-1] == pytest.approx((len(sent) - 1) / RATE) and np.all(np.diff(times) > 0)
+    np.testing.assert_allclose(robot.frames[-1].joints, sent[-1])  # the first and the last pose are shown
+    assert seconds == pytest.approx(robot.clock, abs=0.3)  # it plays in the robot's time
+    assert robot.notes == [f"{robot.path}: the robot's {len(sent)} frames are more than a GIF holds here: it "
+                           f"shows 50 of them, sampled evenly (one in {len(sent) / 50:.3g})"]
+
+
+def test_a_timeline_of_days_renders_in_bounded_time(tmp_path, monkeypatch):
+    monkeypatch.setattr(SimRobot, "MAX_FRAMES", 20)
+    robot = SimRobot(tmp_path / "days.gif", linger=0.0)
+    robot.play(wave_track(30), RATE, speech=[(1e6, "Still there?")])  # waits 11.6 days: 3e7 frames held
+    robot.close()
+    assert len(robot.frames) == 20 and robot.frames[-1].time > 1e6
+    with Image.open(robot.path) as gif:  # the wait's frame lasts as long as a GIF frame can: 655.35 s
+        assert gif.n_frames == 20 and max((gif.seek(i), gif.info["duration"])[1] for i in range(20)) == 655_350
+
+
+def test_an_ordinary_demonstration_shows_every_frame(tmp_path):
+    robot = SimRobot(tmp_path / "d.gif")
+    display(robot, demo())
+    robot.close()
+    assert not robot.notes and len(robot.frames) == round((robot.clock + robot.linger) * RATE)
+    assert [round(f.time * RATE, 6) for f in robot.frames] == list(range(len(robot.frames)))  # one per 1/30 s
+
+
 def test_sim_robot_leaves_out_a_character_its_font_lacks_without_a_warning(tmp_path):
     import warnings
 

@@ -40,6 +40,8 @@ def replay(
     options = robot_output(robot, Path(file_stem(demo_id)), out)
     with make_robot(robot, **options) as casper:
         display(casper, shown)
+    for note in casper.notes:  # a long demonstration's GIF shows some of its frames
+        err.print(note, highlight=False, soft_wrap=True)
     if options:
         console.print(f"{demo_id} ({demo.behavior}, {demo.speech_label.value if demo.speech_label else '-'} speech, "
                       f"{demo.movement_label.value if demo.movement_label else '-'} movement) -> {next(iter(options.values()))}",
@@ -172,8 +174,11 @@ def _assist(workspace, profile, act, robot: str, interactive: bool, seed: int, m
                           highlight=False, soft_wrap=True)
 
     with make_robot(robot, **options) as casper:
-        return run_session(workspace, profile.name, person, casper, seed=seed, max_turns=max_turns, log=log,
-                           on_turn=show, on_start=start)
+        record = run_session(workspace, profile.name, person, casper, seed=seed, max_turns=max_turns, log=log,
+                             on_turn=show, on_start=start)
+    for note in casper.notes:  # a long session's GIF shows some of its frames
+        err.print(note, highlight=False, soft_wrap=True)
+    return record
 
 
 def _summary(record: dict, name: str, log: Path) -> None:

@@ -234,6 +234,8 @@ class Robot(ABC):
         """When the queued speech ends (estimated with :func:`speaking_time`)."""
         self.expression = Expression.NEUTRAL
         self.closed = False
+        self.notes: list[str] = []
+        """What the backend left out of its output, for the user (a long GIF's frames sampled)."""
 
     @property
     def output(self) -> Path | None:

@@ -77,6 +77,8 @@ def _replay(robot: Robot | Callable[[Demonstration], Robot], demo: Demonstration
         display(casper, demo)
     if casper.output is not None:
         tell(f"   the replay is in {casper.output}")
+    for note in casper.notes:  # a long recording's GIF shows some of its frames
+        tell(f"   {note}")
 
 
 def _ask_choice(ask: Callable[[str], str], tell: Callable[[str], None], prompt: str) -> str:

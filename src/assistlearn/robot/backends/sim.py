@@ -12,6 +12,10 @@ the end) the pose is held at ``rate_hz``; after the last command the final
 pose (and face) is held ``linger`` seconds more. A time label in the corner
 makes every frame differ from the one before (Pillow merges identical frames).
 GIF frame durations are whole 10-ms steps, so 30 Hz plays at about 33 Hz.
+A timeline of more than :attr:`SimRobot.MAX_FRAMES` frames (a long demonstration,
+a long session) is sampled evenly to that many, each shown until the next, so the
+GIF still plays in the robot's time; rendering takes bounded time and memory
+whatever the length, and ``robot.notes`` and the time label say so.
 
 Views (the layout constants are class attributes)
 -------------------------------------------------
@@ -29,8 +33,10 @@ from __future__ import annotations
 
 import textwrap
 import warnings
+from bisect import bisect_right
 from contextlib import contextmanager
 from dataclasses import dataclass, field
+from itertools import accumulate
 from pathlib import Path
 
 import numpy as np
@@ -83,6 +89,31 @@ class SimFrame:
     """The same in the side view."""
 
 
+MAX_DELAY_MS = 655_350
+"""The longest a GIF frame can last: its delay is 16 bits of hundredths of a second."""
+
+
+@dataclass(frozen=True, eq=False)
+class _Run:
+    """GIF frames in a row on the timeline: a trajectory's (``kind`` ``"arms"`` or ``"head"``), or
+    the pose held (``kind`` ``""``), from ``start`` at ``rate_hz``."""
+
+    start: float
+    rate_hz: float
+    count: int
+    arms: np.ndarray = field(repr=False)
+    """The arms' pose when the run starts."""
+    neck: np.ndarray = field(repr=False)
+    kind: str = ""
+    joints: np.ndarray | None = field(default=None, repr=False)
+
+    def frame(self, i: int) -> tuple[float, float, np.ndarray, np.ndarray]:
+        """Time, period, arms and neck of the run's frame ``i``."""
+        arms = self.joints[i] if self.kind == "arms" else self.arms
+        neck = self.joints[i] if self.kind == "head" else self.neck
+        return self.start + i / self.rate_hz, 1 / self.rate_hz, arms, neck
+
+
 class SimRobot(Robot):
     """Render the session to an animated GIF on :meth:`close` (module docstring).
 
@@ -103,6 +134,10 @@ class SimRobot(Robot):
         :class:`SimFrame` per GIF frame, filled in by :meth:`close`.
     """
 
+    MAX_FRAMES = 900
+    """The most frames a GIF gets (30 s at 30 Hz; Pillow holds them all, 256 kB each, until it
+    writes): a longer timeline is sampled evenly, each frame shown until the next, and
+    :attr:`~assistlearn.robot.interface.Robot.notes` says so, as the GIF's time label does."""
     WIDTH, HEIGHT, PANEL, BOTTOM = 640, 400, 320, 50
     SCALE = 200.0
     """Pixels per meter."""
@@ -162,41 +197,50 @@ class SimRobot(Robot):
 
     # -- rendering ---------------------------------------------------------------------
     def render(self) -> Path:
-        """Draw every frame of the timeline and write the GIF; returns its path."""
-        canvas = _Canvas(self)
-        images: list[Image.Image] = []
-        durations: list[int] = []
+        """Draw the timeline's frames (at most :attr:`MAX_FRAMES`, sampled evenly) and write the GIF; returns its path."""
+        runs = self._timeline()
+        ends = list(accumulate(r.count for r in runs))
+        total = ends[-1]
+        n = min(total, self.MAX_FRAMES)
+        picked = range(total) if n == total else [j * (total - 1) // (n - 1) for j in range(n)]
+        plan = []  # (time, period, arms, neck) per GIF frame
+        for k in picked:
+            r = bisect_right(ends, k)
+            plan.append(runs[r].frame(k - (ends[r] - runs[r].count)))
+        if n < total:  # each shown frame lasts until the next: the GIF plays in the robot's time
+            plan = [(t, max(plan[j + 1][0] - t, period) if j + 1 < n else period, arms, neck)
+                    for j, (t, period, arms, neck) in enumerate(plan)]
+            self.notes.append(f"{self.path}: the robot's {total:,} frames are more than a GIF holds here: it shows "
+                              f"{n:,} of them, sampled evenly (one in {total / n:.3g})")
+        durations = [min(MAX_DELAY_MS, max(10, round(1000 * period))) for _, period, _, _ in plan]
+        canvas = _Canvas(self, "" if n == total else f"  (1 in {total / n:.3g} frames)")
         self.frames = []
+
+        def images():  # drawn as Pillow takes them: ours are not all held at once
+            for time, _, arms, neck in plan:
+                frame, image = canvas.draw(time, arms, neck, self._state_at(time))
+                self.frames.append(frame)
+                yield image
+
+        drawn = images()
+        with open_private(self.path) as out:  # a resident's session: 0600
+            next(drawn).save(out, format="GIF", save_all=True, append_images=drawn, duration=durations, loop=0)
+        return self.path
+
+    def _timeline(self) -> list[_Run]:
+        """The GIF's frames before sampling, as runs: each trajectory's frames at its rate; between
+        them and after the last command, the pose held at ``rate_hz`` (at least one frame in all)."""
+        runs: list[_Run] = []
         arms, neck = np.zeros(len(ARM_JOINT_NAMES)), np.zeros(len(NECK_JOINT_NAMES))
         t = 0.0
-
-        def emit(time: float, period: float) -> None:
-            frame, image = canvas.draw(time, arms, neck, self._state_at(time))
-            self.frames.append(frame)
-            images.append(image)
-            durations.append(max(10, round(1000 * period)))
-
-        def hold(until: float, at_least: int = 0) -> float:
-            n = max(at_least, round((until - t) * self.rate_hz))
-            for i in range(n):
-                emit(t + i / self.rate_hz, 1 / self.rate_hz)
-            return t + n / self.rate_hz
-
         for kind, start, traj in self._segments:
-            t = hold(start)
-            t = start
-            for i, row in enumerate(traj.joints):
-                if kind == "arms":
-                    arms = row
-                else:
-                    neck = row
-                emit(start + i / traj.rate_hz, 1 / traj.rate_hz)
+            runs.append(_Run(t, self.rate_hz, max(0, round((start - t) * self.rate_hz)), arms, neck))
+            runs.append(_Run(start, traj.rate_hz, traj.n_frames, arms, neck, kind, traj.joints))
+            arms, neck = (traj.joints[-1], neck) if kind == "arms" else (arms, traj.joints[-1])
             t = start + traj.duration
-        hold(max(self.clock, self.speech_until) + self.linger, at_least=0 if images else 1)
-
-        with open_private(self.path) as out:  # a resident's session: 0600
-            images[0].save(out, format="GIF", save_all=True, append_images=images[1:], duration=durations, loop=0)
-        return self.path
+        held = round((max(self.clock, self.speech_until) + self.linger - t) * self.rate_hz)
+        runs.append(_Run(t, self.rate_hz, max(held, 0 if any(r.count for r in runs) else 1), arms, neck))
+        return runs
 
     def _state_at(self, time: float) -> tuple[Expression, str, str]:
         eps = 1e-9
@@ -217,9 +261,11 @@ def _missing_glyphs_quiet():
 class _Canvas:
     """The figure and its artists, updated per frame."""
 
-    def __init__(self, robot: SimRobot) -> None:
+    def __init__(self, robot: SimRobot, note: str = "") -> None:
         r = robot
         self.robot = r
+        self.note = note
+        """After the time label: that the frames are sampled."""
         self.figure = Figure(figsize=(r.WIDTH / r.DPI, r.HEIGHT / r.DPI), dpi=r.DPI, facecolor="white")
         FigureCanvasAgg(self.figure)
         self.axes = {}
@@ -289,7 +335,7 @@ class _Canvas:
         self._face(expression, neck)
         self.tablet.set_text("\n".join(textwrap.wrap(tablet, 20)[:4]))
         self.caption.set_text(f"\u201c{textwrap.shorten(caption, 90)}\u201d" if caption else "")
-        self.clock.set_text(f"t = {time:.2f} s")
+        self.clock.set_text(f"t = {time:.2f} s{self.note}")
         canvas = self.figure.canvas
         canvas.restore_region(self.background)
         with _missing_glyphs_quiet():  # an emoji in an utterance
