@@ -5,6 +5,7 @@ from __future__ import annotations
 
 import os
 import shutil
+import signal
 import subprocess
 import sys
 from pathlib import Path
@@ -53,7 +54,10 @@ def assist_argv(out: Path, user: str | Path, *more: str) -> tuple[list[str], dic
 
 
 def assist_process(out: Path, user: str | Path, *more: str) -> subprocess.Popen:
-    """``assist`` started, its standard streams pipes (its input one that nobody writes to)."""
+    """``assist`` started, its standard streams pipes (its input one that nobody writes to), Ctrl-C
+    (SIGINT) acted on as in a terminal: a test run a shell started in the background (without job
+    control: CI, ``make test &``) ignores SIGINT, and a child inherits that, so without resetting it
+    the signal the tests send would be ignored."""
     argv, env = assist_argv(out, user, *more)
     return subprocess.Popen(argv, stdin=subprocess.PIPE, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
-                            env=env)
+                            env=env, preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_DFL))
