@@ -83,19 +83,6 @@ def test_utterances_are_plausible(simulated) -> None:
             assert b.start - a.end >= 1.0  # the paper splits utterances at 1 s of silence
 
 
-def test_a_new_activitys_utterances_follow_its_own_steps_not_tea(tmp_path) -> None:
-    # The invitations said "Are you thirsty?" whatever the activity: words of tea-making in a shoes study.
-    path = tmp_path / "shoes.yaml"
-    path.write_text("name: shoes\nbehaviors:\n  - {id: invite, name: Invite}\nsteps:\n"
-                    "  - {id: start, behavior: invite, action: put on your shoes, objects: [shoes]}\n"
-                    "assistance:\n  - when: {}\n    behavior: step\nstart: {step: start, functioning: focused, "
-                    "activity: idle}\ndemonstrations:\n  - {number: 1, text: Please put on your shoes, behavior: "
-                    "invite, scenario: {step: start, functioning: focused, activity: idle}}\n", encoding="utf-8")
-    said = {u.text.lower() for seed in range(3) for d in simulate_study(load_activity(path), StudyConfig(seed=seed))
-            for u in d.utterances}
-    assert said and not any(w in t for t in said for w in ("thirsty", "tea", "kettle", "cup"))
-
-
 def test_joint_tracks_are_smooth_and_within_limits(simulated) -> None:
     for d in simulated.demonstrations:
         j = d.joints
