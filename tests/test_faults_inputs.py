@@ -194,3 +194,27 @@ def test_a_compliance_whose_episodes_outrun_the_simulator_is_refused_before_it_m
                    "--out", tmp_path / "low")
     assert "user1 at compliance 0.001" in line and "12,000 turns on average" in line and "field 'compliance'" in line
     assert not (tmp_path / "low").exists()
+
+
+def test_episodes_that_outrun_the_simulator_name_the_field_that_makes_them_slow(tmp_path) -> None:
+    # A user who follows the help but seldom completes a step when focused (0.002, no noise): the
+    # slow field is the profile's activity_response, not the compliance.
+    from types import SimpleNamespace
+
+    import numpy as np
+
+    from assistlearn.activities import load_activity
+    from assistlearn.errors import UnfinishableError
+    from assistlearn.experiments.cases import UserCase, check_fits
+    from assistlearn.users import load_profile
+
+    profile = tmp_path / "slow.yaml"
+    profile.write_text(USER1.read_text().replace("compliance: 1.0", "compliance: 0.9").replace("noise: 0.2", "noise: 0.0")
+                       + "activity_response:\n  focused: {completed: 0.002, repeating: 0.998}\n")
+    tea = load_activity("tea-making")
+    case = UserCase.build(tea, load_profile(profile), 0, 0, 0.9, 20)
+    mask = np.ones((tea.n_states, tea.n_actions), bool)
+    check_fits(case, 0, SimpleNamespace(turns=(1000.0, 300.0)), 10_000, mask)  # fits: nothing said
+    with pytest.raises(UnfinishableError) as refused:
+        check_fits(case, 0, SimpleNamespace(turns=(6000.0, 1700.0)), 10_000, mask)
+    assert refused.value.field == "activity_response.focused.completed" and "0.002" in refused.value.message
