@@ -209,8 +209,8 @@ def test_episodes_that_outrun_the_simulator_name_the_field_that_makes_them_slow(
     from assistlearn.users import load_profile
 
     profile = tmp_path / "slow.yaml"
-    profile.write_text(USER1.read_text().replace("compliance: 1.0", "compliance: 0.9").replace("noise: 0.2", "noise: 0.0")
-                       + "activity_response:\n  focused: {completed: 0.002, repeating: 0.998}\n")
+    text = USER1.read_text().replace("compliance: 1.0", "compliance: 0.9").replace("noise: 0.2", "noise: 0.0")
+    profile.write_text(text + "activity_response:\n  focused: {completed: 0.002, repeating: 0.998}\n")
     tea = load_activity("tea-making")
     case = UserCase.build(tea, load_profile(profile), 0, 0, 0.9, 20)
     mask = np.ones((tea.n_states, tea.n_actions), bool)
