@@ -166,7 +166,7 @@ def test_a_user_the_repository_leaves_stuck_is_warned_of_and_the_stop_at_max_tur
     activity.write_text(SHOES.split("  - {number: 2")[0], encoding="utf-8")
     done = subprocess.run([sys.executable, "-m", "assistlearn", "assist", "--activity", str(activity), "--user", "user4",
                            "--out", str(tmp_path / "work"), "--max-turns", "30"], capture_output=True, text=True,
-                          timeout=300, env={"COLUMNS": "400", **__import__("os").environ}, stdin=subprocess.DEVNULL)
+                          timeout=300, env={**__import__("os").environ, "COLUMNS": "400"}, stdin=subprocess.DEVNULL)
     assert done.returncode == 0, done.stderr[-2000:]
     warning = next(line for line in done.stderr.splitlines() if line.startswith("warning: "))
     assert "user4 can never get past step 'tie': no demonstration of 'instruct'" in warning
