@@ -211,40 +211,43 @@ class TabularMDP:
         """
         s = reachable_states(self, policy) if reached else np.arange(self.n_states)
         Pp = self.P[s[:, None], policy[s][:, None], s[None, :]]  # nothing leaves the reached states but exits
-        exit_p = self.P_exit[s, policy[s]]
-        R = self.R[s[:, None], s[None, :]]
-        r = (Pp * R).sum(1) + exit_p * self.R_exit[s]
-        # Whether it terminates is read off the tables, not off the solve: a user who
-        # almost never finishes has a near-singular system and a huge, exact return.
-        terminates = gamma < 1 or _terminates(Pp, exit_p)
-        mean = _solve_exactly(np.eye(s.size) - gamma * Pp, r) if terminates else None
-        if mean is None:
-            raise ValueError("the policy does not terminate: its undiscounted return is undefined")
-        # Second moment: E[G^2] = sum P (R^2 + 2 gamma R m' + gamma^2 M2') + exit R_exit^2.
-        b = (Pp * (R**2 + 2 * gamma * R * mean[None, :])).sum(1) + exit_p * self.R_exit[s] ** 2
-        second = np.linalg.solve(np.eye(s.size) - gamma**2 * Pp, b)
+        mean, std = _moments(Pp, self.P_exit[s, policy[s]], self.R[s[:, None], s[None, :]], self.R_exit[s], gamma)
         out_mean, out_std = np.full(self.n_states, np.nan), np.full(self.n_states, np.nan)
-        out_mean[s], out_std[s] = mean, np.sqrt(np.maximum(second - mean**2, 0.0))
+        out_mean[s], out_std[s] = mean, std
         return out_mean, out_std
+
+
+def _moments(Pp: np.ndarray, exit_p: np.ndarray, R: np.ndarray, R_exit: np.ndarray,
+             gamma: float) -> tuple[np.ndarray, np.ndarray]:
+    """Mean and standard deviation, from each state of a chain (``Pp`` among them, ``exit_p`` out), of
+    the sum of the rewards ``R`` of its transitions and ``R_exit`` of its exit, discounted by ``gamma``;
+    ``ValueError`` if, undiscounted, it may never end (or its sum is beyond a float's precision)."""
+    r = (Pp * R).sum(1) + exit_p * R_exit
+    # Whether it terminates is read off the tables, not off the solve: a user who
+    # almost never finishes has a near-singular system and a huge, exact return.
+    terminates = gamma < 1 or _terminates(Pp, exit_p)
+    mean = _solve_exactly(np.eye(len(r)) - gamma * Pp, r) if terminates else None
+    if mean is None:
+        raise ValueError("the policy does not terminate: its undiscounted return is undefined")
+    # Second moment: E[G^2] = sum P (R^2 + 2 gamma R m' + gamma^2 M2') + exit R_exit^2.
+    b = (Pp * (R**2 + 2 * gamma * R * mean[None, :])).sum(1) + exit_p * R_exit**2
+    second = np.linalg.solve(np.eye(len(r)) - gamma**2 * Pp, b)
+    return mean, np.sqrt(np.maximum(second - mean**2, 0.0))
 
 
 @one_blas_thread
 def episode_turns(mdp: TabularMDP, policy: np.ndarray) -> tuple[float, float]:
     """Mean and standard deviation of the turns per episode of ``policy`` from ``mdp.start``, over the
     states it reaches (``inf`` if, from one of them, it may never end, or its length is beyond a
-    float's precision). With ``T`` the mean from each state, ``(I - P) T = 1``; the second moment
-    ``M``, as ``L = 1 + L'``, has ``(I - P) M = 1 + 2 P T``."""
+    float's precision): the moments of the return with a reward of 1 for every turn."""
     states = reachable_states(mdp, policy)
     P = mdp.P[states[:, None], policy[states][:, None], states[None, :]]
-    if not _terminates(P, mdp.P_exit[states, policy[states]]):
-        return math.inf, math.inf
-    system, ones = np.eye(states.size) - P, np.ones(states.size)
-    T = _solve_exactly(system, ones)
-    M = None if T is None else _solve_exactly(system, ones + 2 * P @ T)
-    if M is None:
+    try:
+        mean, std = _moments(P, mdp.P_exit[states, policy[states]], np.ones_like(P), np.ones(states.size), 1.0)
+    except (ValueError, np.linalg.LinAlgError):
         return math.inf, math.inf
     start = int(np.searchsorted(states, mdp.start))
-    return float(T[start]), math.sqrt(max(M[start] - T[start] ** 2, 0.0))
+    return float(mean[start]), float(std[start])
 
 
 @one_blas_thread
