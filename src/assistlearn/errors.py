@@ -85,6 +85,10 @@ class UnfinishableError(AssistlearnError):
         self.stuck = stuck
         super().__init__(message, file=file, record=record, field=field)
 
+    def to_dict(self) -> dict[str, str]:
+        """Where the user gets stuck (if one state) and the message, as a results or log record has them."""
+        return {**(self.stuck.to_dict() if self.stuck is not None else {}), "message": self.message}
+
 
 class RepositoryError(AssistlearnError):
     """The behavior repository cannot be opened or is corrupt."""

@@ -279,10 +279,15 @@ def validate_joints(value: Any, fail) -> np.ndarray:
     return joints
 
 
+def is_real(value: Any) -> bool:
+    """A real number, Python's or NumPy's (not a bool: JSON true is no number)."""
+    return isinstance(value, (int, float, np.integer, np.floating)) and not isinstance(value, (bool, np.bool_))
+
+
 def validate_rate(value: Any, n_frames: int, fail) -> float:
     """Check a joint track's frame rate: a number of hertz in [:data:`MIN_RATE_HZ`, :data:`MAX_RATE_HZ`],
     the ``n_frames`` frames lasting at most :data:`MAX_DURATION_S`; ``fail(message, "rate_hz")`` builds the error."""
-    if isinstance(value, (bool, np.bool_)) or not isinstance(value, (int, float, np.integer, np.floating)):
+    if not is_real(value):
         raise fail(f"expected a frame rate in Hz, got {value!r}", "rate_hz")
     if not (math.isfinite(value) and MIN_RATE_HZ <= value <= MAX_RATE_HZ):
         raise fail(f"expected a frame rate of {MIN_RATE_HZ:g} to {MAX_RATE_HZ:g} Hz (a skeleton tracker's), "

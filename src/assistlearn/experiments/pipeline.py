@@ -326,9 +326,7 @@ def _finishing(config: PipelineConfig, activity: Activity, available: np.ndarray
     dropped = {case.user_index for case, _ in stuck}
     if stuck and len(dropped) == len(pconf.users):
         raise stuck[0][1]
-    records = [{"user": case.profile.name, "compliance": case.compliance,
-                **(exc.stuck.to_dict() if exc.stuck is not None else {}), "message": exc.message}
-               for case, exc in stuck]
+    records = [{"user": case.profile.name, "compliance": case.compliance, **exc.to_dict()} for case, exc in stuck]
     return replace(config, users=tuple(u for i, u in enumerate(config.users) if i not in dropped)), records
 
 

@@ -16,7 +16,8 @@ import numpy as np
 from sqlalchemy import ColumnElement, select
 from sqlalchemy.orm import Session
 
-from ..demonstrations.record import MAX_NAME, Demonstration, Utterance, unicode_text, validate_joints, validate_rate
+from ..demonstrations.record import (MAX_NAME, Demonstration, Utterance, is_real, unicode_text, validate_joints,
+                                     validate_rate)
 from ..errors import DemonstrationError, RepositoryError
 from ..states import ActivityState, FunctioningState, MovementLabel, SpeechLabel, _Vocabulary
 from .models import JOINT_COLUMNS, DemonstrationRow, JointFrame, UtteranceRow
@@ -100,10 +101,6 @@ def _as_demonstration(record: Any, index: int, source: str | None) -> Demonstrat
         raise DemonstrationError(f"malformed record: {exc}", file=source, record=rec) from None
 
 
-def _is_real(value: Any) -> bool:
-    return isinstance(value, (int, float, np.integer, np.floating)) and not isinstance(value, (bool, np.bool_))
-
-
 def _text(value: Any, field: str, fail) -> str:
     if not isinstance(value, str):
         raise fail(f"expected a string, got {value!r}", field)
@@ -140,7 +137,7 @@ def _utterance_rows(utterances: Any, fail) -> list[dict[str, Any]]:
             raise fail(f"expected an Utterance, got {type(u).__name__}", f"utterances.{i}")
         for key in ("start", "end"):
             value = getattr(u, key)
-            if not _is_real(value) or not math.isfinite(value):
+            if not is_real(value) or not math.isfinite(value):
                 raise fail(f"expected a finite number of seconds, got {value!r}", f"utterances.{i}.{key}")
         if u.end < u.start:
             raise fail(f"end {u.end} is before start {u.start}", f"utterances.{i}.end")

@@ -283,7 +283,7 @@ def _run_session(workspace: Workspace, user_name: str, user: User, robot: Robot,
             record["phase"] = phase.to_dict()
         available = available_actions(activity, repo.labeled_behaviors(activity=activity.name))
         if (why := user.unfinishable(sessions, available)) is not None:  # told, but the session runs
-            record["unfinishable"] = {"message": why.message, **(why.stuck.to_dict() if why.stuck is not None else {})}
+            record["unfinishable"] = why.to_dict()
         if log is not None:
             written = SessionLog(log)
             written.write("start", record)
