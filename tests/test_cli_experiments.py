@@ -159,3 +159,25 @@ def test_the_greedy_return_after_as_many_episodes_as_were_run_is_measured(tmp_pa
     for r in data["records"]:
         assert sorted(r["greedy_return_at"], key=int) == ["10", "30"]
         assert r["greedy_return_at"]["30"] == r["greedy_return"]
+
+
+def test_compare_learners_table_fits_80_columns_whatever_the_kinds(tmp_path):
+    # A kind may be 40 characters (docs/users.md); two alike but for their last one must still read apart.
+    kinds = ["k" * 40, "by-step." + "x" * 31 + "1", "by-step." + "x" * 31 + "2"]
+    users = tmp_path / "users"
+    users.mkdir()
+    for i, kind in enumerate(kinds):
+        (users / f"u{i}.yaml").write_text(f"name: u{i}\nkind: {kind}\npreferred: {{speech: assertive, movement: high}}\n",
+                                          encoding="utf-8")
+    out = tmp_path / "compare"
+    result = run("compare-learners", "--population", users, "--learners", "pooled", "--compliance", "1.0",
+                 "--episodes", 30, "--runs", 1, "--ideal", "--out", out)
+    assert_ok(result)
+    assert max(len(line) for line in result.stdout.splitlines()) <= 80, result.stdout
+    flat = "".join(result.stdout.split())
+    assert all(flat.count(kind[:16]) for kind in kinds) and "…" not in result.stdout  # wrapped, not cut
+    data = json.loads((out / "compare.json").read_text(encoding="utf-8"))
+    assert {s["kind"] for s in data["summaries"]} == set(kinds)
+    shown = json.loads(run("compare-learners", "--population", users, "--learners", "pooled", "--compliance", "1.0",
+                           "--episodes", 30, "--runs", 1, "--out", tmp_path / "again", "--format", "json").stdout)
+    assert {row["kind"] for table in shown for row in table["rows"]} == set(kinds)

@@ -6,20 +6,25 @@ import json
 from dataclasses import replace
 
 import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
 from records_support import make_record, phase
 
 from assistlearn.experiments.compare_report import (
     COMPARE_LEGEND,
     NO_KIND,
     KindSummary,
+    compare_columns,
+    compare_table,
     compare_table_header,
     compare_table_rows,
-    compare_table_text,
     plot_compare,
     render_compare_html,
     summarize_kinds,
 )
+from assistlearn._tables import Table
 from assistlearn.experiments.convergence import ConvergenceCriterion
+from assistlearn.users.schema import KIND_PATTERN
 
 WINDOW = ConvergenceCriterion().window
 
@@ -123,11 +128,47 @@ def test_terminal_table(records):
     assert all(len(r) == len(header) for r in rows)
     assert rows[0] == ("global", "paper", ">=106", "-2000", "0.90", "0.96", "-", "1.00", "1/2", "17", "30", "-")
     assert rows[2][0] == "drifting" and rows[2][-1] == ">=65 1/2"
-    text = compare_table_text(summaries, 1.0)
+    text = compare_table(summaries, 1.0).to_text(80)
     assert max(map(len, text.splitlines())) <= 80, text
     assert [r[0] for r in compare_table_rows(summaries, 0.9)] == ["<odd>"]
     for h in ("conv", "G<n>", "opt", "ok<n>", "bad", "all", "recov"):
         assert f"{h}:" in COMPARE_LEGEND
+
+
+LONG_KINDS = ["k" * 40, "by-step." + "x" * 32, "by-step." + "x" * 31 + "y", "A_1.b-" * 6 + "zz", "g" * 17, "a"]
+"""Kinds as long as a profile's may be (40), two alike but for their last character, one of each
+character a kind may hold, one just over the width the kind column shrinks to (16), one of one."""
+
+
+def kind_column(text: str) -> list[str]:
+    """The kinds of a table per kind as its text shows them, each row's wrapped pieces joined."""
+    header, *body = text.splitlines()[1:]
+    start = header.index("learner")
+    kinds: list[str] = []
+    for line in body:
+        if line[start:].strip():  # a row's first line: its learner is there
+            kinds.append("")
+        kinds[-1] += line[:start].strip()
+    return kinds
+
+
+@settings(max_examples=40, deadline=None)
+@given(st.lists(st.from_regex(KIND_PATTERN.replace("*$", "{0,39}").replace("^", r"\A") + r"\Z", fullmatch=True),
+                min_size=1, max_size=4, unique=True))
+def test_a_table_per_kind_fits_80_columns_whatever_the_kinds_and_json_keeps_them_whole(kinds):
+    kinds = list(dict.fromkeys([*kinds, *LONG_KINDS]))
+    records = [record(learner, f"u{i}", kind, {10: 0.5, 30: 1.0, 100: 1.0, 150: 1.0}, conv=12, bad=(12345.0, 99999.0),
+                      phases=drifting_phases(30))
+               for i, kind in enumerate(kinds) for learner in ("paper", "shared", "pooled")]
+    summaries = summarize_kinds(records, WINDOW)
+    table = compare_table(summaries, 1.0, "100% compliance, oracle_rl, 5 runs x 200 episodes", COMPARE_LEGEND)
+    text = table.to_text(80)
+    assert max(map(len, text.splitlines())) <= 80, text
+    assert [r["kind"] for r in table.to_dict()["rows"]] == [k for k in kinds for _ in range(3)]
+    assert kind_column(compare_table(summaries, 1.0).to_text(80)) == [k for k in kinds for _ in range(3)]
+    ideal_header = ("kind", "ideal", "paper", "shared", "pooled")
+    ideal = Table("ideal", compare_columns(ideal_header, left=1), tuple((k, "1/1", "0/1", "1/1", "1/1") for k in kinds))
+    assert max(map(len, ideal.to_text(80).splitlines())) <= 80
 
 
 def test_figure_and_page(records, tmp_path):

@@ -124,3 +124,15 @@ def test_columns_close_up_to_one_space_before_going_past_the_width() -> None:
     table = Table("t", columns, (tuple(range(10)),))
     assert max(map(len, table.to_text(80).splitlines())) <= 80  # 88 with two spaces, 79 with one
     assert "header0  header1" in table.to_text(100)
+
+
+def test_a_wrap_column_that_cannot_narrow_enough_leaves_one_space_between_columns() -> None:
+    # Two spaces apart only if the table fits once its wrap and cut columns are as narrow as
+    # they go: a short one (here 12 cells, under the 16 it may narrow to) cannot make room.
+    columns = (Column("kind", "kind", left=True, wrap=True), Column("note", "note", left=True, cut=True),
+               *(Column(f"k{i}", f"header{i}") for i in range(7)))
+    for first in ("x" * 12, "x" * 40, "a few words of free text, " * 3):
+        table = Table("t", columns, ((first, "short", *range(7)),))
+        text = table.to_text(80)
+        assert max(map(len, text.splitlines())) <= 80, text
+    assert "header0  header1" in Table("t", columns, (("x", "y", *range(7)),)).to_text(100)

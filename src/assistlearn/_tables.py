@@ -128,11 +128,13 @@ class Table:
         narrowing only ``cut`` and ``wrap`` columns), the legend."""
         cells = self.texts()
         widths = [max([cell_len(c.header), *(cell_len(r[i]) for r in cells)]) for i, c in enumerate(self.columns)]
-        gap = 2 if sum(widths) + 2 * (len(widths) - 1) <= width or any(c.cut or c.wrap for c in self.columns) else 1
+        # A cut or wrap column narrows to its header, or to 16 cells if that is wider.
+        least = [min(w, max(cell_len(c.header), 16)) if c.cut or c.wrap else w for c, w in zip(self.columns, widths)]
+        gap = 2 if sum(least) + 2 * (len(widths) - 1) <= width else 1
         over = sum(widths) + gap * (len(widths) - 1) - width
         for i, c in enumerate(self.columns):
             if over > 0 and (c.cut or c.wrap):
-                shrink = max(0, min(over, widths[i] - max(cell_len(c.header), 16)))
+                shrink = max(0, min(over, widths[i] - least[i]))
                 widths[i] -= shrink
                 over -= shrink
         lines = [self.title]

@@ -40,8 +40,8 @@ def compare_learners(
 ) -> None:
     from ..activities import load_activity
     from ..experiments.compare import CompareConfig, compare_learners as run, total_episodes
-    from .._tables import Column, Shown, Table
-    from ..experiments.compare_report import COMPARE_LEGEND, compare_table_cells, compare_table_header
+    from .._tables import Table
+    from ..experiments.compare_report import COMPARE_LEGEND, compare_columns, compare_table
     from ..experiments.warmup import COMPILING, compile_learners
     from ..users import resolve_users
 
@@ -61,16 +61,15 @@ def compare_learners(
         result, files = run(act, chosen, method, config, out, progress.advance)
         progress.close()
     compliances = sorted(set(config.compliances), reverse=True)
-    tables = [Table(f"{percent(c)} compliance, {method}, {plural(runs, 'run')} x {plural(episodes, 'episode')}",
-                    tuple(Column(h, h, left=i < 2) for i, h in enumerate(compare_table_header(result.summaries, c))),
-                    tuple(tuple(Shown(v, t) for v, t in row) for row in compare_table_cells(result.summaries, c)),
-                    note=COMPARE_LEGEND if c == compliances[-1] else "")
+    tables = [compare_table(result.summaries, c,
+                            f"{percent(c)} compliance, {method}, {plural(runs, 'run')} x {plural(episodes, 'episode')}",
+                            note=COMPARE_LEGEND if c == compliances[-1] else "")
               for c in compliances]
     if ideal:
         from ..experiments.ideal import IDEAL_LEGEND, ideal_tables
 
         found = ideal_tables(result.ideal, result.summaries)
-        tables += [Table(title, tuple(Column(h, h, left=i == 0) for i, h in enumerate(header)), tuple(rows),
+        tables += [Table(title, compare_columns(header, left=1), tuple(rows),
                          note=IDEAL_LEGEND if j == len(found) - 1 else "")
                    for j, (title, header, rows) in enumerate(found)]
     print_tables(tables, format)

@@ -40,10 +40,9 @@ from matplotlib.backends.backend_agg import FigureCanvasAgg
 from matplotlib.figure import Figure
 from matplotlib.lines import Line2D
 from matplotlib.patches import Patch
-from rich.cells import cell_len
 
 from .._files import save_figure, write_private
-from .._tables import pad
+from .._tables import Column, Shown, Table
 from .._text import percent
 from .records import PersonalizationRecord
 
@@ -297,17 +296,19 @@ def compare_table_cells(summaries: list[KindSummary], compliance: float) -> list
     return rows
 
 
-def compare_table_text(summaries: list[KindSummary], compliance: float) -> str:
-    """The table of :func:`compare_table_rows` with its header, in aligned columns."""
-    return text_table(compare_table_header(summaries, compliance), compare_table_rows(summaries, compliance))
+def compare_columns(header: Sequence[str], left: int = 2) -> tuple[Column, ...]:
+    """The columns of a table per kind of user under ``header``, the first ``left`` to the left. The
+    kind is a free label (up to 40 characters, :data:`~assistlearn.users.schema.KIND_PATTERN`), so it
+    wraps to keep the table within the terminal's width; JSON and CSV keep it whole."""
+    return tuple(Column(h, h, left=i < left, wrap=h == "kind") for i, h in enumerate(header))
 
 
-def text_table(header: tuple[str, ...], rows: list[tuple[str, ...]], left: int = 2) -> str:
-    """``header`` and ``rows`` in aligned columns, the first ``left`` to the left and the others to the right."""
-    table = [header, *rows]
-    widths = [max(cell_len(row[i]) for row in table) for i in range(len(header))]
-    lines = [" ".join(pad(cell, w, i < left) for i, (cell, w) in enumerate(zip(row, widths))) for row in table]
-    return "\n".join(line.rstrip() for line in lines)
+def compare_table(summaries: list[KindSummary], compliance: float, title: str = "", note: str = "") -> Table:
+    """The table of :func:`compare_table_cells` under :func:`compare_table_header`, as ``compare-learners``
+    prints it."""
+    return Table(title, compare_columns(compare_table_header(summaries, compliance)),
+                 tuple(tuple(Shown(v, t) for v, t in row) for row in compare_table_cells(summaries, compliance)),
+                 note=note)
 
 
 def _html_table(header: tuple[str, ...], rows: list[tuple[str, ...]]) -> str:
