@@ -274,6 +274,10 @@ BAD_DRIFT = {
                      "drift.0.overrides.0.when.step", "dance"),
     "unknown functioning": ([{"from_episode": 3, "overrides": [{"when": {"functioning": "sleepy"}, "preferred": {"speech": "other"}}]}],
                             "drift.0.overrides.0.when.functioning", "sleepy"),
+    "an override that never applies": ([{"from_episode": 3, "overrides": [
+        {"when": {"step": "stir"}, "preferred": {"speech": "other"}},
+        {"when": {"step": "stir", "functioning": "apathetic"}, "preferred": {"movement": "low"}}]}],
+        "drift.0.overrides.1.when", "matched first by drift.0.overrides.0"),
     "episodes not increasing": ([DRIFT[0], {**DRIFT[1], "from_episode": 3}], "drift.1.from_episode", "increasing"),
     "compliance above 1": ([{"from_episode": 3, "compliance": 1.5}], "drift.0.compliance", "1.5"),
     "compliance not finite": ([{"from_episode": 3, "compliance": float("nan")}], "drift.0.compliance", "finite"),

@@ -7,7 +7,7 @@ from pathlib import Path
 from .._files import bundled_names, load_yaml, resolve_data_file
 from ..errors import ActivityError
 from ..states import ActivityState, FunctioningState
-from .model import ANY, STEP_BEHAVIOR, Activity, Behavior, DemonstratedBehavior, Rule, Scenario, Step
+from .model import ANY, STEP_BEHAVIOR, Activity, Behavior, DemonstratedBehavior, Rule, Scenario, Step, never_applies
 from .schema import ACTIVITY_SCHEMA
 
 
@@ -73,20 +73,17 @@ def load_activity(name_or_path: str | Path = "tea-making") -> Activity:
         return values
 
     rules = []
-    decided: set[tuple[str, FunctioningState]] = set()
     for i, r in enumerate(data["assistance"]):
         when = r["when"]
         rule_steps = names(when.get("step", ANY), step_ids, f"assistance.{i}.when.step")
         fnc = names(when.get("functioning", ANY), list(FunctioningState.names()), f"assistance.{i}.when.functioning")
         if r["behavior"] != STEP_BEHAVIOR and r["behavior"] not in behavior_ids:
             raise fail(f"unknown behavior {r['behavior']!r}", f"assistance.{i}.behavior")
-        rule = Rule(rule_steps, tuple(FunctioningState(f) for f in fnc), r["behavior"])
-        pairs = {(k, f) for k in (rule.steps or step_ids) for f in (rule.functioning or tuple(FunctioningState))}
-        if pairs <= decided:  # the first rule that matches a state decides it
-            raise fail("this rule never applies: every state it names is decided by a rule before it "
-                       "(a rule for every state, when: {}, goes last)", f"assistance.{i}.when")
-        decided |= pairs
-        rules.append(rule)
+        rules.append(Rule(rule_steps, tuple(FunctioningState(f) for f in fnc), r["behavior"]))
+    unused = never_applies(rules, step_ids)
+    if unused is not None:  # the first rule that matches a state decides it
+        raise fail("this rule never applies: every state it names is decided by a rule before it "
+                   "(a rule for every state, when: {}, goes last)", f"assistance.{unused.index}.when")
 
     start = data["start"]
     if start["step"] not in step_ids:

@@ -10,8 +10,10 @@ environment and the learners use:
 
 from __future__ import annotations
 
+from collections.abc import Sequence
 from dataclasses import dataclass, field
 from functools import cached_property
+from typing import Protocol
 
 import numpy as np
 
@@ -84,6 +86,43 @@ class Rule:
     steps: tuple[str, ...]
     functioning: tuple[FunctioningState, ...]
     behavior: str
+
+
+class When(Protocol):
+    """The condition of an activity's assistance rule or of a user profile's override: the steps and
+    the functioning states it names, empty meaning any. Tried in order, the first that matches wins."""
+
+    steps: tuple[str, ...]
+    functioning: tuple[FunctioningState, ...]
+
+
+def matches(when: When, step: str, functioning: FunctioningState) -> bool:
+    """Whether ``when`` matches the state of ``step`` and ``functioning``."""
+    return (not when.steps or step in when.steps) and (not when.functioning or functioning in when.functioning)
+
+
+@dataclass(frozen=True)
+class Shadowed:
+    """A ``when`` that never applies (:func:`never_applies`), and the ones before it that take its states."""
+
+    index: int
+    by: tuple[int, ...]
+
+
+def never_applies(whens: Sequence[When], step_ids: Sequence[str]) -> Shadowed | None:
+    """The first of ``whens`` that is never the first to match a state of the steps ``step_ids``
+    (every state it matches, one before it matches too), or ``None`` if each is.
+
+    ``when.steps`` are assumed to be among ``step_ids`` (the callers refuse any other first)."""
+    each: list[set[tuple[str, FunctioningState]]] = []
+    taken: set[tuple[str, FunctioningState]] = set()
+    for i, when in enumerate(whens):
+        states = {(k, f) for k in (when.steps or step_ids) for f in (when.functioning or FunctioningState)}
+        if states <= taken:
+            return Shadowed(i, tuple(j for j, before in enumerate(each) if before & states))
+        each.append(states)
+        taken |= states
+    return None
 
 
 @dataclass(frozen=True)
@@ -212,9 +251,7 @@ class Activity:
         for k, step in enumerate(self.steps):
             for f in FunctioningState:
                 for rule in self.rules:
-                    if rule.steps and step.id not in rule.steps:
-                        continue
-                    if rule.functioning and f not in rule.functioning:
+                    if not matches(rule, step.id, f):
                         continue
                     bid = step.behavior if rule.behavior == STEP_BEHAVIOR else rule.behavior
                     table[k, f.index] = self.behavior_ids.index(bid)

@@ -28,7 +28,9 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from .._text import listing
 from ..activities import Activity
+from ..activities.model import never_applies
 from ..errors import ProfileError
 from ..states import (
     N_ACTIVITY,
@@ -80,11 +82,18 @@ class UserModel:
         if compliance is not None:
             profile = profile.with_compliance(compliance)
         file = profile.source
+        where = [o.origin or f"overrides.{i}" for i, o in enumerate(profile.overrides)]
         for i, o in enumerate(profile.overrides):
             for j, s in enumerate(o.steps):
                 if s not in activity.step_ids:
-                    where = f"{o.origin or f'overrides.{i}'}.when.step" + (f".{j}" if len(o.steps) > 1 else "")
-                    raise ProfileError(f"unknown step {s!r} for activity {activity.name!r}", file=file, field=where)
+                    raise ProfileError(f"unknown step {s!r} for activity {activity.name!r}", file=file,
+                                       field=f"{where[i]}.when.step" + (f".{j}" if len(o.steps) > 1 else ""))
+        unused = never_applies(profile.overrides, activity.step_ids)
+        if unused is not None:  # a mistake, not a choice: the user described is not the one simulated
+            by = listing([where[j] for j in unused.by], 4)
+            raise ProfileError(f"this override never applies: every state of {activity.name!r} it names is matched "
+                               f"first by {by} (the first override that matches wins: put the narrower one first)",
+                               file=file, field=f"{where[unused.index]}.when")
         for s in profile.declines:
             if s not in activity.step_ids:
                 raise ProfileError(f"unknown step {s!r} for activity {activity.name!r}", file=file, field=f"declines.{s}")

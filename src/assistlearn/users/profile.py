@@ -19,6 +19,7 @@ from pathlib import Path
 from typing import Any
 
 from .._files import bundled_names, load_yaml, resolve_data_file
+from ..activities.model import matches
 from ..errors import ProfileError
 from ..states import FunctioningState, MovementLabel, SpeechLabel
 from .schema import PROFILE_SCHEMA
@@ -184,7 +185,7 @@ class Profile:
     def preferred_for(self, step: str, functioning: FunctioningState) -> tuple[SpeechLabel, MovementLabel]:
         """The preferred (speech, movement) labels in a state."""
         for o in self.overrides:
-            if (not o.steps or step in o.steps) and (not o.functioning or functioning in o.functioning):
+            if matches(o, step, functioning):
                 return o.speech or self.preferred_speech, o.movement or self.preferred_movement
         return self.preferred_speech, self.preferred_movement
 
