@@ -20,6 +20,7 @@ from assistlearn.demonstrations.jsonl import DEMONSTRATION_SCHEMA, read_jsonl, w
 from assistlearn.demonstrations.study import StudyConfig, simulate_study
 from assistlearn.errors import DemonstrationError
 from assistlearn.states import ActivityState, FunctioningState, MovementLabel, SpeechLabel
+from names_support import name_characters
 
 TEA = load_activity("tea-making")
 
@@ -61,8 +62,8 @@ def demonstrations(draw) -> Demonstration:
         for i in range(n_utt)
     )
     return Demonstration(
-        id=draw(st.text(min_size=1, max_size=12)),
-        demonstrator=draw(st.text(min_size=1, max_size=8)),
+        id=draw(st.text(name_characters, min_size=1, max_size=12)),
+        demonstrator=draw(st.text(name_characters, min_size=1, max_size=8)),
         activity="tea-making",
         number=draw(st.integers(1, 18)),
         behavior=draw(st.sampled_from(TEA.behavior_ids)),

@@ -7,14 +7,20 @@ the file and the field, without the file's contents.
 
 from __future__ import annotations
 
+import copy
 import json
 import re
 from pathlib import Path
 
 import pytest
+import yaml
+from hypothesis import given, settings
+from hypothesis import strategies as st
 
 from assistlearn._files import SAFE_NAME, file_stem
+from assistlearn._text import name_problem, printable
 from cli_support import assert_ok, assert_user_error, run, snapshot
+from names_support import HOSTILE, hostile_names
 from session_support import make_session, write_skeleton
 
 SECRET = "SECRET-CONTENT:x:0:0:root:/root:/bin/bash"
@@ -114,3 +120,104 @@ def test_a_bad_session_file_is_named_not_echoed(name, work) -> None:
     (session / name).write_text(SECRET + "\n", encoding="utf-8")
     line = assert_user_error(run("ingest", "session", "sessions", "--db", "b.db"), name)
     assert "SECRET" not in line and "root" not in line
+
+
+# -- control and bidirectional characters in names and ids ------------------------------
+# One rule (_text.name_problem) for every name and id a file or a form gives: what is printed,
+# stored in the repository or made part of a path reads as what it is.
+
+
+def test_every_hostile_character_is_refused_naming_it_and_where_it_is() -> None:
+    for base in ("anna", "tea-making", "x"):
+        for name, kind, at in hostile_names(base):
+            problem = name_problem(name)
+            assert problem is not None and f"character {at} is {kind} (U+{ord(name[at - 1]):04X})" in problem, name
+    assert "a lone surrogate (U+D800)" in name_problem("a\ud800")
+
+
+@settings(max_examples=300, deadline=None)
+@given(st.text(st.characters(codec="utf-8") | st.sampled_from(sorted(HOSTILE)), max_size=12))
+def test_a_name_is_kept_exactly_when_the_console_shows_it_as_written(text) -> None:
+    assert (name_problem(text) is None) == (printable(text) == text)
+
+
+@pytest.mark.parametrize("name", ["Zoë", "Łódź", "日本語", "مرحبا", "שלום", "🫖 tea", "a-b_c.d", "tea making", "ÿ"])
+def test_names_in_any_script_are_kept(name) -> None:
+    assert name_problem(name) is None
+
+
+SHOES = yaml.safe_load((Path(__file__).parents[1] / "docs" / "activities.md").read_text(encoding="utf-8")
+                       .split("```yaml\n")[1].split("```")[0])
+"""The docs' example activity."""
+
+
+def _put(data: dict, where: tuple, value: str) -> dict:
+    data = copy.deepcopy(data)
+    *path, last = where
+    inner = data
+    for key in path:
+        inner = inner[key]
+    inner[last] = value
+    return data
+
+
+@pytest.mark.parametrize("where", [("name",), ("behaviors", 0, "id"), ("behaviors", 0, "name"), ("steps", 1, "id")])
+def test_an_activity_name_or_id_with_a_hostile_character_is_one_line(where, work) -> None:
+    value = SHOES[where[0]] if len(where) == 1 else SHOES[where[0]][where[1]][where[2]]
+    field = ".".join(map(str, where))
+    for name, kind, at in hostile_names(value):
+        path = work / "hostile.yaml"
+        path.write_text(yaml.safe_dump(_put(SHOES, where, name)), encoding="utf-8")
+        line = assert_user_error(run("optimum", "--activity", path, "--user", "user1"), path, f"field '{field}'")
+        assert f"character {at} is {kind}" in line, (name, line)
+    path.write_text(yaml.safe_dump(SHOES), encoding="utf-8")
+    assert_ok(run("optimum", "--activity", path, "--user", "user1"))
+
+
+@pytest.mark.parametrize("field, value", [("name", "user9"), ("kind", "by-step")])
+def test_a_profile_name_or_kind_with_a_hostile_character_is_one_line(field, value, work) -> None:
+    profile = work / "hostile.yaml"
+    for name, kind, at in hostile_names(value):  # "user9\n" matched the name's pattern (`$` before a newline)
+        data = {"name": "u", "preferred": {"speech": "assertive", "movement": "high"}, field: name}
+        profile.write_text(yaml.safe_dump(data), encoding="utf-8")
+        line = assert_user_error(run("optimum", "--user", profile), profile, f"field '{field}'")
+        assert f"character {at} is {kind}" in line, (name, line)
+    assert not (work / "sessions").exists()
+
+
+@pytest.mark.parametrize("field", ["id", "demonstrator", "activity", "behavior", "scenario.step"])
+def test_a_demonstration_name_or_id_with_a_hostile_character_is_refused_by_check_and_import(field, demos_file,
+                                                                                           work) -> None:
+    first = json.loads(demos_file.read_text(encoding="utf-8").splitlines()[0])
+    value = first["scenario"]["step"] if field == "scenario.step" else first[field]
+    names = [*hostile_names(value), (value + "\ud800", "a lone surrogate", len(value) + 1)]
+    for i, (name, kind, at) in enumerate(names):
+        record = copy.deepcopy(first)
+        (record["scenario"] if field == "scenario.step" else record)[field.split(".")[-1]] = name
+        demos = work / "hostile.jsonl"
+        demos.write_text(json.dumps(record) + "\n", encoding="utf-8")
+        commands = [("demos", "check", demos)] + ([("repo", "import", demos, "--db", "b.db")] if i % 4 == 0 else [])
+        for command in commands:
+            line = assert_user_error(run(*command), demos, f"field '{field}'")
+            assert f"character {at} is {kind}" in line, (name, line)
+    assert not (work / "b.db").exists()
+
+
+@pytest.mark.parametrize("field", ["id", "demonstrator"])
+def test_a_session_id_or_demonstrator_with_a_hostile_character_is_one_line(field, work) -> None:
+    for j, (name, kind, at) in enumerate(hostile_names("anna-1")):
+        session = make_session(work / "sessions" / f"s{j}")
+        scenario = session / "scenario.yaml"
+        data = {**yaml.safe_load(scenario.read_text(encoding="utf-8")), field: name}
+        scenario.write_text(yaml.safe_dump(data), encoding="utf-8")
+        line = assert_user_error(run("ingest", "session", session, "--db", "b.db"), "scenario.yaml", f"field '{field}'")
+        assert f"character {at} is {kind}" in line, (name, line)
+    assert not (work / "b.db").exists()
+
+
+def test_a_robot_id_with_a_hostile_character_is_one_line(work) -> None:
+    for name, kind, at in hostile_names("room-1")[::4]:
+        line = assert_user_error(run("assist", "--user", "user1", "--robot-id", name, "--out", "out", "--max-turns", 1),
+                                 "robot id")
+        assert f"character {at} is {kind}" in line, (name, line)
+    assert not (work / "out").exists()

@@ -22,11 +22,13 @@ from assistlearn.errors import DemonstrationError, RepositoryError
 from assistlearn.repository import Repository
 from assistlearn.repository.models import Base
 from assistlearn.states import ActivityState, FunctioningState, MovementLabel, SpeechLabel
+from names_support import name_characters
 
 # -- building records ---------------------------------------------------------------
-# No NUL: PostgreSQL cannot store it in text, so the repository refuses it (a test below).
+# No NUL: PostgreSQL cannot store it in text, so the repository refuses it (a test below); and a
+# name or an id holds printable characters only (_text.name_problem: no control or bidi character).
 text_characters = st.characters(codec="utf-8", exclude_characters="\x00")
-names = st.text(text_characters, min_size=1, max_size=12)
+names = st.text(name_characters, min_size=1, max_size=12)
 finite = st.floats(allow_nan=False, allow_infinity=False)
 utterances = st.builds(
     lambda start, length, text, audio: Utterance(start, start + length, text, audio),

@@ -22,7 +22,7 @@ import jsonschema
 import yaml
 
 from ._syntax import MAX_YAML_BYTES, RefusedYAML, parse_yaml
-from ._text import excerpt
+from ._text import excerpt, name_problem
 from .errors import AssistlearnError, InUseError, TooLargeError
 
 MAX_FILE_MB_VARIABLE = "ASSISTLEARN_MAX_FILE_MB"
@@ -182,6 +182,18 @@ def recorded_path(path: str | Path, out: str | Path) -> str:
     return Path(os.path.relpath(absolute, os.path.abspath(out))).as_posix()
 
 
+NAME_FORMAT = {"format": "name"}
+"""The schema keyword of a string that is a name or an id (:func:`._text.name_problem` says which
+strings are): :func:`validate` checks it."""
+
+_FORMATS = jsonschema.FormatChecker(formats=())
+
+
+@_FORMATS.checks("name")
+def _is_name(value: Any) -> bool:
+    return not isinstance(value, str) or name_problem(value) is None  # "type" refuses what is no string
+
+
 NUMBER_LIMIT = 2.0**53
 """The largest magnitude of any number in a user's file (beyond it integers are not exact)."""
 
@@ -223,7 +235,7 @@ def validate(data: Any, schema: dict, *, file: str | Path, error: type[Assistlea
     bad = _bad_number(data, numbers_checked)
     if bad is not None:
         raise error(bad[1], file=file, field=bad[0])
-    validator = jsonschema.Draft202012Validator(schema)
+    validator = jsonschema.Draft202012Validator(schema, format_checker=_FORMATS)
     problems = sorted(validator.iter_errors(data), key=_error_order)
     if problems:
         first = problems[0]
@@ -233,6 +245,8 @@ def validate(data: Any, schema: dict, *, file: str | Path, error: type[Assistlea
             message = "missing required field"
         elif first.validator == "additionalProperties":
             message = "unknown field"
+        elif first.validator == "format" and first.validator_value == "name":
+            message = name_problem(first.instance)
         elif first.validator == "pattern":  # a bounded excerpt of the value: it may be anything at all
             message = f"{excerpt(first.instance)} does not match {first.validator_value}"
         elif len(message) > 160:  # jsonschema quotes the whole value, which may be anything

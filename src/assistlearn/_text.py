@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import re
 import textwrap
+import unicodedata
 from collections.abc import Iterable
 from typing import Any
 
@@ -24,6 +25,32 @@ def printable(text: str, keep: str = "") -> str:
         ch if ch.isprintable() or ch in keep else ch.encode("unicode_escape", "backslashreplace").decode("ascii")
         for ch in text
     )
+
+
+BIDI_CONTROLS = frozenset("\u061c\u200e\u200f\u202a\u202b\u202c\u202d\u202e\u2066\u2067\u2068\u2069")
+"""The characters that reorder the text around them (embeddings, overrides, isolates, marks): a
+name holding U+202E (right-to-left override) is shown with the rest of it reversed."""
+
+_KINDS = {"Cc": "a control character", "Cf": "an invisible formatting character", "Cs": "a lone surrogate",
+          "Co": "a private-use character", "Cn": "an unassigned character", "Zl": "a line separator",
+          "Zp": "a paragraph separator", "Zs": "a space other than ' '"}
+
+
+def name_problem(name: str) -> str | None:
+    """Why ``name`` cannot be a name or an id read from a user's file or form, or ``None`` if it can.
+
+    The one rule for every name and id that assistlearn prints, stores in its repository (SQLite or
+    PostgreSQL, which cannot store a NUL) or puts in a path (a user's, an activity's, a step's, a
+    demonstration's, an account's, a robot's): each character printable as it is, as :func:`printable`
+    leaves it. So no control character (NUL, a newline, an escape), no bidirectional control
+    (:data:`BIDI_CONTROLS`) or other invisible character, no separator but the space; a name then
+    reads on a terminal, a page or a log as what it is.
+    """
+    for i, ch in enumerate(name):
+        if not ch.isprintable():
+            kind = "a bidirectional-text control" if ch in BIDI_CONTROLS else _KINDS[unicodedata.category(ch)]
+            return f"{excerpt(name)}: character {i + 1} is {kind} (U+{ord(ch):04X}), which no name or id may hold"
+    return None
 
 
 class _Wrapper(textwrap.TextWrapper):

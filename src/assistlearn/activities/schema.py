@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+from .._files import NAME_FORMAT
 from ..states import ActivityState, FunctioningState
 
 MAX_NAME = 255
@@ -9,7 +10,7 @@ MAX_NAME = 255
 ``VARCHAR(255)`` in the repository's tables. SQLite ignores the length but PostgreSQL does not;
 checking it in the files makes one that ``demos check`` passes import into either."""
 
-_ID = {"type": "string", "pattern": "^[a-z][a-z0-9_]*$", "maxLength": MAX_NAME}
+_ID = {"type": "string", **NAME_FORMAT, "pattern": "^[a-z][a-z0-9_]*$", "maxLength": MAX_NAME}
 _NAMES_OR_LIST = {
     "oneOf": [{"type": "string"}, {"type": "array", "items": {"type": "string"}, "minItems": 1}]
 }
@@ -19,7 +20,7 @@ ACTIVITY_SCHEMA: dict = {
     "required": ["name", "behaviors", "steps", "assistance", "start"],
     "additionalProperties": False,
     "properties": {
-        "name": {"type": "string", "minLength": 1, "maxLength": MAX_NAME},
+        "name": {"type": "string", **NAME_FORMAT, "minLength": 1, "maxLength": MAX_NAME},
         "description": {"type": "string"},
         "behaviors": {
             "type": "array",
@@ -28,7 +29,7 @@ ACTIVITY_SCHEMA: dict = {
                 "type": "object",
                 "required": ["id", "name"],
                 "additionalProperties": False,
-                "properties": {"id": _ID, "name": {"type": "string"}, "description": {"type": "string"}},
+                "properties": {"id": _ID, "name": {"type": "string", **NAME_FORMAT}, "description": {"type": "string"}},
             },
         },
         "steps": {

@@ -14,6 +14,7 @@ from typing import Any
 
 import numpy as np
 
+from .._text import excerpt, name_problem
 from ..activities.schema import MAX_NAME
 from ..casper import ARM_JOINT_LIMITS, ARM_JOINT_NAMES, ARM_JOINTS, ARMS  # ARMS, ARM_JOINTS: the package names them too
 from ..errors import DemonstrationError
@@ -215,12 +216,20 @@ def unicode_text(value: str, where: str, fail) -> str:
 def _string(data: dict[str, Any], key: str, where: str, fail) -> str:
     if key not in data:
         raise fail("missing required field", where)
-    value = data[key]
+    return validate_name(data[key], where, fail)
+
+
+def validate_name(value: Any, where: str, fail) -> str:
+    """``value`` if it is a name or an id a demonstration may hold (its id, demonstrator, activity,
+    behavior, step): 1 to :data:`MAX_NAME` characters, each printable (:func:`~assistlearn._text.name_problem`)."""
     if not isinstance(value, str) or not value:
-        raise fail(f"expected a non-empty string, got {value!r}", where)
+        raise fail(f"expected a non-empty string, got {excerpt(value)}", where)
     if len(value) > MAX_NAME:
         raise fail(f"expected 1 to {MAX_NAME} characters, got {len(value)}", where)
-    return unicode_text(value, where, fail)
+    problem = name_problem(value)
+    if problem is not None:
+        raise fail(problem, where)
+    return value
 
 
 def _vocabulary(kind, data: dict[str, Any], key: str, where: str, fail, optional: bool = False):

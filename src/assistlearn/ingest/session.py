@@ -24,7 +24,7 @@ import re
 from collections.abc import Callable
 from pathlib import Path
 
-from .._files import SAFE_NAME, load_yaml
+from .._files import NAME_FORMAT, SAFE_NAME, load_yaml
 from ..activities import Activity
 from ..demonstrations.jsonl import check_activity
 from ..demonstrations.record import Demonstration
@@ -47,8 +47,8 @@ SCENARIO_SCHEMA: dict = {
     "anyOf": [{"required": ["behavior"]}, {"required": ["number"]}],
     "additionalProperties": False,
     "properties": {
-        "id": {"type": "string", "pattern": SAFE_NAME},
-        "demonstrator": {"type": "string", "minLength": 1},
+        "id": {"type": "string", **NAME_FORMAT, "pattern": SAFE_NAME},
+        "demonstrator": {"type": "string", **NAME_FORMAT, "minLength": 1},
         "behavior": {"type": "string"},
         "number": {"type": "integer", "minimum": 1},
         "step": {"type": "string"},

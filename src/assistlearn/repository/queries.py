@@ -17,7 +17,7 @@ from sqlalchemy import ColumnElement, select
 from sqlalchemy.orm import Session
 
 from ..demonstrations.record import (MAX_NAME, Demonstration, Utterance, is_real, unicode_text, validate_joints,
-                                     validate_rate)
+                                     validate_name, validate_rate)
 from ..errors import DemonstrationError, RepositoryError
 from ..states import ActivityState, FunctioningState, MovementLabel, SpeechLabel, _Vocabulary
 from .models import JOINT_COLUMNS, DemonstrationRow, JointFrame, UtteranceRow
@@ -58,7 +58,7 @@ def record_rows(
         return DemonstrationError(message, file=source, record=rec, field=field)
 
     row: dict[str, Any] = {
-        name: _name(getattr(demo, name), name, fail)
+        name: validate_name(getattr(demo, name), name, fail)
         for name in ("id", "demonstrator", "activity", "behavior", "step")
     }
     number = demo.number
@@ -107,13 +107,6 @@ def _text(value: Any, field: str, fail) -> str:
     if "\x00" in value:  # SQLite keeps it, PostgreSQL cannot: refused on every back end alike
         raise fail("the string contains a NUL character, which a database cannot store as text", field)
     return unicode_text(value, field, fail)
-
-
-def _name(value: Any, field: str, fail) -> str:
-    _text(value, field, fail)
-    if not value or len(value) > MAX_NAME:
-        raise fail(f"expected 1 to {MAX_NAME} characters, got {len(value)}", field)
-    return value
 
 
 def vocabulary_value(cls: type[_Vocabulary], value: Any, field: str, fail) -> str:

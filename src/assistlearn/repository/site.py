@@ -23,7 +23,7 @@ from typing import Any
 from sqlalchemy import Boolean, CheckConstraint, DateTime, ForeignKey, Integer, String, Text, select
 from sqlalchemy.orm import Mapped, Session, mapped_column
 
-from .._text import excerpt
+from .._text import excerpt, name_problem
 from ..errors import UsageError
 from .models import Base, UtteranceRow
 from .queries import MAX_NAME
@@ -128,15 +128,17 @@ class AuditEntry:
 
 
 def possible_name(name: Any) -> bool:
-    """Whether ``name`` could be an account's: 1 to 255 characters without control characters."""
-    return isinstance(name, str) and 1 <= len(name) <= MAX_NAME and name.isprintable() and name == name.strip()
+    """Whether ``name`` could be an account's (or a resident's, a robot's): 1 to 255 characters, each
+    printable (:func:`~assistlearn._text.name_problem`), without surrounding spaces."""
+    return isinstance(name, str) and 1 <= len(name) <= MAX_NAME and name_problem(name) is None and name == name.strip()
 
 
 def check_name(name: Any, what: str = "account name") -> str:
     """``name`` if it is :func:`possible_name`; else a UsageError (quoting at most 40 characters of it)."""
     if not possible_name(name):
+        why = name_problem(name) if isinstance(name, str) else None
         raise UsageError(f"{what} must be 1 to {MAX_NAME} printable characters without surrounding spaces, "
-                         f"got {excerpt(name)}")
+                         f"got {why or excerpt(name)}")
     return name
 
 

@@ -20,12 +20,12 @@ from ..agents.base import TabularAgent
 from ..agents.candidates import CandidateSpec, available_actions
 from ..agents.learners import DEFAULT_LEARNER, LearnerConfig, learner_config, learner_name, make_agent
 from ..agents.stored import load_stored_agent
-from ..errors import DemonstrationError, UsageError
+from ..errors import DemonstrationError
 from ..lfd import CARTPolicy, state_features
 from ..lfd.proposer import CARTProposer
 from ..repository import PolicyInfo, Repository
 from ..repository.opening import exists as repository_exists
-from ..repository.queries import MAX_NAME
+from ..repository.site import check_name
 
 
 @dataclass
@@ -48,8 +48,8 @@ class Workspace:
     user in the same folder is refused."""
 
     def __post_init__(self) -> None:
-        if self.robot_id is not None and not (isinstance(self.robot_id, str) and 1 <= len(self.robot_id) <= MAX_NAME):
-            raise UsageError(f"a robot id is a name of 1 to {MAX_NAME} characters, got {self.robot_id!r}")
+        if self.robot_id is not None:
+            check_name(self.robot_id, "a robot id")
 
     @property
     def repository(self) -> Path:

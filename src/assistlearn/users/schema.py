@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-from .._files import SAFE_NAME
+from .._files import NAME_FORMAT, SAFE_NAME
 from ..states import ActivityState, FunctioningState, MovementLabel, SpeechLabel
 
 _PROB = {"type": "number", "minimum": 0.0, "maximum": 1.0}
@@ -43,8 +43,8 @@ PROFILE_SCHEMA: dict = {
     "required": ["name", "preferred"],
     "additionalProperties": False,
     "properties": {
-        "name": {"type": "string", "pattern": SAFE_NAME},  # it names the user's session logs
-        "kind": {"type": "string", "minLength": 1, "maxLength": 40, "pattern": KIND_PATTERN},
+        "name": {"type": "string", **NAME_FORMAT, "pattern": SAFE_NAME},  # it names the user's session logs
+        "kind": {"type": "string", **NAME_FORMAT, "minLength": 1, "maxLength": 40, "pattern": KIND_PATTERN},
         "description": {"type": "string"},
         "preferred": {**_PREFERRED, "required": ["speech", "movement"]},
         "compliance": _PROB,
