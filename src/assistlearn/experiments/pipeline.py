@@ -40,7 +40,7 @@ from .learned import Learned, VariantRun
 from .paper import PAPER_LABELS, PAPER_LFD, PAPER_PERSONALIZATION
 from .personalization import PAPER_USERS, PersonalizationConfig, PersonalizationResult, run_learners
 from .records import curves_to_dict
-from .replacing import CART, CURVES, REPOSITORY, check_replaceable
+from .replacing import CART, CURVES, REPOSITORY, RESULTS, check_replaceable, mark_own
 from .summary import speedups, speedups_to_dict, summarize
 from .warmup import COMPILING, compile_learners
 
@@ -136,6 +136,7 @@ def _fill_repository(config: PipelineConfig, activity: Activity, progress: Progr
     repo = Repository(work / REPOSITORY)
     try:
         _, thresholds = import_labeled(repo, demos, activity=activity, source=source)
+        mark_own(repo)  # what tells the next study on the folder these demonstrations from the user's
     except BaseException:
         repo.close()
         raise
@@ -192,7 +193,7 @@ def _run_into(config: PipelineConfig, activity: Activity, progress: Progress, wo
     results["files"] = {k: Path(v).relative_to(work).as_posix() for k, v in files.items()}  # within out
     if config.database is None:  # an assist session may have stored a policy there meanwhile
         check_replaceable(out / REPOSITORY)
-    write_json(work / "results.json", results)
+    write_json(work / RESULTS, results)
     return results
 
 

@@ -5,16 +5,25 @@ folder. That is right for the repository an earlier study made, and would lose w
 was stored in it since: residents' policies and turns (``assist --out D``), demonstrations of
 other imports (``ingest session ... --db D/behaviors.db``, ``repo import``), other models, the
 web app's accounts and reviews. A study's own repository holds, besides the movement cut
-points, only import batches a study's CART was trained on, only the models a study records
-(its CART, :data:`CART`, and its learning curves, :data:`CURVES`), and nothing in any other table.
+points, only the import batches the study made there, only the models a study records (its
+CART, :data:`CART`, and its learning curves, :data:`CURVES`), and nothing in any other table.
+
+Which batches the study made, the repository itself says: the study names them in the setting
+:data:`STUDY_IMPORTS` (:func:`mark_own`) of the repository it builds, never in one it is given
+(``--db``), where its CART is trained on, and so records, the user's own imports. A repository
+an older version's study built has no such setting; its study's batches are then those its first
+model, the study's CART, was trained on, if the folder's ``results.json`` says its study learned
+from no other repository (a study given ``--db D/behaviors.db`` wrote no such results in ``D``).
 """
 
 from __future__ import annotations
 
+import json
 from pathlib import Path, PurePosixPath
 
+from .._files import read_text
 from .._text import plural
-from ..errors import RepositoryError, UsageError
+from ..errors import AssistlearnError, RepositoryError, UsageError
 from ..labeling import THRESHOLDS_SETTING
 from ..repository import ModelInfo, Repository
 from ..repository.contents import row_counts
@@ -24,6 +33,10 @@ from ..repository.policies import stored_policies
 
 REPOSITORY = "behaviors.db"
 """The study's repository in its output folder (unless ``--db`` names another)."""
+RESULTS = "results.json"
+"""The study's results in its output folder."""
+STUDY_IMPORTS = "study_imports"
+"""The setting of a repository a study built: the ids of the import batches the study made there."""
 CART = "models/cart.skops"
 """The study's CART in its output folder, as its model row names it."""
 CURVES = "curves.json"
@@ -50,7 +63,7 @@ def check_replaceable(path: str | Path) -> None:
     instead = "give another --out"
     try:
         with Repository(path, create=False) as repo:
-            found = foreign_contents(repo)
+            found = foreign_contents(repo, path.parent)
     except RepositoryError as exc:
         raise UsageError(f"{exc.message}; a study would replace it: {instead}", file=path) from None
     if found:
@@ -58,21 +71,49 @@ def check_replaceable(path: str | Path) -> None:
                          f"or learn from it with --db {path}", file=path)
 
 
-def foreign_contents(repo: Repository) -> list[str]:
-    """What ``repo`` holds that no study wrote there, in words; empty for a study's own repository."""
+def mark_own(repo: Repository) -> None:
+    """Name every import batch of ``repo``, the repository a study has just built, as the study's own."""
+    repo.set_setting(STUDY_IMPORTS, [batch.id for batch in repo.imports()])
+
+
+def foreign_contents(repo: Repository, folder: Path) -> list[str]:
+    """What ``repo``, the repository of the output folder ``folder``, holds that no study wrote there,
+    in words; empty for a study's own repository."""
     found = []
     if policies := stored_policies(repo):
         found.append(f"residents' policies: {_some([f'{p.user} ({p.activity})' for p in policies])}")
     found += [f"{plural(n, 'row')} in table {table!r}" for table, n in row_counts(repo).items()
               if n and table not in STUDY_TABLES and table != PolicyRow.__tablename__]
-    models = repo.models()
-    ours = [m for m in models if _study_model(m)]
-    trained = {batch for m in ours if m.kind == "cart" for batch in m.trained_on}
-    if others := [b for b in repo.imports() if b.id not in trained]:
+    models, settings = repo.models(), repo.settings()
+    marked = _mark(settings.get(STUDY_IMPORTS))
+    own = marked if marked is not None else _older_study_imports(models, folder)
+    if others := [b for b in repo.imports() if b.id not in own]:
         found.append(f"demonstrations imported from {_some([b.source or f'import {b.id}' for b in others])}")
-    found += [f"the model {m.name!r} ({m.uri})" for m in models if m not in ours]
-    found += [f"the setting {key!r}" for key in repo.settings() if key != THRESHOLDS_SETTING]
+    found += [f"the model {m.name!r} ({m.uri})" for m in models if not _study_model(m)]
+    found += [f"the setting {key!r}" for key in settings
+              if key != THRESHOLDS_SETTING and not (key == STUDY_IMPORTS and marked is not None)]
     return found
+
+
+def _mark(value: object) -> set[int] | None:
+    """The batches a :data:`STUDY_IMPORTS` setting names; ``None`` if there is none, or not one a study wrote."""
+    if isinstance(value, list) and all(isinstance(b, int) and not isinstance(b, bool) for b in value):
+        return set(value)
+    return None
+
+
+def _older_study_imports(models: list[ModelInfo], folder: Path) -> set[int]:
+    """The batches an older version's study made in the repository of ``folder`` (it named none):
+    those its first model, the study's CART, was trained on, if the study whose results are in
+    ``folder`` built the repository (gave no ``--db``); otherwise none."""
+    first = models[0] if models else None
+    if first is None or first.kind != "cart" or not _study_model(first):
+        return set()
+    try:
+        config = json.loads(read_text(folder / RESULTS, error=UsageError)).get("config")
+    except (AssistlearnError, ValueError, AttributeError):  # none, or not a study's results
+        return set()
+    return set(first.trained_on) if isinstance(config, dict) and config.get("database", "") is None else set()
 
 
 def _study_model(model: ModelInfo) -> bool:
