@@ -85,7 +85,7 @@ def test_compare_learners_writes_its_three_files(tmp_path):
     result = run("compare-learners", "--population", users, "--learners", "paper,pooled", "--compliance", "1.0",
                  "--episodes", 40, "--runs", 1, "--out", out)
     assert_ok(result)
-    assert sorted(p.name for p in out.iterdir()) == ["compare.html", "compare.json", "compare.png"]
+    assert sorted(p.name for p in out.iterdir()) == [".outputs.json", "compare.html", "compare.json", "compare.png"]
     data = json.loads((out / "compare.json").read_text(encoding="utf-8"))
     assert data["limit_method"] == LIMIT_METHOD
     assert data["config"]["learners"] == ["paper", "pooled", "limit"]

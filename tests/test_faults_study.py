@@ -129,12 +129,14 @@ def test_a_run_killed_while_moving_its_outputs_in_is_completed(tmp_path) -> None
 
 
 def test_a_run_keeps_the_files_the_user_put_in_its_subfolders(tmp_path) -> None:
-    """``models/`` of a study already there takes the new ``cart.skops``; a file of the user's
-    beside it stays, byte for byte (the folder used to be replaced whole)."""
+    """``models/`` of a study already there (an older version's: no manifest) takes the new
+    ``cart.skops``; a file of the user's beside it stays, byte for byte (the folder used to be
+    replaced whole)."""
     out = tmp_path / "out"
     (out / "models").mkdir(parents=True)
     (out / "models" / "cart.skops").write_text("old")
     (out / "models" / "my-notes.txt").write_text("mine")
+    (out / "results.json").write_text("old")  # what says a run wrote the folder
     with staged_outputs(out, "study") as work:
         (work / "models").mkdir()
         (work / "models" / "cart.skops").write_text("new")

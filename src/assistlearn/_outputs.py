@@ -9,7 +9,9 @@ fails or is killed leaves the earlier outputs as they were; the next run on the
 folder removes what it left. A subfolder of outputs (``figures/``, ``models/``) that is
 already there takes the run's files one by one: a file the user put there stays, and of
 the files an earlier run moved in (listed in the subfolder's :data:`MANIFEST`) those
-this run did not write are removed. One run writes to a folder at a time: another is
+this run did not write are removed. A run replaces only what earlier runs moved in (what
+the manifests list): a file of the user's at one of its outputs' names is refused before
+anything moves (:func:`_manifest`). One run writes to a folder at a time: another is
 refused with :class:`~assistlearn.errors.InUseError` (a ``flock`` that dies with its
 process, so a killed run never leaves a stale lock).
 """
@@ -25,6 +27,8 @@ from collections.abc import Iterator
 from pathlib import Path
 
 from ._files import exclusive_lock, private_folder, write_json
+from ._text import listing
+from .errors import UsageError
 
 KINDS = ("study", "personalize", "compare")
 """The runs that stage their outputs; ``.<kind>-*.tmp`` in an output folder is one of theirs."""
@@ -34,8 +38,11 @@ COMPLETE = ".complete"
 LAST = ("results.json", "compare.json")
 """Moved in last: a reader who finds the results finds every file they name."""
 MANIFEST = ".outputs.json"
-"""In each subfolder of outputs: the files (relative to it) the last run moved in, so that the
-next run removes its own old files and only those (the user's stay)."""
+"""In each folder of outputs, the files (relative to it) that runs moved in, which a run may replace.
+In a subfolder, the last run's: the next run removes those it does not write again, and only those
+(the user's stay). In the output folder itself, every run's that is still there, none removed (a
+``study``'s repository stays when a ``personalize`` writes beside it), and the files of a folder an
+older version wrote before manifests, which runs replaced and never removed (:func:`_earlier`)."""
 
 
 @contextlib.contextmanager
@@ -111,10 +118,12 @@ def _swap_in(work: Path, out: Path) -> None:
     subfolder already in ``out`` takes the run's files one by one (:func:`_merge_in`).
 
     ``work/.complete`` marks the point after which a killed run is rolled forward by
-    the next one: from there the moves are repeated until all are done. Each subfolder's
-    :data:`MANIFEST` is written before it, so a run rolled forward still knows all its files.
+    the next one: from there the moves are repeated until all are done. The manifests are
+    written before it (a file of the user's in the way is refused then, when nothing has
+    moved), so a run rolled forward still knows all its files; ``out``'s own moves in last.
     """
     if not (work / COMPLETE).exists():
+        write_json(work / MANIFEST, _manifest(work, out))
         for folder in (p for p in work.iterdir() if p.is_dir() and not p.name.startswith(".")):
             write_json(folder / MANIFEST, sorted(_files_in(folder)))
         (work / COMPLETE).touch()
@@ -125,6 +134,66 @@ def _swap_in(work: Path, out: Path) -> None:
             _merge_in(work / name, target)
         else:
             os.replace(work / name, target)
+    if (work / MANIFEST).exists():  # not in a killed run's of an older version, or one moved in
+        os.replace(work / MANIFEST, out / MANIFEST)
+
+
+def _manifest(work: Path, out: Path) -> list[str]:
+    """``out``'s :data:`MANIFEST` once the outputs in ``work`` are in: the files at its top the
+    earlier runs moved in and that are still there, and this run's.
+
+    Raises
+    ------
+    UsageError
+        Naming the first of the run's outputs that would replace a file (or a folder) no
+        earlier run moved in, and how many more.
+    """
+    kept, last = _earlier(out)
+    folders = [p for p in work.iterdir() if p.is_dir() and not p.name.startswith(".")]
+    top = {p.name for p in work.iterdir() if not p.is_dir() and not p.name.startswith(".")}
+    below = {f"{folder.name}/{name}" for folder in folders for name in _files_in(folder)}
+    taken = [name for name in sorted(top | below)
+             if os.path.lexists(out / name) and (name not in kept | last or (out / name).is_dir())]
+    taken += [f.name for f in folders if os.path.lexists(out / f.name) and not (out / f.name).is_dir()]
+    if taken:
+        also = f" (also {listing([str(out / name) for name in taken[1:]], 2)})" if len(taken) > 1 else ""
+        raise UsageError(f"not among the outputs earlier runs wrote here (listed in {MANIFEST}), which this run "
+                         f"would replace: move it away, or give another --out{also}", file=out / taken[0])
+    return sorted({name for name in kept - below if os.path.lexists(out / name)} | top)
+
+
+def _earlier(out: Path) -> tuple[set[str], set[str]]:
+    """The files of ``out`` earlier runs moved in, relative to it: those ``out``'s :data:`MANIFEST`
+    lists, and those its subfolders' list (the last run's there).
+
+    A folder without a manifest of its own but with an earlier run's results (:data:`LAST`) is an
+    older version's outputs: every file there that no subfolder's manifest leaves out is taken as
+    its run's, as that version took them (the next run replaced them, and removed none).
+    """
+    unlisted, last = set(), set()
+    for entry in (p for p in out.iterdir() if not p.name.startswith(".")):
+        if not entry.is_dir():
+            unlisted.add(entry.name)
+        elif (listed := _listed(entry)) is None:
+            unlisted |= {f"{entry.name}/{name}" for name in _files_in(entry)}
+        else:
+            last |= {f"{entry.name}/{name}" for name in listed}
+    kept = _listed(out)
+    if kept is None:
+        kept = unlisted if any((out / name).is_file() for name in LAST) else set()
+    return kept, last
+
+
+def _listed(folder: Path) -> set[str] | None:
+    """The names ``folder``'s :data:`MANIFEST` lists; ``None`` without one (one it cannot read lists none)."""
+    manifest = folder / MANIFEST
+    if not os.path.lexists(manifest):
+        return None
+    try:
+        names = json.loads(manifest.read_text(encoding="utf-8"))
+    except (OSError, ValueError):  # not ours to read
+        return set()
+    return {name for name in names if isinstance(name, str)} if isinstance(names, list) else set()
 
 
 def _files_in(folder: Path) -> set[str]:
@@ -147,15 +216,10 @@ def _merge_in(source: Path, target: Path) -> None:
         os.replace(source / name, target / name)
     if written is None:
         return
-    earlier = target / MANIFEST
-    try:
-        theirs = json.loads(earlier.read_text(encoding="utf-8"))
-    except (OSError, ValueError):  # none (the user's folder, an older version's), or not ours to read
-        theirs = []
-    for name in theirs if isinstance(theirs, list) else []:
-        if isinstance(name, str) and name not in written and _within(target, name):
+    for name in sorted((_listed(target) or set()) - written):
+        if _within(target, name):
             (target / name).unlink(missing_ok=True)
-    os.replace(manifest, earlier)
+    os.replace(manifest, target / MANIFEST)
 
 
 def _within(folder: Path, name: str) -> bool:
