@@ -26,7 +26,7 @@ import tempfile
 from collections.abc import Iterator
 from pathlib import Path
 
-from ._files import exclusive_lock, private_folder, write_json
+from ._files import exclusive_lock, private_folder, read_text, write_json
 from ._text import listing
 from .errors import UsageError
 
@@ -134,7 +134,7 @@ def _swap_in(work: Path, out: Path) -> None:
             _merge_in(work / name, target)
         else:
             os.replace(work / name, target)
-    if (work / MANIFEST).exists():  # not in a killed run's of an older version, or one moved in
+    if (work / MANIFEST).exists():  # a killed run of an older version wrote none; a rolled-forward one may be in
         os.replace(work / MANIFEST, out / MANIFEST)
 
 
@@ -167,8 +167,8 @@ def _earlier(out: Path) -> tuple[set[str], set[str]]:
     lists, and those its subfolders' list (the last run's there).
 
     A folder without a manifest of its own but with an earlier run's results (:data:`LAST`) is an
-    older version's outputs: every file there that no subfolder's manifest leaves out is taken as
-    its run's, as that version took them (the next run replaced them, and removed none).
+    older version's outputs: every file there is taken as its run's, as that version took them (a
+    run replaced them, and removed none), but those a subfolder's manifest leaves out (the user's).
     """
     unlisted, last = set(), set()
     for entry in (p for p in out.iterdir() if not p.name.startswith(".")):
@@ -190,8 +190,8 @@ def _listed(folder: Path) -> set[str] | None:
     if not os.path.lexists(manifest):
         return None
     try:
-        names = json.loads(manifest.read_text(encoding="utf-8"))
-    except (OSError, ValueError):  # not ours to read
+        names = json.loads(read_text(manifest, error=UsageError))
+    except (UsageError, ValueError):  # not ours to read (a FIFO, say: never opened to block)
         return set()
     return {name for name in names if isinstance(name, str)} if isinstance(names, list) else set()
 

@@ -23,7 +23,7 @@ from pathlib import Path, PurePosixPath
 
 from .._files import read_text
 from .._text import plural
-from ..errors import AssistlearnError, RepositoryError, UsageError
+from ..errors import RepositoryError, UsageError
 from ..labeling import THRESHOLDS_SETTING
 from ..repository import ModelInfo, Repository
 from ..repository.contents import row_counts
@@ -110,9 +110,10 @@ def _older_study_imports(models: list[ModelInfo], folder: Path) -> set[int]:
     if first is None or first.kind != "cart" or not _study_model(first):
         return set()
     try:
-        config = json.loads(read_text(folder / RESULTS, error=UsageError)).get("config")
-    except (AssistlearnError, ValueError, AttributeError):  # none, or not a study's results
+        results = json.loads(read_text(folder / RESULTS, error=UsageError))
+    except (UsageError, ValueError):  # none, or not JSON
         return set()
+    config = results.get("config") if isinstance(results, dict) else None
     return set(first.trained_on) if isinstance(config, dict) and config.get("database", "") is None else set()
 
 
