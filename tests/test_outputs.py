@@ -11,6 +11,9 @@ is its run's, replaced by a run's file of the same name and never removed.
 from __future__ import annotations
 
 import json
+import os
+import subprocess
+import sys
 from pathlib import Path
 
 import pytest
@@ -117,3 +120,17 @@ def test_a_folder_an_older_version_wrote_is_replaced_as_it_was(tmp_path) -> None
     mine = tmp_path / "mine"
     write(mine, {"figures/a.png": "mine"})
     assert refused(mine, {"results.json": "1", "figures/a.png": "1"}).startswith(f"{mine / 'figures' / 'a.png'}: ")
+
+
+def test_a_manifest_that_is_no_file_is_read_as_listing_nothing(tmp_path) -> None:
+    """A FIFO at ``figures/.outputs.json`` used to block the run for ever (opened to be read)."""
+    out = tmp_path / "out"
+    write(out, {"results.json": "old"})
+    (out / "figures").mkdir()
+    os.mkfifo(out / "figures" / MANIFEST)
+    code = ("import sys; from assistlearn._outputs import staged_outputs\n"
+            "with staged_outputs(sys.argv[1], 'study') as work:\n"
+            "    (work / 'figures').mkdir(); (work / 'figures' / 'a.png').write_text('1')\n")
+    done = subprocess.run([sys.executable, "-c", code, str(out)], capture_output=True, text=True, timeout=60)
+    assert done.returncode == 0, done.stderr
+    assert json.loads((out / "figures" / MANIFEST).read_text()) == ["a.png"]
