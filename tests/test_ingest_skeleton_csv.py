@@ -1,0 +1,87 @@
+"""The long skeleton CSV (read_skeleton_csv): round trips, names, and one-line errors naming the file, the
+line and the field."""
+
+from __future__ import annotations
+
+import json
+
+import numpy as np
+import pytest
+from skeleton_support import FORWARD, GOOD, PI, pose, raising, stack, write_csv
+
+from assistlearn.demonstrations.record import JOINT_NAMES
+from assistlearn.errors import SkeletonError
+from assistlearn.ingest.retarget import retarget
+from assistlearn.ingest.skeleton import ingest_skeleton, read_skeleton_csv, write_joint_track_json
+
+
+@pytest.mark.parametrize("with_time", [False, True])
+def test_csv_round_trip(tmp_path, with_time):
+    frames = raising(40)
+    times = 5.0 + np.arange(40) / 15.0 if with_time else None
+    path = write_csv(tmp_path / "skel.csv", frames, times=times, shuffle=np.random.default_rng(0))
+    result = ingest_skeleton(path)
+    np.testing.assert_allclose(result.joints, retarget(stack(frames)), atol=1e-12)
+    assert result.joints.shape == (40, 6)
+    assert result.rate_hz == (15.0 if with_time else 30.0)
+    np.testing.assert_allclose(result.times, times if with_time else np.arange(40) / 30.0, atol=1e-9)
+    assert result.usable and result.lost_frames == 0 and result.gaps == ()
+    assert result.ignored_joints == ("head", "torso")
+    out = tmp_path / "skel.json"
+    write_joint_track_json(result, out)
+    data = json.loads(out.read_text())
+    assert data["joint_names"] == list(JOINT_NAMES) and data["rate_hz"] == result.rate_hz
+    np.testing.assert_allclose(data["joints"], result.joints)
+    assert data["report"]["lost_fraction"] == 0.0 and data["usable"] is True
+
+
+@pytest.mark.parametrize(("period", "rate"), [(1000.0, "0.001"), (1e-4, "10000")])
+def test_times_giving_a_rate_no_tracker_has_name_the_file_and_rate_hz(tmp_path, period, rate):
+    # Times in milliseconds read as seconds, or the other way round: the replay's timing would follow them.
+    path = write_csv(tmp_path / "skel.csv", raising(5), times=np.arange(5) * period)
+    with pytest.raises(SkeletonError, match=rf"skel.csv: field 'rate_hz': the times \(line 2 to line \d+\): "
+                                            rf"expected a frame rate of 1 to 1000 Hz .*got {rate}"):
+        ingest_skeleton(path)
+
+
+def test_names_ignore_case_spaces_extra_columns_and_the_torso(tmp_path):
+    lines = ["Frame , JOINT,x,y,z,confidence"]
+    for joint, p in pose(left=(FORWARD, FORWARD)).items():
+        if joint != "torso":
+            lines.append(f"0, {joint.upper()} ,{p[0]},{p[1]},{p[2]},1")
+    (tmp_path / "s.csv").write_text("\n".join(lines) + "\n")
+    np.testing.assert_allclose(ingest_skeleton(tmp_path / "s.csv").joints[0], [PI / 2, 0, 0, 0, 0, 0], atol=1e-9)
+
+
+@pytest.mark.parametrize(
+    ("text", "expected"),
+    [
+        ("", "skel.csv: file is empty"),
+        ("frame,joint,x,y,z\n", "skel.csv: line 1: no data rows"),
+        ("frame,joint,x,y\n0,left_hand,1,2\n", "skel.csv: line 1: field 'z': missing column"),
+        (GOOD + "1,left_hand,abc,0,2\n", "skel.csv: line 9: field 'x': 'abc' is not a number"),
+        (GOOD + "1,left_hand,0,0,inf\n", "skel.csv: line 9: field 'z': 'inf' is not a finite number"),
+        (GOOD + "1.5,left_hand,0,0,2\n", "skel.csv: line 9: field 'frame': '1.5' is not an integer"),
+        (GOOD + "1,left_hand,0,0\n", "skel.csv: line 9: field 'z': expected 5 fields"),
+        (GOOD + "0,left_hand,0,0,2\n", "skel.csv: line 9: field 'joint': joint 'left_hand' of frame 0 is also on line"),
+        (GOOD.replace("left_elbow", "left_elbw"), "skel.csv: field 'joint': no row for joint 'left_elbow'"),
+        ("frame,joint,x,y,z,time\n0,left_hand,0,0,2,1.0\n1,left_hand,0,0,2,0.5\n", "skel.csv: line 3: field 'time'"),
+        ("frame,joint,x,y,z,time\n0,left_hand,0,0,2,1.0\n0,head,0,0,2,2.0\n", "line 3: field 'time': 2.0 differs"),
+    ],
+)
+def test_bad_csv_names_file_line_and_field(tmp_path, text, expected):
+    path = tmp_path / "skel.csv"
+    path.write_text(text, encoding="utf-8")
+    with pytest.raises(SkeletonError) as info:
+        read_skeleton_csv(path)
+    message = str(info.value)
+    assert "\n" not in message
+    assert expected.replace("skel.csv", str(path)) in message
+
+
+def test_misspelt_joint_message_suggests_the_right_name(tmp_path):
+    path = tmp_path / "skel.csv"
+    path.write_text(GOOD.replace("left_elbow", "left_elbw"), encoding="utf-8")
+    hint = r"unknown joint names in the file: 'left_elbw' \(did you mean 'left_elbow'\?\)"
+    with pytest.raises(SkeletonError, match=hint):
+        ingest_skeleton(path)
