@@ -4,6 +4,8 @@ line and the field."""
 from __future__ import annotations
 
 import json
+import re
+import tracemalloc
 
 import numpy as np
 import pytest
@@ -85,3 +87,73 @@ def test_misspelt_joint_message_suggests_the_right_name(tmp_path):
     hint = r"unknown joint names in the file: 'left_elbw' \(did you mean 'left_elbow'\?\)"
     with pytest.raises(SkeletonError, match=hint):
         ingest_skeleton(path)
+
+
+TIMED = "frame,joint,x,y,z,time\n"
+
+
+@pytest.mark.parametrize(
+    ("text", "expected"),
+    [
+        # What involves several rows is checked once all are read; the earliest line is told all the same.
+        (GOOD + "0,left_hand,0,0,2\n1,left_hand,abc,0,2\n",
+         "line 9: field 'joint': joint 'left_hand' of frame 0 is also on line 5"),
+        (GOOD + "1,left_hand,abc,0,2\n0,left_hand,0,0,2\n", "line 9: field 'x': 'abc' is not a number"),
+        (TIMED + "0,left_hand,0,0,2,1.0\n0,left_hand,0,0,2,2.0\n",  # one row, two problems: its time first
+         "line 3: field 'time': 2.0 differs from 1.0 given for frame 0 on line 2"),
+        (TIMED + "0,left_hand,0,0,2,1.0\n0,left_hand,0,0,2,1.0\n0,head,0,0,2,5\n",
+         "line 3: field 'joint': joint 'left_hand' of frame 0 is also on line 2"),
+        (TIMED + "0,left_hand,0,0,2,1.0\n0,head,0,0,2,2.0\n0,left_hand,0,0,2,1.0\n",
+         "line 3: field 'time': 2.0 differs"),
+        # Frames in the order they first appear, frame 5 before frame 3.
+        ("frame,joint,x,y,z\n5,left_hand,0,0,2\n3,left_hand,0,0,2\n3,right_hand,0,0,300\n5,right_hand,0,0,200\n",
+         "field 'frame': joint 'right_hand' at frame 5 is more than 100 m from the sensor"),
+        (GOOD + "99999999999999999999999,left_hand,0,0,2\n",
+         "line 9: field 'frame': '99999999999999999999999' is too large a frame number"),
+        # A quoted field over two lines: lines are the file's.
+        (GOOD.replace("\n", ",ok\n").replace("frame,joint,x,y,z,ok", "frame,joint,x,y,z,note")
+         + '1,left_hand,0,0,2,"two\nlines"\n1,right_hand,abc,0,2,ok\n', "line 11: field 'x': 'abc' is not a number"),
+    ],
+)
+def test_the_earliest_problem_of_a_file_is_told(tmp_path, text, expected):
+    path = tmp_path / "skel.csv"
+    path.write_text(text, encoding="utf-8")
+    with pytest.raises(SkeletonError, match=re.escape(f"{path}: {expected}") if expected.startswith("line")
+                       else re.escape(expected)):
+        read_skeleton_csv(path)
+
+
+@pytest.mark.parametrize("newline, bom", [("\r\n", ""), ("\r", ""), ("\n", "\ufeff")])
+def test_line_endings_and_a_byte_order_mark_read_as_the_plain_file(tmp_path, newline, bom):
+    plain = write_csv(tmp_path / "plain.csv", raising(12), times=np.arange(12) / 25.0)
+    other = tmp_path / "other.csv"
+    other.write_bytes((bom + plain.read_text().replace("\n", newline)).encode())
+    want, got = read_skeleton_csv(plain), read_skeleton_csv(other)
+    assert np.array_equal(got.frames, want.frames) and np.array_equal(got.times, want.times)
+    assert all(np.array_equal(got.positions[j], want.positions[j], equal_nan=True) for j in want.positions)
+    bad = tmp_path / "bad.csv"
+    bad.write_bytes((bom + plain.read_text().replace("\n", newline) + "3,left_hand,0,x,0,0.12" + newline).encode())
+    with pytest.raises(SkeletonError, match=f"line {12 * 8 + 2}: field 'y'"):
+        read_skeleton_csv(bad)
+
+
+def test_reading_a_long_csv_needs_under_three_times_its_size(tmp_path):
+    """Rows become columns of machine numbers as they are read (about the file's size again: 2.2 x in all), not a
+    dictionary of small arrays per frame (over ten times it)."""
+    path = tmp_path / "long.csv"
+    rng = np.random.default_rng(0)
+    lines = ["frame,joint,x,y,z,time"]
+    for f, frame in enumerate(raising(3000)):
+        for joint, p in frame.items():
+            x, y, z = p + rng.normal(0, 0.005, 3)
+            lines.append(f"{f},{joint},{x:.6f},{y:.6f},{z:.6f},{f / 30:.4f}")
+    path.write_text("\n".join(lines) + "\n")
+    size = path.stat().st_size
+    tracemalloc.start()
+    try:
+        track = read_skeleton_csv(path)
+        peak = tracemalloc.get_traced_memory()[1]
+    finally:
+        tracemalloc.stop()
+    assert len(track.frames) == 3000 and track.rate_hz == 30.0
+    assert peak < 3 * size, f"read_skeleton_csv's peak was {peak / size:.1f} x the file's size"

@@ -82,7 +82,11 @@ def read_bytes(path: str | Path, *, error: type[AssistlearnError], limit: int | 
 def read_text(path: str | Path, *, error: type[AssistlearnError], encoding: str = "utf-8", **limits) -> str:
     """The text of a regular file within the size limit (see :func:`read_bytes`, which takes ``limits``),
     or ``error``."""
-    data = read_bytes(path, error=error, **limits)
+    return decode_text(read_bytes(path, error=error, **limits), path, error=error, encoding=encoding)
+
+
+def decode_text(data: bytes, path: str | Path, *, error: type[AssistlearnError], encoding: str = "utf-8") -> str:
+    """``data``, the bytes of the file ``path``, decoded, or ``error`` naming the first bad byte."""
     try:
         return data.decode(encoding)
     except UnicodeDecodeError as exc:

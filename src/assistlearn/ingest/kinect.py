@@ -70,7 +70,7 @@ from .._files import read_text
 from .._syntax import JSONProblem, parse_json
 from ..demonstrations.record import FRAME_RATE_HZ
 from ..errors import SkeletonError
-from .track import USED_JOINTS, SkeletonTrack, Where, build_track, choose_body
+from .track import USED_JOINTS, FrameTimes, Samples, SkeletonTrack, Where, build_track, choose_body
 
 __all__ = ["AZURE_KINECT_JOINTS", "JOINT_MAP", "read_azure_kinect_json"]
 
@@ -222,7 +222,6 @@ def read_azure_kinect_json(
             bodies.setdefault(bid, {})[number] = xyz
     chosen, warnings = choose_body(bodies, body_id, path)
     track = bodies.get(chosen, {}) if chosen is not None else {}
-    rows = {n: dict(zip(USED_JOINTS, track[n])) if n in track else {} for n in numbers}
-    return build_track(path, rows, times, default_rate_hz=default_rate_hz,
+    return build_track(path, Samples.of_frames(numbers, track), FrameTimes.of(times), default_rate_hz=default_rate_hz,
                        frame_field="frames.frame_id" if with_ids else "frames",
                        ignored_joints=ignored, warnings=tuple(warnings))

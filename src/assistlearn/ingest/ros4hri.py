@@ -76,7 +76,7 @@ from .._text import listing
 from ..demonstrations.record import FRAME_RATE_HZ
 from ..errors import SkeletonError
 from .tfbag import TF_TOPICS, TfRecord, read_tf
-from .track import USED_JOINTS, SkeletonTrack, build_track, choose_body
+from .track import USED_JOINTS, FrameTimes, Samples, SkeletonTrack, build_track, choose_body
 
 __all__ = ["FRAME_NAMES", "OPTICAL_SUFFIXES", "REP155_LINKS", "read_ros4hri_bag"]
 
@@ -242,12 +242,13 @@ def read_ros4hri_bag(
     body = tf.moving[names["body"].format(id=chosen)]
     kept, _ = samples[chosen]
     numbers = _frame_numbers(body.stamps[kept])
-    rows = {int(n): dict(zip(USED_JOINTS, xyz)) for n, xyz in zip(numbers, seen[chosen].values())}
+    positions = {int(n): xyz for n, xyz in zip(numbers, seen[chosen].values())}
     times = {int(n): (int(body.stamps[i]) / 1e9, {"field": f"{body.place(i)}.header.stamp"})
              for n, i in zip(numbers, kept)}
     used = {template.format(id=chosen) for template in names.values()}
     suffix = f"_{chosen}"
     ignored = tuple(sorted(f.removesuffix(suffix) for f in known if f.endswith(suffix) and f not in used))
-    return build_track(path, rows, times, default_rate_hz=default_rate_hz,
+    return build_track(path, Samples.of_frames(positions, positions), FrameTimes.of(times),
+                       default_rate_hz=default_rate_hz,
                        frame_field=f"{TF_TOPICS[0]}.{names['body'].format(id=chosen)}.header.stamp",
                        ignored_joints=ignored, warnings=tuple(warnings))

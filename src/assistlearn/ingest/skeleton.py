@@ -1,23 +1,10 @@
 """Skeleton tracks (CSV, Azure Kinect JSON, ROS4HRI bags) to robot arm joint tracks, tracking loss filled and reported.
 
-The CSV file is the long format written by a skeleton tracker's exporter, one
-row per frame and joint::
-
-    frame,joint,x,y,z[,time]
-    0,left_shoulder,0.18,0.45,2.0,0.000
-    0,left_elbow,0.19,0.15,2.0,0.000
-    ...
-
-``frame`` is an integer, ``x, y, z`` are meters in the sensor frame (x to the
-sensor's right, y up, z away from it), ``time`` (optional) is seconds. Joint
-names are OpenNI/NiTE's, the demonstrator's own sides: ``left_shoulder``,
-``left_elbow``, ``left_hand`` (the wrist) and the same for ``right``. ``torso``
-and any other joint (``head``, ``neck``, hips...) are accepted and ignored, as
-are extra columns; column and joint names are matched ignoring case and
-surrounding spaces. An empty field or ``nan`` is a joint the tracker lost.
-The Azure Kinect Body Tracking SDK's JSON is read by :mod:`.kinect`, and the
-TF frames of a ROS4HRI body tracker recorded in a ROS 2 bag by :mod:`.ros4hri`,
-into the same track (:func:`read_skeleton` picks the reader).
+The long CSV written by a skeleton tracker's exporter (``frame,joint,x,y,z[,time]``, one row
+per frame and joint, OpenNI/NiTE joint names, meters) is read by :mod:`.skeleton_csv`, the
+Azure Kinect Body Tracking SDK's JSON by :mod:`.kinect`, and the TF frames of a ROS4HRI body
+tracker recorded in a ROS 2 bag by :mod:`.ros4hri`, into the same track (:func:`read_skeleton`
+picks the reader).
 
 Each frame is retargeted to Casper's angles by :func:`.retarget.retarget`
 (Eqs 8-12; frames, axes and the paper departures are in that module). A frame
@@ -33,22 +20,20 @@ warned about: the tracker may have switched to another person.
 
 from __future__ import annotations
 
-import csv
-import difflib
-import io
 import json
 import math
 from pathlib import Path
 
 import numpy as np
 
-from .._files import read_text, write_private
+from .._files import write_private
 from ..demonstrations.record import FRAME_RATE_HZ
-from ..errors import SkeletonError, UsageError
+from ..errors import UsageError
 from .kinect import read_azure_kinect_json
-from .ros4hri import read_ros4hri_bag
 from .retarget import Gap, RetargetResult, heading_angle, retarget
-from .track import KNOWN_UNUSED_JOINTS, USED_JOINTS, SkeletonTrack, Where, build_track
+from .ros4hri import read_ros4hri_bag
+from .skeleton_csv import read_skeleton_csv
+from .track import SkeletonTrack
 
 __all__ = [
     "BAG_SUFFIXES",
@@ -64,8 +49,6 @@ __all__ = [
     "write_joint_track_json",
 ]
 
-COLUMNS = ("frame", "joint", "x", "y", "z")
-"""Required columns; ``time`` is optional."""
 FORMATS = ("auto", "csv", "azure-kinect", "ros4hri")
 """Skeleton file formats; ``auto``: a folder or :data:`BAG_SUFFIXES` is ``ros4hri``, ``.json``
 ``azure-kinect``, anything else ``csv``."""
@@ -76,124 +59,6 @@ MAX_JUMP_M = 0.5
 
 
 # -- reading -------------------------------------------------------------------
-def _number(text: str, fail, name: str) -> float:
-    s = text.strip()
-    if s == "" or s.lower() == "nan":
-        return math.nan
-    try:
-        value = float(s)
-    except ValueError:
-        raise fail(f"{text!r} is not a number", name) from None
-    if math.isinf(value):
-        raise fail(f"{text!r} is not a finite number", name)
-    return value
-
-
-def _missing_joints_error(path: Path, missing: list[str], unknown: set[str]) -> SkeletonError:
-    message = f"no row for joint {', '.join(repr(m) for m in missing)} (needed: {', '.join(USED_JOINTS)})"
-    strangers = sorted(unknown - KNOWN_UNUSED_JOINTS)
-    if strangers:
-        hints = []
-        for name in strangers:
-            close = difflib.get_close_matches(name, missing, n=1)
-            hints.append(f"{name!r} (did you mean {close[0]!r}?)" if close else repr(name))
-        message += f"; unknown joint names in the file: {', '.join(hints)}"
-    return SkeletonError(message, file=path, field="joint")
-
-
-def read_skeleton_csv(path: str | Path, *, default_rate_hz: float = FRAME_RATE_HZ) -> SkeletonTrack:
-    """Read a skeleton track in the long CSV format (module docstring).
-
-    Parameters
-    ----------
-    path
-        The CSV file.
-    default_rate_hz
-        The frame rate when the file has no usable ``time`` column.
-
-    Raises
-    ------
-    SkeletonError
-        Naming the file, the line and the field: unreadable or empty file,
-        missing column, wrong number of fields, a frame that is not an integer,
-        a coordinate or time that is not a number, a joint given twice for one
-        frame, times that disagree or do not increase, a needed joint absent.
-    """
-    path = Path(path)
-    rows: dict[int, dict[str, np.ndarray]] = {}
-    lines: dict[tuple[int, str], int] = {}
-    times: dict[int, tuple[float, Where]] = {}
-    unknown: set[str] = set()
-    try:
-        with io.StringIO(read_text(path, error=SkeletonError, encoding="utf-8-sig"), newline="") as fh:
-            reader = csv.reader(fh)
-            header = next(reader, None)
-            while header is not None and not header:
-                header = next(reader, None)
-            if header is None:
-                raise SkeletonError(f"file is empty (expected a header {','.join(COLUMNS)}[,time])", file=path)
-            header_line = reader.line_num
-            names = [h.strip().lower() for h in header]
-            for col in (*COLUMNS, "time"):
-                if names.count(col) > 1:
-                    raise SkeletonError("column given twice", file=path, line=header_line, field=col)
-            for col in COLUMNS:
-                if col not in names:
-                    raise SkeletonError(
-                        f"missing column (expected the header {','.join(COLUMNS)}[,time])",
-                        file=path,
-                        line=header_line,
-                        field=col,
-                    )
-            at = {col: names.index(col) for col in (*COLUMNS, "time") if col in names}
-            for row in reader:
-                line = reader.line_num
-
-                def fail(message: str, name: str | None, line: int = line) -> SkeletonError:
-                    return SkeletonError(message, file=path, line=line, field=name)
-
-                if not row or all(not v.strip() for v in row):
-                    continue
-                if len(row) != len(names):
-                    missing_field = names[len(row)] if len(row) < len(names) else None
-                    raise fail(f"expected {len(names)} fields as in the header, got {len(row)}", missing_field)
-                try:
-                    frame = int(row[at["frame"]].strip())
-                except ValueError:
-                    raise fail(f"{row[at['frame']]!r} is not an integer frame number", "frame") from None
-                joint = row[at["joint"]].strip().lower()
-                xyz = np.array([_number(row[at[c]], fail, c) for c in "xyz"])
-                if "time" in at:
-                    t = _number(row[at["time"]], fail, "time")
-                    if not math.isnan(t):
-                        if frame in times and abs(times[frame][0] - t) > 1e-6:
-                            raise fail(f"{t} differs from {times[frame][0]} given for frame {frame} on line "
-                                       f"{times[frame][1]['line']}", "time")
-                        times.setdefault(frame, (t, {"line": line, "field": "time"}))
-                frame_rows = rows.setdefault(frame, {})
-                if joint not in USED_JOINTS:
-                    unknown.add(joint)
-                    continue
-                if joint in frame_rows:
-                    raise fail(f"joint {joint!r} of frame {frame} is also on line {lines[frame, joint]}", "joint")
-                frame_rows[joint] = xyz
-                lines[frame, joint] = line
-    except OSError as exc:
-        raise SkeletonError(f"cannot read file ({exc.strerror or exc})", file=path) from None
-    except UnicodeDecodeError:
-        raise SkeletonError("not a UTF-8 text file", file=path) from None
-    except csv.Error as exc:
-        raise SkeletonError(f"not a CSV file ({exc})", file=path) from None
-    if not rows:
-        raise SkeletonError("no data rows after the header", file=path, line=header_line)
-    track = build_track(path, rows, times, default_rate_hz=default_rate_hz, frame_field="frame",
-                        ignored_joints=tuple(sorted(unknown)))
-    missing = [j for j in USED_JOINTS if all(j not in r for r in rows.values())]
-    if missing:
-        raise _missing_joints_error(path, missing, unknown)
-    return track
-
-
 def read_skeleton(
     path: str | Path, *, format: str = "auto", body_id: int | str | None = None,
     default_rate_hz: float = FRAME_RATE_HZ,
@@ -291,7 +156,7 @@ def ingest_skeleton(
     Parameters
     ----------
     path
-        The skeleton file: a CSV (module docstring), an Azure Kinect JSON (:mod:`.kinect`)
+        The skeleton file: a CSV (:mod:`.skeleton_csv`), an Azure Kinect JSON (:mod:`.kinect`)
         or a ROS 2 bag of ROS4HRI body tracking (:mod:`.ros4hri`).
     mirror
         False (default): the robot uses the demonstrator's arm on the same side;

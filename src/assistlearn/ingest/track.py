@@ -1,17 +1,18 @@
 """A skeleton track in memory, assembled from the per-frame joint positions a file reader collected.
 
-The readers (:func:`.skeleton.read_skeleton_csv`, :func:`.kinect.read_azure_kinect_json`,
-:func:`.ros4hri.read_ros4hri_bag`) parse their formats and hand the same three
-things to :func:`build_track`: the positions of the arm joints per frame number,
-the times given per frame, and where in the file each time came from, so that an
-error names the place. The readers of multi-person formats pick the person with
-:func:`choose_body`, one rule for all of them.
+The readers (:func:`.skeleton_csv.read_skeleton_csv`, :func:`.kinect.read_azure_kinect_json`,
+:func:`.ros4hri.read_ros4hri_bag`) parse their formats and hand the same two things
+to :func:`build_track`: the joint positions as columns (:class:`Samples`: frame, joint,
+position, one row per position read, so that a long CSV is never a dictionary per frame)
+and the times given per frame with where in the file each came from (:class:`FrameTimes`),
+so that an error names the place. The readers of multi-person formats pick the person
+with :func:`choose_body`, one rule for all of them.
 """
 
 from __future__ import annotations
 
 import math
-from collections.abc import Callable, Hashable, Mapping
+from collections.abc import Callable, Hashable, Iterable, Mapping
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -22,7 +23,8 @@ from ..demonstrations.record import validate_rate
 from ..errors import SkeletonError, UsageError
 from .retarget import ARM_SKELETON_JOINTS
 
-__all__ = ["KNOWN_UNUSED_JOINTS", "MAX_FRAMES", "USED_JOINTS", "SkeletonTrack", "Where", "build_track", "choose_body"]
+__all__ = ["KNOWN_UNUSED_JOINTS", "MAX_FRAMES", "USED_JOINTS", "FrameTimes", "Samples", "SkeletonTrack", "Where",
+           "build_track", "choose_body"]
 
 USED_JOINTS = ARM_SKELETON_JOINTS
 """Joints read from the file (each must appear at least once), OpenNI/NiTE names."""
@@ -66,10 +68,55 @@ MAX_DISTANCE_M = 100.0
 """No body tracker sees a joint farther than this (meters): a larger coordinate is a unit or file error."""
 
 
+@dataclass(frozen=True)
+class Samples:
+    """The joint positions a reader found, one row per position, in the file's order."""
+
+    frames: np.ndarray
+    """``(m,)`` frame numbers; every frame the file has is among them, at least once."""
+    joints: np.ndarray
+    """``(m,)`` the joint: its index in :data:`USED_JOINTS`, or -1 for one not used (whose row still
+    tells that its frame is in the file)."""
+    xyz: np.ndarray
+    """``(m, 3)`` meters in the sensor frame, NaN where not tracked."""
+
+    @classmethod
+    def of_frames(cls, numbers: Iterable[int], positions: Mapping[int, np.ndarray]) -> Samples:
+        """Whole frames: ``positions[n]``, ``(6, 3)`` in :data:`USED_JOINTS` order, for each of ``numbers``
+        that has one; a frame of ``numbers`` without is in the file with no joint."""
+        numbers = list(numbers)
+        counts = [len(USED_JOINTS) if n in positions else 1 for n in numbers]
+        none = np.full((1, 3), np.nan)
+        xyz = [np.asarray(positions[n], dtype=np.float64) if n in positions else none for n in numbers]
+        joints = [np.arange(len(USED_JOINTS)) if n in positions else [-1] for n in numbers]
+        return cls(np.repeat(np.array(numbers, dtype=np.int64), counts),
+                   np.concatenate(joints).astype(np.int8) if numbers else np.empty(0, np.int8),
+                   np.concatenate(xyz) if numbers else np.empty((0, 3)))
+
+
+@dataclass(frozen=True)
+class FrameTimes:
+    """The times a file gives its frames: at most one per frame number."""
+
+    frames: np.ndarray
+    """``(k,)`` distinct frame numbers, in any order."""
+    seconds: np.ndarray
+    """``(k,)`` the time of each."""
+    where: Callable[[int], Where]
+    """Where the ``i``-th time is in the file."""
+
+    @classmethod
+    def of(cls, times: Mapping[int, tuple[float, Where]]) -> FrameTimes:
+        """From ``{frame number: (seconds, where)}``."""
+        places = [w for _, w in times.values()]
+        return cls(np.array(list(times), dtype=np.int64), np.array([t for t, _ in times.values()], dtype=np.float64),
+                   places.__getitem__)
+
+
 def build_track(
     path: Path,
-    rows: Mapping[int, Mapping[str, np.ndarray]],
-    times: Mapping[int, tuple[float, Where]],
+    samples: Samples,
+    times: FrameTimes,
     *,
     default_rate_hz: float,
     frame_field: str,
@@ -82,11 +129,11 @@ def build_track(
     ----------
     path
         The file, for the track's ``source`` and for errors.
-    rows
-        ``{frame number: {joint: (3,) meters}}``, every frame the file has (with
-        no joints if none was tracked); joints not in :data:`USED_JOINTS` are ignored.
+    samples
+        The positions the file gives (at most one per frame and used joint), and every
+        frame it has (with no joint if none was tracked).
     times
-        ``{frame number: (seconds, where)}`` for the frames the file gives a time.
+        The times the file gives its frames.
     default_rate_hz
         The frame rate if fewer than two frames have a time.
     frame_field
@@ -96,43 +143,49 @@ def build_track(
     ------
     SkeletonError
         If the frame numbers span more than :data:`MAX_FRAMES`, a position is farther than
-        :data:`MAX_DISTANCE_M` from the sensor, the times do not increase with the
-        frame number (naming the place of the later one), or they give a frame rate
-        no skeleton tracker has (field ``rate_hz``:
+        :data:`MAX_DISTANCE_M` from the sensor (the first in the order the frames first appear,
+        then the file's), the times do not increase with the frame number (naming the place of
+        the later one), or they give a frame rate no skeleton tracker has (field ``rate_hz``:
         :func:`~assistlearn.demonstrations.record.validate_rate`).
     """
-    first, last = min(rows), max(rows)
-    for frame, joints in rows.items():
-        for joint, xyz in joints.items():
-            if np.nanmax(np.abs(xyz), initial=0.0) > MAX_DISTANCE_M:
-                raise SkeletonError(f"joint {joint!r} at frame {frame} is more than {MAX_DISTANCE_M:g} m from the sensor",
-                                    file=path, field=frame_field)
+    frame_of, joint_of = samples.frames, samples.joints
+    first, last = int(frame_of.min()), int(frame_of.max())
+    with np.errstate(invalid="ignore"):
+        far = np.flatnonzero((np.abs(samples.xyz) > MAX_DISTANCE_M).any(axis=1) & (joint_of >= 0))
+    if len(far):
+        _, first_row, frame_index = np.unique(frame_of, return_index=True, return_inverse=True)
+        row = far[np.lexsort((far, first_row[frame_index[far]]))[0]]
+        raise SkeletonError(f"joint {USED_JOINTS[joint_of[row]]!r} at frame {frame_of[row]} is more than "
+                            f"{MAX_DISTANCE_M:g} m from the sensor", file=path, field=frame_field)
     if last - first + 1 > MAX_FRAMES:
         raise SkeletonError(
             f"frame numbers run from {first} to {last}, more than {MAX_FRAMES} frames", file=path, field=frame_field
         )
     frames = np.arange(first, last + 1)
-    known = sorted(times)
-    for a, b in zip(known, known[1:]):
-        if times[b][0] <= times[a][0]:
-            raise SkeletonError(
-                f"{times[b][0]} is not after {times[a][0]} of frame {a} ({_place(times[a][1])})",
-                file=path,
-                **times[b][1],
-            )
+    order = np.argsort(times.frames, kind="stable")
+    known, seconds = times.frames[order], times.seconds[order]
+    back = np.flatnonzero(seconds[1:] <= seconds[:-1])
+    if len(back):
+        a, b = back[0], back[0] + 1
+        raise SkeletonError(
+            f"{float(seconds[b])} is not after {float(seconds[a])} of frame {int(known[a])} "
+            f"({_place(times.where(int(order[a])))})",
+            file=path,
+            **times.where(int(order[b])),
+        )
 
     def rate_fail(message: str, field: str) -> SkeletonError:
-        spans = f"the times ({_place(times[known[0]][1])} to {_place(times[known[-1]][1])})" if len(known) > 1 \
-            else f"the default rate ({plural(len(frames), 'frame')})"
+        spans = (f"the times ({_place(times.where(int(order[0])))} to {_place(times.where(int(order[-1])))})"
+                 if len(known) > 1 else f"the default rate ({plural(len(frames), 'frame')})")
         return SkeletonError(f"{spans}: {message}", file=path, field=field)
 
-    rate, track_times, from_time = _frame_times(frames, {f: t for f, (t, _) in times.items()}, default_rate_hz,
+    rate, track_times, from_time = _frame_times(frames, known, seconds, default_rate_hz,
                                                 lambda rate: validate_rate(rate, len(frames), rate_fail))
-    positions = {j: np.full((len(frames), 3), np.nan) for j in USED_JOINTS}
-    for frame, joints in rows.items():
-        for joint, xyz in joints.items():
-            if joint in positions:
-                positions[joint][frame - first] = xyz
+    positions = {}
+    for k, joint in enumerate(USED_JOINTS):
+        rows = joint_of == k
+        positions[joint] = np.full((len(frames), 3), np.nan)
+        positions[joint][frame_of[rows] - first] = samples.xyz[rows]
     return SkeletonTrack(str(path), frames, track_times, rate, from_time, positions, ignored_joints, warnings)
 
 
@@ -198,17 +251,16 @@ def choose_body(
 
 
 def _frame_times(
-    frames: np.ndarray, times: Mapping[int, float], default_rate_hz: float, check: Callable[[float], float]
+    frames: np.ndarray, known: np.ndarray, seconds: np.ndarray, default_rate_hz: float, check: Callable[[float], float]
 ) -> tuple[float, np.ndarray, bool]:
     """Frame rate (from the least-squares time per frame, or the default; passed through ``check``,
-    which raises for one no skeleton tracker has) and per-frame times."""
-    known = sorted(times)
+    which raises for one no skeleton tracker has) and per-frame times, from the ``seconds`` of the
+    frames ``known`` (increasing)."""
     if len(known) < 2:
-        t0, f0 = (times[known[0]], known[0]) if known else (0.0, int(frames[0]))
+        t0, f0 = (float(seconds[0]), int(known[0])) if len(known) else (0.0, int(frames[0]))
         rate = check(default_rate_hz)
         return rate, t0 + (frames - f0) / rate, False
-    kf = np.array(known)
-    kt = np.array([times[f] for f in known])
+    kf, kt = known, seconds
     # The least-squares slope averages out timestamp jitter and rounding; rounded to
     # a thousandth of a hertz so that times printed to a few digits give 30.0.
     rate = round(check(float(1.0 / np.polyfit(kf - kf[0], kt - kt[0], 1)[0])), 3)
