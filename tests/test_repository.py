@@ -7,6 +7,7 @@ left untouched, a path without a URL) runs on SQLite alone.
 
 from __future__ import annotations
 
+import tracemalloc
 from pathlib import Path
 
 import numpy as np
@@ -21,6 +22,7 @@ from assistlearn.demonstrations.record import JOINT_NAMES, Demonstration, Uttera
 from assistlearn.errors import DemonstrationError, RepositoryError
 from assistlearn.repository import Repository
 from assistlearn.repository.models import Base
+from assistlearn.repository.store import FRAMES_PER_INSERT
 from assistlearn.states import ActivityState, FunctioningState, MovementLabel, SpeechLabel
 from names_support import name_characters
 
@@ -132,6 +134,26 @@ def test_export_keeps_import_order_across_batches(repo):
     repo.import_demonstrations([make_demo("a")])
     assert [d.id for d in repo.export()] == ["z", "m", "a"]
     assert [(b.source, b.count) for b in repo.imports()] == [(None, 2), (None, 1)]
+
+
+def test_a_long_track_is_stored_a_chunk_of_frames_at_a_time(repo):
+    """Its frames as rows of Python objects are about 20 times its angles' bytes: made and sent a chunk at
+    a time, an import's memory grows with the track by a few copies of the angles only."""
+    n = 10 * FRAMES_PER_INSERT
+
+    def peak(frames: int) -> int:
+        demo = make_demo(f"long{frames}", joints=np.random.default_rng(frames).uniform(-1.5, 1.5, (frames, 6)))
+        tracemalloc.start()
+        try:
+            repo.import_demonstrations([demo])
+            return tracemalloc.get_traced_memory()[1]
+        finally:
+            tracemalloc.stop()
+            assert same_records([repo.get(demo.id)], [demo])  # every chunk, in order
+
+    peak(FRAMES_PER_INSERT + 1)  # the first import also sets up what every later one reuses
+    grown = peak(2 * n) - peak(n)
+    assert grown < 4 * n * 6 * 8, f"{n} more frames took {grown / (n * 48):.1f} x their angles' bytes more"
 
 
 def test_file_path_and_sqlite_url_open_the_same_repository(tmp_path):

@@ -8,12 +8,13 @@ changes nothing.
 from __future__ import annotations
 
 import json
-from collections.abc import Iterable, Mapping
+from collections.abc import Iterable, Iterator, Mapping
 from contextlib import AbstractContextManager
 from datetime import datetime, timezone
 from pathlib import Path
 from typing import Any
 
+import numpy as np
 from sqlalchemy import Engine, bindparam, func, insert, select, update
 from sqlalchemy.orm import Session
 
@@ -36,6 +37,18 @@ def no_such_demonstration(location: str, id: str) -> RepositoryError:
     """The error for an id the repository does not hold, and where the ids are."""
     return RepositoryError("no such demonstration in the repository (`assistlearn repo list` shows the ids)",
                            file=location, record=id)
+
+
+FRAMES_PER_INSERT = 2_000
+"""Joint frames sent to the database in one ``executemany``: about 2.5 MB of rows at a time."""
+
+
+def _frame_rows(pks: list[int], tracks: list[np.ndarray]) -> Iterator[dict[str, Any]]:
+    """The ``joint_frames`` rows of a batch, in order, made a chunk at a time."""
+    for pk, joints in zip(pks, tracks):
+        for start in range(0, len(joints), FRAMES_PER_INSERT):
+            for f, angles in enumerate(joints[start:start + FRAMES_PER_INSERT].tolist(), start):
+                yield {"demonstration_pk": pk, "frame": f, **dict(zip(JOINT_NAMES, angles))}
 
 
 class Repository:
@@ -123,13 +136,10 @@ class Repository:
             utterances = [{**u, "demonstration_pk": pk} for pk, (_, us, _) in zip(pks, checked) for u in us]
             if utterances:
                 s.execute(insert(UtteranceRow.__table__), utterances)
-            # Core executemany of plain dicts: tens of thousands of frames in a fraction of a second.
-            frames = [
-                {"demonstration_pk": pk, "frame": f, **dict(zip(JOINT_NAMES, angles))}
-                for pk, (_, _, joints) in zip(pks, checked)
-                for f, angles in enumerate(joints.tolist())
-            ]
-            s.execute(insert(JointFrame.__table__), frames)
+            # Core executemany of plain dicts: tens of thousands of frames in a fraction of a second,
+            # a chunk at a time (a frame as a dict of Python floats is over a hundred times its 48 bytes).
+            for frames in chunked(_frame_rows(pks, [joints for _, _, joints in checked]), FRAMES_PER_INSERT):
+                s.execute(insert(JointFrame.__table__), frames)
         return len(checked)
 
     def held(self, ids: Iterable[str]) -> list[str]:
