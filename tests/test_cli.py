@@ -294,7 +294,8 @@ def test_repo_import_labels_the_usable_demonstrations(demos_file, imported) -> N
 
 
 
-def test_demos_check_warns_of_a_joint_beyond_casper_s_limits_and_keeps_one_at_them(demos_file, tmp_path) -> None:
+def test_demos_check_and_repo_import_warn_of_a_joint_beyond_casper_s_limits_and_keep_one_at_them(
+        demos_file, tmp_path) -> None:
     def edit(record) -> None:
         record["joints"][4][3] = 3.5  # right shoulder past straight up (pi): the robot clips it
         record["joints"][6][3] = 3.6
@@ -310,5 +311,9 @@ def test_demos_check_warns_of_a_joint_beyond_casper_s_limits_and_keeps_one_at_th
         assert "field 'joints.4.right_shoulder': frame 4: 3.5 rad is beyond Casper's limits [0, 3.142] " \
                "(and 1 more frame); the robot clips it" in lines[0]
         assert "1 joint beyond Casper's limits" in " ".join(result.stdout.split())
+    imported = run("repo", "import", beyond, "--db", tmp_path / "x.db")  # the same line: the import stores it as it is
+    assert_ok(imported)
+    assert imported.stderr.strip().splitlines() == lines and "imported" in imported.stdout
     assert_ok(clean := run("demos", "check", demos_file))
     assert "warning" not in clean.stderr
+    assert "warning" not in run("repo", "import", demos_file, "--db", tmp_path / "clean.db").stderr

@@ -13,6 +13,11 @@ from ._common import console, db_option, demos_app, err, ingest_app, number_opti
 from ._tables import demonstration_tables, format_option, print_tables, say
 
 
+def _warn(message: object) -> None:
+    """One ``warning:`` line on stderr, never wrapped (the file and field it names stay whole)."""
+    err.print(f"warning: {message}", highlight=False, soft_wrap=True)
+
+
 @demos_app.command("simulate")
 @user_errors
 def demos_simulate(
@@ -45,7 +50,7 @@ def demos_check(
 
     demos, errors, warnings = check_jsonl(file, activity=load_activity(activity), every=every)
     for warning in warnings:
-        err.print(f"warning: {warning}", highlight=False, soft_wrap=True)
+        _warn(warning)
     for error in errors:
         err.print(f"error: {error}", highlight=False, soft_wrap=True)
     if errors:
@@ -76,14 +81,17 @@ def repo_import(
     activity: str = typer.Option("tea-making", help="Bundled activity name or activity YAML file."),
     label: bool = typer.Option(True, help="Label speech and movement before importing."),
 ) -> None:
-    """Import demonstrations in one transaction: a bad record rejects the whole file."""
+    """Import demonstrations in one transaction: a bad record rejects the whole file (a joint beyond
+    Casper's limits is a warning, as in `demos check`: the robot clips it)."""
     from ..activities import load_activity
-    from ..demonstrations.jsonl import read_jsonl
+    from ..demonstrations.jsonl import check_jsonl
     from ..labeling import PROVISIONAL, cut_points_kept, import_labeled
     from ..repository import Repository
 
     act = load_activity(activity)
-    demos = read_jsonl(file, activity=act)
+    demos, _, warnings = check_jsonl(file, activity=act, every=False)  # the first bad record raises
+    for warning in warnings:
+        _warn(warning)
     _refused_before_made(db, demos, str(file), act, label)
     with Repository(db) as repo:
         if label and demos:
@@ -292,8 +300,7 @@ def ingest_session_cmd(
             said = transcripts_by_label(repo.demonstrations(activity=act.name))
     except RepositoryError:  # none yet (or unreadable: said below, before anything is written)
         said = None
-    demos = read_sessions(folder, act, make_recognizer(recognizer, act, transcripts=said),
-                          warn=lambda message: err.print(f"warning: {message}", highlight=False, soft_wrap=True))
+    demos = read_sessions(folder, act, make_recognizer(recognizer, act, transcripts=said), warn=_warn)
     _refused_before_made(db, demos, str(folder), act)
     with Repository(db) as repo:
         labeled, _ = import_labeled(repo, demos, activity=act, source=str(folder))
