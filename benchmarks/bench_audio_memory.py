@@ -25,7 +25,6 @@ Run ``python benchmarks/bench_audio_memory.py --help`` for the options.
 from __future__ import annotations
 
 import argparse
-import json
 import shutil
 import subprocess
 import sys
@@ -33,6 +32,7 @@ import tempfile
 from pathlib import Path
 
 import numpy as np
+from memory_table import check_ratio, measure, print_table
 
 SENTENCES = ("Now fill the kettle with water.", "Maybe you could put the tea bag in the cup.",
              "Pour the water into the cup, please.")
@@ -116,11 +116,6 @@ print(json.dumps({"peak": peak, "rss": grown, **extra}))
 """
 
 
-def measure(path: Path, what: str) -> dict:
-    done = subprocess.run([sys.executable, "-c", MEASURE, str(path), what], check=True, capture_output=True, text=True)
-    return json.loads(done.stdout)
-
-
 def main(argv=None) -> int:
     args = parse_args(argv)
     with tempfile.TemporaryDirectory(prefix="bench-audio-") as tmp:
@@ -129,19 +124,10 @@ def main(argv=None) -> int:
         size = path.stat().st_size
         print(f"{path.name}: {args.minutes:g} min, {args.rate} Hz, {args.channels} channels, {args.bits}-bit: "
               f"{size / 2**20:.1f} MB")
-        found = {what: measure(path, what) for what in ("baseline", "read_audio", "ingest_audio")}
-        base = found["baseline"]
-        print(f"{'measured':<14} {'traced MB':>9} {'x file':>7} {'x baseline':>10} {'RSS MB':>8} {'x file':>7} "
-              f"{'x baseline':>10}")
-        for what, got in found.items():
-            print(f"{what:<14} {got['peak'] / 2**20:9.1f} {got['peak'] / size:7.2f} {got['peak'] / base['peak']:10.2f} "
-                  f"{got['rss'] / 2**20:8.1f} {got['rss'] / size:7.2f} {got['rss'] / max(base['rss'], 1):10.2f}")
+        found = {what: measure(MEASURE, str(path), what) for what in ("baseline", "read_audio", "ingest_audio")}
+        print_table(found, size)
         print(f"ingest_audio: {len(found['ingest_audio']['utterances'])} utterances")
-        ratio = found["ingest_audio"]["peak"] / size
-    if args.max_ratio is not None and ratio > args.max_ratio:
-        print(f"ingest_audio's peak is {ratio:.2f} x the file's size, more than --max-ratio {args.max_ratio:g}")
-        return 1
-    return 0
+    return check_ratio("ingest_audio", found["ingest_audio"]["peak"] / size, args.max_ratio)
 
 
 if __name__ == "__main__":
