@@ -46,8 +46,8 @@ _JOINT_INDEX = {joint: k for k, joint in enumerate(USED_JOINTS)}
 _TIME_TOLERANCE = 1e-6
 """Seconds two times given for one frame may differ by."""
 _MAX_FRAME_NUMBER = 2**63 - 1
-"""Frame numbers are held as 64-bit integers (those beyond span more than ``MAX_FRAMES`` anyway, or are one frame
-numbered absurdly)."""
+"""Frame numbers are held as 64-bit integers: one beyond is refused (beside any other frame, its span
+would be more than :data:`~.track.MAX_FRAMES` anyway)."""
 
 
 class _BadField(Exception):
@@ -142,11 +142,12 @@ def _missing_joints_error(path: Path, missing: list[str], unknown: set[str]) -> 
     return SkeletonError(message, file=path, field="joint")
 
 
-def _read_rows(path: Path, reader, rows: _Rows, at: dict[str, int], width: int, names: list[str]) -> set[str]:
-    """Read every data row into ``rows``; return the joint names not used. A row's own problem is
-    told after any earlier one between rows (:func:`_cross_row_error`), which the caller checks
-    once all are read."""
+def _read_rows(path: Path, reader, rows: _Rows, names: list[str], at: dict[str, int]) -> set[str]:
+    """Read every data row into ``rows`` (``names``: the header's; ``at``: the columns' places); return
+    the joint names not used. A row's own problem is told after any earlier one between rows
+    (:func:`_cross_row_error`), which the caller checks once all are read."""
     unknown: set[str] = set()
+    width = len(names)
     i_frame, i_joint, i_x, i_y, i_z = (at[c] for c in COLUMNS)
     i_time = at.get("time")
     line = 0
@@ -229,7 +230,7 @@ def read_skeleton_csv(path: str | Path, *, default_rate_hz: float = FRAME_RATE_H
                                     file=path, line=header_line, field=col)
         at = {col: names.index(col) for col in (*COLUMNS, "time") if col in names}
         rows = _Rows(with_time="time" in at)
-        unknown = _read_rows(path, reader, rows, at, len(names), names)
+        unknown = _read_rows(path, reader, rows, names, at)
     del data
     if not len(rows.line):
         raise SkeletonError("no data rows after the header", file=path, line=header_line)
