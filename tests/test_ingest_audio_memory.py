@@ -9,8 +9,6 @@ ten-minute recording.
 
 from __future__ import annotations
 
-import tracemalloc
-
 import numpy as np
 import pytest
 
@@ -18,6 +16,7 @@ from assistlearn.ingest import audio as audio_module
 from assistlearn.ingest import recognize, segment
 from assistlearn.ingest.audio import Audio, ingest_audio, read_audio, read_wav
 from audio_support import LEX, TEA, silence, synthesize, write_wav
+from memory_support import traced_peak
 
 
 def _whole_read_wav(path, bits: int, channels: int, float_: bool = False) -> np.ndarray:
@@ -84,11 +83,6 @@ def test_reading_a_long_wav_needs_about_three_times_its_size(tmp_path) -> None:
     x = np.tile(0.3 * np.sin(np.arange(rate) * 2 * np.pi * 440 / rate), 30)  # 30 s, 44.1 kHz stereo: 5 MB
     path = write_wav(tmp_path / "long.wav", np.stack([x, x], axis=1), rate, 16)
     size = path.stat().st_size
-    tracemalloc.start()
-    try:
-        audio = read_audio(path)
-        peak = tracemalloc.get_traced_memory()[1]
-    finally:
-        tracemalloc.stop()
+    audio, peak = traced_peak(lambda: read_audio(path))
     assert len(audio.samples) == 30 * 16000
     assert peak < 3.5 * size, f"read_audio's peak was {peak / size:.1f} x the file's size"

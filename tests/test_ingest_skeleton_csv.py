@@ -5,10 +5,10 @@ from __future__ import annotations
 
 import json
 import re
-import tracemalloc
 
 import numpy as np
 import pytest
+from memory_support import traced_peak
 from skeleton_support import FORWARD, GOOD, PI, pose, raising, stack, write_csv
 
 from assistlearn.demonstrations.record import JOINT_NAMES
@@ -149,11 +149,6 @@ def test_reading_a_long_csv_needs_under_three_times_its_size(tmp_path):
             lines.append(f"{f},{joint},{x:.6f},{y:.6f},{z:.6f},{f / 30:.4f}")
     path.write_text("\n".join(lines) + "\n")
     size = path.stat().st_size
-    tracemalloc.start()
-    try:
-        track = read_skeleton_csv(path)
-        peak = tracemalloc.get_traced_memory()[1]
-    finally:
-        tracemalloc.stop()
+    track, peak = traced_peak(lambda: read_skeleton_csv(path))
     assert len(track.frames) == 3000 and track.rate_hz == 30.0
     assert peak < 3 * size, f"read_skeleton_csv's peak was {peak / size:.1f} x the file's size"

@@ -7,7 +7,6 @@ left untouched, a path without a URL) runs on SQLite alone.
 
 from __future__ import annotations
 
-import tracemalloc
 from pathlib import Path
 
 import numpy as np
@@ -15,6 +14,7 @@ import pytest
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 from hypothesis.extra.numpy import arrays
+from memory_support import traced_peak
 from repository_support import make_demo, same_records, sql
 from sqlalchemy import create_engine, delete, event, inspect, text
 
@@ -143,13 +143,9 @@ def test_a_long_track_is_stored_a_chunk_of_frames_at_a_time(repo):
 
     def peak(frames: int) -> int:
         demo = make_demo(f"long{frames}", joints=np.random.default_rng(frames).uniform(-1.5, 1.5, (frames, 6)))
-        tracemalloc.start()
-        try:
-            repo.import_demonstrations([demo])
-            return tracemalloc.get_traced_memory()[1]
-        finally:
-            tracemalloc.stop()
-            assert same_records([repo.get(demo.id)], [demo])  # every chunk, in order
+        _, peak = traced_peak(lambda: repo.import_demonstrations([demo]))
+        assert same_records([repo.get(demo.id)], [demo])  # every chunk, in order
+        return peak
 
     peak(FRAMES_PER_INSERT + 1)  # the first import also sets up what every later one reuses
     grown = peak(2 * n) - peak(n)
