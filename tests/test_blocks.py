@@ -201,3 +201,53 @@ def test_the_merged_run_test_is_the_run_test_of_the_merged_partition():
         i, j = sorted(rng.choice(4, 2, replace=False))
         merged = np.where(group == j, i, group)
         assert blocks._runs(group, i, j, seen) == _runs(merged) == blocks.in_runs(merged)
+
+
+def test_a_failure_splits_the_blocks_before_the_activity_ends(tea):
+    # A new user's first activity: the label that helped at the first steps fails at a later one.
+    # The blocks are learned again at that failure (blocks.due), not only when the activity ends,
+    # so the rest of this activity already tells the two stages apart.
+    spec = CandidateSpec.from_proposer(tea, GroundTruthProposer())
+    agent = PooledLearner(spec, PooledConfig(), seed=0)
+    first_cell = agent.remap.copy()
+
+    def focused(k):
+        return tea.encode(tea.step_ids[k], "focused", "idle")
+
+    def action(s, label):
+        return int(np.argmin(spec.rank_position[s])) * N_LABELS + label
+
+    for k in range(4):
+        agent.update(focused(k), action(focused(k), 7), 0.0, focused(k + 1), False)
+    assert np.array_equal(agent.remap, first_cell)  # helps alike: still one block
+    agent.update(focused(6), action(focused(6), 7), -0.4, focused(6), False)
+    _, blk = agent._layout
+    block_of = lambda k: agent.remap[blk + (k * N_FUNCTIONING) * N_LABELS]  # noqa: E731
+    assert block_of(6) != block_of(0)
+    assert blocks.due(False, True, False) and blocks.due(True, True, True) and not blocks.due(True, True, False)
+    assert not blocks.due(False, False, False)  # a search for the behavior says nothing of the labels
+
+
+def test_a_relearn_that_finds_the_same_blocks_leaves_the_level_as_it_is():
+    # Between relearns every outcome counts in the blocks level as in every other, and its change
+    # tests run; relearning the same partitions must not restart them (nor refill a cell a change
+    # forgot from members that still remember).
+    step_block, fnc_block = [0] * 6 + [1] * 6, [0, 1, 1, 0, 1]
+    K = len(step_block)
+    config = PooledConfig()
+    cells = level_cells(config, K, 1)
+    sf, blk = block_layout(config, cells)
+    C = int(cells.max()) + 1
+    succ, fail, cusum = np.zeros(C), np.zeros(C), np.zeros((C, 3))
+    s, f = _product_counts(K, step_block, fnc_block)
+    succ[sf: sf + s.size], fail[sf: sf + f.size] = s.ravel(), f.ravel()
+    remap = blocks.initial_remap(C, blk, K * N_FUNCTIONING)
+    blocks.relearn(remap, succ, fail, cusum, sf, blk, K)
+    learned = remap.copy()
+    cusum[blk: blk + 4 * N_LABELS] = 1.5  # the block cells' tests under way
+    succ[blk: blk + N_LABELS] = 0.0  # a change forgot the first block
+    before = (succ.copy(), fail.copy(), cusum.copy())
+    blocks.relearn(remap, succ, fail, cusum, sf, blk, K)
+    assert np.array_equal(remap, learned)
+    for now, then in zip((succ, fail, cusum), before):
+        assert np.array_equal(now, then)

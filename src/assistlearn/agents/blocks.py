@@ -26,8 +26,9 @@ functioning states, and it is the person's own. The ``blocks`` level learns it.
   state (say, memory lapse at the last step, never met) borrows from the states of
   its step's block in its functioning state's block, which may be common. The
   level's counts are the sums of its members' ``step_functioning`` counts,
-  recomputed when the partitions are (:func:`relearn`, at the end of each
-  activity); between, each outcome counts in it as in every level.
+  recomputed when the partitions change (:func:`relearn`, after each failure and
+  at the end of each activity: :func:`due`); between, each outcome counts in it as
+  in every level, and its change tests run on.
 
 The level is addressed through ``remap``: every cell of every level is
 ``remap[cells[level, s, a]]``; the identity, except that the ``blocks`` level's
@@ -310,6 +311,18 @@ def _refine(succ, fail, group, penalty, seen):
             break
 
 
+@njit(cache=True)
+def due(helped, proposed, terminated):
+    """Whether to learn the partitions again after a try: after each failure of a proposed behavior,
+    and at the end of an activity.
+
+    A failure is the evidence that splits a block (the label that helps a neighbour fails here);
+    learned only at an activity's end, the blocks would be of no use in a new user's first
+    activity, where a third of a mixed user's excess lapses were (docs/personalization.md).
+    """
+    return terminated or (proposed and not helped)
+
+
 def initial_remap(n_cells: int, blocks_offset: int, n_pairs: int) -> np.ndarray:
     """The identity over ``n_cells``, with every (step, functioning) pair of the ``blocks`` level in block 0."""
     remap = np.arange(n_cells, dtype=np.int64)
@@ -317,6 +330,17 @@ def initial_remap(n_cells: int, blocks_offset: int, n_pairs: int) -> np.ndarray:
         first = blocks_offset + np.arange(n_pairs * _L)
         remap[first] = blocks_offset + first % _L
     return remap
+
+
+@njit(cache=True)
+def _same_blocks(remap, blocks_offset, step_block, fnc_block):
+    # Whether the blocks level already points at these partitions' blocks.
+    for k in range(step_block.shape[0]):
+        for f in range(_F):
+            first = blocks_offset + (k * _F + f) * _L
+            if remap[first] != blocks_offset + (step_block[k] * _F + fnc_block[f]) * _L:
+                return False
+    return True
 
 
 @njit(cache=True)
@@ -339,6 +363,8 @@ def relearn(remap, succ, fail, cusum, sf_offset, blocks_offset, n_steps):
                 by_fnc_f[f, k * _L + lab] = fail[c]
     step_block = cluster(by_step_s, by_step_f, True)
     fnc_block = cluster(by_fnc_s, by_fnc_f, False)
+    if _same_blocks(remap, blocks_offset, step_block, fnc_block):
+        return  # the level's cells, and their change tests, go on as they are
     end = blocks_offset + K * _F * _L
     succ[blocks_offset:end] = 0.0
     fail[blocks_offset:end] = 0.0
