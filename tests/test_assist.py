@@ -164,6 +164,38 @@ def test_cli_assist_prints_each_turn(prepared, tmp_path) -> None:
     assert bad.exit_code == 2 and "nobody" in bad.output
 
 
+def counted(monkeypatch, owner, name: str) -> list[tuple]:
+    """The arguments of every call of ``owner.name`` from now on, which still runs as it is."""
+    real, calls = getattr(owner, name), []
+
+    def spy(*args, **kw):
+        calls.append(args)
+        return real(*args, **kw)
+
+    monkeypatch.setattr(owner, name, staticmethod(spy) if isinstance(owner, type) else spy)
+    return calls
+
+
+@pytest.mark.parametrize("tree", ["cart-tea-making.skops", "cart.skops"])  # the file's name now, and before
+def test_cli_assist_opens_the_repository_and_reads_the_tree_once_for_all_its_sessions(prepared, tmp_path, monkeypatch,
+                                                                                       tree) -> None:
+    # The command prepared the folder, and each session prepared it again; and `ready` read a
+    # folder's old cart.skops, which preparing read again: 3 openings and 3 (or 4) readings here.
+    from assistlearn.lfd import CARTPolicy
+    from assistlearn.repository import store
+
+    folder = fresh(prepared, tmp_path / "w")
+    if tree != "cart-tea-making.skops":
+        (folder / "cart-tea-making.skops").rename(folder / tree)
+    loads, opens = counted(monkeypatch, CARTPolicy, "load"), counted(monkeypatch, store, "open_engine")
+    result = CliRunner().invoke(app, ["assist", "--user", "user4", "--out", str(folder), "--max-turns", "2",
+                                      "--sessions", "2"])
+    assert result.exit_code == 0, result.output
+    assert result.output.count("user4: stopped at --max-turns in 2 turns") == 2
+    assert [Path(path) for path, in loads] == [folder / tree]
+    assert [Path(path) for path, in opens] == [folder / "behaviors.db"]
+
+
 def test_cli_a_corrupt_stored_policy_is_one_clear_line(prepared, tmp_path) -> None:
     folder = fresh(prepared, tmp_path / "w")
     runner = CliRunner(env={"ASSISTLEARN_DEBUG": None})

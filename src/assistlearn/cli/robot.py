@@ -127,11 +127,13 @@ def assist(
     act = load_activity(activity)
     profile = load_profile(user)
     workspace = Workspace(out, act, learner_config(learner), db=db, robot_id=robot_id)
-    with workspace.session_lock(profile.name):  # a second session of this user now is refused (without --robot-id)
+    # A second session of this user now is refused (without --robot-id); the repository and the CART,
+    # prepared once, serve every session.
+    with workspace.session_lock(profile.name), workspace:
         if not workspace.ready:  # said before the first question: the first session waits for it
             what = "the behavior repository and the CART" if db is None else "the CART of the --db repository"
             console.print(f"building {what} in {workspace.folder} (the first session only) ...", highlight=False)
-        workspace.prepare(seed)[0].close()  # a repository or CART that cannot serve is told before any log or robot
+        workspace.prepare(seed)  # a repository or CART that cannot serve is told before any log or robot
         for done in range(sessions):
             # A new name, created exclusively: never an earlier session's (a name from a file is never a path).
             log = create_unique(out / "sessions", file_stem(profile.name), LOG_SUFFIX, "")

@@ -355,6 +355,11 @@ class Repository:
             self._engine.dispose()
             self._engine = None
 
+    @property
+    def closed(self) -> bool:
+        """Whether :meth:`close` has been called."""
+        return self._engine is None
+
     def __enter__(self) -> Repository:
         return self
 

@@ -255,6 +255,8 @@ def run_session(
     ``"interrupted": true`` before the exception goes on; Ctrl-C once the session has started
     raises :class:`SessionInterrupted` with the session's record. A Ctrl-C while a turn is being
     stored is held back until the turn is in the repository, in the log and told ``on_turn``.
+    A ``workspace`` its caller prepared (:meth:`~.workspace.Workspace.prepare`) serves the session
+    and stays open; one that was not is prepared for the session and closed at its end.
     """
     with workspace.session_lock(user_name):
         return _run_session(workspace, user_name, user, robot, seed=seed, max_turns=max_turns, log=log, on_turn=on_turn,
@@ -265,6 +267,7 @@ def _run_session(workspace: Workspace, user_name: str, user: User, robot: Robot,
                  log: Path | None, on_turn: Callable[[dict], None] | None,
                  on_choice: Callable[[Choice], None] | None, on_response: Callable[[dict], None] | None,
                  on_start: Callable[[dict], None] | None) -> dict:
+    opened = not workspace.prepared  # a workspace its caller prepared stays open for its next session
     repo, cart = workspace.prepare(seed)
     activity = workspace.activity
     record, written = None, None
@@ -339,7 +342,8 @@ def _run_session(workspace: Workspace, user_name: str, user: User, robot: Robot,
             record["interrupted"] = True
         raise
     finally:
-        repo.close()
+        if opened:
+            workspace.close()
         if record is not None:
             record.setdefault("interrupted", False)
             record.update({"completed": done, "n_turns": len(turns), "total_reward": total, "notes": list(workspace.notes),

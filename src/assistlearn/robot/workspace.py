@@ -5,6 +5,10 @@ The folder holds ``behaviors.db`` and ``cart-<activity>.skops``; on first use of
 folder, or of an activity its repository has no demonstration of, the simulated study
 of the activity fills the repository, and the CART is trained on it. A ``--db``
 repository of the user's is only filled when it is empty.
+
+A workspace is prepared once: :meth:`Workspace.prepare` opens the repository and loads the
+tree, and gives the same open ones again until :meth:`Workspace.close` (``assist --sessions 5``
+opens and loads them once, not six times); a tree file is read once however often it is asked for.
 """
 
 from __future__ import annotations
@@ -47,6 +51,10 @@ class Workspace:
     the policy, :func:`~assistlearn.repository.turns.record_turn`); without, a second session of a
     user in the same folder is refused."""
 
+    _prepared: tuple[Repository, CARTPolicy] | None = field(default=None, init=False, repr=False)
+    _loaded: dict[Path, tuple[tuple[int, int, int], CARTPolicy]] = field(default_factory=dict, init=False, repr=False)
+    """The trees read, by file, with the file's (inode, size, modification time) when it was read."""
+
     def __post_init__(self) -> None:
         if self.robot_id is not None:
             check_name(self.robot_id, "a robot id")
@@ -62,8 +70,31 @@ class Workspace:
             return False
         return self.cart_file.exists() or self._stored_cart()[1] is not None
 
+    @property
+    def prepared(self) -> bool:
+        """Whether :meth:`prepare` has opened the repository (and it is open still)."""
+        return self._prepared is not None and not self._prepared[0].closed
+
     def prepare(self, seed: int = 0) -> tuple[Repository, CARTPolicy]:
-        """Open the repository and the CART, building both on first use (and saying so)."""
+        """Open the repository and the CART, building both on first use (and saying so); once prepared,
+        the same open repository and tree again, until :meth:`close` (or the repository's own close)."""
+        if not self.prepared:
+            self._prepared = self._prepare(seed)
+        return self._prepared
+
+    def close(self) -> None:
+        """Close the repository :meth:`prepare` opened; the next :meth:`prepare` opens it again."""
+        if self._prepared is not None:
+            self._prepared[0].close()
+            self._prepared = None
+
+    def __enter__(self) -> Workspace:
+        return self
+
+    def __exit__(self, *exc: object) -> None:
+        self.close()
+
+    def _prepare(self, seed: int) -> tuple[Repository, CARTPolicy]:
         private_folder(self.folder)  # the repository, residents' policies and session logs
         # One process at a time builds (the others wait, then find it built): a repository
         # replaced under a session that has it open would lose that session's turns.
@@ -128,13 +159,23 @@ class Workspace:
 
     def _stored_cart(self) -> tuple[Path, CARTPolicy | None]:
         """Where this activity's CART is, and the tree if there is one: :attr:`cart_file`, or the
-        ``cart.skops`` of a folder made before if it was learned for this activity (each loaded once)."""
+        ``cart.skops`` of a folder made before if it was learned for this activity."""
         own, legacy = self.cart_file, self.folder / "cart.skops"
         if own.exists():
-            return own, CARTPolicy.load(own)
-        if legacy.exists() and (cart := CARTPolicy.load(legacy)).mismatch(self.activity) is None:
+            return own, self._load_cart(own)
+        if legacy.exists() and (cart := self._load_cart(legacy)).mismatch(self.activity) is None:
             return legacy, cart
         return own, None
+
+    def _load_cart(self, path: Path) -> CARTPolicy:
+        """The tree in ``path``, read once: again only if the file changed since (:attr:`ready` read
+        it, then :meth:`prepare` asks for it; or another process learned it again meanwhile)."""
+        stat = path.stat()
+        signature = (stat.st_ino, stat.st_size, stat.st_mtime_ns)
+        known = self._loaded.get(path)
+        if known is None or known[0] != signature:
+            known = self._loaded[path] = (signature, CARTPolicy.load(path))
+        return known[1]
 
     def session_lock(self, user: str):
         """The lock of ``user``'s sessions of this activity, held for a whole session: a second
