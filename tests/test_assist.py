@@ -196,6 +196,36 @@ def test_cli_assist_opens_the_repository_and_reads_the_tree_once_for_all_its_ses
     assert [Path(path) for path, in opens] == [folder / "behaviors.db"]
 
 
+def test_a_session_too_short_for_the_best_help_says_so_before_its_first_turn(prepared, tmp_path) -> None:
+    # user2 with the best help: 17.4 turns on average, std 2.8. A session of 3 (or 20) turns ran to
+    # --max-turns without a word of it; 30 leave room.
+    folder = fresh(prepared, tmp_path / "w")
+    runner = CliRunner(env={"ASSISTLEARN_DEBUG": None, "COLUMNS": "400"})
+
+    def warned(max_turns: int, *more: str) -> tuple[list[str], dict]:
+        done = runner.invoke(app, ["assist", "--user", "user2", "--out", str(folder), "--max-turns", str(max_turns),
+                                   *more], input="")
+        assert done.exit_code == 0, done.output
+        (log,) = [p for p in (folder / "sessions").glob("*.jsonl") if p not in seen]
+        seen.append(log)
+        return [line for line in done.stderr.splitlines() if line.startswith("warning: ")], read_log(log)
+
+    seen: list[Path] = []
+    (line,), record = warned(3)
+    assert line == ("warning: even with the best help user2 takes 17 turns on average (std 3) to finish 'tea-making', "
+                    "more than --max-turns 3: the session will likely stop before its end")
+    beyond = record["beyond_max_turns"]
+    assert beyond["message"] == line.removeprefix("warning: ") and beyond["max_turns"] == 3
+    assert 17 < beyond["mean"] < 18 and 2 < beyond["std"] < 3
+    (line,), record = warned(20)  # the mean fits, two deviations above it do not
+    assert line.endswith("(std 3) to finish 'tea-making': --max-turns 20 may stop the session before its end")
+    lines, record = warned(30)
+    assert lines == [] and "beyond_max_turns" not in record
+    # A person at the keyboard is never checked (the end of input ends the session at its first question).
+    lines, record = warned(3, "--interactive")
+    assert lines == [] and "beyond_max_turns" not in record and record["ended"] == "end of input"
+
+
 def test_cli_a_corrupt_stored_policy_is_one_clear_line(prepared, tmp_path) -> None:
     folder = fresh(prepared, tmp_path / "w")
     runner = CliRunner(env={"ASSISTLEARN_DEBUG": None})

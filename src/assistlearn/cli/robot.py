@@ -165,9 +165,11 @@ def _assist(workspace, profile, act, robot: str, interactive: bool, seed: int, m
         console.print(hanging(text, console.width, 10), highlight=False, soft_wrap=True)
 
     def start(record: dict) -> None:
-        if "unfinishable" in record:  # the simulated user may never finish with this repository: said, then run
-            err.print(hanging(f"warning: {record['unfinishable']['message']}", console.width, 2), highlight=False,
-                      soft_wrap=True)
+        # The simulated user may never finish with this repository, or not within --max-turns: said, then run.
+        for why in ("unfinishable", "beyond_max_turns"):
+            if why in record:
+                err.print(hanging(f"warning: {record[why]['message']}", console.width, 2), highlight=False,
+                          soft_wrap=True)
         if "phase" in record:  # a drifting user: which of their profile's phases answers this session
             phase = record["phase"]
             console.print(hanging(f"{profile.name}: episode {record['user_episode']} of the user (their earlier sessions "

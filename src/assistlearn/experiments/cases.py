@@ -15,7 +15,6 @@ any learning, the cases whose activity cannot be finished with the labeled behav
 
 from __future__ import annotations
 
-import math
 from collections.abc import Iterable, Iterator, Sequence
 from dataclasses import dataclass, field
 
@@ -27,7 +26,7 @@ from ..agents.candidates import CandidateSpec
 from ..errors import ProfileError, UnfinishableError
 from ..users import Phase, Profile, UserModel, applying_phases, build_phases, phase_at, preference_groups
 from ..users.mdp import TabularMDP, policy_return, table_bytes
-from ..users.optimum import OptimalSolution, bottleneck, solve
+from ..users.optimum import OptimalSolution, bottleneck, said_turns, solve, turns_fit
 
 TABLE_MEMORY = 16 * 300 * 81 * 300 * 8
 """Bytes of dense tables that may be alive at once: 16 phases of tea-making (about 0.9 GB)."""
@@ -183,18 +182,17 @@ def check_fits(case: UserCase, phase: int, solution: OptimalSolution, max_turns:
     it stops an episode there, and the returns of episodes cut short are not comparable with the
     optimum (a learner's would read above it, and converge at once). It names the profile's field
     that makes the slowest step slow (:func:`~assistlearn.users.optimum.bottleneck`)."""
-    mean, std = solution.turns
-    if mean + TURN_SPREAD * std <= max_turns:
+    if turns_fit(solution.turns, max_turns, TURN_SPREAD):
         return
     p = case.phases[phase]
     where = f" from episode {p.from_episode}" if len(case.phases) > 1 else ""
-    turns = "more turns than a float holds" if math.isinf(mean) else f"{mean:,.0f} turns on average (std {std:,.0f})"
     slow = bottleneck(p.model, mask)
     cause = "" if slow.field == "compliance" else f" (step {slow.step!r}: {slow.field} {slow.value:g})"
     raise UnfinishableError(
         f"{case.profile.name} at compliance {case.compliance:g}{where}{cause}: even with the best help an episode "
-        f"takes {turns}, too many for the simulator's limit of {max_turns:,} per episode: their returns would be "
-        "cut short (`assistlearn optimum` gives the optimum)", file=case.profile.source, field=slow.field)
+        f"takes {said_turns(solution.turns)}, too many for the simulator's limit of {max_turns:,} per episode: their "
+        "returns would be cut short (`assistlearn optimum` gives the optimum)", file=case.profile.source,
+        field=slow.field)
 
 
 def solve_case(case: UserCase, gamma: float, mask: np.ndarray, optima_cache: dict | None = None,

@@ -19,9 +19,11 @@ The working folder, its repository (with the users' policies) and its CARTs are
 from __future__ import annotations
 
 import contextlib
+import math
 import signal
 import threading
 import uuid
+from dataclasses import dataclass
 from pathlib import Path
 from typing import Callable, Protocol
 
@@ -35,7 +37,7 @@ from ..errors import RepositoryError, UnfinishableError
 from ..repository.turns import Turn, record_turn
 from ..states import ActivityState, FunctioningState
 from ..users import AssistanceEnv, PhaseInForce, UserModel, phase_at, phase_in_force
-from ..users.optimum import solve
+from ..users.optimum import OptimalSolution, said_turns, solve, turns_fit
 from .display import Choice, DemonstrationChooser, display
 from .interface import Robot
 from .session_log import SessionLog
@@ -58,9 +60,10 @@ class User(Protocol):
     def phase(self, episode: int) -> PhaseInForce | None:
         """The drift phase whose model answers in the user's ``episode``; ``None`` without drift."""
 
-    def unfinishable(self, episode: int, available: np.ndarray) -> UnfinishableError | None:
-        """Why, with only the ``available`` labeled behaviors, the user's ``episode`` may never finish
-        (the optimum's check, :func:`~assistlearn.users.optimum.solve`); ``None``: it can, or nobody knows."""
+    def optimum(self, episode: int, available: np.ndarray) -> OptimalSolution | None:
+        """The best help in the user's ``episode`` with only the ``available`` labeled behaviors
+        (:func:`~assistlearn.users.optimum.solve`, whose :class:`~assistlearn.errors.UnfinishableError`
+        says why it may never finish); ``None``: nobody knows (a person is no model)."""
 
 
 class SimulatedUser:
@@ -80,18 +83,43 @@ class SimulatedUser:
     def phase(self, episode: int) -> PhaseInForce | None:
         return phase_in_force(self.profile, episode)
 
-    def unfinishable(self, episode: int, available: np.ndarray) -> UnfinishableError | None:
+    def optimum(self, episode: int, available: np.ndarray) -> OptimalSolution:
         model = self.env.phases[phase_at(self.env.phases, episode)].model
-        try:
-            solve(model, mask=np.broadcast_to(available, (self.activity.n_states, self.activity.n_actions)))
-        except UnfinishableError as exc:
-            return exc
-        return None
+        return solve(model, mask=np.broadcast_to(available, (self.activity.n_states, self.activity.n_actions)))
 
     def respond(self, state: int, action: int) -> tuple[int, float, bool]:
         self.env.state = state
         nxt, reward, terminated, _, _ = self.env.step(action)
         return nxt, reward, terminated
+
+
+SESSION_SPREAD = 2
+"""Standard deviations of the best help's turns above their mean that a session's limit should leave
+(:class:`BeyondMaxTurns`): on tea-making at compliances 1 to 0.05 the best help takes more turns than
+that in 3.5 to 6 % of its episodes, more than its mean in 37 to 47 %."""
+
+
+@dataclass(frozen=True)
+class BeyondMaxTurns:
+    """Even the best help may take a simulated user more turns than the session's limit
+    (``--max-turns``, :data:`SESSION_SPREAD`): said before the first turn, and the session runs."""
+
+    user: str
+    activity: str
+    best: OptimalSolution
+    max_turns: int
+
+    @property
+    def message(self) -> str:
+        mean, _ = self.best.turns
+        turns = f"even with the best help {self.user} takes {said_turns(self.best.turns)} to finish {self.activity!r}"
+        if mean > self.max_turns:
+            return f"{turns}, more than --max-turns {self.max_turns:,}: the session will likely stop before its end"
+        return f"{turns}: --max-turns {self.max_turns:,} may stop the session before its end"
+
+    def to_dict(self) -> dict:  # as the session's start record has it (None for turns beyond a float)
+        mean, std = (None if math.isinf(x) else x for x in self.best.turns)
+        return {"mean": mean, "std": std, "max_turns": self.max_turns, "message": self.message}
 
 
 class SessionInterrupted(KeyboardInterrupt):
@@ -159,7 +187,7 @@ class TypedUser:
     def phase(self, episode: int) -> PhaseInForce | None:
         return None  # a person's answers follow no profile's model
 
-    def unfinishable(self, episode: int, available: np.ndarray) -> UnfinishableError | None:
+    def optimum(self, episode: int, available: np.ndarray) -> OptimalSolution | None:
         return None  # a person is no model: their session runs however the repository stands
 
     def reset(self, episode: int = 0) -> int:
@@ -285,8 +313,13 @@ def _run_session(workspace: Workspace, user_name: str, user: User, robot: Robot,
         if (phase := user.phase(sessions)) is not None:  # a drifting simulated user: the phase answering now
             record["phase"] = phase.to_dict()
         available = available_actions(activity, repo.labeled_behaviors(activity=activity.name))
-        if (why := user.unfinishable(sessions, available)) is not None:  # told, but the session runs
+        try:  # what the best help can do for a simulated user: told, but the session runs
+            best = user.optimum(sessions, available)
+        except UnfinishableError as why:
             record["unfinishable"] = why.to_dict()
+        else:
+            if best is not None and not turns_fit(best.turns, max_turns, SESSION_SPREAD):
+                record["beyond_max_turns"] = BeyondMaxTurns(user_name, activity.name, best, max_turns).to_dict()
         if log is not None:
             written = SessionLog(log)
             written.write("start", record)

@@ -4,6 +4,7 @@ activity cannot be finished."""
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 
 import numpy as np
@@ -33,6 +34,19 @@ class OptimalSolution:
     turns: tuple[float, float]
     """Mean and standard deviation of the turns per episode of that policy (what a simulated episode
     takes, against the simulator's turn limit)."""
+
+
+def turns_fit(turns: tuple[float, float], max_turns: int, spread: float) -> bool:
+    """Whether episodes of ``turns`` (:attr:`OptimalSolution.turns`: mean, standard deviation) fit a
+    limit of ``max_turns``: their mean plus ``spread`` deviations (an experiment's episode, a session)."""
+    mean, std = turns
+    return mean + spread * std <= max_turns
+
+
+def said_turns(turns: tuple[float, float]) -> str:
+    """Episodes of ``turns`` (mean, standard deviation), for a message: ``241 turns on average (std 68)``."""
+    mean, std = turns
+    return "more turns than a float holds" if math.isinf(mean) else f"{mean:,.0f} turns on average (std {std:,.0f})"
 
 
 @dataclass(frozen=True)
