@@ -17,7 +17,8 @@ from assistlearn.cli import app
 from assistlearn.agents.stored import load_stored_agent
 from assistlearn.repository import Repository
 from assistlearn.robot.display import SOURCES
-from assistlearn.robot.assist import SimulatedUser, TypedUser, run_session
+from assistlearn.robot.assist import run_session
+from assistlearn.robot.responders import SimulatedUser, TypedUser
 from assistlearn.robot.workspace import Workspace
 from assistlearn.robot.backends import make_robot
 from assistlearn.robot.session_log import read_log

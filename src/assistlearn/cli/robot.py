@@ -148,7 +148,8 @@ def assist(
 
 def _assist(workspace, profile, act, robot: str, interactive: bool, seed: int, max_turns: int, out: Path,
             log: Path) -> dict:
-    from ..robot.assist import SimulatedUser, TypedUser, run_session
+    from ..robot.assist import run_session
+    from ..robot.responders import SimulatedUser, TypedUser
     from ..robot.backends import make_robot
 
     person = TypedUser(act, tell=console.print) if interactive else SimulatedUser(act, profile, seed)

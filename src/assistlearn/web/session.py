@@ -10,7 +10,7 @@ clicks come in through a queue:
    the page before the robot shows it: the robot's commands are held
    (:class:`HeldRobot`) until the caregiver lets it show them, or vetoes them.
 2. Shown: the caregiver clicks the resident's observed state, which goes to
-   :class:`~assistlearn.robot.assist.TypedUser` as if typed (the same step rule).
+   :class:`~assistlearn.robot.responders.TypedUser` as if typed (the same step rule).
 3. Vetoed: the robot shows nothing, the resident stays as they were, and the learner
    takes the turn as a failed try there: the reward of an undesirable state
    (:data:`VETO_REWARD`). The turn is logged with ``"vetoed": true``.
@@ -36,7 +36,8 @@ from typing import Any, Callable
 
 from ..activities import Activity
 from ..errors import UsageError
-from ..robot.assist import TypedUser, run_session
+from ..robot.assist import run_session
+from ..robot.responders import TypedUser
 from ..robot.workspace import Workspace
 from ..robot.display import Choice
 from ..states import ActivityState, FunctioningState
