@@ -8,9 +8,14 @@ showed, and the next ``assist`` resumes from that policy.
 
 from __future__ import annotations
 
+import math
 import signal
+import sqlite3
 import subprocess
+import time
 from pathlib import Path
+
+import pytest
 
 from assistlearn.robot.session_log import read_log
 from assist_support import assist_process, prepared, work  # noqa: F401 (fixtures)
@@ -101,3 +106,68 @@ def test_ctrl_c_before_the_first_turn_keeps_nothing_and_says_so(work) -> None:
     words = " ".join(stdout.split())
     assert "user4: interrupted (Ctrl-C) in 0 turns" in words
     assert "kept: nothing of this session (no turn was completed); the next assist of user4 continues from the policy" in words
+
+
+LOCK_WAIT = "60"
+"""ASSISTLEARN_DB_TIMEOUT of the tests below: how long a Ctrl-C took to act while a turn waited for
+the database's lock (then the session stopped on "in use by another process", exit 2, no summary)."""
+
+
+def test_ctrl_c_while_a_turn_waits_for_the_database_acts_at_once(work, monkeypatch) -> None:
+    monkeypatch.setenv("ASSISTLEARN_DB_TIMEOUT", LOCK_WAIT)
+    child = assist(work, "--max-turns", "400")
+    holder = sqlite3.connect(work / "behaviors.db", isolation_level=None)  # another process's write lock
+    lines, locked, acted = [], False, math.inf
+    try:
+        for line in child.stdout:
+            lines.append(line)
+            if line.startswith("turn   2"):
+                holder.execute("BEGIN IMMEDIATE")  # turn 3 will wait for it
+                locked = True
+            elif locked and line.startswith("[face]"):  # turn 3 shown: it waits to be stored
+                time.sleep(2)
+                sent = time.monotonic()
+                child.send_signal(signal.SIGINT)
+                break
+        for line in child.stdout:  # the summary, as for any Ctrl-C
+            lines.append(line)
+            if line.startswith("kept: "):
+                acted = time.monotonic() - sent
+        rest, stderr = child.communicate(timeout=120)
+    finally:
+        holder.close()
+        child.kill()
+    stdout = "".join(lines) + rest
+    assert child.returncode == 130, stderr
+    assert acted < 5, acted  # the turn's wait is in slices of WAIT_SLICE: it was all of LOCK_WAIT
+    words = " ".join(stdout.split())
+    assert "user4: interrupted (Ctrl-C) in 2 turns" in words and "kept: the 2 completed turns of this session" in words
+    (log,) = sorted((work / "sessions").glob("*.jsonl"))
+    record = read_log(log)
+    assert record["n_turns"] == 2 and record["unsaved_turn"]["turn"] == 3  # shown, answered, never stored
+    assert stored(work)[:2] == (2, 1)
+
+
+@pytest.mark.skipif(not Path("/proc/self/fd").is_dir(), reason="needs /proc to see the process open the repository")
+def test_ctrl_c_while_the_repository_waits_to_be_read_acts_at_once(work, monkeypatch) -> None:
+    monkeypatch.setenv("ASSISTLEARN_DB_TIMEOUT", LOCK_WAIT)
+    repository = work / "behaviors.db"
+    holder = sqlite3.connect(repository, isolation_level=None)
+    holder.execute("BEGIN EXCLUSIVE")  # no reader either: assist waits as it opens the repository
+    try:
+        child = assist(work)
+        fds = Path(f"/proc/{child.pid}/fd")
+        deadline = time.monotonic() + 120
+        while child.poll() is None and time.monotonic() < deadline and \
+                not any(fd.resolve() == repository.resolve() for fd in fds.iterdir()):
+            time.sleep(0.1)
+        time.sleep(1)
+        sent = time.monotonic()
+        child.send_signal(signal.SIGINT)
+        stdout, stderr = child.communicate(timeout=120)
+        acted = time.monotonic() - sent
+    finally:
+        holder.close()
+    assert child.returncode == 130 and stderr.strip() == "interrupted", stderr
+    assert acted < 15, acted  # to the process's end, its interpreter's shutdown (seconds) included
+    assert not list((work / "sessions").glob("*.jsonl"))

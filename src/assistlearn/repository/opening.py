@@ -14,7 +14,8 @@ but only on a read-write connection. So when one is present the inspection opens
 the file read-write and lets SQLite roll back, as any SQLite client would. A
 database another process is writing is waited for (``ASSISTLEARN_DB_TIMEOUT``
 seconds, :data:`~.problems.BUSY_TIMEOUT` by default) and then reported as in use, never as
-corrupt: only SQLite's own corruption codes are called corrupt.
+corrupt: only SQLite's own corruption codes are called corrupt. A transaction takes its lock
+as it begins, waiting in slices of :data:`WAIT_SLICE`, so that Ctrl-C acts while it waits.
 """
 
 from __future__ import annotations
@@ -35,12 +36,15 @@ from sqlalchemy.pool import StaticPool
 from ..errors import RepositoryError, UsageError
 from . import migrating
 from .models import ADDED_TABLES, APPLICATION, SCHEMA_VERSION, Base, Meta
-from .problems import busy_timeout, problem, refused_for_good, server_name
+from .problems import busy, busy_timeout, problem, refused_for_good, server_name
 
 _SQLITE_MAGIC = b"SQLite format 3\x00"
 """The first 16 bytes of every SQLite 3 database file."""
 _RECOVERY_FILES = ("-journal", "-wal")
 """What an interrupted write leaves beside an SQLite file, for SQLite to recover from."""
+WAIT_SLICE = 0.25
+"""Seconds SQLite waits at a time for another process's lock as a transaction begins. A wait inside
+SQLite cannot be interrupted; between two slices Python acts on Ctrl-C (SIGINT)."""
 
 
 def open_engine(url_or_path: str | Path, *, create: bool, upgrade: bool = False) -> tuple[Engine, str, str | None]:
@@ -197,6 +201,7 @@ def _inspect_file(path: Path, create: bool, fail) -> _Found | None:
     timeout = busy_timeout()
     reader = create_engine("sqlite://", creator=lambda: sqlite3.connect(uri, uri=True, timeout=timeout),
                            poolclass=StaticPool)
+    _sqlite_transactions(reader)  # one read transaction, its lock waited for as every transaction's
     try:
         return _inspect(reader, fail)
     finally:
@@ -306,9 +311,14 @@ def _connect(url: URL, fail) -> Engine:
     except SQLAlchemyError as exc:
         raise fail(problem(exc, "cannot open the database")) from None
     if engine.dialect.name == "sqlite":
-        event.listen(engine, "connect", _sqlite_connection)
-        event.listen(engine, "begin", _sqlite_begin)
+        _sqlite_transactions(engine)
     return engine
+
+
+def _sqlite_transactions(engine: Engine) -> None:
+    """The SQLite ``engine``'s transactions handed to SQLAlchemy, each begun by :func:`_sqlite_begin`."""
+    event.listen(engine, "connect", _sqlite_connection)
+    event.listen(engine, "begin", _sqlite_begin)
 
 
 IMMEDIATE = "assistlearn_immediate"
@@ -329,12 +339,42 @@ def _sqlite_connection(dbapi_connection: Any, _record: Any) -> None:
 
 
 def _sqlite_begin(conn: Connection) -> None:
-    # On the driver's connection, as the driver would begin it: not a statement of ours.
-    begin = "BEGIN IMMEDIATE" if conn.get_execution_options().get(IMMEDIATE) else "BEGIN"
+    """Begin on the driver's connection, as the driver would (not a statement of ours), with the
+    transaction's lock: the write lock (:data:`IMMEDIATE`), or else the read lock, which its first read
+    would take. Either is waited for here, in slices (:func:`_locked`), so that Ctrl-C acts."""
+    driver = conn.connection.dbapi_connection
+    immediate = conn.get_execution_options().get(IMMEDIATE)
+    statement = "BEGIN IMMEDIATE" if immediate else "BEGIN"
     try:
-        conn.connection.dbapi_connection.execute(begin)
-    except sqlite3.Error as exc:  # busy past the timeout: as SQLAlchemy reports any other statement's error
-        raise OperationalError(begin, None, exc) from None
+        if not immediate:
+            driver.execute(statement)  # takes no lock: its first read would
+            statement = "PRAGMA schema_version"  # a read of the file's header, for the read lock
+        _locked(driver, statement)
+    except BaseException as exc:
+        if driver.in_transaction:  # begun, but without its lock
+            driver.execute("ROLLBACK")
+        if isinstance(exc, sqlite3.Error):  # busy past the timeout: as SQLAlchemy reports any other statement's
+            raise OperationalError(statement, None, exc) from None
+        raise
+
+
+def _locked(driver: sqlite3.Connection, statement: str) -> None:
+    """Run ``statement``, waiting for another process's lock for ``ASSISTLEARN_DB_TIMEOUT`` seconds in
+    slices of :data:`WAIT_SLICE` (only as a transaction begins, holding no lock: a statement later in
+    one may need a lock the other process waits for this one to give up, which SQLite says at once)."""
+    deadline = time.monotonic() + busy_timeout()
+    try:
+        while True:
+            left = deadline - time.monotonic()
+            driver.execute(f"PRAGMA busy_timeout = {max(0, round(min(WAIT_SLICE, left) * 1000))}")
+            try:
+                driver.execute(statement)
+                return
+            except sqlite3.OperationalError as exc:
+                if not busy(exc) or left <= WAIT_SLICE:
+                    raise
+    finally:  # the statements that follow wait as the connection was made to
+        driver.execute(f"PRAGMA busy_timeout = {round(busy_timeout() * 1000)}")
 
 
 def _change_schema(engine: Engine, fail) -> str | None:

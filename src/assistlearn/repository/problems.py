@@ -78,11 +78,9 @@ def problem(exc: SQLAlchemyError | sqlite3.Error, action: str) -> str:
     Busy or locked is another process at work, read-only is a permission, and only
     SQLite's corruption codes say the file is damaged.
     """
-    orig = exc.orig if isinstance(exc, DBAPIError) else exc
-    code = getattr(orig, "sqlite_errorcode", None)
-    primary = None if code is None else code & 0xFF
+    primary = _primary_code(exc)
     text = reason(exc) if isinstance(exc, SQLAlchemyError) else str(exc)
-    if primary in (_SQLITE_BUSY, _SQLITE_LOCKED):
+    if busy(exc):
         return (f"in use by another process (still busy after {busy_timeout():g} s; "
                 f"try again when it has finished, or set {_TIMEOUT_VARIABLE} to wait longer)")
     if primary in (_SQLITE_CORRUPT, _SQLITE_NOTADB):
@@ -90,6 +88,17 @@ def problem(exc: SQLAlchemyError | sqlite3.Error, action: str) -> str:
     if primary == _SQLITE_READONLY:
         return f"{action}: the file or its folder is not writable ({text})"
     return f"{action}: {text}"
+
+
+def busy(exc: SQLAlchemyError | sqlite3.Error) -> bool:
+    """Whether SQLite gave up waiting for another process's lock (busy or locked)."""
+    return _primary_code(exc) in (_SQLITE_BUSY, _SQLITE_LOCKED)
+
+
+def _primary_code(exc: SQLAlchemyError | sqlite3.Error) -> int | None:
+    # SQLite's primary result code: an extended code's low byte.
+    code = getattr(exc.orig if isinstance(exc, DBAPIError) else exc, "sqlite_errorcode", None)
+    return None if code is None else code & 0xFF
 
 
 def busy_timeout() -> float:

@@ -86,20 +86,27 @@ class SessionInterrupted(KeyboardInterrupt):
 
 @contextlib.contextmanager
 def _held_interrupt():
-    """Ctrl-C held back until the block is done, then raised: a turn stored in the repository is also
-    in the log and shown before the session stops (otherwise a SIGINT just after the commit left the
-    log, and what the caregiver is told, one turn short). Only where Python's own handler is the
-    main thread's (a server's session thread never gets the signal)."""
-    if threading.current_thread() is not threading.main_thread() or \
-            signal.getsignal(signal.SIGINT) is not signal.default_int_handler:
-        yield
-        return
+    """From the call of the ``hold()`` it gives, Ctrl-C held back until the block is done, then raised:
+    a turn stored in the repository is also in the log and shown before the session stops (otherwise
+    a SIGINT just after the commit left the log, and what the caregiver is told, one turn short).
+    Before it (the turn's transaction waiting for the database's lock, nothing of it stored) Ctrl-C
+    acts at once. Only where Python's own handler is the main thread's (a server's session thread
+    never gets the signal)."""
     caught: list[int] = []
-    signal.signal(signal.SIGINT, lambda signum, frame: caught.append(signum))
+    held = False
+
+    def hold() -> None:
+        nonlocal held
+        if not held and threading.current_thread() is threading.main_thread() and \
+                signal.getsignal(signal.SIGINT) is signal.default_int_handler:
+            signal.signal(signal.SIGINT, lambda signum, frame: caught.append(signum))
+            held = True
+
     try:
-        yield
+        yield hold
     finally:
-        signal.signal(signal.SIGINT, signal.default_int_handler)
+        if held:
+            signal.signal(signal.SIGINT, signal.default_int_handler)
     if caught:
         raise KeyboardInterrupt
 
@@ -228,12 +235,17 @@ def _run_session(workspace: Workspace, user_name: str, user: User, robot: Robot,
             if on_response is not None:
                 on_response(turn)
             # After every completed turn, in one transaction: an interruption keeps the last one.
-            with _held_interrupt():  # stored, logged, counted and shown, or none of them
+            with _held_interrupt() as hold:  # stored, logged, counted and shown, or none of them
+
+                def learned(npz: bytes | None) -> bytes:  # in the transaction, which holds the lock now
+                    hold()
+                    return learner.turn(npz, state, action, reward, nxt, done)
+
                 try:
                     stored = record_turn(repo, user_name, activity.name, Turn(session, len(turns) + 1, state, action,
                                                                               reward, nxt, done, workspace.robot_id),
-                                         lambda npz: learner.turn(npz, state, action, reward, nxt, done))
-                except RepositoryError:
+                                         learned)
+                except (RepositoryError, KeyboardInterrupt):
                     record["unsaved_turn"] = turn  # completed, but the database did not take it (the log keeps it)
                     raise
                 if written is not None:  # at once: a kill after the repository's commit finds the turn here too
