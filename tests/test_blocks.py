@@ -220,12 +220,15 @@ def test_a_failure_splits_the_blocks_before_the_activity_ends(tea):
     for k in range(4):
         agent.update(focused(k), action(focused(k), 7), 0.0, focused(k + 1), False)
     assert np.array_equal(agent.remap, first_cell)  # helps alike: still one block
-    agent.update(focused(6), action(focused(6), 7), -0.4, focused(6), False)
+    agent.update(focused(6), action(focused(6), 7), -0.4, focused(6), False)  # step 6's first try
     _, blk = agent._layout
     block_of = lambda k: agent.remap[blk + (k * N_FUNCTIONING) * N_LABELS]  # noqa: E731
     assert block_of(6) != block_of(0)
-    assert blocks.due(False, True, False) and blocks.due(True, True, True) and not blocks.due(True, True, False)
-    assert not blocks.due(False, False, False)  # a search for the behavior says nothing of the labels
+    split = agent.remap.copy()
+    agent.update(focused(1), action(focused(1), 7), -0.4, focused(1), False)  # a lapse where much is known
+    assert np.array_equal(agent.remap, split)  # waits for the activity's end
+    agent.update(focused(1), action(focused(1), 7), 0.0, focused(2), True)
+    assert block_of(1) == block_of(0)
 
 
 def test_a_relearn_that_finds_the_same_blocks_leaves_the_level_as_it_is():

@@ -131,7 +131,7 @@ def _run(r, target, max_steps, kind, qp, pp, world, cands, lr, stream, out):  # 
             prop = rules.proposed(cands.rank_pos[c, s], cands.initial_depth[c], act)
             evidence.update(cells, lr.remap[r], lr.succ[r], lr.fail[r], lr.cusum[r], lr.score[r], s, act, rew >= 0,
                             prop, ks, state_level, rho, threshold)
-            if blocks.due(rew >= 0, prop, term):
+            if blocks.due(lr.succ[r], lr.fail[r], sf_offset, s, rew >= 0, prop, term):
                 blocks.relearn(lr.remap[r], lr.succ[r], lr.fail[r], lr.cusum[r], sf_offset, blocks_offset, n_steps)
         stream.t_in[r] += 1
         stream.ep_ret[r] += rew

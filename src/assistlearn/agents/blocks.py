@@ -26,8 +26,8 @@ functioning states, and it is the person's own. The ``blocks`` level learns it.
   state (say, memory lapse at the last step, never met) borrows from the states of
   its step's block in its functioning state's block, which may be common. The
   level's counts are the sums of its members' ``step_functioning`` counts,
-  recomputed when the partitions change (:func:`relearn`, after each failure and
-  at the end of each activity: :func:`due`); between, each outcome counts in it as
+  recomputed when the partitions change (:func:`relearn`, at the end of each
+  activity and after a failure where nothing was known: :func:`due`); between, each outcome counts in it as
   in every level, and its change tests run on.
 
 The level is addressed through ``remap``: every cell of every level is
@@ -42,7 +42,7 @@ import math
 import numpy as np
 from numba import njit
 
-from ..states import N_FUNCTIONING, N_LABELS
+from ..states import N_ACTIVITY, N_FUNCTIONING, N_LABELS
 
 _F = N_FUNCTIONING
 _L = N_LABELS
@@ -312,15 +312,27 @@ def _refine(succ, fail, group, penalty, seen):
 
 
 @njit(cache=True)
-def due(helped, proposed, terminated):
-    """Whether to learn the partitions again after a try: after each failure of a proposed behavior,
-    and at the end of an activity.
+def due(succ, fail, sf_offset, s, helped, proposed, terminated):
+    """Whether to learn the partitions again after a try of state ``s``: at the end of an activity,
+    and after a failure of a proposed behavior in a (step, functioning state) pair that had no
+    evidence before it.
 
-    A failure is the evidence that splits a block (the label that helps a neighbour fails here);
-    learned only at an activity's end, the blocks would be of no use in a new user's first
-    activity, where a third of a mixed user's excess lapses were (docs/personalization.md).
+    That failure is news about the blocks: the pair's first try was the label the pool expected,
+    the one that helps a neighbour, and it failed here, so the pair may belong elsewhere (a new
+    stage of the activity, another kind of situation). A new user's first activity is made of
+    such tries, and with the blocks learned only at an activity's end it had none
+    (docs/personalization.md, session 18). Later failures, in pairs with evidence, wait for the
+    activity's end: at 90% compliance one is as likely a chance lapse as news.
     """
-    return terminated or (proposed and not helped)
+    if terminated:
+        return True
+    if helped or not proposed or sf_offset < 0:
+        return False
+    first = sf_offset + (s // N_ACTIVITY) * _L  # the pair's cells: (step, functioning) is s // N_ACTIVITY
+    tries = 0.0
+    for lab in range(_L):
+        tries += succ[first + lab] + fail[first + lab]
+    return tries <= 1.0  # this failure is the pair's only evidence
 
 
 def initial_remap(n_cells: int, blocks_offset: int, n_pairs: int) -> np.ndarray:

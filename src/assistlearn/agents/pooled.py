@@ -182,7 +182,7 @@ class PooledLearner(TabularAgent):
         proposed = rules.proposed(self.spec.rank_position[state], self.spec.initial_depth, action)
         evidence.update(self.cells, self.remap, self.succ, self.fail, self.cusum, self.score, state, action, reward >= 0,
                         proposed, c.kappa_state, c.state_level, c.rho, c.threshold)
-        if blocks.due(reward >= 0, proposed, terminated):  # learn the groupings again (:mod:`.blocks`)
+        if blocks.due(self.succ, self.fail, self._layout[0], state, reward >= 0, proposed, terminated):  # learn the groupings again (:mod:`.blocks`)
             blocks.relearn(self.remap, self.succ, self.fail, self.cusum, *self._layout, self._n_steps)
 
     def helped_probability(self, state: int, action: int) -> float:
