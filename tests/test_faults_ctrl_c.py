@@ -12,6 +12,7 @@ import math
 import signal
 import sqlite3
 import subprocess
+import sys
 import time
 from pathlib import Path
 
@@ -171,3 +172,18 @@ def test_ctrl_c_while_the_repository_waits_to_be_read_acts_at_once(work, monkeyp
     assert child.returncode == 130 and stderr.strip() == "interrupted", stderr
     assert acted < 15, acted  # to the process's end, its interpreter's shutdown (seconds) included
     assert not list((work / "sessions").glob("*.jsonl"))
+
+
+def test_sqlalchemys_own_error_log_stays_off_the_console() -> None:
+    # A Ctrl-C during a query makes SQLAlchemy log "Error closing cursor" with a traceback through
+    # its pool's logger (seen once in a full run of the suite). The command line gives its loggers
+    # a handler, so Python's last resort no longer prints such a record to stderr.
+    script = (
+        "import logging, assistlearn.cli\n"
+        "try:\n"
+        "    raise RuntimeError('cursor already closed')\n"
+        "except RuntimeError:\n"
+        "    logging.getLogger('sqlalchemy.pool.impl.QueuePool').error('Error closing cursor', exc_info=True)\n"
+    )
+    done = subprocess.run([sys.executable, "-c", script], capture_output=True, text=True, timeout=120, check=True)
+    assert done.stderr == ""

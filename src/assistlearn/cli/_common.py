@@ -6,6 +6,7 @@ from __future__ import annotations
 import contextlib
 import errno
 import functools
+import logging
 import math
 import os
 import sys
@@ -101,6 +102,15 @@ class _App(TyperGroup):
     def invoke(self, ctx):
         with _usage_errors_in_one_line():
             return super().invoke(ctx)
+
+
+SQLALCHEMY_LOGGER = "sqlalchemy"
+"""SQLAlchemy reports what it catches through its own loggers. With none configured, Python's
+logging prints an error record and its traceback to stderr (its last resort): a Ctrl-C during a
+query made SQLAlchemy log "Error closing cursor" with a traceback, though the interrupt itself
+was then handled and summarised. The exception that matters propagates either way; its log is
+not for the person at the console."""
+logging.getLogger(SQLALCHEMY_LOGGER).addHandler(logging.NullHandler())
 
 
 app = typer.Typer(
