@@ -197,6 +197,18 @@ def test_cli_assist_opens_the_repository_and_reads_the_tree_once_for_all_its_ses
     assert [Path(path) for path, in opens] == [folder / "behaviors.db"]
 
 
+def _warnings(stderr: str) -> list[str]:
+    # The warning lines, each with its hanging continuation (it wraps at the console's width, which
+    # the console took from COLUMNS when the CLI was first imported in this process) joined back.
+    lines: list[str] = []
+    for line in stderr.splitlines():
+        if line.startswith("warning: "):
+            lines.append(line)
+        elif lines and line.startswith("  "):
+            lines[-1] += " " + line.strip()
+    return lines
+
+
 def test_a_session_too_short_for_the_best_help_says_so_before_its_first_turn(prepared, tmp_path) -> None:
     # user2 with the best help: 17.4 turns on average, std 2.8. A session of 3 (or 20) turns ran to
     # --max-turns without a word of it; 30 leave room.
@@ -209,7 +221,7 @@ def test_a_session_too_short_for_the_best_help_says_so_before_its_first_turn(pre
         assert done.exit_code == 0, done.output
         (log,) = [p for p in (folder / "sessions").glob("*.jsonl") if p not in seen]
         seen.append(log)
-        return [line for line in done.stderr.splitlines() if line.startswith("warning: ")], read_log(log)
+        return _warnings(done.stderr), read_log(log)
 
     seen: list[Path] = []
     (line,), record = warned(3)
