@@ -46,6 +46,11 @@ def print_error(message: str) -> None:
     err.print(f"[bold red]error:[/] {escape(message)}", markup=True, highlight=False, soft_wrap=True)
 
 
+def print_warning(message: object) -> None:
+    """``warning: message`` as one line on stderr, never wrapped (the file and field it names stay whole)."""
+    err.print(f"warning: {message}", highlight=False, soft_wrap=True)
+
+
 # click's UsageError, the base of every mistake in a command line. typer (0.26 on) vendors click in a
 # private module, so it is reached through typer's public BadParameter, one of its subclasses.
 _UsageError = next(c for c in typer.BadParameter.__mro__ if c.__name__ == "UsageError")

@@ -9,13 +9,9 @@ import typer
 
 from .._text import plural
 from ..errors import UsageError
-from ._common import console, db_option, demos_app, err, ingest_app, number_option, repo_app, seed_option, user_errors
+from ._common import (console, db_option, demos_app, err, ingest_app, number_option, print_warning, repo_app, seed_option,
+                      user_errors)
 from ._tables import demonstration_tables, format_option, print_tables, say
-
-
-def _warn(message: object) -> None:
-    """One ``warning:`` line on stderr, never wrapped (the file and field it names stay whole)."""
-    err.print(f"warning: {message}", highlight=False, soft_wrap=True)
 
 
 @demos_app.command("simulate")
@@ -50,7 +46,7 @@ def demos_check(
 
     demos, errors, warnings = check_jsonl(file, activity=load_activity(activity), every=every)
     for warning in warnings:
-        _warn(warning)
+        print_warning(warning)
     for error in errors:
         err.print(f"error: {error}", highlight=False, soft_wrap=True)
     if errors:
@@ -91,7 +87,7 @@ def repo_import(
     act = load_activity(activity)
     demos, _, warnings = check_jsonl(file, activity=act, every=False)  # the first bad record raises
     for warning in warnings:
-        _warn(warning)
+        print_warning(warning)
     _refused_before_made(db, demos, str(file), act, label)
     with Repository(db) as repo:
         if label and demos:
@@ -300,7 +296,7 @@ def ingest_session_cmd(
             said = transcripts_by_label(repo.demonstrations(activity=act.name))
     except RepositoryError:  # none yet (or unreadable: said below, before anything is written)
         said = None
-    demos = read_sessions(folder, act, make_recognizer(recognizer, act, transcripts=said), warn=_warn)
+    demos = read_sessions(folder, act, make_recognizer(recognizer, act, transcripts=said), warn=print_warning)
     _refused_before_made(db, demos, str(folder), act)
     with Repository(db) as repo:
         labeled, _ = import_labeled(repo, demos, activity=act, source=str(folder))

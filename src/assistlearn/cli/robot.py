@@ -8,8 +8,8 @@ from typing import Optional
 import typer
 
 from .._text import hanging, plural
-from ._common import (DB_HELP, INTERRUPTED, app, console, db_option, err, learners, one_of, robot_backends, robot_output,
-                      seed_option, user_errors)
+from ._common import (DB_HELP, INTERRUPTED, app, console, db_option, err, learners, one_of, print_warning, robot_backends,
+                      robot_output, seed_option, user_errors)
 
 MAX_TURNS = 10_000
 """The most turns a session may take: a session is one episode, and an episode of the
@@ -35,8 +35,8 @@ def replay(
         demo = repo.get(demo_id)
     shown = playable(demo, repo.location)  # before the robot starts its output
     if not demo.usable:  # shown all the same: a caregiver may want to see why
-        err.print(f"warning: {demo_id} is unusable ({demo.unusable_reason}); the robot never imitates it, "
-                  "this replay shows what was recorded", highlight=False, soft_wrap=True)
+        print_warning(f"{demo_id} is unusable ({demo.unusable_reason}); the robot never imitates it, "
+                      "this replay shows what was recorded")
     options = robot_output(robot, Path(file_stem(demo_id)), out)
     with make_robot(robot, **options) as casper:
         display(casper, shown)

@@ -10,7 +10,7 @@ from typing import Optional
 import typer
 
 from ..errors import UsageError
-from ._common import app, console, db_option, err, user_errors
+from ._common import app, console, db_option, print_warning, user_errors
 
 accounts_app = typer.Typer(no_args_is_help=True, help="Accounts of the web app (`assistlearn serve`).")
 app.add_typer(accounts_app, name="accounts")
@@ -39,8 +39,8 @@ def serve(
     console.print(f"assistlearn web app on http://{host}:{port}/ over {location} (Ctrl-C stops it)",
                   highlight=False)
     if nobody:
-        err.print(f"warning: no account can sign in yet: add one with `assistlearn accounts add NAME --role admin "
-                  f"--db {location}`", highlight=False, soft_wrap=True)
+        print_warning(f"no account can sign in yet: add one with `assistlearn accounts add NAME --role admin "
+                      f"--db {location}`")
     run(WebConfig(db=db, work=work, activity=activity, host=host, port=port, upload_limit=upload_limit * 1_000_000))
 
 
