@@ -35,7 +35,11 @@ KINDS = ("study", "personalize", "compare")
 SUFFIX = ".tmp"
 COMPLETE = ".complete"
 """Marks a staged folder whose outputs are all written: from then on it is moved in, never removed."""
-LAST = ("results.json", "compare.json")
+RESULTS = "results.json"
+"""The results of a ``study`` or a ``personalize`` run in its output folder."""
+COMPARE_RESULTS = "compare.json"
+"""The results of a ``compare-learners`` run in its output folder."""
+LAST = (RESULTS, COMPARE_RESULTS)
 """Moved in last: a reader who finds the results finds every file they name."""
 MANIFEST = ".outputs.json"
 """In each folder of outputs, the files (relative to it) that runs moved in, which a run may replace.

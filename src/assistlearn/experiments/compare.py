@@ -17,7 +17,7 @@ from pathlib import Path
 from typing import Any, Callable
 
 from .._files import recorded_path, write_json
-from .._outputs import staged_outputs
+from .._outputs import COMPARE_RESULTS, staged_outputs
 from ..activities import Activity
 from ..agents.candidates import BehaviorProposer
 from ..agents.learners import LEARNER_NAMES, learner_config
@@ -153,7 +153,7 @@ def write_compare(result: CompareResult, out: str | Path) -> dict[str, Path]:
     from .compare_report import plot_compare, render_compare_html  # matplotlib only now
 
     out = Path(out)
-    files = {"results": write_json(out / "compare.json", result.to_dict())}
+    files = {"results": write_json(out / COMPARE_RESULTS, result.to_dict())}
     files["figure"] = plot_compare(result.summaries, out / "compare.png")
     meta = {
         "learners": ", ".join(result.config["learners"]),

@@ -13,7 +13,7 @@ from collections.abc import Callable
 from pathlib import Path
 
 from .._files import recorded_path, write_json
-from .._outputs import staged_outputs
+from .._outputs import RESULTS, staged_outputs
 from ..activities import Activity
 from ..agents.candidates import BehaviorProposer
 from ..agents.learners import LearnerConfig
@@ -21,7 +21,6 @@ from .methods import RL_ONLY
 from .personalization import PersonalizationConfig, run_learners
 from .summary import speedups, speedups_to_dict, summarize
 
-RESULTS = "results.json"
 FIGURES = {"figure8": "figures/figure8_cumulative_reward.png", "figure9": "figures/figure9_steps.png"}
 """The figures of the run, by name, within the output folder."""
 

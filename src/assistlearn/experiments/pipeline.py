@@ -21,7 +21,7 @@ import numpy as np
 
 from .. import __version__
 from .._files import recorded_path, write_json
-from .._outputs import staged_outputs
+from .._outputs import RESULTS, staged_outputs
 from ..activities import Activity, load_activity
 from ..agents.candidates import available_actions
 from ..agents.learners import DEFAULT_LEARNER, LearnerConfig, learner_config, learner_name
@@ -40,7 +40,7 @@ from .learned import Learned, VariantRun
 from .paper import PAPER_LABELS, PAPER_LFD, PAPER_PERSONALIZATION
 from .personalization import PAPER_USERS, PersonalizationConfig, PersonalizationResult, run_learners
 from .records import curves_to_dict
-from .replacing import CART, CURVES, REPOSITORY, RESULTS, check_replaceable, mark_own
+from .replacing import CART, CURVES, REPOSITORY, check_replaceable, mark_own
 from .summary import speedups, speedups_to_dict, summarize
 from .warmup import COMPILING, compile_learners
 

@@ -22,6 +22,7 @@ import json
 from pathlib import Path, PurePosixPath
 
 from .._files import read_text
+from .._outputs import RESULTS
 from .._text import plural
 from ..errors import RepositoryError, UsageError
 from ..labeling import THRESHOLDS_SETTING
@@ -33,8 +34,6 @@ from ..repository.policies import stored_policies
 
 REPOSITORY = "behaviors.db"
 """The study's repository in its output folder (unless ``--db`` names another)."""
-RESULTS = "results.json"
-"""The study's results in its output folder."""
 STUDY_IMPORTS = "study_imports"
 """The setting of a repository a study built: the ids of the import batches the study made there."""
 CART = "models/cart.skops"
