@@ -13,7 +13,8 @@ from hypothesis import strategies as st
 from hypothesis.extra import numpy as hnp
 
 from assistlearn.activities import load_activity
-from assistlearn.demonstrations.phrases import FOLLOW_UPS, TEMPLATES, compose_utterance, gerund
+from assistlearn.activities.wording import gerund
+from assistlearn.demonstrations.phrases import FOLLOW_UPS, TEMPLATES, compose_utterance
 from assistlearn.demonstrations.study import StudyConfig, simulate_study, simulate_study_with_truth
 from assistlearn.errors import AssistlearnError
 from assistlearn.labeling import (
@@ -51,8 +52,10 @@ def test_generated_utterances_get_their_intended_labels(seed: int) -> None:
 
 
 def test_every_template_at_every_step_carries_its_label() -> None:
+    own = [(b.id, b.phrases) for b in TEA.behaviors if b.phrases]  # tea-making's own wording, from its file
+    assert own
     for step in TEA.steps:
-        for kind, banks in [*TEMPLATES.items(), ("follow-up", FOLLOW_UPS)]:
+        for kind, banks in [*TEMPLATES.items(), ("follow-up", FOLLOW_UPS), *own]:
             for label, bank in banks.items():
                 for template in bank:
                     for obj in step.objects:
@@ -120,7 +123,8 @@ def test_unseen_sentences(text: str, label: SpeechLabel) -> None:
 
 
 def test_unseen_sentences_are_not_from_the_phrase_banks() -> None:
-    bank = {t.lower() for banks in [*TEMPLATES.values(), FOLLOW_UPS] for ts in banks.values() for t in ts}
+    own = [b.phrases for b in TEA.behaviors]
+    bank = {t.lower() for banks in [*TEMPLATES.values(), FOLLOW_UPS, *own] for ts in banks.values() for t in ts}
     assert not {t.lower() for t, _ in UNSEEN} & bank
 
 

@@ -11,9 +11,10 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from assistlearn.activities import load_activity
+from assistlearn.activities.wording import gerund
 from assistlearn.casper import ARM_LOWER, ARM_UPPER
 from assistlearn.demonstrations.gestures import GestureEvent, gesture_keyframes, render_joints
-from assistlearn.demonstrations.phrases import gerund, phrase_kind
+from assistlearn.demonstrations.phrases import phrase_kind
 from assistlearn.demonstrations.record import JOINT_NAMES
 from assistlearn.demonstrations.study import StudyConfig, simulate_study, simulate_study_with_truth
 from assistlearn.labeling import movement_activity

@@ -6,9 +6,10 @@ from pathlib import Path
 
 from .._files import bundled_names, load_yaml, resolve_data_file
 from ..errors import ActivityError
-from ..states import ActivityState, FunctioningState
+from ..states import ActivityState, FunctioningState, SpeechLabel
 from .model import ANY, STEP_BEHAVIOR, Activity, Behavior, DemonstratedBehavior, Rule, Scenario, Step, never_applies
 from .schema import ACTIVITY_SCHEMA
+from .wording import phrase_placeholders
 
 
 def bundled_activities() -> list[str]:
@@ -44,7 +45,10 @@ def load_activity(name_or_path: str | Path = "tea-making") -> Activity:
     def fail(message: str, field: str) -> ActivityError:
         return ActivityError(message, file=path, field=field)
 
-    behaviors = tuple(Behavior(b["id"], b["name"], b.get("description", "")) for b in data["behaviors"])
+    behaviors = tuple(
+        Behavior(b["id"], b["name"], b.get("description", ""), _phrases(b.get("phrases", {}), f"behaviors.{i}", fail))
+        for i, b in enumerate(data["behaviors"])
+    )
     behavior_ids = [b.id for b in behaviors]
     _no_duplicates(behavior_ids, "behaviors", fail)
     _not_reserved(behavior_ids, "behaviors", STEP_BEHAVIOR,
@@ -132,6 +136,17 @@ def load_activity(name_or_path: str | Path = "tea-making") -> Activity:
     if uncovered:
         raise fail(f"no rule gives a behavior for {', '.join(uncovered[:4])}", "assistance")
     return activity
+
+
+def _phrases(given: dict[str, list[str]], where: str, fail) -> dict[SpeechLabel, tuple[str, ...]]:
+    # A misspelled placeholder would only fail, as a KeyError, once a demonstrator draws the phrase.
+    for label, phrases in given.items():
+        for j, phrase in enumerate(phrases):
+            try:
+                phrase_placeholders(phrase)
+            except ValueError as e:
+                raise fail(str(e), f"{where}.phrases.{label}.{j}") from None
+    return {label: tuple(given[label.value]) for label in SpeechLabel if label.value in given}
 
 
 def _not_reserved(ids: list[str], field: str, word: str, meaning: str, fail) -> None:

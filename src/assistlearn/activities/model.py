@@ -37,6 +37,10 @@ class Behavior:
     id: str
     name: str
     description: str = ""
+    phrases: dict[SpeechLabel, tuple[str, ...]] = field(default_factory=dict, hash=False)
+    """The file's own wording of the behavior for the simulated caregivers, by speech label
+    (``behaviors[].phrases``): phrases with placeholders (:data:`~.wording.PLACEHOLDERS`). A
+    label left out keeps the simulator's built-in wording, made of the step's action and objects."""
 
 
 @dataclass(frozen=True)

@@ -3,7 +3,7 @@
 from __future__ import annotations
 
 from .._files import NAME_FORMAT
-from ..states import ActivityState, FunctioningState
+from ..states import ActivityState, FunctioningState, SpeechLabel
 
 MAX_NAME = 255
 """Longest activity name, and longest id, demonstrator, activity, behavior or step of a demonstration:
@@ -29,7 +29,19 @@ ACTIVITY_SCHEMA: dict = {
                 "type": "object",
                 "required": ["id", "name"],
                 "additionalProperties": False,
-                "properties": {"id": _ID, "name": {"type": "string", **NAME_FORMAT}, "description": {"type": "string"}},
+                "properties": {
+                    "id": _ID,
+                    "name": {"type": "string", **NAME_FORMAT},
+                    "description": {"type": "string"},
+                    "phrases": {
+                        "type": "object",
+                        "additionalProperties": False,
+                        "properties": {
+                            label: {"type": "array", "minItems": 1, "items": {"type": "string", "minLength": 1}}
+                            for label in SpeechLabel.names()
+                        },
+                    },
+                },
             },
         },
         "steps": {

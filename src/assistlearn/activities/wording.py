@@ -19,11 +19,19 @@ object in the same position (cycling; "a"/"an" follow the new word). Only
 candidates that name nothing of another step are offered; when none is (a third
 step's objects, source objects where the target has none), the caller says
 something step-neutral instead.
+
+A *phrase* is a sentence said about a step, written with placeholders
+(:data:`PLACEHOLDERS`) that :func:`fill_phrase` fills from the step: "Can you
+{action}?" -> "Can you stir the tea?". The simulated caregivers word their
+utterances this way, from their own phrase banks or from the activity file's
+``behaviors[].phrases``; :func:`phrase_placeholders` checks a phrase's
+placeholders, so that a misspelled one in a file is told at load.
 """
 
 from __future__ import annotations
 
 import re
+import string
 from functools import lru_cache
 
 from .model import Activity, Step
@@ -44,6 +52,45 @@ def gerund(action: str) -> str:
     else:
         ing = v + "ing"
     return f"{ing} {rest}".strip()
+
+
+PLACEHOLDERS: dict[str, str] = {
+    "action": "the step's action",
+    "acting": "the action with its first word in -ing form",
+    "object": "one of the step's objects (the action's last word if it has none)",
+    "name": "how the person assisted is addressed",
+}
+"""The placeholders of a phrase, and what each is filled with (:func:`fill_phrase`)."""
+
+
+def phrase_placeholders(phrase: str) -> tuple[str, ...]:
+    """The placeholders ``phrase`` uses, in order.
+
+    Raises
+    ------
+    ValueError
+        Naming what is wrong: an unknown placeholder (say ``{objects}``), a
+        format spec or a lone brace (a literal brace is written ``{{``).
+    """
+    try:
+        parsed = list(string.Formatter().parse(phrase))
+    except ValueError as e:
+        raise ValueError(f"{e} in {phrase!r} (a literal brace is written {{{{ or }}}})") from None
+    used = []
+    for _, name, spec, conversion in parsed:
+        if name is None:
+            continue
+        if name not in PLACEHOLDERS or spec or conversion:
+            shown = "{" + name + (f"!{conversion}" if conversion else "") + (f":{spec}" if spec else "") + "}"
+            raise ValueError(f"unknown placeholder {shown} in {phrase!r} (choose from "
+                             f"{', '.join('{' + p + '}' for p in PLACEHOLDERS)})")  # fmt: skip
+        used.append(name)
+    return tuple(used)
+
+
+def fill_phrase(phrase: str, action: str, obj: str, name: str) -> str:
+    """``phrase`` with its placeholders (:data:`PLACEHOLDERS`) filled for a step."""
+    return phrase.format(action=action, acting=gerund(action), object=obj, name=name)
 
 
 def words(text: str) -> list[str]:

@@ -2,27 +2,38 @@
 
 Templates are filled with the scenario step's ``action`` ("turn the kettle on")
 and ``objects`` ("kettle"), so a new activity file gets sensible utterances
-without code changes. Each template is written to carry one speech label under
-the paper's rules (see :mod:`assistlearn.labeling.speech`):
+without code changes; besides those, the built-in templates name nothing of any
+one activity (no tea, no kettle). Each template is written to carry one speech
+label under the paper's rules (see :mod:`assistlearn.labeling.speech`):
 
 * assertive: every sentence imperative ("Now turn the kettle on.");
 * suggestive: propositional cue ("Maybe try turning the kettle on.");
-* other: questions and statements without a cue ("Would you like some sugar?").
+* other: questions and statements without a cue ("Would you like the sugar?").
 
-Placeholders: ``{action}``, ``{acting}`` (the action with its verb in -ing form),
-``{object}`` (one of the step's objects) and ``{name}`` (the person assisted).
-An action that itself holds a suggestive cue word makes every utterance about
-it suggestive; the tea-making actions hold none.
+An activity file may word a behavior itself (``behaviors[].phrases``, by label):
+those phrases then stand in for the kind's templates of that label
+(:func:`phrase_bank`); tea-making's invitation, social talk, motivation and
+questions about sugar and milk are its own this way.
+
+Placeholders (:data:`~assistlearn.activities.wording.PLACEHOLDERS`): ``{action}``,
+``{acting}`` (the action with its verb in -ing form), ``{object}`` (one of the
+step's objects) and ``{name}`` (the person assisted). An action that itself
+holds a suggestive cue word makes every utterance about it suggestive; the
+tea-making actions hold none.
 """
 
 from __future__ import annotations
 
 import re
+from typing import TYPE_CHECKING
 
 import numpy as np
 
-from ..activities.wording import gerund
+from ..activities.wording import fill_phrase
 from ..states import SpeechLabel
+
+if TYPE_CHECKING:
+    from collections.abc import Mapping
 
 A, S, O = SpeechLabel.ASSERTIVE, SpeechLabel.SUGGESTIVE, SpeechLabel.OTHER
 
@@ -46,23 +57,23 @@ TEMPLATES: dict[str, dict[SpeechLabel, tuple[str, ...]]] = {
             "Shall we {action}?", "Maybe we could {action} together?", "Do you want to {action}?",
             "Can you help me {action}?"),
         O: ("Hello {name}, how are you today? It is a good time to {action}.", "Are you in the mood to {action}?",
-            "It is time to {action}.", "How do you feel about {acting}?", "Good morning, {name}. Are you thirsty?"),
+            "It is time to {action}.", "How do you feel about {acting}?", "Good morning, {name}. Are you ready to {action}?"),
     },
     "ask": {
-        A: ("Tell me whether you take {object}.", "Let me know about the {object}.",
+        A: ("Tell me whether you want the {object}.", "Let me know about the {object}.",
             "Choose now, {object} or no {object}.", "Tell me, {object} or no {object}?"),
-        S: ("Would you like to add some {object}?", "Maybe you would like some {object}?",
-            "If you like, we can add {object}.", "Do you want to try some {object}?",
-            "Can you tell me if you want {object}?", "How about some {object}?"),
-        O: ("Would you like some {object}?", "Do you take {object}?", "Do you want {object}?",
-            "Do you usually have {object}?", "Some {object}?", "And the {object}, yes or no?",
-            "Are you a {object} person?"),
+        S: ("Would you like to have the {object}?", "Maybe you would like the {object}?",
+            "If you like, we can use the {object}.", "Do you want to try the {object}?",
+            "Can you tell me if you want the {object}?", "How about the {object}?"),
+        O: ("Would you like the {object}?", "Do you need the {object}?", "Do you want the {object}?",
+            "Do you usually use the {object}?", "The {object}?", "And the {object}, yes or no?",
+            "Is the {object} right for you?"),
     },
     "social": {
         A: ("Tell me about your day.", "Tell me about your family.", "Tell me how you are feeling today.",
-            "Sit back and relax while we wait.", "Talk to me while we wait.", "Tell me about the {object}."),
+            "Sit back and relax for a moment.", "Talk to me for a bit.", "Tell me about the {object}."),
         S: ("Can you tell me about your day?", "Maybe you could tell me about your family?",
-            "Would you like to chat while we wait?", "Let's {action}.", "How about we chat for a bit?",
+            "Would you like to chat for a bit?", "Let's {action}.", "How about we chat for a bit?",
             "If you like, tell me about your day."),
         O: ("How are you doing today?", "How was your day?", "How is your family?",
             "What did you do this morning?", "Lovely weather today, isn't it?", "Did you sleep well last night?",
@@ -70,7 +81,7 @@ TEMPLATES: dict[str, dict[SpeechLabel, tuple[str, ...]]] = {
     },
     "motivate": {
         A: ("Keep going, you are almost done.", "Don't give up now.", "Come on, {action}.",
-            "Stay with me, we are almost finished.", "Think how nice it will be when it is ready.",
+            "Stay with me, we are almost finished.", "Think how nice it will be when we are done.",
             "Just {action} and we are almost done."),
         S: ("How about we finish together?", "Maybe just {action} and then you can rest?",
             "Would you like to try one more step?", "Let's do one more step together.",
@@ -139,6 +150,21 @@ def phrase_kind(behavior: str) -> str:
     return "ask" if behavior.startswith("ask") else "instruct"
 
 
+def phrase_bank(
+    kind: str,
+    label: SpeechLabel,
+    phrases: Mapping[SpeechLabel, tuple[str, ...]] | None = None,
+    *,
+    follow_up: bool = False,
+) -> tuple[str, ...]:
+    """The templates an utterance is drawn from: the behavior's own ``phrases`` of ``label``
+    (``Behavior.phrases``, from the activity file) if it has them, else ``TEMPLATES[kind][label]``;
+    ``FOLLOW_UPS[label]`` for a follow-up."""
+    if follow_up:
+        return FOLLOW_UPS[label]
+    return (phrases or {}).get(label) or TEMPLATES[kind][label]
+
+
 def _capitalize(text: str) -> str:
     # Upper-case the first letter of each sentence; "Ms. Potts" stays as written.
     return re.sub(r"(^|[.!?]\s+)([a-z])", lambda m: m.group(1) + m.group(2).upper(), text)
@@ -151,6 +177,7 @@ def compose_utterance(
     action: str,
     objects: tuple[str, ...] | list[str],
     *,
+    phrases: Mapping[SpeechLabel, tuple[str, ...]] | None = None,
     name: str = "Ms. Potts",
     p_name: float = 0.0,
     p_prefix: float = 0.0,
@@ -169,6 +196,8 @@ def compose_utterance(
     action, objects
         The scenario step's action and objects; with no objects, the action's
         last word stands for the object.
+    phrases
+        The behavior's own wording by label (``Behavior.phrases``); see :func:`phrase_bank`.
     name
         How the demonstrator addresses the person.
     p_name, p_prefix
@@ -176,12 +205,10 @@ def compose_utterance(
     follow_up
         Use the short second-utterance phrases instead of the kind's templates.
     """
-    bank = FOLLOW_UPS[label] if follow_up else TEMPLATES[kind][label]
+    bank = phrase_bank(kind, label, phrases, follow_up=follow_up)
     template = bank[rng.integers(len(bank))]
     objects = tuple(objects) or (action.split()[-1],)
-    text = template.format(
-        action=action, acting=gerund(action), object=objects[rng.integers(len(objects))], name=name
-    )
+    text = fill_phrase(template, action, objects[rng.integers(len(objects))], name)
     u = rng.random()
     if "{name}" not in template and u < p_name:
         text = f"{name}, {_lower_first(text, name)}"

@@ -256,6 +256,7 @@ def _demonstrate(
     functioning: FunctioningState = entry.scenario.functioning[rng.integers(len(entry.scenario.functioning))]
     activity_state: ActivityState = entry.scenario.activity[rng.integers(len(entry.scenario.activity))]
     step = activity.steps[activity.step_index(step_id)]
+    phrases = activity.behaviors[activity.behavior_index(entry.behavior)].phrases
     kind = phrase_kind(entry.behavior)
     if kind not in TEMPLATES:  # pragma: no cover - phrase_kind only returns template kinds
         raise ValueError(f"no phrases for behavior {entry.behavior!r}")
@@ -269,7 +270,7 @@ def _demonstrate(
         # demonstration keeps its wording, or it would no longer be one.
         labels.append(_choice(rng, _LABELS, person.speech_style) if label is SpeechLabel.SUGGESTIVE else label)
     texts = [
-        compose_utterance(rng, kind, lab, step.action, step.objects, name=config.user_name,
+        compose_utterance(rng, kind, lab, step.action, step.objects, phrases=phrases, name=config.user_name,
                           p_name=config.p_address_by_name if j == 0 else 0.0, p_prefix=config.p_filler,
                           follow_up=j > 0)
         for j, lab in enumerate(labels)

@@ -10,16 +10,88 @@ description: >
 behaviors:
   - id: invite
     name: Invite to tea
+    phrases:                     # the words of the simulated caregivers (docs/activities.md)
+      other:
+        - "Hello {name}, how are you today? It is a good time to {action}."
+        - "Are you in the mood to {action}?"
+        - "It is time to {action}."
+        - "How do you feel about {acting}?"
+        - "Good morning, {name}. Are you thirsty?"
   - id: instruct_next_step
     name: Instruct next step
   - id: ask_sugar
     name: Ask if the user wants sugar
+    phrases:                     # as for milk: what goes into the tea
+      assertive:
+        - "Tell me whether you take {object}."
+        - "Let me know about the {object}."
+        - "Choose now, {object} or no {object}."
+        - "Tell me, {object} or no {object}?"
+      suggestive:
+        - "Would you like to add some {object}?"
+        - "Maybe you would like some {object}?"
+        - "If you like, we can add {object}."
+        - "Do you want to try some {object}?"
+        - "Can you tell me if you want {object}?"
+        - "How about some {object}?"
+      other:
+        - "Would you like some {object}?"
+        - "Do you take {object}?"
+        - "Do you want {object}?"
+        - "Do you usually have {object}?"
+        - "Some {object}?"
+        - "And the {object}, yes or no?"
+        - "Are you a {object} person?"
   - id: ask_milk
     name: Ask if the user wants milk
+    phrases:                     # as for sugar
+      assertive:
+        - "Tell me whether you take {object}."
+        - "Let me know about the {object}."
+        - "Choose now, {object} or no {object}."
+        - "Tell me, {object} or no {object}?"
+      suggestive:
+        - "Would you like to add some {object}?"
+        - "Maybe you would like some {object}?"
+        - "If you like, we can add {object}."
+        - "Do you want to try some {object}?"
+        - "Can you tell me if you want {object}?"
+        - "How about some {object}?"
+      other:
+        - "Would you like some {object}?"
+        - "Do you take {object}?"
+        - "Do you want {object}?"
+        - "Do you usually have {object}?"
+        - "Some {object}?"
+        - "And the {object}, yes or no?"
+        - "Are you a {object} person?"
   - id: social_conversation
     name: Make social conversation
+    phrases:                     # while the water boils
+      assertive:
+        - "Tell me about your day."
+        - "Tell me about your family."
+        - "Tell me how you are feeling today."
+        - "Sit back and relax while we wait."
+        - "Talk to me while we wait."
+        - "Tell me about the {object}."
+      suggestive:
+        - "Can you tell me about your day?"
+        - "Maybe you could tell me about your family?"
+        - "Would you like to chat while we wait?"
+        - "Let's {action}."
+        - "How about we chat for a bit?"
+        - "If you like, tell me about your day."
   - id: motivate
     name: Motivate the user to make tea
+    phrases:
+      assertive:
+        - "Keep going, you are almost done."
+        - "Don't give up now."
+        - "Come on, {action}."
+        - "Stay with me, we are almost finished."
+        - "Think how nice it will be when it is ready."
+        - "Just {action} and we are almost done."
   - id: reengage
     name: Re-engage a disengaged user
   - id: remind
