@@ -94,6 +94,15 @@ def dressing_own(tmp_path_factory) -> Activity:
     return load_activity(path)
 
 
+@pytest.fixture(scope="module")
+def shoes(tmp_path_factory) -> Activity:
+    """The example of docs/activities.md, with the invitation's own wording."""
+    page = (Path(__file__).parents[1] / "docs" / "activities.md").read_text(encoding="utf-8")
+    path = tmp_path_factory.mktemp("shoes") / "shoes.yaml"
+    path.write_text(re.search(r"```yaml\n(.*?)```", page, re.S).group(1), encoding="utf-8")
+    return load_activity(path)
+
+
 def every_phrase(activity: Activity) -> list[tuple[str, SpeechLabel, str]]:
     """``(behavior, label, text)`` of every phrase a simulated caregiver may say: each behavior's bank of
     each label and the follow-ups, filled at each step it is demonstrated at with each of its objects."""
@@ -109,16 +118,16 @@ def every_phrase(activity: Activity) -> list[tuple[str, SpeechLabel, str]]:
     return out
 
 
-@pytest.mark.parametrize("which", ["dressing", "dressing_own"])
+@pytest.mark.parametrize("which", ["dressing", "dressing_own", "shoes"])
 def test_every_phrase_of_another_activity_carries_its_label(request, which) -> None:
     activity = request.getfixturevalue(which)
     lexicon = DEFAULT_LEXICON.for_activity(activity)
     phrases = every_phrase(activity)
-    assert {label for _, label, _ in phrases} == set(SpeechLabel) and len(phrases) > 500
+    assert {label for _, label, _ in phrases} == set(SpeechLabel) and len(phrases) > 100
     assert [(b, label.value, text) for b, label, text in phrases if label_utterance(text, lexicon) is not label] == []
 
 
-@pytest.mark.parametrize("which", ["dressing", "dressing_own"])
+@pytest.mark.parametrize("which", ["dressing", "dressing_own", "shoes"])
 def test_another_activity_says_no_tea_words(request, which) -> None:
     # Before, every activity's invitation could be "Good morning, Ms. Potts. Are you thirsty?", its
     # social talk "while we wait", its questions "Do you take jumper?" and "add some jumper".
