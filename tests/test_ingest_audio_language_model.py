@@ -10,6 +10,7 @@ from pathlib import Path
 import pytest
 
 from assistlearn.activities.lexicon import DEFAULT_LEXICON
+from assistlearn.demonstrations.study import StudyConfig, simulate_study
 from assistlearn.ingest.language_model import (
     _GENERAL_COMMANDS,
     _GENERAL_PROPOSALS,
@@ -22,9 +23,10 @@ from assistlearn.ingest.language_model import (
     tokenize,
     write_language_model,
 )
-from assistlearn.labeling import label_utterance
+from assistlearn.labeling import label_utterance, transcripts_by_label
 from assistlearn.states import SpeechLabel
 from audio_support import LEX, TEA, heldout_lines
+from words_support import OWN_PHRASES, load_dressing
 
 
 # -- the domain language model -------------------------------------------------------
@@ -94,3 +96,19 @@ def test_dropped_words_break_the_ngrams() -> None:
 def test_heldout_sentences_are_in_no_template() -> None:
     sentences = {s for group in domain_sentences(TEA, LEX).values() for s in group}
     assert not [t for t in heldout_lines() if " ".join(tokenize(t)) in sentences]
+
+
+def test_the_model_of_another_activity_knows_its_words(tmp_path) -> None:
+    # The dressing activity, asked about its jumper in its own words ("The jumper is on the bed."): the
+    # model of its file alone knows its steps' words; taught its simulated study's transcripts, as
+    # `teach` and `ingest session` teach it from their repository, every word its caregivers said.
+    activity = load_dressing(tmp_path, OWN_PHRASES)
+    lexicon = DEFAULT_LEXICON.for_activity(activity)
+    demos = simulate_study(activity, StudyConfig(seed=0))
+    said = {w for d in demos for u in d.utterances for w in tokenize(u.text)}
+    steps = {w for s in activity.steps for w in tokenize(" ".join((s.action, *s.objects)))}
+    plain = write_language_model(tmp_path / "plain", activity, lexicon)
+    taught = write_language_model(tmp_path / "taught", activity, lexicon,
+                                  transcripts=transcripts_by_label(demos, lexicon))  # fmt: skip
+    assert steps - set(plain.vocabulary) == set() and {"bed", "wardrobe", "jumper"} <= said
+    assert said - set(taught.vocabulary) == set()

@@ -20,9 +20,10 @@ from assistlearn.demonstrations.study import StudyConfig, simulate_study
 from assistlearn.ingest.audio import ingest_audio
 from assistlearn.ingest.language_model import domain_sentences, tokenize, write_language_model
 from assistlearn.ingest.recognize import PocketSphinxRecognizer, word_errors
-from assistlearn.labeling import label_utterance, transcripts_by_label
+from assistlearn.labeling import DEFAULT_LEXICON, label_utterance, transcripts_by_label
 from assistlearn.states import SpeechLabel
 from audio_support import LEX, RECOGNITION, TEA, data_lines, synthesize
+from words_support import OWN_PHRASES, load_dressing
 
 HANDFUL = ("Would you like to make some tea?", "Could you turn on the tap for me?", "Turn the tap on.",
            "Put the teabag into your cup.", "The kettle is full now.", "I think the tea is ready.")  # fmt: skip
@@ -89,3 +90,27 @@ def test_would_you_like_to_make_some_tea_is_a_proposal(heard) -> None:
     assert text == "Would you like to make some tea?"
     assert tokenize(transcript)[:4] == ["would", "you", "like", "to"] and "tea" in tokenize(transcript)
     assert label_utterance(transcript, LEX).value == "suggestive"
+
+
+DRESSING_HANDFUL = ("Put your shirt on now.", "Would you like to wear the jumper?", "The roses in the garden are lovely.",
+                    "Maybe pick a warm jumper from the wardrobe.", "Could you find your shoes?",
+                    "Is the jumper on the bed?", "Pull your jumper on.")  # fmt: skip
+"""Sentences about the dressing activity that neither its templates nor its transcripts hold."""
+
+
+def test_another_activity_is_heard_in_its_own_words(tmp_path) -> None:
+    # The model of the dressing activity's file and of its simulated study's transcripts, as `teach`
+    # builds it: "bed" is only in the activity's own phrases. Measured: 17% WER, 7 of 7 labels.
+    activity = load_dressing(tmp_path, OWN_PHRASES)
+    lexicon = DEFAULT_LEXICON.for_activity(activity)
+    demos = simulate_study(activity, StudyConfig(seed=0))
+    said = transcripts_by_label(demos, lexicon)
+    assert not {t.lower() for t in DRESSING_HANDFUL} & {t.lower() for group in said.values() for t in group}
+    recognizer = PocketSphinxRecognizer(activity, lexicon, transcripts=said)
+    pairs = [(t, " ".join(r.text for r in ingest_audio(synthesize(t, tmp_path / f"{i}.wav", "en-us", 175),
+                                                        activity=activity, recognizer=recognizer)))
+             for i, t in enumerate(DRESSING_HANDFUL)]  # fmt: skip
+    errors, words = map(sum, zip(*(word_errors(t, h) for t, h in pairs)))
+    agree = sum(label_utterance(t, lexicon) is label_utterance(h, lexicon) for t, h in pairs)
+    assert errors / words <= 0.27 and agree >= 0.8 * len(pairs), pairs
+    assert "bed" in tokenize(dict(pairs)["Is the jumper on the bed?"]), pairs

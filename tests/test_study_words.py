@@ -15,60 +15,13 @@ from pathlib import Path
 import pytest
 
 from assistlearn.activities import Activity, load_activity
-from assistlearn.activities.wording import fill_phrase, words
+from assistlearn.activities.wording import fill_phrase
 from assistlearn.demonstrations.phrases import phrase_bank, phrase_kind
 from assistlearn.demonstrations.study import StudyConfig, simulate_study, simulate_study_with_truth
+from assistlearn.errors import ActivityError
 from assistlearn.labeling import DEFAULT_LEXICON, label_demonstrations, label_speech, label_utterance
 from assistlearn.states import SpeechLabel
-
-DRESSING = """\
-name: dressing
-behaviors:
-  - {id: invite, name: Invite to get dressed}
-  - {id: instruct, name: Instruct next step}
-  - {id: ask_jumper, name: Ask if the user wants a jumper}
-  - {id: social, name: Make social conversation}
-  - {id: motivate, name: Motivate}
-  - {id: reengage, name: Re-engage}
-  - {id: remind, name: Remind}
-  - {id: correct, name: Correct}
-steps:
-  - {id: start, behavior: invite, action: get dressed, objects: [clothes, wardrobe]}
-  - {id: shirt, behavior: instruct, action: put on your shirt, objects: [shirt, buttons]}
-  - {id: ask_jumper, behavior: ask_jumper, action: decide on a jumper, objects: [jumper]}
-  - {id: jumper, behavior: instruct, action: pull the jumper over your head, objects: [jumper], optional: true}
-  - {id: chat, behavior: social, action: chat about the garden, objects: [garden, roses]}
-  - {id: shoes, behavior: instruct, action: put on your shoes, objects: [shoes, laces]}
-assistance:
-  - {when: {functioning: distracted}, behavior: reengage}
-  - {when: {functioning: memory_lapse}, behavior: remind}
-  - {when: {functioning: misjudgment}, behavior: correct}
-  - {when: {functioning: apathetic}, behavior: motivate}
-  - {when: {functioning: focused}, behavior: step}
-start: {step: start, functioning: focused, activity: idle}
-demonstrations:
-  - {number: 1, text: Invite the senior to get dressed., behavior: invite,
-     scenario: {step: start, functioning: focused, activity: idle}}
-  - {number: 2, text: Instruct the next step., behavior: instruct,
-     scenario: {step: [shirt, jumper, shoes], functioning: focused, activity: completed}}
-  - {number: 3, text: Ask about a jumper., behavior: ask_jumper,
-     scenario: {step: ask_jumper, functioning: focused, activity: completed}}
-  - {number: 4, text: Chat about the garden., behavior: social,
-     scenario: {step: chat, functioning: focused, activity: completed}}
-  - {number: 5, text: Motivate., behavior: motivate, scenario: {step: any, functioning: apathetic, activity: declining}}
-  - {number: 6, text: Re-engage., behavior: reengage, scenario: {step: any, functioning: distracted, activity: idle}}
-  - {number: 7, text: Remind., behavior: remind, scenario: {step: any, functioning: memory_lapse, activity: idle}}
-  - {number: 8, text: Correct., behavior: correct, scenario: {step: any, functioning: misjudgment, activity: incorrect}}
-"""
-"""An activity with a behavior of every phrase kind and no phrases of its own."""
-
-OWN_PHRASES = """\
-    phrases:
-      assertive: ["Pick a {object} from the wardrobe, {name}."]
-      suggestive: ["Maybe a warm {object} today?", "You might want a {object} in this weather."]
-      other: ["Is it cold enough for a {object} today?", "The {object} is on the bed."]
-"""
-"""The dressing activity's own wording of the question about the jumper."""
+from words_support import OWN_PHRASES, load_dressing
 
 TEA_WORDS = re.compile(
     r"\b(tea|teabags?|kettle|cups?|faucet|tap|water|kitchen|sugar|milk|spoon|fridge|boil(s|ing)?|pour|stir|"
@@ -79,19 +32,13 @@ them ("Are you thirsty?", "while we wait", "Do you take milk?", "when it is read
 
 @pytest.fixture(scope="module")
 def dressing(tmp_path_factory) -> Activity:
-    path = tmp_path_factory.mktemp("dressing") / "dressing.yaml"
-    path.write_text(DRESSING, encoding="utf-8")
-    return load_activity(path)
+    return load_dressing(tmp_path_factory.mktemp("dressing"))
 
 
 @pytest.fixture(scope="module")
 def dressing_own(tmp_path_factory) -> Activity:
     """The dressing activity with its own wording of the question about the jumper."""
-    path = tmp_path_factory.mktemp("dressing-own") / "dressing.yaml"
-    anchor = "  - {id: ask_jumper, name: Ask if the user wants a jumper}\n"
-    path.write_text(DRESSING.replace(anchor, "  - id: ask_jumper\n    name: Ask if the user wants a jumper\n"
-                                     + OWN_PHRASES), encoding="utf-8")  # fmt: skip
-    return load_activity(path)
+    return load_dressing(tmp_path_factory.mktemp("dressing-own"), OWN_PHRASES)
 
 
 @pytest.fixture(scope="module")
@@ -133,7 +80,8 @@ def test_another_activity_says_no_tea_words(request, which) -> None:
     # social talk "while we wait", its questions "Do you take jumper?" and "add some jumper".
     activity = request.getfixturevalue(which)
     said = {text for _, _, text in every_phrase(activity)}
-    said |= {u.text for seed in range(3) for d in simulate_study(activity, StudyConfig(seed=seed)) for u in d.utterances}
+    said |= {u.text for seed in range(3) for d in simulate_study(activity, StudyConfig(seed=seed))
+             for u in d.utterances}  # fmt: skip
     assert [t for t in sorted(said) if TEA_WORDS.search(t)] == []
 
 
@@ -161,8 +109,9 @@ def test_another_activity_s_speech_labels_are_all_learnable(dressing) -> None:
 
 
 TEA_STUDY_WORDS = "448ca693c1438fede921b5c9921189742704cfcfea1b9db7172e3c93d0c1e7d4"
-"""sha256 of the tea-making study's utterances (seed 0), as `assistlearn study --seed 0` stored them before: its words did not change when its own wording
-moved from the built-in templates into its file. Change it only with a change meant to change them."""
+"""sha256 of the tea-making study's utterances (seed 0), as ``assistlearn study --seed 0`` stored them before
+its own wording moved from the built-in templates into its file. Change it only with a change meant to
+change what tea-making's simulated caregivers say."""
 
 
 def test_the_tea_making_study_says_what_it_said(tea) -> None:
@@ -170,24 +119,20 @@ def test_the_tea_making_study_says_what_it_said(tea) -> None:
     assert hashlib.sha256(texts.encode()).hexdigest() == TEA_STUDY_WORDS
 
 
-@pytest.mark.parametrize("phrase,shown", [("Fold the {objects}.", "{objects}"), ("Fold the {object:>9}.", "{object:>9}"),
-                                          ("Fold the {object.", "expected '}'"), ("Fold the } now.", "Single '}'")])
+@pytest.mark.parametrize("phrase,shown", [
+    ("Fold the {objects}.", "{objects}"), ("Fold the {object:>9}.", "{object:>9}"),
+    ("Fold the {object.", "expected '}'"), ("Fold the } now.", "Single '}'"),
+])  # fmt: skip
 def test_a_misspelled_placeholder_is_a_user_error(tmp_path, phrase, shown) -> None:
     from cli_support import assert_user_error, run
 
+    with pytest.raises(ActivityError):
+        load_dressing(tmp_path, f"  - {{id: ask_jumper, name: Ask, phrases: {{other: [Fine., {phrase!r}]}}}}\n")
     path = tmp_path / "dressing.yaml"
-    anchor = "  - {id: ask_jumper, name: Ask if the user wants a jumper}\n"
-    own = f"  - id: ask_jumper\n    name: Ask\n    phrases:\n      other: [\"Fine.\", {phrase!r}]\n"
-    path.write_text(DRESSING.replace(anchor, own), encoding="utf-8")
     line = assert_user_error(run("demos", "simulate", tmp_path / "d.jsonl", "--activity", path), path)
     assert "behaviors.2.phrases.other.1" in line and shown in line, line
 
 
 def test_a_label_given_no_phrase_is_a_user_error(tmp_path) -> None:
-    from cli_support import assert_user_error, run
-
-    path = tmp_path / "dressing.yaml"
-    anchor = "  - {id: ask_jumper, name: Ask if the user wants a jumper}\n"
-    path.write_text(DRESSING.replace(anchor, "  - {id: ask_jumper, name: Ask, phrases: {other: []}}\n"), encoding="utf-8")
-    line = assert_user_error(run("demos", "simulate", tmp_path / "d.jsonl", "--activity", path), path)
-    assert "behaviors.2.phrases.other" in line, line
+    with pytest.raises(ActivityError, match=r"behaviors\.2\.phrases\.other"):
+        load_dressing(tmp_path, "  - {id: ask_jumper, name: Ask, phrases: {other: []}}\n")

@@ -14,7 +14,8 @@ talk, built in three steps:
    (:func:`~assistlearn.labeling.transcripts_by_label` of a behavior repository's
    demonstrations). The model recombines their pieces, so it also recognizes
    sentences that no template spells out. Nothing comes from the simulator's
-   phrase banks. Each label's sentences get a weight (:func:`label_balance`) so
+   phrase banks, nor from the activity file's ``behaviors[].phrases`` (the
+   simulated caregivers' wording): those reach the model as transcripts. Each label's sentences get a weight (:func:`label_balance`) so
    that the model expects commands, proposals and other talk about equally often.
    Every template, and every line of the general talk, is written to carry one
    label; the model needs no more than that, so this layer does not run the
