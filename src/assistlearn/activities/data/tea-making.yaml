@@ -7,10 +7,13 @@ description: >
 # The behavior classes the robot learns (Table 3). Table 1's demonstrated behaviors
 # 2-4, 7 and 9-12 are grouped as "instruct next step"; 14-15 as "motivate"; 16-17 as
 # "correct". "Remind the user of a step" is in Table 3 but not in Table 1.
+# `phrases` are the simulated caregivers' words for a behavior, by speech label, where
+# tea-making's differ from the built-in templates (which name nothing of tea); the
+# placeholders are filled from the scenario's step (docs/activities.md).
 behaviors:
   - id: invite
     name: Invite to tea
-    phrases:                     # the words of the simulated caregivers (docs/activities.md)
+    phrases:
       other:
         - "Hello {name}, how are you today? It is a good time to {action}."
         - "Are you in the mood to {action}?"
