@@ -57,7 +57,8 @@ TEMPLATES: dict[str, dict[SpeechLabel, tuple[str, ...]]] = {
             "Shall we {action}?", "Maybe we could {action} together?", "Do you want to {action}?",
             "Can you help me {action}?"),
         O: ("Hello {name}, how are you today? It is a good time to {action}.", "Are you in the mood to {action}?",
-            "It is time to {action}.", "How do you feel about {acting}?", "Good morning, {name}. Are you ready to {action}?"),
+            "It is time to {action}.", "How do you feel about {acting}?",
+            "Good morning, {name}. Are you ready to {action}?"),
     },
     "ask": {
         A: ("Tell me whether you want the {object}.", "Let me know about the {object}.",
