@@ -11,7 +11,8 @@ already there takes the run's files one by one: a file the user put there stays,
 the files an earlier run moved in (listed in the subfolder's :data:`MANIFEST`) those
 this run did not write are removed. A run replaces only what earlier runs moved in (what
 the manifests list): a file of the user's at one of its outputs' names is refused before
-anything moves (:func:`_manifest`). One run writes to a folder at a time: another is
+anything moves (:func:`refuse_taken`), and before the run computes if it names
+its outputs up front. One run writes to a folder at a time: another is
 refused with :class:`~assistlearn.errors.InUseError` (a ``flock`` that dies with its
 process, so a killed run never leaves a stale lock).
 """
@@ -23,8 +24,8 @@ import json
 import os
 import shutil
 import tempfile
-from collections.abc import Iterator
-from pathlib import Path
+from collections.abc import Iterable, Iterator
+from pathlib import Path, PurePosixPath
 
 from ._files import exclusive_lock, private_folder, read_text, write_json
 from ._text import listing
@@ -50,14 +51,20 @@ older version wrote before manifests, which runs replaced and never removed (:fu
 
 
 @contextlib.contextmanager
-def staged_outputs(out: str | Path, kind: str) -> Iterator[Path]:
+def staged_outputs(out: str | Path, kind: str, outputs: Iterable[str] = ()) -> Iterator[Path]:
     """Hold ``out`` (created 0700) for one run of ``kind``; yield a private folder inside it to
     write the run's outputs into, moved into ``out`` when the block ends without an error.
+
+    ``outputs`` names the files (relative to ``out``) the run will write, as far as they are
+    known before it computes: one in the way (:func:`refuse_taken`) is refused before the block
+    runs, not after it. Every file the run wrote is checked again before any moves in.
 
     Raises
     ------
     InUseError
         If another run is writing ``out``.
+    UsageError
+        If one of ``outputs`` would replace a file or a folder no earlier run moved in.
     """
     if kind not in KINDS:
         raise ValueError(f"unknown kind of run {kind!r} (choose from {', '.join(KINDS)})")
@@ -67,6 +74,7 @@ def staged_outputs(out: str | Path, kind: str) -> Iterator[Path]:
     try:
         with exclusive_lock(out, f"another run is writing {out}"):
             recover(out)
+            refuse_taken(out, outputs)
             try:
                 work = Path(tempfile.mkdtemp(prefix=f".{kind}-", suffix=SUFFIX, dir=out))
             except OSError as exc:  # named by the folder asked for, not by the hidden one inside it
@@ -144,26 +152,38 @@ def _swap_in(work: Path, out: Path) -> None:
 
 def _manifest(work: Path, out: Path) -> list[str]:
     """``out``'s :data:`MANIFEST` once the outputs in ``work`` are in: the files at its top the
-    earlier runs moved in and that are still there, and this run's.
+    earlier runs moved in and that are still there, and this run's (:func:`refuse_taken` first).
+    """
+    earlier = _earlier(out)
+    folders = [p.name for p in work.iterdir() if p.is_dir() and not p.name.startswith(".")]
+    top = {p.name for p in work.iterdir() if not p.is_dir() and not p.name.startswith(".")}
+    below = {f"{folder}/{name}" for folder in folders for name in _files_in(work / folder)}
+    refuse_taken(out, top | below, folders, earlier)
+    kept = earlier[0]
+    return sorted({name for name in kept - below if os.path.lexists(out / name)} | top)
+
+
+def refuse_taken(out: str | Path, files: Iterable[str], folders: Iterable[str] = (),
+                 earlier: tuple[set[str], set[str]] | None = None) -> None:
+    """Refuse a run that would write ``files`` (relative to ``out``) if one would replace a file or a
+    folder no earlier run moved in (:func:`_earlier`, or ``earlier`` as it gives them), or a file
+    stands where one of its subfolders (those of ``files``, and ``folders``) goes.
 
     Raises
     ------
     UsageError
-        Naming the first of the run's outputs that would replace a file (or a folder) no
-        earlier run moved in, and how many more.
+        Naming the first output in the way, and how many more.
     """
-    kept, last = _earlier(out)
-    folders = [p for p in work.iterdir() if p.is_dir() and not p.name.startswith(".")]
-    top = {p.name for p in work.iterdir() if not p.is_dir() and not p.name.startswith(".")}
-    below = {f"{folder.name}/{name}" for folder in folders for name in _files_in(folder)}
-    taken = [name for name in sorted(top | below)
+    out, files = Path(out), set(files)
+    kept, last = earlier if earlier is not None else _earlier(out)
+    folders = set(folders) | {PurePosixPath(name).parts[0] for name in files if len(PurePosixPath(name).parts) > 1}
+    taken = [name for name in sorted(files)
              if os.path.lexists(out / name) and (name not in kept | last or (out / name).is_dir())]
-    taken += [f.name for f in folders if os.path.lexists(out / f.name) and not (out / f.name).is_dir()]
+    taken += [name for name in sorted(folders) if os.path.lexists(out / name) and not (out / name).is_dir()]
     if taken:
         also = f" (also {listing([str(out / name) for name in taken[1:]], 2)})" if len(taken) > 1 else ""
         raise UsageError(f"not among the outputs earlier runs wrote here (listed in {MANIFEST}), which this run "
                          f"would replace: move it away, or give another --out{also}", file=out / taken[0])
-    return sorted({name for name in kept - below if os.path.lexists(out / name)} | top)
 
 
 def _earlier(out: Path) -> tuple[set[str], set[str]]:
