@@ -18,7 +18,9 @@ from pathlib import Path
 
 import pytest
 
+from assistlearn._outputs import MANIFEST
 from assistlearn.experiments.personalization import PAPER_USERS
+from assistlearn.experiments.study_files import study_outputs
 from assistlearn.lfd import CARTPolicy
 from assistlearn.repository import Repository
 from cli_support import BAD_RECORDS, EPISODES, assert_ok, assert_user_error, bad_file, run, snapshot
@@ -98,6 +100,14 @@ def test_figures_are_png_files(study) -> None:
         width, height = struct.unpack(">II", data[16:24])
         assert width >= 200 and height >= 200, (png, width, height)
         assert len(data) > 10_000, png
+
+
+def test_the_study_wrote_the_files_it_names_before_it_runs(study) -> None:
+    """The names a study checks before it computes (``study_files.study_outputs``, which the
+    writer takes its names from) are the files it writes, and all of them."""
+    out, _, results = study
+    written = {p.relative_to(out).as_posix() for p in out.rglob("*") if p.is_file() and p.name != MANIFEST}
+    assert written == set(study_outputs(results["learner"]["name"], own_repository=True))
 
 
 def test_report_references_every_figure(study) -> None:

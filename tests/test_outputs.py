@@ -14,13 +14,15 @@ import json
 import os
 import subprocess
 import sys
+import time
 from pathlib import Path
 
 import pytest
 
-from cli_support import assert_ok, assert_user_error, run, snapshot
+from cli_support import RUNNER, assert_ok, assert_user_error, run, snapshot
 
 from assistlearn._outputs import MANIFEST, staged_outputs
+from assistlearn.cli import app
 from assistlearn.errors import UsageError
 
 SMALL = ("--compliance", "1", "--episodes", "20", "--runs", "1")
@@ -134,3 +136,20 @@ def test_a_manifest_that_is_no_file_is_read_as_listing_nothing(tmp_path) -> None
     done = subprocess.run([sys.executable, "-c", code, str(out)], capture_output=True, text=True, timeout=60)
     assert done.returncode == 0, done.stderr
     assert json.loads((out / "figures" / MANIFEST).read_text()) == ["a.png"]
+
+
+@pytest.mark.parametrize("command, mine", [(("study",), "figures/figure7_tree.png"),
+                                           (PERSONALIZE, "figures/figure9_steps.png"), (COMPARE, "compare.html")])
+def test_a_users_file_at_an_outputs_name_is_refused_before_the_run_computes(tmp_path, command, mine) -> None:
+    """``study`` used to learn for half a minute before refusing (its outputs' names were known
+    once it had), ``personalize`` and ``compare-learners`` to compile their learners first; now
+    no stage of the run begins: with the progress shown, the refusal is all there is on stderr."""
+    out = tmp_path / "out"
+    write(out, {mine: "mine", "notes.txt": "mine"})
+    before = snapshot(out)
+    start = time.monotonic()
+    result = RUNNER.invoke(app, [*command, "--out", str(out)], prog_name="assistlearn", env={"ASSISTLEARN_PROGRESS": "1"})
+    elapsed = time.monotonic() - start
+    line = assert_user_error(result, out / mine, "another --out")
+    assert "not among the outputs earlier runs wrote here" in line and snapshot(out) == before
+    assert elapsed < 10 and not (out / "models").exists(), elapsed

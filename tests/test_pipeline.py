@@ -15,6 +15,7 @@ from pathlib import Path
 
 import pytest
 
+from assistlearn._outputs import MANIFEST
 from assistlearn.agents.candidates import GroundTruthProposer
 from assistlearn.demonstrations.jsonl import write_jsonl
 from assistlearn.errors import DemonstrationError, UnfinishableError
@@ -180,10 +181,11 @@ def test_another_seed_gives_other_results(runs: Runs) -> None:
 
 @pytest.fixture
 def earlier(runs: Runs, tmp_path) -> Path:
-    """A folder holding the first study's repository: where a study ran before."""
+    """A folder holding the first study's repository, which its manifest lists: where a study ran before."""
     out = tmp_path / "out"
     out.mkdir()
     shutil.copyfile(runs.out["first"] / "behaviors.db", out / "behaviors.db")
+    (out / MANIFEST).write_text(json.dumps(["behaviors.db"]), encoding="utf-8")
     return out
 
 
@@ -201,7 +203,7 @@ def test_a_bad_demonstration_file_changes_nothing(runs: Runs, earlier: Path, tmp
     assert (info.value.file, info.value.field) == (str(bad), "scenario.activity")
     assert "line 2" in str(info.value.record)
     assert (earlier / "behaviors.db").read_bytes() == before
-    assert sorted(p.name for p in earlier.iterdir()) == ["behaviors.db"]
+    assert sorted(p.name for p in earlier.iterdir()) == [MANIFEST, "behaviors.db"]
 
 
 def test_an_empty_demonstration_file_is_an_error(earlier: Path, tmp_path) -> None:
@@ -212,7 +214,7 @@ def test_an_empty_demonstration_file_is_an_error(earlier: Path, tmp_path) -> Non
         run_pipeline(small(earlier, demos=empty))
     assert info.value.file == str(empty)
     assert (earlier / "behaviors.db").read_bytes() == before
-    assert sorted(p.name for p in earlier.iterdir()) == ["behaviors.db"]
+    assert sorted(p.name for p in earlier.iterdir()) == [MANIFEST, "behaviors.db"]
 
 
 def test_a_failure_while_learning_keeps_the_old_repository(earlier: Path, monkeypatch) -> None:

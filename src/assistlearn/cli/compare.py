@@ -39,10 +39,9 @@ def compare_learners(
     format: str = format_option(),
 ) -> None:
     from ..activities import load_activity
-    from ..experiments.compare import CompareConfig, compare_learners as run, total_episodes
+    from ..experiments.compare import CompareConfig, compare_learners as run
     from .._tables import Table
     from ..experiments.compare_report import COMPARE_LEGEND, compare_columns, compare_table
-    from ..experiments.warmup import COMPILING, compile_learners
     from ..users import resolve_users
 
     config = CompareConfig(
@@ -54,11 +53,7 @@ def compare_learners(
     method, chosen = proposer_option(proposer)
     with _bars() as bars:
         progress = _Bars(bars)
-        progress.stage(COMPILING)
-        compile_learners(act)
-        progress.stage(f"{', '.join(config.all_learners)} on {plural(len(config.personalization().users), 'user')}",
-                       total_episodes(config))
-        result, files = run(act, chosen, method, config, out, progress.advance)
+        result, files = run(act, chosen, method, config, out, progress)
         progress.close()
     compliances = sorted(set(config.compliances), reverse=True)
     tables = [compare_table(result.summaries, c,

@@ -33,7 +33,9 @@ def study(
     """Run the whole study: demonstrations, repository, labels, CART, personalization, report."""
     from ..agents.learners import learner_config
     from ..agents.qlearning import QLearningConfig
+    from .._outputs import RESULTS
     from ..experiments.pipeline import PipelineConfig, run_pipeline
+    from ..experiments.study_files import FIGURES, REPORT
     from ..experiments.tables import study_tables
 
     config = PipelineConfig(
@@ -45,8 +47,7 @@ def study(
         results = run_pipeline(config, progress)
         progress.close()
     print_tables(study_tables(results), format)
-    say(format).print(f"results: {out / 'results.json'}\nfigures: {out / 'figures'}\nreport:  {out / 'report.html'}",
-                      highlight=False)
+    say(format).print(f"results: {out / RESULTS}\nfigures: {out / FIGURES}\nreport:  {out / REPORT}", highlight=False)
 
 
 @app.command()
@@ -77,7 +78,6 @@ def personalize(
     from ..experiments.personalize import personalize as run
     from ..experiments.summary import speedups_from_dict, summary_rows
     from ..experiments.tables import personalize_table, speedup_lines
-    from ..experiments.warmup import COMPILING, compile_learners
     from ..users import resolve_users
 
     if share_labels:
@@ -88,13 +88,9 @@ def personalize(
     method, chosen = proposer_option(str(tree) if tree is not None else proposer)
     pconf = PersonalizationConfig(users=tuple(resolve_users(users)) if users else PAPER_USERS, compliances=tuple(compliance), n_runs=runs,
                                   n_episodes=episodes, seed=seed, learner=config)
-    total = len(pconf.users) * len(pconf.compliances) * 2 * runs * episodes
     with _bars() as bars:
         progress = _Bars(bars)
-        progress.stage(COMPILING)
-        compile_learners(act)
-        progress.stage(f"{learner} learner: LfD+RL and RL-only", total)
-        data, files = run(act, method, chosen, learner, config, pconf, out, progress.advance)
+        data, files = run(act, method, chosen, learner, config, pconf, out, progress)
         progress.close()
     summary = summary_rows(data["summary"])
     print_tables([personalize_table(summary, f"The {learner} learner, all labeled behaviors, {plural(len(pconf.users), 'user')}, "

@@ -18,6 +18,7 @@ from typing import Any, Callable
 
 from .._files import recorded_path, write_json
 from .._outputs import COMPARE_RESULTS, staged_outputs
+from .._text import plural
 from ..activities import Activity
 from ..agents.candidates import BehaviorProposer
 from ..agents.learners import LEARNER_NAMES, learner_config
@@ -29,7 +30,12 @@ from .convergence import ConvergenceCriterion
 from .ideal import IDEAL_LEGEND, IdealRecord, ideal_search, ideal_tables
 from .methods import LIMIT, LIMIT_METHOD
 from .personalization import PersonalizationConfig, run_learners
+from .progress import Progress, Silent
 from .records import GREEDY_EPISODES, PersonalizationRecord
+from .warmup import compile_learners
+
+FILES = {"results": COMPARE_RESULTS, "figure": "compare.png", "page": "compare.html"}
+"""The files of a comparison, by name, within its output folder."""
 
 @dataclass(frozen=True)
 class CompareConfig:
@@ -132,17 +138,22 @@ def run_compare(activity: Activity, proposer: BehaviorProposer, method: str, con
 
 
 def compare_learners(activity: Activity, proposer: BehaviorProposer, method: str, config: CompareConfig,
-                     out: str | Path, progress: Callable[[int], None] | None = None) -> tuple[CompareResult, dict[str, Path]]:
+                     out: str | Path, progress: Progress | None = None) -> tuple[CompareResult, dict[str, Path]]:
     """:func:`run_compare`, then :func:`write_compare` into ``out``: all its files at once or none
     (:func:`~assistlearn._outputs.staged_outputs`); the paths of ``compare.json`` relative to ``out``.
 
     A run too big for memory is refused before ``out`` is touched
-    (:meth:`~.personalization.PersonalizationConfig.check_memory`); another run writing ``out`` is refused at once.
+    (:meth:`~.personalization.PersonalizationConfig.check_memory`); another run writing ``out``, and a
+    file of the user's at one of its outputs' names (:data:`FILES`), are refused at once, before the
+    learners compile.
     """
-    out = Path(out)
+    out, progress = Path(out), progress or Silent()
     config.personalization().check_memory(len(config.all_learners), "this comparison", activity)
-    with staged_outputs(out, "compare") as work:
-        result = run_compare(activity, proposer, method, config, progress)
+    with staged_outputs(out, "compare", FILES.values()) as work:
+        compile_learners(activity, progress)
+        progress.stage(f"{', '.join(config.all_learners)} on {plural(len(config.personalization().users), 'user')}",
+                       total_episodes(config))
+        result = run_compare(activity, proposer, method, config, progress.advance)
         result.config["users"] = [recorded_path(u, out) for u in result.config["users"]]
         files = write_compare(result, work)
     return result, {name: out / path.relative_to(work) for name, path in files.items()}
@@ -153,8 +164,8 @@ def write_compare(result: CompareResult, out: str | Path) -> dict[str, Path]:
     from .compare_report import plot_compare, render_compare_html  # matplotlib only now
 
     out = Path(out)
-    files = {"results": write_json(out / COMPARE_RESULTS, result.to_dict())}
-    files["figure"] = plot_compare(result.summaries, out / "compare.png")
+    files = {"results": write_json(out / FILES["results"], result.to_dict())}
+    files["figure"] = plot_compare(result.summaries, out / FILES["figure"])
     meta = {
         "learners": ", ".join(result.config["learners"]),
         "candidates": f"{result.config['method']} (proposer {result.config['proposer']})",
@@ -164,6 +175,6 @@ def write_compare(result: CompareResult, out: str | Path) -> dict[str, Path]:
         "limit": LIMIT_METHOD,
     }
     extra = ideal_tables(result.ideal, result.summaries) if result.ideal else []
-    files["page"] = render_compare_html(result.summaries, files["figure"], out / "compare.html", meta, extra,
+    files["page"] = render_compare_html(result.summaries, files["figure"], out / FILES["page"], meta, extra,
                                         IDEAL_LEGEND)
     return files

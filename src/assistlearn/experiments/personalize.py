@@ -9,7 +9,6 @@ and 9 into the output folder, all at once or not at all
 
 from __future__ import annotations
 
-from collections.abc import Callable
 from pathlib import Path
 
 from .._files import recorded_path, write_json
@@ -19,7 +18,9 @@ from ..agents.candidates import BehaviorProposer
 from ..agents.learners import LearnerConfig
 from .methods import RL_ONLY
 from .personalization import PersonalizationConfig, run_learners
+from .progress import Progress, Silent
 from .summary import speedups, speedups_to_dict, summarize
+from .warmup import compile_learners
 
 FIGURES = {"figure8": "figures/figure8_cumulative_reward.png", "figure9": "figures/figure9_steps.png"}
 """The figures of the run, by name, within the output folder."""
@@ -27,20 +28,25 @@ FIGURES = {"figure8": "figures/figure8_cumulative_reward.png", "figure9": "figur
 
 def personalize(activity: Activity, method: str, proposer: BehaviorProposer, name: str, learner: LearnerConfig,
                 config: PersonalizationConfig, out: str | Path,
-                progress: Callable[[int], None] | None = None) -> tuple[dict, dict[str, Path]]:
+                progress: Progress | None = None) -> tuple[dict, dict[str, Path]]:
     """Learn every user of ``config`` with ``learner`` (named ``name``), candidates of ``proposer``
     (``method``) against RL-only; write the results and figures into ``out``.
 
     Returns the results (as in ``results.json``) and the files written, by name.
     A run too big for memory is refused before ``out`` is touched
-    (:meth:`~.personalization.PersonalizationConfig.check_memory`); another run writing ``out`` is refused at once.
+    (:meth:`~.personalization.PersonalizationConfig.check_memory`); another run writing ``out``, and a
+    file of the user's at one of its outputs' names, are refused at once, before the learners compile.
     """
     from .figures import plot_cumulative_reward, plot_steps  # matplotlib only now
 
-    out = Path(out)
+    out, progress = Path(out), progress or Silent()
     config.check_memory(2, "this run", activity)
-    with staged_outputs(out, "personalize") as work:
-        result = run_learners(activity, {method: proposer, RL_ONLY: None}, {name: learner}, config, None, progress)[name]
+    with staged_outputs(out, "personalize", (RESULTS, *FIGURES.values())) as work:
+        compile_learners(activity, progress)
+        progress.stage(f"{name} learner: LfD+RL and RL-only",
+                       len(config.users) * len(config.compliances) * 2 * config.n_runs * config.n_episodes)
+        result = run_learners(activity, {method: proposer, RL_ONLY: None}, {name: learner}, config, None,
+                              progress.advance)[name]
         summary = summarize(result.records)
         data = {**result.to_dict(), "summary": [s.to_dict() for s in summary],
                 "speedup": speedups_to_dict(speedups(summary, method))}

@@ -15,7 +15,6 @@ from __future__ import annotations
 from collections import Counter
 from dataclasses import asdict, dataclass, field, replace
 from pathlib import Path
-from typing import Protocol
 
 import numpy as np
 
@@ -39,26 +38,12 @@ from .cases import build_cases, unfinishable_cases
 from .learned import Learned, VariantRun
 from .paper import PAPER_LABELS, PAPER_LFD, PAPER_PERSONALIZATION
 from .personalization import PAPER_USERS, PersonalizationConfig, PersonalizationResult, run_learners
+from .progress import Progress, Silent
 from .records import curves_to_dict
-from .replacing import CART, CURVES, REPOSITORY, check_replaceable, mark_own
+from .replacing import check_replaceable, mark_own
+from .study_files import CART, CURVES, REPOSITORY, learner_figures, study_outputs
 from .summary import speedups, speedups_to_dict, summarize
-from .warmup import COMPILING, compile_learners
-
-
-class Progress(Protocol):
-    """What the pipeline reports while it runs (the CLI draws progress bars from it)."""
-
-    def stage(self, description: str, total: int | None = None) -> None: ...
-
-    def advance(self, n: int = 1) -> None: ...
-
-
-class _Silent:
-    def stage(self, description: str, total: int | None = None) -> None:
-        pass
-
-    def advance(self, n: int = 1) -> None:
-        pass
+from .warmup import compile_learners
 
 
 @dataclass(frozen=True)
@@ -155,18 +140,20 @@ def run_pipeline(config: PipelineConfig, progress: Progress | None = None) -> di
     time (:func:`~assistlearn._outputs.staged_outputs`). A study that cannot fit in
     memory is refused before ``out`` is touched (:meth:`~.personalization.PersonalizationConfig.check_memory`),
     and so is one whose ``out/behaviors.db`` holds what no study wrote, which it would replace
-    (:func:`~.replacing.check_replaceable`; again before the outputs are moved in).
+    (:func:`~.replacing.check_replaceable`; again before the outputs are moved in), and one with a
+    file of the user's at one of its outputs' names (:func:`~.study_files.study_outputs`).
     Paths in the results are relative to ``out`` (:func:`~assistlearn._files.recorded_path`).
     A user whom the repository's labeled behaviors leave stuck is left out of every run and
     named in ``unfinishable_users``; if every user is, their first :class:`UnfinishableError`.
     """
-    progress = progress or _Silent()
+    progress = progress or Silent()
     activity = load_activity(config.activity)
     config = replace(config, out=Path(config.out))
     config.personalization().check_memory(N_SERIES, "this study", activity)
     if config.database is None:
         check_replaceable(config.out / REPOSITORY)
-    with staged_outputs(config.out, "study") as work:
+    outputs = study_outputs(learner_name(config.headline), config.database is None)
+    with staged_outputs(config.out, "study", outputs) as work:
         return _run_into(config, activity, progress, work)
 
 
@@ -187,8 +174,7 @@ def _run_into(config: PipelineConfig, activity: Activity, progress: Progress, wo
                {"config": result.config, "curves": curves_to_dict(result.curves), "variants": learned.variant_curves})
     from . import report  # matplotlib only now
 
-    learners = {name: learned.variants[key]
-                for name, key in ((results["learner"]["name"], "learner"), ("shared labels", "shared_labels"))}
+    learners = {name: learned.variants[key] for name, key in learner_figures(results["learner"]["name"]).items()}
     files = report.write_all(results, result, learned.policy, learned.cv, work, learners)
     results["files"] = {k: Path(v).relative_to(work).as_posix() for k, v in files.items()}  # within out
     if config.database is None:  # an assist session may have stored a policy there meanwhile
@@ -240,8 +226,7 @@ def _learn(config: PipelineConfig, activity: Activity, repo: Repository, thresho
     users, optima = config.users, {}
     config, unfinishable = _finishing(config, activity, available, optima)
     pconf = config.personalization()
-    progress.stage(COMPILING)
-    compile_learners(activity)
+    compile_learners(activity, progress)
     shared = shared_labels_config(config.learner)
     # Every personalization run of the study, by its key in results.json: its learner and the
     # labeled behaviors it may choose (None: all of them).

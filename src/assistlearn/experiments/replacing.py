@@ -6,7 +6,7 @@ was stored in it since: residents' policies and turns (``assist --out D``), demo
 other imports (``ingest session ... --db D/behaviors.db``, ``repo import``), other models, the
 web app's accounts and reviews. A study's own repository holds, besides the movement cut
 points, only the import batches the study made there, only the models a study records (its
-CART, :data:`CART`, and its learning curves, :data:`CURVES`), and nothing in any other table.
+CART, :data:`~.study_files.CART`, and its learning curves, :data:`~.study_files.CURVES`), and nothing in any other table.
 
 Which batches the study made, the repository itself says: the study names them in the setting
 :data:`STUDY_IMPORTS` (:func:`mark_own`) of the repository it builds, never in one it is given
@@ -31,15 +31,10 @@ from ..repository.contents import row_counts
 from ..repository.models import DemonstrationRow, ImportBatch, JointFrame, Meta, ModelImport, ModelRow, PolicyRow, \
     Setting, UtteranceRow
 from ..repository.policies import stored_policies
+from .study_files import CART, CURVES
 
-REPOSITORY = "behaviors.db"
-"""The study's repository in its output folder (unless ``--db`` names another)."""
 STUDY_IMPORTS = "study_imports"
 """The setting of a repository a study built: the ids of the import batches the study made there."""
-CART = "models/cart.skops"
-"""The study's CART in its output folder, as its model row names it."""
-CURVES = "curves.json"
-"""The study's learning curves in its output folder, as its model row names them."""
 STUDY_MODELS = {("cart", CART), ("learning_curves", CURVES)}
 """The models a study records: (kind, file within its output folder)."""
 STUDY_TABLES = frozenset(row.__tablename__ for row in (Meta, ImportBatch, DemonstrationRow, UtteranceRow, JointFrame,

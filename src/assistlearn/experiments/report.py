@@ -14,6 +14,7 @@ from functools import partial
 from pathlib import Path
 
 from .._files import write_private
+from .._outputs import RESULTS
 from .._tables import Column, Table
 from ..lfd import PAPER_TABLE_3, plot_per_behavior_rates, plot_tree_figure
 from .figures import plot_cumulative_reward, plot_label_distribution, plot_shortfall, plot_steps
@@ -21,6 +22,7 @@ from .learned import VariantRun
 from .paper import PAPER_LABELS, paper_activity, paper_users
 from .personalization import PersonalizationResult
 from .records import PersonalizationRecord
+from .study_files import CART, CURVES, FIGURES, REPORT, figure_files, learner_figure_names
 from .summary import speedups_from_dict, summary_rows
 from .tables import (SHORT_METHODS, behavior_table, cost_table, headline_table, labels_name, lfd_table, speedup_lines,
                      study_runs, unfinishable_table)
@@ -31,36 +33,35 @@ def _repo_labels(results: dict) -> str:
 
 
 def write_all(results: dict, personalization: PersonalizationResult, policy, cv, out: Path,
-              learners: dict[str, VariantRun] | None = None) -> dict[str, str]:
-    """Write every figure and ``report.html``; returns their paths by name.
+              learners: dict[str, VariantRun]) -> dict[str, str]:
+    """Write every figure and ``report.html`` into the output folder ``out`` (their files named by
+    :func:`~.study_files.figure_files`); returns their paths by name.
 
     ``personalization`` is the paper's learner on the repository's labeled behaviors;
-    ``learners`` (a learner's name -> its run on the repository's labeled behaviors)
-    adds a Figure 8 of each (``figure8_<name>``), and of the headline learner (``results["learner"]``)
-    a Figure 9 too (``figure9_<name>``).
+    ``learners`` (a learner's name -> its run on the repository's labeled behaviors:
+    :func:`~.study_files.learner_figures`) adds a Figure 8 of each (``figure8_<name>``), and of the
+    headline learner (``results["learner"]``) a Figure 9 too (``figure9_<name>``).
     """
-    fig = Path(out) / "figures"
+    headline = results["learner"]["name"]
+    path = {name: Path(out) / file for name, file in figure_files(headline).items()}
     paper = f"paper learner, {_repo_labels(results)}"
     theirs = paper_activity(results)  # the paper's tables are of its activity alone
     main = (personalization.records, personalization.curves)
     files = {
-        "figure7_tree": plot_tree_figure(policy, fig / "figure7_tree.png"),
-        "table3_rates": plot_per_behavior_rates(cv, fig / "table3_rates.png", paper=PAPER_TABLE_3 if theirs else None),
-        "figure8_cumulative_reward": plot_cumulative_reward(*main, fig / "figure8_cumulative_reward.png", learner=paper),
-        "figure8_shortfall": plot_shortfall(*main, fig / "figure8_shortfall.png", learner=paper),
-        "figure9_steps": plot_steps(*main, fig / "figure9_steps.png", learner=paper),
-        "table4_labels": plot_label_distribution(results["labels"], fig / "table4_labels.png", PAPER_LABELS if theirs else None),
+        "figure7_tree": plot_tree_figure(policy, path["figure7_tree"]),
+        "table3_rates": plot_per_behavior_rates(cv, path["table3_rates"], paper=PAPER_TABLE_3 if theirs else None),
+        "figure8_cumulative_reward": plot_cumulative_reward(*main, path["figure8_cumulative_reward"], learner=paper),
+        "figure8_shortfall": plot_shortfall(*main, path["figure8_shortfall"], learner=paper),
+        "figure9_steps": plot_steps(*main, path["figure9_steps"], learner=paper),
+        "table4_labels": plot_label_distribution(results["labels"], path["table4_labels"], PAPER_LABELS if theirs else None),
     }
-    headline = results.get("learner", {}).get("name")
-    for name, run in (learners or {}).items():
-        key = "figure8_" + name.replace(" ", "_")
-        files[key] = plot_cumulative_reward(run.personalization, run.curves, fig / f"{key}.png",
-                                            learner=f"{name} learner, {_repo_labels(results)}")
-        if name == headline:
-            key = "figure9_" + name.replace(" ", "_")
-            files[key] = plot_steps(run.personalization, run.curves, fig / f"{key}.png",
-                                    learner=f"{name} learner, {_repo_labels(results)}")
-    files["report"] = write_html(results, files, Path(out) / "report.html")
+    for name, run in learners.items():
+        who = f"{name} learner, {_repo_labels(results)}"
+        eight, *nine = learner_figure_names(name, headline)
+        files[eight] = plot_cumulative_reward(run.personalization, run.curves, path[eight], learner=who)
+        for key in nine:
+            files[key] = plot_steps(run.personalization, run.curves, path[key], learner=who)
+    files["report"] = write_html(results, files, Path(out) / REPORT)
     return {k: str(v) for k, v in files.items()}
 
 
@@ -171,10 +172,10 @@ def write_html(results: dict, files: dict[str, Path], path: Path) -> Path:
         "<h2 id='files'>Files</h2>",
         "<p>Written beside this page by the same run (the links work where the study's folder is):</p><ul>",
         *[f"<li><a href='{name}'>{name}</a>: {what}</li>" for name, what in (
-            ("results.json", "every number on this page, and the per-user records"),
-            ("curves.json", "the learning curves of every run"),
-            ("figures/", "the figures as PNG files"),
-            ("models/cart.skops", "the CART (read it with <code>assistlearn explain</code>)"))],
+            (RESULTS, "every number on this page, and the per-user records"),
+            (CURVES, "the learning curves of every run"),
+            (f"{FIGURES}/", "the figures as PNG files"),
+            (CART, "the CART (read it with <code>assistlearn explain</code>)"))],
         "</ul><p>How the learners work and why ours differ from the paper's: docs/personalization.md and docs/lfd.md "
         "in the assistlearn source.</p>",
         "</body></html>",

@@ -13,6 +13,7 @@ from __future__ import annotations
 from ..activities import Activity
 from ..agents.learners import learner_config
 from .personalization import PAPER_USERS, PersonalizationConfig, run_learners
+from .progress import Progress
 
 COMPILING = "compiling the learners (first run only)"
 """What a progress bar says while :func:`compile_learners` runs."""
@@ -21,6 +22,9 @@ WARM_UP = PersonalizationConfig(users=PAPER_USERS[:1], compliances=(1.0,), n_run
 """The tiny experiment: one paper user at full compliance, one run of 20 episodes."""
 
 
-def compile_learners(activity: Activity) -> None:
-    """Compile (or load from the cache) the trainer for the Q-learning and the pooled learners."""
+def compile_learners(activity: Activity, progress: Progress | None = None) -> None:
+    """Compile (or load from the cache) the trainer for the Q-learning and the pooled learners;
+    ``progress`` shows it as a stage of its own (:data:`COMPILING`)."""
+    if progress is not None:
+        progress.stage(COMPILING)
     run_learners(activity, {"rl_only": None}, {name: learner_config(name) for name in ("paper", "pooled")}, WARM_UP)
