@@ -294,15 +294,16 @@ def test_repo_import_labels_the_usable_demonstrations(demos_file, imported) -> N
 
 
 
+def _beyond_the_limits(record) -> None:
+    record["joints"][4][3] = 3.5  # right shoulder past straight up (pi): the robot clips it
+    record["joints"][6][3] = 3.6
+    record["joints"][0][2] = math.pi / 2 + 1e-9  # left elbow yaw at its limit, but for rounding
+    record["joints"][1][0] = 0.0  # left shoulder exactly at its lower limit
+
+
 def test_demos_check_and_repo_import_warn_of_a_joint_beyond_casper_s_limits_and_keep_one_at_them(
         demos_file, tmp_path) -> None:
-    def edit(record) -> None:
-        record["joints"][4][3] = 3.5  # right shoulder past straight up (pi): the robot clips it
-        record["joints"][6][3] = 3.6
-        record["joints"][0][2] = math.pi / 2 + 1e-9  # left elbow yaw at its limit, but for rounding
-        record["joints"][1][0] = 0.0  # left shoulder exactly at its lower limit
-
-    beyond = edit_line(demos_file, tmp_path / "beyond.jsonl", 2, edit)
+    beyond = edit_line(demos_file, tmp_path / "beyond.jsonl", 2, _beyond_the_limits)
     for every in ((), ("--all",)):
         result = run("demos", "check", beyond, *every)
         assert_ok(result)
@@ -317,3 +318,16 @@ def test_demos_check_and_repo_import_warn_of_a_joint_beyond_casper_s_limits_and_
     assert_ok(clean := run("demos", "check", demos_file))
     assert "warning" not in clean.stderr
     assert "warning" not in run("repo", "import", demos_file, "--db", tmp_path / "clean.db").stderr
+
+
+def test_a_study_warns_of_a_joint_beyond_casper_s_limits_as_demos_check_does(demos_file, tmp_path) -> None:
+    """``study --demos`` used to read the file without a word of it. It warns as it reads, before it
+    learns: here the study stops at its cross-validation (more folds than demonstrations of any
+    behavior), a second after, so the test need not learn."""
+    beyond = edit_line(demos_file, tmp_path / "beyond.jsonl", 2, _beyond_the_limits)
+    warned = run("demos", "check", beyond).stderr.strip().splitlines()
+    studied = run("study", "--demos", beyond, "--out", tmp_path / "study", "--folds", 50)
+    *lines, error = studied.stderr.strip().splitlines()
+    assert studied.exit_code == 2 and lines == warned and "too few for 50-fold cross-validation" in error
+    clean = run("study", "--demos", demos_file, "--out", tmp_path / "clean", "--folds", 50)
+    assert clean.exit_code == 2 and len(clean.stderr.strip().splitlines()) == 1

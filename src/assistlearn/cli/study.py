@@ -8,8 +8,8 @@ from typing import Optional
 import typer
 
 from .._text import plural
-from ._common import (DB_HELP, _Bars, _bars, app, console, db_option, err, learners, number_option, one_of, seed_option,
-                      user_errors)
+from ._common import (DB_HELP, _Bars, _bars, app, console, db_option, err, learners, number_option, one_of, print_warning,
+                      seed_option, user_errors)
 from ._tables import format_option, print_tables, say
 from ._experiment import LEARNER_HELP, PROPOSER_HELP, learner_option, proposer_option
 
@@ -44,7 +44,7 @@ def study(
     )
     with _bars() as bars:
         progress = _Bars(bars)
-        results = run_pipeline(config, progress)
+        results = run_pipeline(config, progress, warn=print_warning)
         progress.close()
     print_tables(study_tables(results), format)
     say(format).print(f"results: {out / RESULTS}\nfigures: {out / FIGURES}\nreport:  {out / REPORT}", highlight=False)

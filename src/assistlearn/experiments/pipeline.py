@@ -13,6 +13,7 @@ ground truth is never read by the learners.
 from __future__ import annotations
 
 from collections import Counter
+from collections.abc import Callable
 from dataclasses import asdict, dataclass, field, replace
 from pathlib import Path
 
@@ -25,7 +26,7 @@ from ..activities import Activity, load_activity
 from ..agents.candidates import available_actions
 from ..agents.learners import DEFAULT_LEARNER, LearnerConfig, learner_config, learner_name
 from ..agents.qlearning import QLearningConfig, shared_labels_config
-from ..demonstrations.jsonl import read_jsonl
+from ..demonstrations.jsonl import check_jsonl
 from ..demonstrations.study import StudyConfig, simulate_study
 from ..errors import DemonstrationError, UnfinishableError
 from ..labeling import THRESHOLDS_SETTING, MovementThresholds, import_labeled
@@ -93,7 +94,8 @@ def _label_counts(demos) -> dict[str, dict[str, int]]:
     }
 
 
-def _fill_repository(config: PipelineConfig, activity: Activity, progress: Progress, work: Path) -> tuple[Repository, MovementThresholds | None]:
+def _fill_repository(config: PipelineConfig, activity: Activity, progress: Progress, work: Path,
+                     warn) -> tuple[Repository, MovementThresholds | None]:
     """Load or simulate the demonstrations, label and import them; returns the open repository.
 
     The input file is checked whole before a database is touched; a fresh default
@@ -102,7 +104,9 @@ def _fill_repository(config: PipelineConfig, activity: Activity, progress: Progr
     """
     progress.stage("demonstrations")
     if config.demos is not None:
-        demos = read_jsonl(config.demos, activity=activity)
+        demos, _, warnings = check_jsonl(config.demos, activity=activity, every=False)  # the first bad record raises
+        for warning in warnings if warn is not None else ():
+            warn(warning)
         if not demos:
             raise DemonstrationError("the file holds no demonstration", file=config.demos)
     elif config.database is None:
@@ -133,7 +137,8 @@ N_SERIES = 7 * 2
 :func:`_learn`, each LfD+RL and RL-only (for :meth:`~.personalization.PersonalizationConfig.check_memory`)."""
 
 
-def run_pipeline(config: PipelineConfig, progress: Progress | None = None) -> dict:
+def run_pipeline(config: PipelineConfig, progress: Progress | None = None,
+                 warn: Callable[[DemonstrationError], None] | None = None) -> dict:
     """Run the whole study; returns the results dict also written to ``out/results.json``.
 
     A run's outputs appear together or not at all, and one run writes to ``out`` at a
@@ -142,6 +147,8 @@ def run_pipeline(config: PipelineConfig, progress: Progress | None = None) -> di
     and so is one whose ``out/behaviors.db`` holds what no study wrote, which it would replace
     (:func:`~.replacing.check_replaceable`; again before the outputs are moved in), and one with a
     file of the user's at one of its outputs' names (:func:`~.study_files.study_outputs`).
+    ``warn`` is told of each joint of ``config.demos`` beyond Casper's limits, as ``demos check``
+    tells them (:func:`~assistlearn.demonstrations.jsonl.check_jsonl`).
     Paths in the results are relative to ``out`` (:func:`~assistlearn._files.recorded_path`).
     A user whom the repository's labeled behaviors leave stuck is left out of every run and
     named in ``unfinishable_users``; if every user is, their first :class:`UnfinishableError`.
@@ -154,12 +161,12 @@ def run_pipeline(config: PipelineConfig, progress: Progress | None = None) -> di
         check_replaceable(config.out / REPOSITORY)
     outputs = study_outputs(learner_name(config.headline), config.database is None)
     with staged_outputs(config.out, "study", outputs) as work:
-        return _run_into(config, activity, progress, work)
+        return _run_into(config, activity, progress, work, warn)
 
 
-def _run_into(config: PipelineConfig, activity: Activity, progress: Progress, work: Path) -> dict:
+def _run_into(config: PipelineConfig, activity: Activity, progress: Progress, work: Path, warn) -> dict:
     out = config.out
-    repo, thresholds = _fill_repository(config, activity, progress, work)
+    repo, thresholds = _fill_repository(config, activity, progress, work, warn)
     try:
         learned = _learn(config, activity, repo, thresholds, progress, work)
     except UnfinishableError as exc:  # the demonstrations lack what a user needs: say where they are
