@@ -4,12 +4,15 @@ redo and skip; an answer the repository refuses or cannot take (busy), or a bug,
 
 from __future__ import annotations
 
+import html
+import re
 import sqlite3
 import zipfile
 from pathlib import Path
 
 import pytest
 from audio_support import synthesize
+from cli_support import assert_ok, run
 from session_support import EXAMPLE_BAG, make_bag_session, make_session
 from starlette.testclient import TestClient
 
@@ -330,3 +333,25 @@ def test_a_hostile_bag_archive_is_refused_and_nothing_written(db, session, tmp_p
         response = client.post("/teach", data={"csrf": csrf}, files=files)
         assert response.status_code == 400 and message in response.text, response.text
     assert _written(db) == [] and not (db.parent.parent / "x.db3").exists() and not (tmp_path / "x.db3").exists()
+
+
+def test_what_reading_an_upload_warns_of_is_on_its_review_page(db, session):
+    """``ingest session`` of a folder whose skeleton names left and right from the camera's point of
+    view prints a warning; its upload used to show none. Now the review page shows the same line (the
+    server's folder named within its work folder), also once the server has restarted."""
+    skeleton = session / "skeleton.csv"
+    skeleton.write_text(skeleton.read_text().replace("left_", "L_").replace("right_", "left_").replace("L_", "right_"))
+    said = run("ingest", "session", session, "--db", db.parent / "elsewhere.db")
+    assert_ok(said)
+    [line] = [w for w in said.stderr.splitlines() if w.startswith("warning: ")]
+    assert line.startswith(f"warning: {skeleton}: the shoulders face away from the sensor")
+    with TestClient(create_app(config(db))) as client:
+        csrf = sign_in(client)
+        response = client.post("/teach", data={"csrf": csrf}, files=_files(session), follow_redirects=False)
+        review = response.headers["location"]
+        folder = client.app.state.site.uploads.get(review.rsplit("/", 1)[1]).folder
+    shown = f"warning: recordings/{folder.name}/skeleton.csv: {line.split(': ', 2)[2]}"
+    with TestClient(create_app(config(db))) as client:
+        sign_in(client)
+        page = client.get(review).text
+    assert html.unescape(re.search(r'<ul class="warning" role="status" id="warnings"><li>(.*?)</li></ul>', page)[1]) == shown

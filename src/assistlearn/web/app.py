@@ -10,7 +10,6 @@ the one between the browser and the server.
 from __future__ import annotations
 
 import contextlib
-import os
 from pathlib import Path
 
 from fastapi import APIRouter, FastAPI, Request
@@ -21,7 +20,6 @@ from starlette.concurrency import run_in_threadpool
 from starlette.middleware.sessions import SessionMiddleware
 
 from .._files import private_folder
-from .._text import printable
 from ..activities import load_activity
 from ..errors import AssistlearnError
 from ..repository import Repository
@@ -122,12 +120,8 @@ def create_app(config: WebConfig) -> FastAPI:
 
     @app.exception_handler(AssistlearnError)
     async def _user_error(request: Request, exc: AssistlearnError) -> Response:
-        # The one-line message the command line prints, on the page: the server's own folders named
-        # within its work folder (a caregiver's browser is told no path of the server's disk), and
-        # control characters (a NUL in the address) shown escaped.
-        s = site(request)
-        message = str(exc).replace(f"{s.work.resolve()}{os.sep}", "").replace(f"{s.work}{os.sep}", "")
-        return s.page(request, "error.html", 400, message=printable(message))
+        s = site(request)  # the one-line message the command line prints, as a page shows it
+        return s.page(request, "error.html", 400, message=s.told(exc))
 
     @app.middleware("http")
     async def _headers(request: Request, call_next) -> Response:

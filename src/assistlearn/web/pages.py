@@ -3,6 +3,7 @@ account as a dependency, and protected routers. The pages import this module, ne
 
 from __future__ import annotations
 
+import os
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -12,6 +13,7 @@ from fastapi.responses import HTMLResponse
 from fastapi.templating import Jinja2Templates
 
 from .._files import private_folder
+from .._text import printable
 from ..activities import Activity
 from ..errors import UsageError
 from ..repository import Repository
@@ -55,6 +57,15 @@ class Site:
     def jobs_of(self, kind: str) -> list[Any]:
         """Every job of ``kind``, oldest first."""
         return [job for (k, _), job in self.jobs.items() if k == kind]
+
+    def told(self, message: object) -> str:
+        """A line the command line prints (an error, a warning), as a page shows it: the server's own
+        folders named within its work folder (a caregiver's browser is told no path of the server's
+        disk), and control characters (a NUL in the address) shown escaped."""
+        text = str(message)
+        for work in dict.fromkeys((self.work.resolve(), self.work.absolute(), self.work)):
+            text = text.replace(f"{work}{os.sep}", "")
+        return printable(text)
 
     def cache(self, *parts: str) -> Path:
         """A private folder under the work folder for generated media."""

@@ -60,7 +60,9 @@ TOKEN = r"[A-Za-z0-9_-]{16}"
 FOLDER = r"web-[0-9a-f]{12}"
 """An upload's folder under ``WORK/recordings`` (never a path from a record: only this name)."""
 FIELDS = ("token", "folder", "account", "uploaded", "demonstration")
-"""A record's fields, all of them, and no other."""
+"""A record's fields, all of them, and no other but :data:`WARNINGS`."""
+WARNINGS = "warnings"
+"""A record's field of what reading the recording warned of (a record written before it has none)."""
 ACCEPTED = "teach.accept"
 """The audit action of an accepted upload; its ``recording`` detail names the folder kept."""
 DISCARDED = {"redo": "teach.redo", "skip": "teach.skip"}
@@ -111,15 +113,18 @@ class PendingUpload:
     """Who uploaded it."""
     uploaded: str = field(default_factory=_now)
     """When, UTC, ISO 8601."""
+    warnings: tuple[str, ...] = ()
+    """What reading the recording warned of, as ``ingest session`` prints it (the skeleton track's:
+    another person, the sides swapped), shown on its review page."""
 
     @classmethod
-    def new(cls, folder: Path, demo: Demonstration, account: str) -> PendingUpload:
-        """A new upload of ``demo``, ingested into ``folder``, with a new token."""
-        return cls(secrets.token_urlsafe(12), folder, demo, account)
+    def new(cls, folder: Path, demo: Demonstration, account: str, warnings: Iterable[str] = ()) -> PendingUpload:
+        """A new upload of ``demo``, ingested into ``folder`` with ``warnings``, with a new token."""
+        return cls(secrets.token_urlsafe(12), folder, demo, account, warnings=tuple(warnings))
 
     def to_dict(self) -> dict[str, Any]:
         return {"token": self.token, "folder": self.folder.name, "account": self.account,
-                "uploaded": self.uploaded, "demonstration": self.demo.to_dict()}
+                "uploaded": self.uploaded, "demonstration": self.demo.to_dict(), WARNINGS: list(self.warnings)}
 
     @classmethod
     def from_dict(cls, data: Any, recordings: Path, *, file: Path | None = None) -> PendingUpload:
@@ -129,8 +134,11 @@ class PendingUpload:
         def fail(message: str, where: str | None = None) -> RecordError:
             return RecordError(message, file=file, field=where)
 
-        if not isinstance(data, dict) or set(data) != set(FIELDS):
-            raise fail(f"expected an object with the fields {', '.join(FIELDS)}")
+        if not isinstance(data, dict) or not set(FIELDS) <= set(data) <= {*FIELDS, WARNINGS}:
+            raise fail(f"expected an object with the fields {', '.join(FIELDS)} (and {WARNINGS})")
+        warnings = data.get(WARNINGS, [])
+        if not isinstance(warnings, list) or not all(isinstance(w, str) for w in warnings):
+            raise fail("expected a list of lines", WARNINGS)
         for key, pattern in (("token", TOKEN), ("folder", FOLDER)):
             if not isinstance(data[key], str) or not re.fullmatch(pattern, data[key]):
                 raise fail(f"expected a name like {pattern}, got {str(data[key])[:40]!r}", key)
@@ -149,7 +157,7 @@ class PendingUpload:
         for i, u in enumerate(demo.utterances):
             if u.audio is not None and not Path(u.audio).resolve().is_relative_to(folder.resolve()):
                 raise fail("names a recording outside its upload's folder", f"demonstration.utterances.{i}.audio")
-        return cls(data["token"], folder, demo, data["account"], data["uploaded"])
+        return cls(data["token"], folder, demo, data["account"], data["uploaded"], tuple(warnings))
 
 
 class PendingUploads:

@@ -4,7 +4,8 @@ The files go into a new private folder under names chosen here (``scenario.yaml`
 ``skeleton.csv``, a zipped ROS 2 bag unpacked as ``skeleton/`` ...: :mod:`.uploads`; the
 uploaded names are checked, never used as paths), which is then a session folder as
 ``ingest session`` reads it: :func:`~assistlearn.ingest.session.read_sessions`
-reads it, with the same checks and error messages. Accepting imports it with
+reads it, with the same checks and error messages, and the review page shows what it warns
+of (:attr:`~.pending.PendingUpload.warnings`). Accepting imports it with
 :func:`~assistlearn.labeling.import_labeled`, as ``teach`` does, in one transaction with its
 audit entry, and the page says what the activity still lacks
 (:func:`~assistlearn.robot.teach.demonstration_gaps`). A redone or skipped recording's folder
@@ -80,7 +81,8 @@ def _ingest(s: Site, files: dict[str, tuple[str, bytes]], account: str) -> Pendi
     """Ingest the uploaded files into a new folder and keep the upload's record; nothing is left
     (no folder, no record) if any of it fails, or if it is a demonstration held or waiting already
     (:func:`_check_new`). A scenario without an id gets the id of its files' contents
-    (:func:`~.uploads.recording_id`): uploaded again, it is the same demonstration."""
+    (:func:`~.uploads.recording_id`): uploaded again, it is the same demonstration. What reading
+    it warns of is kept with it, for its review page."""
     folder = s.uploads.new_folder()
     try:
         folder.mkdir(mode=0o700)
@@ -89,11 +91,12 @@ def _ingest(s: Site, files: dict[str, tuple[str, bytes]], account: str) -> Pendi
         if "audio" in files and "transcript" not in files:  # as `ingest session`: caregivers' words train its model
             said = transcripts_by_label(s.repo.demonstrations(activity=s.activity.name))
             recognizer = make_recognizer("pocketsphinx", s.activity, transcripts=said)
-        [demo] = read_sessions(folder, s.activity, recognizer)
+        warnings: list[str] = []  # what `ingest session` prints of the same folder, as the pages name it
+        [demo] = read_sessions(folder, s.activity, recognizer, warn=lambda line: warnings.append(s.told(line)))
         if demo.id == folder.name:  # the scenario gives no id: read_sessions took the folder's
             demo = replace(demo, id=recording_id(files))
         _check_new(s, demo)
-        pending = PendingUpload.new(folder, demo, account)
+        pending = PendingUpload.new(folder, demo, account, warnings)
         s.uploads.save(pending)
     except BaseException:
         shutil.rmtree(folder, ignore_errors=True)
