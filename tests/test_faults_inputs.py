@@ -218,3 +218,16 @@ def test_episodes_that_outrun_the_simulator_name_the_field_that_makes_them_slow(
     with pytest.raises(UnfinishableError) as refused:
         check_fits(case, 0, SimpleNamespace(turns=(6000.0, 1700.0)), 10_000, mask)
     assert refused.value.field == "activity_response.focused.completed" and "0.002" in refused.value.message
+
+
+def test_a_drift_entry_in_every_episode_is_refused_before_its_tables_fill_memory(tmp_path) -> None:
+    """A case's phases are solved together: 1,000 phases of tea-making would need 58 GB of tables at once."""
+    user = tmp_path / "restless.yaml"
+    entries = "".join(f"  - {{from_episode: {e}, preferred: {{speech: {('other', 'assertive')[e % 2]}}}}}\n"
+                      for e in range(1, 1000))
+    user.write_text(f"name: restless\npreferred: {{speech: assertive, movement: high}}\ndrift:\n{entries}")
+    for args in (("personalize", "--users", user, "--out", tmp_path / "p"),
+                 ("compare-learners", "--population", user, "--out", tmp_path / "c")):
+        line = command(*args, "--episodes", "1000", "--runs", "1", "--compliance", "1")
+        assert f"{user}: field 'drift'" in line and "1,000 phases" in line and "fewer drift entries" in line
+    assert not (tmp_path / "p").exists() and not (tmp_path / "c").exists()

@@ -21,9 +21,10 @@ def _gb(n: float) -> str:
     return f"{n / 2**30:,.1f} GB"
 
 
-def check_memory(need: int, what: str, advice: str) -> None:
+def check_memory(need: int, what: str, advice: str, *, file: str | Path | None = None, field: str | None = None) -> None:
     """Refuse ``what`` ("this study needs about ... for its records (...)") if ``need`` bytes are more
-    than half this machine's memory; ``advice`` ("use fewer --episodes or --runs") ends the line.
+    than half this machine's memory; ``advice`` ("use fewer --episodes or --runs") ends the line,
+    ``file`` and ``field`` name what in a user's file asks for that much.
 
     Raises
     ------
@@ -35,7 +36,8 @@ def check_memory(need: int, what: str, advice: str) -> None:
     except (ValueError, OSError):
         return  # unknown: let the run try
     if need > have // 2:
-        raise TooLargeError(f"{what.format(need=_gb(need))}, more than half this machine's {_gb(have)} of memory: {advice}")
+        raise TooLargeError(f"{what.format(need=_gb(need))}, more than half this machine's {_gb(have)} of memory: {advice}",
+                            file=file, field=field)
 
 
 def check_disk(need: int, folder: str | Path, what: str, advice: str) -> None:

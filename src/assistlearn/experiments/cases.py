@@ -20,11 +20,12 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from .._budget import check_memory
 from ..activities import Activity
 from ..agents.batched import RunSpec
 from ..agents.candidates import CandidateSpec
 from ..errors import ProfileError, UnfinishableError
-from ..users import Phase, Profile, UserModel, applying_phases, build_phases, phase_at, preference_groups
+from ..users import Phase, Profile, UserModel, applying_phases, build_phases, phase_at, phases_met, preference_groups
 from ..users.mdp import TabularMDP, policy_return, table_bytes
 from ..users.optimum import OptimalSolution, bottleneck, said_turns, solve, turns_fit
 
@@ -61,6 +62,7 @@ class UserCase:
     @classmethod
     def build(cls, activity: Activity, profile: Profile, user_index: int, compliance_index: int, compliance: float,
               n_episodes: int) -> UserCase:
+        check_phase_memory(activity, profile, n_episodes)
         every = build_phases(activity, profile, compliance)
         ids = applying_phases(every, n_episodes)
         return cls(user_index, compliance_index, compliance, profile, tuple(every[j] for j in ids), ids)
@@ -72,6 +74,18 @@ class UserCase:
     def phase_at(self, episode: int) -> int:
         """The phase in force in ``episode`` (the last if it is past the experiment's end)."""
         return phase_at(self.phases, episode)
+
+
+def check_phase_memory(activity: Activity, profile: Profile, n_episodes: int) -> None:
+    """Refuse ``profile`` in one line naming its ``drift`` (:class:`~assistlearn.errors.TooLargeError`) if
+    the dense tables of its phases met within ``n_episodes`` cannot be in memory at once: a case's
+    phases are solved and measured together (:func:`chunks` never splits a case), so a drift entry
+    in every episode would need a phase's tables per episode. Counted before any table is built."""
+    n = phases_met(profile, n_episodes)
+    check_memory(n * table_bytes(activity),
+                 f"the exact tables of {profile.name}'s {n:,} phases within {n_episodes:,} episodes (activity "
+                 f"{activity.name!r}) need about {{need}} at once", "use fewer --episodes or fewer drift entries",
+                 file=profile.source, field="drift")
 
 
 def build_cases(activity: Activity, profiles: Sequence[Profile], compliances: Sequence[float],

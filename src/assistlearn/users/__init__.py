@@ -1,6 +1,6 @@
 """User cognitive models, user profiles, and the Gymnasium environment."""
 
-from .drift import Phase, PhaseInForce, applying_phases, build_phases, phase_at, phase_in_force
+from .drift import Phase, PhaseInForce, applying_phases, build_phases, phase_at, phase_in_force, phases_met
 from .env import AssistanceEnv
 from .model import UserModel, preference_groups
 from .population import KINDS, bundled_population, generate_profiles, write_population
@@ -22,6 +22,7 @@ __all__ = [
     "load_profile",
     "phase_at",
     "phase_in_force",
+    "phases_met",
     "preference_groups",
     "resolve_users",
     "write_population",

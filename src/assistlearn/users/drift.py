@@ -4,7 +4,8 @@ A profile's ``drift`` entries change the user from some of their episodes on
 (:meth:`Profile.phases`). :func:`build_phases` builds the tables of every phase
 once; :func:`phase_at` picks the one in force in an episode, so the environment
 and anything else that follows a user over episodes agree on which applies, and
-:func:`applying_phases` says which apply at all (an entry at episode 0 shadows the base).
+:func:`applying_phases` says which apply at all (an entry at episode 0 shadows the base), and
+:func:`phases_met` how many, before any table is built.
 :func:`phase_in_force` names the phase of one episode for a reader ("phase 2 of 3, from
 episode 40"), from the profile alone.
 """
@@ -65,6 +66,11 @@ def applying_phases(phases: tuple[Phase, ...], n_episodes: int | None = None) ->
     shadows the base) never applies, nor does one starting at or after ``n_episodes``.
     """
     return _applying([p.from_episode for p in phases], n_episodes)
+
+
+def phases_met(profile: Profile, n_episodes: int | None = None) -> int:
+    """How many of ``profile``'s phases apply (:func:`applying_phases`), from the profile alone: no table is built."""
+    return len(_applying([0] + [entry.from_episode for entry in profile.drift], n_episodes))
 
 
 def _applying(starts: list[int], n_episodes: int | None = None) -> tuple[int, ...]:
