@@ -253,6 +253,18 @@ def test_a_profile_drawn_for_an_activity_file_names_the_file_not_its_folders(tmp
     assert "--activity mine.yaml" in text and "private" not in text
 
 
+@pytest.mark.parametrize("kind", ["by-step", "mixed"])
+def test_users_who_differ_along_the_steps_of_a_one_step_activity_name_its_file(tmp_path, kind):
+    one = tmp_path / "one.yaml"
+    one.write_text("name: one\nbehaviors: [{id: invite, name: Invite}]\n"
+                   "steps: [{id: start, behavior: invite, action: start, objects: []}]\n"
+                   "assistance: [{when: {}, behavior: step}]\n"
+                   "start: {step: start, functioning: focused, activity: idle}\n", encoding="utf-8")
+    line = assert_user_error(run("users", "generate", "--kind", kind, "--out", tmp_path / "u", "--activity", one),
+                             f"{one}: field 'steps'", kind)
+    assert "one step" in line and not (tmp_path / "u").exists()
+
+
 def test_users_generate_help_and_an_unknown_kind(tmp_path):
     result = run("users", "generate", "--help")
     assert_ok(result)

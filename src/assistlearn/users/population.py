@@ -60,7 +60,7 @@ import yaml
 from .._budget import check_disk
 from .._files import write_private
 from ..activities import Activity
-from ..errors import UsageError
+from ..errors import ActivityError, UsageError
 from ..states import N_LABELS, FunctioningState, label_pair
 
 KINDS = ("global", "by-functioning", "by-step", "graded", "drifting", "mixed")
@@ -128,7 +128,9 @@ def _segments(rng: np.random.Generator, activity: Activity) -> list[list[str]]:
     """The activity's steps in 2 to 4 contiguous segments."""
     steps = list(activity.step_ids)
     if len(steps) < 2:
-        raise UsageError(f"activity {activity.name!r} has one step: its users cannot differ along it")
+        raise ActivityError(f"activity {activity.name!r} has one step: users of kind by-step or mixed, whose "
+                            "preferences differ along the steps, cannot be drawn for it", file=activity.source,
+                            field="steps")
     g = int(rng.integers(2, min(4, len(steps)) + 1))
     cuts = np.sort(rng.choice(np.arange(1, len(steps)), size=g - 1, replace=False))
     return [steps[a:b] for a, b in zip([0, *cuts.tolist()], [*cuts.tolist(), len(steps)])]
