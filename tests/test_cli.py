@@ -331,3 +331,13 @@ def test_a_study_warns_of_a_joint_beyond_casper_s_limits_as_demos_check_does(dem
     assert studied.exit_code == 2 and lines == warned and "too few for 50-fold cross-validation" in error
     clean = run("study", "--demos", demos_file, "--out", tmp_path / "clean", "--folds", 50)
     assert clean.exit_code == 2 and len(clean.stderr.strip().splitlines()) == 1
+
+
+def test_repo_export_onto_its_own_repository_or_into_a_folder_is_refused(repo_copy, tmp_path):
+    before = repo_copy.read_bytes()
+    assert_user_error(run("repo", "export", repo_copy, "--db", repo_copy), repo_copy, "repository itself")
+    (tmp_path / "link.jsonl").symlink_to(repo_copy)
+    assert_user_error(run("repo", "export", tmp_path / "link.jsonl", "--db", repo_copy), "repository itself")
+    assert repo_copy.read_bytes() == before  # the demonstrations, policies and accounts all kept
+    assert_user_error(run("repo", "export", tmp_path, "--db", repo_copy), f"{tmp_path} is a folder")
+    assert not list(tmp_path.glob(".*.tmp"))

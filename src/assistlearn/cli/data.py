@@ -110,7 +110,13 @@ def repo_export(
     """Export every demonstration as JSON Lines, in import order."""
     from ..demonstrations.jsonl import write_jsonl
     from ..repository import Repository
+    from ..repository.opening import database_file
 
+    if out.is_dir():
+        raise UsageError(f"{out} is a folder: give a file")
+    held = database_file(db)
+    if held is not None and out.resolve() == held.resolve():  # written over, the repository would be lost
+        raise UsageError(f"{out} is the repository itself: exporting would write over it: give another file")
     with Repository(db, create=False) as repo:
         demos = repo.export()
     write_jsonl(out, demos)

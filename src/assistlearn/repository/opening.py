@@ -130,6 +130,11 @@ def exists(url_or_path: str | Path) -> bool:
     return path is None or path.exists()
 
 
+def database_file(url_or_path: str | Path) -> Path | None:
+    """The SQLite file ``url_or_path`` names, or ``None`` for a server's database (or one in memory)."""
+    return _resolve(url_or_path)[1]
+
+
 def location_of(url_or_path: str | Path) -> str:
     """How messages name the repository ``url_or_path``: its file, or its URL without the password
     and the query (which may hold ``?password=...``); RepositoryError if it is no database URL."""
