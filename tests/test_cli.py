@@ -116,6 +116,13 @@ def test_help_fits_80_columns_with_no_word_cut(path: tuple[str, ...]) -> None:
     assert [line for line in lines if "\u2026" in line] == []
 
 
+@pytest.mark.parametrize("path, command", COMMANDS, ids=[" ".join(p) or "assistlearn" for p, _ in COMMANDS])
+def test_a_commands_summary_has_no_line_break_of_its_source(path: tuple[str, ...], command) -> None:
+    # rich keeps a docstring's line breaks: a first paragraph over two source lines printed in its
+    # group's listing as "(a joint beyond" and a new line "Casper's limits ...".
+    assert "\n" not in (command.help or "").split("\n\n")[0].strip(), path
+
+
 # -- 5. bad input: one line naming the file, status 2, the repository unchanged ----------
 
 

@@ -39,8 +39,9 @@ def demos_check(
     activity: str = typer.Option("tea-making", help="Bundled activity name or activity YAML file."),
     every: bool = typer.Option(False, "--all", help="List every bad record (one line each), not only the first."),
 ) -> None:
-    """Validate a demonstrations file against the schema and the activity (a joint beyond Casper's
-    limits is a warning: the robot clips it)."""
+    """Validate a demonstrations file against the schema and the activity.
+
+    A joint beyond Casper's limits is a warning: the robot clips it."""
     from ..activities import load_activity
     from ..demonstrations.jsonl import check_jsonl
 
@@ -77,8 +78,9 @@ def repo_import(
     activity: str = typer.Option("tea-making", help="Bundled activity name or activity YAML file."),
     label: bool = typer.Option(True, help="Label speech and movement before importing."),
 ) -> None:
-    """Import demonstrations in one transaction: a bad record rejects the whole file (a joint beyond
-    Casper's limits is a warning, as in `demos check`: the robot clips it)."""
+    """Import demonstrations in one transaction: a bad record rejects the whole file.
+
+    A joint beyond Casper's limits is a warning, as in `demos check`: the robot clips it."""
     from ..activities import load_activity
     from ..demonstrations.jsonl import check_jsonl
     from ..labeling import PROVISIONAL, cut_points_kept, import_labeled
