@@ -253,3 +253,10 @@ def test_the_console_script_gives_the_same_one_line() -> None:
     assert result.stdout == ""
     assert result.stderr == ("error: --compliance: 2 is not a number in (0, 1] "
                              "(see 'assistlearn compare-learners --help')\n")
+
+
+@pytest.mark.parametrize("args", [("personalize", "--users", ""), ("compare-learners", "--population", "")])
+def test_an_empty_list_of_users_is_refused_not_read_as_the_default(args, tmp_path) -> None:
+    # a script's --users "$USERS" with the variable unset ran the paper's six (or all 60) unasked
+    assert_user_error(run(*args, "--episodes", "20", "--runs", "1", "--out", tmp_path / "o"), "empty item")
+    assert not (tmp_path / "o").exists()

@@ -45,7 +45,7 @@ def compare_learners(
     from ..users import resolve_users
 
     config = CompareConfig(
-        users=tuple(resolve_users(population)) if population else (),
+        users=tuple(resolve_users(population)) if population is not None else (),
         learners=tuple(name.strip() for name in learners.split(",")), compliances=tuple(compliance),
         n_runs=runs, n_episodes=episodes, seed=seed, ideal=ideal,
     )

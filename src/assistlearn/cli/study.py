@@ -86,7 +86,7 @@ def personalize(
     learner, config = learner_option(learner, alpha_power, lam)
     act = load_activity(activity)
     method, chosen = proposer_option(str(tree) if tree is not None else proposer)
-    pconf = PersonalizationConfig(users=tuple(resolve_users(users)) if users else PAPER_USERS, compliances=tuple(compliance), n_runs=runs,
+    pconf = PersonalizationConfig(users=tuple(resolve_users(users)) if users is not None else PAPER_USERS, compliances=tuple(compliance), n_runs=runs,
                                   n_episodes=episodes, seed=seed, learner=config)
     with _bars() as bars:
         progress = _Bars(bars)
