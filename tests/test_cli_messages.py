@@ -260,3 +260,9 @@ def test_an_empty_list_of_users_is_refused_not_read_as_the_default(args, tmp_pat
     # a script's --users "$USERS" with the variable unset ran the paper's six (or all 60) unasked
     assert_user_error(run(*args, "--episodes", "20", "--runs", "1", "--out", tmp_path / "o"), "empty item")
     assert not (tmp_path / "o").exists()
+
+
+@pytest.mark.parametrize("option, kind", [("--user", "user profile"), ("--activity", "activity")])
+def test_an_empty_user_or_activity_name_is_said_so_not_read_as_the_folder_dot(option, kind) -> None:
+    line = assert_user_error(run("optimum", option, ""), f"an empty name is no {kind} file")
+    assert "not a regular file" not in line

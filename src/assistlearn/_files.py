@@ -381,9 +381,12 @@ def resolve_data_file(
 ) -> Path:
     """A YAML file path, or the bundled file of that name; ``error`` naming both otherwise."""
     path = Path(name_or_path)
-    if path.suffix in {".yaml", ".yml"} or path.exists():
+    empty = not str(name_or_path).strip()  # Path("") is ".", a folder that exists
+    if not empty and (path.suffix in {".yaml", ".yml"} or path.exists()):
         return path
     names = bundled_names(package, folder)
+    if empty:
+        raise error(f"an empty name is no {kind} file or bundled {kind} (bundled: {', '.join(names)})")
     if str(name_or_path) in names:
         return Path(str(resources.files(package) / folder / f"{name_or_path}.yaml"))
     raise error(f"no such {kind} file or bundled {kind} (bundled: {', '.join(names)})", file=str(name_or_path))
