@@ -282,6 +282,9 @@ BAD_DRIFT = {
     "compliance above 1": ([{"from_episode": 3, "compliance": 1.5}], "drift.0.compliance", "1.5"),
     "compliance not finite": ([{"from_episode": 3, "compliance": float("nan")}], "drift.0.compliance", "finite"),
     "kind not a label": ("kind", "kind", "match"),
+    # each entry is a phase whose tables every command builds: 80,000 of them took assist about 60 GB
+    "more entries than allowed": ([{"from_episode": e, "compliance": 0.5 + e % 2 / 4} for e in range(1001)], "drift",
+                                  "1,001 entries, more than the 1,000 allowed"),
 }  # fmt: skip
 
 

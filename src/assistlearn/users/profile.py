@@ -314,7 +314,15 @@ def _overrides(items: list[dict[str, Any]], file: Path, where: str) -> tuple[Ove
     return tuple(overrides)
 
 
+MAX_DRIFT = 1000
+"""Most ``drift`` entries a profile may have: each is a phase whose tables every command builds
+(a 4 MB profile held 80,000, which ``assist`` would have built in about 60 GB and ``personalize`` in hours)."""
+
+
 def _drift(items: list[dict[str, Any]], file: Path) -> tuple[DriftEntry, ...]:
+    if len(items) > MAX_DRIFT:
+        raise ProfileError(f"{len(items):,} entries, more than the {MAX_DRIFT:,} allowed (each is a phase whose "
+                           "tables every command builds)", file=file, field="drift")
     entries: list[DriftEntry] = []
     for j, d in enumerate(items):
         where = f"drift.{j}"
