@@ -342,9 +342,20 @@ def test_a_study_warns_of_a_joint_beyond_casper_s_limits_as_demos_check_does(dem
 
 def test_repo_export_onto_its_own_repository_or_into_a_folder_is_refused(repo_copy, tmp_path):
     before = repo_copy.read_bytes()
-    assert_user_error(run("repo", "export", repo_copy, "--db", repo_copy), repo_copy, "repository itself")
+    assert_user_error(run("repo", "export", repo_copy, "--db", repo_copy), f"would overwrite the input {repo_copy}")
     (tmp_path / "link.jsonl").symlink_to(repo_copy)
-    assert_user_error(run("repo", "export", tmp_path / "link.jsonl", "--db", repo_copy), "repository itself")
+    assert_user_error(run("repo", "export", tmp_path / "link.jsonl", "--db", repo_copy), "would overwrite the input")
     assert repo_copy.read_bytes() == before  # the demonstrations, policies and accounts all kept
     assert_user_error(run("repo", "export", tmp_path, "--db", repo_copy), f"{tmp_path} is a folder")
     assert not list(tmp_path.glob(".*.tmp"))
+
+
+def test_demos_simulate_onto_its_own_activity_file_is_refused(tmp_path):
+    from assistlearn.activities import activity_path
+
+    activity = tmp_path / "tea.yaml"
+    activity.write_text(activity_path("tea-making").read_text(encoding="utf-8"), encoding="utf-8")
+    before = activity.read_bytes()
+    assert_user_error(run("demos", "simulate", "--demonstrators", 1, "--activity", activity, activity),
+                      f"would overwrite the input {activity}")
+    assert activity.read_bytes() == before

@@ -27,7 +27,9 @@ def demos_simulate(
     from ..demonstrations.jsonl import write_jsonl
     from ..demonstrations.study import StudyConfig, simulate_study
 
-    demos = simulate_study(load_activity(activity), StudyConfig(seed=seed, n_demonstrators=demonstrators))
+    act = load_activity(activity)
+    _not_an_input(out, str(out), act.source, advice="give another file")
+    demos = simulate_study(act, StudyConfig(seed=seed, n_demonstrators=demonstrators))
     write_jsonl(out, demos)
     console.print(f"{plural(len(demos), 'demonstration')} ({sum(d.usable for d in demos)} usable) -> {out}")
 
@@ -116,9 +118,7 @@ def repo_export(
 
     if out.is_dir():
         raise UsageError(f"{out} is a folder: give a file")
-    held = database_file(db)
-    if held is not None and out.resolve() == held.resolve():  # written over, the repository would be lost
-        raise UsageError(f"{out} is the repository itself: exporting would write over it: give another file")
+    _not_an_input(out, str(out), database_file(db), advice="give another file")
     with Repository(db, create=False) as repo:
         demos = repo.export()
     write_jsonl(out, demos)
@@ -163,6 +163,14 @@ def repo_list(
     print_tables(demonstration_tables(demos, by_behavior=format == "table"), format)
 
 
+def _not_an_input(out: Path, said: str, *inputs: str | Path | None, advice: str = "give another --out") -> None:
+    """Refuse to write ``out`` (``said`` names it) over one of the command's ``inputs`` (a recording, a
+    transcript, the repository, the activity file): written over, it would be lost."""
+    for given in inputs:
+        if given is not None and out.resolve() == Path(given).resolve():
+            raise UsageError(f"{said} would overwrite the input {given}: {advice}")
+
+
 def _output(out: Path | None, file: Path, suffix: str, *inputs: Path | None) -> Path:
     """Where an ingest command writes: ``out``, else ``file`` with ``suffix``. Refused before any work
     if it is one of the command's ``inputs`` (the recording, a transcript: written over, it would be
@@ -174,9 +182,7 @@ def _output(out: Path | None, file: Path, suffix: str, *inputs: Path | None) -> 
             raise UsageError(f"{file}: give --out (there is no file name to write beside)")
         out = named.with_name(named.name + suffix) if named.is_dir() else named.with_suffix(suffix)
         said = f"the output {out} (FILE with {suffix}, as no --out was given)"
-    for given in (file, *inputs):
-        if given is not None and out.resolve() == given.resolve():
-            raise UsageError(f"{said} would overwrite the input {given}: give another --out")
+    _not_an_input(out, said, file, *inputs)
     if out.is_dir():
         raise UsageError(f"--out {out} is a folder: give a file")
     return out
