@@ -278,3 +278,18 @@ def test_a_drifting_user_is_met_in_the_phase_of_their_session(prepared, tea, tmp
     assert first["user_episode"] == 0 and user.env.model.profile.preferred_speech.value == "assertive"
     second = run_session(Workspace(folder, tea), "drifter", user, make_robot("console", stream=io.StringIO()), seed=0)
     assert second["user_episode"] == 1 and user.env.model.profile.preferred_speech.value == "other"
+
+
+def test_cli_a_profile_that_does_not_fit_the_activity_leaves_no_folder_and_no_log(prepared, tmp_path) -> None:
+    # It was found only when the session's simulated user was built: after the repository and
+    # the CART were built in the new folder, and an empty session log created.
+    bad = tmp_path / "u.yaml"
+    bad.write_text("name: u\npreferred: {speech: other, movement: low}\n"
+                   "overrides: [{when: {step: dance}, preferred: {movement: high}}]\n", encoding="utf-8")
+    used = fresh(prepared, tmp_path / "used")
+    runner = CliRunner(env={"ASSISTLEARN_DEBUG": None})
+    for folder in (tmp_path / "new", used):
+        result = runner.invoke(app, ["assist", "--user", str(bad), "--out", str(folder), "--max-turns", "2"])
+        assert result.exit_code == 2 and "Traceback" not in result.output
+        assert f"{bad}: field 'overrides.0.when.step': unknown step 'dance'" in " ".join(result.output.split())
+    assert not (tmp_path / "new").exists() and not list(used.glob("sessions/u-*"))

@@ -120,12 +120,13 @@ def assist(
     from ..activities import load_activity
     from ..robot.workspace import Workspace
     from ..robot.session_log import LOG_SUFFIX
-    from ..users import load_profile
+    from ..users import build_phases, load_profile
 
     from ..agents.learners import learner_config
 
     act = load_activity(activity)
     profile = load_profile(user)
+    build_phases(act, profile)  # a profile that does not fit the activity is told before any folder, log or work
     workspace = Workspace(out, act, learner_config(learner), db=db, robot_id=robot_id)
     # A second session of this user now is refused (without --robot-id); the repository and the CART,
     # prepared once, serve every session.
