@@ -93,6 +93,17 @@ def test_missing_file_and_compressed_wav(tmp_path) -> None:
         read_wav(path)
 
 
+@pytest.mark.parametrize("rate", [999, 384_001, 4_294_967_291])
+def test_a_header_rate_no_recorder_writes_is_refused_before_resampling(tmp_path, rate) -> None:
+    path = tmp_path / "odd.wav"
+    data = bytearray(write_wav(path, np.zeros(1000), 16000).read_bytes())
+    data[24:28] = struct.pack("<I", rate)  # the fmt chunk's sample rate
+    path.write_bytes(bytes(data))
+    with pytest.raises(AudioError) as e:  # was numpy's MemoryError (640 GiB) from resample_poly
+        ingest_audio(path, activity=TEA, recognizer=Echo())
+    assert _one_line(e, path) == f"{path}: implausible header (1 channels, {rate} Hz)"
+
+
 def test_silence_has_no_speech(tmp_path) -> None:
     path = write_wav(tmp_path / "quiet.wav", silence(3.0, 16000), 16000)
     with pytest.raises(AudioError) as e:

@@ -7,7 +7,7 @@ recognition (:func:`~.recognize.read_transcript`). The utterances come out
 unlabeled: the labeling layer labels them suggestive, assertive or other
 (:func:`~assistlearn.labeling.label_utterances`).
 
-Reading accepts any sample rate, 8/16/24/32-bit integer PCM and 32/64-bit float
+Reading accepts any sample rate from 1 to 384 kHz, 8/16/24/32-bit integer PCM and 32/64-bit float
 WAV files, mono or with any number of channels (averaged to mono).
 """
 
@@ -35,6 +35,9 @@ RECOGNIZER_RATE = 16000
 """The sample rate of the recognizer and the voice detector."""
 
 _PCM, _FLOAT, _EXTENSIBLE = 1, 3, 0xFFFE
+MIN_RATE, MAX_RATE = 1000, 384_000
+"""Sample rates read, in Hz. Past the highest rate recorders write, a header's rate is garbage, and
+resampling from it would design a filter of 20 taps per Hz of the reduced ratio (640 GB at 4 GHz)."""
 _BLOCK_FRAMES = 1 << 16
 """Frames decoded at a time (a few MB of temporary floats)."""
 
@@ -98,7 +101,7 @@ def read_wav(path: str | Path) -> Audio:
         tag = struct.unpack("<H", fmt[24:26])[0]  # the first two bytes of the sub-format GUID
     if b"data" not in chunks:
         raise fail("truncated: no 'data' chunk")
-    if channels < 1 or rate < 1000:
+    if channels < 1 or not MIN_RATE <= rate <= MAX_RATE:
         raise fail(f"implausible header ({channels} channels, {rate} Hz)")
     width = (bits + 7) // 8
     if (tag, width) not in {(_PCM, 1), (_PCM, 2), (_PCM, 3), (_PCM, 4), (_FLOAT, 4), (_FLOAT, 8)}:
