@@ -61,6 +61,9 @@ def test_names_ignore_case_spaces_extra_columns_and_the_torso(tmp_path):
         ("", "skel.csv: file is empty"),
         ("frame,joint,x,y,z\n", "skel.csv: line 1: no data rows"),
         ("frame,joint,x,y\n0,left_hand,1,2\n", "skel.csv: line 1: field 'z': missing column"),
+        (GOOD.replace(",", ";"), "skel.csv: line 1: field 'frame': missing column: the columns are separated by "
+                                 "semicolons, not commas (expected the header frame,joint,x,y,z[,time])"),
+        (GOOD.replace(",", "\t"), "field 'frame': missing column: the columns are separated by tabs, not commas"),
         (GOOD + "1,left_hand,abc,0,2\n", "skel.csv: line 9: field 'x': 'abc' is not a number"),
         (GOOD + "1,left_hand,0,0,inf\n", "skel.csv: line 9: field 'z': 'inf' is not a finite number"),
         (GOOD + "1.5,left_hand,0,0,2\n", "skel.csv: line 9: field 'frame': '1.5' is not an integer"),
@@ -79,6 +82,14 @@ def test_bad_csv_names_file_line_and_field(tmp_path, text, expected):
     message = str(info.value)
     assert "\n" not in message
     assert expected.replace("skel.csv", str(path)) in message
+
+
+def test_a_file_not_in_utf8_names_the_encoding_as_utf8(tmp_path):
+    path = tmp_path / "skel.csv"
+    path.write_bytes(GOOD.replace("left_hand", "left_hand_\u00e9").encode("latin-1"))
+    with pytest.raises(SkeletonError) as info:  # was "not utf-8-sig text", the codec's name
+        read_skeleton_csv(path)
+    assert str(info.value) == f"{path}: not utf-8 text (byte {GOOD.index('left_hand') + 10})"
 
 
 def test_misspelt_joint_message_suggests_the_right_name(tmp_path):

@@ -90,7 +90,8 @@ def decode_text(data: bytes, path: str | Path, *, error: type[AssistlearnError],
     try:
         return data.decode(encoding)
     except UnicodeDecodeError as exc:
-        raise error(f"not {encoding} text (byte {exc.start})", file=path) from None
+        # A byte order mark is optional: "utf-8-sig" is the codec's name, not the file's encoding.
+        raise error(f"not {encoding.removesuffix('-sig')} text (byte {exc.start})", file=path) from None
 
 
 _HELD = threading.local()

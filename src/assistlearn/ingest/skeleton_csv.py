@@ -186,6 +186,15 @@ def _read_rows(path: Path, reader, rows: _Rows, names: list[str], at: dict[str, 
     return unknown
 
 
+def _separated_by(header: list[str]) -> str:
+    """Why a header of one column has none of the columns: a spreadsheet's other separator."""
+    if len(header) == 1:
+        for sep, name in ((";", "semicolons"), ("\t", "tabs"), ("|", "bars")):
+            if sep in header[0]:
+                return f": the columns are separated by {name}, not commas"
+    return ""
+
+
 def read_skeleton_csv(path: str | Path, *, default_rate_hz: float = FRAME_RATE_HZ) -> SkeletonTrack:
     """Read a skeleton track in the long CSV format (module docstring).
 
@@ -226,8 +235,8 @@ def read_skeleton_csv(path: str | Path, *, default_rate_hz: float = FRAME_RATE_H
                 raise SkeletonError("column given twice", file=path, line=header_line, field=col)
         for col in COLUMNS:
             if col not in names:
-                raise SkeletonError(f"missing column (expected the header {','.join(COLUMNS)}[,time])",
-                                    file=path, line=header_line, field=col)
+                raise SkeletonError(f"missing column{_separated_by(header)} (expected the header "
+                                    f"{','.join(COLUMNS)}[,time])", file=path, line=header_line, field=col)
         at = {col: names.index(col) for col in (*COLUMNS, "time") if col in names}
         rows = _Rows(with_time="time" in at)
         unknown = _read_rows(path, reader, rows, names, at)
