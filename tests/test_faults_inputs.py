@@ -8,6 +8,7 @@ from __future__ import annotations
 
 import io
 import os
+import shutil
 import subprocess
 import sys
 import zipfile
@@ -18,6 +19,7 @@ import pytest
 from session_support import make_session
 
 LINE_LIMIT = 400  # characters of the one error line: a bounded excerpt, never the value
+EXAMPLES = Path(__file__).resolve().parents[1] / "examples"
 
 
 def command(*args: str | Path, env: dict | None = None) -> str:
@@ -139,6 +141,19 @@ def test_a_bag_folder_whose_metadata_is_hostile_is_one_line(tmp_path) -> None:
     assert "not a ROS 2 bag: its metadata.yaml is not valid YAML (nested more than" in command("ingest", "skeleton", bag)
     (bag / "metadata.yaml").write_bytes(b"\xc6\xff" * 100)
     assert "metadata.yaml: not utf-8 text" in command("ingest", "skeleton", bag)
+
+
+@pytest.mark.parametrize("mode", ["file", "message", "FILE"])
+def test_a_bag_folder_whose_metadata_says_compressed_is_refused_before_rosbags_unpacks_it(tmp_path, mode) -> None:
+    bag = tmp_path / "bag"
+    shutil.copytree(EXAMPLES / "recording", bag)
+    metadata = (bag / "metadata.yaml").read_text()
+    (bag / "metadata.yaml").write_text(metadata.replace("compression_format: ''", "compression_format: zstd")
+                                       .replace("compression_mode: ''", f"compression_mode: {mode}"))
+    # was backports.zstd's ZstdError traceback (file), or rosbags unpacking without a bound
+    assert command("ingest", "skeleton", bag) == (f"error: {bag}: field 'compression_mode': a compressed bag: "
+                                                  "decompress it first (ros2 bag decompress), or record it "
+                                                  "without compression")
 
 
 @pytest.mark.parametrize("compliance, words", [

@@ -55,7 +55,8 @@ from .._files import read_yaml_text
 from .._syntax import parse_yaml
 from ..errors import SkeletonError
 
-__all__ = ["MAX_CHAIN", "QUATERNION_TOLERANCE", "TF_TOPICS", "TF_TYPE", "Link", "TfRecord", "read_tf"]
+__all__ = ["COMPRESSED_BAG", "MAX_CHAIN", "QUATERNION_TOLERANCE", "TF_TOPICS", "TF_TYPE", "Link", "TfRecord",
+           "compressed", "read_tf"]
 
 TF_TOPICS = ("/tf", "/tf_static")
 """The topics read; the first must be in the bag."""
@@ -65,6 +66,9 @@ QUATERNION_TOLERANCE = 10e-3
 MAX_CHAIN = 1000
 """Links in a chain at most (tf2's ``MAX_GRAPH_DEPTH``): a longer one is a loop."""
 _FIELDS = ("translation.x", "translation.y", "translation.z", "rotation.x", "rotation.y", "rotation.z", "rotation.w")
+COMPRESSED_BAG = "a compressed bag: decompress it first (ros2 bag decompress), or record it without compression"
+"""Why a compressed bag is refused: rosbags unpacks its storage files (or each message) whole, with no bound
+on what a small file expands to, and a storage file that is not the zstd its metadata claims is its traceback."""
 # TFMessage is the same in every ROS 2 distribution.
 _TYPESTORE = get_typestore(Stores.ROS2_HUMBLE)
 
@@ -251,6 +255,12 @@ class _Collector:
         return TfRecord(self.path, moving, {k: v for k, v in self.static.items() if k not in moving})
 
 
+def compressed(metadata: object) -> bool:
+    """Whether a parsed ``metadata.yaml`` says its bag is compressed (by file or by message)."""
+    info = metadata.get("rosbag2_bagfile_information") if isinstance(metadata, dict) else None
+    return isinstance(info, dict) and str(info.get("compression_mode") or "").lower() not in ("", "none")
+
+
 def read_tf(path: str | Path) -> TfRecord:
     """Read the TF transforms of a ROS 2 bag (module docstring).
 
@@ -275,10 +285,12 @@ def read_tf(path: str | Path) -> TfRecord:
         raise SkeletonError("not a ROS 2 bag: the folder has no metadata.yaml", file=path)
     if path.is_dir():  # read as every YAML file a user gives is, before rosbags reads it as it trusts
         try:
-            parse_yaml(read_yaml_text(path / "metadata.yaml", error=SkeletonError))
+            metadata = parse_yaml(read_yaml_text(path / "metadata.yaml", error=SkeletonError))
         except yaml.YAMLError as exc:
             raise SkeletonError(f"not a ROS 2 bag: its metadata.yaml is not valid YAML "
                                 f"({getattr(exc, 'problem', None) or type(exc).__name__})", file=path) from None
+        if compressed(metadata):
+            raise SkeletonError(COMPRESSED_BAG, file=path, field="compression_mode")
     collector = _Collector(path)
     try:
         with Reader(path) as reader:

@@ -38,6 +38,7 @@ from .._files import SAFE_NAME, open_private
 from .._syntax import parse_yaml
 from ..errors import UsageError
 from ..ingest.session import BAG_FOLDER
+from ..ingest.tfbag import COMPRESSED_BAG, compressed
 
 FILES = {
     "scenario": {".yaml": "scenario.yaml", ".yml": "scenario.yaml"},
@@ -146,9 +147,8 @@ def _metadata(archive: zipfile.ZipFile, found: dict[str, zipfile.ZipInfo]) -> di
         listed = [PurePosixPath(str(p)).name for p in info["relative_file_paths"]]
     except (yaml.YAMLError, TypeError, KeyError, zipfile.BadZipFile, UnicodeDecodeError) as exc:
         raise _refuse(found[METADATA].filename, f"is not a rosbag2 {METADATA} ({type(exc).__name__})") from None
-    if str(info.get("compression_mode") or "").lower() not in ("", "none"):
-        raise UsageError("the skeleton archive holds a compressed bag: decompress it first "
-                         "(ros2 bag decompress), or record it without compression")
+    if compressed(data):
+        raise UsageError(f"the skeleton archive holds {COMPRESSED_BAG}")
     for name in listed:
         if name not in found or Path(name).suffix not in STORAGE_SUFFIXES:
             raise UsageError(f"the skeleton archive's {METADATA} lists {name!r}, which the archive lacks: refused")
