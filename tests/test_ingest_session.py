@@ -182,6 +182,28 @@ def test_a_session_with_two_recordings_of_its_speech_is_refused(tea, tmp_path) -
     assert info.value.file == str(folder)
 
 
+@pytest.mark.parametrize("name", ["audio.mp3", "speech.M4A", "Transcript.TXT"])
+def test_speech_in_a_file_not_read_is_refused_not_kept_as_no_speech(tea, tmp_path, name) -> None:
+    folder = make_session(tmp_path / "s1", text=None)
+    (folder / name).write_bytes(b"ID3\x03" + bytes(100))
+    with pytest.raises(DemonstrationError) as info:  # was stored as unusable, "no speech recorded"
+        read_session(folder, tea)
+    assert str(info.value) == (f"{folder / name}: a recording of the speech that is not read: speech is a WAV file "
+                               "(audio.wav), transcript.txt or transcript.json")
+    (folder / name).unlink()
+    (folder / "notes.txt").write_text("a caregiver's notes are no speech")
+    assert read_session(folder, tea).unusable_reason == "no speech recorded"
+
+
+def test_a_wav_of_an_upper_case_suffix_is_the_sessions_recording(tea, tmp_path) -> None:
+    from audio_support import write_wav
+
+    folder = make_session(tmp_path / "s1")
+    write_wav(folder / "AUDIO.WAV", np.zeros(16000), 16000)
+    with pytest.raises(DemonstrationError, match="found transcript.txt and AUDIO.WAV"):  # was ignored
+        read_session(folder, tea)
+
+
 def test_a_silent_recording_is_a_session_without_speech_not_a_refused_batch(tea, tmp_path) -> None:
     from audio_support import write_wav
 

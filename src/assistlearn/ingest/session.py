@@ -38,6 +38,10 @@ SCENARIO_FILE = "scenario.yaml"
 TRANSCRIPTS = ("transcript.txt", "transcript.json")
 BAG_FOLDER = "skeleton"
 """A session's skeleton as a rosbag2 folder (``metadata.yaml`` beside its storage files)."""
+UNREAD_AUDIO = (".mp3", ".m4a", ".aac", ".ogg", ".oga", ".opus", ".flac", ".wma", ".aif", ".aiff", ".webm", ".amr",
+                ".3gp", ".caf")
+"""Suffixes of sound recordings that are not WAV: a session holding one and no speech file did record its
+speech, so it is refused, naming the file, rather than kept as a session without speech."""
 SKELETONS = ("skeleton.csv", "skeleton.json", "skeleton.mcap", "skeleton.db3", BAG_FOLDER)
 """A session's skeleton track: exactly one of these (read by :func:`.skeleton.read_skeleton`'s ``auto``)."""
 
@@ -107,6 +111,15 @@ def _own_skeleton(folder: Path, path: Path) -> Path:
     return path
 
 
+def _no_unread_speech(folder: Path) -> None:
+    """Refuse a session whose speech is in a file of a name or format not read (:data:`UNREAD_AUDIO`,
+    ``Transcript.TXT``): stored, it would read as a session in which nothing was said."""
+    for path in sorted(folder.iterdir()):
+        if path.suffix.lower() in UNREAD_AUDIO or (path.name.lower() in TRANSCRIPTS and path.name not in TRANSCRIPTS):
+            raise DemonstrationError(f"a recording of the speech that is not read: speech is a WAV file "
+                                     f"(audio.wav), {' or '.join(TRANSCRIPTS)}", file=path)
+
+
 def read_session(
     folder: str | Path, activity: Activity, recognizer: Recognizer | None = None, *, min_silence: float = 1.0,
     warn: Callable[[str], None] | None = None,
@@ -143,7 +156,9 @@ def read_session(
 
     # A link that leads nowhere is a transcript that cannot be read, not a session without speech.
     speech = [_own_file(folder, folder / t) for t in TRANSCRIPTS if (folder / t).exists() or (folder / t).is_symlink()]
-    speech += [_own_file(folder, w) for w in sorted(folder.glob("*.wav"))]
+    speech += [_own_file(folder, w) for w in sorted(folder.iterdir()) if w.suffix.lower() == ".wav"]
+    if not speech:
+        _no_unread_speech(folder)
     if len(speech) > 1:  # which one was the session's? Neither is dropped in silence.
         raise DemonstrationError(f"a session holds one recording or transcript of its speech, found "
                                  f"{' and '.join(p.name for p in speech)}", file=folder)
