@@ -100,6 +100,17 @@ def test_blank_lines_are_skipped_but_counted(tmp_path: Path, demos: list[Demonst
     assert read_jsonl(path) == demos[:1]
 
 
+def test_a_byte_order_mark_and_raw_line_separators_in_a_text_read_as_written(tmp_path: Path, demos) -> None:
+    record = demos[0].to_dict()
+    record["utterances"][0]["text"] = "Shall we\u2028make tea\u0085now\u2029?"
+    path = tmp_path / "u.jsonl"  # as JavaScript's JSON.stringify writes it, from Windows' Notepad
+    path.write_bytes(b"\xef\xbb\xbf" + (json.dumps(record, ensure_ascii=False) + "\r\n").encode())
+    (back,) = read_jsonl(path)  # was "not valid JSON (Unexpected UTF-8 BOM ...)", then "Unterminated string"
+    assert back.utterances[0].text == record["utterances"][0]["text"]
+    path.write_text("\r".join(json.dumps(d.to_dict()) for d in demos[:2]) + "\r")  # old Mac line ends
+    assert read_jsonl(path) == demos[:2]
+
+
 def test_write_refuses_non_finite_joints(tmp_path: Path, demos: list[Demonstration]) -> None:
     joints = np.array(demos[0].joints)
     joints[0, 0] = np.nan

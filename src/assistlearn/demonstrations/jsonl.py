@@ -14,6 +14,7 @@ from __future__ import annotations
 
 import copy
 import json
+import re
 from collections.abc import Iterable
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
@@ -182,13 +183,20 @@ def check_jsonl(
     return demos, errors, warnings
 
 
+_LINE_END = re.compile(r"\r\n|\r|\n")
+"""Where a record ends: no JSON text holds a raw CR or LF (inside a string they are escaped)."""
+
+
 def _read(path: str | Path, activity: Activity | None, *, every: bool, warnings: list | None = None):
     path = Path(path)
-    text = read_text(path, error=DemonstrationError)
+    # A byte order mark (Windows' editors write one) is no part of the first record. Records are split
+    # at line ends only: str.splitlines also splits at U+2028, U+0085 ..., which a JSON string may hold
+    # as they are (JavaScript's JSON.stringify and json.dumps(ensure_ascii=False) write them so).
+    text = read_text(path, error=DemonstrationError).removeprefix("\ufeff")
     demos: list[Demonstration] = []
     errors: list[DemonstrationError] = []
     seen: dict[str, int] = {}
-    for n, line in enumerate(text.splitlines(), start=1):
+    for n, line in enumerate(_LINE_END.split(text), start=1):
         if not line.strip():
             continue
         try:
