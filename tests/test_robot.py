@@ -387,8 +387,15 @@ def test_rosbag_reads_back_with_the_same_points_and_utterances(tmp_path):
     assert [(s, m.data) for s, m in messages["/casper/face/expression"]] == [(0, "neutral"), (happy, "happy")]
     assert [s for s, _ in messages["/casper/tablet/text"]] == [0, happy]
     assert [m.data for _, m in messages["/casper/tablet/text"]] == ["Can you fill the kettle? It is right there.", ""]
-    with pytest.raises(RobotError, match="exists"):
+    with make_robot("rosbag", path=tmp_path / "bag") as again:  # its own replay: replaced (teach after a skip)
+        again.say("Again.")
+    with Reader(tmp_path / "bag") as reader:  # was WriterError's "exists already, not overwriting"
+        assert [again.typestore.deserialize_cdr(raw, c.msgtype).data for c, _, raw in reader.messages()] == ["Again."]
+    (tmp_path / "bag" / "notes.txt").write_text("someone's")  # anything else there is refused
+    with pytest.raises(RobotError, match="bag: exists already, and is not a bag this robot wrote: not overwritten$"):
         make_robot("rosbag", path=tmp_path / "bag")
+    with pytest.raises(RobotError, match="exists"):
+        make_robot("rosbag", path=tmp_path / "bag", namespace="/other")
 
 
 def test_make_robot_knows_the_four_backends():

@@ -28,15 +28,18 @@ same in Humble and Jazzy).
 
 from __future__ import annotations
 
+import shutil
 import time
 from pathlib import Path
 
 import numpy as np
+import yaml
 from rosbags.rosbag2 import StoragePlugin, Writer
 from rosbags.rosbag2.errors import WriterError
 from rosbags.typesys import Stores, get_typestore
 
-from ..._files import make_private, private_folder
+from ..._files import make_private, private_folder, read_yaml_text
+from ..._syntax import parse_yaml
 from ..interface import Robot, RobotError, Trajectory
 from ..model import Expression
 
@@ -54,13 +57,29 @@ TOPICS = {
 """What -> (topic under the namespace, message type)."""
 
 
+def _replay_bag(path: Path, topics: set[str]) -> bool:
+    """Whether the folder ``path`` holds only a bag of exactly ``topics``: its ``metadata.yaml`` and
+    storage files, as :class:`RosbagRobot` writes them."""
+    if any(p.is_symlink() or not p.is_file() or (p.name != "metadata.yaml" and p.suffix not in (".db3", ".mcap"))
+           for p in path.iterdir()):
+        return False
+    try:
+        info = parse_yaml(read_yaml_text(path / "metadata.yaml", error=RobotError))["rosbag2_bagfile_information"]
+        found = {t["topic_metadata"]["name"] for t in info["topics_with_message_count"]}
+    except (RobotError, yaml.YAMLError, TypeError, KeyError):
+        return False
+    return found == topics
+
+
 class RosbagRobot(Robot):
     """Record the session as a ROS 2 bag (module docstring).
 
     Parameters
     ----------
     path
-        The bag's folder; it must not exist yet.
+        The bag's folder. One there already is replaced if it is a bag this backend wrote with the
+        same topics (a replay shown again, as ``teach`` does after a redo or skip); anything else
+        there is refused.
     distro
         ``"jazzy"`` or ``"humble"``: the message definitions to store.
     storage
@@ -85,14 +104,18 @@ class RosbagRobot(Robot):
         self.start_time_ns = time.time_ns() if start_time_ns is None else int(start_time_ns)
         self.typestore = get_typestore(DISTROS[distro])
         self._types = self.typestore.types
+        self.topics = {what: f"{self.namespace}/{topic}" for what, (topic, _) in TOPICS.items()}
         private_folder(self.path.parent)
+        if self.path.is_dir() and not self.path.is_symlink() and _replay_bag(self.path, set(self.topics.values())):
+            shutil.rmtree(self.path)
+        if self.path.exists() or self.path.is_symlink():
+            raise RobotError("exists already, and is not a bag this robot wrote: not overwritten", file=self.path)
         try:
             self._writer = Writer(self.path, version=8, storage_plugin=STORAGES[storage])
             self._writer.open()
         except WriterError as exc:
             raise RobotError(str(exc), file=self.path) from None
         make_private(self.path)  # a resident's session: closed to others before a message is written
-        self.topics = {what: f"{self.namespace}/{topic}" for what, (topic, _) in TOPICS.items()}
         self._connections = {
             what: self._writer.add_connection(self.topics[what], msgtype, typestore=self.typestore)
             for what, (_, msgtype) in TOPICS.items()
