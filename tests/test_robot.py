@@ -297,6 +297,12 @@ def test_sim_robot_renders_fk_positions_into_the_gif(tmp_path):
             np.testing.assert_allclose([cols.mean() + c0 + 0.5, rows.mean() + r0 + 0.5], [col, row], atol=1.5)
 
 
+def test_sim_robot_refuses_a_folder_as_its_gif_before_drawing(tmp_path):
+    with pytest.raises(RobotError) as info:  # was "<parent>/.<name>.<random>.tmp: is a directory", once drawn
+        SimRobot(tmp_path, linger=0.0)
+    assert str(info.value) == f"{tmp_path}: is a folder: give the GIF's file name"
+
+
 def test_sim_robot_holds_for_speech_and_shows_captions(tmp_path):
     robot = SimRobot(tmp_path / "talk.gif", linger=0.2, words_per_minute=240)
     robot.say("Would you like some sugar?")  # 5 words: 1.25 s

@@ -39,7 +39,7 @@ from pathlib import Path
 import numpy as np
 
 from ..._files import open_private
-from ..interface import Robot, Trajectory
+from ..interface import Robot, RobotError, Trajectory
 from ..model import ARM_JOINT_NAMES, NECK_JOINT_NAMES, Expression
 from .sim_canvas import HAND_COLORS, VIEWS, Canvas, SimFrame
 
@@ -106,6 +106,8 @@ class SimRobot(Robot):
         if not rate_hz > 0 or not linger >= 0:
             raise ValueError(f"rate_hz must be positive and linger non-negative, got {rate_hz!r}, {linger!r}")
         self.path = Path(path)
+        if self.path.is_dir():  # found before a frame is drawn, not when the GIF is written over it
+            raise RobotError("is a folder: give the GIF's file name", file=self.path)
         self.rate_hz = float(rate_hz)
         self.linger = float(linger)
         self.frames: list[SimFrame] = []
