@@ -128,6 +128,23 @@ def test_a_log_of_an_earlier_version_is_read_as_it_was(tmp_path) -> None:
     assert found[0] == old and found[1]["turns"] == [] and found[1]["interrupted"]
 
 
+def test_a_fifo_or_folder_named_like_a_log_is_passed_over_not_waited_on(tmp_path) -> None:
+    import os
+    import threading
+
+    (tmp_path / "sessions").mkdir()
+    with SessionLog(tmp_path / "sessions" / "rose-20250101T000000Z-abcdef.jsonl") as log:
+        log.write("start", {"user": "rose", "activity": "tea-making"})
+    os.mkfifo(tmp_path / "sessions" / "rose-20250102T000000Z-abcdef.jsonl")
+    (tmp_path / "sessions" / "rose-20250103T000000Z-abcdef.jsonl").mkdir()
+    found = []
+    reader = threading.Thread(target=lambda: found.append(session_logs(tmp_path, "tea-making")), daemon=True)
+    reader.start()
+    reader.join(10)  # the residents page's reading: it waited for a writer to the FIFO for ever
+    assert not reader.is_alive()
+    assert [p.name for p, _ in found[0]["rose"]] == ["rose-20250101T000000Z-abcdef.jsonl"]
+
+
 def test_a_log_is_named_jsonl(tmp_path) -> None:
     with pytest.raises(ValueError, match=r"\.jsonl"):
         SessionLog(tmp_path / "log.json")

@@ -31,7 +31,8 @@ import warnings
 from pathlib import Path
 from typing import Any
 
-from .._files import private_folder
+from .._files import private_folder, read_text
+from ..errors import AssistlearnError
 
 LOG_SUFFIX = ".jsonl"
 """The suffix of the logs written now."""
@@ -86,11 +87,9 @@ def is_log(path: Path) -> bool:
 def read_log(path: Path) -> dict[str, Any] | None:
     """The session record of the log ``path``, or ``None`` if it is not one (too large, not
     JSON, not a session's log, or a log with nothing in it yet)."""
-    try:
-        if path.stat().st_size > MAX_LOG_BYTES:
-            return None
-        text = path.read_text(encoding="utf-8")
-    except (OSError, ValueError):
+    try:  # a regular file only: a FIFO named like a log would block its reader (a web page) for ever
+        text = read_text(path, error=AssistlearnError, limit=MAX_LOG_BYTES)
+    except AssistlearnError:  # not readable, too large, not a regular file, not UTF-8
         return None
     record = _old_record(text) if path.suffix == OLD_LOG_SUFFIX else _lines_record(path, text)
     return record if isinstance(record, dict) and isinstance(record.get("turns"), list) else None
