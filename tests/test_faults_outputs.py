@@ -252,3 +252,17 @@ def test_the_places_errors_are_one_line_and_others_a_bug(capsys, code, status) -
         assert err.strip().splitlines() == [f"error: /media/robot/out: {os.strerror(code)[0].lower()}{os.strerror(code)[1:]}"]
     else:
         assert "Traceback" in err and "bug in assistlearn" in err
+
+
+def test_an_output_never_replaces_a_database(tmp_path, demos_file) -> None:
+    db = tmp_path / "behaviors.db"
+    assert run("repo", "import", demos_file, "--db", db).exit_code == 0
+    before = db.read_bytes()
+    for args in (("repo", "export", db, "--db", db), ("demos", "simulate", db),
+                 ("ingest", "skeleton", Path(__file__).parents[1] / "examples" / "track.csv", "--out", db)):
+        line = assert_user_error(run(*args), db)  # each replaced the repository with its output
+        assert line == (f"error: {db}: is a database (a repository?), which no output of assistlearn replaces: "
+                        "give another file name")
+    assert db.read_bytes() == before and run("repo", "list", "--db", db).exit_code == 0
+    # a folder given as the file: named as given, not as the hidden temporary file beside it
+    assert assert_user_error(run("repo", "export", tmp_path, "--db", db)) == f"error: {tmp_path}: is a directory"

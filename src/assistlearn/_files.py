@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import contextlib
+import errno
 import fcntl
 import hashlib
 import json
@@ -23,7 +24,7 @@ import yaml
 
 from ._syntax import MAX_YAML_BYTES, RefusedYAML, parse_yaml
 from ._text import excerpt, name_problem
-from .errors import AssistlearnError, InUseError, TooLargeError
+from .errors import AssistlearnError, InUseError, TooLargeError, UsageError
 
 MAX_FILE_MB_VARIABLE = "ASSISTLEARN_MAX_FILE_MB"
 DEFAULT_MAX_FILE_MB = 512
@@ -306,6 +307,24 @@ def private_folder(path: str | Path) -> Path:
     return Path(missing[0]) if missing else path
 
 
+SQLITE_MAGIC = b"SQLite format 3\x00"
+
+
+def _is_database(path: Path) -> bool:
+    """Whether ``path`` is a regular file that starts as an SQLite database does: ``repo export
+    behaviors.db`` or ``demos simulate behaviors.db`` (the ``--db`` meant) replaced the repository."""
+    try:
+        fd = os.open(path, os.O_RDONLY | os.O_NONBLOCK)
+    except OSError:
+        return False
+    try:
+        return stat.S_ISREG(os.fstat(fd).st_mode) and os.read(fd, len(SQLITE_MAGIC)) == SQLITE_MAGIC
+    except OSError:
+        return False
+    finally:
+        os.close(fd)
+
+
 @contextlib.contextmanager
 def open_private(path: str | Path, mode: str = "wb"):
     """A new file ``path`` only its owner can read (0600), written atomically; its folders as :func:`private_folder`.
@@ -317,6 +336,11 @@ def open_private(path: str | Path, mode: str = "wb"):
     """
     path = Path(path)
     private_folder(path.parent)
+    if path.is_dir():  # told now, by its name: os.replace would name the hidden temporary file
+        raise IsADirectoryError(errno.EISDIR, os.strerror(errno.EISDIR), str(path))
+    if _is_database(path):
+        raise UsageError("is a database (a repository?), which no output of assistlearn replaces: "
+                         "give another file name", file=path)
     try:
         fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
     except OSError as exc:  # named by the file asked for, not by the hidden temporary one
