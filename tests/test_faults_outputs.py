@@ -264,5 +264,10 @@ def test_an_output_never_replaces_a_database(tmp_path, demos_file) -> None:
         assert line == (f"error: {db}: is a database (a repository?), which no output of assistlearn replaces: "
                         "give another file name")
     assert db.read_bytes() == before and run("repo", "list", "--db", db).exit_code == 0
+    fifo = tmp_path / "out.jsonl"  # as root, `repo export /dev/full` put the export in place of the device
+    os.mkfifo(fifo)
+    assert "not a regular file (a device, a FIFO or a link to one)" in assert_user_error(
+        run("repo", "export", fifo, "--db", db), fifo)
+    assert stat.S_ISFIFO(fifo.lstat().st_mode)
     # a folder given as the file: named as given, not as the hidden temporary file beside it
     assert assert_user_error(run("repo", "export", tmp_path, "--db", db)) == f"error: {tmp_path}: is a directory"

@@ -338,6 +338,9 @@ def open_private(path: str | Path, mode: str = "wb"):
     private_folder(path.parent)
     if path.is_dir():  # told now, by its name: os.replace would name the hidden temporary file
         raise IsADirectoryError(errno.EISDIR, os.strerror(errno.EISDIR), str(path))
+    if path.exists() and not path.is_file():  # os.replace would put the output in place of the node itself
+        raise UsageError("not a regular file (a device, a FIFO or a link to one), which no output of assistlearn "
+                         "replaces: give a file name", file=path)
     if _is_database(path):
         raise UsageError("is a database (a repository?), which no output of assistlearn replaces: "
                          "give another file name", file=path)
