@@ -346,7 +346,7 @@ def test_repo_export_onto_its_own_repository_or_into_a_folder_is_refused(repo_co
     (tmp_path / "link.jsonl").symlink_to(repo_copy)
     assert_user_error(run("repo", "export", tmp_path / "link.jsonl", "--db", repo_copy), "would overwrite the input")
     assert repo_copy.read_bytes() == before  # the demonstrations, policies and accounts all kept
-    assert_user_error(run("repo", "export", tmp_path, "--db", repo_copy), f"{tmp_path} is a folder")
+    assert_user_error(run("repo", "export", tmp_path, "--db", repo_copy), f"{tmp_path}: is a directory")
     assert not list(tmp_path.glob(".*.tmp"))
 
 

@@ -258,11 +258,13 @@ def test_an_output_never_replaces_a_database(tmp_path, demos_file) -> None:
     db = tmp_path / "behaviors.db"
     assert run("repo", "import", demos_file, "--db", db).exit_code == 0
     before = db.read_bytes()
-    for args in (("repo", "export", db, "--db", db), ("demos", "simulate", db),
+    for args in (("demos", "simulate", db),
                  ("ingest", "skeleton", Path(__file__).parents[1] / "examples" / "track.csv", "--out", db)):
         line = assert_user_error(run(*args), db)  # each replaced the repository with its output
         assert line == (f"error: {db}: is a database (a repository?), which no output of assistlearn replaces: "
                         "give another file name")
+    # repo export onto the repository it reads is refused as an output over its own input, first
+    assert "would overwrite the input" in assert_user_error(run("repo", "export", db, "--db", db), db)
     assert db.read_bytes() == before and run("repo", "list", "--db", db).exit_code == 0
     fifo = tmp_path / "out.jsonl"  # as root, `repo export /dev/full` put the export in place of the device
     os.mkfifo(fifo)

@@ -116,9 +116,7 @@ def repo_export(
     from ..repository import Repository
     from ..repository.opening import database_file
 
-    if out.is_dir():
-        raise UsageError(f"{out} is a folder: give a file")
-    _not_an_input(out, str(out), database_file(db), advice="give another file")
+    _not_an_input(out, str(out), database_file(db), advice="give another file")  # a folder: open_private says so
     with Repository(db, create=False) as repo:
         demos = repo.export()
     write_jsonl(out, demos)
