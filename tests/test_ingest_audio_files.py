@@ -101,7 +101,7 @@ def test_a_header_rate_no_recorder_writes_is_refused_before_resampling(tmp_path,
     path.write_bytes(bytes(data))
     with pytest.raises(AudioError) as e:  # was numpy's MemoryError (640 GiB) from resample_poly
         ingest_audio(path, activity=TEA, recognizer=Echo())
-    assert _one_line(e, path) == f"{path}: implausible header (1 channels, {rate} Hz)"
+    assert _one_line(e, path) == f"{path}: implausible header (1 channel, {rate} Hz)"
 
 
 def test_silence_has_no_speech(tmp_path) -> None:

@@ -22,6 +22,7 @@ from typing import TYPE_CHECKING
 import numpy as np
 
 from .._files import read_bytes
+from .._text import plural
 from ..activities.lexicon import DEFAULT_LEXICON, SpeechLexicon
 from ..demonstrations.record import Utterance
 from ..errors import AudioError, NoSpeechError
@@ -102,7 +103,7 @@ def read_wav(path: str | Path) -> Audio:
     if b"data" not in chunks:
         raise fail("truncated: no 'data' chunk")
     if channels < 1 or not MIN_RATE <= rate <= MAX_RATE:
-        raise fail(f"implausible header ({channels} channels, {rate} Hz)")
+        raise fail(f"implausible header ({plural(channels, 'channel')}, {rate} Hz)")
     width = (bits + 7) // 8
     if (tag, width) not in {(_PCM, 1), (_PCM, 2), (_PCM, 3), (_PCM, 4), (_FLOAT, 4), (_FLOAT, 8)}:
         kind = {_PCM: "integer PCM", _FLOAT: "float"}.get(tag, f"format code {tag}")
