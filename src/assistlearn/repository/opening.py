@@ -33,13 +33,12 @@ from sqlalchemy.engine import URL, make_url
 from sqlalchemy.exc import ArgumentError, OperationalError, SQLAlchemyError
 from sqlalchemy.pool import StaticPool
 
+from .._files import SQLITE_MAGIC
 from ..errors import RepositoryError, UsageError
 from . import migrating
 from .models import ADDED_TABLES, APPLICATION, SCHEMA_VERSION, Base, Meta
 from .problems import busy, busy_timeout, problem, refused_for_good, server_name
 
-_SQLITE_MAGIC = b"SQLite format 3\x00"
-"""The first 16 bytes of every SQLite 3 database file."""
 _RECOVERY_FILES = ("-journal", "-wal")
 """What an interrupted write leaves beside an SQLite file, for SQLite to recover from."""
 WAIT_SLICE = 0.25
@@ -192,12 +191,12 @@ def _inspect_file(path: Path, create: bool, fail) -> _Found | None:
         if not stat.S_ISREG(path.stat().st_mode):  # a FIFO would block the read below for ever
             raise fail("not a regular file (a device or FIFO is never opened)")
         with path.open("rb") as fh:
-            head = fh.read(len(_SQLITE_MAGIC))
+            head = fh.read(len(SQLITE_MAGIC))
     except OSError as exc:
         raise fail(f"cannot read: {exc.strerror}") from None
     if not head:
         return None  # SQLite takes an empty file for an empty database
-    if head != _SQLITE_MAGIC:
+    if head != SQLITE_MAGIC:
         raise fail("corrupt database or not a database at all (no SQLite header): not an assistlearn repository")
     # mode=ro: a foreign or damaged file must come out of this byte for byte; unless an
     # interrupted write left a journal, which only a read-write connection rolls back.
