@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-from .._files import NAME_FORMAT
+from .._schema import NAME_FORMAT
 from ..states import ActivityState, FunctioningState, SpeechLabel
 
 MAX_NAME = 255

@@ -19,7 +19,8 @@ from collections.abc import Iterable
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
-from .._files import open_private, read_text, validate
+from .._files import open_private, read_text
+from .._schema import validate
 from .._syntax import JSONProblem, parse_json
 from .._text import excerpt
 from ..errors import DemonstrationError

@@ -24,7 +24,8 @@ import re
 from collections.abc import Callable
 from pathlib import Path
 
-from .._files import NAME_FORMAT, SAFE_NAME, load_yaml
+from .._files import SAFE_NAME, load_yaml
+from .._schema import NAME_FORMAT
 from ..activities import Activity
 from ..demonstrations.jsonl import check_activity
 from ..demonstrations.record import Demonstration

@@ -2,7 +2,8 @@
 
 from __future__ import annotations
 
-from .._files import NAME_FORMAT, SAFE_NAME
+from .._files import SAFE_NAME
+from .._schema import NAME_FORMAT
 from ..states import ActivityState, FunctioningState, MovementLabel, SpeechLabel
 
 _PROB = {"type": "number", "minimum": 0.0, "maximum": 1.0}
