@@ -90,6 +90,10 @@ def test_a_file_not_in_utf8_names_the_encoding_as_utf8(tmp_path):
     with pytest.raises(SkeletonError) as info:  # was "not utf-8-sig text", the codec's name
         read_skeleton_csv(path)
     assert str(info.value) == f"{path}: not utf-8 text (byte {GOOD.index('left_hand') + 10})"
+    path.write_bytes(b"\xef\xbb\xbf" + path.read_bytes())  # after a byte order mark: the file's own offset
+    with pytest.raises(SkeletonError) as info:  # the codec counted from after the mark
+        read_skeleton_csv(path)
+    assert str(info.value) == f"{path}: not utf-8 text (byte {GOOD.index('left_hand') + 13})"
 
 
 def test_misspelt_joint_message_suggests_the_right_name(tmp_path):

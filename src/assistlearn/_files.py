@@ -3,6 +3,7 @@
 
 from __future__ import annotations
 
+import codecs
 import contextlib
 import errno
 import fcntl
@@ -91,8 +92,10 @@ def decode_text(data: bytes, path: str | Path, *, error: type[AssistlearnError],
     try:
         return data.decode(encoding)
     except UnicodeDecodeError as exc:
-        # A byte order mark is optional: "utf-8-sig" is the codec's name, not the file's encoding.
-        raise error(f"not {encoding.removesuffix('-sig')} text (byte {exc.start})", file=path) from None
+        # A byte order mark is optional: "utf-8-sig" is the codec's name, not the file's encoding; it
+        # counts the bad byte after the mark, and the file's own offset is wanted.
+        mark = len(codecs.BOM_UTF8) if encoding == "utf-8-sig" and data.startswith(codecs.BOM_UTF8) else 0
+        raise error(f"not {encoding.removesuffix('-sig')} text (byte {exc.start + mark})", file=path) from None
 
 
 _HELD = threading.local()

@@ -193,7 +193,7 @@ def _read(path: str | Path, activity: Activity | None, *, every: bool, warnings:
     # A byte order mark (Windows' editors write one) is no part of the first record. Records are split
     # at line ends only: str.splitlines also splits at U+2028, U+0085 ..., which a JSON string may hold
     # as they are (JavaScript's JSON.stringify and json.dumps(ensure_ascii=False) write them so).
-    text = read_text(path, error=DemonstrationError).removeprefix("\ufeff")
+    text = read_text(path, error=DemonstrationError, encoding="utf-8-sig")
     demos: list[Demonstration] = []
     errors: list[DemonstrationError] = []
     seen: dict[str, int] = {}
