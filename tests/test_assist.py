@@ -234,6 +234,13 @@ def test_a_session_too_short_for_the_best_help_says_so_before_its_first_turn(pre
     assert line.endswith("(std 3) to finish 'tea-making': --max-turns 20 may stop the session before its end")
     lines, record = warned(30)
     assert lines == [] and "beyond_max_turns" not in record
+    # Three sessions in one run: said once (it was said before each of them), each log keeps it.
+    done = runner.invoke(app, ["assist", "--user", "user2", "--out", str(folder), "--max-turns", "3",
+                               "--sessions", "3"], input="")
+    assert done.exit_code == 0 and len(_warnings(done.stderr)) == 1, done.output
+    logs = [read_log(p) for p in (folder / "sessions").glob("*.jsonl") if p not in seen]
+    seen.extend(p for p in (folder / "sessions").glob("*.jsonl") if p not in seen)
+    assert len(logs) == 3 and all(log["beyond_max_turns"]["max_turns"] == 3 for log in logs)
     # A person at the keyboard is never checked (the end of input ends the session at its first question).
     lines, record = warned(3, "--interactive")
     assert lines == [] and "beyond_max_turns" not in record and record["ended"] == "end of input"

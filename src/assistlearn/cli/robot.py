@@ -135,11 +135,12 @@ def assist(
             what = "the behavior repository and the CART" if db is None else "the CART of the --db repository"
             console.print(f"building {what} in {workspace.folder} (the first session only) ...", highlight=False)
         workspace.prepare(seed)  # a repository or CART that cannot serve is told before any log or robot
+        warned: set[str] = set()  # a warning is said once for the run's sessions, a new one (a drift phase's) again
         for done in range(sessions):
             # A new name, created exclusively: never an earlier session's (a name from a file is never a path).
             log = create_unique(out / "sessions", file_stem(profile.name), LOG_SUFFIX, "")
             try:
-                record = _assist(workspace, profile, act, robot, interactive, seed, max_turns, out, log)
+                record = _assist(workspace, profile, act, robot, interactive, seed, max_turns, out, log, warned)
             except KeyboardInterrupt as exc:  # Ctrl-C: what was kept, then the shell's status for SIGINT
                 _interrupted(exc, profile.name, log, done)
                 raise typer.Exit(INTERRUPTED) from None
@@ -148,7 +149,7 @@ def assist(
 
 
 def _assist(workspace, profile, act, robot: str, interactive: bool, seed: int, max_turns: int, out: Path,
-            log: Path) -> dict:
+            log: Path, warned: set[str]) -> dict:
     from ..robot.assist import run_session
     from ..robot.responders import SimulatedUser, TypedUser
     from ..robot.backends import make_robot
@@ -169,7 +170,8 @@ def _assist(workspace, profile, act, robot: str, interactive: bool, seed: int, m
     def start(record: dict) -> None:
         # The simulated user may never finish with this repository, or not within --max-turns: said, then run.
         for why in ("unfinishable", "beyond_max_turns"):
-            if why in record:
+            if why in record and record[why]["message"] not in warned:
+                warned.add(record[why]["message"])
                 err.print(hanging(f"warning: {record[why]['message']}", console.width, 2), highlight=False,
                           soft_wrap=True)
         if "phase" in record:  # a drifting user: which of their profile's phases answers this session
