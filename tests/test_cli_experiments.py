@@ -116,6 +116,25 @@ def test_a_bad_user_is_one_line_and_status_2(command, option, tmp_path):
     assert not any(tmp_path.iterdir())
 
 
+@pytest.mark.parametrize("command, option, module", [("personalize", "--users", "personalize"),
+                                                     ("compare-learners", "--population", "compare")])
+def test_a_user_file_that_cannot_serve_is_told_before_the_learners_compile(command, option, module, tmp_path,
+                                                                          monkeypatch):
+    # On a fresh clone compiling takes 50-70 s: a user's typo was told only after it.
+    import importlib
+
+    def compile_learners(*args) -> None:
+        raise AssertionError("the learners compiled before the users were read")
+
+    monkeypatch.setattr(importlib.import_module(f"assistlearn.experiments.{module}"), "compile_learners",
+                        compile_learners)
+    bad = tmp_path / "bad.yaml"
+    bad.write_text("name: bad\ncompliance: 0.9\n", encoding="utf-8")
+    result = run(command, option, f"user1,{bad}", "--episodes", 20, "--runs", 1, "--out", tmp_path / "out")
+    assert "preferred" in assert_user_error(result, bad)
+    assert not (tmp_path / "out").exists()
+
+
 ONE_STEP = """\
 name: one-step
 behaviors:

@@ -14,7 +14,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any, Callable
+from typing import Any, Callable, Sequence
 
 from .._files import recorded_path, write_json
 from .._outputs import COMPARE_RESULTS, staged_outputs
@@ -24,12 +24,12 @@ from ..agents.candidates import BehaviorProposer
 from ..agents.learners import LEARNER_NAMES, learner_config
 from ..errors import UsageError
 from ..users import bundled_population
-from .cases import SolvedCase
+from .cases import SolvedCase, UserCase
 from .compare_report import KindSummary, summarize_kinds
 from .convergence import ConvergenceCriterion
 from .ideal import IDEAL_LEGEND, IdealRecord, ideal_search, ideal_tables
 from .methods import LIMIT, LIMIT_METHOD
-from .personalization import PersonalizationConfig, run_learners
+from .personalization import PersonalizationConfig, experiment_cases, run_learners
 from .progress import Progress, Silent
 from .records import GREEDY_EPISODES, PersonalizationRecord
 from .warmup import compile_learners
@@ -114,12 +114,13 @@ def total_episodes(config: CompareConfig) -> int:
 
 
 def run_compare(activity: Activity, proposer: BehaviorProposer, method: str, config: CompareConfig | None = None,
-                progress: Callable[[int], None] | None = None) -> CompareResult:
+                progress: Callable[[int], None] | None = None, cases: Sequence[UserCase] | None = None) -> CompareResult:
     """Run every learner of ``config`` on every user and compliance with ``proposer``'s candidates.
 
     ``method`` names the candidates in the records (``lfd_rl`` for a CART,
     ``oracle_rl`` for the activity's ground truth). ``progress(n)`` is called
-    with the episodes finished since its last call.
+    with the episodes finished since its last call; ``cases``, the users already read
+    (:func:`~.personalization.experiment_cases`).
     """
     config = config or CompareConfig()
     learners = {name: learner_config(name) for name in config.all_learners}
@@ -130,7 +131,7 @@ def run_compare(activity: Activity, proposer: BehaviorProposer, method: str, con
         ideal.append(ideal_search(solved, config.n_runs, config.seed, episodes, config.max_episode_steps))
 
     results = run_learners(activity, {method: proposer}, learners, config.personalization(), None, progress,
-                           on_solved=searched if config.ideal else None)
+                           on_solved=searched if config.ideal else None, cases=cases)
     records = [r for result in results.values() for r in result.records]
     ideal.sort(key=lambda r: (-r.compliance, r.user))
     return CompareResult(records, summarize_kinds(records, config.criterion.window), {**config.to_dict(), "method": method,
@@ -149,11 +150,12 @@ def compare_learners(activity: Activity, proposer: BehaviorProposer, method: str
     """
     out, progress = Path(out), progress or Silent()
     config.personalization().check_memory(len(config.all_learners), "this comparison", activity)
+    cases = experiment_cases(activity, config.personalization())  # a bad user's file is told before compiling
     with staged_outputs(out, "compare", FILES.values()) as work:
         compile_learners(activity, progress)
         progress.stage(f"{', '.join(config.all_learners)} on {plural(len(config.personalization().users), 'user')}",
                        total_episodes(config))
-        result = run_compare(activity, proposer, method, config, progress.advance)
+        result = run_compare(activity, proposer, method, config, progress.advance, cases)
         result.config["users"] = [recorded_path(u, out) for u in result.config["users"]]
         files = write_compare(result, work)
     return result, {name: out / path.relative_to(work) for name, path in files.items()}

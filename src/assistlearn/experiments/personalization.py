@@ -15,7 +15,7 @@ from __future__ import annotations
 from collections import defaultdict
 from dataclasses import asdict, dataclass, field, replace
 from pathlib import Path
-from typing import Callable, Mapping
+from typing import Callable, Mapping, Sequence
 
 import numpy as np
 
@@ -28,7 +28,7 @@ from ..agents.pooled import PooledConfig
 from ..agents.qlearning import QLearningConfig
 from ..users import load_profile
 from ..users.mdp import check_table_memory
-from .cases import SolvedCase, TablePool, build_cases, chunks, phase_budget, solve_case
+from .cases import SolvedCase, TablePool, UserCase, build_cases, chunks, phase_budget, solve_case
 from .convergence import ConvergenceCriterion
 from .paper import PAPER_USERS
 from .records import GREEDY_EPISODES, Curve, CurveKey, PersonalizationRecord, curves_to_dict, measure, policy_convergence
@@ -140,6 +140,12 @@ def run_personalization(
     return run_learners(activity, methods, {name: config.learner}, config, available, progress, optima_cache)[name]
 
 
+def experiment_cases(activity: Activity, config: PersonalizationConfig) -> list[UserCase]:
+    """The experiment's users read and fitted to ``activity`` (:func:`~.cases.build_cases`): a user's
+    file that cannot serve is told here, so a command reads them before it compiles its learners."""
+    return build_cases(activity, [load_profile(u) for u in config.users], config.compliances, config.n_episodes)
+
+
 def run_learners(
     activity: Activity,
     methods: Mapping[str, BehaviorProposer | None],
@@ -149,11 +155,13 @@ def run_learners(
     progress: Callable[[int], None] | None = None,
     optima_cache: dict | None = None,
     on_solved: Callable[[SolvedCase], None] | None = None,
+    cases: Sequence[UserCase] | None = None,
 ) -> dict[str, PersonalizationResult]:
     """:func:`run_personalization` for each of ``learners`` (name -> config) on the same paired runs.
 
     ``on_solved`` is called with each case once its tables, optima and preference
     groups are built (the idealised searcher of ``compare-learners --ideal``).
+    ``cases`` are :func:`experiment_cases`, when the caller read the users already.
 
     ``config.learner`` is not used. The users are met a few at a time
     (:func:`~.cases.chunks`): each phase's tables are built once, solved, shared by
@@ -165,7 +173,7 @@ def run_learners(
     }
     mask = np.broadcast_to(next(iter(specs.values())).available, (activity.n_states, activity.n_actions))
     with_groups = on_solved is not None or any(isinstance(c, PooledConfig) and "given" in c.levels for c in learners.values())
-    cases = build_cases(activity, [load_profile(u) for u in config.users], config.compliances, config.n_episodes)
+    cases = experiment_cases(activity, config) if cases is None else cases
     found: dict[str, dict[_Cell, PersonalizationRecord]] = {name: {} for name in learners}
     curves: dict[str, dict[_Cell, Curve]] = {name: {} for name in learners}
     pool = TablePool()

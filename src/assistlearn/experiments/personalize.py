@@ -17,7 +17,7 @@ from ..activities import Activity
 from ..agents.candidates import BehaviorProposer
 from ..agents.learners import LearnerConfig
 from .methods import RL_ONLY
-from .personalization import PersonalizationConfig, run_learners
+from .personalization import PersonalizationConfig, experiment_cases, run_learners
 from .progress import Progress, Silent
 from .summary import speedups, speedups_to_dict, summarize
 from .warmup import compile_learners
@@ -41,12 +41,13 @@ def personalize(activity: Activity, method: str, proposer: BehaviorProposer, nam
 
     out, progress = Path(out), progress or Silent()
     config.check_memory(2, "this run", activity)
+    cases = experiment_cases(activity, config)  # a user's file that cannot serve is told before the learners compile
     with staged_outputs(out, "personalize", (RESULTS, *FIGURES.values())) as work:
         compile_learners(activity, progress)
         progress.stage(f"{name} learner: LfD+RL and RL-only",
                        len(config.users) * len(config.compliances) * 2 * config.n_runs * config.n_episodes)
         result = run_learners(activity, {method: proposer, RL_ONLY: None}, {name: learner}, config, None,
-                              progress.advance)[name]
+                              progress.advance, cases=cases)[name]
         summary = summarize(result.records)
         data = {**result.to_dict(), "summary": [s.to_dict() for s in summary],
                 "speedup": speedups_to_dict(speedups(summary, method))}
