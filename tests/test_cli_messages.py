@@ -27,6 +27,15 @@ def _run_without(module: str, *argv: str, cwd) -> subprocess.CompletedProcess:
     return subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, cwd=cwd, env=env, timeout=120)
 
 
+@pytest.mark.parametrize("argv, words", [(["optimum", "--user", "bad.yaml"], "bad.yaml: field 'preferred'"),
+                                         (["personalize", "--learner", "nope"], "unknown learner 'nope'")])
+def test_a_mistake_in_what_is_read_first_is_told_before_the_lfd_loads(argv, words, tmp_path) -> None:
+    # scikit-learn (and the study's tables) cost about 2 s of start-up: not for telling a mistake.
+    (tmp_path / "bad.yaml").write_text("name: bad\ncompliance: 0.9\n", encoding="utf-8")
+    result = _run_without("sklearn", *argv, cwd=tmp_path)
+    assert result.returncode == 2 and words in result.stderr and "Traceback" not in result.stderr, result.stderr
+
+
 @pytest.mark.parametrize("module", ["cv2", "mediapipe"])
 def test_a_missing_extra_is_one_line_with_the_install_command(module, tmp_path) -> None:
     video = tmp_path / "clip.mp4"

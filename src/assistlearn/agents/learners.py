@@ -19,14 +19,12 @@ from .._files import read_bytes
 from ..errors import ModelFileError
 from .base import TabularAgent, _read
 from .candidates import CandidateSpec
+from .names import DEFAULT_LEARNER, LEARNER_NAMES  # noqa: F401  (re-exported: the learners by name)
 from .pooled import PooledConfig, PooledLearner
 from .qlearning import QLearningConfig, QLearningUCB, shared_labels_config
 
 LearnerConfig = Union[QLearningConfig, PooledConfig]
 
-DEFAULT_LEARNER = "pooled"
-LEARNER_NAMES = ("pooled", "shared", "paper")
-"""Learners a user may choose (``limit`` needs the simulator's ground truth)."""
 
 
 def learner_config(name: str) -> LearnerConfig:

@@ -228,7 +228,7 @@ def one_of(what: str, choices):
 def learners(limit: bool = False):
     """The learners ``--learner`` takes (with the information limit's ``limit``, where a run may be told
     the user's preference structure)."""
-    from ..agents.learners import LEARNER_NAMES
+    from ..agents.names import LEARNER_NAMES
 
     return (*LEARNER_NAMES, "limit") if limit else LEARNER_NAMES
 

@@ -115,7 +115,7 @@ def optimum(
     """
     from .._tables import Column, Table
     from ..activities import load_activity
-    from ..experiments.tables import optimal_behavior_table
+    from ..experiments.optimum_table import optimal_behavior_table
     from ..users import applying_phases, build_phases, load_profile
     from ..users.optimum import solve
 

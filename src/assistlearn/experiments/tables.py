@@ -259,18 +259,3 @@ def speedup_lines(speedup: dict[float, Speedup]) -> list[str]:
             mark = _bound(v)
             lines.append(f"LfD+RL converges {mark}{' ' if mark else ''}{v.ratio:.1f}x faster than RL-only {where}")
     return lines
-
-
-def optimal_behavior_table(activity, solution, title: str) -> Table:
-    """The optimal labeled behavior in every state an optimal policy reaches (``assistlearn optimum``)."""
-    rows = []
-    for s in range(activity.n_states):
-        if solution.reach[s]:
-            names = activity.state_names(s)
-            action = activity.action_names(int(solution.policy[s]))
-            rows.append((names["step"], names["functioning"], names["activity"], *action.values()))
-    keys = tuple(activity.action_names(0))
-    columns = (Column("step", "step", left=True), Column("functioning", "functioning", left=True),
-               Column("activity", "activity", left=True),
-               *(Column(k, k if k != "behavior" else "optimal behavior", left=True) for k in keys))
-    return Table(title, columns, tuple(rows))
