@@ -10,6 +10,7 @@ import json
 from pathlib import Path
 
 import pytest
+import yaml
 from typer.main import get_command
 
 from assistlearn.cli import app
@@ -69,6 +70,53 @@ def test_a_lexicon_number_that_is_not_finite_names_the_field(tmp_path) -> None:
     lexicon.write_text("imperative_verbs: [go, .nan]\n", encoding="utf-8")
     with pytest.raises(AssistlearnError, match=r"field 'imperative_verbs.1': not a finite number"):
         SpeechLexicon.from_yaml(lexicon)
+
+
+# -- YAML 1.2: what a user wrote is what is read -------------------------------------------
+
+
+@pytest.mark.parametrize(("extra", "field", "written"), [
+    ("seed: 1:30\n", "seed", "'1:30'"),  # YAML 1.1: sexagesimal 90
+    ("seed: 1_000\n", "seed", "'1_000'"),  # YAML 1.1: 1000
+    ("seed: 0b11\n", "seed", "'0b11'"),  # YAML 1.1: 3
+    ("compliance: 1:30.5\n", "compliance", "'1:30.5'"),  # YAML 1.1: 90.5
+    ("drift:\n  - from_episode: 1:30\n", "drift.0.from_episode", "'1:30'"),
+    ("drift:\n  - from_episode: 2\n    compliance: 1_0.5\n", "drift.0.compliance", "'1_0.5'"),
+])
+def test_a_yaml_1_1_number_form_is_text_named_by_its_field(extra, field, written, tmp_path) -> None:
+    profile = tmp_path / "u.yaml"
+    profile.write_text(PROFILE + extra, encoding="utf-8")
+    assert_user_error(run("optimum", "--user", profile), profile, f"field '{field}'", written)
+
+
+@pytest.mark.parametrize(("written", "seed"), [("017", 17), ("0x10", 16), ("0o17", 15), ("+12", 12)])
+def test_a_yaml_integer_is_read_by_yaml_1_2(written, seed, tmp_path) -> None:
+    from assistlearn.users import load_profile
+
+    profile = tmp_path / "u.yaml"
+    profile.write_text(PROFILE + f"seed: {written}\n", encoding="utf-8")
+    assert load_profile(profile).seed == seed  # YAML 1.1: 017 is octal 15, 0o17 text
+
+
+def test_yes_and_on_are_text_not_booleans(tmp_path) -> None:
+    from importlib import resources
+
+    from assistlearn.activities import load_activity
+
+    text = (resources.files("assistlearn.activities") / "data" / "tea-making.yaml").read_text(encoding="utf-8")
+    activity = tmp_path / "tea.yaml"
+    activity.write_text(text.replace("optional: true", "optional: yes", 1), encoding="utf-8")
+    with pytest.raises(AssistlearnError, match=r"optional'.*'yes' is not of type 'boolean'"):
+        load_activity(activity)
+
+
+def test_a_written_profile_reads_back_as_written() -> None:
+    from assistlearn._syntax import parse_yaml
+    from assistlearn.users.population import profile_yaml
+
+    profile = {"name": "u", "description": "0o17", "kind": "1e3", "preferred": {"speech": "yes"}, "seed": 17}
+    assert parse_yaml(profile_yaml(profile)) == profile
+    assert yaml.safe_load(profile_yaml(profile)) == profile  # and by a YAML 1.1 reader
 
 
 # -- options: every float option of every command, and every seed ------------------------

@@ -23,6 +23,23 @@ MAX_YAML_BYTES = 4 * 2**20
 parser needs about 125 MB of memory and 4 s per MB)."""
 
 
+CORE_SCHEMA = {
+    "tag:yaml.org,2002:null": (r"~|null|Null|NULL|", "~nN"),
+    "tag:yaml.org,2002:bool": (r"true|True|TRUE|false|False|FALSE", "tTfF"),
+    "tag:yaml.org,2002:int": (r"[-+]?[0-9]+|0o[0-7]+|0x[0-9a-fA-F]+", "-+0123456789"),
+    "tag:yaml.org,2002:float": (r"[-+]?(\.[0-9]+|[0-9]+(\.[0-9]*)?)([eE][-+]?[0-9]+)?"
+                                r"|[-+]?(\.inf|\.Inf|\.INF)|\.nan|\.NaN|\.NAN", "-+.0123456789"),
+}
+"""YAML 1.2's core schema (its section 10.3.2): which plain scalars are null, booleans, integers and
+floats, as pattern and first characters; every other plain scalar is text. So ``1:30``, ``1_000``,
+``0b11``, ``yes``, ``off`` and ``2024-05-01`` are text, as written, not YAML 1.1's 90, 1000, 3,
+true, false and a date (which PyYAML reads); ``017`` is 17, not octal 15; ``0x10`` is 16 and
+``0o17`` is 15 in both."""
+
+_CORE_INT = re.compile(CORE_SCHEMA["tag:yaml.org,2002:int"][0])
+_CORE_FLOAT = re.compile(CORE_SCHEMA["tag:yaml.org,2002:float"][0])
+
+
 class RefusedYAML(yaml.MarkedYAMLError):
     """What :class:`NoAliasLoader` refuses of a YAML text that parses: its ``problem`` says what, its
     ``problem_mark`` where."""
@@ -35,8 +52,7 @@ class NoAliasLoader(yaml.SafeLoader):
     """``yaml.SafeLoader`` that refuses aliases (``*name``): an alias bomb of a few lines
     expands to gigabytes, and no file of assistlearn needs one. It also refuses a mapping that
     names a key twice (which value was meant?), nesting deeper than :data:`MAX_NESTING`, and
-    integers longer than :data:`MAX_DIGITS`; and it reads ``1e-3`` as a number, as YAML 1.2 and
-    JSON do (YAML 1.1 wants ``1.0e-3``)."""
+    integers longer than :data:`MAX_DIGITS`. Its plain scalars are read by :data:`CORE_SCHEMA`."""
 
     def compose_node(self, parent, index):
         if self.check_event(yaml.AliasEvent):
@@ -61,14 +77,43 @@ class NoAliasLoader(yaml.SafeLoader):
         return super().construct_mapping(node, deep)
 
     def construct_yaml_int(self, node):
-        if len(node.value) > MAX_DIGITS:
-            raise RefusedYAML(f"an integer of {len(node.value)} digits", node.start_mark)
-        return super().construct_yaml_int(node)
+        text = self.construct_scalar(node)
+        if len(text) > MAX_DIGITS:
+            raise RefusedYAML(f"an integer of {len(text)} digits", node.start_mark)
+        if not _CORE_INT.fullmatch(text):
+            raise RefusedYAML(f"{excerpt(text)} is not an integer (YAML 1.2)", node.start_mark)
+        sign, digits = (-1, text[1:]) if text[0] == "-" else (1, text.lstrip("+"))
+        base = {"0x": 16, "0o": 8}.get(digits[:2], 10)
+        return sign * int(digits[2:] if base != 10 else digits, base)
+
+    def construct_yaml_float(self, node):
+        text = self.construct_scalar(node)
+        if not _CORE_FLOAT.fullmatch(text):
+            raise RefusedYAML(f"{excerpt(text)} is not a number (YAML 1.2)", node.start_mark)
+        return float(text.lower().replace(".inf", "inf").replace(".nan", "nan"))
 
 
+def _add_core_schema(cls: type) -> None:
+    for tag, (pattern, first) in CORE_SCHEMA.items():
+        cls.add_implicit_resolver(tag, re.compile(f"^(?:{pattern})$"), list(first) + [""] * (tag.endswith("null")))
+
+
+NoAliasLoader.yaml_implicit_resolvers = {}  # YAML 1.1's are PyYAML's default
+_add_core_schema(NoAliasLoader)
 NoAliasLoader.add_constructor("tag:yaml.org,2002:int", NoAliasLoader.construct_yaml_int)
-NoAliasLoader.add_implicit_resolver("tag:yaml.org,2002:float", re.compile(r"^[-+]?[0-9]+[eE][-+]?[0-9]+$"),
-                                    list("-+0123456789"))
+NoAliasLoader.add_constructor("tag:yaml.org,2002:float", NoAliasLoader.construct_yaml_float)
+
+
+class QuotingDumper(yaml.SafeDumper):
+    """``yaml.SafeDumper`` that quotes every text that YAML 1.1 or 1.2 would read as something else
+    (``'yes'``, ``'0o17'``, ``'1e3'``), so that :func:`parse_yaml` and a YAML 1.1 reader both read
+    back what was written. It writes a list used twice twice, not as an alias (which is refused)."""
+
+    def ignore_aliases(self, data: Any) -> bool:
+        return True
+
+
+_add_core_schema(QuotingDumper)  # beside YAML 1.1's
 
 
 def parse_yaml(text: str):

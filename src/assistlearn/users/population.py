@@ -59,6 +59,7 @@ import yaml
 
 from .._budget import check_disk
 from .._files import write_private
+from .._syntax import QuotingDumper
 from ..activities import Activity
 from ..errors import ActivityError, UsageError
 from ..states import N_LABELS, FunctioningState, label_pair
@@ -261,16 +262,9 @@ def generate_profiles(activity: Activity, kind: str, n: int, seed: int) -> list[
     return profiles
 
 
-class _Dumper(yaml.SafeDumper):
-    """Writes a list used twice (a drift entry's groups) twice, not as a YAML alias."""
-
-    def ignore_aliases(self, data: Any) -> bool:
-        return True
-
-
 def profile_yaml(profile: dict[str, Any]) -> str:
     """A profile mapping as YAML text (keys in their order, short lists inline)."""
-    return yaml.dump(profile, Dumper=_Dumper, sort_keys=False, default_flow_style=None, width=120, allow_unicode=True)
+    return yaml.dump(profile, Dumper=QuotingDumper, sort_keys=False, default_flow_style=None, width=120, allow_unicode=True)
 
 
 PROFILE_BYTES = 4096

@@ -35,7 +35,7 @@ from starlette.datastructures import UploadFile
 
 from .._archives import copy_member, open_checked
 from .._files import SAFE_NAME, open_private
-from .._syntax import parse_yaml
+from .._syntax import QuotingDumper, parse_yaml
 from ..errors import UsageError
 from ..ingest.session import BAG_FOLDER
 from ..ingest.tfbag import COMPRESSED_BAG, compressed
@@ -186,4 +186,4 @@ def unpack_bag(data: bytes, folder: Path) -> None:
             if isinstance(entry, dict) and "path" in entry:
                 entry["path"] = names.get(PurePosixPath(str(entry["path"])).name, entry["path"])
         with open_private(folder / METADATA, "w") as out:
-            yaml.safe_dump(metadata, out, sort_keys=False)
+            yaml.dump(metadata, out, Dumper=QuotingDumper, sort_keys=False)
