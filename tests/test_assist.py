@@ -300,3 +300,19 @@ def test_cli_a_profile_that_does_not_fit_the_activity_leaves_no_folder_and_no_lo
         assert result.exit_code == 2 and "Traceback" not in result.output
         assert f"{bad}: field 'overrides.0.when.step': unknown step 'dance'" in " ".join(result.output.split())
     assert not (tmp_path / "new").exists() and not list(used.glob("sessions/u-*"))
+
+
+@pytest.mark.parametrize("taken", ["sessions", ""])
+def test_cli_a_file_where_the_logs_folder_goes_is_named_before_any_work(tmp_path, taken) -> None:
+    # The log's own name was told (NotADirectoryError, after the repository and the CART were built).
+    folder = tmp_path / "w"
+    if taken:
+        folder.mkdir()
+    (folder / taken).write_text("my notes\n", encoding="utf-8")
+    runner = CliRunner(env={"ASSISTLEARN_DEBUG": None})
+    result = runner.invoke(app, ["assist", "--user", "user4", "--out", str(folder), "--max-turns", "2"])
+    assert result.exit_code == 2 and "Traceback" not in result.output, result.output
+    lines = result.stderr.strip().splitlines()
+    assert len(lines) == 1 and lines[0].startswith(f"error: {folder / taken}: not a folder"), lines
+    assert sorted(p.name for p in tmp_path.rglob("*")) == (["sessions", "w"] if taken else ["w"])
+    assert (folder / taken).read_text(encoding="utf-8") == "my notes\n"

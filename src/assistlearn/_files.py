@@ -207,16 +207,32 @@ PRIVATE_FOLDER = 0o700
 """Folders created for health data (demonstrations, residents' policies and logs): the owner's only."""
 
 
-def private_folder(path: str | Path) -> Path:
-    """``path`` as a folder; each folder created on the way is :data:`PRIVATE_FOLDER` (0700)."""
-    path = Path(path)
+def _missing_folders(path: Path) -> list[Path]:
+    """The folders to make for ``path`` to be one, deepest first; UsageError naming the folder if a
+    file is there (or where a folder on the way goes), not a file that would have gone into it."""
     missing = []
     while not path.exists() and path != path.parent:
         missing.append(path)
         path = path.parent
+    if not path.is_dir():
+        raise UsageError(f"{path}: not a folder (a file of that name is there), so nothing can be written "
+                         "in it: move the file, or choose another folder")
+    return missing
+
+
+def check_folder(path: str | Path) -> None:
+    """UsageError if :func:`private_folder` could not make ``path`` a folder; nothing is created."""
+    _missing_folders(Path(path))
+
+
+def private_folder(path: str | Path) -> Path:
+    """``path`` as a folder; each folder created on the way is :data:`PRIVATE_FOLDER` (0700).
+    UsageError if a file is in the way (:func:`_missing_folders`)."""
+    path = Path(path)
+    missing = _missing_folders(path)
     for folder in reversed(missing):
         folder.mkdir(mode=PRIVATE_FOLDER, exist_ok=True)
-    return Path(missing[0]) if missing else path
+    return path
 
 
 SQLITE_MAGIC = b"SQLite format 3\x00"

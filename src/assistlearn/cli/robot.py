@@ -116,7 +116,7 @@ def assist(
     sessions: int = typer.Option(1, min=1, max=10_000, help="Run this many sessions one after the other."),
 ) -> None:
     """Run one assistance session; the user's policy keeps learning across sessions."""
-    from .._files import create_unique, file_stem
+    from .._files import check_folder, create_unique, file_stem
     from ..activities import load_activity
     from ..robot.workspace import Workspace
     from ..robot.session_log import LOG_SUFFIX
@@ -127,6 +127,7 @@ def assist(
     act = load_activity(activity)
     profile = load_profile(user)
     build_phases(act, profile)  # a profile that does not fit the activity is told before any folder, log or work
+    check_folder(out / "sessions")  # and so is a file where the logs' folder goes
     workspace = Workspace(out, act, learner_config(learner), db=db, robot_id=robot_id)
     # A second session of this user now is refused (without --robot-id); the repository and the CART,
     # prepared once, serve every session.
