@@ -264,6 +264,22 @@ def test_a_bad_session_shows_the_ingest_error(db, session):
     assert _written(db) == []
 
 
+@pytest.mark.parametrize("field, bad, words", [
+    ("scenario", "demonstrator: x\nbehavior: dance\n", "missing required field"),
+    ("skeleton", "frame,joint\n1,head\n", "missing column"),
+])
+def test_an_upload_error_names_the_file_as_uploaded(db, session, field, bad, words):
+    uploaded = {"scenario": "kettle_take3.yaml", "skeleton": "arm-track_2.csv"}
+    (session / {"scenario": "scenario.yaml", "skeleton": "skeleton.csv"}[field]).write_text(bad)
+    with TestClient(create_app(config(db))) as client:
+        csrf = sign_in(client)
+        response = client.post("/teach", data={"csrf": csrf}, files=_files(session, **uploaded))
+        told = html.unescape(re.search(r'role="alert">(.*?)</p>', response.text, re.S)[1])
+    assert response.status_code == 400 and told.startswith(f"{uploaded[field]}: ") and words in told, told
+    assert "recordings" not in told and "uploads" not in told
+    assert _written(db) == []
+
+
 @pytest.mark.parametrize("field, name", [("skeleton", "../../x"), ("scenario", "..\\x.yaml"),
                                          ("skeleton", "/etc/x.csv"), ("skeleton", "x.exe")])
 def test_a_foreign_file_name_is_refused_and_nothing_written(db, session, field, name):

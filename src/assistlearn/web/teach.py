@@ -33,7 +33,7 @@ from ..robot.teach import demonstration_gaps
 from . import media
 from .pages import Site, protected, signed_in, site
 from .pending import ACCEPTED, DISCARDED, NotWaiting, PendingUpload
-from .uploads import checked_uploads, recording_id, write_session
+from .uploads import as_uploaded, checked_uploads, recording_id, write_session
 
 router = protected("/teach")
 ANSWERS = {"accept": "accepted", "redo": "redone", "skip": "skipped"}
@@ -77,12 +77,13 @@ def _check_new(s: Site, demo: Demonstration) -> None:
                           f"{waiting.account} at {waiting.uploaded}): it was not stored again", f"/teach/{waiting.token}")
 
 
-def _ingest(s: Site, files: dict[str, tuple[str, bytes]], account: str) -> PendingUpload:
+def _ingest(s: Site, files: dict[str, tuple[str, bytes]], account: str, uploaded: dict[str, str]) -> PendingUpload:
     """Ingest the uploaded files into a new folder and keep the upload's record; nothing is left
     (no folder, no record) if any of it fails, or if it is a demonstration held or waiting already
     (:func:`_check_new`). A scenario without an id gets the id of its files' contents
     (:func:`~.uploads.recording_id`): uploaded again, it is the same demonstration. What reading
-    it warns of is kept with it, for its review page."""
+    it warns of is kept with it, for its review page. An error names each file as uploaded
+    (``uploaded``: the name in the folder -> the name uploaded)."""
     folder = s.uploads.new_folder()
     try:
         folder.mkdir(mode=0o700)
@@ -98,6 +99,9 @@ def _ingest(s: Site, files: dict[str, tuple[str, bytes]], account: str) -> Pendi
         _check_new(s, demo)
         pending = PendingUpload.new(folder, demo, account, warnings)
         s.uploads.save(pending)
+    except AssistlearnError as exc:
+        shutil.rmtree(folder, ignore_errors=True)
+        raise as_uploaded(exc, folder, uploaded) from None
     except BaseException:
         shutil.rmtree(folder, ignore_errors=True)
         raise
@@ -109,8 +113,9 @@ async def upload(request: Request, account: Account = Depends(signed_in)) -> Res
     s = site(request)
     checked = checked_uploads(await request.form())
     files = {field: (name, await upload.read()) for field, (name, upload) in checked.items()}
+    uploaded = {name: upload.filename for name, upload in checked.values()}
     try:
-        pending = await run_in_threadpool(_ingest, s, files, account.name)
+        pending = await run_in_threadpool(_ingest, s, files, account.name, uploaded)
     except AlreadyHeld as exc:
         return _teach_page(request, str(exc), 409, link=exc.link)
     return RedirectResponse(f"/teach/{pending.token}", status_code=303)

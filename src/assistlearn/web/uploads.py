@@ -36,7 +36,7 @@ from starlette.datastructures import UploadFile
 from .._archives import copy_member, open_checked
 from .._files import SAFE_NAME, open_private
 from .._syntax import QuotingDumper, parse_yaml
-from ..errors import UsageError
+from ..errors import AssistlearnError, UsageError
 from ..ingest.session import BAG_FOLDER
 from ..ingest.tfbag import COMPRESSED_BAG, compressed
 
@@ -89,6 +89,23 @@ def recording_id(files: dict[str, tuple[str, bytes]]) -> str:
         digest.update(f"{name}\0{len(data)}\0".encode())
         digest.update(data)
     return f"web-{digest.hexdigest()[:16]}"
+
+
+def as_uploaded(exc: AssistlearnError, folder: Path, uploaded: dict[str, str]) -> AssistlearnError:
+    """``exc``, raised reading the session ``folder``, with each of its files named as the caregiver
+    uploaded it (``uploaded``: name in the folder -> name uploaded; a bag's members as the archive's),
+    not by the app's own path of it, and the folder itself as "the upload"."""
+    def named(text: str) -> str:
+        for place in dict.fromkeys((folder.resolve(), folder.absolute(), folder)):
+            for stored in sorted(uploaded, key=len, reverse=True):
+                text = text.replace(str(place / stored), uploaded[stored])
+            text = text.replace(str(place), "the upload")
+        return text
+
+    exc.message = named(exc.message)
+    exc.file = None if exc.file is None else named(exc.file)
+    exc.args = (str(exc),)
+    return exc
 
 
 def write_session(folder: Path, files: dict[str, tuple[str, bytes]]) -> None:
