@@ -218,9 +218,8 @@ def test_an_output_that_cannot_be_written_is_named_as_given(tmp_path) -> None:
     and says what is wrong in words, not as Python's ``[Errno 20]``."""
     blocker = tmp_path / "a-file"
     blocker.write_text("")
-    line = assert_user_error(run("users", "generate", "--kind", "global", "--n", "1", "--out", blocker),
-                             blocker / "global-01.yaml")
-    assert line == f"error: {blocker / 'global-01.yaml'}: not a directory"
+    line = assert_user_error(run("users", "generate", "--kind", "global", "--n", "1", "--out", blocker), blocker)
+    assert line == f"error: {blocker}: not a folder (a file is there)"  # the folder, not the file to go in it
 
 
 def test_an_out_folder_that_is_a_file_is_named_as_given(tmp_path) -> None:
@@ -229,7 +228,7 @@ def test_an_out_folder_that_is_a_file_is_named_as_given(tmp_path) -> None:
     blocker.write_text("")
     line = assert_user_error(run("personalize", "--users", "user1", "--compliance", "1.0", "--episodes", 20,
                                  "--runs", 1, "--out", blocker), blocker)
-    assert line == f"error: {blocker}: not a directory"
+    assert line == f"error: {blocker}: not a folder (a file is there)"
 
 
 @pytest.mark.parametrize("code, status", [(errno.EROFS, 2), (errno.ENOSPC, 2), (errno.EIO, 1)])

@@ -215,8 +215,7 @@ def _missing_folders(path: Path) -> list[Path]:
         missing.append(path)
         path = path.parent
     if not path.is_dir():
-        raise UsageError(f"{path}: not a folder (a file of that name is there), so nothing can be written "
-                         "in it: move the file, or choose another folder")
+        raise UsageError(f"{path}: not a folder (a file is there)")
     return missing
 
 
