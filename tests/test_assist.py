@@ -316,3 +316,41 @@ def test_cli_a_file_where_the_logs_folder_goes_is_named_before_any_work(tmp_path
     assert len(lines) == 1 and lines[0].startswith(f"error: {folder / taken}: not a folder"), lines
     assert sorted(p.name for p in tmp_path.rglob("*")) == (["sessions", "w"] if taken else ["w"])
     assert (folder / taken).read_text(encoding="utf-8") == "my notes\n"
+
+
+NEVER_COMPLIES = [  # (profile's extra lines, the field that set compliance 0)
+    ("compliance: 0\n", "compliance"),
+    ("drift:\n- {from_episode: 1, compliance: 0}\n", "drift.0.compliance"),  # ran to --max-turns in its phase
+    ("drift:\n- {from_episode: 2, preferred: {speech: other}}\n- {from_episode: 3, compliance: 0.0}\n",
+     "drift.1.compliance"),
+]
+
+
+@pytest.mark.parametrize(("extra", "field"), NEVER_COMPLIES)
+def test_cli_a_phase_of_compliance_0_is_refused_by_assist_before_any_work(tmp_path, extra, field) -> None:
+    profile = tmp_path / "u.yaml"
+    profile.write_text("name: u\npreferred: {speech: suggestive, movement: high}\n" + extra, encoding="utf-8")
+    runner = CliRunner(env={"ASSISTLEARN_DEBUG": None})
+    result = runner.invoke(app, ["assist", "--user", str(profile), "--out", str(tmp_path / "w"), "--max-turns", "2"])
+    assert result.exit_code == 2 and "Traceback" not in result.output, result.output
+    assert result.stderr.strip() == (f"error: {profile}: field '{field}': with compliance 0, u never follows any "
+                                     "behavior and can never finish the activity")
+    assert not (tmp_path / "w").exists()
+    commands = [["optimum", "--user", str(profile)]]  # the same rule, the same field
+    if field != "compliance":  # personalize's --compliance replaces the base's, not a drift entry's
+        commands.append(["personalize", "--users", str(profile), "--episodes", "20", "--runs", "1", "--out",
+                         str(tmp_path / "p")])
+    for command in commands:
+        told = runner.invoke(app, command)
+        assert told.exit_code == 2 and f"field '{field}': with compliance 0" in told.stderr, told.output
+
+
+def test_a_phase_of_compliance_0_that_never_applies_is_no_reason_to_refuse(tmp_path) -> None:
+    from assistlearn.activities import load_activity
+    from assistlearn.users import build_phases
+    from assistlearn.users.optimum import check_phases_comply
+
+    profile = tmp_path / "u.yaml"  # the base phase is shadowed from episode 0 on
+    profile.write_text("name: u\npreferred: {speech: suggestive, movement: high}\ncompliance: 0\n"
+                       "drift:\n- {from_episode: 0, compliance: 1.0}\n", encoding="utf-8")
+    check_phases_comply(build_phases(load_activity(), load_profile(profile)))

@@ -121,12 +121,15 @@ def assist(
     from ..robot.workspace import Workspace
     from ..robot.session_log import LOG_SUFFIX
     from ..users import build_phases, load_profile
+    from ..users.optimum import check_phases_comply
 
     from ..agents.learners import learner_config
 
     act = load_activity(activity)
     profile = load_profile(user)
-    build_phases(act, profile)  # a profile that does not fit the activity is told before any folder, log or work
+    phases = build_phases(act, profile)  # a profile that does not fit the activity is told before any folder, log or work
+    if not interactive:  # and so is a simulated user who never follows any behavior, in any phase
+        check_phases_comply(phases)
     check_folder(out / "sessions")  # and so is a file where the logs' folder goes
     workspace = Workspace(out, act, learner_config(learner), db=db, robot_id=robot_id)
     # A second session of this user now is refused (without --robot-id); the repository and the CART,

@@ -201,7 +201,7 @@ def check_fits(case: UserCase, phase: int, solution: OptimalSolution, max_turns:
     p = case.phases[phase]
     where = f" from episode {p.from_episode}" if len(case.phases) > 1 else ""
     slow = bottleneck(p.model, mask)
-    cause = "" if slow.field == "compliance" else f" (step {slow.step!r}: {slow.field} {slow.value:g})"
+    cause = "" if slow.by_compliance else f" (step {slow.step!r}: {slow.field} {slow.value:g})"
     raise UnfinishableError(
         f"{case.profile.name} at compliance {case.compliance:g}{where}{cause}: even with the best help an episode "
         f"takes {said_turns(solution.turns)}, too many for the simulator's limit of {max_turns:,} per episode: their "

@@ -12,7 +12,9 @@ import numpy as np
 from ..errors import StuckAt, UnfinishableError
 from ..states import N_ACTIVITY, N_FUNCTIONING, ActivityState, FunctioningState
 from .mdp import TabularMDP, episode_turns, one_blas_thread, reachable_states
+from .drift import Phase, applying_phases
 from .model import UserModel
+from .profile import Profile
 
 
 @dataclass(frozen=True)
@@ -61,13 +63,19 @@ class Bottleneck:
     user gets past it: focused after the behavior shown, and the step completed."""
     field: str
     """The smaller factor of :attr:`chance`: ``compliance`` (the user seldom follows the behavior
-    shown) or ``activity_response.focused.completed`` (a focused user seldom completes the step)."""
+    shown; ``drift.J.compliance`` in a phase whose drift entry set it) or
+    ``activity_response.focused.completed`` (a focused user seldom completes the step)."""
     value: float
     """That field's value in the profile."""
 
+    @property
+    def by_compliance(self) -> bool:
+        """Whether the cause is the compliance (:attr:`field` ``compliance`` or ``drift.J.compliance``)."""
+        return self.field.rsplit(".", 1)[-1] == "compliance"
+
     def said(self, name: str) -> str:
         """The user and the cause, for a message."""
-        if self.field == "compliance":
+        if self.by_compliance:
             return f"{name} complies too rarely (compliance {self.value:g})"
         return (f"{name} completes a step too rarely even when focused ({self.field} {self.value:g}; with the best "
                 f"help, at most {self.chance:.3g} a turn gets them past step {self.step!r})")
@@ -97,7 +105,7 @@ def bottleneck(model: UserModel, allowed: np.ndarray) -> Bottleneck:
     if pc < pf:
         field = "activity_response.focused.completed"
         return Bottleneck(act.step_ids[k], chance, field, model.profile.activity_response["focused"].get("completed", 0.0))
-    return Bottleneck(act.step_ids[k], chance, "compliance", model.profile.compliance)
+    return Bottleneck(act.step_ids[k], chance, model.profile.compliance_origin, model.profile.compliance)
 
 
 def optimal_support(mdp: TabularMDP, Q: np.ndarray, atol: float = 1e-9) -> tuple[np.ndarray, np.ndarray]:
@@ -142,6 +150,21 @@ def solve(
                            episode_turns(mdp, policy))
 
 
+def check_complies(profile: Profile) -> None:
+    """:class:`UnfinishableError` if the user of ``profile`` (one phase's) never follows any behavior
+    (compliance 0), and so can never finish, whatever the robot shows and the repository holds; it
+    names the profile's field that set the compliance (``compliance``, ``drift.J.compliance``)."""
+    if profile.compliance == 0:
+        raise UnfinishableError(f"with compliance 0, {profile.name} never follows any behavior and can never "
+                                "finish the activity", file=profile.source, field=profile.compliance_origin)
+
+
+def check_phases_comply(phases: tuple[Phase, ...]) -> None:
+    """:func:`check_complies` for each of a user's phases that applies (:func:`.drift.applying_phases`)."""
+    for j in applying_phases(phases):
+        check_complies(phases[j].model.profile)
+
+
 def _check_finishable(model: UserModel, mdp: TabularMDP, mask: np.ndarray | None) -> None:
     """:class:`UnfinishableError` naming the first step no allowed behavior gets the user through.
 
@@ -161,9 +184,7 @@ def _check_finishable(model: UserModel, mdp: TabularMDP, mask: np.ndarray | None
         for s2 in np.flatnonzero((mdp.P[s, allowed[s]] > 0).any(axis=0) & ~seen):
             seen[s2] = True
             frontier.append(int(s2))
-    if model.profile.compliance == 0:
-        raise UnfinishableError(f"with compliance 0, {model.profile.name} never follows any behavior and can never "
-                                "finish the activity", file=model.profile.source, field="compliance")
+    check_complies(model.profile)
     act, k = model.activity, int(step[seen].max())
     behavior = act.appropriate_behavior(k, "focused")
     speech, movement = model.profile.preferred_for(act.step_ids[k], FunctioningState.FOCUSED)

@@ -136,6 +136,9 @@ class Profile:
     drift
         How the user changes over their episodes, in order of ``from_episode``
         (strictly increasing); see :meth:`phases`.
+    compliance_origin
+        The field of the profile's file that set ``compliance``: ``compliance``, or in a later
+        phase (:meth:`phases`) the drift entry's, ``drift.J.compliance``; errors name it.
     """
 
     name: str
@@ -157,6 +160,7 @@ class Profile:
     kind: str | None = None
     drift: tuple[DriftEntry, ...] = ()
     source: str | None = field(default=None, compare=False)
+    compliance_origin: str = field(default="compliance", compare=False)
 
     def __post_init__(self) -> None:
         episodes = [d.from_episode for d in self.drift]
@@ -177,8 +181,10 @@ class Profile:
         """
         current = replace(self, drift=())
         phases = [(0, current)]
-        for entry in self.drift:
+        for j, entry in enumerate(self.drift):
             current = entry.apply(current)
+            if entry.compliance is not None:
+                current = replace(current, compliance_origin=f"drift.{j}.compliance")
             phases.append((entry.from_episode, current))
         return tuple(phases)
 
