@@ -9,13 +9,15 @@ import json
 import os
 import subprocess
 import sys
+from pathlib import Path
 
 import pytest
 from rich.console import Console
 
 from assistlearn._tables import Column, Shown, Table, tables_csv
 from assistlearn.cli._common import _Bars, _bars
-from cli_support import assert_ok, run
+from assistlearn.cli import app
+from cli_support import RUNNER, assert_ok, run
 
 LONG_ID = "session-2026-12-15-caregiver-anna-kitchen-7"
 
@@ -136,3 +138,20 @@ def test_a_wrap_column_that_cannot_narrow_enough_leaves_one_space_between_column
         text = table.to_text(80)
         assert max(map(len, text.splitlines())) <= 80, text
     assert "header0  header1" in Table("t", columns, (("x", "y", *range(7)),)).to_text(100)
+
+
+def test_optimum_keeps_ids_of_255_characters_whole_in_80_columns(tmp_path) -> None:
+    # A step and a behavior id as long as an id may be (MAX_NAME): the table was 300 columns wide.
+    step, behavior = "tidy_" + "t" * 250, "instruct_" + "i" * 246
+    text = (Path(__file__).parents[1] / "examples" / "activities" / "tooth-brushing.yaml").read_text(encoding="utf-8")
+    activity = tmp_path / "long.yaml"
+    activity.write_text(text.replace("{id: tidy,", f"{{id: {step},").replace("instruct", behavior), encoding="utf-8")
+    out = RUNNER.invoke(app, ["optimum", "--user", "user1", "--activity", str(activity)], env={"COLUMNS": "80"})
+    assert_ok(out)
+    lines = out.stdout.splitlines()
+    assert max(map(len, lines)) <= 80, out.stdout
+    head = next(i for i, line in enumerate(lines) if line.startswith("step "))
+    ends = [lines[head].index(h) for h in ("functioning", "optimal behavior", "speech")]
+    steps = "".join(line[:ends[0]].strip() for line in lines[head + 1:])  # each column's lines, joined
+    behaviors = "".join(line[ends[1]:ends[2]].strip() for line in lines[head + 1:])
+    assert step in steps and behavior in behaviors and "…" not in out.stdout  # broken across lines, whole

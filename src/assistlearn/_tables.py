@@ -4,7 +4,9 @@ Every table a command prints or a report shows is a :class:`Table`: one question
 (its title), columns with a short header and a legend entry, and rows of raw values
 (numbers stay numbers for ``--format json|csv``). The text form fits a terminal of a
 given width: headers never wrap, ids are never cut; only a column marked ``cut`` (free
-text such as an utterance) is shortened, with an ellipsis, to fit.
+text such as an utterance) is shortened, with an ellipsis, to fit, one marked ``wrap``
+wrapped at its words, and one marked ``fold`` (an id, which may be 255 characters long)
+broken across lines, whole.
 """
 
 from __future__ import annotations
@@ -51,6 +53,22 @@ class Column:
     """May be shortened (with an ellipsis) to fit the width: free text only, never an id."""
     wrap: bool = False
     """May be wrapped onto more lines to fit the width: free text only."""
+    fold: bool = False
+    """May be broken across lines at any cell to fit the width, kept whole: ids (never cut, where two
+    that differ only at their end would read the same)."""
+
+    @property
+    def narrows(self) -> bool:
+        """Whether the column may be narrower than its widest cell (:attr:`cut`, :attr:`wrap`, :attr:`fold`)."""
+        return self.cut or self.wrap or self.fold
+
+    def lines(self, text: str, width: int) -> list[str]:
+        """``text`` in lines of at most ``width`` cells, as the column narrows."""
+        if self.wrap:
+            return wrap(text, width) or [""]
+        if self.fold and cell_len(text) > width:
+            return chop_cells(text, width)
+        return [cut(text, width)]
 
     def text(self, value: Any) -> str:
         if isinstance(value, Shown):
@@ -125,22 +143,21 @@ class Table:
 
     def to_text(self, width: int = 80) -> str:
         """The title, aligned columns within ``width`` (two spaces apart, one if that is too wide;
-        narrowing only ``cut`` and ``wrap`` columns), the legend."""
+        narrowing only ``cut``, ``wrap`` and ``fold`` columns), the legend."""
         cells = self.texts()
         widths = [max([cell_len(c.header), *(cell_len(r[i]) for r in cells)]) for i, c in enumerate(self.columns)]
-        # A cut or wrap column narrows to its header, or to 16 cells if that is wider.
-        least = [min(w, max(cell_len(c.header), 16)) if c.cut or c.wrap else w for c, w in zip(self.columns, widths)]
+        # A cut, wrap or fold column narrows to its header, or to 16 cells if that is wider.
+        least = [min(w, max(cell_len(c.header), 16)) if c.narrows else w for c, w in zip(self.columns, widths)]
         gap = 2 if sum(least) + 2 * (len(widths) - 1) <= width else 1
         over = sum(widths) + gap * (len(widths) - 1) - width
         for i, c in enumerate(self.columns):
-            if over > 0 and (c.cut or c.wrap):
+            if over > 0 and c.narrows:
                 shrink = max(0, min(over, widths[i] - least[i]))
                 widths[i] -= shrink
                 over -= shrink
         lines = [self.title]
         for row in ([c.header for c in self.columns], *cells):
-            parts = [wrap(v, w) or [""] if c.wrap else [cut(v, w)]
-                     for c, w, v in zip(self.columns, widths, row)]
+            parts = [c.lines(v, w) for c, w, v in zip(self.columns, widths, row)]
             for k in range(max(map(len, parts))):
                 out = [pad(p[k] if k < len(p) else "", w, c.left) for c, w, p in zip(self.columns, widths, parts)]
                 lines.append((" " * gap).join(out).rstrip())

@@ -18,7 +18,7 @@ def optimal_behavior_table(activity, solution, title: str) -> Table:
             action = activity.action_names(int(solution.policy[s]))
             rows.append((names["step"], names["functioning"], names["activity"], *action.values()))
     keys = tuple(activity.action_names(0))
-    columns = (Column("step", "step", left=True), Column("functioning", "functioning", left=True),
+    columns = (Column("step", "step", left=True, fold=True), Column("functioning", "functioning", left=True),
                Column("activity", "activity", left=True),
-               *(Column(k, k if k != "behavior" else "optimal behavior", left=True) for k in keys))
+               *(Column(k, k if k != "behavior" else "optimal behavior", left=True, fold=k == "behavior") for k in keys))
     return Table(title, columns, tuple(rows))
