@@ -100,7 +100,7 @@ def test_heldout_sentences_are_in_no_template() -> None:
 
 def test_the_model_of_another_activity_knows_its_words(tmp_path) -> None:
     # The dressing activity, asked about its jumper in its own words ("The jumper is on the bed."): the
-    # model of its file alone knows its steps' words; taught its simulated study's transcripts, as
+    # model of its file alone knows its steps' words and its own phrases'; taught its simulated study's transcripts, as
     # `teach` and `ingest session` teach it from their repository, every word its caregivers said.
     activity = load_dressing(tmp_path, OWN_PHRASES)
     lexicon = DEFAULT_LEXICON.for_activity(activity)
@@ -111,4 +111,5 @@ def test_the_model_of_another_activity_knows_its_words(tmp_path) -> None:
     taught = write_language_model(tmp_path / "taught", activity, lexicon,
                                   transcripts=transcripts_by_label(demos, lexicon))  # fmt: skip
     assert steps - set(plain.vocabulary) == set() and {"bed", "wardrobe", "jumper"} <= said
+    assert {"bed", "weather", "cold"} <= set(plain.vocabulary)  # only in the file's own phrases
     assert said - set(taught.vocabulary) == set()

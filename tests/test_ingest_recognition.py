@@ -114,3 +114,16 @@ def test_another_activity_is_heard_in_its_own_words(tmp_path) -> None:
     agree = sum(label_utterance(t, lexicon) is label_utterance(h, lexicon) for t, h in pairs)
     assert errors / words <= 0.27 and agree >= 0.8 * len(pairs), pairs
     assert "bed" in tokenize(dict(pairs)["Is the jumper on the bed?"]), pairs
+
+
+def test_ingest_audio_hears_the_words_of_the_activity_s_own_phrases(tmp_path) -> None:
+    # `ingest audio --activity` has no repository: "bed" and "weather" are only in the activity's
+    # own phrases (behaviors[].phrases), which its model now holds; before, it could not hear them.
+    from cli_support import assert_ok, run
+
+    activity = load_dressing(tmp_path, OWN_PHRASES)
+    wav = synthesize("The jumper is on the bed.", tmp_path / "said.wav", "en-us", 175)
+    result = run("ingest", "audio", wav, "--activity", activity.source, "--out", tmp_path / "said.json")
+    assert_ok(result)
+    (heard,) = [line for line in result.stdout.splitlines() if " other " in line]  # before: "... on the buttons."
+    assert "bed" in tokenize(heard), result.stdout

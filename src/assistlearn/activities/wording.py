@@ -25,15 +25,20 @@ A *phrase* is a sentence said about a step, written with placeholders
 {action}?" -> "Can you stir the tea?". The simulated caregivers word their
 utterances this way, from their own phrase banks or from the activity file's
 ``behaviors[].phrases``; :func:`phrase_placeholders` checks a phrase's
-placeholders, so that a misspelled one in a file is told at load.
+placeholders, so that a misspelled one in a file is told at load, and
+:func:`activity_phrases` fills a file's phrases at the steps they are said at (the
+recognizer's language model learns their words).
 """
 
 from __future__ import annotations
 
 import re
 import string
+from collections import defaultdict
+from collections.abc import Sequence
 from functools import lru_cache
 
+from ..states import SpeechLabel
 from .model import Activity, Step
 
 _WORD = re.compile(r"[a-z]+(?:'[a-z]+)?")
@@ -91,6 +96,25 @@ def phrase_placeholders(phrase: str) -> tuple[str, ...]:
 def fill_phrase(phrase: str, action: str, obj: str, name: str) -> str:
     """``phrase`` with its placeholders (:data:`PLACEHOLDERS`) filled for a step."""
     return phrase.format(action=action, acting=gerund(action), object=obj, name=name)
+
+
+def activity_phrases(activity: Activity, names: Sequence[str] = ()) -> dict[SpeechLabel, list[str]]:
+    """The activity file's own phrases (``behaviors[].phrases``) by speech label, each filled at every
+    step its behavior is demonstrated at (every step for a behavior without a demonstration) with
+    each of the step's objects, ``{name}`` with each of ``names`` (left out without one)."""
+    at: dict[str, list[str]] = defaultdict(list)
+    for entry in activity.demonstrations:
+        at[entry.behavior] += [s for s in entry.scenario.steps if s not in at[entry.behavior]]
+    out: dict[SpeechLabel, list[str]] = defaultdict(list)
+    for behavior in activity.behaviors:
+        steps = [activity.steps[activity.step_index(s)] for s in at[behavior.id]] or list(activity.steps)
+        for label, phrases in behavior.phrases.items():
+            for phrase in phrases:
+                for step in steps:
+                    for i, obj in enumerate(step.objects or (step.action.split()[-1],)):
+                        name = names[i % len(names)] if names else ""
+                        out[label].append(fill_phrase(phrase, step.action, obj, name))
+    return {label: list(dict.fromkeys(texts)) for label, texts in out.items()}
 
 
 def words(text: str) -> list[str]:

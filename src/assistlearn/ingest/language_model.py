@@ -9,13 +9,15 @@ talk, built in three steps:
    labeling lexicon (suggestive cues, imperative verbs, fillers, names) with the
    activity file's step actions and objects (and each step's verb with each of
    its objects, "make some tea"), and activity-independent talk (greetings,
-   praise, social questions); to them :func:`write_language_model` adds what
-   caregivers actually said, the ``transcripts`` by speech label
-   (:func:`~assistlearn.labeling.transcripts_by_label` of a behavior repository's
-   demonstrations). The model recombines their pieces, so it also recognizes
-   sentences that no template spells out. Nothing comes from the simulator's
-   phrase banks, nor from the activity file's ``behaviors[].phrases`` (the
-   simulated caregivers' wording): those reach the model as transcripts. Each label's sentences get a weight (:func:`label_balance`) so
+   praise, social questions), and the activity file's own wording of its behaviors
+   (``behaviors[].phrases``, by speech label), filled at each step the behavior is
+   demonstrated at (:func:`~assistlearn.activities.wording.activity_phrases`), so that a model without a repository
+   knows the words only they hold ("Is the jumper on the bed?"); to them
+   :func:`write_language_model` adds what caregivers actually said, the ``transcripts``
+   by speech label (:func:`~assistlearn.labeling.transcripts_by_label` of a behavior
+   repository's demonstrations). The model recombines their pieces, so it also recognizes
+   sentences that no template spells out. Nothing comes from the simulator's built-in
+   phrase banks. Each label's sentences get a weight (:func:`label_balance`) so
    that the model expects commands, proposals and other talk about equally often.
    Every template, and every line of the general talk, is written to carry one
    label; the model needs no more than that, so this layer does not run the
@@ -45,7 +47,7 @@ from typing import TYPE_CHECKING
 
 from .._files import write_private
 from ..activities.lexicon import DEFAULT_LEXICON, SpeechLexicon
-from ..activities.wording import gerund
+from ..activities.wording import activity_phrases, gerund
 from ..activities.wording import words as tokenize
 from ..errors import require
 from ..states import SpeechLabel
@@ -184,6 +186,9 @@ def domain_sentences(
             talk += [f"{subject} {verb} the {obj}", f"did you {verb} the {obj}", f"have you got the {obj}"]
 
     by_label = {SpeechLabel.ASSERTIVE: commands, SpeechLabel.SUGGESTIVE: proposals, SpeechLabel.OTHER: talk}
+    if activity is not None:
+        for label, texts in activity_phrases(activity, names).items():
+            by_label[label] += texts
     return {label: [" ".join(w) for w in map(tokenize, texts) if w] for label, texts in by_label.items()}
 
 
