@@ -86,3 +86,24 @@ def test_reading_a_long_wav_needs_about_three_times_its_size(tmp_path) -> None:
     audio, peak = traced_peak(lambda: read_audio(path))
     assert len(audio.samples) == 30 * 16000
     assert peak < 3.5 * size, f"read_audio's peak was {peak / size:.1f} x the file's size"
+
+
+@pytest.mark.parametrize("rate", [8000, 11025, 22050, 44100, 48000, 12345])
+def test_resampling_block_by_block_is_resampling_the_whole(tmp_path, monkeypatch, rate) -> None:
+    monkeypatch.setattr(audio_module, "_RESAMPLE_FRAMES", 1000)  # many blocks, and a short last one
+    x = np.random.default_rng(rate).uniform(-1, 1, (5 * 1000 + 17, 2))
+    path = write_wav(tmp_path / "x.wav", x, rate, 16)
+    whole = audio_module.resample(read_wav(path).samples, rate)
+    assert np.array_equal(read_audio(path).samples, whole)  # to the bit
+
+
+def test_reading_8_khz_audio_needs_the_file_and_its_16_khz_samples(tmp_path) -> None:
+    # Upsampled whole, it took 12 times the file: the file, its samples at 8 kHz (4 times) and at
+    # 16 kHz (8 times, as float64), at once. Now the file and the 16 kHz samples, and a few blocks.
+    rate = 8000
+    x = 0.3 * np.sin(np.arange(600 * rate) * 2 * np.pi * 440 / rate)  # 10 minutes: 9.6 MB
+    path = write_wav(tmp_path / "long.wav", x, rate, 16)
+    size = path.stat().st_size
+    audio, peak = traced_peak(lambda: read_audio(path))
+    assert len(audio.samples) == 600 * 16000
+    assert peak < 10 * size, f"read_audio's peak was {peak / size:.1f} x the file's size"

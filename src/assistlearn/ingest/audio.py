@@ -41,6 +41,10 @@ MIN_RATE, MAX_RATE = 1000, 384_000
 resampling from it would design a filter of 20 taps per Hz of the reduced ratio (640 GB at 4 GHz)."""
 _BLOCK_FRAMES = 1 << 16
 """Frames decoded at a time (a few MB of temporary floats)."""
+_RESAMPLE_FRAMES = 1 << 17
+"""Frames resampled at a time by :func:`read_audio` (a few MB of temporary floats; each block
+designs the filter again: under a millisecond for 44.1 kHz, 7 ms for an odd rate such as 12,345 Hz,
+whose filter has 64,001 taps, about as long as resampling the block)."""
 
 
 @dataclass(frozen=True, eq=False)
@@ -74,6 +78,32 @@ def _chunks(data: bytes, fail) -> dict[bytes, memoryview]:
     return chunks
 
 
+@dataclass(frozen=True, eq=False)
+class _Samples:
+    """A WAV file's data chunk as it is stored (a view of the file's bytes), and how to decode it."""
+
+    raw: memoryview
+    frames: int
+    channels: int
+    tag: int
+    width: int
+    rate: int
+
+    def mono(self, first: int = 0, last: int | None = None) -> np.ndarray:
+        """Frames ``first`` to ``last`` as mono floats, decoded block by block into one array: decoding
+        them at once made float64 copies of every channel (about 8 times the file's size in all).
+        Each frame is computed as it was, so the samples are the same to the bit."""
+        last = self.frames if last is None else last
+        out = np.empty(last - first, dtype=np.float64)
+        block = self.width * self.channels
+        for start in range(first, last, _BLOCK_FRAMES):
+            end = min(last, start + _BLOCK_FRAMES)
+            part = np.frombuffer(self.raw[start * block : end * block], dtype=np.uint8)
+            out[start - first : end - first] = (_decode(part, self.tag, self.width)
+                                                .reshape(end - start, self.channels).mean(axis=1))
+        return out
+
+
 def read_wav(path: str | Path) -> Audio:
     """Read a WAV file as mono float samples at its own sample rate.
 
@@ -87,6 +117,12 @@ def read_wav(path: str | Path) -> Audio:
         Naming the file, if it is empty, not a WAV file, truncated, compressed,
         or holds no samples.
     """
+    wav = _read_samples(path)
+    return Audio(wav.mono(), wav.rate)
+
+
+def _read_samples(path: str | Path) -> _Samples:
+    """:func:`read_wav`'s file, read and checked, not yet decoded."""
     path = Path(path)
 
     def fail(problem: str) -> AudioError:
@@ -113,20 +149,7 @@ def read_wav(path: str | Path) -> Audio:
     frames = len(raw) // block
     if frames == 0:
         raise fail("no audio samples")
-    return Audio(_mono(raw, frames, channels, tag, width), rate)
-
-
-def _mono(raw: memoryview, frames: int, channels: int, tag: int, width: int) -> np.ndarray:
-    """The data chunk's frames as mono floats, decoded block by block into one array: decoding it
-    whole made float64 copies of every channel (about 8 times the file's size in all). Each frame
-    is computed as it was, so the samples are the same to the bit."""
-    out = np.empty(frames, dtype=np.float64)
-    block = width * channels
-    for first in range(0, frames, _BLOCK_FRAMES):
-        last = min(frames, first + _BLOCK_FRAMES)
-        part = np.frombuffer(raw[first * block : last * block], dtype=np.uint8)
-        out[first:last] = _decode(part, tag, width).reshape(last - first, channels).mean(axis=1)
-    return out
+    return _Samples(raw, frames, channels, tag, width, rate)
 
 
 def _decode(raw: np.ndarray, tag: int, width: int) -> np.ndarray:
@@ -154,9 +177,29 @@ def resample(samples: np.ndarray, rate: int, target: int = RECOGNIZER_RATE) -> n
 
 
 def read_audio(path: str | Path, rate: int = RECOGNIZER_RATE) -> Audio:
-    """:func:`read_wav`, resampled to ``rate``."""
-    audio = read_wav(path)
-    return Audio(resample(audio.samples, audio.rate, rate), rate)
+    """:func:`read_wav`, resampled to ``rate`` (:func:`resample`) block by block as it is decoded:
+    the whole recording at its own rate and at ``rate``, both as float64, took 12 times an 8 kHz
+    16-bit file (the file, 4 times it decoded, 8 times it at 16 kHz); now the file and the result.
+    The samples are those of :func:`resample` of the whole, to the bit."""
+    wav = _read_samples(path)
+    if wav.rate == rate:
+        return Audio(wav.mono(), rate)
+    g = gcd(wav.rate, rate)
+    up, down = rate // g, wav.rate // g
+    n_out = -(-wav.frames * up // down)  # resample_poly's length
+    # Each output sample is a dot product of the filter (10 * max(up, down) taps either side, at the
+    # rate upsampled by `up`) with the input around it: a block of input with that much on each side
+    # gives its output samples exactly as the whole does. Blocks start at multiples of `down` frames,
+    # where an output sample falls on an input frame.
+    context = down * (-(-((10 * max(up, down) + down) // up + 4) // down))
+    step = down * max(1, _RESAMPLE_FRAMES // down)
+    out = np.empty(n_out, dtype=np.float64)
+    for first in range(0, wav.frames, step):
+        start, end = max(0, first - context), min(wav.frames, first + step + context)
+        part = resample(wav.mono(start, end), wav.rate, rate)
+        o0, o1, shift = first * up // down, min(n_out, -(-(first + step) * up // down)), start * up // down
+        out[o0:o1] = part[o0 - shift : o1 - shift]
+    return Audio(out, rate)
 
 
 def ingest_audio(

@@ -61,10 +61,12 @@ def voiced_frames(
         raise ValueError(f"frame_ms must be 10, 20 or 30, got {frame_ms}")
     vad = webrtcvad.Vad(aggressiveness)
     n = rate * frame_ms // 1000
-    pcm = to_pcm16(samples)
-    return np.array(
-        [vad.is_speech(pcm[i * n : (i + 1) * n].tobytes(), rate) for i in range(len(pcm) // n)], dtype=bool
-    )
+    flags = []
+    per_block = n * max(1, _BLOCK // n)  # whole frames, converted a block at a time (not a copy of it all)
+    for first in range(0, len(samples) // n * n, per_block):
+        pcm = to_pcm16(samples[first : min(first + per_block, len(samples) // n * n)])
+        flags += [vad.is_speech(pcm[i : i + n].tobytes(), rate) for i in range(0, len(pcm), n)]
+    return np.array(flags, dtype=bool)
 
 
 def to_pcm16(samples: np.ndarray) -> np.ndarray:
