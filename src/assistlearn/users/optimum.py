@@ -11,8 +11,8 @@ import numpy as np
 
 from ..errors import StuckAt, UnfinishableError
 from ..states import N_ACTIVITY, N_FUNCTIONING, ActivityState, FunctioningState
-from .mdp import TabularMDP, episode_turns, one_blas_thread, reachable_states
 from .drift import Phase, applying_phases
+from .mdp import TabularMDP, episode_turns, one_blas_thread, reachable_states
 from .model import UserModel
 from .profile import Profile
 

@@ -99,11 +99,10 @@ def _ingest(s: Site, files: dict[str, tuple[str, bytes]], account: str, uploaded
         _check_new(s, demo)
         pending = PendingUpload.new(folder, demo, account, warnings)
         s.uploads.save(pending)
-    except AssistlearnError as exc:
+    except BaseException as exc:
         shutil.rmtree(folder, ignore_errors=True)
-        raise as_uploaded(exc, folder, uploaded) from None
-    except BaseException:
-        shutil.rmtree(folder, ignore_errors=True)
+        if isinstance(exc, AssistlearnError):
+            raise as_uploaded(exc, folder, uploaded) from None
         raise
     return pending
 
