@@ -42,10 +42,29 @@ STUDY_GROUP = "study"
 """The xdist group of the tests that read the background study, and of ``test_cli.py`` (which starts it)."""
 
 
+LONGEST_FIRST = (STUDY_GROUP, "test_site_robots.py", "test_replacing.py", "test_faults_inputs.py",
+                 "test_faults_server.py", "test_faults_ctrl_c.py", "test_web_browser.py", "test_faults_outputs.py",
+                 "test_first_hour.py", "test_cli_web.py", "test_web_restart.py", "test_faults_study.py")
+"""The groups that take longest (measured in session 20), handed to the workers first, the rest after
+them in file order: xdist's own order (most tests first) left a few long, short-listed modules to one
+worker at the end while the other waited. A group missing here only starts later."""
+
+
+def _group(item) -> str:
+    study = "study_process" in item.fixturenames or item.path.name == "test_cli.py"
+    return STUDY_GROUP if study else item.path.name
+
+
+def pytest_configure(config) -> None:
+    if hasattr(config.option, "loadscopereorder"):
+        config.option.loadscopereorder = False  # the groups go out in the order of the items (below)
+
+
 def pytest_collection_modifyitems(items) -> None:
     for item in items:
-        study = "study_process" in item.fixturenames or item.path.name == "test_cli.py"
-        item.add_marker(pytest.mark.xdist_group(STUDY_GROUP if study else item.path.name))
+        item.add_marker(pytest.mark.xdist_group(_group(item)))
+    rank = {group: i for i, group in enumerate(LONGEST_FIRST)}
+    items.sort(key=lambda item: rank.get(_group(item), len(LONGEST_FIRST)))  # stable: file order within
 
 
 TINY_ACTIVITY = """\
