@@ -35,10 +35,10 @@ from ..lfd.proposer import CARTProposer
 from ..repository import Repository
 from ..states import MovementLabel, SpeechLabel
 from ..users import load_profile
-from .cases import build_cases, unfinishable_cases
+from .cases import unfinishable_cases
 from .learned import Learned, VariantRun
 from .paper import PAPER_LABELS, PAPER_LFD, PAPER_PERSONALIZATION
-from .personalization import PAPER_USERS, PersonalizationConfig, PersonalizationResult, run_learners
+from .personalization import PAPER_USERS, PersonalizationConfig, PersonalizationResult, experiment_cases, run_learners
 from .progress import Progress, Silent
 from .records import curves_to_dict
 from .replacing import check_replaceable, mark_own
@@ -313,7 +313,7 @@ def _finishing(config: PipelineConfig, activity: Activity, available: np.ndarray
     labeled behaviors leave them stuck: :func:`~.cases.unfinishable_cases`), and a record of each
     such case for ``results.json``; if every user is, the first one's :class:`UnfinishableError`."""
     pconf = config.personalization()
-    cases = build_cases(activity, [load_profile(u) for u in pconf.users], pconf.compliances, pconf.n_episodes)
+    cases = experiment_cases(activity, pconf)
     stuck = unfinishable_cases(cases, pconf.gamma, np.broadcast_to(available, (activity.n_states, activity.n_actions)),
                                optima, pconf.max_episode_steps)
     dropped = {case.user_index for case, _ in stuck}
