@@ -98,6 +98,12 @@ def fill_phrase(phrase: str, action: str, obj: str, name: str) -> str:
     return phrase.format(action=action, acting=gerund(action), object=obj, name=name)
 
 
+def said_objects(action: str, objects: Sequence[str]) -> tuple[str, ...]:
+    """What a phrase about a step may name as its ``{object}``: the step's objects, or for a step
+    without any the last word of its action ("stir the tea" -> "tea")."""
+    return tuple(objects) or (action.split()[-1],)
+
+
 def activity_phrases(activity: Activity, names: Sequence[str] = ()) -> dict[SpeechLabel, list[str]]:
     """The activity file's own phrases (``behaviors[].phrases``) by speech label, each filled at every
     step its behavior is demonstrated at (every step for a behavior without a demonstration) with
@@ -111,7 +117,7 @@ def activity_phrases(activity: Activity, names: Sequence[str] = ()) -> dict[Spee
         for label, phrases in behavior.phrases.items():
             for phrase in phrases:
                 for step in steps:
-                    for i, obj in enumerate(step.objects or (step.action.split()[-1],)):
+                    for i, obj in enumerate(said_objects(step.action, step.objects)):
                         name = names[i % len(names)] if names else ""
                         out[label].append(fill_phrase(phrase, step.action, obj, name))
     return {label: list(dict.fromkeys(texts)) for label, texts in out.items()}

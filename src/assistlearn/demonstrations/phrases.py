@@ -29,7 +29,7 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
-from ..activities.wording import fill_phrase
+from ..activities.wording import fill_phrase, said_objects
 from ..states import SpeechLabel
 
 if TYPE_CHECKING:
@@ -208,7 +208,7 @@ def compose_utterance(
     """
     bank = phrase_bank(kind, label, phrases, follow_up=follow_up)
     template = bank[rng.integers(len(bank))]
-    objects = tuple(objects) or (action.split()[-1],)
+    objects = said_objects(action, objects)
     text = fill_phrase(template, action, objects[rng.integers(len(objects))], name)
     u = rng.random()
     if "{name}" not in template and u < p_name:

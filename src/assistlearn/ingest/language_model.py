@@ -11,12 +11,12 @@ talk, built in three steps:
    its objects, "make some tea"), and activity-independent talk (greetings,
    praise, social questions), and the activity file's own wording of its behaviors
    (``behaviors[].phrases``, by speech label), filled at each step the behavior is
-   demonstrated at (:func:`~assistlearn.activities.wording.activity_phrases`), so that a model without a repository
-   knows the words only they hold ("Is the jumper on the bed?"); to them
-   :func:`write_language_model` adds what caregivers actually said, the ``transcripts``
-   by speech label (:func:`~assistlearn.labeling.transcripts_by_label` of a behavior
-   repository's demonstrations). The model recombines their pieces, so it also recognizes
-   sentences that no template spells out. Nothing comes from the simulator's built-in
+   demonstrated at (:func:`~assistlearn.activities.wording.activity_phrases`), so
+   that a model without a repository knows the words only they hold ("Is the jumper
+   on the bed?"); to them :func:`write_language_model` adds what caregivers actually
+   said, the ``transcripts`` by speech label (:func:`~assistlearn.labeling.transcripts_by_label`
+   of a behavior repository's demonstrations). The model recombines their pieces, so it
+   also recognizes sentences that no template spells out. Nothing comes from the simulator's built-in
    phrase banks. Each label's sentences get a weight (:func:`label_balance`) so
    that the model expects commands, proposals and other talk about equally often.
    Every template, and every line of the general talk, is written to carry one
@@ -47,7 +47,7 @@ from typing import TYPE_CHECKING
 
 from .._files import write_private
 from ..activities.lexicon import DEFAULT_LEXICON, SpeechLexicon
-from ..activities.wording import activity_phrases, gerund
+from ..activities.wording import activity_phrases, gerund, said_objects
 from ..activities.wording import words as tokenize
 from ..errors import require
 from ..states import SpeechLabel
@@ -125,7 +125,7 @@ def domain_sentences(
     """
     steps = [] if activity is None else list(activity.steps)
     actions = [s.action.lower() for s in steps]
-    objects = list(dict.fromkeys(o.lower() for s in steps for o in (s.objects or (s.action.split()[-1],))))
+    objects = list(dict.fromkeys(o.lower() for s in steps for o in said_objects(s.action, s.objects)))
     objects = objects or ["one"]
     verbs = list(lexicon.imperative_verbs)
     negations = lexicon.negations or ("don't",)
