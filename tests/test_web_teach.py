@@ -353,8 +353,9 @@ def test_a_hostile_bag_archive_is_refused_and_nothing_written(db, session, tmp_p
 
 def test_what_reading_an_upload_warns_of_is_on_its_review_page(db, session):
     """``ingest session`` of a folder whose skeleton names left and right from the camera's point of
-    view prints a warning; its upload used to show none. Now the review page shows the same line (the
-    server's folder named within its work folder), also once the server has restarted."""
+    view prints a warning; its upload used to show none. Now the review page shows the same line, also
+    once the server has restarted, naming the file as uploaded (it named the app's own
+    ``recordings/<id>/skeleton.csv``, as an error once did)."""
     skeleton = session / "skeleton.csv"
     skeleton.write_text(skeleton.read_text().replace("left_", "L_").replace("right_", "left_").replace("L_", "right_"))
     said = run("ingest", "session", session, "--db", db.parent / "elsewhere.db")
@@ -363,10 +364,10 @@ def test_what_reading_an_upload_warns_of_is_on_its_review_page(db, session):
     assert line.startswith(f"warning: {skeleton}: the shoulders face away from the sensor")
     with TestClient(create_app(config(db))) as client:
         csrf = sign_in(client)
-        response = client.post("/teach", data={"csrf": csrf}, files=_files(session), follow_redirects=False)
+        response = client.post("/teach", data={"csrf": csrf}, files=_files(session, skeleton="kitchen_take2.csv"),
+                               follow_redirects=False)
         review = response.headers["location"]
-        folder = client.app.state.site.uploads.get(review.rsplit("/", 1)[1]).folder
-    shown = f"warning: recordings/{folder.name}/skeleton.csv: {line.split(': ', 2)[2]}"
+    shown = f"warning: kitchen_take2.csv: {line.split(': ', 2)[2]}"
     with TestClient(create_app(config(db))) as client:
         sign_in(client)
         page = client.get(review).text

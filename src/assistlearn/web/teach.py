@@ -33,7 +33,7 @@ from ..robot.teach import demonstration_gaps
 from . import media
 from .pages import Site, protected, signed_in, site
 from .pending import ACCEPTED, DISCARDED, NotWaiting, PendingUpload
-from .uploads import as_uploaded, checked_uploads, recording_id, write_session
+from .uploads import as_uploaded, checked_uploads, named_as_uploaded, recording_id, write_session
 
 router = protected("/teach")
 ANSWERS = {"accept": "accepted", "redo": "redone", "skip": "skipped"}
@@ -82,8 +82,8 @@ def _ingest(s: Site, files: dict[str, tuple[str, bytes]], account: str, uploaded
     (no folder, no record) if any of it fails, or if it is a demonstration held or waiting already
     (:func:`_check_new`). A scenario without an id gets the id of its files' contents
     (:func:`~.uploads.recording_id`): uploaded again, it is the same demonstration. What reading
-    it warns of is kept with it, for its review page. An error names each file as uploaded
-    (``uploaded``: the name in the folder -> the name uploaded)."""
+    it warns of is kept with it, for its review page. An error or a warning names each file as
+    uploaded (``uploaded``: the name in the folder -> the name uploaded)."""
     folder = s.uploads.new_folder()
     try:
         folder.mkdir(mode=0o700)
@@ -92,8 +92,12 @@ def _ingest(s: Site, files: dict[str, tuple[str, bytes]], account: str, uploaded
         if "audio" in files and "transcript" not in files:  # as `ingest session`: caregivers' words train its model
             said = transcripts_by_label(s.repo.demonstrations(activity=s.activity.name))
             recognizer = make_recognizer("pocketsphinx", s.activity, transcripts=said)
-        warnings: list[str] = []  # what `ingest session` prints of the same folder, as the pages name it
-        [demo] = read_sessions(folder, s.activity, recognizer, warn=lambda line: warnings.append(s.told(line)))
+        warnings: list[str] = []  # what `ingest session` prints of the same folder, its files named as uploaded
+
+        def warn(line: str) -> None:
+            warnings.append(s.told(named_as_uploaded(line, folder, uploaded)))
+
+        [demo] = read_sessions(folder, s.activity, recognizer, warn=warn)
         if demo.id == folder.name:  # the scenario gives no id: read_sessions took the folder's
             demo = replace(demo, id=recording_id(files))
         _check_new(s, demo)

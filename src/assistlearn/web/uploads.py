@@ -91,19 +91,22 @@ def recording_id(files: dict[str, tuple[str, bytes]]) -> str:
     return f"web-{digest.hexdigest()[:16]}"
 
 
-def as_uploaded(exc: AssistlearnError, folder: Path, uploaded: dict[str, str]) -> AssistlearnError:
-    """``exc``, raised reading the session ``folder``, with each of its files named as the caregiver
-    uploaded it (``uploaded``: name in the folder -> name uploaded; a bag's members as the archive's),
-    not by the app's own path of it, and the folder itself as "the upload"."""
-    def named(text: str) -> str:
-        for place in dict.fromkeys((folder.resolve(), folder.absolute(), folder)):
-            for stored in sorted(uploaded, key=len, reverse=True):
-                text = text.replace(str(place / stored), uploaded[stored])
-            text = text.replace(str(place), "the upload")
-        return text
+def named_as_uploaded(text: str, folder: Path, uploaded: dict[str, str]) -> str:
+    """``text`` (an error or a warning of reading the session ``folder``) with each of its files named
+    as the caregiver uploaded it (``uploaded``: name in the folder -> name uploaded; a bag's members as
+    the archive's), not by the app's own path of it, and the folder itself as "the upload"."""
+    for place in dict.fromkeys((folder.resolve(), folder.absolute(), folder)):
+        for stored in sorted(uploaded, key=len, reverse=True):
+            text = text.replace(str(place / stored), uploaded[stored])
+        text = text.replace(str(place), "the upload")
+    return text
 
-    exc.message = named(exc.message)
-    exc.file = None if exc.file is None else named(exc.file)
+
+def as_uploaded(exc: AssistlearnError, folder: Path, uploaded: dict[str, str]) -> AssistlearnError:
+    """``exc``, raised reading the session ``folder``, with its files named as uploaded
+    (:func:`named_as_uploaded`)."""
+    exc.message = named_as_uploaded(exc.message, folder, uploaded)
+    exc.file = None if exc.file is None else named_as_uploaded(exc.file, folder, uploaded)
     exc.args = (str(exc),)
     return exc
 
