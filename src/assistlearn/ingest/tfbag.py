@@ -276,13 +276,17 @@ def read_tf(path: str | Path) -> TfRecord:
         the topic, in the bag's order) and the transform: ``/tf[12].transforms[3].transform.translation.x``.
         For a path that does not exist, is not a bag, has no ``/tf`` or a ``/tf``
         of another type, a message that cannot be decoded, and the transforms
-        tf2 refuses (module docstring).
+        tf2 refuses (module docstring). A storage file that rosbags cannot read
+        (cut short, overwritten) is "a corrupt or truncated bag", with the last
+        message read before it and rosbags' own words if short; whatever
+        rosbags raises on its bytes is turned into that one line.
     """
     path = Path(path)
     if not path.exists():
         raise SkeletonError("cannot read file (no such file or folder)", file=path)
     if path.is_dir() and not (path / "metadata.yaml").is_file():
         raise SkeletonError("not a ROS 2 bag: the folder has no metadata.yaml", file=path)
+    metadata = None
     if path.is_dir():  # read as every YAML file a user gives is, before rosbags reads it as it trusts
         try:
             metadata = parse_yaml(read_yaml_text(path / "metadata.yaml", error=SkeletonError))
@@ -291,30 +295,103 @@ def read_tf(path: str | Path) -> TfRecord:
                                 f"({getattr(exc, 'problem', None) or type(exc).__name__})", file=path) from None
         if compressed(metadata):
             raise SkeletonError(COMPRESSED_BAG, file=path, field="compression_mode")
+    storages = _storage_files(path, metadata)
     collector = _Collector(path)
     try:
-        with Reader(path) as reader:
-            topics = reader.topics
-            if TF_TOPICS[0] not in topics:
-                raise SkeletonError(f"no {TF_TOPICS[0]} topic in the bag (its topics: "
-                                    f"{', '.join(sorted(topics)) or 'none'})", file=path, field=TF_TOPICS[0])
-            connections = [c for c in reader.connections if c.topic in TF_TOPICS]
-            for c in connections:
-                if c.msgtype != TF_TYPE:
-                    raise SkeletonError(f"the topic's type is {c.msgtype}, not {TF_TYPE}", file=path, field=c.topic)
-            counts = dict.fromkeys(TF_TOPICS, 0)
-            for connection, bag_ns, raw in reader.messages(connections=connections):
-                k = counts[connection.topic]
-                counts[connection.topic] += 1
-                try:
-                    message = _TYPESTORE.deserialize_cdr(raw, TF_TYPE)
-                except Exception as exc:  # noqa: BLE001 - rosbags raises whatever its decoder meets on bad bytes
-                    raise SkeletonError(f"cannot decode the message ({type(exc).__name__}: {exc})", file=path,
-                                        field=f"{connection.topic}[{k}]") from None
-                collector.add(connection.topic, k, bag_ns, message)
-    except ReaderError as exc:
-        reason = str(exc).strip().splitlines()[0] if str(exc).strip() else type(exc).__name__
-        raise SkeletonError(f"not a ROS 2 bag (a rosbag2 folder, .mcap or .db3 file): {reason}", file=path) from None
+        reader = _from_rosbags(path, storages, lambda: Reader(path))
+        _from_rosbags(path, storages, reader.open)
+        try:
+            _collect(path, storages, reader, collector)
+        finally:
+            reader.close()
     except OSError as exc:
         raise SkeletonError(f"cannot read file ({exc.strerror or exc})", file=path) from None
     return collector.freeze()
+
+
+def _collect(path: Path, storages: list[Path], reader: Reader, collector: _Collector) -> None:
+    """Check the open bag's TF topics and hand each of their messages, decoded, to ``collector``."""
+    topics = _from_rosbags(path, storages, lambda: reader.topics)
+    if TF_TOPICS[0] not in topics:
+        raise SkeletonError(f"no {TF_TOPICS[0]} topic in the bag (its topics: "
+                            f"{', '.join(sorted(topics)) or 'none'})", file=path, field=TF_TOPICS[0])
+    connections = [c for c in reader.connections if c.topic in TF_TOPICS]
+    for c in connections:
+        if c.msgtype != TF_TYPE:
+            raise SkeletonError(f"the topic's type is {c.msgtype}, not {TF_TYPE}", file=path, field=c.topic)
+    counts = dict.fromkeys(TF_TOPICS, 0)
+    messages = reader.messages(connections=connections)
+    last = None
+    while (item := _from_rosbags(path, storages, lambda: next(messages, None), after=last)) is not None:
+        connection, bag_ns, raw = item
+        k = counts[connection.topic]
+        counts[connection.topic] += 1
+        last = f"{connection.topic}[{k}]"
+        try:
+            message = _TYPESTORE.deserialize_cdr(raw, TF_TYPE)
+        except Exception as exc:  # noqa: BLE001 - rosbags raises whatever its decoder meets on bad bytes
+            reason = _reason(exc, storages) or "corrupt bytes"
+            raise SkeletonError(f"cannot decode the message as {TF_TYPE} ({reason})", file=path, field=last) from None
+        collector.add(connection.topic, k, bag_ns, message)
+
+
+_MAGIC = {".db3": b"SQLite format 3\0", ".mcap": b"\x89MCAP0\r\n"}
+"""How a storage file of each kind begins: one that does is a bag's, and an error reading it means it is
+corrupt or cut short, not that it is some other file."""
+MAX_REASON = 100
+"""rosbags' own text of what it met is kept in the line up to this many characters."""
+
+
+def _storage_files(path: Path, metadata: object) -> list[Path]:
+    """The bag's storage files: ``path`` itself, or those its folder's parsed ``metadata`` lists."""
+    if metadata is None:
+        return [path]
+    info = metadata.get("rosbag2_bagfile_information") if isinstance(metadata, dict) else None
+    listed = info.get("relative_file_paths") if isinstance(info, dict) else None
+    return [path / str(p) for p in listed] if isinstance(listed, list) else []
+
+
+def _reason(exc: Exception, storages: list[Path]) -> str:
+    """What rosbags said of ``exc``, for the line: the first line of its own errors' (and SQLite's) text,
+    storage files by name (the line names the bag), without its advice to report an issue to rosbags;
+    "" if longer than :data:`MAX_REASON` or not meant for people (what its decoders let through:
+    a ``UnicodeDecodeError``, an ``OverflowError``, a ``MemoryError`` of a size read from the file)."""
+    if type(exc).__module__.split(".")[0] not in ("rosbags", "apsw"):
+        return ""
+    text = (str(exc).strip().splitlines() or [""])[0].replace("; please report issue", "")
+    for storage in storages:
+        text = text.replace(str(storage), storage.name)
+    return text if len(text) <= MAX_REASON else ""
+
+
+def _from_rosbags(path: Path, storages: list[Path], call, *, after: str | None = None):
+    """``call()``, a call into rosbags reading the bag at ``path``; what it raises on a file it cannot
+    read (rosbags raises whatever its readers meet on bad bytes) as one SkeletonError naming the bag,
+    whether it is a bag at all (:data:`_MAGIC`), and the last message read before it (``after``). An
+    ``OSError`` (no permission, a read that failed) passes, for the caller to name."""
+    try:
+        return call()
+    except OSError:
+        raise
+    except Exception as exc:  # noqa: BLE001 - rosbags' readers raise anything on a corrupt file
+        reason = _reason(exc, storages)
+        said = (f" after the message {after}" if after else "") + (f": {reason}" if reason else "")
+        odd = [s.name for s in storages if s.exists() and not _begins_as_storage(s)]
+        if not path.is_dir():
+            problem = ("not a ROS 2 bag (a rosbag2 folder, .mcap or .db3 file)" if odd
+                       else "a corrupt or truncated bag: it cannot be read") + said
+        elif odd:
+            problem = f"its storage file {odd[0]} is not a bag's .db3 or .mcap file, or is cut short{said}"
+        else:  # rosbags reads the folder's metadata.yaml, then its storage files
+            problem = f"a rosbag2 folder that rosbags cannot read{said}"
+        raise SkeletonError(problem, file=path) from None
+
+
+def _begins_as_storage(storage: Path) -> bool:
+    """Whether ``storage`` begins as a storage file of its suffix does (:data:`_MAGIC`)."""
+    magic = _MAGIC.get(storage.suffix.lower())
+    try:
+        with storage.open("rb") as file:
+            return magic is not None and file.read(len(magic)) == magic
+    except OSError:
+        return False
