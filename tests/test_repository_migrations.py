@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import shlex
 import sqlite3
 import threading
 
@@ -11,11 +12,13 @@ from alembic.autogenerate import compare_metadata
 from alembic.runtime.migration import MigrationContext
 from sqlalchemy import create_engine, text
 
+from assistlearn.cli import app
 from assistlearn.errors import RepositoryError
 from assistlearn.repository import Repository
 from assistlearn.repository.migrating import BASELINE, VERSION_TABLE, _config, head, scripts
 from assistlearn.repository.models import Base
 from assistlearn.repository.opening import upgrade_repository
+from cli_support import RUNNER
 from pg_support import PASSWORD
 from repository_support import at_baseline, make_demo, same_records
 
@@ -83,6 +86,40 @@ def test_a_revision_newer_than_known_is_refused_untouched(new_db):
     assert _revision(url) == "ffff"
 
 
+def _upgrade_told(args: list[str], env: dict[str, str]) -> list[str]:
+    """The arguments of the command that `assistlearn ARGS` refuses an older repository with, as a shell splits it."""
+    refused = RUNNER.invoke(app, args, env=env)
+    assert refused.exit_code == 2, refused.output
+    [command] = [part for i, part in enumerate(refused.stderr.split("`")) if i % 2]
+    assert PASSWORD not in refused.stderr and "\n" not in refused.stderr.strip()
+    words = shlex.split(command)
+    assert words[:3] == ["assistlearn", "repo", "upgrade"], command
+    return words[1:]
+
+
+def test_the_upgrade_an_older_repository_is_refused_with_runs_as_printed(new_db, tmp_path):
+    """Was: on PostgreSQL, the URL with its password as ``***`` (the command printed failed to sign in);
+    an SQLite path with a space unquoted (``--db`` took half of it). Now the file is quoted for a shell,
+    and a URL whose password is hidden is named by ``ASSISTLEARN_DB`` when that gave it."""
+    url = new_db()
+    if url.startswith("sqlite"):
+        (tmp_path / "care home").mkdir()
+        url = f"sqlite:///{tmp_path / 'care home' / 'behaviors.db'}"
+        given = {"args": ["--db", url.removeprefix("sqlite:///")], "env": {}}
+    else:
+        given = {"args": [], "env": {"ASSISTLEARN_DB": url}}
+        by_option = RUNNER.invoke(app, ["repo", "list", "--db", url])
+        assert by_option.exit_code == 2 and PASSWORD not in by_option.stderr
+        assert "`assistlearn repo upgrade --db URL`, the URL as given here (its password is not shown)" in \
+            " ".join(by_option.stderr.split())
+    at_baseline(url)
+    upgrade = _upgrade_told(["repo", "list", *given["args"]], given["env"])
+    assert upgrade == ["repo", "upgrade", *given["args"]]
+    done = RUNNER.invoke(app, upgrade, env=given["env"])
+    assert done.exit_code == 0 and f"from schema revision {BASELINE} to {head()}" in " ".join(done.stdout.split())
+    assert _revision(url) == head()
+
+
 def test_a_repository_from_before_revisions_is_upgraded_with_its_data(new_db):
     url = new_db()
     at_baseline(url)
@@ -105,7 +142,9 @@ def test_an_older_repository_is_refused_naming_the_command_then_upgraded_keeping
         Repository(url)
     message = str(info.value)
     location = url.removeprefix("sqlite:///").replace(PASSWORD, "***")  # the file, or the URL without the password
-    assert message.startswith(f"{location}: ") and message.endswith(f"`assistlearn repo upgrade --db {location}`")
+    upgrade = (f"`assistlearn repo upgrade --db {location}`" if url.startswith("sqlite") else
+               "`assistlearn repo upgrade --db URL`, the URL as given here (its password is not shown)")
+    assert message.startswith(f"{location}: ") and message.endswith(upgrade)
     assert "\n" not in message and PASSWORD not in message
     assert _revision(url) == BASELINE  # refused: nothing written
     assert upgrade_repository(url).before == BASELINE

@@ -23,6 +23,7 @@ from rich.progress import BarColumn, Progress, ProgressColumn, TextColumn, TimeE
 from rich.table import Column
 from rich.text import Text
 
+from .._environment import DB_VARIABLE
 from .._text import printable
 from ..errors import AssistlearnError
 
@@ -198,7 +199,6 @@ def number_option(default, *names: str, min: float | None = None, max: float | N
 
 DEFAULT_DB = "behaviors.db"
 """Where every command's repository is when neither ``--db`` nor ``ASSISTLEARN_DB`` says."""
-DB_VARIABLE = "ASSISTLEARN_DB"
 
 
 DB_HELP = "Repository: an SQLite file or a SQLAlchemy database URL (a postgresql+psycopg URL for PostgreSQL)."

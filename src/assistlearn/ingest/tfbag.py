@@ -51,7 +51,7 @@ import yaml
 from rosbags.rosbag2 import Reader, ReaderError
 from rosbags.typesys import Stores, get_typestore
 
-from .._files import read_yaml_text
+from .._files import SQLITE_MAGIC, read_yaml_text
 from .._syntax import parse_yaml
 from ..errors import SkeletonError
 
@@ -335,7 +335,7 @@ def _collect(path: Path, storages: list[Path], reader: Reader, collector: _Colle
         collector.add(connection.topic, k, bag_ns, message)
 
 
-_MAGIC = {".db3": b"SQLite format 3\0", ".mcap": b"\x89MCAP0\r\n"}
+_MAGIC = {".db3": SQLITE_MAGIC, ".mcap": b"\x89MCAP0\r\n"}
 """How a storage file of each kind begins: one that does is a bag's, and an error reading it means it is
 corrupt or cut short, not that it is some other file."""
 MAX_REASON = 100

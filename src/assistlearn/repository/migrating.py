@@ -31,8 +31,8 @@ VERSION_TABLE = "alembic_version"
 """Where Alembic keeps a database's revision."""
 _SCRIPTS = "assistlearn.repository:migrations"
 _LOCK_KEY = 0x6173_7369_7374  # "assist": PostgreSQL's advisory lock of schema changes
-UPGRADE_COMMAND = "assistlearn repo upgrade --db {location}"
-"""The command that upgrades the repository at ``location``, as messages name it."""
+UPGRADE_COMMAND = "assistlearn repo upgrade"
+"""The command that upgrades a repository (its ``--db``: :func:`~.opening.upgrade_command`)."""
 
 
 def _config(connection: Connection | None = None) -> Config:

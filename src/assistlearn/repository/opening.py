@@ -21,6 +21,7 @@ as it begins, waiting in slices of :data:`WAIT_SLICE`, so that Ctrl-C acts while
 from __future__ import annotations
 
 import os
+import shlex
 import stat
 import sqlite3
 import time
@@ -33,6 +34,7 @@ from sqlalchemy.engine import URL, make_url
 from sqlalchemy.exc import ArgumentError, OperationalError, SQLAlchemyError
 from sqlalchemy.pool import StaticPool
 
+from .._environment import DB_VARIABLE
 from .._files import SQLITE_MAGIC
 from ..errors import RepositoryError, UsageError
 from . import migrating
@@ -71,22 +73,22 @@ def open_engine(url_or_path: str | Path, *, create: bool, upgrade: bool = False)
     """
     url, path = _resolve(url_or_path)
     location = _named(url, path)
+    command = upgrade_command(url, path)
 
     def fail(message: str) -> RepositoryError:
         return RepositoryError(message, file=location)
 
-    found = _inspect_file(path, create, fail) if path is not None else None
+    found = _inspect_file(path, create, fail, command) if path is not None else None
     engine = _connect(url, fail)
     try:
         if path is None:
             found = _inspect(engine, fail)
         if found is None:
             if not create:
-                raise fail(f"empty database, not an assistlearn repository ({_creates(location)})")
+                raise fail(f"empty database, not an assistlearn repository ({command} creates one)")
         elif found.revision != migrating.head() and not upgrade:
-            command = migrating.UPGRADE_COMMAND.format(location=location)
             raise fail(f"the repository's schema is at revision {found.revision}, this assistlearn needs revision "
-                       f"{migrating.head()}: upgrade it with `{command}`")
+                       f"{migrating.head()}: upgrade it with {command}")
         before = _change_schema(engine, fail) if found is None or found.changes else found.revision
     except BaseException:
         engine.dispose()
@@ -171,16 +173,29 @@ def _resolve(url_or_path: str | Path) -> tuple[URL, Path | None]:
     return url, None
 
 
-def _creates(location: str | Path) -> str:
-    # What a message about a missing repository adds: how to make one.
-    return f"`{migrating.UPGRADE_COMMAND.format(location=location)}` creates one"
+def upgrade_command(url: URL, path: Path | None) -> str:
+    """The command that upgrades (or creates) the repository, as a message gives it, to be copied and
+    run: with ``--db`` and the file, or the URL, quoted for a shell. A URL whose password (or query,
+    which may hold one) messages hide is not written out: when ``ASSISTLEARN_DB`` names this very
+    URL, the command needs no ``--db``; otherwise the URL is to be given as it was given here."""
+    if path is not None or (url.password is None and not url.query):
+        return f"`{migrating.UPGRADE_COMMAND} --db {shlex.quote(_named(url, path))}`"
+    given = os.environ.get(DB_VARIABLE)
+    try:
+        named_there = given is not None and _resolve(given)[0] == url
+    except (RepositoryError, UsageError):
+        named_there = False
+    if named_there:
+        return f"`{migrating.UPGRADE_COMMAND}` ({DB_VARIABLE} names the repository)"
+    return f"`{migrating.UPGRADE_COMMAND} --db URL`, the URL as given here (its password is not shown)"
 
 
-def _inspect_file(path: Path, create: bool, fail) -> _Found | None:
-    """Check an SQLite file without writing to it; what :func:`_inspect` says of it."""
+def _inspect_file(path: Path, create: bool, fail, command: str) -> _Found | None:
+    """Check an SQLite file without writing to it; what :func:`_inspect` says of it (``command``
+    makes a missing one)."""
     if not path.exists():
         if not create:
-            raise fail(f"no such repository ({_creates(path)})")
+            raise fail(f"no such repository ({command} creates one)")
         if not path.parent.is_dir():
             raise fail(f"folder {path.parent} does not exist")
         _create_private(path, fail)
