@@ -351,6 +351,18 @@ def test_a_hostile_bag_archive_is_refused_and_nothing_written(db, session, tmp_p
     assert _written(db) == [] and not (db.parent.parent / "x.db3").exists() and not (tmp_path / "x.db3").exists()
 
 
+def test_a_truncated_bag_file_is_refused_naming_it_as_uploaded(db, session):
+    """Was ``not a ROS 2 bag`` (it is one, cut short); a cut or an overwrite on which rosbags' readers
+    raise their own exceptions (``test_ingest_tfbag``) was a server error."""
+    files = {**_files(session), "skeleton": ("kitchen.db3", STORAGE[: len(STORAGE) // 2], "application/octet-stream")}
+    with TestClient(create_app(config(db))) as client:
+        response = client.post("/teach", data={"csrf": sign_in(client)}, files=files)
+    assert response.status_code == 400 and "skeleton.db3" not in response.text and "recordings/" not in response.text
+    assert "kitchen.db3: a corrupt or truncated bag: it cannot be read: Cannot open database kitchen.db3" in \
+        html.unescape(response.text)
+    assert _written(db) == []
+
+
 def test_what_reading_an_upload_warns_of_is_on_its_review_page(db, session):
     """``ingest session`` of a folder whose skeleton names left and right from the camera's point of
     view prints a warning; its upload used to show none. Now the review page shows the same line, also

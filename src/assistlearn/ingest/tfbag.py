@@ -353,15 +353,17 @@ def _storage_files(path: Path, metadata: object) -> list[Path]:
 
 def _reason(exc: Exception, storages: list[Path]) -> str:
     """What rosbags said of ``exc``, for the line: the first line of its own errors' (and SQLite's) text,
-    storage files by name (the line names the bag), without its advice to report an issue to rosbags;
-    "" if longer than :data:`MAX_REASON` or not meant for people (what its decoders let through:
-    a ``UnicodeDecodeError``, an ``OverflowError``, a ``MemoryError`` of a size read from the file)."""
+    without its advice to report an issue to rosbags (a storage file keeps the path it was read by,
+    which the web app renames as it renames the bag); "" if longer than :data:`MAX_REASON` (paths of
+    ``storages`` counted by their names) or not meant for people (what its decoders let through: a
+    ``UnicodeDecodeError``, an ``OverflowError``, a ``MemoryError`` of a size read from the file)."""
     if type(exc).__module__.split(".")[0] not in ("rosbags", "apsw"):
         return ""
     text = (str(exc).strip().splitlines() or [""])[0].replace("; please report issue", "")
+    short = text
     for storage in storages:
-        text = text.replace(str(storage), storage.name)
-    return text if len(text) <= MAX_REASON else ""
+        short = short.replace(str(storage), storage.name)
+    return text if len(short) <= MAX_REASON else ""
 
 
 def _from_rosbags(path: Path, storages: list[Path], call, *, after: str | None = None):
