@@ -63,7 +63,7 @@ def _refused_before_made(db: str, demos: list, source: str, act, label: bool = T
     """What a new repository would refuse of the batch (its labels, its records), told before one is
     made for it: a failed import into a new --db leaves no empty repository behind."""
     from ..labeling.store import labeled_from
-    from ..repository.opening import exists
+    from ..repository.locations import exists
     from ..repository.queries import check_records
 
     if demos and not exists(db):
@@ -114,7 +114,7 @@ def repo_export(
     """Export every demonstration as JSON Lines, in import order."""
     from ..demonstrations.jsonl import write_jsonl
     from ..repository import Repository
-    from ..repository.opening import database_file
+    from ..repository.locations import database_file
 
     _not_an_input(out, str(out), database_file(db), advice="give another file")  # a folder: open_private says so
     with Repository(db, create=False) as repo:

@@ -28,7 +28,7 @@ from ..errors import DemonstrationError
 from ..lfd import CARTPolicy, state_features
 from ..lfd.proposer import CARTProposer
 from ..repository import PolicyInfo, Repository
-from ..repository.opening import exists as repository_exists
+from ..repository.locations import exists as repository_exists
 from ..repository.site import check_name
 
 
