@@ -107,7 +107,7 @@ def test_a_run_killed_while_moving_its_outputs_in_is_completed(tmp_path) -> None
     (out / "figures" / "old.png").write_text("old")
     (out / "figures" / MANIFEST).write_text(json.dumps(["old.png"]))  # an earlier run's
     (out / "figures" / "mine.txt").write_text("mine")  # the user's: no run wrote it
-    (out / "results.json").write_text("old")
+    (out / "results.json").write_text('{"config": {}}')  # an earlier run's
     work = out / ".study-killed.tmp"
     (work / "figures").mkdir(parents=True)
     (work / "figures" / "new.png").write_text("new")
@@ -136,7 +136,7 @@ def test_a_run_keeps_the_files_the_user_put_in_its_subfolders(tmp_path) -> None:
     (out / "models").mkdir(parents=True)
     (out / "models" / "cart.skops").write_text("old")
     (out / "models" / "my-notes.txt").write_text("mine")
-    (out / "results.json").write_text("old")  # what says a run wrote the folder
+    (out / "results.json").write_text('{"config": {}}')  # what says a run wrote the folder
     with staged_outputs(out, "study") as work:
         (work / "models").mkdir()
         (work / "models" / "cart.skops").write_text("new")

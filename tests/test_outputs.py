@@ -28,6 +28,8 @@ from assistlearn.errors import UsageError
 SMALL = ("--compliance", "1", "--episodes", "20", "--runs", "1")
 COMPARE = ("compare-learners", "--population", "user1,user4", "--learners", "paper", *SMALL)
 PERSONALIZE = ("personalize", "--users", "user1", *SMALL)
+OLD_RESULTS = json.dumps({"config": {"n_runs": 5}, "records": []})
+"""An older version's ``results.json``: a JSON object with its run's ``config``, as every version wrote."""
 
 
 def write(folder: Path, files: dict[str, str]) -> None:
@@ -106,7 +108,7 @@ def test_a_folder_an_older_version_wrote_is_replaced_as_it_was(tmp_path) -> None
     them too (``report.html``, ``figures/old.png``). A folder without an earlier run's results is the
     user's: a file of theirs at an output's name is refused."""
     out = tmp_path / "older"
-    write(out, {"results.json": "old", "report.html": "old", "figures/a.png": "old", "figures/old.png": "old",
+    write(out, {"results.json": OLD_RESULTS, "report.html": "old", "figures/a.png": "old", "figures/old.png": "old",
                 "figures/notes.txt": "mine"})
     staged(out, {"results.json": "1", "figures/a.png": "1"}, "personalize")
     assert {name: (out / name).read_text() for name in ("results.json", "report.html", "figures/a.png",
@@ -124,10 +126,20 @@ def test_a_folder_an_older_version_wrote_is_replaced_as_it_was(tmp_path) -> None
     assert refused(mine, {"results.json": "1", "figures/a.png": "1"}).startswith(f"{mine / 'figures' / 'a.png'}: ")
 
 
+@pytest.mark.parametrize("theirs", ["mine", "{}", '{"config": "mine"}', "[1, 2]", "{" * 10_000])
+def test_a_results_file_of_the_users_does_not_make_the_folder_an_older_versions(tmp_path, theirs) -> None:
+    """A ``results.json`` that is no run's results (other text, JSON without a run's ``config``) is
+    the user's: their files at the run's outputs' names are refused, not replaced (they were)."""
+    mine = tmp_path / "mine"
+    write(mine, {"results.json": theirs, "figures/a.png": "mine", "report.html": "mine"})
+    line = refused(mine, {"results.json": "1", "figures/a.png": "1", "report.html": "1"})  # left byte for byte
+    assert line.startswith(f"{mine / 'figures' / 'a.png'}: ") and "also" in line
+
+
 def test_a_manifest_that_is_no_file_is_read_as_listing_nothing(tmp_path) -> None:
     """A FIFO at ``figures/.outputs.json`` used to block the run for ever (opened to be read)."""
     out = tmp_path / "out"
-    write(out, {"results.json": "old"})
+    write(out, {"results.json": OLD_RESULTS})
     (out / "figures").mkdir()
     os.mkfifo(out / "figures" / MANIFEST)
     code = ("import sys; from assistlearn._outputs import staged_outputs\n"

@@ -204,8 +204,21 @@ def _earlier(out: Path) -> tuple[set[str], set[str]]:
             last |= {f"{entry.name}/{name}" for name in listed}
     kept = _listed(out)
     if kept is None:
-        kept = unlisted if any((out / name).is_file() for name in LAST) else set()
+        kept = unlisted if any(_a_runs_results(out / name) for name in LAST) else set()
     return kept, last
+
+
+def _a_runs_results(path: Path) -> bool:
+    """Whether ``path`` holds a run's results (:data:`LAST`): a JSON object with its run's ``config``, as
+    every version wrote them. A file of the user's at that name (any other text, one too large to read,
+    a FIFO) does not make the folder an older version's, whose files a run would replace."""
+    if not path.is_file():
+        return False
+    try:
+        results = json.loads(read_text(path, error=UsageError))
+    except (UsageError, ValueError, RecursionError):
+        return False
+    return isinstance(results, dict) and isinstance(results.get("config"), dict)
 
 
 def _listed(folder: Path) -> set[str] | None:
