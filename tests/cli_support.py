@@ -8,8 +8,10 @@ simulated demonstrations, a corrupt database) are in ``conftest.py``.
 
 from __future__ import annotations
 
+import contextlib
 import hashlib
 import json
+import signal
 from pathlib import Path
 
 from typer.testing import CliRunner
@@ -22,8 +24,39 @@ EPISODES = 30
 RUNNER = CliRunner(env={"ASSISTLEARN_DEBUG": None, "ASSISTLEARN_PROGRESS": None, "ASSISTLEARN_DB": None})
 
 
-def run(*args: str | Path):
-    return RUNNER.invoke(app, [str(a) for a in args], prog_name="assistlearn")
+class TookTooLong(BaseException):
+    """A command run with ``within`` that had not ended by then (not an ``Exception``: neither the
+    command's error handler nor the runner takes it for the command's own failure)."""
+
+
+@contextlib.contextmanager
+def _bounded(seconds: float):
+    """Stop the block with :class:`TookTooLong` after ``seconds`` (SIGALRM: a blocking read of a FIFO too)."""
+
+    def expire(signum, frame):
+        raise TookTooLong(f"still running after {seconds} s")
+
+    old = signal.signal(signal.SIGALRM, expire)
+    signal.setitimer(signal.ITIMER_REAL, seconds)
+    try:
+        yield
+    finally:
+        signal.setitimer(signal.ITIMER_REAL, 0)
+        signal.signal(signal.SIGALRM, old)
+
+
+def run(*args: str | Path, env: dict[str, str | None] | None = None, input: str | None = None,
+        cwd: Path | None = None, within: float | None = None):
+    """``assistlearn ARGS`` in this process: ``env`` set in ``os.environ`` for the call (what the
+    commands read when they run, never on import), ``input`` its standard input, run in ``cwd``,
+    stopped with :class:`TookTooLong` unless it ends ``within`` seconds. A test about the process
+    itself (a signal, a kill, two at once, a blocked import, the entry point) starts a real one."""
+    with contextlib.ExitStack() as stack:
+        if cwd is not None:
+            stack.enter_context(contextlib.chdir(cwd))
+        if within is not None:
+            stack.enter_context(_bounded(within))
+        return RUNNER.invoke(app, [str(a) for a in args], input=input, env=env, prog_name="assistlearn")
 
 
 def assert_ok(result) -> None:

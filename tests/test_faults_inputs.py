@@ -1,7 +1,7 @@
 """Unbounded input: devices, FIFOs, alias bombs, archives that unpack to gigabytes, huge values.
 
-Each case runs the real command in a subprocess under a timeout: it must end at once
-with one short line and exit status 2, never hang, fill memory or print the value.
+Each case runs the command (in-process, ``cli_support.run``) under a time bound: it must end
+at once with one short line and exit status 2, never hang, fill memory or print the value.
 """
 
 from __future__ import annotations
@@ -9,13 +9,12 @@ from __future__ import annotations
 import io
 import os
 import shutil
-import subprocess
-import sys
 import zipfile
 from pathlib import Path
 
 import pytest
 
+from cli_support import assert_user_error, run
 from session_support import make_session
 
 LINE_LIMIT = 400  # characters of the one error line: a bounded excerpt, never the value
@@ -23,13 +22,12 @@ EXAMPLES = Path(__file__).resolve().parents[1] / "examples"
 
 
 def command(*args: str | Path, env: dict | None = None) -> str:
-    """Run ``assistlearn ARGS``; assert it refused at once (status 2, one short line); return the line."""
-    base = {k: v for k, v in os.environ.items() if k not in ("ASSISTLEARN_DEBUG", "ASSISTLEARN_PROGRESS")}
-    proc = subprocess.run([sys.executable, "-m", "assistlearn", *map(str, args)], capture_output=True, text=True,
-                          timeout=30, env={**base, **(env or {})}, stdin=subprocess.DEVNULL)
-    assert proc.returncode == 2, proc.stderr[-2000:]
-    (line,) = proc.stderr.strip().splitlines()
-    assert line.startswith("error: ") and len(line) < LINE_LIMIT, line[:LINE_LIMIT]
+    """Run ``assistlearn ARGS``; assert it refused at once (status 2, one short line); return the line.
+
+    "At once" is a bound generous enough for a loaded machine (it was 30 s of a subprocess, which a
+    busy CI once exceeded): a hang, or a read of an endless file, is stopped there and fails."""
+    line = assert_user_error(run(*args, env=env, within=60))
+    assert len(line) < LINE_LIMIT, line[:LINE_LIMIT]
     return line
 
 
