@@ -12,6 +12,7 @@ name no absolute path, and every file is the owner's only.
 
 from __future__ import annotations
 
+import contextlib
 import errno
 import json
 import os
@@ -25,7 +26,7 @@ from pathlib import Path
 
 import pytest
 
-from cli_support import assert_user_error, run, snapshot
+from cli_support import assert_ok, assert_user_error, run, snapshot
 
 from assistlearn._outputs import COMPLETE, MANIFEST, recover
 
@@ -43,6 +44,16 @@ def command(kind: str, out: Path, *more: str) -> subprocess.Popen:
     argv = [sys.executable, "-m", "assistlearn", *COMMANDS[kind], "--out", str(out), *more]
     env = {k: v for k, v in os.environ.items() if k not in ("ASSISTLEARN_DEBUG", "ASSISTLEARN_PROGRESS")}
     return subprocess.Popen(argv, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True, env=env)
+
+
+@contextlib.contextmanager
+def umask(mask: int):
+    """The most permissive umask (say) for the block: what the outputs' own modes must not depend on."""
+    old = os.umask(mask)
+    try:
+        yield
+    finally:
+        os.umask(old)
 
 
 def finish(proc: subprocess.Popen, timeout: float = 120) -> str:
@@ -68,14 +79,10 @@ def wait_until(ready, proc: subprocess.Popen, timeout: float = 60) -> None:
 @pytest.fixture(scope="module")
 def earlier(tmp_path_factory) -> dict[str, Path]:
     """A complete small run of each command, written under the most permissive umask."""
-    old = os.umask(0o000)
-    try:
-        outs = {kind: tmp_path_factory.mktemp(kind) / "out" for kind in COMMANDS}
-        procs = {kind: command(kind, out, *SMALL, "--seed", "7") for kind, out in outs.items()}
-        for proc in procs.values():
-            assert proc.wait(timeout=300) == 0, proc.stderr.read()
-    finally:
-        os.umask(old)
+    outs = {kind: tmp_path_factory.mktemp(kind) / "out" for kind in COMMANDS}
+    with umask(0o000):
+        for kind, out in outs.items():  # in-process: the runs killed and refused below are the processes
+            assert_ok(run(*COMMANDS[kind], "--out", out, *SMALL, "--seed", "7"))
     return outs
 
 
@@ -148,8 +155,9 @@ def test_a_run_keeps_the_files_the_user_put_among_its_figures(folder) -> None:
     (figures / "figure7_tree.png").write_text("an earlier run's")
     (figures / MANIFEST).write_text(json.dumps([*earlier, "figure7_tree.png"]))
     before = outputs(folder)
-    stderr = finish(command("personalize", folder, *SMALL, "--seed", "8"))
-    assert "error" not in stderr, stderr
+    result = run(*COMMANDS["personalize"], "--out", folder, *SMALL, "--seed", "8")
+    assert_ok(result)
+    assert "error" not in result.stderr, result.stderr
     after = outputs(folder)
     assert (figures / "notes.txt").read_text() == "mine\n" and not (figures / "figure7_tree.png").exists()
     assert sorted(json.loads((figures / MANIFEST).read_text())) == sorted(earlier)
@@ -166,11 +174,7 @@ def test_runs_too_big_are_refused_before_anything_is_written(tmp_path) -> None:
     ]
     for argv, option in cases:
         out = ("--out", str(tmp_path / "out")) if argv[0] != "demos" else ()
-        done = subprocess.run([sys.executable, "-m", "assistlearn", *argv, *out], capture_output=True, text=True,
-                              timeout=120)
-        assert done.returncode == 2, done.stderr
-        (line,) = done.stderr.strip().splitlines()
-        assert line.startswith("error: ") and "GB" in line and option in line, line
+        assert_user_error(run(*argv, *out, within=60), "GB", option)
     assert list(tmp_path.iterdir()) == []
 
 
@@ -192,10 +196,8 @@ def test_study_outputs_and_sim_replays_are_private(study, tmp_path) -> None:
     for path in [out, *out.rglob("*")]:
         assert stat.S_IMODE(path.stat().st_mode) == (0o700 if path.is_dir() else 0o600), path
     work = tmp_path / "assist"
-    done = subprocess.run([sys.executable, "-m", "assistlearn", "assist", "--user", "user4", "--robot", "sim",
-                           "--max-turns", "2", "--out", str(work)], capture_output=True, text=True, timeout=300,
-                          preexec_fn=lambda: os.umask(0o000))
-    assert done.returncode == 0, done.stderr
+    with umask(0o000):
+        assert_ok(run("assist", "--user", "user4", "--robot", "sim", "--max-turns", "2", "--out", work))
     gifs = list(work.rglob("*.gif"))
     assert gifs and all(stat.S_IMODE(g.stat().st_mode) == 0o600 for g in gifs), gifs
     assert all(stat.S_IMODE(d.stat().st_mode) == 0o700 for d in [work, *work.rglob("*")] if d.is_dir())

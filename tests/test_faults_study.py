@@ -4,7 +4,7 @@ A real ``assistlearn study`` runs in a subprocess over a folder that holds a com
 earlier study (the session's, copied), and is SIGKILLed at several points: the folder
 then holds the earlier outputs, byte for byte. A second study on the same folder is
 refused with one line; a study that cannot fit in memory is refused before the folder
-is touched.
+is touched (that one in-process: no process is the point of it).
 """
 
 from __future__ import annotations
@@ -20,7 +20,7 @@ from pathlib import Path
 
 import pytest
 
-from cli_support import snapshot
+from cli_support import assert_user_error, run, snapshot
 
 from assistlearn._outputs import COMPLETE, MANIFEST, recover, staged_outputs
 
@@ -90,11 +90,8 @@ def test_a_second_study_on_the_folder_is_refused(earlier) -> None:
 def test_a_study_too_big_for_memory_is_refused_before_it_starts(earlier, tmp_path) -> None:
     before = outputs(earlier)
     for out in (earlier, tmp_path / "new"):
-        proc = study_process(out, "--episodes", "1000000000")
-        _, stderr = proc.communicate(timeout=30)
-        assert proc.returncode == 2, stderr
-        (line,) = stderr.strip().splitlines()
-        assert line.startswith("error: ") and "GB" in line and "--episodes" in line
+        line = assert_user_error(run("study", "--out", out, "--episodes", "1000000000", "--runs", "1", within=60),
+                                 "GB", "--episodes")
     assert outputs(earlier) == before and not work_folders(earlier)
     assert not (tmp_path / "new").exists()
 

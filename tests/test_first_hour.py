@@ -1,6 +1,8 @@
-"""A new user's first hour, through the real command in a subprocess: ``teach --robot sim`` writes
-each replay before asking about it, ``assist --interactive`` helps, quits and ends on Ctrl-D, and
-the README's commands run on the files in ``examples/``."""
+"""A new user's first hour: ``teach --robot sim`` writes each replay before asking about it (the real
+command in a subprocess, its questions read from its pipe as they come), ``assist --interactive``
+helps, quits and ends on Ctrl-D, ``teach`` comes back to a folder (in-process, ``cli_support.run``,
+their input given whole), and the README's commands run on the files in ``examples/`` (in a
+subprocess, in the folder the README's relative names are relative to)."""
 
 from __future__ import annotations
 
@@ -12,11 +14,14 @@ from pathlib import Path
 
 import pytest
 
+from cli_support import run
+
 from assistlearn.robot.session_log import read_log
 
 EXAMPLES = Path(__file__).resolve().parents[1] / "examples"
 ENV = {**{k: v for k, v in os.environ.items() if k not in ("ASSISTLEARN_DEBUG", "ASSISTLEARN_PROGRESS")},
        "PYTHONUNBUFFERED": "1", "COLUMNS": "80"}
+AT_80 = {"COLUMNS": "80"}  # what an in-process run is given of ENV (the rest is the runner's)
 
 
 def assistlearn(*args, input: str | None = None, cwd: Path | None = None) -> subprocess.CompletedProcess:
@@ -65,9 +70,9 @@ def assist_folder(tmp_path) -> Path:
 
 
 def test_assist_interactive_helps_and_quits(assist_folder) -> None:
-    done = assistlearn("assist", "--user", "user4", "--interactive", "--out", assist_folder,
-                       input="?\nfocused\nfocused nosuch\nfocused completed\nquit\n")
-    assert done.returncode == 0, done.stderr
+    done = run("assist", "--user", "user4", "--interactive", "--out", assist_folder,
+               input="?\nfocused\nfocused nosuch\nfocused completed\nquit\n", env=AT_80)
+    assert done.exit_code == 0, done.output + repr(done.exception)
     text = " ".join(done.stdout.split())
     building = text.index("building the behavior repository and the CART")
     assert building < text.index("user state (")  # said before the first question
@@ -80,19 +85,19 @@ def test_assist_interactive_helps_and_quits(assist_folder) -> None:
 
 
 def test_assist_interactive_ends_cleanly_on_end_of_input(assist_folder) -> None:
-    first = assistlearn("assist", "--user", "user4", "--interactive", "--out", assist_folder,
-                        input="focused completed\nfocused completed\n")
-    assert first.returncode == 0, first.stderr
+    first = run("assist", "--user", "user4", "--interactive", "--out", assist_folder,
+                input="focused completed\nfocused completed\n", env=AT_80)
+    assert first.exit_code == 0 and first.exception is None, first.output + repr(first.exception)
     assert "Traceback" not in first.stderr
     assert "ended at the keyboard (end of input) in 2 turns" in " ".join(first.stdout.split())
     assert "2 turns over 1 session" in " ".join(first.stdout.split())  # the completed turns were stored
-    again = assistlearn("assist", "--user", "user4", "--interactive", "--out", assist_folder, input="q\n")
-    assert again.returncode == 0 and "building the behavior repository" not in again.stdout
+    again = run("assist", "--user", "user4", "--interactive", "--out", assist_folder, input="q\n", env=AT_80)
+    assert again.exit_code == 0 and "building the behavior repository" not in again.stdout
     assert "in 0 turns" in " ".join(again.stdout.split())
 
 
 def test_study_with_too_few_demonstrations_for_ten_folds_says_so_and_offers_folds(tmp_path) -> None:
-    from cli_support import assert_user_error, run
+    from cli_support import assert_user_error
 
     demos = tmp_path / "all.jsonl"
     assert run("demos", "simulate", demos, "--demonstrators", 1).exit_code == 0
@@ -113,7 +118,7 @@ def test_study_whose_behaviors_each_have_fewer_demonstrations_than_folds_says_so
     import json
     from collections import Counter
 
-    from cli_support import assert_user_error, run
+    from cli_support import assert_user_error
 
     demos = tmp_path / "all.jsonl"
     assert run("demos", "simulate", demos, "--demonstrators", 2).exit_code == 0
@@ -131,7 +136,7 @@ def test_study_whose_behaviors_each_have_fewer_demonstrations_than_folds_says_so
 
 
 def test_replaying_an_unusable_demonstration_warns(tmp_path) -> None:
-    from cli_support import assert_ok, run
+    from cli_support import assert_ok
 
     demos = tmp_path / "d.jsonl"
     assert_ok(run("demos", "simulate", demos, "--demonstrators", 1))
@@ -173,9 +178,9 @@ def test_every_file_a_readme_ingest_command_names_ships_in_examples() -> None:
 
 def test_teach_refuses_sessions_already_in_the_repository_before_asking(tmp_path) -> None:
     db = tmp_path / "b.db"
-    assert assistlearn("ingest", "session", EXAMPLES / "sessions", "--db", db).returncode == 0
-    again = assistlearn("teach", "--from", EXAMPLES / "sessions", "--db", db, input="")
-    assert again.returncode == 2 and "every recording is already in the repository" in again.stderr
+    assert run("ingest", "session", EXAMPLES / "sessions", "--db", db).exit_code == 0
+    again = run("teach", "--from", EXAMPLES / "sessions", "--db", db, input="", env=AT_80)
+    assert again.exit_code == 2 and "every recording is already in the repository" in again.stderr
     assert "accept, redo or skip" not in again.stdout  # nobody was asked to judge a replay first
 
 
@@ -188,15 +193,15 @@ def test_teach_back_at_a_folder_replays_only_what_is_new_and_keeps_what_was_acce
     first = sorted(p.name for p in sessions.iterdir() if p.is_dir())
     later = sessions / first[0]
     shutil.move(later, tmp_path / later.name)  # recorded later
-    taught = assistlearn("teach", "--from", sessions, "--db", db, input="a\n" * 20)
-    assert taught.returncode == 0, taught.stderr
+    taught = run("teach", "--from", sessions, "--db", db, input="a\n" * 20, env=AT_80)
+    assert taught.exit_code == 0, taught.output + repr(taught.exception)
     shutil.move(tmp_path / later.name, later)
     # Back at the folder: the new recording alone is replayed; no answer (end of input) keeps nothing new.
-    again = assistlearn("teach", "--from", sessions, "--db", db, input="")
-    assert again.returncode == 0, again.stderr
+    again = run("teach", "--from", sessions, "--db", db, input="", env=AT_80)
+    assert again.exit_code == 0 and again.exception is None, again.output + repr(again.exception)
     words = " ".join(again.stdout.split())
     assert "already in the repository, not replayed:" in words and later.name in words
     assert "no more answers (end of input); 0 accepted recordings kept" in words
     assert "Traceback" not in again.stderr and "Aborted" not in again.stdout + again.stderr
-    answered = assistlearn("teach", "--from", sessions, "--db", db, input="a\n")
-    assert answered.returncode == 0 and "accepted 1 demonstration" in " ".join(answered.stdout.split())
+    answered = run("teach", "--from", sessions, "--db", db, input="a\n", env=AT_80)
+    assert answered.exit_code == 0 and "accepted 1 demonstration" in " ".join(answered.stdout.split())
