@@ -59,6 +59,20 @@ def run(*args: str | Path, env: dict[str, str | None] | None = None, input: str 
         return RUNNER.invoke(app, [str(a) for a in args], input=input, env=env, prog_name="assistlearn")
 
 
+def said_lines(text: str) -> list[str]:
+    """The lines of ``text``, each hanging continuation (a line starting with two spaces) joined back
+    onto the line it continues: what a command said, whatever its width. The consoles take their
+    width from COLUMNS when the CLI is first imported in a process, and pytest-xdist's workers have
+    COLUMNS=80 then: an in-process run's ``env={"COLUMNS": ...}`` changes only what reads it later."""
+    lines: list[str] = []
+    for line in text.splitlines():
+        if lines and line.startswith("  "):
+            lines[-1] += " " + line.strip()
+        else:
+            lines.append(line)
+    return lines
+
+
 def assert_ok(result) -> None:
     assert result.exit_code == 0, result.output + repr(result.exception)
 

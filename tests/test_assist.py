@@ -12,6 +12,8 @@ import numpy as np
 import pytest
 from typer.testing import CliRunner
 
+from cli_support import said_lines
+
 from assistlearn.agents.learners import learner_name
 from assistlearn.cli import app
 from assistlearn.agents.stored import load_stored_agent
@@ -198,15 +200,8 @@ def test_cli_assist_opens_the_repository_and_reads_the_tree_once_for_all_its_ses
 
 
 def _warnings(stderr: str) -> list[str]:
-    # The warning lines, each with its hanging continuation (it wraps at the console's width, which
-    # the console took from COLUMNS when the CLI was first imported in this process) joined back.
-    lines: list[str] = []
-    for line in stderr.splitlines():
-        if line.startswith("warning: "):
-            lines.append(line)
-        elif lines and line.startswith("  "):
-            lines[-1] += " " + line.strip()
-    return lines
+    # The warning lines, each with its hanging continuation joined back (cli_support.said_lines).
+    return [line for line in said_lines(stderr) if line.startswith("warning: ")]
 
 
 def test_a_session_too_short_for_the_best_help_says_so_before_its_first_turn(prepared, tmp_path) -> None:

@@ -159,17 +159,15 @@ def test_a_killed_first_runs_temporary_cart_is_removed_by_the_next(tea, tea_fold
 def test_a_user_the_repository_leaves_stuck_is_warned_of_and_the_stop_at_max_turns_says_why(tmp_path):
     # Only the invitation demonstrated (the docs' first example): the session ran to --max-turns and
     # said nothing of why. Now a warning line up front, the session still runs, and its end says why.
-    import subprocess
-    import sys
+    from cli_support import run, said_lines
 
     activity = tmp_path / "shoes.yaml"
     activity.write_text(SHOES.split("  - {number: 2")[0], encoding="utf-8")
-    done = subprocess.run([sys.executable, "-m", "assistlearn", "assist", "--activity", str(activity), "--user", "user4",
-                           "--out", str(tmp_path / "work"), "--max-turns", "30"], capture_output=True, text=True,
-                          timeout=300, env={**__import__("os").environ, "COLUMNS": "400"}, stdin=subprocess.DEVNULL)
-    assert done.returncode == 0, done.stderr[-2000:]
-    warning = next(line for line in done.stderr.splitlines() if line.startswith("warning: "))
+    done = run("assist", "--activity", activity, "--user", "user4", "--out", tmp_path / "work", "--max-turns", "30",
+               env={"COLUMNS": "400"})
+    assert done.exit_code == 0, (done.output[-2000:], done.exception)
+    warning = next(line for line in said_lines(done.stderr) if line.startswith("warning: "))
     assert "user4 can never get past step 'tie': no demonstration of 'instruct'" in warning
-    lines = done.stdout.splitlines()
+    lines = said_lines(done.stdout)
     end = next(i for i, line in enumerate(lines) if line.startswith("user4: stopped at --max-turns in 30 turns"))
     assert lines[end + 1].startswith("why: with the labeled behaviors available, user4 can never get past step 'tie'")

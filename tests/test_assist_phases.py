@@ -1,6 +1,6 @@
 """A drifting user's sessions name the phase of their profile in force, on the console and in the log.
 
-Real ``assistlearn assist`` processes on a copied working folder, with a profile whose
+``assistlearn assist`` (in-process, ``cli_support.run``) on a copied working folder, with a profile whose
 drift changes the user from their episode 1 and 2 (docs/users.md). Sessions stopped by
 ``--max-turns`` finish no activity, so ``episodes_before`` (completed activities) stays 0
 while ``user_episode`` (sessions with a turn), which drift follows, counts each one.
@@ -9,11 +9,11 @@ while ``user_episode`` (sessions with a turn), which drift follows, counts each 
 from __future__ import annotations
 
 import json
-import subprocess
 from pathlib import Path
 
 from assistlearn.robot.session_log import read_log
-from assist_support import assist_argv, prepared, work  # noqa: F401 (fixtures)
+from assist_support import prepared, work  # noqa: F401 (fixtures)
+from cli_support import run
 
 DRIFTER = """\
 name: drifter
@@ -24,9 +24,9 @@ drift:
 """
 
 
-def assist(out: Path, user: str | Path, *more: str) -> subprocess.CompletedProcess:
-    argv, env = assist_argv(out, user, *more)
-    return subprocess.run(argv, capture_output=True, text=True, env=env, timeout=300)
+def assist(out: Path, user: str | Path, *more: str):
+    """``assist --user USER --out OUT ...`` at 80 columns; its result (``exit_code``, ``stdout``, ``stderr``)."""
+    return run("assist", "--user", user, "--out", out, *more, env={"COLUMNS": "80"})
 
 
 def starts(out: Path) -> list[dict]:
@@ -39,7 +39,7 @@ def test_each_session_names_the_drift_phase_in_force(work, tmp_path) -> None:
     profile = tmp_path / "drifter.yaml"
     profile.write_text(DRIFTER)
     done = assist(work, profile, "--sessions", "3", "--max-turns", "2")
-    assert done.returncode == 0, done.stderr
+    assert done.exit_code == 0, (done.output, done.exception)
     text = " ".join(done.stdout.split())
     for episode, number in ((0, 1), (1, 2), (2, 3)):
         assert (f"drifter: episode {episode} of the user (their earlier sessions with a turn: {episode}); "
@@ -56,7 +56,7 @@ def test_each_session_names_the_drift_phase_in_force(work, tmp_path) -> None:
 
 def test_a_user_without_drift_has_no_phase_and_old_logs_still_read(work) -> None:
     done = assist(work, "user4", "--max-turns", "2")
-    assert done.returncode == 0, done.stderr
+    assert done.exit_code == 0, (done.output, done.exception)
     assert "drift phase" not in done.stdout
     (record,) = starts(work)
     assert "phase" not in record and (record["episodes_before"], record["user_episode"]) == (0, 0)

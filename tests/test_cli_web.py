@@ -1,5 +1,7 @@
-"""`assistlearn accounts add` and `assistlearn serve` as real processes: passwords from the environment,
-standard input or twice at the prompt; one-line errors; a server that answers and listens on the loopback."""
+"""`assistlearn accounts add` and `assistlearn serve`: passwords from the environment or standard input
+(in-process, ``cli_support.run``), or twice at the prompt of a terminal of its own; one-line errors, the
+one for no terminal at all from a process without one; a server (a real process) that answers and
+listens on the loopback."""
 
 from __future__ import annotations
 
@@ -15,6 +17,8 @@ from pathlib import Path
 
 import httpx
 
+from cli_support import run
+
 from assistlearn.repository import Repository
 from assistlearn.repository.site import accounts, audit_log
 from assistlearn.web.security import verify
@@ -22,10 +26,9 @@ from assistlearn.web.security import verify
 COMMAND = [str(Path(sys.executable).with_name("assistlearn"))]
 
 
-def _run(*args, input: str | None = None, **env) -> subprocess.CompletedProcess:
-    environment = {k: v for k, v in os.environ.items() if not k.startswith("ASSISTLEARN_")}
-    return subprocess.run([*COMMAND, *map(str, args)], input=input, capture_output=True, text=True, timeout=120,
-                          env={**environment, **env})
+def _run(*args, input: str | None = None, **env):
+    """``assistlearn ARGS`` in-process, with no password in the environment unless ``env`` gives one."""
+    return run(*args, input=input, env={"ASSISTLEARN_PASSWORD": None, **env})
 
 
 def _on_a_terminal(args, answers: list[str]) -> tuple[int, str]:
@@ -56,9 +59,9 @@ def _on_a_terminal(args, answers: list[str]) -> tuple[int, str]:
 def test_accounts_add_from_the_environment_stdin_and_the_prompt(tmp_path):
     db = tmp_path / "behaviors.db"
     Repository(db).close()  # `repo upgrade` or the study made it
-    assert _run("accounts", "add", "ada", "--role", "admin", "--db", db, ASSISTLEARN_PASSWORD="ada-password").returncode == 0
+    assert _run("accounts", "add", "ada", "--role", "admin", "--db", db, ASSISTLEARN_PASSWORD="ada-password").exit_code == 0
     done = _run("accounts", "add", "cara", "--role", "caregiver", "--db", db, "--password-stdin", input="cara-password\n")
-    assert done.returncode == 0 and "added caregiver account cara" in done.stdout
+    assert done.exit_code == 0 and "added caregiver account cara" in done.stdout
     # Asked twice on the terminal: two different answers are asked again.
     status, shown = _on_a_terminal(("accounts", "add", "dora", "--role", "caregiver", "--db", db),
                                    ["dora-password", "something-else", "dora-password", "dora-password"])
@@ -83,11 +86,11 @@ def test_accounts_add_errors_are_one_line(tmp_path):
         (("bob", "--role", "admin"), {"ASSISTLEARN_PASSWORD": "short"}, "at least 8 characters"),
     ):
         done = _run("accounts", "add", *args, "--db", db, **env)
-        assert done.returncode == 2 and "Traceback" not in done.stderr, done.stderr
+        assert done.exit_code == 2 and "Traceback" not in done.stderr, done.stderr
         assert len(done.stderr.strip().splitlines()) == 1 and words in done.stderr
     for role, password in (("nurse", "bob-password"), ("admin", "short"), ("admin", "bob-password")):
         done = _run("accounts", "add", "bob", "--role", role, "--db", tmp_path / "new.db", ASSISTLEARN_PASSWORD=password)
-        assert done.returncode == 2 and not (tmp_path / "new.db").exists(), done.stderr
+        assert done.exit_code == 2 and not (tmp_path / "new.db").exists(), done.stderr
     # A mistyped repository is told, with how to make one, and none is made.
     assert "no such repository (`assistlearn repo upgrade --db" in done.stderr
     # No password given and no terminal to ask it on (a script, a service): one line naming both ways.
@@ -105,7 +108,7 @@ def test_accounts_add_refuses_a_name_taken_in_another_case(tmp_path):
     for name in ("ADA", "Ada"):
         # Refused before the password is asked: no terminal, no password given, and still this error.
         done = _run("accounts", "add", name, "--role", "caregiver", "--db", db)
-        assert done.returncode == 2 and "Traceback" not in done.stderr, done.stderr
+        assert done.exit_code == 2 and "Traceback" not in done.stderr, done.stderr
         assert len(done.stderr.strip().splitlines()) == 1 and "already an account 'ada'" in done.stderr, done.stderr
         assert "whatever their case" in done.stderr
     with Repository(db) as repo:
@@ -149,5 +152,5 @@ def test_serve_refuses_a_missing_repository_and_warns_of_one_nobody_can_sign_in_
     Repository(db).close()
     started = run("serve", "--db", db)
     assert started.exit_code == 0 and "warning: no account can sign in yet" in started.stderr, started.output
-    assert _run("accounts", "add", "ada", "--role", "admin", "--db", db, ASSISTLEARN_PASSWORD="ada-password").returncode == 0
+    assert _run("accounts", "add", "ada", "--role", "admin", "--db", db, ASSISTLEARN_PASSWORD="ada-password").exit_code == 0
     assert "warning" not in run("serve", "--db", db).stderr

@@ -3,7 +3,8 @@
 Real ``assistlearn assist`` processes run side by side in one working folder (the
 study's repository and CART copied in, so that neither builds them). Either both
 sessions' turns are in the stored policy, or the second was refused with one line;
-session logs never share a name, even after an earlier one is deleted.
+session logs never share a name, even after an earlier one is deleted (that one session
+in-process, ``cli_support.run``: no second process is the point of it).
 """
 
 from __future__ import annotations
@@ -16,6 +17,8 @@ import sys
 from pathlib import Path
 
 import pytest
+
+from cli_support import assert_ok, run
 
 from assistlearn.robot.session_log import read_log
 
@@ -75,8 +78,7 @@ def test_session_logs_never_overwrite_after_a_deletion(workspace) -> None:
         (sessions / f"user4-00{n}.json").write_text(json.dumps({"n_turns": 0, "turns": [n]}))
     (sessions / "user4-002.json").unlink()
     before = {p: p.read_bytes() for p in logs(workspace)}
-    code, _, stderr = finish(assist(workspace))
-    assert code == 0, stderr
+    assert_ok(run("assist", "--user", "user4", "--out", workspace, "--max-turns", "40"))
     after = logs(workspace)
     assert all(p.read_bytes() == data for p, data in before.items())  # none overwritten
     (new,) = set(after) - set(before)

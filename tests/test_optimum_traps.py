@@ -45,14 +45,12 @@ def test_a_lapse_where_nothing_helps_is_named(tea):
 
 def _optimum_line(tmp_path, profile_text: str) -> tuple[int, str]:
     """``assistlearn optimum`` on a profile file written with ``profile_text``: exit status and stderr."""
-    import subprocess
-    import sys
+    from cli_support import run
 
     path = tmp_path / "profile.yaml"
     path.write_text(profile_text, encoding="utf-8")
-    done = subprocess.run([sys.executable, "-m", "assistlearn", "optimum", "--user", str(path)], capture_output=True,
-                          text=True, timeout=120)
-    return done.returncode, done.stderr
+    done = run("optimum", "--user", path)
+    return done.exit_code, done.stderr
 
 
 def test_a_user_who_seldom_completes_a_step_is_blamed_on_that_field_not_on_compliance(tmp_path):

@@ -13,25 +13,21 @@ beside it says its study built it.
 from __future__ import annotations
 
 import json
-import os
 import shutil
 import sqlite3
-import subprocess
-import sys
 from dataclasses import replace
 from pathlib import Path
 
 import pytest
 
-from cli_support import snapshot
+from cli_support import run, snapshot
 
 from assistlearn.repository import Repository
 
 
-def assistlearn(*argv: str | Path) -> subprocess.CompletedProcess:
-    env = {k: v for k, v in os.environ.items() if k not in ("ASSISTLEARN_DEBUG", "ASSISTLEARN_PROGRESS")}
-    return subprocess.run([sys.executable, "-m", "assistlearn", *map(str, argv)], capture_output=True, text=True,
-                          env=env, timeout=600)
+def assistlearn(*argv: str | Path):
+    """``assistlearn ARGV`` in-process (``cli_support.run``); its result says ``exit_code``, ``stdout``, ``stderr``."""
+    return run(*argv)
 
 
 def test_a_study_does_not_replace_the_repository_of_residents_policies(tmp_path) -> None:
@@ -39,18 +35,18 @@ def test_a_study_does_not_replace_the_repository_of_residents_policies(tmp_path)
     ``D`` used to replace it silently, and the next session started user4 over."""
     out = tmp_path / "stE"
     done = assistlearn("assist", "--user", "user4", "--out", out, "--max-turns", "5", "--seed", "0")
-    assert done.returncode == 0, done.stderr
+    assert done.exit_code == 0, (done.output, done.exception)
     (out / "models").mkdir()
     (out / "models" / "my-notes.txt").write_text("mine")
     before = snapshot(out)
     done = assistlearn("study", "--out", out, "--episodes", "20", "--runs", "1")
-    assert done.returncode == 2, done.stderr
+    assert done.exit_code == 2, (done.output, done.exception)
     (line,) = done.stderr.strip().splitlines()
     assert line.startswith(f"error: {out / 'behaviors.db'}: ") and "user4 (tea-making)" in line, line
     assert "another --out" in line and "Traceback" not in done.stderr
     assert snapshot(out) == before and not list(out.glob(".study-*"))
     done = assistlearn("assist", "--user", "user4", "--out", out, "--max-turns", "1", "--seed", "0")
-    assert done.returncode == 0 and "started a new policy" not in done.stdout + done.stderr, done.stdout
+    assert done.exit_code == 0 and "started a new policy" not in done.stdout + done.stderr, done.stdout
 
 
 def test_only_what_a_study_wrote_may_be_replaced(study, tmp_path) -> None:
@@ -97,13 +93,13 @@ def test_a_study_that_learned_from_the_users_repository_leaves_it_theirs(demos_f
     mine = tmp_path / "mine"
     mine.mkdir()
     done = assistlearn("repo", "import", demos_file, "--db", mine / "behaviors.db")
-    assert done.returncode == 0, done.stderr
+    assert done.exit_code == 0, (done.output, done.exception)
     done = assistlearn("study", "--db", mine / "behaviors.db", "--out", tmp_path / "learned", "--episodes", "20",
                        "--runs", "1", "--folds", "2")
-    assert done.returncode == 0, done.stderr
+    assert done.exit_code == 0, (done.output, done.exception)
     before = snapshot(mine)
     done = assistlearn("study", "--out", mine, "--episodes", "20", "--runs", "1")
-    assert done.returncode == 2, done.stderr
+    assert done.exit_code == 2, (done.output, done.exception)
     (line,) = done.stderr.strip().splitlines()
     assert line.startswith(f"error: {mine / 'behaviors.db'}: ") and f"demonstrations imported from {demos_file}" in line
     assert snapshot(mine) == before and not list(mine.glob(".study-*"))

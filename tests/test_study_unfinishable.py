@@ -3,20 +3,19 @@
 The demonstrations are the simulated study's with some left out (as ``test_optimum_traps``'s
 mask leaves out labeled behaviors): without the lapse behaviors' demonstrations with user3's
 labels (assertive, low), user3 at 90% compliance can lapse where nothing the robot can show
-helps. A real ``assistlearn study --demos`` runs in a subprocess on the file.
+helps. ``assistlearn study --demos`` runs on the file (in-process, ``cli_support.run``).
 """
 
 from __future__ import annotations
 
 import json
-import os
-import subprocess
-import sys
 from collections import Counter
 from pathlib import Path
 
 import numpy as np
 import pytest
+
+from cli_support import run
 
 from assistlearn.agents.candidates import available_actions
 from assistlearn.demonstrations.jsonl import write_jsonl
@@ -53,11 +52,8 @@ def without(tea, folder: Path, name: str, left_out) -> tuple[Path, set[str]]:
     return write_jsonl(folder / name, kept), stuck
 
 
-def study(out: Path, demos: Path) -> subprocess.CompletedProcess:
-    argv = [sys.executable, "-m", "assistlearn", "study", "--demos", str(demos), "--out", str(out),
-            "--episodes", "20", "--runs", "1"]
-    env = {k: v for k, v in os.environ.items() if k not in ("ASSISTLEARN_DEBUG", "ASSISTLEARN_PROGRESS")}
-    return subprocess.run(argv, capture_output=True, text=True, env=env | {"COLUMNS": "80"}, timeout=900)
+def study(out: Path, demos: Path):
+    return run("study", "--demos", demos, "--out", out, "--episodes", "20", "--runs", "1", env={"COLUMNS": "80"})
 
 
 def test_a_user_the_repository_traps_is_named_and_the_others_run(tea, tmp_path) -> None:
@@ -65,7 +61,7 @@ def test_a_user_the_repository_traps_is_named_and_the_others_run(tea, tmp_path) 
                            (d.speech_label.value, d.movement_label.value) == ("assertive", "low"))
     assert stuck == {"user3"}  # the premise
     done = study(tmp_path / "out", demos)
-    assert done.returncode == 0, done.stderr
+    assert done.exit_code == 0, (done.output, done.exception)
     # Named with where it gets stuck, in a table within 80 columns, after the headline.
     text = done.stdout
     table = text[text.index("Users the study cannot finish with"):]
@@ -93,7 +89,7 @@ def test_a_study_that_traps_every_user_is_one_line(tea, tmp_path) -> None:
     assert stuck == set(PAPER_USERS)
     out = tmp_path / "out"
     done = study(out, demos)
-    assert done.returncode == 2, done.stderr
+    assert done.exit_code == 2, (done.output, done.exception)
     (line,) = done.stderr.strip().splitlines()
     assert line.startswith(f"error: {demos}: with the labeled behaviors available, user1 can ")
     assert not out.exists()

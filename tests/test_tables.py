@@ -6,9 +6,6 @@ from __future__ import annotations
 import csv
 import io
 import json
-import os
-import subprocess
-import sys
 from pathlib import Path
 
 import pytest
@@ -91,10 +88,8 @@ def test_optimum_prints_json_and_csv_on_stdout_alone() -> None:
 def test_repo_list_shows_whole_ids_in_80_columns(demos_file, tmp_path) -> None:
     db = tmp_path / "r.db"
     assert_ok(run("repo", "import", demos_file, "--db", db))
-    env = {**os.environ, "COLUMNS": "80"}
-    out = subprocess.run([sys.executable, "-m", "assistlearn", "repo", "list", "--db", str(db)], env=env,
-                         capture_output=True, text=True, timeout=60)
-    assert out.returncode == 0, out.stderr
+    out = run("repo", "list", "--db", db, env={"COLUMNS": "80"})
+    assert_ok(out)
     lines = out.stdout.splitlines()
     assert max(map(len, lines)) <= 80, out.stdout
     listed = json.loads(run("repo", "list", "--db", db, "--format", "json").stdout)[0]["rows"]
