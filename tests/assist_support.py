@@ -1,5 +1,5 @@
-"""What the tests of real ``assistlearn assist`` processes share: a prepared working folder (its
-repository and CART built once per module), a copy of it per test, and the process itself."""
+"""What the tests of ``assistlearn assist`` share: a prepared working folder (its repository and CART,
+built once per worker: ``conftest.py``'s ``prepared``), a copy of it per test, and the process itself."""
 
 from __future__ import annotations
 
@@ -32,12 +32,6 @@ def working_copy(prepared: Path, target: Path) -> Path:
     for name in PREPARED:
         shutil.copy(prepared / name, target / name)
     return target
-
-
-@pytest.fixture(scope="module")
-def prepared(tmp_path_factory) -> Path:
-    """A prepared working folder, built once per test module."""
-    return prepare(tmp_path_factory.mktemp("prepared"))
 
 
 @pytest.fixture

@@ -170,6 +170,15 @@ def study(study_process):
 
 
 @pytest.fixture(scope="session")
+def prepared(tmp_path_factory) -> Path:
+    """A prepared tea-making working folder (``assist_support.prepare``), built once per worker; tests
+    work on copies of it (``assist_support.work``)."""
+    from assist_support import prepare
+
+    return prepare(tmp_path_factory.mktemp("prepared"))
+
+
+@pytest.fixture(scope="session")
 def demos_file(tmp_path_factory) -> Path:
     """A small simulated study (2 demonstrators) written by ``demos simulate``."""
     from cli_support import assert_ok, run

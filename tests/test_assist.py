@@ -27,14 +27,6 @@ from assistlearn.robot.session_log import read_log
 from assistlearn.users import load_profile
 
 
-@pytest.fixture(scope="module")
-def prepared(tea, tmp_path_factory) -> Path:
-    folder = tmp_path_factory.mktemp("assist")
-    repo, _ = Workspace(folder, tea).prepare(seed=0)
-    repo.close()
-    return folder
-
-
 def fresh(prepared: Path, target: Path) -> Path:
     target.mkdir()
     for name in ("behaviors.db", "cart-tea-making.skops"):

@@ -12,7 +12,7 @@ import json
 from pathlib import Path
 
 from assistlearn.robot.session_log import read_log
-from assist_support import prepared, work  # noqa: F401 (fixtures)
+from assist_support import work  # noqa: F401 (a fixture)
 from cli_support import run
 
 DRIFTER = """\

@@ -19,7 +19,7 @@ from pathlib import Path
 import pytest
 
 from assistlearn.robot.session_log import read_log
-from assist_support import assist_process, prepared, work  # noqa: F401 (fixtures)
+from assist_support import assist_process, work  # noqa: F401 (a fixture)
 
 TURNS = 3
 """Turns shown before the signal."""

@@ -8,7 +8,6 @@ The log is read back as the resident page reads it (:func:`~assistlearn.robot.se
 from __future__ import annotations
 
 import json
-import shutil
 import sqlite3
 import subprocess
 import sys
@@ -16,10 +15,9 @@ from pathlib import Path
 
 import pytest
 
-from assistlearn.activities import load_activity
-from assistlearn.robot.workspace import Workspace
 from assistlearn.robot.session_log import SessionLog, TornLogWarning, read_log
 from assistlearn.web.residents import session_logs
+from assist_support import work  # noqa: F401 (a fixture)
 from cli_support import assert_ok, run
 
 KILLER = """
@@ -53,21 +51,6 @@ app(sys.argv[3:], prog_name="assistlearn")
 """
 
 
-@pytest.fixture(scope="module")
-def prepared(tmp_path_factory) -> Path:
-    folder = tmp_path_factory.mktemp("prepared")
-    repo, _ = Workspace(folder, load_activity("tea-making")).prepare(seed=0)
-    repo.close()
-    return folder
-
-
-@pytest.fixture
-def work(prepared, tmp_path) -> Path:
-    out = tmp_path / "work"
-    out.mkdir(mode=0o700)
-    for name in ("behaviors.db", "cart-tea-making.skops"):
-        shutil.copy(prepared / name, out / name)
-    return out
 
 
 def killed_assist(work: Path, point: str, count: int, *more: str) -> None:
