@@ -46,16 +46,12 @@ def _bounded(seconds: float):
 
 
 def run(*args: str | Path, env: dict[str, str | None] | None = None, input: str | None = None,
-        cwd: Path | None = None, within: float | None = None):
+        within: float | None = None):
     """``assistlearn ARGS`` in this process: ``env`` set in ``os.environ`` for the call (what the
-    commands read when they run, never on import), ``input`` its standard input, run in ``cwd``,
-    stopped with :class:`TookTooLong` unless it ends ``within`` seconds. A test about the process
-    itself (a signal, a kill, two at once, a blocked import, the entry point) starts a real one."""
-    with contextlib.ExitStack() as stack:
-        if cwd is not None:
-            stack.enter_context(contextlib.chdir(cwd))
-        if within is not None:
-            stack.enter_context(_bounded(within))
+    commands read when they run, never on import), ``input`` its standard input, stopped with
+    :class:`TookTooLong` unless it ends ``within`` seconds. A test about the process itself (a
+    signal, a kill, two at once, a blocked import, the entry point) starts a real one."""
+    with _bounded(within) if within is not None else contextlib.nullcontext():
         return RUNNER.invoke(app, [str(a) for a in args], input=input, env=env, prog_name="assistlearn")
 
 
