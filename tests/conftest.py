@@ -45,9 +45,10 @@ STUDY_GROUP = "study"
 LONGEST_FIRST = (STUDY_GROUP, "test_site_robots.py", "test_faults_outputs.py", "test_web_browser.py",
                  "test_faults_ctrl_c.py", "test_web_restart.py", "test_faults_server.py", "test_first_hour.py",
                  "test_assist.py", "test_faults_study.py", "test_faults_names.py", "test_repository.py")
-"""The groups that take longest (measured in session 21, after its in-process runs), handed to the workers first, the rest after
-them in file order: xdist's own order (most tests first) left a few long, short-listed modules to one
-worker at the end while the other waited. A group missing here only starts later."""
+"""The groups that take longest (measured in session 21, after its in-process runs), handed to the
+workers first, the rest after them in file order: xdist's own order (most tests first) left a few
+long, short-listed modules to one worker at the end while the other waited. A group missing here
+only starts later."""
 
 
 def _group(item) -> str:
