@@ -46,6 +46,14 @@ def test_times_giving_a_rate_no_tracker_has_name_the_file_and_rate_hz(tmp_path, 
         ingest_skeleton(path)
 
 
+@pytest.mark.parametrize("rate", [1.0, 1000.0])
+def test_times_at_the_lowest_and_highest_rate_are_read(tmp_path, rate):
+    # The least-squares slope of times 0, 1, 2, ... s gives 0.9999999999999998 Hz: checked before it
+    # was rounded to a thousandth of a hertz, a 1 Hz track was refused as "got 1".
+    path = write_csv(tmp_path / "skel.csv", raising(30), times=np.arange(30) / rate)
+    assert ingest_skeleton(path).rate_hz == rate
+
+
 def test_names_ignore_case_spaces_extra_columns_and_the_torso(tmp_path):
     lines = ["Frame , JOINT,x,y,z,confidence"]
     for joint, p in pose(left=(FORWARD, FORWARD)).items():

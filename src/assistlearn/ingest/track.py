@@ -262,8 +262,9 @@ def _frame_times(
         return rate, t0 + (frames - f0) / rate, False
     kf, kt = known, seconds
     # The least-squares slope averages out timestamp jitter and rounding; rounded to
-    # a thousandth of a hertz so that times printed to a few digits give 30.0.
-    rate = round(check(float(1.0 / np.polyfit(kf - kf[0], kt - kt[0], 1)[0])), 3)
+    # a thousandth of a hertz so that times printed to a few digits give 30.0, and
+    # before the check, which would refuse 1 s per frame as 0.9999999999999998 Hz.
+    rate = check(round(float(1.0 / np.polyfit(kf - kf[0], kt - kt[0], 1)[0]), 3))
     out = np.interp(frames, kf, kt)
     out = np.where(frames < kf[0], kt[0] + (frames - kf[0]) / rate, out)
     out = np.where(frames > kf[-1], kt[-1] + (frames - kf[-1]) / rate, out)
