@@ -6,6 +6,7 @@ The WAV files are written by hand (``audio_support.write_wav``), so no speech en
 
 from __future__ import annotations
 
+import os
 import struct
 import wave
 from pathlib import Path
@@ -14,8 +15,8 @@ import numpy as np
 import pytest
 
 from assistlearn.demonstrations import Utterance
-from assistlearn.errors import AudioError
-from assistlearn.ingest.audio import ingest_audio, read_wav, resample
+from assistlearn.errors import AudioError, TooLargeError
+from assistlearn.ingest.audio import ingest_audio, read_audio, read_wav, resample
 from assistlearn.ingest.recognize import read_transcript
 from assistlearn.labeling import LabeledUtterance, label_utterances, write_utterances
 from assistlearn.states import SpeechLabel
@@ -102,6 +103,23 @@ def test_a_header_rate_no_recorder_writes_is_refused_before_resampling(tmp_path,
     with pytest.raises(AudioError) as e:  # was numpy's MemoryError (640 GiB) from resample_poly
         ingest_audio(path, activity=TEA, recognizer=Echo())
     assert _one_line(e, path) == f"{path}: implausible header (1 channel, {rate} Hz)"
+
+
+def test_a_recording_too_long_to_decode_in_memory_is_refused_before_decoding(tmp_path, monkeypatch) -> None:
+    # At 1 kHz, 8 bits, each byte of the file is 16 float64 samples at 16 kHz (128 bytes): the
+    # 512 MB a file may have would need 82 GB, a MemoryError traceback or the kernel's kill.
+    # Here the machine has 64 MiB, and 5 minutes of such audio (300 kB) need about 39 MB.
+    real = os.sysconf
+    monkeypatch.setattr(os, "sysconf", lambda name: {"SC_PHYS_PAGES": 16384, "SC_PAGE_SIZE": 4096}.get(name)
+                        or real(name))
+    path = write_wav(tmp_path / "long.wav", np.zeros(300_000), 1000, 8)
+    with pytest.raises(TooLargeError) as e:
+        ingest_audio(path, activity=TEA, recognizer=Echo())
+    assert _one_line(e, path) == (f"{path}: decoded at 16,000 Hz, its 0.1 h of audio need about 0.0 GB, more than "
+                                  "half this machine's 0.1 GB of memory: cut it into shorter recordings "
+                                  "(sox FILE.wav PART.wav trim START LENGTH)")
+    short = write_wav(tmp_path / "short.wav", np.zeros(60_000), 1000, 8)  # 1 minute: 8 MB
+    assert len(read_audio(short).samples) == 960_000 and len(read_wav(path).samples) == 300_000
 
 
 def test_silence_has_no_speech(tmp_path) -> None:

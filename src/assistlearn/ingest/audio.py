@@ -21,6 +21,7 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
+from .._budget import check_memory
 from .._files import read_bytes
 from .._text import plural
 from ..activities.lexicon import DEFAULT_LEXICON, SpeechLexicon
@@ -116,13 +117,16 @@ def read_wav(path: str | Path) -> Audio:
     AudioError
         Naming the file, if it is empty, not a WAV file, truncated, compressed,
         or holds no samples.
+    TooLargeError
+        Naming the file, if its samples would need more than half this machine's memory.
     """
     wav = _read_samples(path)
     return Audio(wav.mono(), wav.rate)
 
 
-def _read_samples(path: str | Path) -> _Samples:
-    """:func:`read_wav`'s file, read and checked, not yet decoded."""
+def _read_samples(path: str | Path, to_rate: int | None = None) -> _Samples:
+    """:func:`read_wav`'s file, read and checked, not yet decoded; one too large to decode at
+    ``to_rate`` Hz (its own if None) in half this machine's memory is refused (:func:`_check_decodable`)."""
     path = Path(path)
 
     def fail(problem: str) -> AudioError:
@@ -149,7 +153,20 @@ def _read_samples(path: str | Path) -> _Samples:
     frames = len(raw) // block
     if frames == 0:
         raise fail("no audio samples")
-    return _Samples(raw, frames, channels, tag, width, rate)
+    wav = _Samples(raw, frames, channels, tag, width, rate)
+    _check_decodable(wav, len(data), rate if to_rate is None else to_rate, path)
+    return wav
+
+
+def _check_decodable(wav: _Samples, file_bytes: int, rate: int, path: Path) -> None:
+    """Refuse a recording whose decoded samples (float64 at ``rate``, beside the file's bytes) need
+    more than half this machine's memory: the 512 MB a file may have hold 149 hours of 8-bit audio
+    at 1 kHz, 82 GB at 16 kHz, which ended in a ``MemoryError`` traceback, or the kernel killing
+    the process, after minutes of decoding."""
+    frames = -(-wav.frames * rate // wav.rate)  # resample_poly's length
+    check_memory(file_bytes + 8 * frames,
+                 f"decoded at {rate:,} Hz, its {wav.frames / wav.rate / 3600:,.1f} h of audio need about {{need}}",
+                 "cut it into shorter recordings (sox FILE.wav PART.wav trim START LENGTH)", file=path)
 
 
 def _decode(raw: np.ndarray, tag: int, width: int) -> np.ndarray:
@@ -181,7 +198,7 @@ def read_audio(path: str | Path, rate: int = RECOGNIZER_RATE) -> Audio:
     the whole recording at its own rate and at ``rate``, both as float64, took 12 times an 8 kHz
     16-bit file (the file, 4 times it decoded, 8 times it at 16 kHz); now the file and the result.
     The samples are those of :func:`resample` of the whole, to the bit."""
-    wav = _read_samples(path)
+    wav = _read_samples(path, rate)
     if wav.rate == rate:
         return Audio(wav.mono(), rate)
     g = gcd(wav.rate, rate)
@@ -244,6 +261,8 @@ def ingest_audio(
     ------
     AudioError
         If the file cannot be read as WAV or holds no speech.
+    TooLargeError
+        If its samples at 16 kHz would need more than half this machine's memory.
     """
     audio = read_audio(path)
     voiced = voiced_frames(audio.samples, audio.rate, aggressiveness=aggressiveness)
