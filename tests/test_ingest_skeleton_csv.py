@@ -54,6 +54,21 @@ def test_times_at_the_lowest_and_highest_rate_are_read(tmp_path, rate):
     assert ingest_skeleton(path).rate_hz == rate
 
 
+def test_a_joint_at_the_sensor_itself_is_a_lost_joint(tmp_path):
+    # A tracker's exporter writes (0, 0, 0) for a joint it lost: read as a position, every such frame
+    # swung the hand to the sensor and back, and the movement label came out high.
+    frames = raising(40)
+    lost = [{**f, "left_hand": np.zeros(3) if i % 7 == 0 else f["left_hand"]} for i, f in enumerate(frames)]
+    unknown = [{**f, "left_hand": np.full(3, np.nan) if i % 7 == 0 else f["left_hand"]} for i, f in enumerate(frames)]
+    got = ingest_skeleton(write_csv(tmp_path / "zero.csv", lost))
+    want = ingest_skeleton(write_csv(tmp_path / "nan.csv", unknown))
+    np.testing.assert_array_equal(got.joints, want.joints)
+    assert got.lost_frames == want.lost_frames == 6 and not want.warnings
+    assert got.warnings == ("6 joint positions at exactly (0, 0, 0), the sensor itself (the first: 'left_hand' at "
+                            "frame 0), taken as lost (no depth sensor sees a body at its own center; trackers write "
+                            "it for a joint they lost)",)
+
+
 def test_names_ignore_case_spaces_extra_columns_and_the_torso(tmp_path):
     lines = ["Frame , JOINT,x,y,z,confidence"]
     for joint, p in pose(left=(FORWARD, FORWARD)).items():

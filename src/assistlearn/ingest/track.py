@@ -94,6 +94,27 @@ class Samples:
                    np.concatenate(xyz) if numbers else np.empty((0, 3)))
 
 
+def _at_sensor_lost(samples: Samples) -> tuple[Samples, list[str]]:
+    """``samples`` with every used joint at exactly (0, 0, 0) taken as lost (NaN), and a warning saying so.
+
+    The origin is the sensor itself, where no depth sensor measures a body: it is what trackers and
+    their exporters write for a joint they lost (beside a confidence of 0, which the CSV's readers do
+    not read). Read as a position, each such frame swung the arm to the sensor and back: a track whose
+    hand was lost in one frame of seven moved 4.5 times as much as it did (0.075 rad a frame, not 0.017),
+    so its movement label was high."""
+    rows = np.flatnonzero((samples.xyz == 0.0).all(axis=1) & (samples.joints >= 0))
+    if not len(rows):
+        return samples, []
+    xyz = samples.xyz.copy()
+    xyz[rows] = np.nan
+    first = rows[np.argmin(samples.frames[rows])]  # the first of the earliest frame
+    return Samples(samples.frames, samples.joints, xyz), [
+        f"{plural(len(rows), 'joint position')} at exactly (0, 0, 0), the sensor itself (the first: "
+        f"{USED_JOINTS[samples.joints[first]]!r} at frame {samples.frames[first]}), taken as lost (no "
+        "depth sensor sees a body at its own center; trackers write it for a joint they lost)"
+    ]
+
+
 @dataclass(frozen=True)
 class FrameTimes:
     """The times a file gives its frames: at most one per frame number."""
@@ -148,6 +169,8 @@ def build_track(
         the later one), or they give a frame rate no skeleton tracker has (field ``rate_hz``:
         :func:`~assistlearn.demonstrations.record.validate_rate`).
     """
+    samples, lost_at_sensor = _at_sensor_lost(samples)
+    warnings = (*warnings, *lost_at_sensor)
     frame_of, joint_of = samples.frames, samples.joints
     first, last = int(frame_of.min()), int(frame_of.max())
     with np.errstate(invalid="ignore"):
