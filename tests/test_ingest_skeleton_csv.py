@@ -54,6 +54,21 @@ def test_times_at_the_lowest_and_highest_rate_are_read(tmp_path, rate):
     assert ingest_skeleton(path).rate_hz == rate
 
 
+def test_times_of_a_clock_coarser_than_the_frames_are_read(tmp_path):
+    # A 120 Hz tracker writing its times in hundredths of a second gives consecutive frames one time:
+    # refused as "0.03 is not after 0.03", the whole recording lost for its clock's resolution.
+    times = np.round(np.arange(240) / 120, 2)
+    assert (np.diff(times) == 0).any()
+    result = ingest_skeleton(write_csv(tmp_path / "skel.csv", raising(240), times=times))
+    assert abs(result.rate_hz - 120.0) < 0.01 and result.usable  # least squares over the rounding: 119.994
+    np.testing.assert_array_equal(result.times, times)
+    with pytest.raises(SkeletonError, match=r"skel.csv: line \d+: field 'time': 0.5 is not after 0.51 of frame"):
+        ingest_skeleton(write_csv(tmp_path / "skel.csv", raising(240), times=np.where(np.arange(240) == 62, 0.5, times)))
+    with pytest.raises(SkeletonError, match=r"skel.csv: field 'rate_hz': the times \(line 2 to line \d+\): "
+                                            r"expected a frame rate of 1 to 1000 Hz .*got inf"):
+        ingest_skeleton(write_csv(tmp_path / "skel.csv", raising(5), times=np.zeros(5)))  # they never advance
+
+
 def test_a_joint_at_the_sensor_itself_is_a_lost_joint(tmp_path):
     # A tracker's exporter writes (0, 0, 0) for a joint it lost: read as a position, every such frame
     # swung the hand to the sensor and back, and the movement label came out high.

@@ -179,7 +179,7 @@ def read_azure_kinect_json(
         ``frames[12].bodies[0].joint_positions[6][1]``: unreadable file, not
         JSON, a missing key, an unknown or repeated joint name, a needed joint
         absent, a value that is not a number, a repeated frame id or body id,
-        timestamps that do not increase.
+        timestamps that go backward.
     ValueError
         If ``body_id`` is not in the file.
     """

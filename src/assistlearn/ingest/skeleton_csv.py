@@ -211,7 +211,7 @@ def read_skeleton_csv(path: str | Path, *, default_rate_hz: float = FRAME_RATE_H
         Naming the file, the line and the field: unreadable or empty file,
         missing column, wrong number of fields, a frame that is not an integer,
         a coordinate or time that is not a number, a joint given twice for one
-        frame, times that disagree or do not increase, a needed joint absent.
+        frame, times that disagree or go backward, a needed joint absent.
     """
     path = Path(path)
     data = read_bytes(path, error=SkeletonError)

@@ -165,7 +165,7 @@ def build_track(
     SkeletonError
         If the frame numbers span more than :data:`MAX_FRAMES`, a position is farther than
         :data:`MAX_DISTANCE_M` from the sensor (the first in the order the frames first appear,
-        then the file's), the times do not increase with the frame number (naming the place of
+        then the file's), the times go backward as the frame number increases (naming the place of
         the later one), or they give a frame rate no skeleton tracker has (field ``rate_hz``:
         :func:`~assistlearn.demonstrations.record.validate_rate`).
     """
@@ -187,7 +187,9 @@ def build_track(
     frames = np.arange(first, last + 1)
     order = np.argsort(times.frames, kind="stable")
     known, seconds = times.frames[order], times.seconds[order]
-    back = np.flatnonzero(seconds[1:] <= seconds[:-1])
+    # Equal times are a clock coarser than the frames (a 120 Hz tracker's times in hundredths of a
+    # second): the least-squares rate sees through them. Earlier ones are a mistake.
+    back = np.flatnonzero(seconds[1:] < seconds[:-1])
     if len(back):
         a, b = back[0], back[0] + 1
         raise SkeletonError(
@@ -278,7 +280,7 @@ def _frame_times(
 ) -> tuple[float, np.ndarray, bool]:
     """Frame rate (from the least-squares time per frame, or the default; passed through ``check``,
     which raises for one no skeleton tracker has) and per-frame times, from the ``seconds`` of the
-    frames ``known`` (increasing)."""
+    frames ``known`` (increasing; the times never decreasing)."""
     if len(known) < 2:
         t0, f0 = (float(seconds[0]), int(known[0])) if len(known) else (0.0, int(frames[0]))
         rate = check(default_rate_hz)
@@ -287,7 +289,8 @@ def _frame_times(
     # The least-squares slope averages out timestamp jitter and rounding; rounded to
     # a thousandth of a hertz so that times printed to a few digits give 30.0, and
     # before the check, which would refuse 1 s per frame as 0.9999999999999998 Hz.
-    rate = check(round(float(1.0 / np.polyfit(kf - kf[0], kt - kt[0], 1)[0]), 3))
+    slope = float(np.polyfit(kf - kf[0], kt - kt[0], 1)[0]) if kt[-1] > kt[0] else 0.0
+    rate = check(round(1.0 / slope, 3) if slope > 0 else math.inf)  # times that never advance: no rate
     out = np.interp(frames, kf, kt)
     out = np.where(frames < kf[0], kt[0] + (frames - kf[0]) / rate, out)
     out = np.where(frames > kf[-1], kt[-1] + (frames - kf[-1]) / rate, out)
