@@ -48,6 +48,20 @@ def test_read_wav_averages_channels_and_agrees_with_the_wave_module(tmp_path) ->
     np.testing.assert_allclose(read_wav(path).samples, 0.75 * x, atol=1e-4)
 
 
+@pytest.mark.parametrize("channels", [2, 3])
+def test_channels_that_cancel_when_averaged_are_read_as_the_loudest(tmp_path, channels) -> None:
+    # A microphone wired in reverse polarity: the average of the channels is silence, and the
+    # recording was "no speech found" with every word on either channel.
+    rate = 16000
+    x = 0.5 * np.sin(2 * np.pi * 220 * np.arange(rate) / rate)
+    columns = [x, -0.9 * x] + [-0.1 * x] * (channels - 2)
+    path = write_wav(tmp_path / "inverted.wav", np.stack(columns, axis=1), rate)
+    np.testing.assert_allclose(read_wav(path).samples, x, atol=1e-4)
+    np.testing.assert_allclose(read_audio(path).samples, x, atol=1e-4)
+    weak = write_wav(tmp_path / "weak.wav", np.stack([x, -0.5 * x], axis=1), rate)  # a quarter of the power: kept
+    np.testing.assert_allclose(read_wav(weak).samples, 0.25 * x, atol=1e-4)
+
+
 def test_resample_keeps_duration_and_pitch() -> None:
     rate = 44100
     x = np.sin(2 * np.pi * 1000 * np.arange(rate) / rate)

@@ -8,13 +8,14 @@ unlabeled: the labeling layer labels them suggestive, assertive or other
 (:func:`~assistlearn.labeling.label_utterances`).
 
 Reading accepts any sample rate from 1 to 384 kHz, 8/16/24/32-bit integer PCM and 32/64-bit float
-WAV files, mono or with any number of channels (averaged to mono).
+WAV files, mono or with any number of channels (averaged to mono, or the loudest where they cancel).
 """
 
 from __future__ import annotations
 
 import struct
-from dataclasses import dataclass
+from collections.abc import Iterator
+from dataclasses import dataclass, replace
 from math import gcd
 from pathlib import Path
 from typing import TYPE_CHECKING
@@ -89,6 +90,17 @@ class _Samples:
     tag: int
     width: int
     rate: int
+    only: int | None = None
+    """The one channel read instead of their average, where the channels cancel (:func:`_cancelling`)."""
+
+    def blocks(self, first: int, last: int) -> Iterator[tuple[int, int, np.ndarray]]:
+        """Frames ``first`` to ``last`` as ``(start, end, floats of shape (end - start, channels))``,
+        a few MB at a time."""
+        block = self.width * self.channels
+        for start in range(first, last, _BLOCK_FRAMES):
+            end = min(last, start + _BLOCK_FRAMES)
+            part = np.frombuffer(self.raw[start * block : end * block], dtype=np.uint8)
+            yield start, end, _decode(part, self.tag, self.width).reshape(end - start, self.channels)
 
     def mono(self, first: int = 0, last: int | None = None) -> np.ndarray:
         """Frames ``first`` to ``last`` as mono floats, decoded block by block into one array: decoding
@@ -96,13 +108,34 @@ class _Samples:
         Each frame is computed as it was, so the samples are the same to the bit."""
         last = self.frames if last is None else last
         out = np.empty(last - first, dtype=np.float64)
-        block = self.width * self.channels
-        for start in range(first, last, _BLOCK_FRAMES):
-            end = min(last, start + _BLOCK_FRAMES)
-            part = np.frombuffer(self.raw[start * block : end * block], dtype=np.uint8)
-            out[start - first : end - first] = (_decode(part, self.tag, self.width)
-                                                .reshape(end - start, self.channels).mean(axis=1))
+        for start, end, x in self.blocks(first, last):
+            out[start - first : end - first] = x.mean(axis=1) if self.only is None else x[:, self.only]
         return out
+
+
+CANCELLING = 0.01
+"""Below this share of the channels' mean power in their average, the channels cancel (:func:`_cancelling`)."""
+_CANCEL_BLOCKS = 64
+"""Blocks of :data:`_BLOCK_FRAMES` (95 s at 44.1 kHz in all) spread over a recording that tell whether its
+channels cancel: a wiring's, the same throughout; reading every block made 10 minutes of stereo read
+in 3.9 s of CPU instead of 2.2."""
+
+
+def _cancelling(wav: _Samples) -> int | None:
+    """The loudest channel, if the channels' average holds less than :data:`CANCELLING` of their mean
+    power; else None (the average is the recording). A microphone wired in reverse polarity, or a
+    stereo pair one of whose channels is the other inverted, averages to silence: such a recording
+    was "no speech found", or a session of it "no speech recorded", with every word on either channel."""
+    if wav.channels < 2:
+        return None
+    power, mixed = np.zeros(wav.channels), 0.0
+    starts = range(0, wav.frames, _BLOCK_FRAMES)
+    for start in starts[:: -(-len(starts) // _CANCEL_BLOCKS)]:
+        for _, _, x in wav.blocks(start, min(wav.frames, start + _BLOCK_FRAMES)):
+            power += np.einsum("ij,ij->j", x, x)
+            mean = x.mean(axis=1)
+            mixed += float(mean @ mean)
+    return int(np.argmax(power)) if mixed < CANCELLING * power.mean() else None
 
 
 def read_wav(path: str | Path) -> Audio:
@@ -155,7 +188,7 @@ def _read_samples(path: str | Path, to_rate: int | None = None) -> _Samples:
         raise fail("no audio samples")
     wav = _Samples(raw, frames, channels, tag, width, rate)
     _check_decodable(wav, len(data), rate if to_rate is None else to_rate, path)
-    return wav
+    return replace(wav, only=_cancelling(wav))
 
 
 def _check_decodable(wav: _Samples, file_bytes: int, rate: int, path: Path) -> None:
