@@ -62,6 +62,20 @@ def test_channels_that_cancel_when_averaged_are_read_as_the_loudest(tmp_path, ch
     np.testing.assert_allclose(read_wav(weak).samples, 0.25 * x, atol=1e-4)
 
 
+def test_float_samples_past_full_scale_are_scaled_not_clipped(tmp_path) -> None:
+    # 16-bit numbers written as floats unscaled (scipy.io.wavfile.write of int16 samples made float):
+    # clipped to [-1, 1], speech was a square wave, "Now fill the kettle with water" heard as "That is mind".
+    rate = 16000
+    x = 0.5 * np.sin(2 * np.pi * 220 * np.arange(rate) / rate)
+    loud = 32768 * x
+    loud[[10, 20, 30]] = [np.nan, np.inf, -np.inf]  # not numbers: silence, and no part of the peak
+    path = write_wav(tmp_path / "loud.wav", loud, rate, 32, float_=True)
+    want = np.where(np.isfinite(loud), x / np.nanmax(np.abs(x[np.isfinite(loud)])), 0.0)
+    np.testing.assert_allclose(read_wav(path).samples, want, atol=1e-6)
+    hot = write_wav(tmp_path / "hot.wav", 0.9 * x, rate, 32, float_=True)  # within full scale: as it is
+    np.testing.assert_allclose(read_wav(hot).samples, 0.9 * x, atol=1e-7)
+
+
 def test_resample_keeps_duration_and_pitch() -> None:
     rate = 44100
     x = np.sin(2 * np.pi * 1000 * np.arange(rate) / rate)

@@ -92,6 +92,8 @@ class _Samples:
     rate: int
     only: int | None = None
     """The one channel read instead of their average, where the channels cancel (:func:`_cancelling`)."""
+    gain: float = 1.0
+    """What float samples are multiplied by (:func:`_float_gain`)."""
 
     def blocks(self, first: int, last: int) -> Iterator[tuple[int, int, np.ndarray]]:
         """Frames ``first`` to ``last`` as ``(start, end, floats of shape (end - start, channels))``,
@@ -100,7 +102,7 @@ class _Samples:
         for start in range(first, last, _BLOCK_FRAMES):
             end = min(last, start + _BLOCK_FRAMES)
             part = np.frombuffer(self.raw[start * block : end * block], dtype=np.uint8)
-            yield start, end, _decode(part, self.tag, self.width).reshape(end - start, self.channels)
+            yield start, end, _decode(part, self.tag, self.width, self.gain).reshape(end - start, self.channels)
 
     def mono(self, first: int = 0, last: int | None = None) -> np.ndarray:
         """Frames ``first`` to ``last`` as mono floats, decoded block by block into one array: decoding
@@ -119,6 +121,23 @@ _CANCEL_BLOCKS = 64
 """Blocks of :data:`_BLOCK_FRAMES` (95 s at 44.1 kHz in all) spread over a recording that tell whether its
 channels cancel: a wiring's, the same throughout; reading every block made 10 minutes of stereo read
 in 3.9 s of CPU instead of 2.2."""
+
+
+def _float_gain(wav: _Samples) -> float:
+    """1 over the largest finite sample of a float recording that goes past 1, else 1.
+
+    Float WAV has room above full scale (a mix's peaks), and a program that wrote 16-bit numbers as
+    floats unscaled (``scipy.io.wavfile.write`` of ``int16`` samples made float) gives +-32768:
+    clipped to [-1, 1], such speech was a square wave, heard as other words ("Now fill the kettle
+    with water" as "That is mind"). Scaled, it is the recording as it sounds."""
+    if wav.tag != _FLOAT:
+        return 1.0
+    peak, step = 0.0, _BLOCK_FRAMES * wav.channels * wav.width
+    for start in range(0, wav.frames * wav.channels * wav.width, step):  # as stored: decoding clips
+        x = np.abs(np.frombuffer(wav.raw[start : start + step], dtype="<f4" if wav.width == 4 else "<f8"))
+        x = x[np.isfinite(x)]
+        peak = max(peak, float(x.max()) if x.size else 0.0)
+    return 1.0 / peak if peak > 1.0 else 1.0
 
 
 def _cancelling(wav: _Samples) -> int | None:
@@ -188,6 +207,7 @@ def _read_samples(path: str | Path, to_rate: int | None = None) -> _Samples:
         raise fail("no audio samples")
     wav = _Samples(raw, frames, channels, tag, width, rate)
     _check_decodable(wav, len(data), rate if to_rate is None else to_rate, path)
+    wav = replace(wav, gain=_float_gain(wav))
     return replace(wav, only=_cancelling(wav))
 
 
@@ -202,10 +222,14 @@ def _check_decodable(wav: _Samples, file_bytes: int, rate: int, path: Path) -> N
                  "cut it into shorter recordings (sox FILE.wav PART.wav trim START LENGTH)", file=path)
 
 
-def _decode(raw: np.ndarray, tag: int, width: int) -> np.ndarray:
-    """Little-endian sample bytes to floats in [-1, 1]."""
+def _decode(raw: np.ndarray, tag: int, width: int, gain: float = 1.0) -> np.ndarray:
+    """Little-endian sample bytes to floats in [-1, 1]; float samples times ``gain`` first, a NaN or
+    an infinity silence (a full-scale click, as it was, drowned the speech around it)."""
     if tag == _FLOAT:
-        return np.nan_to_num(raw.view("<f4" if width == 4 else "<f8").astype(np.float64)).clip(-1.0, 1.0)
+        x = raw.view("<f4" if width == 4 else "<f8").astype(np.float64)
+        if gain != 1.0:
+            x *= gain
+        return np.nan_to_num(x, nan=0.0, posinf=0.0, neginf=0.0).clip(-1.0, 1.0)  # not a number: silence
     if width == 1:  # 8-bit WAV is unsigned
         return (raw.astype(np.float64) - 128.0) / 128.0
     if width == 3:
