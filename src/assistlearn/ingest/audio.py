@@ -214,7 +214,7 @@ def _read_samples(path: str | Path, to_rate: int | None = None) -> _Samples:
 def _check_decodable(wav: _Samples, file_bytes: int, rate: int, path: Path) -> None:
     """Refuse a recording whose decoded samples (float64 at ``rate``, beside the file's bytes) need
     more than half this machine's memory: the 512 MB a file may have hold 149 hours of 8-bit audio
-    at 1 kHz, 82 GB at 16 kHz, which ended in a ``MemoryError`` traceback, or the kernel killing
+    at 1 kHz, 69 GB at 16 kHz, which ended in a ``MemoryError`` traceback, or the kernel killing
     the process, after minutes of decoding."""
     frames = -(-wav.frames * rate // wav.rate)  # resample_poly's length
     check_memory(file_bytes + 8 * frames,
