@@ -7,6 +7,8 @@ drift behaves exactly as before; a bad entry is one line naming the file and fie
 
 from __future__ import annotations
 
+import re
+
 import gymnasium as gym
 import numpy as np
 import pytest
@@ -27,7 +29,7 @@ from assistlearn.users import (
 )
 from assistlearn.users.env import cumulative
 from assistlearn.users.optimum import solve
-from cli_support import assert_ok, assert_user_error, run
+from cli_support import assert_ok, assert_user_error, run, said_lines
 
 BASE = {"name": "u", "preferred": {"speech": "assertive", "movement": "high"}, "noise": 0.2, "seed": 5}
 DRIFT = [
@@ -122,6 +124,19 @@ def test_the_optimum_of_each_phase(tiny_activity, tmp_path):
     everything = run("optimum", "--user", user, "--activity", activity, "--all-phases")
     assert_ok(everything)
     assert " ".join(everything.stdout.split()).count("Optimal behavior") == 3
+
+
+def test_optimums_phase_lines_fit_80_columns_with_words_whole(tiny_activity, tmp_path):
+    """Each phase's line ("from episode 31: expected cumulative reward ...; discounted value ...") is
+    longer than 80 columns; it used to be cut by the terminal inside "discounted value"."""
+    user = write(tmp_path, {**BASE, "drift": [{"from_episode": 31, "compliance": 0.9}]})
+    result = run("optimum", "--user", user, "--activity", tiny_activity.source, env={"COLUMNS": "80"})
+    assert_ok(result)
+    lines = result.stdout.splitlines()
+    assert all(len(line) <= 80 for line in lines), lines
+    said = [line for line in said_lines(result.stdout) if line.startswith("from episode")]
+    assert len(said) == 2 and all(re.fullmatch(r"from episode \d+: expected cumulative reward -?\d\.\d{4} \(std "
+                                               r"\d\.\d{4}\); discounted value -?\d\.\d{4}", line) for line in said), said
 
 
 def test_a_drift_entry_at_episode_0_shadows_the_base_in_optimum_and_the_experiments(tiny_activity, tmp_path):

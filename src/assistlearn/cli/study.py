@@ -7,7 +7,7 @@ from typing import Optional
 
 import typer
 
-from .._text import plural
+from .._text import hanging, plural
 from ._common import (DB_HELP, _Bars, _bars, app, console, db_option, err, learners, number_option, one_of, print_warning,
                       seed_option, user_errors)
 from ._tables import format_option, print_tables, say
@@ -127,8 +127,9 @@ def optimum(
         sol = solve(phase.model)
         optima.append((phase.from_episode, sol.expected_return, sol.return_std, sol.discounted_value))
         where = f"from episode {phase.from_episode}: " if len(phases) > 1 else ""
-        say(format).print(f"{where}expected cumulative reward {sol.expected_return:.4f} (std {sol.return_std:.4f}); "
-                          f"discounted value {sol.discounted_value:.4f}")
+        said = say(format)
+        said.print(hanging(f"{where}expected cumulative reward {sol.expected_return:.4f} (std {sol.return_std:.4f}); "
+                           f"discounted value {sol.discounted_value:.4f}", said.width, 2), highlight=False, soft_wrap=True)
         if i > 0 and not all_phases:
             continue
         title = "Optimal behavior in the states an optimal policy reaches"
