@@ -10,7 +10,7 @@ from session_support import make_bag_session, make_session, write_kinect_skeleto
 from typer.testing import CliRunner
 
 from assistlearn.cli import app
-from assistlearn.errors import DemonstrationError
+from assistlearn.errors import AudioError, DemonstrationError, SkeletonError
 from assistlearn.ingest.session import read_session, read_sessions, session_folders
 from assistlearn.repository import Repository
 
@@ -233,3 +233,43 @@ def test_teach_accepts_redoes_and_skips(tea, tmp_path) -> None:
     assert any("please answer" in t for t in told)
     assert "1. Invite the senior to make tea." in result.missing
     assert len(result.missing) == len(tea.demonstrations) - 1
+
+
+
+class _Heard:
+    """A recognizer that counts what it was asked to hear (the point is when, not what)."""
+
+    def __init__(self) -> None:
+        self.calls = 0
+
+    def transcribe(self, audio_16k) -> str:
+        self.calls += 1
+        return "fill the kettle"
+
+
+@pytest.mark.parametrize("spoil", ["recording", "skeleton", "id"])
+def test_every_session_is_checked_before_any_recording_is_heard(tea, tmp_path, spoil) -> None:
+    """A mistake in the last of many sessions used to be told only after every recording before it
+    was recognized (33 sessions, a fake WAV last: 16.5 s); now every file is checked first."""
+    for name in ("a", "b", "c"):
+        folder = make_session(tmp_path / "all" / name, text=None)
+        subprocess.run(["espeak-ng", "-w", str(folder / "audio.wav"), "Fill the kettle."], check=True)
+    heard = _Heard()
+    assert [d.id for d in read_sessions(tmp_path / "all", tea, heard)] == ["a", "b", "c"]
+    assert heard.calls >= 3
+    last = tmp_path / "all" / "c"
+    if spoil == "recording":
+        (last / "audio.wav").write_text("not a recording")
+        expected = AudioError
+    elif spoil == "skeleton":
+        (last / "skeleton.csv").write_text("frame,time\n1,x\n")
+        expected = SkeletonError
+    else:
+        for name in ("b", "c"):
+            scenario = tmp_path / "all" / name / "scenario.yaml"
+            scenario.write_text(scenario.read_text() + "id: same\n")
+        expected = DemonstrationError
+    heard = _Heard()
+    with pytest.raises(expected) as info:
+        read_sessions(tmp_path / "all", tea, heard)
+    assert str(last) in str(info.value) and heard.calls == 0

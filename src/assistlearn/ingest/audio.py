@@ -250,6 +250,13 @@ def resample(samples: np.ndarray, rate: int, target: int = RECOGNIZER_RATE) -> n
     return resample_poly(np.asarray(samples, dtype=np.float64), target // g, rate // g)
 
 
+def check_audio(path: str | Path, rate: int = RECOGNIZER_RATE) -> None:
+    """What :func:`read_audio` refuses of ``path`` (not a WAV file, truncated, an encoding not read, too
+    long to decode at ``rate`` in memory), found from its header without decoding it: a batch of
+    recordings is checked whole before any is recognized."""
+    _read_samples(path, rate)
+
+
 def read_audio(path: str | Path, rate: int = RECOGNIZER_RATE) -> Audio:
     """:func:`read_wav`, resampled to ``rate`` (:func:`resample`) block by block as it is decoded:
     the whole recording at its own rate and at ``rate``, both as float64, took 12 times an 8 kHz

@@ -22,6 +22,7 @@ from __future__ import annotations
 
 import re
 from collections.abc import Callable
+from dataclasses import dataclass, replace
 from pathlib import Path
 
 from .._files import SAFE_NAME, load_yaml
@@ -31,7 +32,7 @@ from ..demonstrations.jsonl import check_activity
 from ..demonstrations.record import Demonstration
 from ..errors import DemonstrationError, NoSpeechError
 from ..states import ActivityState, FunctioningState
-from .audio import ingest_audio
+from .audio import check_audio, ingest_audio
 from .recognize import Recognizer, read_transcript
 from .skeleton import ingest_skeleton
 
@@ -133,7 +134,23 @@ def read_session(
     DemonstrationError, AudioError, SkeletonError, ActivityError
         Naming the file (and field) that is wrong.
     """
-    folder = Path(folder)
+    return _recognized(_checked(Path(folder), activity, warn), activity, recognizer, min_silence)
+
+
+@dataclass(frozen=True)
+class _Checked:
+    """A session folder read and checked whole but for the recognition of its recording."""
+
+    demo: Demonstration
+    """The record, with the transcript's utterances (none yet if the speech is a recording)."""
+    recording: Path | None
+    """The WAV file still to recognize."""
+    track_problem: str | None
+    """Why the skeleton track is unusable, if it is."""
+
+
+def _checked(folder: Path, activity: Activity, warn: Callable[[str], None] | None) -> _Checked:
+    """Every check :func:`read_session` makes, the recording's header included, without recognizing it."""
     scenario_file = _own_file(folder, folder / SCENARIO_FILE)
     sc = load_yaml(scenario_file, SCENARIO_SCHEMA, error=DemonstrationError)
     if "id" not in sc and not re.fullmatch(SAFE_NAME, folder.name):
@@ -163,15 +180,10 @@ def read_session(
     if len(speech) > 1:  # which one was the session's? Neither is dropped in silence.
         raise DemonstrationError(f"a session holds one recording or transcript of its speech, found "
                                  f"{' and '.join(p.name for p in speech)}", file=folder)
-    if not speech:
-        utterances = ()
-    elif speech[0].suffix.lower() == ".wav":
-        try:
-            utterances = tuple(ingest_audio(speech[0], activity=activity, recognizer=recognizer, min_silence=min_silence))
-        except NoSpeechError:  # a silent recording is a session without speech, as an empty transcript is
-            utterances = ()
-    else:
-        utterances = tuple(read_transcript(speech[0]))
+    recording = speech[0] if speech and speech[0].suffix.lower() == ".wav" else None
+    if recording is not None:
+        check_audio(recording)
+    utterances = tuple(read_transcript(speech[0])) if speech and recording is None else ()
 
     skeletons = [folder / name for name in SKELETONS if (folder / name).exists() or (folder / name).is_symlink()]
     if len(skeletons) != 1:
@@ -183,11 +195,6 @@ def read_session(
     track = ingest_skeleton(skeleton)
     for warning in track.warnings if warn is not None else ():
         warn(f"{skeleton}: {warning}")
-    reasons = []
-    if not track.usable:
-        reasons.append(track.unusable_reason)
-    if not utterances:
-        reasons.append("no speech recorded")
     demo = Demonstration(
         id=str(sc.get("id", folder.name)),
         demonstrator=sc["demonstrator"],
@@ -200,22 +207,38 @@ def read_session(
         utterances=utterances,
         joints=track.joints,
         rate_hz=track.rate_hz,
-        usable=not reasons,
-        unusable_reason="; ".join(reasons) or None,
     )
     check_activity(demo, activity, file=scenario_file)
-    return demo
+    return _Checked(demo, recording, None if track.usable else track.unusable_reason)
+
+
+def _recognized(checked: _Checked, activity: Activity, recognizer: Recognizer | None, min_silence: float) -> Demonstration:
+    """The checked session's record with its recording recognized, and whether it is usable."""
+    utterances = checked.demo.utterances
+    if checked.recording is not None:
+        try:
+            utterances = tuple(ingest_audio(checked.recording, activity=activity, recognizer=recognizer,
+                                            min_silence=min_silence))
+        except NoSpeechError:  # a silent recording is a session without speech, as an empty transcript is
+            utterances = ()
+    reasons = [checked.track_problem] if checked.track_problem else []
+    if not utterances:
+        reasons.append("no speech recorded")
+    return replace(checked.demo, utterances=utterances, usable=not reasons, unusable_reason="; ".join(reasons) or None)
 
 
 def read_sessions(
     folder: str | Path, activity: Activity, recognizer: Recognizer | None = None, *, min_silence: float = 1.0,
     warn: Callable[[str], None] | None = None,
 ) -> list[Demonstration]:
-    """Every session under ``folder`` (see :func:`session_folders`); all are read before any is used."""
-    demos = [read_session(f, activity, recognizer, min_silence=min_silence, warn=warn) for f in session_folders(folder)]
+    """Every session under ``folder`` (see :func:`session_folders`); all are read before any is used.
+    Every file of every session is checked before any recording is recognized, which takes seconds
+    each: a mistake in the last session is told at once, not after the others were heard."""
+    folders = session_folders(folder)
+    checked = [_checked(f, activity, warn) for f in folders]
     seen: set[str] = set()
-    for d, f in zip(demos, session_folders(folder)):
-        if d.id in seen:
-            raise DemonstrationError(f"duplicate id {d.id!r}", file=f / SCENARIO_FILE, field="id")
-        seen.add(d.id)
-    return demos
+    for c, f in zip(checked, folders):
+        if c.demo.id in seen:
+            raise DemonstrationError(f"duplicate id {c.demo.id!r}", file=f / SCENARIO_FILE, field="id")
+        seen.add(c.demo.id)
+    return [_recognized(c, activity, recognizer, min_silence) for c in checked]
