@@ -122,6 +122,20 @@ def test_missing_file_and_compressed_wav(tmp_path) -> None:
         read_wav(path)
 
 
+def test_a_second_data_chunk_is_refused_not_dropped(tmp_path) -> None:
+    """Two ``data`` chunks: only the first was read, the second utterance dropped without a word."""
+    path = write_wav(tmp_path / "two.wav", np.full(1000, 0.25), 16000)
+    data = bytearray(path.read_bytes())
+    first = data.index(b"data")
+    data += data[first:]  # the same chunk again after the first
+    data[4:8] = struct.pack("<I", len(data) - 8)
+    path.write_bytes(bytes(data))
+    with pytest.raises(AudioError) as e:
+        read_wav(path)
+    second = first + 8 + 2000
+    assert _one_line(e, path) == f"{path}: a second 'data' chunk (at byte {second}): a WAV file holds its samples in one"
+
+
 @pytest.mark.parametrize("rate", [999, 384_001, 4_294_967_291])
 def test_a_header_rate_no_recorder_writes_is_refused_before_resampling(tmp_path, rate) -> None:
     path = tmp_path / "odd.wav"

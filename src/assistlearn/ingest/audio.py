@@ -62,7 +62,8 @@ class Audio:
 
 
 def _chunks(data: bytes, fail) -> dict[bytes, memoryview]:
-    """The chunks of a RIFF/WAVE file by id (the first of each id), views of ``data`` (not copies)."""
+    """The chunks of a RIFF/WAVE file by id (the first of each id; a second ``data`` chunk is refused),
+    views of ``data`` (not copies)."""
     if len(data) == 0:
         raise fail("empty file")
     if len(data) < 12 and data[:4] == b"RIFF"[: len(data)]:
@@ -74,6 +75,8 @@ def _chunks(data: bytes, fail) -> dict[bytes, memoryview]:
     pos = 12
     while pos + 8 <= len(data):
         cid, size = data[pos : pos + 4], struct.unpack("<I", data[pos + 4 : pos + 8])[0]
+        if cid == b"data" and cid in chunks:  # which samples are the recording? Neither is dropped in silence.
+            raise fail(f"a second 'data' chunk (at byte {pos}): a WAV file holds its samples in one")
         # Recorders that stop early leave the declared data size too large; keep what is there.
         chunks.setdefault(cid, view[pos + 8 : pos + 8 + size])
         pos += 8 + size + (size & 1)
