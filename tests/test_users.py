@@ -321,6 +321,19 @@ def test_not_yaml_and_missing_profiles(tmp_path):
         load_profile("user7")
 
 
+@pytest.mark.parametrize("text, said", [
+    ("name: a\n---\nname: b\n", "at line 2 (expected a single document in the stream, but found another document)"),
+    ("name: a\n\tpreferred: x\n", "at line 2 (while scanning for the next token, found character '\\t' that cannot start"),
+])
+def test_yaml_a_profile_cannot_be_read_as_says_why(tmp_path, text, said):
+    """Was "not valid YAML at line 2" alone: a second document (a stray ``---``) or a tab."""
+    path = tmp_path / "p.yaml"
+    path.write_text(text, encoding="utf-8")
+    with pytest.raises(ProfileError) as info:
+        load_profile(path)
+    assert str(info.value).startswith(f"{path}: not valid YAML {said}"), str(info.value)
+
+
 def test_compliance_argument_is_checked(tea):
     with pytest.raises(ValueError, match="1.5"):
         UserModel.build(tea, load_profile("user1"), 1.5)

@@ -25,6 +25,7 @@ import yaml
 
 from ._schema import validate
 from ._syntax import MAX_YAML_BYTES, RefusedYAML, parse_yaml
+from ._text import printable
 from .errors import AssistlearnError, InUseError, TooLargeError, UsageError
 
 MAX_FILE_MB_VARIABLE = "ASSISTLEARN_MAX_FILE_MB"
@@ -189,8 +190,12 @@ def load_yaml(path: str | Path, schema: dict, *, error: type[AssistlearnError]) 
     except yaml.YAMLError as exc:
         mark = getattr(exc, "problem_mark", None)
         where = f" at line {mark.line + 1}" if mark is not None else ""
-        raise error(f"{exc.problem}{where}" if isinstance(exc, RefusedYAML) else f"not valid YAML{where}",
-                    file=path) from None
+        if isinstance(exc, RefusedYAML):
+            raise error(f"{exc.problem}{where}", file=path) from None
+        # PyYAML's own words, as "expected a single document in the stream, but found another document"
+        said = ", ".join(printable(str(x)) for x in (getattr(exc, "context", None), getattr(exc, "problem", None)) if x)
+        said = said if len(said) <= 100 else said[:97] + "..."
+        raise error(f"not valid YAML{where}" + (f" ({said})" if said else ""), file=path) from None
     if not isinstance(data, dict):
         raise error("expected a mapping at the top level", file=path)
     validate(data, schema, file=path, error=error)
