@@ -180,8 +180,16 @@ def read_wav(path: str | Path) -> Audio:
 
 
 def _read_samples(path: str | Path, to_rate: int | None = None) -> _Samples:
-    """:func:`read_wav`'s file, read and checked, not yet decoded; one too large to decode at
-    ``to_rate`` Hz (its own if None) in half this machine's memory is refused (:func:`_check_decodable`)."""
+    """:func:`read_wav`'s file, read and checked (:func:`_checked_samples`), not yet decoded, with what
+    decoding needs of the whole: the float gain and the channel read where they cancel."""
+    wav = _checked_samples(path, to_rate)
+    wav = replace(wav, gain=_float_gain(wav))
+    return replace(wav, only=_cancelling(wav))
+
+
+def _checked_samples(path: str | Path, to_rate: int | None = None) -> _Samples:
+    """The file's header and samples, checked, nothing decoded; one too large to decode at ``to_rate`` Hz
+    (its own if None) in half this machine's memory is refused (:func:`_check_decodable`)."""
     path = Path(path)
 
     def fail(problem: str) -> AudioError:
@@ -210,8 +218,7 @@ def _read_samples(path: str | Path, to_rate: int | None = None) -> _Samples:
         raise fail("no audio samples")
     wav = _Samples(raw, frames, channels, tag, width, rate)
     _check_decodable(wav, len(data), rate if to_rate is None else to_rate, path)
-    wav = replace(wav, gain=_float_gain(wav))
-    return replace(wav, only=_cancelling(wav))
+    return wav
 
 
 def _check_decodable(wav: _Samples, file_bytes: int, rate: int, path: Path) -> None:
@@ -257,7 +264,7 @@ def check_audio(path: str | Path, rate: int = RECOGNIZER_RATE) -> None:
     """What :func:`read_audio` refuses of ``path`` (not a WAV file, truncated, an encoding not read, too
     long to decode at ``rate`` in memory), found from its header without decoding it: a batch of
     recordings is checked whole before any is recognized."""
-    _read_samples(path, rate)
+    _checked_samples(path, rate)
 
 
 def read_audio(path: str | Path, rate: int = RECOGNIZER_RATE) -> Audio:
