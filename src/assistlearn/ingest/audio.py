@@ -38,6 +38,8 @@ RECOGNIZER_RATE = 16000
 """The sample rate of the recognizer and the voice detector."""
 
 _PCM, _FLOAT, _EXTENSIBLE = 1, 3, 0xFFFE
+_FLOAT_TYPES = {4: "<f4", 8: "<f8"}
+"""A float WAV's samples by their width in bytes."""
 MIN_RATE, MAX_RATE = 1000, 384_000
 """Sample rates read, in Hz. Past the highest rate recorders write, a header's rate is garbage, and
 resampling from it would design a filter of 20 taps per Hz of the reduced ratio (640 GB at 4 GHz)."""
@@ -137,7 +139,7 @@ def _float_gain(wav: _Samples) -> float:
         return 1.0
     peak, step = 0.0, _BLOCK_FRAMES * wav.channels * wav.width
     for start in range(0, wav.frames * wav.channels * wav.width, step):  # as stored: decoding clips
-        x = np.abs(np.frombuffer(wav.raw[start : start + step], dtype="<f4" if wav.width == 4 else "<f8"))
+        x = np.abs(np.frombuffer(wav.raw[start : start + step], dtype=_FLOAT_TYPES[wav.width]))
         x = x[np.isfinite(x)]
         peak = max(peak, float(x.max()) if x.size else 0.0)
     return 1.0 / peak if peak > 1.0 else 1.0
@@ -236,7 +238,7 @@ def _decode(raw: np.ndarray, tag: int, width: int, gain: float = 1.0) -> np.ndar
     """Little-endian sample bytes to floats in [-1, 1]; float samples times ``gain`` first, a NaN or
     an infinity silence (a full-scale click, as it was, drowned the speech around it)."""
     if tag == _FLOAT:
-        x = raw.view("<f4" if width == 4 else "<f8").astype(np.float64)
+        x = raw.view(_FLOAT_TYPES[width]).astype(np.float64)
         if gain != 1.0:
             x *= gain
         return np.nan_to_num(x, nan=0.0, posinf=0.0, neginf=0.0).clip(-1.0, 1.0)  # not a number: silence
